@@ -1,0 +1,1 @@
+"""The learned goal sampler (Paxton et al.): network, training, evaluation. Imports torch."""

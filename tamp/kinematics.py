@@ -1,0 +1,115 @@
+"""UR5 kinematics: the DH model, and closed-form IK through `ur-analytic-ik`, in our model's frames.
+
+Our URDF's `base_link` is the DH base frame turned by pi about z, and `tool0` is the DH flange
+(the classic ros-industrial convention). The tool centre point (TCP) sits `TCP_OFFSET` metres
+along tool0's z axis, between the gripper's finger pads.
+"""
+from __future__ import annotations
+
+import numpy as np
+import ur_analytic_ik
+
+# UR5 (CB3) Denavit-Hartenberg parameters.
+DH_D = (0.089159, 0.0, 0.0, 0.10915, 0.09465, 0.0823)
+DH_A = (0.0, -0.425, -0.39225, 0.0, 0.0, 0.0)
+DH_ALPHA = (np.pi / 2, 0.0, 0.0, np.pi / 2, -np.pi / 2, 0.0)
+
+JOINT_NAMES = (
+    "shoulder_pan_joint", "shoulder_lift_joint", "elbow_joint",
+    "wrist_1_joint", "wrist_2_joint", "wrist_3_joint",
+)
+JOINT_LOWER = np.array([-2 * np.pi, -2 * np.pi, -np.pi, -2 * np.pi, -2 * np.pi, -2 * np.pi])
+JOINT_UPPER = -JOINT_LOWER
+MAX_JOINT_SPEED = np.deg2rad(180.0)  # rad/s, every joint of the UR5
+
+TCP_OFFSET = 0.11  # m from tool0 to the TCP along tool0's z (see drake_models/ur5_gripper.urdf)
+
+# base_link <- DH base: a half turn about z.
+X_BASELINK_DH = np.diag([-1.0, -1.0, 1.0, 1.0])
+X_TOOL0_TCP = np.eye(4)
+X_TOOL0_TCP[2, 3] = TCP_OFFSET
+X_TCP_TOOL0 = np.linalg.inv(X_TOOL0_TCP)
+
+
+def dh_forward(q: np.ndarray) -> np.ndarray:
+    """Flange pose in the DH base frame by the standard DH product (independent of our URDF)."""
+    X = np.eye(4)
+    for theta, d, a, alpha in zip(q, DH_D, DH_A, DH_ALPHA):
+        ct, st, ca, sa = np.cos(theta), np.sin(theta), np.cos(alpha), np.sin(alpha)
+        X = X @ np.array([
+            [ct, -st * ca, st * sa, a * ct],
+            [st, ct * ca, -ct * sa, a * st],
+            [0.0, sa, ca, d],
+            [0.0, 0.0, 0.0, 1.0],
+        ])
+    return X
+
+
+def tcp_forward(q: np.ndarray, X_world_base: np.ndarray = np.eye(4)) -> np.ndarray:
+    """TCP pose in the world from the closed-form UR5 FK (no Drake), 4x4."""
+    flange = np.asarray(ur_analytic_ik.ur5.forward_kinematics(*map(float, q)))
+    return X_world_base @ X_BASELINK_DH @ flange @ X_TOOL0_TCP
+
+
+def within_limits(q: np.ndarray) -> bool:
+    """True when every joint is inside the UR5's limits (+-2 pi, elbow +-pi)."""
+    q = np.asarray(q)
+    return bool(np.all(q >= JOINT_LOWER) and np.all(q <= JOINT_UPPER))
+
+
+def tcp_inverse(
+    X_world_tcp: np.ndarray,
+    X_world_base: np.ndarray = np.eye(4),
+    q_near: np.ndarray | None = None,
+    all_aliases: bool = False,
+) -> list[np.ndarray]:
+    """Closed-form IK solutions (up to 8) for a TCP pose, inside the joint limits.
+
+    ur-analytic-ik returns solutions in (-pi, pi]. Joints with a +-2 pi range reach the same
+    pose at q +- 2 pi too: with `q_near`, each solution is moved to its alias nearest `q_near`
+    (what a motion planner wants); with `all_aliases`, every alias within limits is returned.
+    """
+    X_dh_flange = (
+        np.linalg.inv(X_BASELINK_DH) @ np.linalg.inv(X_world_base) @ np.asarray(X_world_tcp, float) @ X_TCP_TOOL0
+    )
+    out: list[np.ndarray] = []
+    for q in ur_analytic_ik.ur5.inverse_kinematics(np.ascontiguousarray(X_dh_flange)):
+        q = np.asarray(q, float)
+        if not np.all(np.isfinite(q)):
+            continue
+        if all_aliases:
+            candidates = _aliases(q)
+        elif q_near is not None:
+            candidates = [_nearest_alias(q, np.asarray(q_near, float))]
+        else:
+            candidates = [q]
+        for c in candidates:
+            if within_limits(c) and not any(np.allclose(c, o, atol=1e-9) for o in out):
+                out.append(c)
+    return out
+
+
+def _nearest_alias(q: np.ndarray, q_near: np.ndarray) -> np.ndarray:
+    """q moved by whole turns, joint by joint, as close to q_near as the limits allow."""
+    turns = np.round((q_near - q) / (2 * np.pi))
+    c = q + 2 * np.pi * turns
+    c = np.where(c > JOINT_UPPER, c - 2 * np.pi, c)
+    return np.where(c < JOINT_LOWER, c + 2 * np.pi, c)
+
+
+def _aliases(q: np.ndarray) -> list[np.ndarray]:
+    """Every configuration equal to q modulo 2 pi per joint that lies within the joint limits."""
+    options = []
+    for j, v in enumerate(q):
+        cands = [v + k * 2 * np.pi for k in (-1, 0, 1)]
+        options.append([c for c in cands if JOINT_LOWER[j] <= c <= JOINT_UPPER[j]])
+    grids = np.meshgrid(*options, indexing="ij")
+    return [np.array(v) for v in np.stack([g.ravel() for g in grids], axis=1)]
+
+
+def closest_ik(X_world_tcp: np.ndarray, q_near: np.ndarray, X_world_base: np.ndarray = np.eye(4)) -> np.ndarray | None:
+    """The IK solution (within limits) closest to `q_near` in joint space, or None."""
+    sols = tcp_inverse(X_world_tcp, X_world_base, q_near=q_near)
+    if not sols:
+        return None
+    return min(sols, key=lambda s: float(np.linalg.norm(s - q_near)))

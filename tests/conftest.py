@@ -1,0 +1,35 @@
+"""Shared fixtures: explicit, seeded problems and the Worlds built from them (built once per session)."""
+import numpy as np
+import pytest
+
+from tamp.types import BlockSpec, CameraSpec, GoalSpec, ObstacleSpec, Problem, TableSpec
+
+COLORS = {"red": (0.85, 0.12, 0.12, 1.0), "blue": (0.15, 0.3, 0.85, 1.0),
+          "yellow": (0.95, 0.85, 0.1, 1.0), "green": (0.15, 0.7, 0.2, 1.0)}
+START_Q = (0.30, -1.33, -1.80, -0.27, 1.50, 1.60)
+
+
+def make_problem(spots=((-0.54, -0.2), (-0.46, 0.1), (-0.38, -0.1), (-0.46, -0.2)),
+                 obstacle_xy=(-0.46, 0.0), obstacle_size=(0.08, 0.08, 0.10)) -> Problem:
+    """A fixed four-block scene in the seed task's layout, with one obstacle."""
+    blocks = tuple(BlockSpec(n, c, 0.05, (x, y, 0.025), 0.05) for (n, c), (x, y) in zip(COLORS.items(), spots))
+    obstacles = () if obstacle_xy is None else (
+        ObstacleSpec("obstacle", obstacle_size, (obstacle_xy[0], obstacle_xy[1], obstacle_size[2] / 2), 0.2),)
+    return Problem("fixture", "<fixture>", 0, blocks, obstacles, TableSpec(), CameraSpec(),
+                   GoalSpec(any_stack=2), START_Q)
+
+
+@pytest.fixture(scope="session")
+def stack_problem() -> Problem:
+    return make_problem()
+
+
+@pytest.fixture(scope="session")
+def stack_world(stack_problem):
+    from tamp.world import World
+    return World(stack_problem)
+
+
+@pytest.fixture
+def rng():
+    return np.random.default_rng(0)
