@@ -10,7 +10,8 @@ import time
 
 import numpy as np
 
-from tamp import World, load_problem, kinematics
+from tamp import World, load_problem
+from tamp.samplers import top_down
 
 
 def timed(fn, n):
@@ -29,7 +30,7 @@ def main() -> None:
     ap.add_argument("--n", type=int, default=2000)
     args = ap.parse_args()
     rng = np.random.default_rng(0)
-    build, check, check_raw, ik, render, free = [], [], [], [], [], []
+    build, check, check_raw, check_ws, ik, render, free = [], [], [], [], [], [], []
     for seed in range(args.seeds):
         problem = load_problem(args.problem, seed=seed)
         t = time.perf_counter()
@@ -43,6 +44,16 @@ def main() -> None:
         xs = [world.positions(q, state) for q in qs]
         it2 = iter(xs)
         check_raw.append(timed(lambda: world.checker.CheckConfigCollisionFree(next(it2)), args.n))
+        # Configurations the planner actually asks about: top-down tool poses over the table.
+        ws = []
+        while len(ws) < args.n // 4:
+            X = top_down([rng.uniform(-0.65, -0.3), rng.uniform(-0.3, 0.3), rng.uniform(0.03, 0.3)],
+                         rng.uniform(-np.pi, np.pi))
+            sols = world.ik(X, q_near=state.q)
+            if sols:
+                ws.append(min(sols, key=lambda v: np.linalg.norm(v - state.q)))
+        it4 = iter(ws)
+        check_ws.append(timed(lambda: world.collision_free(next(it4), state), len(ws)))
         poses = [world.fk(q) for q in qs]
         it3 = iter(poses)
         ik.append(timed(lambda: world.ik(next(it3)), args.n))
@@ -50,7 +61,8 @@ def main() -> None:
         render.append(timed(lambda: world.render(state.with_q(rng.uniform(-1, 1, 6))), 200))
     cat = np.concatenate
     rows = [
-        ("config collision check (World.collision_free)", cat(check) * 1e6, "us", 100),
+        ("config check, uniform random q", cat(check) * 1e6, "us", 100),
+        ("config check, workspace q (IK of tool poses)", cat(check_ws) * 1e6, "us", 100),
         ("  of which Drake CheckConfigCollisionFree", cat(check_raw) * 1e6, "us", None),
         ("IK, all solutions (World.ik)", cat(ik) * 1e6, "us", 100),
         ("64x64 render after warm-up", cat(render) * 1e3, "ms", 5),

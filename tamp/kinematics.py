@@ -72,25 +72,24 @@ def tcp_inverse(
     X_dh_flange = (
         np.linalg.inv(X_BASELINK_DH) @ np.linalg.inv(X_world_base) @ np.asarray(X_world_tcp, float) @ X_TCP_TOOL0
     )
-    out: list[np.ndarray] = []
-    for q in ur_analytic_ik.ur5.inverse_kinematics(np.ascontiguousarray(X_dh_flange)):
-        q = np.asarray(q, float)
-        if not np.all(np.isfinite(q)):
-            continue
-        if all_aliases:
-            candidates = _aliases(q)
-        elif q_near is not None:
-            candidates = [_nearest_alias(q, np.asarray(q_near, float))]
-        else:
-            candidates = [q]
-        for c in candidates:
-            if within_limits(c) and not any(np.allclose(c, o, atol=1e-9) for o in out):
-                out.append(c)
-    return out
+    sols = ur_analytic_ik.ur5.inverse_kinematics(np.ascontiguousarray(X_dh_flange))
+    if not sols:
+        return []
+    Q = np.array(sols, float).reshape(-1, 6)
+    Q = Q[np.all(np.isfinite(Q), axis=1)]
+    if all_aliases:
+        Q = np.concatenate([np.array(_aliases(q)) for q in Q]) if len(Q) else Q
+    elif q_near is not None:
+        Q = _nearest_alias(Q, np.asarray(q_near, float))
+    Q = Q[np.all((Q >= JOINT_LOWER) & (Q <= JOINT_UPPER), axis=1)]
+    if len(Q) > 1:  # drop duplicates (singular poses give repeated solutions)
+        _, keep = np.unique(np.round(Q, 9), axis=0, return_index=True)
+        Q = Q[np.sort(keep)]
+    return list(Q)
 
 
 def _nearest_alias(q: np.ndarray, q_near: np.ndarray) -> np.ndarray:
-    """q moved by whole turns, joint by joint, as close to q_near as the limits allow."""
+    """q (..., 6) moved by whole turns, joint by joint, as close to q_near as the limits allow."""
     turns = np.round((q_near - q) / (2 * np.pi))
     c = q + 2 * np.pi * turns
     c = np.where(c > JOINT_UPPER, c - 2 * np.pi, c)
