@@ -71,3 +71,7 @@ class Observation:
     ee_pose: np.ndarray  # (6,) TCP xyz (m) + roll, pitch, yaw (rad)
     gripper: float  # opening (m)
     q: np.ndarray  # (6,) joint angles (rad)
+    # Privileged information, for non-learned baselines only (the learned sampler never reads
+    # these): the true world state and the task layer's symbolic state.
+    state: "WorldState | None" = None
+    symbolic: object | None = None

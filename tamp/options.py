@@ -1,0 +1,142 @@
+"""The task model: high-level options, their labelled sub-actions, symbolic state, the option graph.
+
+Options (after Paxton et al.'s stacking task):
+  pick(b)          = align, grasp, close_gripper, lift
+  place(b, on=t)   = align_with_stack, add_to_stack, open_gripper, align_with_stack_again, done
+
+Label vocabulary (what datasets and the network use): "none" (root), then for every block b the
+four pick sub-actions "pick(b):<sub>", then for every block t the five place sub-actions
+"place(on=t):<sub>" (the held block is implied). 4 colours give 16 + 20 = 36 labels + "none";
+the vocabulary grows with the blocks of a problem (9 labels a block).
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import networkx as nx
+
+from .types import GoalSpec
+
+PICK_SUBACTIONS = ("align", "grasp", "close_gripper", "lift")
+PLACE_SUBACTIONS = ("align_with_stack", "add_to_stack", "open_gripper", "align_with_stack_again", "done")
+ROOT_LABEL = "none"
+
+
+@dataclass(frozen=True, order=True)
+class Action:
+    """A high-level option: pick(block) or place(block, on=target)."""
+
+    kind: str  # "pick" | "place"
+    block: str
+    target: str | None = None
+
+    def __post_init__(self) -> None:
+        if self.kind not in ("pick", "place"):
+            raise ValueError(f"unknown option kind {self.kind!r}")
+        if (self.kind == "place") != (self.target is not None):
+            raise ValueError("place needs a target; pick takes none")
+
+    def __str__(self) -> str:
+        return f"pick({self.block})" if self.kind == "pick" else f"place({self.block},on={self.target})"
+
+    @property
+    def subactions(self) -> tuple[str, ...]:
+        return PICK_SUBACTIONS if self.kind == "pick" else PLACE_SUBACTIONS
+
+    def labels(self) -> tuple[str, ...]:
+        """The mid-level labels of this option's sub-actions, in order."""
+        head = f"pick({self.block})" if self.kind == "pick" else f"place(on={self.target})"
+        return tuple(f"{head}:{s}" for s in self.subactions)
+
+
+@dataclass(frozen=True)
+class SymbolicState:
+    """What the task layer knows: which block stands on which, and what the gripper holds."""
+
+    blocks: tuple[str, ...]
+    on: frozenset[tuple[str, str]]  # (top, bottom) pairs; blocks not on a block stand on the table
+    held: str | None = None
+
+    def below(self, block: str) -> str | None:
+        return next((b for t, b in self.on if t == block), None)
+
+    def above(self, block: str) -> str | None:
+        return next((t for t, b in self.on if b == block), None)
+
+    def clear(self, block: str) -> bool:
+        return self.above(block) is None and block != self.held
+
+    def towers(self) -> list[list[str]]:
+        """Stacks bottom to top (a block alone on the table is a tower of one; the held block is in none)."""
+        out = []
+        for b in self.blocks:
+            if b == self.held or self.below(b) is not None:
+                continue
+            tower = [b]
+            while (nxt := self.above(tower[-1])) is not None:
+                tower.append(nxt)
+            out.append(tower)
+        return out
+
+
+def label_vocabulary(blocks: tuple[str, ...] | list[str]) -> tuple[str, ...]:
+    """All mid-level labels for these blocks, "none" first; a fixed, documented order."""
+    labels = [ROOT_LABEL]
+    for b in blocks:
+        labels += Action("pick", b).labels()
+    for t in blocks:
+        labels += [f"place(on={t}):{s}" for s in PLACE_SUBACTIONS]
+    return tuple(labels)
+
+
+def all_actions(blocks: tuple[str, ...] | list[str]) -> tuple[Action, ...]:
+    """Every high-level option over these blocks (picks, then places of b on t != b)."""
+    picks = [Action("pick", b) for b in blocks]
+    places = [Action("place", b, t) for b in blocks for t in blocks if t != b]
+    return tuple(picks + places)
+
+
+def legal_actions(s: SymbolicState) -> list[Action]:
+    """Options whose preconditions hold: pick a clear block with an empty hand; place the held
+    block on a clear other block."""
+    if s.held is None:
+        return [Action("pick", b) for b in s.blocks if s.clear(b)]
+    return [Action("place", s.held, t) for t in s.blocks if t != s.held and s.clear(t)]
+
+
+def apply(s: SymbolicState, a: Action) -> SymbolicState:
+    """The symbolic effect of an option (preconditions are checked)."""
+    if a not in legal_actions(s):
+        raise ValueError(f"{a} is not legal in this state")
+    if a.kind == "pick":
+        return SymbolicState(s.blocks, frozenset(p for p in s.on if p[0] != a.block), held=a.block)
+    return SymbolicState(s.blocks, s.on | {(a.block, a.target)}, held=None)
+
+
+def goal_reached(s: SymbolicState, goal: GoalSpec) -> bool:
+    """The goal holds and the hand is empty."""
+    if s.held is not None:
+        return False
+    if any(pair not in s.on for pair in goal.on):
+        return False
+    if goal.any_stack is not None and max((len(t) for t in s.towers()), default=0) < goal.any_stack:
+        return False
+    return True
+
+
+def option_graph(blocks: tuple[str, ...] | list[str]) -> nx.DiGraph:
+    """The labels as a graph: edges follow sub-actions within an option and the legal
+    transitions between options (lift -> any place of that block; done -> any pick)."""
+    g = nx.DiGraph()
+    g.add_nodes_from(label_vocabulary(blocks))
+    for a in all_actions(blocks):
+        labels = a.labels()
+        nx.add_path(g, labels)
+    for b in blocks:
+        g.add_edge(ROOT_LABEL, f"pick({b}):align")
+        for t in blocks:
+            if t != b:
+                g.add_edge(f"pick({b}):lift", f"place(on={t}):align_with_stack")
+        for t in blocks:
+            g.add_edge(f"place(on={t}):done", f"pick({b}):align")
+    return g

@@ -1,0 +1,145 @@
+"""Goal samplers: the `GoalSampler` protocol the planner knows, and two non-learned baselines.
+
+A sampler proposes, for a high-level `Action`, the k most likely *key goals* as TCP poses:
+for pick(b) the grasp pose (TCP between the finger pads around the block), for place(b, on=t)
+the release pose (add_to_stack: the held block's centre 6 cm above t's centre). The other
+sub-action poses follow from the key goal (tamp.skills). `prior` ranks actions; `value`
+estimates how likely the task is to succeed from here, in [0, 1].
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Protocol, runtime_checkable
+
+import numpy as np
+
+from .options import Action, legal_actions
+from .state import Observation
+
+GRIPPER_OPEN = 0.085
+STACK_OFFSET = 0.06  # m, held block centre above the target block's centre at add_to_stack
+TOP_DOWN = np.diag([1.0, -1.0, -1.0])  # TCP z axis pointing down at the table
+
+
+@dataclass(frozen=True, eq=False)
+class GoalProposal:
+    """One imagined goal of an action: TCP pose (4x4), gripper opening after it, a score."""
+
+    pose: np.ndarray
+    gripper: float
+    score: float
+    image: np.ndarray | None = None  # the imagined goal image, if the sampler makes one
+
+
+@runtime_checkable
+class GoalSampler(Protocol):
+    """What the planner needs from a sampler; any object with these methods plugs in."""
+
+    def propose(self, obs: Observation, action: Action, k: int) -> list[GoalProposal]: ...
+
+    def prior(self, obs: Observation) -> dict[Action, float]: ...
+
+    def value(self, obs: Observation) -> float: ...
+
+
+def top_down(position, yaw: float) -> np.ndarray:
+    """A TCP pose pointing straight down at `position`, turned by `yaw` about world z."""
+    c, s = np.cos(yaw), np.sin(yaw)
+    X = np.eye(4)
+    X[:3, :3] = np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]]) @ TOP_DOWN
+    X[:3, 3] = position
+    return X
+
+
+def yaw_of(X: np.ndarray) -> float:
+    return float(np.arctan2(X[1, 0], X[0, 0]))
+
+
+def _uniform_prior(obs: Observation) -> dict[Action, float]:
+    """Uniform over the legal options of the observation's symbolic state."""
+    if obs.symbolic is None:
+        raise ValueError("this sampler needs obs.symbolic (the task state) for its prior")
+    acts = legal_actions(obs.symbolic)
+    return {a: 1.0 / len(acts) for a in acts} if acts else {}
+
+
+class GeometricGoalSampler:
+    """Baseline that reads the true block poses (obs.state): top-down grasps on the block's
+    four side pairs with small random yaw/offset noise, and places aligned with the target."""
+
+    def __init__(self, seed: int = 0, yaw_noise: float = 0.05, xy_noise: float = 0.003) -> None:
+        self.rng = np.random.default_rng(seed)
+        self.yaw_noise, self.xy_noise = yaw_noise, xy_noise
+
+    def propose(self, obs: Observation, action: Action, k: int) -> list[GoalProposal]:
+        state = obs.state
+        if state is None:
+            raise ValueError("GeometricGoalSampler needs obs.state (the true world state)")
+        if action.kind == "pick":
+            B = state.block_poses[action.block]
+            base_yaw, centre, gripper = yaw_of(B), B[:3, 3], 0.05
+            X_of = lambda yaw, c: top_down(c, yaw)
+        else:
+            T = state.block_poses[action.target]
+            grasp = state.grasp
+            base_yaw, centre, gripper = yaw_of(T), T[:3, 3] + [0.0, 0.0, STACK_OFFSET], GRIPPER_OPEN
+            # TCP pose that puts the held block at the desired pose: X_tcp = X_block @ inv(grasp).
+            X_of = lambda yaw, c: _block_pose(c, yaw) @ np.linalg.inv(grasp)
+        # Each quarter turn is a distinct goal; order them by how little the wrist must turn.
+        q_yaw = yaw_of(_current_tcp(obs))
+        turns = sorted(range(4), key=lambda m: abs(_wrap(base_yaw + m * np.pi / 2 - q_yaw)))
+        out = []
+        for i in range(k):
+            m = turns[i % 4]
+            yaw = base_yaw + m * np.pi / 2 + (self.rng.uniform(-self.yaw_noise, self.yaw_noise) if i >= 4 else 0.0)
+            c = np.array(centre, float)
+            if i >= 4:
+                c[:2] += self.rng.uniform(-self.xy_noise, self.xy_noise, 2)
+            out.append(GoalProposal(pose=X_of(yaw, c), gripper=gripper, score=1.0 / (1 + i)))
+        return out
+
+    def prior(self, obs: Observation) -> dict[Action, float]:
+        return _uniform_prior(obs)
+
+    def value(self, obs: Observation) -> float:
+        return 0.5
+
+
+class UniformGoalSampler:
+    """Weak baseline with no object knowledge: top-down poses drawn uniformly over the workspace."""
+
+    def __init__(self, seed: int = 0, low=(-0.65, -0.3, 0.02), high=(-0.30, 0.3, 0.20)) -> None:
+        self.rng = np.random.default_rng(seed)
+        self.low, self.high = np.array(low), np.array(high)
+
+    def propose(self, obs: Observation, action: Action, k: int) -> list[GoalProposal]:
+        gripper = 0.05 if action.kind == "pick" else GRIPPER_OPEN
+        return [GoalProposal(pose=top_down(self.rng.uniform(self.low, self.high), self.rng.uniform(-np.pi, np.pi)),
+                             gripper=gripper, score=1.0 / k) for _ in range(k)]
+
+    def prior(self, obs: Observation) -> dict[Action, float]:
+        return _uniform_prior(obs)
+
+    def value(self, obs: Observation) -> float:
+        return 0.5
+
+
+def _block_pose(centre, yaw: float) -> np.ndarray:
+    c, s = np.cos(yaw), np.sin(yaw)
+    X = np.eye(4)
+    X[:2, :2] = [[c, -s], [s, c]]
+    X[:3, 3] = centre
+    return X
+
+
+def _current_tcp(obs: Observation) -> np.ndarray:
+    from pydrake.math import RollPitchYaw
+
+    X = np.eye(4)
+    X[:3, :3] = RollPitchYaw(obs.ee_pose[3:]).ToRotationMatrix().matrix()
+    X[:3, 3] = obs.ee_pose[:3]
+    return X
+
+
+def _wrap(a: float) -> float:
+    return float((a + np.pi) % (2 * np.pi) - np.pi)
