@@ -1,39 +1,28 @@
-"""Plan value objects: time-parameterized trajectories, labelled steps, plans and search statistics."""
+"""Plan value objects: labelled steps with their trajectories, plans, search statistics, results."""
 from __future__ import annotations
 
 from dataclasses import dataclass, field
 
 import numpy as np
 
+from .motion import Trajectory
 from .options import Action
 
 
 @dataclass(frozen=True, eq=False)
-class Trajectory:
-    """Joint samples q[i] (6,) at times t[i] (s), starting at 0."""
-
-    t: np.ndarray
-    q: np.ndarray
-
-    @staticmethod
-    def hold(q: np.ndarray, duration: float) -> "Trajectory":
-        """Stand still at q for `duration` seconds (gripper open/close)."""
-        return Trajectory(np.array([0.0, duration]), np.array([q, q], float))
-
-    @property
-    def duration(self) -> float:
-        return float(self.t[-1]) if len(self.t) else 0.0
-
-
-@dataclass(frozen=True, eq=False)
 class PlanStep:
-    """One labelled sub-action: its goal TCP pose, the gripper opening after it, its motion."""
+    """One labelled sub-action: its goal TCP pose, the gripper opening after it, its motion.
+
+    `waypoints` is the verified joint path; `trajectory` its time parameterization, made only
+    for the steps of a chosen plan (search leaves it None while it explores).
+    """
 
     action: Action
     label: str
     goal: np.ndarray
     gripper: float
-    trajectory: Trajectory
+    waypoints: np.ndarray
+    trajectory: Trajectory | None = None
 
 
 @dataclass(frozen=True, eq=False)

@@ -67,6 +67,8 @@ class GeometricGoalSampler:
     """Baseline that reads the true block poses (obs.state): top-down grasps on the block's
     four side pairs with small random yaw/offset noise, and places aligned with the target."""
 
+    needs_image = False
+
     def __init__(self, seed: int = 0, yaw_noise: float = 0.05, xy_noise: float = 0.003) -> None:
         self.rng = np.random.default_rng(seed)
         self.yaw_noise, self.xy_noise = yaw_noise, xy_noise
@@ -107,6 +109,8 @@ class GeometricGoalSampler:
 
 class UniformGoalSampler:
     """Weak baseline with no object knowledge: top-down poses drawn uniformly over the workspace."""
+
+    needs_image = False
 
     def __init__(self, seed: int = 0, low=(-0.65, -0.3, 0.02), high=(-0.30, 0.3, 0.20)) -> None:
         self.rng = np.random.default_rng(seed)

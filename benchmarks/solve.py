@@ -1,0 +1,79 @@
+"""Solve sampled worlds with each sampler and print success, plan time, motion and IK calls, memory.
+
+Run: python benchmarks/solve.py --seeds 0:100 [--samplers geometric,uniform] [--time-limit 10]
+     [--problem problems/stack_obstacle.yaml] [--workers 2]
+Each solve runs in a fresh worker process (so peak RSS is that of one solve process).
+"""
+from __future__ import annotations
+
+import argparse
+import resource
+import time
+from concurrent.futures import ProcessPoolExecutor
+
+import numpy as np
+from tqdm import tqdm
+
+
+def parse_seeds(text: str) -> list[int]:
+    """'0:100' -> 0..99; '1,5,9' -> those."""
+    if ":" in text:
+        a, b = text.split(":")
+        return list(range(int(a), int(b)))
+    return [int(s) for s in text.split(",") if s]
+
+
+def one(job: tuple[str, str, int, float]) -> dict:
+    """Solve one seeded world in this (fresh) process; return its figures."""
+    problem_path, sampler, seed, time_limit = job
+    from tamp.problem import load_problem
+    from tamp.solve import solve
+
+    t = time.perf_counter()
+    result = solve(load_problem(problem_path, seed=seed), sampler, seed=seed, time_limit_s=time_limit)
+    return {"sampler": sampler, "seed": seed, "success": result.success, "solved": result.solved,
+            "reason": result.reason, "wall_s": time.perf_counter() - t, **result.stats.as_dict(),
+            "peak_rss_mb": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024}
+
+
+def report(rows: list[dict], sampler: str) -> str:
+    r = [x for x in rows if x["sampler"] == sampler]
+    ok = [x for x in r if x["success"]]
+    pt = np.array([x["plan_time_s"] for x in ok]) if ok else np.array([np.nan])
+    mc = np.median([x["motion_calls"] for x in ok]) if ok else float("nan")
+    ik = np.median([x["ik_calls"] for x in ok]) if ok else float("nan")
+    infeas = sum(x["infeasible_proposals"] for x in r) / max(1, sum(x["proposals_checked"] for x in r))
+    rss = max(x["peak_rss_mb"] for x in r)
+    return (f"{sampler:10s} {len(ok):4d}/{len(r):<4d} {len(ok) / len(r):6.1%}  {np.median(pt):8.2f} "
+            f"{np.percentile(pt, 95):8.2f}  {mc:8.1f} {ik:8.1f}  {infeas:7.1%}  {rss:8.0f}")
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--problem", default="problems/stack_obstacle.yaml")
+    ap.add_argument("--seeds", default="0:100")
+    ap.add_argument("--samplers", default="geometric,uniform")
+    ap.add_argument("--time-limit", type=float, default=10.0)
+    ap.add_argument("--workers", type=int, default=1)
+    args = ap.parse_args()
+    seeds = parse_seeds(args.seeds)
+    samplers = args.samplers.split(",")
+    jobs = [(args.problem, s, seed, args.time_limit) for s in samplers for seed in seeds]
+    rows = []
+    with ProcessPoolExecutor(max_workers=args.workers, max_tasks_per_child=1) as pool:
+        for row in tqdm(pool.map(one, jobs), total=len(jobs), desc="solving"):
+            rows.append(row)
+    print(f"\n{args.problem}, seeds {args.seeds}, time limit {args.time_limit:g} s, {args.workers} worker(s)")
+    print("times and calls are medians over solved worlds; infeasible = share of proposals that failed "
+          "geometric verification")
+    print(f"{'sampler':10s} {'success':>9s} {'rate':>6s}  {'plan_s':>8s} {'p95_s':>8s}  {'motion':>8s} "
+          f"{'ik':>8s}  {'infeas':>7s}  {'peak_MB':>8s}")
+    for s in samplers:
+        print(report(rows, s))
+    fails = [x for x in rows if not x["success"]]
+    for x in fails[:15]:
+        print(f"  failed: {x['sampler']} seed {x['seed']}: {x['reason']}")
+
+
+if __name__ == "__main__":
+    main()

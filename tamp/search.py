@@ -1,0 +1,191 @@
+"""MCTS over options with PUCT (after Paxton et al.): the sampler's prior on option edges, its
+value at new leaves, children from its k goal proposals with progressive widening, and lazy,
+cached geometric verification (IK, motion, grasp/release rules) of each proposal on first use.
+"""
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from . import physics
+from .options import Action, SymbolicState, goal_reached, legal_actions
+from .plan import Plan, SearchStats
+from .samplers import GoalProposal, GoalSampler
+from .skills import OptionRefiner, Refinement, timed
+from .state import Observation, WorldState
+from .world import ee_pose_vector
+
+
+@dataclass
+class SearchConfig:
+    """Budget and exploration constants of the search."""
+
+    time_limit_s: float = 30.0
+    max_iterations: int = 2000
+    k: int = 8  # proposals asked of the sampler per option
+    c_puct: float = 1.5
+    widen_k0: float = 1.0  # children allowed at an option edge: ceil(k0 * (N + 1) ** alpha)
+    widen_alpha: float = 0.5
+    max_depth: int = 12
+    stop_at_first: bool = True  # return the first verified plan (anytime search otherwise)
+    motion_time_limit_s: float = 1.0
+
+
+@dataclass(eq=False)
+class _Child:
+    proposal: GoalProposal
+    refinement: Refinement
+    node: "_Node | None"
+
+
+@dataclass(eq=False)
+class _Edge:
+    action: Action
+    prior: float
+    visits: int = 0
+    value_sum: float = 0.0
+    proposals: list[GoalProposal] | None = None
+    children: list[_Child] = field(default_factory=list)
+
+    @property
+    def exhausted(self) -> bool:
+        return self.proposals is not None and len(self.children) == len(self.proposals) and not any(
+            c.node is not None and not c.node.dead for c in self.children)
+
+
+@dataclass(eq=False)
+class _Node:
+    state: WorldState
+    symbolic: SymbolicState
+    depth: int
+    terminal: bool
+    value: float
+    edges: list[_Edge] | None = None
+    visits: int = 0
+    dead: bool = False
+
+
+class MCTS:
+    """Searches options; `search()` returns the best verified Plan found, or None."""
+
+    def __init__(self, world, sampler: GoalSampler, refiner: OptionRefiner, config: SearchConfig,
+                 stats: SearchStats, rng: np.random.Generator) -> None:
+        self.world, self.sampler, self.refiner, self.cfg, self.stats = world, sampler, refiner, config, stats
+        self.rng = rng
+        self.best: list | None = None
+
+    # -- sampler access (counted) -------------------------------------------------------------
+    def observe(self, state: WorldState, symbolic: SymbolicState) -> Observation:
+        """The sampler's view of a node; samplers with `needs_image = False` skip the render."""
+        if getattr(self.sampler, "needs_image", True):
+            obs = self.world.observe(state)
+            image = obs.image
+        else:
+            image = None
+        return Observation(image, ee_pose_vector(self.world.fk(state.q)), state.gripper, np.array(state.q),
+                           state=state, symbolic=symbolic)
+
+    def _leaf_value(self, node_state: WorldState, symbolic: SymbolicState) -> float:
+        self.stats.sampler_calls += 1
+        return float(self.sampler.value(self.observe(node_state, symbolic)))
+
+    def _expand(self, node: _Node) -> None:
+        acts = legal_actions(node.symbolic)
+        self.stats.sampler_calls += 1
+        prior = self.sampler.prior(self.observe(node.state, node.symbolic)) if acts else {}
+        total = sum(max(prior.get(a, 0.0), 0.0) for a in acts)
+        node.edges = [_Edge(a, (prior.get(a, 0.0) / total) if total > 0 else 1.0 / len(acts)) for a in acts]
+        # Ties broken by a seeded shuffle so equal priors do not always favour the first block.
+        order = self.rng.permutation(len(node.edges))
+        node.edges = [node.edges[i] for i in order]
+
+    def _make_node(self, state: WorldState, depth: int) -> _Node:
+        sym = physics.symbolic_state(self.world, state)
+        if goal_reached(sym, self.world.problem.goal):
+            return _Node(state, sym, depth, terminal=True, value=1.0)
+        if depth >= self.cfg.max_depth or not legal_actions(sym):
+            return _Node(state, sym, depth, terminal=True, value=0.0, dead=True)
+        return _Node(state, sym, depth, terminal=False, value=self._leaf_value(state, sym))
+
+    # -- the search ------------------------------------------------------------------------------
+    def search(self, root_state: WorldState) -> Plan | None:
+        start = time.perf_counter()
+        root = self._make_node(root_state, 0)
+        if root.terminal:
+            return Plan((), ()) if root.value > 0 else None
+        it = 0
+        while it < self.cfg.max_iterations and time.perf_counter() - start < self.cfg.time_limit_s:
+            it += 1
+            if root.dead:
+                break
+            path: list[tuple[_Edge, _Child]] = []
+            leaf_value = self._simulate(root, path)
+            for edge, _ in path:
+                edge.visits += 1
+                edge.value_sum += leaf_value
+            root.visits += 1
+            if self.best is not None and self.cfg.stop_at_first:
+                break
+        self.stats.mcts_iterations += it
+        if self.best is None:
+            return None
+        options = tuple(e.action for e, _ in self.best)
+        steps = tuple(timed(s) for _, c in self.best for s in c.refinement.steps)
+        return Plan(options, steps)
+
+    def _simulate(self, node: _Node, path: list) -> float:
+        """One descent: select, widen or follow, refine lazily, evaluate; returns the leaf value."""
+        while True:
+            node.visits += 0
+            if node.edges is None:
+                self._expand(node)
+            live = [e for e in node.edges if not e.exhausted]
+            if not live:
+                node.dead = True
+                return 0.0
+            edge = max(live, key=lambda e: self._puct(node, e))
+            child = self._widen_or_follow(node, edge)
+            if child is None:  # the new proposal failed verification
+                path.append((edge, None))
+                return 0.0
+            path.append((edge, child))
+            nxt = child.node
+            if nxt.terminal:
+                if nxt.value > 0 and (self.best is None or len(path) < len(self.best)):
+                    self.best = list(path)
+                return nxt.value
+            if nxt.visits == 0:
+                nxt.visits = 1
+                return nxt.value
+            nxt.visits += 1
+            node = nxt
+
+    def _puct(self, node: _Node, e: _Edge) -> float:
+        q = e.value_sum / e.visits if e.visits else node.value
+        return q + self.cfg.c_puct * e.prior * math.sqrt(node.visits + 1) / (1 + e.visits)
+
+    def _widen_or_follow(self, node: _Node, edge: _Edge) -> _Child | None:
+        if edge.proposals is None:
+            self.stats.sampler_calls += 1
+            props = self.sampler.propose(self.observe(node.state, node.symbolic), edge.action, self.cfg.k)
+            edge.proposals = sorted(props, key=lambda p: -p.score)
+        allowed = math.ceil(self.cfg.widen_k0 * (edge.visits + 1) ** self.cfg.widen_alpha)
+        good = [c for c in edge.children if c.node is not None and not c.node.dead]
+        if (len(edge.children) < len(edge.proposals)) and (len(edge.children) < allowed or not good):
+            prop = edge.proposals[len(edge.children)]
+            self.stats.proposals_checked += 1
+            ref = self.refiner.refine(node.state, edge.action, prop)
+            child = _Child(prop, ref, None)
+            edge.children.append(child)
+            if not ref.ok:
+                self.stats.infeasible_proposals += 1
+                return None
+            child.node = self._make_node(ref.end_state, node.depth + 1)
+            return child
+        if not good:
+            return None
+        return max(good, key=lambda c: (c.node.value if c.node.visits <= 1 else c.node.value) + c.proposal.score * 1e-3
+                   - 0.1 * c.node.visits)

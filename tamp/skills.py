@@ -1,0 +1,146 @@
+"""Refine a high-level option and its key goal into verified, time-parameterized sub-action steps.
+
+pick(b) from a grasp pose G:       align (G + 5 cm up; free motion), grasp (straight descent),
+                                   close_gripper (grasp rule), lift (straight up 10 cm).
+place(b, on=t) from a release G:   align_with_stack (G + 4 cm up, so the block is 10 cm above t;
+                                   free motion holding b), add_to_stack (descent to G, 6 cm),
+                                   open_gripper (release rule), align_with_stack_again (up 4 cm),
+                                   done (up to 10 cm above G: the arm is back clear).
+"""
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, replace
+
+import numpy as np
+
+from . import motion, physics
+from .options import Action
+from .plan import PlanStep, SearchStats
+from .samplers import GRIPPER_OPEN, GoalProposal
+from .state import WorldState
+
+PICK_ALIGN_UP = 0.05
+PICK_LIFT_UP = 0.10
+PLACE_ALIGN_UP = 0.04
+PLACE_DONE_UP = 0.10
+GRIPPER_TIME_S = 0.5
+
+
+def hold(q: np.ndarray, duration: float = GRIPPER_TIME_S) -> motion.Trajectory:
+    """Stand still at q (while the gripper opens or closes)."""
+    q = np.asarray(q, float)
+    return motion.Trajectory(np.array([0.0, duration]), np.array([q, q]), np.zeros((2, 6)), method="hold")
+
+
+def timed(step: PlanStep) -> PlanStep:
+    """The step with its trajectory: a hold for gripper actions, Toppra on the path otherwise."""
+    if step.trajectory is not None:
+        return step
+    if len(step.waypoints) == 1:
+        return replace(step, trajectory=hold(step.waypoints[0]))
+    return replace(step, trajectory=motion.time_parameterize(step.waypoints))
+
+
+def raised(X: np.ndarray, dz: float) -> np.ndarray:
+    """The pose moved up by dz along world z."""
+    Y = np.array(X, float)
+    Y[2, 3] += dz
+    return Y
+
+
+@dataclass(frozen=True, eq=False)
+class Refinement:
+    """An option made concrete: its steps and the state after it, or why it cannot be done."""
+
+    ok: bool
+    reason: str = ""
+    steps: tuple[PlanStep, ...] = ()
+    end_state: WorldState | None = None
+
+
+class OptionRefiner:
+    """Turns (state, action, proposal) into motions with a motion planner; counts the work."""
+
+    def __init__(self, world, planner: "motion.MotionPlanner", stats: SearchStats, time_limit: float = 1.0) -> None:
+        self.world, self.planner, self.stats, self.time_limit = world, planner, stats, time_limit
+
+    def refine(self, state: WorldState, action: Action, proposal: GoalProposal) -> Refinement:
+        """All sub-actions of the option, or the first one that fails (typed motion errors become reasons)."""
+        try:
+            if action.kind == "pick":
+                return self._pick(state, action, proposal)
+            return self._place(state, action, proposal)
+        except motion.MotionError as err:
+            return Refinement(False, f"{action}: {err}")
+
+    # -- motions ---------------------------------------------------------------------------
+    def _free(self, state: WorldState, X: np.ndarray) -> np.ndarray:
+        t = time.perf_counter()
+        self.stats.ik_calls += 1
+        self.stats.motion_calls += 1
+        try:
+            path = self.planner.plan(state.q, X, state, time_limit=self.time_limit)
+        finally:
+            self.stats.motion_time_s += time.perf_counter() - t
+        return path.waypoints
+
+    def _line(self, state: WorldState, X: np.ndarray) -> np.ndarray:
+        t = time.perf_counter()
+        self.stats.ik_calls += 1
+        self.stats.motion_calls += 1
+        try:
+            path = motion.cartesian_path(self.world, state.q, X, state)
+        finally:
+            self.stats.motion_time_s += time.perf_counter() - t
+        return path.waypoints
+
+    def _step(self, action, label, goal, gripper, waypoints) -> PlanStep:
+        return PlanStep(action, label, np.array(goal), gripper, np.asarray(waypoints))
+
+    # -- options ---------------------------------------------------------------------------
+    def _pick(self, s: WorldState, a: Action, p: GoalProposal) -> Refinement:
+        labels = a.labels()
+        G = p.pose
+        steps = []
+        X_align = raised(G, PICK_ALIGN_UP)
+        wp = self._free(s, X_align)
+        steps.append(self._step(a, labels[0], X_align, s.gripper, wp))
+        s = s.with_q(wp[-1])
+        wp = self._line(s, G)
+        steps.append(self._step(a, labels[1], G, s.gripper, wp))
+        s = s.with_q(wp[-1])
+        out = physics.grasp(self.world, s, a.block)
+        if not out.ok:
+            return Refinement(False, f"{a}: {out.reason}")
+        s = out.state
+        steps.append(PlanStep(a, labels[2], np.array(G), s.gripper, np.array([s.q])))
+        X_lift = raised(self.world.fk(s.q), PICK_LIFT_UP)
+        wp = self._line(s, X_lift)
+        steps.append(self._step(a, labels[3], X_lift, s.gripper, wp))
+        return Refinement(True, steps=tuple(steps), end_state=s.with_q(wp[-1]))
+
+    def _place(self, s: WorldState, a: Action, p: GoalProposal) -> Refinement:
+        labels = a.labels()
+        G = p.pose
+        steps = []
+        X_align = raised(G, PLACE_ALIGN_UP)
+        wp = self._free(s, X_align)
+        steps.append(self._step(a, labels[0], X_align, s.gripper, wp))
+        s = s.with_q(wp[-1])
+        wp = self._line(s, G)
+        steps.append(self._step(a, labels[1], G, s.gripper, wp))
+        s = s.with_q(wp[-1])
+        out = physics.release(self.world, s, opened=GRIPPER_OPEN)
+        if not out.ok:
+            return Refinement(False, f"{a}: {out.reason}")
+        s = out.state
+        if a.target not in [b for t, b in physics.symbolic_state(self.world, s).on if t == a.block]:
+            return Refinement(False, f"{a}: {a.block} came to rest but not on {a.target}")
+        steps.append(PlanStep(a, labels[2], np.array(G), s.gripper, np.array([s.q])))
+        for label, up in ((labels[3], PLACE_ALIGN_UP), (labels[4], PLACE_DONE_UP)):
+            X = raised(G, up)
+            wp = self._line(s, X)
+            steps.append(self._step(a, label, X, s.gripper, wp))
+            s = s.with_q(wp[-1])
+        return Refinement(True, steps=tuple(steps), end_state=s)

@@ -1,0 +1,183 @@
+"""Solve a problem: build the world, search options with a goal sampler, execute and verify.
+
+    python -m tamp.solve PROBLEM.yaml [--seed N] [--sampler learned|geometric|uniform]
+        [--time-limit S] [--json OUT.json] [--html OUT.html] [--meshcat] [--imagine OUT.png]
+
+Exit 0: plan found and its execution verified; 1: no plan within the budget or execution
+failed (the reason is printed); 2: bad input (one line on stderr).
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+
+from . import motion
+from .cli import EXIT_BAD_INPUT, EXIT_FAILED, EXIT_OK, UserError, run_main
+from .execute import execute
+from .plan import SearchStats, SolveResult
+from .problem import load_problem
+from .samplers import GeometricGoalSampler, GoalSampler, UniformGoalSampler
+from .search import MCTS, SearchConfig
+from .skills import OptionRefiner
+from .types import Problem
+from .world import World, ee_pose_vector
+
+SAMPLERS = ("learned", "geometric", "uniform")
+
+
+def make_sampler(name: str, seed: int = 0) -> GoalSampler:
+    """A sampler by name; "learned" loads the shipped weights (learned.LearnedGoalSampler)."""
+    if name == "geometric":
+        return GeometricGoalSampler(seed=seed)
+    if name == "uniform":
+        return UniformGoalSampler(seed=seed)
+    if name == "learned":
+        try:
+            from learned import LearnedGoalSampler  # imports torch; tamp itself never does
+        except ImportError as err:
+            raise UserError(f"--sampler learned: the learned sampler is not available ({err})") from None
+        return LearnedGoalSampler.load()
+    raise UserError(f"--sampler: unknown sampler {name!r} (choose from {', '.join(SAMPLERS)})")
+
+
+def default_sampler_name() -> str:
+    """The shipped learned sampler when its package and weights are present, else geometric."""
+    try:
+        from learned import weights_available  # noqa: F401
+        return "learned" if weights_available() else "geometric"
+    except ImportError:
+        return "geometric"
+
+
+def solve(problem: Problem, sampler: GoalSampler | str | None = None, seed: int = 0, *,
+          time_limit_s: float = 30.0, config: SearchConfig | None = None, world: World | None = None) -> SolveResult:
+    """Plan with MCTS over options, then execute the plan and verify the goal.
+
+    `sampler` is a GoalSampler, a name from SAMPLERS, or None for the shipped default.
+    """
+    name = sampler if isinstance(sampler, str) else (default_sampler_name() if sampler is None else
+                                                     type(sampler).__name__)
+    if sampler is None or isinstance(sampler, str):
+        sampler = make_sampler(name, seed)
+    motion.seed_planning(seed)
+    world = world or World(problem)
+    stats = SearchStats()
+    cfg = config or SearchConfig(time_limit_s=time_limit_s)
+    refiner = OptionRefiner(world, motion.MotionPlanner(world, seed=seed), stats,
+                            time_limit=cfg.motion_time_limit_s)
+    search = MCTS(world, sampler, refiner, cfg, stats, np.random.default_rng(seed))
+    state = world.initial_state()
+    t = time.perf_counter()
+    plan = search.search(state)
+    stats.plan_time_s = time.perf_counter() - t
+    if plan is None:
+        reason = (f"no plan within {cfg.time_limit_s:g} s / {cfg.max_iterations} iterations "
+                  f"({stats.infeasible_proposals} of {stats.proposals_checked} proposals infeasible)")
+        return SolveResult(problem.name, seed, name, False, False, None, stats, reason)
+    result = execute(world, state, plan)
+    return SolveResult(problem.name, seed, name, True, result.success, plan, stats, result.reason, result.frames)
+
+
+def result_json(result: SolveResult) -> dict:
+    """The JSON contract of DESIGN.md."""
+    plan = []
+    for step in result.plan.steps if result.plan else ():
+        v = ee_pose_vector(step.goal)
+        plan.append({
+            "action": step.label,
+            "option": str(step.action),
+            "goal": {"xyz": [round(float(x), 6) for x in v[:3]], "rpy": [round(float(x), 6) for x in v[3:]]},
+            "gripper": round(float(step.gripper), 6),
+            "trajectory": {"t": [round(float(x), 4) for x in step.trajectory.t],
+                           "q": [[round(float(x), 6) for x in q] for q in step.trajectory.q]},
+        })
+    return {"problem": result.problem, "seed": result.seed, "sampler": result.sampler, "solved": result.solved,
+            "success": result.success, "reason": result.reason, "plan": plan, "stats": result.stats.as_dict()}
+
+
+def write_atomic(path: Path, text: str) -> None:
+    """Write a file whole or not at all (a temporary file renamed into place)."""
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.")
+    with os.fdopen(fd, "w") as f:
+        f.write(text)
+    os.replace(tmp, path)
+
+
+def summary(result: SolveResult) -> str:
+    """A human table of the plan's steps and the outcome."""
+    lines = [f"problem {result.problem}  seed {result.seed}  sampler {result.sampler}"]
+    if result.plan:
+        lines.append(f"{'#':>2}  {'sub-action':38s} {'goal xyz (m)':>26s}  {'grip':>5s}  {'time s':>6s}")
+        for i, s in enumerate(result.plan.steps):
+            x, y, z = s.goal[:3, 3]
+            lines.append(f"{i:2d}  {s.label:38s} {x:8.3f} {y:8.3f} {z:8.3f}  {s.gripper:5.3f}  "
+                         f"{s.trajectory.duration:6.2f}")
+    st = result.stats
+    lines.append(f"plan time {st.plan_time_s:.2f} s, {st.mcts_iterations} MCTS iterations, "
+                 f"{st.motion_calls} motion calls ({st.motion_time_s:.2f} s), {st.ik_calls} IK calls, "
+                 f"{st.sampler_calls} sampler calls")
+    if result.success:
+        lines.append(f"SUCCESS: executed and verified ({result.plan.duration:.1f} s of motion)")
+    else:
+        lines.append(f"FAILED: {result.reason}")
+    return "\n".join(lines)
+
+
+def parse_args(argv: list[str] | None) -> argparse.Namespace:
+    ap = argparse.ArgumentParser(prog="python -m tamp.solve", description="Plan and execute a stacking problem.")
+    ap.add_argument("problem", help="problem YAML file, e.g. problems/stack_obstacle.yaml")
+    ap.add_argument("--seed", type=int, default=0, help="seed of the scene and of the search (default 0)")
+    ap.add_argument("--sampler", choices=SAMPLERS, default=None,
+                    help="goal sampler (default: learned when its weights are shipped, else geometric)")
+    ap.add_argument("--time-limit", type=float, default=30.0, help="search budget in seconds (default 30)")
+    ap.add_argument("--json", type=Path, help="write the plan and statistics as JSON")
+    ap.add_argument("--html", type=Path, help="write a standalone meshcat recording of the executed plan")
+    ap.add_argument("--meshcat", action="store_true", help="serve the animated plan on localhost and wait")
+    ap.add_argument("--imagine", type=Path, help="write a grid of imagined goal images (learned sampler)")
+    try:
+        return ap.parse_args(argv)
+    except SystemExit as e:  # argparse already printed one line of usage error
+        raise SystemExit(EXIT_BAD_INPUT if e.code else 0)
+
+
+def main(argv: list[str] | None = None) -> int:
+    args = parse_args(argv)
+    if args.time_limit <= 0:
+        raise UserError(f"--time-limit: expected a positive number of seconds, got {args.time_limit}")
+    problem = load_problem(args.problem, seed=args.seed)
+    name = args.sampler or default_sampler_name()
+    if args.imagine and name != "learned":
+        raise UserError("--imagine: needs the learned sampler (--sampler learned)")
+    world = World(problem)
+    result = solve(problem, name, seed=args.seed, time_limit_s=args.time_limit, world=world)
+    print(summary(result))
+    if args.json:
+        write_atomic(args.json, json.dumps(result_json(result), indent=1))
+        print(f"wrote {args.json}")
+    if (args.html or args.meshcat) and result.frames:
+        from . import viz
+
+        if args.html:
+            viz.write_html(world, result.frames, args.html)
+            print(f"wrote {args.html}")
+        if args.meshcat:
+            url = viz.serve(world, result.frames)
+            print(f"meshcat: {url}  (Ctrl-C to quit)")
+            try:
+                while True:
+                    time.sleep(1)
+            except KeyboardInterrupt:
+                pass
+    return EXIT_OK if result.success else EXIT_FAILED
+
+
+if __name__ == "__main__":
+    run_main(main)

@@ -1,0 +1,196 @@
+"""Meshcat views of WorldStates: a static scene, a playable animation, a standalone HTML file.
+
+Nothing is rebuilt: the illustration geometry of `world.diagram`'s SceneGraph (shapes, colours,
+poses in their body frames) is drawn with Meshcat primitives, one Meshcat folder per body, and
+each body's world pose comes from `world.plant` at `world.positions(q, state, park_held=False)`.
+Works for any World. Meshcat servers here listen on localhost only.
+"""
+from __future__ import annotations
+
+import os
+import re
+import tempfile
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+from pydrake.geometry import Meshcat, MeshcatAnimation, MeshcatParams, Rgba, Role
+from pydrake.math import RigidTransform
+
+from .state import WorldState
+from .world import World
+
+Frame = tuple[float, WorldState]  # (time in seconds, state); a playback is a list with increasing times
+
+ROOT = "/tamp"  # every object this module draws lives under this Meshcat path
+CAMERA_TARGET = (-0.45, 0.0, 0.1)  # the blocks region
+CAMERA_POSITION = (0.0, -0.9, 0.7)  # in front of the blocks, right of the arm, looking down
+DEFAULT_RGBA = (0.8, 0.8, 0.8, 1.0)
+
+_served: list[Meshcat] = []  # live servers started by `serve`; kept alive for the process lifetime
+
+
+@dataclass(frozen=True)
+class _BodyGeometry:
+    path: str  # Meshcat folder of the body; its transform is the body's world pose
+    body: object  # pydrake RigidBody
+
+
+def _safe(name: str) -> str:
+    return re.sub(r"[^A-Za-z0-9_.-]+", "_", name)
+
+
+def make_meshcat(port: int | None = None) -> Meshcat:
+    """A Meshcat server bound to localhost (the default host listens on every interface)."""
+    params = MeshcatParams()
+    params.host = "localhost"
+    if port is not None:
+        params.port = port
+    return Meshcat(params)
+
+
+def set_default_camera(meshcat: Meshcat) -> None:
+    """Aim the viewer's camera at the blocks region, and hide the ground grid (it z-fights the table top)."""
+    meshcat.SetCameraPose(np.array(CAMERA_POSITION, dtype=float), np.array(CAMERA_TARGET, dtype=float))
+    meshcat.SetProperty("/Grid", "visible", False)
+
+
+def _add_geometry(meshcat: Meshcat, world: World) -> list[_BodyGeometry]:
+    """Set every illustration geometry of the world as a Meshcat object under its body's folder."""
+    plant = world.plant
+    inspector = world.diagram.scene_graph().model_inspector()
+    bodies: dict[int, _BodyGeometry] = {}
+    counts: dict[str, int] = {}
+    for gid in inspector.GetAllGeometryIds(Role.kIllustration):
+        frame_id = inspector.GetFrameId(gid)
+        body = plant.GetBodyFromFrameId(frame_id)
+        if body is None:  # geometry registered by some other source: skip it
+            continue
+        key = int(body.index())
+        if key not in bodies:
+            model = plant.GetModelInstanceName(body.model_instance())
+            bodies[key] = _BodyGeometry(f"{ROOT}/{_safe(model)}/{_safe(body.name())}", body)
+        folder = bodies[key].path
+        i = counts.get(folder, 0)
+        counts[folder] = i + 1
+        props = inspector.GetIllustrationProperties(gid)
+        rgba = props.GetPropertyOrDefault("phong", "diffuse", Rgba(*DEFAULT_RGBA)) if props else Rgba(*DEFAULT_RGBA)
+        path = f"{folder}/geometry_{i}"
+        meshcat.SetObject(path, inspector.GetShape(gid), rgba)
+        meshcat.SetTransform(path, inspector.GetPoseInFrame(gid))
+    return list(bodies.values())
+
+
+class _Poser:
+    """Body world poses of a World at given states, from one plant context."""
+
+    def __init__(self, world: World) -> None:
+        self.world = world
+        self.context = world.plant.CreateDefaultContext()
+
+    def poses(self, state: WorldState, bodies: list[_BodyGeometry]) -> list[RigidTransform]:
+        plant = self.world.plant
+        plant.SetPositions(self.context, self.world.positions(state.q, state, park_held=False))
+        return [plant.EvalBodyPoseInWorld(self.context, b.body) for b in bodies]
+
+
+def _draw(meshcat: Meshcat, world: World, state: WorldState) -> list[_BodyGeometry]:
+    meshcat.Delete(ROOT)
+    bodies = _add_geometry(meshcat, world)
+    for b, X in zip(bodies, _Poser(world).poses(state, bodies)):
+        meshcat.SetTransform(b.path, X)
+    set_default_camera(meshcat)
+    return bodies
+
+
+def draw_scene(meshcat: Meshcat, world: World, state: WorldState) -> None:
+    """Draw the world at one state (replacing anything this module drew before) and aim the camera."""
+    _draw(meshcat, world, state)
+
+
+def _check_frames(frames: list[Frame]) -> None:
+    if not frames:
+        raise ValueError("a playback needs at least one (time, state) frame")
+    times = [float(t) for t, _ in frames]
+    if any(b < a for a, b in zip(times, times[1:])):
+        raise ValueError("playback times must be increasing")
+
+
+def resample(frames: list[Frame], fps: float = 30.0) -> list[int]:
+    """For each animation tick k (time t0 + k/fps), the index of the latest frame at or before it."""
+    _check_frames(frames)
+    times = np.array([float(t) for t, _ in frames])
+    n = int(np.floor((times[-1] - times[0]) * fps + 1e-9)) + 1
+    ticks = times[0] + np.arange(n) / fps
+    idx = np.searchsorted(times, ticks + 1e-9, side="right") - 1
+    idx[-1] = len(frames) - 1  # the last tick shows the final state
+    return idx.tolist()
+
+
+def animate(meshcat: Meshcat, world: World, frames: list[Frame], fps: float = 30, *, loop: bool = True) -> None:
+    """Draw the world and set a Meshcat animation of the playback, resampled at fps holding the latest frame.
+
+    It plays on load; with `loop` it repeats, otherwise it plays once and stays on the last frame.
+    """
+    if fps <= 0:
+        raise ValueError(f"fps must be positive, got {fps}")
+    ticks = resample(frames, fps)  # validates the frames
+    bodies = _draw(meshcat, world, frames[0][1])
+    poser = _Poser(world)
+    cache: dict[int, list[RigidTransform]] = {}
+    animation = MeshcatAnimation(frames_per_second=float(fps))
+    last: list[RigidTransform] | None = None
+    for tick, i in enumerate(ticks):
+        if i not in cache:
+            cache[i] = poser.poses(frames[i][1], bodies)
+        poses = cache[i]
+        for j, (b, X) in enumerate(zip(bodies, poses)):
+            if last is None:
+                animation.SetTransform(tick, b.path, X)
+            elif not last[j].IsExactlyEqualTo(X):
+                # Three.js interpolates between keyframes: pin the held pose on the tick before a change.
+                animation.SetTransform(tick - 1, b.path, last[j])
+                animation.SetTransform(tick, b.path, X)
+        last = poses
+    for b, X in zip(bodies, last):  # every track ends on the final tick, so loops restart together
+        animation.SetTransform(len(ticks) - 1, b.path, X)
+    animation.set_autoplay(True)
+    animation.set_clamp_when_finished(True)
+    if loop:
+        animation.set_loop_mode(MeshcatAnimation.LoopMode.kLoopRepeat)
+        animation.set_repetitions(1_000_000)
+    else:
+        animation.set_loop_mode(MeshcatAnimation.LoopMode.kLoopOnce)
+    meshcat.SetAnimation(animation)
+
+
+def write_html(world: World, frames: list[Frame], path: str | os.PathLike, fps: float = 30, *,
+               loop: bool = True) -> Path:
+    """Write a self-contained HTML file that plays the playback offline (atomically); returns its path."""
+    path = Path(path)
+    meshcat = make_meshcat()
+    animate(meshcat, world, frames, fps, loop=loop)
+    html = meshcat.StaticHtml()
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+    try:
+        with os.fdopen(fd, "w", encoding="utf-8") as f:
+            f.write(html)
+        os.chmod(tmp, 0o644)
+        os.replace(tmp, path)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
+    return path
+
+
+def serve(world: World, frames: list[Frame], *, port: int | None = None, fps: float = 30,
+          loop: bool = True) -> str:
+    """Start a live Meshcat on localhost, publish the playback, return its URL.
+
+    The server stays alive for the rest of the process (the caller prints the URL and waits).
+    """
+    meshcat = make_meshcat(port)
+    animate(meshcat, world, frames, fps, loop=loop)
+    _served.append(meshcat)
+    return meshcat.web_url()

@@ -1,0 +1,62 @@
+"""Headless Chromium screenshots of local HTML files, for tests that check what a page draws."""
+from __future__ import annotations
+
+import os
+import shutil
+import signal
+import subprocess
+import tempfile
+from pathlib import Path
+
+import numpy as np
+
+CANDIDATES = ("/usr/bin/chromium", "chromium", "chromium-browser", "google-chrome")
+# Offline, no first-run work; WebGL falls back to SwiftShader (software) under --disable-gpu.
+FLAGS = ("--headless", "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
+         "--disable-background-networking", "--disable-component-update", "--disable-sync",
+         "--hide-scrollbars", "--mute-audio")
+
+
+def find() -> str | None:
+    """Path of a Chromium executable, or None when none is installed."""
+    for name in CANDIDATES:
+        path = shutil.which(name)
+        if path:
+            return path
+    return None
+
+
+def screenshot(page: Path | str, png: Path, *, size: tuple[int, int] = (800, 600), budget_ms: int = 5000,
+               timeout_s: float = 30.0, attempts: int = 1) -> np.ndarray:
+    """Render `page` (a file, or an http URL) headless after `budget_ms` of virtual time.
+
+    Saves the screenshot to `png` and returns it as RGB floats in [0, 1], shape (H, W, 3).
+    A run that hangs past `timeout_s` is retried up to `attempts` times in all (on a live
+    websocket page headless Chromium's virtual clock occasionally stalls).
+    """
+    import matplotlib.image
+
+    exe = find()
+    if exe is None:
+        raise FileNotFoundError("chromium is not installed")
+    url = page if str(page).startswith(("http://", "https://")) else Path(page).resolve().as_uri()
+    png = Path(png)
+    png.unlink(missing_ok=True)
+    for attempt in range(attempts):
+        with tempfile.TemporaryDirectory(prefix="chromium-profile-") as profile:
+            cmd = [exe, *FLAGS, f"--user-data-dir={profile}", f"--window-size={size[0]},{size[1]}",
+                   f"--virtual-time-budget={budget_ms}", f"--screenshot={png}", url]
+            # Own process group, so a hung browser is ended with all its helper processes.
+            proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                                    start_new_session=True)
+            try:
+                _, err = proc.communicate(timeout=timeout_s)
+                break
+            except subprocess.TimeoutExpired:
+                os.killpg(proc.pid, signal.SIGKILL)
+                proc.communicate()
+                if attempt == attempts - 1:
+                    raise
+    if not png.exists():
+        raise RuntimeError(f"chromium wrote no screenshot (exit {proc.returncode}): {err[-2000:]}")
+    return np.asarray(matplotlib.image.imread(png))[..., :3]
