@@ -1,0 +1,137 @@
+"""End to end: python -m tamp.solve, its JSON contract, exit codes, determinism, infeasible problems."""
+import json
+import subprocess
+import sys
+import textwrap
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from tamp.problem import load_problem
+from tamp.solve import solve
+
+ROOT = Path(__file__).resolve().parents[2]
+DEFAULT = str(ROOT / "problems" / "stack_obstacle.yaml")
+
+
+def run_cli(*args, timeout=240):
+    return subprocess.run([sys.executable, "-m", "tamp.solve", *map(str, args)], cwd=ROOT, capture_output=True,
+                          text=True, timeout=timeout)
+
+
+def check_contract(doc: dict) -> None:
+    """The JSON contract of DESIGN.md, field by field."""
+    assert set(doc) >= {"problem", "seed", "sampler", "solved", "success", "plan", "stats"}
+    assert isinstance(doc["solved"], bool) and isinstance(doc["success"], bool)
+    for key in ("plan_time_s", "mcts_iterations", "sampler_calls", "ik_calls", "motion_calls", "motion_time_s"):
+        assert isinstance(doc["stats"][key], (int, float)) and doc["stats"][key] >= 0
+    for step in doc["plan"]:
+        assert set(step) >= {"action", "goal", "gripper", "trajectory"}
+        assert len(step["goal"]["xyz"]) == 3 and len(step["goal"]["rpy"]) == 3
+        t, q = step["trajectory"]["t"], step["trajectory"]["q"]
+        assert len(t) == len(q) >= 2 and all(len(row) == 6 for row in q)
+        assert t[0] == 0.0 and all(b >= a for a, b in zip(t, t[1:]))
+
+
+def test_seeded_solve_of_the_default_problem_succeeds_and_its_json_follows_the_contract(tmp_path):
+    out = tmp_path / "plan.json"
+    r = run_cli(DEFAULT, "--sampler", "geometric", "--seed", "1", "--json", out)
+    assert r.returncode == 0, r.stdout + r.stderr
+    assert "SUCCESS" in r.stdout
+    doc = json.loads(out.read_text())
+    check_contract(doc)
+    assert doc["success"] and doc["solved"] and doc["sampler"] == "geometric"
+    labels = [s["action"] for s in doc["plan"]]
+    assert labels[0].endswith(":align") and labels[-1].endswith(":done") and len(labels) == 9
+    # consecutive steps join up: each trajectory starts where the previous one ended
+    for a, b in zip(doc["plan"], doc["plan"][1:]):
+        assert np.allclose(a["trajectory"]["q"][-1], b["trajectory"]["q"][0], atol=1e-6)
+
+
+def test_same_seed_gives_the_same_plan(tmp_path):
+    docs = []
+    for i in range(2):
+        out = tmp_path / f"p{i}.json"
+        assert run_cli(DEFAULT, "--sampler", "geometric", "--seed", "4", "--json", out).returncode == 0
+        doc = json.loads(out.read_text())
+        docs.append([(s["action"], s["goal"], s["trajectory"]["q"]) for s in doc["plan"]])
+    assert docs[0] == docs[1]
+
+
+BOXED = """
+name: boxed_in
+robot: {start_q: [0.30, -1.33, -1.80, -0.27, 1.50, 1.60]}
+blocks:
+  - {name: red, position: [-0.40, 0.22]}
+  - {name: blue, position: [-0.46, 0.0]}
+obstacles:
+  - {name: wall_n, size: [0.16, 0.02, 0.25], position: [-0.46, 0.045]}
+  - {name: wall_s, size: [0.16, 0.02, 0.25], position: [-0.46, -0.045]}
+  - {name: wall_e, size: [0.02, 0.07, 0.25], position: [-0.395, 0.0]}
+  - {name: wall_w, size: [0.02, 0.07, 0.25], position: [-0.525, 0.0]}
+goal: {on: [red, blue]}
+"""
+
+
+def test_boxed_in_target_ends_with_exit_1_and_a_reason(tmp_path):
+    path = tmp_path / "boxed.yaml"
+    path.write_text(textwrap.dedent(BOXED))
+    out = tmp_path / "boxed.json"
+    r = run_cli(path, "--sampler", "geometric", "--time-limit", "20", "--json", out)
+    assert r.returncode == 1, r.stdout + r.stderr
+    assert "FAILED: no plan" in r.stdout and "infeasible" in r.stdout
+    doc = json.loads(out.read_text())
+    check_contract(doc)
+    assert not doc["solved"] and not doc["success"] and doc["plan"] == [] and doc["reason"]
+
+
+@pytest.mark.parametrize("args, needle", [
+    (["missing.yaml"], "no such file"),
+    ([DEFAULT, "--time-limit", "-1"], "--time-limit"),
+    ([DEFAULT, "--sampler", "bogus"], "invalid choice"),
+    ([DEFAULT, "--sampler", "geometric", "--imagine", "x.png"], "--imagine"),
+])
+def test_bad_input_is_one_line_and_exit_2(args, needle):
+    r = run_cli(*args)
+    assert r.returncode == 2
+    assert needle in r.stderr and "Traceback" not in r.stderr
+
+
+def test_malformed_yaml_is_exit_2_and_names_the_file(tmp_path):
+    bad = tmp_path / "bad.yaml"
+    bad.write_text("blocks: [1, 2\n")
+    r = run_cli(bad)
+    assert r.returncode == 2 and str(bad) in r.stderr and "Traceback" not in r.stderr
+    assert len([l for l in r.stderr.splitlines() if l.startswith("error")]) == 1
+
+
+def test_solve_api_uses_a_sampler_object_and_reports_stats():
+    from tamp.samplers import GeometricGoalSampler
+
+    problem = load_problem(DEFAULT, seed=2)
+    result = solve(problem, GeometricGoalSampler(seed=2), seed=2, time_limit_s=30)
+    assert result.success, result.reason
+    assert result.stats.motion_calls > 0 and result.stats.mcts_iterations >= 1
+    assert result.plan.options[0].kind == "pick" and result.plan.options[-1].kind == "place"
+    assert result.frames[0][0] == 0.0 and result.frames[-1][1].held is None
+
+
+def test_cli_html_recording_opens_in_chromium_and_draws_the_stack(tmp_path):
+    from matplotlib.image import imread
+
+    from tests.tamp import chromium
+    from tests.tamp.test_viz import color_mask
+
+    if chromium.find() is None:
+        pytest.skip("chromium is not installed (.ci/run installs Debian's chromium)")
+    html, png = tmp_path / "plan.html", tmp_path / "plan.png"
+    r = run_cli(DEFAULT, "--sampler", "geometric", "--seed", "3", "--html", html)
+    assert r.returncode == 0, r.stdout + r.stderr
+    chromium.screenshot(html, png, budget_ms=12000)
+    img = imread(png)[..., :3]
+    table = color_mask(img, (0.76, 0.65, 0.50)).mean()
+    assert table > 0.10  # the table fills a good part of the view
+    blocks = sum(int(color_mask(img, c).sum()) for c in ((0.85, 0.12, 0.12), (0.15, 0.3, 0.85),
+                                                          (0.95, 0.85, 0.1), (0.15, 0.7, 0.2)))
+    assert blocks > 300
