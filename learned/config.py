@@ -1,0 +1,131 @@
+"""Configuration of the goal-prediction network (Paxton et al., "Learning to Imagine Manipulation Goals").
+
+Every knob the paper varied (number of hypotheses N_H, noise dimension, U-Net skips, dropout) is a
+field of :class:`ModelConfig`, together with the layer sizes and the loss weights. Named presets:
+
+* ``"paper"`` -- the paper's sizes (64 filters, 5x5 convs, 128-d keypoint state, Dense(128) transforms,
+  Dense(64) robot state). Too slow for a 2-core CPU; kept for reference / GPU runs.
+* ``"fast"`` -- the default: narrower (32 filters), 3x3 convs, no extra conv layers per level, so that
+  ~20k samples train to useful accuracy in ~20 min on a 2-core CPU.
+* ``"tiny"`` -- a few thousand parameters, for unit tests.
+
+``get_config(name, **overrides)`` returns a preset with fields replaced; ``to_dict`` / ``from_dict``
+round-trip through JSON (unknown keys are rejected so that a stale file fails loudly).
+"""
+from __future__ import annotations
+
+import dataclasses
+import json
+from dataclasses import dataclass
+from typing import Any, Mapping
+
+NORMS = ("group", "batch", "instance", "none")
+
+
+@dataclass(frozen=True)
+class ModelConfig:
+    # ---- inputs ---------------------------------------------------------------------------------
+    image_size: int = 64          # square RGB input/output; must be 16 * 2**k (encoder goes S -> S/2 -> S/4)
+    arm_dim: int = 6              # ee pose: xyz and rpy/pi
+    gripper_dim: int = 1          # opening / 0.085 in [0, 1]
+    num_labels: int = 37          # size of the action-label vocabulary (prev label, action, next label)
+    # ---- the knobs the paper varied ---------------------------------------------------------------
+    n_hypotheses: int = 4         # N_H (paper: 1, 4, 8; used 4)
+    noise_dim: int = 32           # z ~ U(0,1)^noise_dim concatenated to h before the transforms (0 or 32)
+    skips: bool = True            # U-Net skips encoder -> image decoder at S/4, S/2, S
+    dropout: float = 0.125        # paper: 0.125 - 0.25 best
+    spatial_dropout: bool = True  # conv blocks drop whole channels (Dropout2d): ~6x cheaper on CPU than
+                                  # the paper code's element-wise dropout (False); dense layers: element-wise
+    # ---- sizes -----------------------------------------------------------------------------------
+    filters: int = 32             # conv width F (paper 64)
+    kernel_size: int = 3          # conv kernel (paper 5x5)
+    extra_convs: int = 0          # additional stride-1 conv blocks per resolution level (encoder and decoder)
+    h_dim: int = 64               # soft-argmax keypoint state: 2 * keypoint channels (paper 128 from 64 ch.)
+    transform_dim: int = 64       # width of the transform MLP (paper Dense(128))
+    transform_layers: int = 2     # dense layers in each transform T_i before the output Dense to h_dim
+    state_dense: int = 32         # Dense on (ee, gripper) before tiling (paper 64)
+    head_dim: int = 64            # hidden width of the arm/gripper/label/value/prior heads
+    light_output: bool = True     # full-res decoder stage is linear: rgb = sigmoid(ConvT(x_S/2) + Conv(skip_S))
+                                  # (no F-channel map per hypothesis at S: the CPU cost); False: paper-style
+                                  # ConvT to F channels, fuse the S skip in a conv block, then conv to RGB
+    norm: str = "group"           # normalisation in conv blocks: group | batch | instance | none
+    residual_transform: bool = True  # h' = h + T_i(h, z, a): imagined states live in the encoder's h-space
+    # ---- loss weights ----------------------------------------------------------------------------
+    w_image: float = 0.7
+    w_arm: float = 1.0
+    w_gripper: float = 0.1
+    w_label: float = 0.1
+    w_min: float = 0.95           # (1 - lambda) * min_i c_i
+    w_mean: float = 0.05          # lambda * mean_i c_i  (lambda = 0.05)
+    w_value: float = 1.0          # BCE(V(h), success) on all samples
+    w_prior: float = 1.0          # CE(p(a|h), action) on successful samples only
+    w_latent: float = 0.0         # optional per-hypothesis MAE(h'_i, enc(goal)) when target has "h_goal"
+
+    def __post_init__(self) -> None:
+        s = self.image_size
+        if s < 16 or s % 16 or (s // 16) & (s // 16 - 1):
+            raise ValueError(f"image_size must be 16 * 2**k, got {s}")
+        if self.h_dim % 2:
+            raise ValueError(f"h_dim must be even (2 coords per keypoint channel), got {self.h_dim}")
+        if self.n_hypotheses < 1:
+            raise ValueError("n_hypotheses must be >= 1")
+        if self.noise_dim < 0 or self.extra_convs < 0 or self.transform_layers < 1:
+            raise ValueError("noise_dim, extra_convs must be >= 0 and transform_layers >= 1")
+        if self.kernel_size < 1 or self.kernel_size % 2 == 0:
+            raise ValueError(f"kernel_size must be odd, got {self.kernel_size}")
+        if not 0.0 <= self.dropout < 1.0:
+            raise ValueError(f"dropout must be in [0, 1), got {self.dropout}")
+        if self.norm not in NORMS:
+            raise ValueError(f"norm must be one of {NORMS}, got {self.norm!r}")
+        if self.num_labels < 1:
+            raise ValueError("num_labels must be >= 1")
+
+    @property
+    def keypoints(self) -> int:
+        """Channels fed to the spatial soft-argmax (h = their x, y expectations)."""
+        return self.h_dim // 2
+
+    def replace(self, **overrides: Any) -> "ModelConfig":
+        return dataclasses.replace(self, **overrides)
+
+    def to_dict(self) -> dict[str, Any]:
+        return dataclasses.asdict(self)
+
+    @classmethod
+    def from_dict(cls, d: Mapping[str, Any]) -> "ModelConfig":
+        known = {f.name for f in dataclasses.fields(cls)}
+        unknown = set(d) - known
+        if unknown:
+            raise ValueError(f"unknown ModelConfig fields: {sorted(unknown)}")
+        return cls(**dict(d))
+
+    def to_json(self, **kw: Any) -> str:
+        return json.dumps(self.to_dict(), **kw)
+
+    @classmethod
+    def from_json(cls, s: str) -> "ModelConfig":
+        return cls.from_dict(json.loads(s))
+
+
+PRESETS: dict[str, ModelConfig] = {
+    # The paper's sizes: 5x5 convs with 64 filters, an extra stride-1 conv per level, 64 keypoint
+    # channels -> 128-d h, Dense(128) transforms, robot state through Dense(64).
+    "paper": ModelConfig(filters=64, kernel_size=5, extra_convs=1, h_dim=128, transform_dim=128,
+                         state_dense=64, head_dim=128, spatial_dropout=False, light_output=False),
+    # Default: 2-core-CPU-sized (see module docstring); the class defaults are this preset.
+    "fast": ModelConfig(),
+    # Unit tests.
+    "tiny": ModelConfig(filters=8, kernel_size=3, h_dim=16, transform_dim=32, transform_layers=1,
+                        state_dense=8, head_dim=32, num_labels=5, noise_dim=4),
+}
+
+DEFAULT_PRESET = "fast"
+
+
+def get_config(name: str = DEFAULT_PRESET, **overrides: Any) -> ModelConfig:
+    """A named preset with fields overridden, e.g. ``get_config("fast", n_hypotheses=8, skips=False)``."""
+    try:
+        base = PRESETS[name]
+    except KeyError:
+        raise KeyError(f"unknown preset {name!r}; choose from {sorted(PRESETS)}") from None
+    return dataclasses.replace(base, **overrides)

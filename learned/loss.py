@@ -1,0 +1,71 @@
+"""Multiple-hypothesis (MHP) loss of Paxton et al., plus the value and action-prior losses.
+
+Per hypothesis i (per sample):
+    c_i = w_image * MAE(image_i) + w_arm * MAE(arm_i) + w_gripper * MAE(gripper_i) + w_label * CE(label_i)
+          [+ w_latent * MAE(h'_i, h_goal)   when cfg.w_latent > 0 and target has "h_goal"]
+    mhp  = mean_batch( w_min * min_i c_i + w_mean * mean_i c_i )        (0.95 / 0.05: lambda = 0.05)
+    value = BCE(V(h), success)                                          on all samples
+    prior = CE(p(a|h), action_label)                                    on successful samples only
+    total = mhp + w_value * value + w_prior * prior
+
+Targets: image (B,3,H,W), arm (B,6), gripper (B,1), label (B,) int (next label), success (B,) float,
+action_label (B,) int (the action taken from this state, for the prior); optional h_goal (B,h_dim).
+"""
+from __future__ import annotations
+
+from typing import Any, Mapping
+
+import torch
+import torch.nn.functional as F
+from torch import Tensor
+
+from .config import ModelConfig
+
+__all__ = ["hypothesis_costs", "mhp_loss"]
+
+
+def hypothesis_costs(out: Mapping[str, Any], target: Mapping[str, Tensor], cfg: ModelConfig) -> dict[str, Tensor]:
+    """Unweighted per-hypothesis terms, each (B,N), and the weighted cost "total" (B,N)."""
+    img = out["image"]                       # (B,N,3,H,W)
+    b, n = img.shape[:2]
+    terms = {
+        "image": (img - target["image"].unsqueeze(1)).abs().flatten(2).mean(-1),
+        "arm": (out["arm"] - target["arm"].unsqueeze(1)).abs().mean(-1),
+        "gripper": (out["gripper"] - target["gripper"].reshape(b, 1, -1)).abs().mean(-1),
+        "label": F.cross_entropy(out["label_logits"].reshape(b * n, -1),
+                                 target["label"].long().repeat_interleave(n), reduction="none").view(b, n),
+    }
+    total = (cfg.w_image * terms["image"] + cfg.w_arm * terms["arm"]
+             + cfg.w_gripper * terms["gripper"] + cfg.w_label * terms["label"])
+    if cfg.w_latent > 0 and target.get("h_goal") is not None:
+        terms["latent"] = (out["h_next"] - target["h_goal"].detach().unsqueeze(1)).abs().mean(-1)
+        total = total + cfg.w_latent * terms["latent"]
+    terms["total"] = total
+    return terms
+
+
+def mhp_loss(out: Mapping[str, Any], target: Mapping[str, Tensor], cfg: ModelConfig) -> tuple[Tensor, dict[str, Tensor]]:
+    """(total loss, parts). parts (detached): image/arm/gripper/label[/latent] = the winning hypothesis'
+    unweighted term averaged over the batch; mhp (the min/mean combination), value, prior; winner (B,) long;
+    costs (B,N) the weighted per-hypothesis costs; n_success (number of samples the prior was trained on)."""
+    terms = hypothesis_costs(out, target, cfg)
+    costs = terms["total"]                                   # (B,N)
+    min_cost, winner = costs.min(dim=1)
+    mhp = (cfg.w_min * min_cost + cfg.w_mean * costs.mean(dim=1)).mean()
+
+    success = target["success"].to(costs.dtype).reshape(-1)
+    if "value_logits" in out and out["value_logits"] is not None:
+        value = F.binary_cross_entropy_with_logits(out["value_logits"].reshape(-1), success)
+    else:
+        value = F.binary_cross_entropy(out["value"].reshape(-1).clamp(1e-7, 1 - 1e-7), success)
+
+    mask = (success > 0.5).to(costs.dtype)
+    ce = F.cross_entropy(out["prior_logits"], target["action_label"].long(), reduction="none")
+    prior = (ce * mask).sum() / mask.sum().clamp(min=1.0)
+
+    total = mhp + cfg.w_value * value + cfg.w_prior * prior
+    rows = torch.arange(costs.shape[0], device=costs.device)
+    parts: dict[str, Tensor] = {k: v[rows, winner].mean().detach() for k, v in terms.items() if k != "total"}
+    parts.update(mhp=mhp.detach(), value=value.detach(), prior=prior.detach(), winner=winner.detach(),
+                 costs=costs.detach(), n_success=mask.sum().detach())
+    return total, parts

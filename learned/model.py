@@ -1,0 +1,323 @@
+"""The goal-prediction network of Paxton et al. (encoder -> N_H transforms -> shared decoder).
+
+    image (B,3,S,S) --conv--> [tile Dense(ee,gripper)] --conv--> f_S  -- stride 2 --> f_S/2
+        -- stride 2 --> [tile one-hot(prev_label)] --conv--> f_S/4 --conv--> spatial soft-argmax --> h
+    h_i' = T_i(h, z, one-hot(action))            i = 1..N_H, z ~ U(0,1)^noise_dim
+    decoder(h_i', skips f_S/4, f_S/2, f_S) --> goal image, arm (xyz, rpy/pi), gripper, next-label logits
+    V(h) (sigmoid), p(a|h) (logits) on the current state; V(h_i') = value of an imagined goal state.
+
+The transforms output a vector in the encoder's h-space (by default residually, h' = h + delta), so the
+same value head can score current (encoded) and imagined (transformed) states, as in Paxton et al.'s
+"Visual Robot Task Planning". ``loss.mhp_loss`` can additionally tie h_i' to the encoding of the true
+goal observation (``cfg.w_latent`` with ``target["h_goal"]``, e.g. from :meth:`GoalPredictor.encode`).
+
+All sizes come from :class:`learned.config.ModelConfig`.
+"""
+from __future__ import annotations
+
+import math
+from pathlib import Path
+from typing import Any
+
+import torch
+import torch.nn.functional as F
+from torch import Tensor, nn
+
+from .config import ModelConfig, get_config
+
+__all__ = ["GoalPredictor", "Encoder", "Transform", "Decoder", "SpatialSoftArgmax",
+           "save_checkpoint", "load_checkpoint", "count_parameters"]
+
+
+def _norm(kind: str, channels: int) -> nn.Module:
+    if kind == "group":
+        groups = next(g for g in (8, 4, 2, 1) if channels % g == 0)
+        return nn.GroupNorm(groups, channels)
+    if kind == "batch":
+        return nn.BatchNorm2d(channels)
+    if kind == "instance":
+        return nn.GroupNorm(channels, channels)
+    return nn.Identity()
+
+
+def _conv_dropout(cfg: ModelConfig) -> nn.Module:
+    return nn.Dropout2d(cfg.dropout) if cfg.spatial_dropout else nn.Dropout(cfg.dropout)
+
+
+class ConvBlock(nn.Sequential):
+    """Conv (k x k, 'same' padding, stride 1 or 2) + norm + ReLU + dropout."""
+
+    def __init__(self, cin: int, cout: int, cfg: ModelConfig, stride: int = 1, transpose: bool = False):
+        k = cfg.kernel_size
+        if transpose:  # exact 2x upsampling for odd k
+            conv = nn.ConvTranspose2d(cin, cout, k, stride=2, padding=k // 2, output_padding=1,
+                                      bias=cfg.norm == "none")
+        else:
+            conv = nn.Conv2d(cin, cout, k, stride=stride, padding=k // 2, bias=cfg.norm == "none")
+        super().__init__(conv, _norm(cfg.norm, cout), nn.ReLU(inplace=True), _conv_dropout(cfg))
+
+
+def _extra(cfg: ModelConfig) -> list[nn.Module]:
+    return [ConvBlock(cfg.filters, cfg.filters, cfg) for _ in range(cfg.extra_convs)]
+
+
+def _tile(x: Tensor, v: Tensor) -> Tensor:
+    """Concatenate vector v (B,D) onto every pixel of x (B,C,H,W)."""
+    return torch.cat([x, v[:, :, None, None].expand(-1, -1, x.shape[2], x.shape[3])], dim=1)
+
+
+class SpatialSoftArgmax(nn.Module):
+    """Per channel: softmax over pixels (learned temperature), expected (x, y) in [-1, 1].
+
+    (B,C,H,W) -> (B, 2C), laid out [x_1, y_1, x_2, y_2, ...].
+    """
+
+    def __init__(self) -> None:
+        super().__init__()
+        self.log_temperature = nn.Parameter(torch.zeros(()))
+
+    def forward(self, x: Tensor) -> Tensor:
+        b, c, hh, ww = x.shape
+        p = torch.softmax(x.flatten(2) / self.log_temperature.exp(), dim=-1).view(b, c, hh, ww)
+        ys = torch.linspace(-1.0, 1.0, hh, device=x.device, dtype=x.dtype)
+        xs = torch.linspace(-1.0, 1.0, ww, device=x.device, dtype=x.dtype)
+        ex = (p.sum(2) * xs).sum(-1)  # (B,C)
+        ey = (p.sum(3) * ys).sum(-1)
+        return torch.stack([ex, ey], dim=-1).flatten(1)
+
+
+class Encoder(nn.Module):
+    """f_enc(image, ee, gripper, prev_label) -> h (B, h_dim) and skip maps [f_S/4, f_S/2, f_S]."""
+
+    def __init__(self, cfg: ModelConfig):
+        super().__init__()
+        f = cfg.filters
+        self.conv_in = ConvBlock(3, f, cfg)
+        self.state = nn.Sequential(nn.Linear(cfg.arm_dim + cfg.gripper_dim, cfg.state_dense), nn.ReLU(inplace=True))
+        self.level_full = nn.Sequential(ConvBlock(f + cfg.state_dense, f, cfg), *_extra(cfg))         # S
+        self.level_half = nn.Sequential(ConvBlock(f, f, cfg, stride=2), *_extra(cfg))                 # S/2
+        self.down = ConvBlock(f, f, cfg, stride=2)                                              # S/4
+        self.level_quarter = nn.Sequential(ConvBlock(f + cfg.num_labels, f, cfg), *_extra(cfg))       # S/4
+        self.keypoint_conv = nn.Conv2d(f, cfg.keypoints, cfg.kernel_size, padding=cfg.kernel_size // 2)
+        self.soft_argmax = SpatialSoftArgmax()
+
+    def forward(self, image: Tensor, robot: Tensor, prev_onehot: Tensor) -> tuple[Tensor, list[Tensor]]:
+        x = self.conv_in(image)
+        f_full = self.level_full(_tile(x, self.state(robot)))
+        f_half = self.level_half(f_full)
+        f_quarter = self.level_quarter(_tile(self.down(f_half), prev_onehot))
+        h = self.soft_argmax(self.keypoint_conv(f_quarter))
+        return h, [f_quarter, f_half, f_full]
+
+
+class Transform(nn.Module):
+    """T_i(h, z, a) -> h': Dense layers on [h, z, one-hot(a)], output in h-space (residual by default)."""
+
+    def __init__(self, cfg: ModelConfig):
+        super().__init__()
+        d_in = cfg.h_dim + cfg.noise_dim + cfg.num_labels
+        layers: list[nn.Module] = []
+        for i in range(cfg.transform_layers):
+            layers += [nn.Linear(d_in if i == 0 else cfg.transform_dim, cfg.transform_dim),
+                       nn.ReLU(inplace=True), nn.Dropout(cfg.dropout)]
+        self.mlp = nn.Sequential(*layers)
+        self.out = nn.Linear(cfg.transform_dim, cfg.h_dim)   # back to h-space, so V and the decoder consume it
+        self.residual = cfg.residual_transform
+
+    def forward(self, h: Tensor, z: Tensor | None, action_onehot: Tensor) -> Tensor:
+        parts = [h, action_onehot] if z is None else [h, z, action_onehot]
+        delta = self.out(self.mlp(torch.cat(parts, dim=-1)))
+        return h + delta if self.residual else delta
+
+
+class _SkipFuse(nn.Module):
+    """Conv block over concat([x, skip]) computed as conv_x(x) + conv_s(skip).
+
+    Identical to one conv over the concatenation, but the skip half is evaluated once per sample
+    and broadcast over the N hypotheses (x is (B*N,...), skip is (B,...)).
+    """
+
+    def __init__(self, cfg: ModelConfig, skip: bool):
+        super().__init__()
+        f, k = cfg.filters, cfg.kernel_size
+        self.conv_x = nn.Conv2d(f, f, k, padding=k // 2, bias=cfg.norm == "none")
+        self.conv_s = nn.Conv2d(f, f, k, padding=k // 2, bias=False) if skip else None
+        self.post = nn.Sequential(_norm(cfg.norm, f), nn.ReLU(inplace=True), _conv_dropout(cfg))
+
+    def forward(self, x: Tensor, skip: Tensor | None, n: int) -> Tensor:
+        y = self.conv_x(x)
+        if self.conv_s is not None:
+            s = self.conv_s(skip)
+            y = (y.unflatten(0, (-1, n)) + s.unsqueeze(1)).flatten(0, 1)
+        return self.post(y)
+
+
+class Decoder(nn.Module):
+    """Shared f_dec(h') -> goal image (sigmoid), arm, gripper (sigmoid), next-label logits.
+
+    Image path: Dense -> 4x4xF -> transposed convs up to S/4; fuse the encoder's S/4 skip, upsample,
+    fuse the S/2 skip, upsample to S and fuse the S skip (U-Net; every skip is dropped when
+    ``cfg.skips`` is False). "Fuse" = conv over concat([x, skip]) + norm + ReLU + dropout. With
+    ``cfg.light_output`` the S stage is linear and 3 channels wide (see ``ModelConfig``); otherwise
+    it is an F-channel conv block followed by a conv to RGB.
+    """
+
+    def __init__(self, cfg: ModelConfig):
+        super().__init__()
+        f, k = cfg.filters, cfg.kernel_size
+        self.filters, self.skips, self.light = f, cfg.skips, cfg.light_output
+        self.dense = nn.Sequential(nn.Linear(cfg.h_dim, 16 * f), nn.ReLU(inplace=True), nn.Dropout(cfg.dropout))
+        n_pre = int(math.log2(cfg.image_size // 16))  # 4x4 -> S/4
+        self.pre = nn.Sequential(*[ConvBlock(f, f, cfg, transpose=True) for _ in range(n_pre)])
+        n_fuse = 2 if self.light else 3                # at S/4, S/2 (and S)
+        self.fuse = nn.ModuleList([_SkipFuse(cfg, cfg.skips) for _ in range(n_fuse)])
+        self.extra = nn.ModuleList([nn.Sequential(*_extra(cfg)) for _ in range(n_fuse)])
+        if self.light:
+            self.up = nn.ModuleList([ConvBlock(f, f, cfg, transpose=True)])          # S/4 -> S/2
+            self.to_rgb = nn.ConvTranspose2d(f, 3, k, stride=2, padding=k // 2, output_padding=1)  # -> S
+            self.skip_rgb = nn.Conv2d(f, 3, k, padding=k // 2, bias=False) if cfg.skips else None
+        else:
+            self.up = nn.ModuleList([ConvBlock(f, f, cfg, transpose=True) for _ in range(2)])  # -> S/2 -> S
+            self.to_rgb = nn.Conv2d(f, 3, k, padding=k // 2)
+            self.skip_rgb = None
+        self.trunk = nn.Sequential(nn.Linear(cfg.h_dim, cfg.head_dim), nn.ReLU(inplace=True))
+        self.arm = nn.Linear(cfg.head_dim, cfg.arm_dim)
+        self.gripper = nn.Linear(cfg.head_dim, cfg.gripper_dim)
+        self.label = nn.Linear(cfg.head_dim, cfg.num_labels)
+
+    def forward(self, h_next: Tensor, skips: list[Tensor]) -> dict[str, Tensor]:
+        b, n, d = h_next.shape
+        z = h_next.reshape(b * n, d)
+        x = self.pre(self.dense(z).view(b * n, self.filters, 4, 4))
+        for level, (fuse, extra) in enumerate(zip(self.fuse, self.extra)):
+            x = extra(fuse(x, skips[level] if self.skips else None, n))
+            if level < len(self.up):
+                x = self.up[level](x)
+        rgb = self.to_rgb(x)
+        if self.skip_rgb is not None:
+            rgb = (rgb.unflatten(0, (b, n)) + self.skip_rgb(skips[2]).unsqueeze(1)).flatten(0, 1)
+        image = torch.sigmoid(rgb)
+        t = self.trunk(z)
+        return {"image": image.view(b, n, *image.shape[1:]),
+                "arm": self.arm(t).view(b, n, -1),
+                "gripper": torch.sigmoid(self.gripper(t)).view(b, n, -1),
+                "label_logits": self.label(t).view(b, n, -1)}
+
+
+def _head(d_in: int, d_hidden: int, d_out: int) -> nn.Sequential:
+    return nn.Sequential(nn.Linear(d_in, d_hidden), nn.ReLU(inplace=True), nn.Linear(d_hidden, d_out))
+
+
+class GoalPredictor(nn.Module):
+    """Encoder + N_H transforms + shared decoder + value V(h) and action prior p(a|h).
+
+    forward(image (B,3,S,S) in [0,1], ee (B,6) xyz and rpy/pi, gripper (B,1) in [0,1],
+            prev_label (B,) int, action (B,) int, noise=None) -> dict with
+        image (B,N,3,S,S), arm (B,N,6), gripper (B,N,1), label_logits (B,N,L),
+        value (B,) = V(h) in (0,1), value_logits (B,), prior_logits (B,L), h (B,h_dim),
+        h_next (B,N,h_dim), value_next (B,N) = V(h'_i), value_next_logits (B,N),
+        noise (B,noise_dim) or (B,N,noise_dim): the z used (None when noise_dim == 0).
+
+    ``noise``: None samples z ~ U(0,1) with torch's global RNG; otherwise a tensor of shape
+    (noise_dim,), (B, noise_dim) (shared by all transforms, as in the paper) or (B, N, noise_dim)
+    (one per hypothesis). Pass fixed noise (e.g. ``torch.full(..., 0.5)``) for deterministic eval.
+    """
+
+    def __init__(self, cfg: ModelConfig | None = None):
+        super().__init__()
+        self.cfg = cfg = cfg if cfg is not None else get_config()
+        self.encoder = Encoder(cfg)
+        self.transforms = nn.ModuleList([Transform(cfg) for _ in range(cfg.n_hypotheses)])
+        self.decoder = Decoder(cfg)
+        self.value_head = _head(cfg.h_dim, cfg.head_dim, 1)
+        self.prior_head = _head(cfg.h_dim, cfg.head_dim, cfg.num_labels)
+
+    # ---- pieces, usable separately by a planner -------------------------------------------------
+    def one_hot(self, labels: Tensor) -> Tensor:
+        return F.one_hot(labels.long(), self.cfg.num_labels).to(self.decoder.to_rgb.weight.dtype)
+
+    def encode(self, image: Tensor, ee: Tensor, gripper: Tensor, prev_label: Tensor) -> tuple[Tensor, list[Tensor]]:
+        """h (B,h_dim) and the skip maps [f_S/4, f_S/2, f_S]."""
+        return self.encoder(image, torch.cat([ee, gripper], dim=-1), self.one_hot(prev_label))
+
+    def sample_noise(self, batch: int, device: torch.device | str | None = None,
+                     generator: torch.Generator | None = None) -> Tensor | None:
+        if self.cfg.noise_dim == 0:
+            return None
+        device = device if device is not None else self.decoder.to_rgb.weight.device
+        return torch.rand(batch, self.cfg.noise_dim, device=device, generator=generator)
+
+    def _noise_per_hypothesis(self, noise: Tensor | None, b: int, device: torch.device) -> Tensor | None:
+        n, d = self.cfg.n_hypotheses, self.cfg.noise_dim
+        if d == 0:
+            if noise is not None and noise.numel() > 0:
+                raise ValueError("noise given but cfg.noise_dim == 0")
+            return None
+        if noise is None:
+            noise = self.sample_noise(b, device)
+        if noise.shape[-1] != d:
+            raise ValueError(f"noise last dim {noise.shape[-1]} != noise_dim {d}")
+        if noise.dim() == 1:
+            noise = noise.expand(b, d)
+        if noise.dim() == 2:
+            noise = noise[:, None, :].expand(b, n, d)
+        if noise.shape != (b, n, d):
+            raise ValueError(f"noise shape {tuple(noise.shape)} not broadcastable to {(b, n, d)}")
+        return noise
+
+    def transform(self, h: Tensor, action: Tensor, noise: Tensor | None = None) -> Tensor:
+        """h' (B,N,h_dim) for all N_H transforms, conditioned on the action to imagine."""
+        a = self.one_hot(action)
+        z = self._noise_per_hypothesis(noise, h.shape[0], h.device)
+        return torch.stack([t(h, None if z is None else z[:, i], a) for i, t in enumerate(self.transforms)], dim=1)
+
+    def decode(self, h_next: Tensor, skips: list[Tensor]) -> dict[str, Tensor]:
+        """Goal image/arm/gripper/next-label logits for h' (B,N,h_dim) with the current skip maps."""
+        return self.decoder(h_next, skips)
+
+    def value_logits(self, h: Tensor) -> Tensor:
+        """Logit of V for any (..., h_dim) state, encoded or imagined -> (...)."""
+        return self.value_head(h).squeeze(-1)
+
+    def value(self, h: Tensor) -> Tensor:
+        return torch.sigmoid(self.value_logits(h))
+
+    def value_of_transformed(self, h_i: Tensor) -> Tensor:
+        """V(h'_i) of imagined goal states, h_i (..., h_dim) e.g. out["h_next"] -> (...) in (0,1)."""
+        return self.value(h_i)
+
+    def prior_logits(self, h: Tensor) -> Tensor:
+        return self.prior_head(h)
+
+    # ---- the whole network ------------------------------------------------------------------------
+    def forward(self, image: Tensor, ee: Tensor, gripper: Tensor, prev_label: Tensor, action: Tensor,
+                noise: Tensor | None = None) -> dict[str, Any]:
+        b = image.shape[0]
+        h, skips = self.encode(image, ee, gripper, prev_label)
+        if noise is None:
+            noise = self.sample_noise(b, h.device)
+        h_next = self.transform(h, action, noise)
+        out: dict[str, Any] = self.decode(h_next, skips)
+        v_logit = self.value_logits(h)
+        vn_logit = self.value_logits(h_next)
+        out.update(value=torch.sigmoid(v_logit), value_logits=v_logit, prior_logits=self.prior_logits(h),
+                   h=h, h_next=h_next, value_next=torch.sigmoid(vn_logit), value_next_logits=vn_logit,
+                   noise=noise)
+        return out
+
+
+def count_parameters(model: nn.Module) -> int:
+    return sum(p.numel() for p in model.parameters())
+
+
+def save_checkpoint(model: GoalPredictor, path: str | Path, **extra: Any) -> None:
+    """torch.save({"config": cfg.to_dict(), "state_dict": ..., **extra}); loadable with weights_only."""
+    torch.save({"config": model.cfg.to_dict(), "state_dict": model.state_dict(), **extra}, Path(path))
+
+
+def load_checkpoint(path: str | Path, map_location: str | torch.device = "cpu") -> tuple[GoalPredictor, dict]:
+    """(model in eval mode, the whole checkpoint dict)."""
+    ckpt = torch.load(Path(path), map_location=map_location, weights_only=True)
+    model = GoalPredictor(ModelConfig.from_dict(ckpt["config"]))
+    model.load_state_dict(ckpt["state_dict"])
+    return model.eval(), ckpt

@@ -1,0 +1,211 @@
+"""GoalPredictor: shapes over the paper's knobs, dropout/eval determinism, skips, overfitting, save/load."""
+import json
+
+import pytest
+
+torch = pytest.importorskip("torch")
+
+from learned.config import PRESETS, ModelConfig, get_config  # noqa: E402
+from learned.loss import mhp_loss  # noqa: E402
+from learned.model import GoalPredictor, count_parameters, load_checkpoint, save_checkpoint  # noqa: E402
+
+
+def _inputs(cfg, b=2, seed=0):
+    g = torch.Generator().manual_seed(seed)
+    s, n_l = cfg.image_size, cfg.num_labels
+    return dict(image=torch.rand(b, 3, s, s, generator=g), ee=torch.rand(b, 6, generator=g) * 2 - 1,
+                gripper=torch.rand(b, 1, generator=g), prev_label=torch.randint(0, n_l, (b,), generator=g),
+                action=torch.randint(0, n_l, (b,), generator=g))
+
+
+def _fixed_noise(cfg, b=2):
+    return torch.full((b, cfg.noise_dim), 0.5) if cfg.noise_dim else None
+
+
+# ---- config --------------------------------------------------------------------------------------
+
+def test_presets_and_json_round_trip():
+    assert PRESETS["paper"].filters == 64 and PRESETS["paper"].kernel_size == 5
+    assert PRESETS["paper"].h_dim == 128 and PRESETS["paper"].transform_dim == 128
+    assert PRESETS["paper"].state_dense == 64
+    assert get_config() == PRESETS["fast"]
+    cfg = get_config("fast", n_hypotheses=8, skips=False, noise_dim=0)
+    assert (cfg.n_hypotheses, cfg.skips, cfg.noise_dim) == (8, False, 0)
+    back = ModelConfig.from_dict(json.loads(json.dumps(cfg.to_dict())))
+    assert back == cfg
+    with pytest.raises(ValueError):
+        ModelConfig.from_dict({**cfg.to_dict(), "bogus": 1})
+    with pytest.raises(ValueError):
+        get_config("tiny", image_size=48)
+    with pytest.raises(KeyError):
+        get_config("nope")
+
+
+# ---- shapes --------------------------------------------------------------------------------------
+
+@pytest.mark.parametrize("n_h", [1, 4, 8])
+@pytest.mark.parametrize("noise_dim", [0, 32])
+@pytest.mark.parametrize("skips", [True, False])
+def test_output_shapes(n_h, noise_dim, skips):
+    torch.manual_seed(0)
+    cfg = get_config("tiny", n_hypotheses=n_h, noise_dim=noise_dim, skips=skips)
+    model = GoalPredictor(cfg)
+    b, s, n_l = 2, cfg.image_size, cfg.num_labels
+    out = model(**_inputs(cfg, b))
+    assert s == 64
+    assert out["image"].shape == (b, n_h, 3, s, s)
+    assert out["arm"].shape == (b, n_h, 6)
+    assert out["gripper"].shape == (b, n_h, 1)
+    assert out["label_logits"].shape == (b, n_h, n_l)
+    assert out["value"].shape == (b,)
+    assert out["prior_logits"].shape == (b, n_l)
+    assert out["h"].shape == (b, cfg.h_dim)
+    assert out["h_next"].shape == (b, n_h, cfg.h_dim)
+    assert out["value_next"].shape == (b, n_h)
+    for k in ("image", "gripper", "value", "value_next"):
+        assert 0.0 <= out[k].min().item() and out[k].max().item() <= 1.0
+    assert out["h"].abs().max().item() <= 1.0          # soft-argmax keypoints
+    if noise_dim:
+        assert out["noise"].shape == (b, noise_dim)
+    else:
+        assert out["noise"] is None
+
+
+@pytest.mark.parametrize("overrides", [dict(light_output=False), dict(image_size=32), dict(image_size=16),
+                                       dict(norm="batch"), dict(norm="none", extra_convs=1, kernel_size=5),
+                                       dict(residual_transform=False, spatial_dropout=False)])
+def test_structural_variants(overrides):
+    torch.manual_seed(0)
+    cfg = get_config("tiny", **overrides)
+    out = GoalPredictor(cfg)(**_inputs(cfg))
+    assert out["image"].shape == (2, cfg.n_hypotheses, 3, cfg.image_size, cfg.image_size)
+
+
+def test_pieces_compose_to_forward_and_value_of_transformed():
+    torch.manual_seed(0)
+    cfg = get_config("tiny")
+    model = GoalPredictor(cfg).eval()
+    x, z = _inputs(cfg), _fixed_noise(cfg)
+    with torch.no_grad():
+        out = model(**x, noise=z)
+        h, skips = model.encode(x["image"], x["ee"], x["gripper"], x["prev_label"])
+        h_next = model.transform(h, x["action"], z)
+        dec = model.decode(h_next, skips)
+        assert torch.allclose(h, out["h"]) and torch.allclose(h_next, out["h_next"])
+        assert torch.allclose(dec["image"], out["image"])
+        assert torch.allclose(model.value_of_transformed(out["h_next"]), out["value_next"])
+        assert torch.allclose(model.value_of_transformed(out["h"]), out["value"])
+        # per-hypothesis noise (B, N, D) equal to the shared one gives the same result
+        zz = z[:, None].expand(-1, cfg.n_hypotheses, -1)
+        assert torch.allclose(model(**x, noise=zz)["image"], out["image"])
+
+
+# ---- stochasticity ------------------------------------------------------------------------------
+
+def test_dropout_in_train_deterministic_in_eval():
+    torch.manual_seed(0)
+    cfg = get_config("tiny", dropout=0.25)
+    model = GoalPredictor(cfg)
+    x, z = _inputs(cfg), _fixed_noise(cfg)
+    model.train()
+    a, b = model(**x, noise=z), model(**x, noise=z)
+    assert not torch.allclose(a["image"], b["image"])
+    model.eval()
+    with torch.no_grad():
+        a, b = model(**x, noise=z), model(**x, noise=z)
+        for k in ("image", "arm", "gripper", "label_logits", "value", "prior_logits", "h_next"):
+            assert torch.equal(a[k], b[k]), k
+        # the noise input matters (sampled when None)
+        c = model(**x, noise=torch.zeros_like(z))
+        assert not torch.allclose(a["h_next"], c["h_next"])
+        d, e = model(**x), model(**x)
+        assert not torch.allclose(d["h_next"], e["h_next"])
+
+
+def test_hypotheses_differ():
+    torch.manual_seed(0)
+    cfg = get_config("tiny", n_hypotheses=4)
+    model = GoalPredictor(cfg).eval()
+    with torch.no_grad():
+        out = model(**_inputs(cfg), noise=_fixed_noise(cfg))
+    for i in range(1, cfg.n_hypotheses):
+        assert (out["arm"][:, 0] - out["arm"][:, i]).abs().max() > 1e-4
+        assert (out["image"][:, 0] - out["image"][:, i]).abs().max() > 1e-5
+
+
+def test_skips_off_has_no_skip_params():
+    on = GoalPredictor(get_config("tiny", skips=True))
+    off = GoalPredictor(get_config("tiny", skips=False))
+    assert count_parameters(off) < count_parameters(on)
+    on_names = {n for n, _ in on.named_parameters()}
+    off_names = {n for n, _ in off.named_parameters()}
+    skip_names = on_names - off_names
+    assert skip_names and all("conv_s" in n or "skip_rgb" in n for n in skip_names)
+    assert not any("conv_s" in n or "skip_rgb" in n for n in off_names)
+    assert off_names < on_names
+
+
+# ---- training ------------------------------------------------------------------------------------
+
+def test_tiny_model_overfits_a_fixed_batch():
+    torch.manual_seed(0)
+    cfg = get_config("tiny", dropout=0.0, image_size=32)
+    model = GoalPredictor(cfg)
+    b, s, n_l = 4, cfg.image_size, cfg.num_labels
+    g = torch.Generator().manual_seed(1)
+    x = _inputs(cfg, b, seed=1)
+    x["image"] = x["image"] * 0.3 + 0.2
+    goal = x["image"].clone()                     # goal = scene with a red block moved in
+    for i in range(b):
+        r, c = 4 + 5 * i, 20 - 4 * i
+        goal[i, :, r:r + 6, c:c + 6] = torch.tensor([0.9, 0.1, 0.1])[:, None, None]
+    target = dict(image=goal, arm=torch.rand(b, 6, generator=g) * 2 - 1, gripper=torch.rand(b, 1, generator=g),
+                  label=torch.randint(0, n_l, (b,), generator=g), success=torch.tensor([1.0, 0.0, 1.0, 0.0]),
+                  action_label=torch.randint(0, n_l, (b,), generator=g))
+    opt = torch.optim.Adam(model.parameters(), lr=3e-3)
+    first = first_img = None
+    for _ in range(200):
+        loss, parts = mhp_loss(model(**x), target, cfg)
+        opt.zero_grad()
+        loss.backward()
+        opt.step()
+        if first is None:
+            first, first_img = loss.item(), parts["image"].item()
+    assert loss.item() < first / 5
+    assert parts["image"].item() < first_img / 3
+
+
+# ---- persistence ---------------------------------------------------------------------------------
+
+def test_save_load_round_trip(tmp_path):
+    torch.manual_seed(0)
+    cfg = get_config("tiny", n_hypotheses=3, noise_dim=6)
+    model = GoalPredictor(cfg)
+    opt = torch.optim.Adam(model.parameters(), lr=1e-2)
+    x = _inputs(cfg)
+    for _ in range(3):   # move off the init so the check is not trivial
+        out = model(**x)
+        out["image"].mean().backward()
+        opt.step()
+        opt.zero_grad()
+    model.eval()
+    z = _fixed_noise(cfg)
+    with torch.no_grad():
+        ref = model(**x, noise=z)
+
+    # state_dict + config JSON
+    (tmp_path / "config.json").write_text(json.dumps(cfg.to_dict()))
+    torch.save(model.state_dict(), tmp_path / "weights.pt")
+    clone = GoalPredictor(ModelConfig.from_dict(json.loads((tmp_path / "config.json").read_text())))
+    clone.load_state_dict(torch.load(tmp_path / "weights.pt", weights_only=True))
+    clone.eval()
+    # single-file checkpoint helper
+    save_checkpoint(model, tmp_path / "ckpt.pt", step=3)
+    loaded, ckpt = load_checkpoint(tmp_path / "ckpt.pt")
+    assert ckpt["step"] == 3 and loaded.cfg == cfg
+    with torch.no_grad():
+        for m in (clone, loaded):
+            out = m(**x, noise=z)
+            for k in ("image", "arm", "gripper", "label_logits", "value", "prior_logits", "h", "h_next",
+                      "value_next"):
+                assert torch.equal(out[k], ref[k]), k
