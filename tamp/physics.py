@@ -12,6 +12,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .options import SymbolicState
+from .problem import footprints_overlap
 from .state import WorldState
 
 STACK_TOLERANCE = 0.035  # m: a block rests on another if within this of its top centre
@@ -94,15 +95,16 @@ def release(world, state: WorldState, opened: float = 0.085) -> Outcome:
         return Outcome(False, f"{name} released tilted {np.degrees(tilt):.0f} deg; it falls over")
     bottom = B[2, 3] - size / 2
     support_top, support = world.problem.table.top_z, "table"
-    for other, T in state.block_poses.items():
-        if other == name:
-            continue
-        osize = world.problem.block(other).size
-        d = float(np.linalg.norm(B[:2, 3] - T[:2, 3]))
-        top = T[2, 3] + osize / 2
-        if d <= STACK_TOLERANCE and top > support_top - 1e-9:
+    for other, T in state.block_poses.items():  # the highest block within tolerance of its top centre
+        top = T[2, 3] + world.problem.block(other).size / 2
+        if other != name and np.linalg.norm(B[:2, 3] - T[:2, 3]) <= STACK_TOLERANCE and top > support_top:
             support_top, support = top, other
-        elif d < (size + osize) / 2 * np.sqrt(2) and top > support_top + 1e-9:
+    mine = _footprint(B, size)
+    for other, T in state.block_poses.items():  # anything higher under the block's footprint tips it
+        top = T[2, 3] + world.problem.block(other).size / 2
+        if other not in (name, support) and top > support_top + 1e-6 and footprints_overlap(
+                mine, _footprint(T, world.problem.block(other).size)):
+            d = float(np.linalg.norm(B[:2, 3] - T[:2, 3]))
             return Outcome(False, f"{name} released over the edge of {other} ({100*d:.1f} cm off its centre); it falls")
     drop = bottom - support_top
     if drop < -0.005:
@@ -114,6 +116,12 @@ def release(world, state: WorldState, opened: float = 0.085) -> Outcome:
     rest[:2, :2] = [[np.cos(yaw), -np.sin(yaw)], [np.sin(yaw), np.cos(yaw)]]
     rest[:3, 3] = [B[0, 3], B[1, 3], support_top + size / 2]
     return Outcome(True, state=state.released(rest, gripper=opened))
+
+
+def _footprint(X: np.ndarray, size: float) -> np.ndarray:
+    """(4, 2) corners of a cube's footprint at pose X."""
+    local = np.array([[1, 1], [-1, 1], [-1, -1], [1, -1]]) * size / 2
+    return local @ X[:2, :2].T + X[:2, 3]
 
 
 def symbolic_state(world, state: WorldState) -> SymbolicState:

@@ -1,0 +1,63 @@
+"""python -m tamp.datagen PROBLEM.yaml --trials N --out DIR [--seed S] [--workers W] [--ray [ADDRESS]]
+python -m tamp.datagen --stats DIR [--sheet OUT.png]
+
+Makes (or resumes) a dataset of expert demonstrations; --stats summarises one.
+"""
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+from ..cli import EXIT_BAD_INPUT, EXIT_OK, UserError, run_main
+from .store import DatasetError, open_dataset
+
+
+def parse_args(argv):
+    ap = argparse.ArgumentParser(prog="python -m tamp.datagen", description="Make demonstrations for the learned "
+                                 "sampler, or summarise a dataset.")
+    ap.add_argument("problem", nargs="?", help="problem YAML file (a distribution), e.g. problems/stack_obstacle.yaml")
+    ap.add_argument("--trials", type=int, help="number of trials")
+    ap.add_argument("--out", type=Path, help="dataset directory (resumed if it exists)")
+    ap.add_argument("--seed", type=int, default=0, help="base seed (default 0)")
+    ap.add_argument("--workers", type=int, default=None, help="local worker processes (default: one per core)")
+    ap.add_argument("--shard-size", type=int, default=25, help="trials per shard (default 25)")
+    ap.add_argument("--ray", nargs="?", const="", default=None, metavar="ADDRESS",
+                    help="run trials as Ray tasks (local instance without ADDRESS)")
+    ap.add_argument("--stats", type=Path, metavar="DIR", help="summarise the dataset in DIR")
+    ap.add_argument("--sheet", type=Path, help="with --stats: contact sheet PNG (default DIR/contact_sheet.png)")
+    try:
+        return ap.parse_args(argv)
+    except SystemExit as e:
+        raise SystemExit(EXIT_BAD_INPUT if e.code else 0)
+
+
+def main(argv=None) -> int:
+    args = parse_args(argv)
+    try:
+        if args.stats:
+            from .stats import contact_sheet, summary
+
+            ds = open_dataset(args.stats)
+            print(summary(ds))
+            sheet = contact_sheet(ds, args.sheet or args.stats / "contact_sheet.png")
+            print(f"wrote {sheet}")
+            return EXIT_OK
+        if not args.problem or args.trials is None or args.out is None:
+            raise UserError("give PROBLEM.yaml --trials N --out DIR (or --stats DIR)")
+        if args.trials <= 0 or args.shard_size <= 0 or (args.workers is not None and args.workers <= 0):
+            raise UserError("--trials, --shard-size and --workers must be positive")
+        from .run import generate
+
+        ray = False if args.ray is None else (args.ray or None)
+        m = generate(args.problem, args.out, args.trials, seed=args.seed, workers=args.workers,
+                     shard_size=args.shard_size, ray_address=ray)
+        c = m["counts"]
+        print(f"{args.out}: {c['trials']} trials, {c['successes']} successes "
+              f"({c['successes'] / max(1, c['trials']):.1%}), {c['frames']} frames")
+        return EXIT_OK
+    except DatasetError as err:
+        raise UserError(str(err)) from None
+
+
+if __name__ == "__main__":
+    run_main(main)

@@ -1,0 +1,191 @@
+"""The demonstrating expert: a uniformly random legal path through the option graph, goals from
+the geometric sampler, motions from the planner, executed blind with execution noise.
+
+Failures arise from the world, never by fiat: the noisy descent puts a finger on a neighbouring
+block or the obstacle (contact), the pads miss the block (grasp), a block released off its
+target's centre falls (drop), or the clock runs out (time out). The trial ends at the first one.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from .. import motion, physics
+from ..execute import MAX_BLOCK_Z
+from ..options import Action, goal_reached, label_vocabulary, legal_actions
+from ..samplers import GRIPPER_OPEN, GeometricGoalSampler
+from ..skills import PICK_ALIGN_UP, PICK_LIFT_UP, PLACE_ALIGN_UP, PLACE_DONE_UP, GRIPPER_TIME_S, raised
+from ..state import Observation, WorldState
+from ..world import World, ee_pose_vector
+
+NOMINAL_SPEED = 0.8  # rad/s: joint-space speed used to clock the trial (time-out rule)
+
+
+@dataclass(frozen=True)
+class ExpertConfig:
+    """Execution noise of the expert and its limits."""
+
+    goal_xy_noise: float = 0.018  # m, uniform +-, on the TCP at the end of each descent
+    goal_yaw_noise: float = 0.18  # rad, uniform +-
+    proposals: int = 4  # geometric proposals drawn per option; one is picked at random
+    max_options: int = 8
+    time_limit_s: float = 30.0
+
+
+@dataclass
+class Frame:
+    """One sub-action: the observation at its start, its labels, and the observation at its end."""
+
+    label: str
+    prev_label: str
+    start: int  # index into Trial.observations
+    goal: int
+
+
+@dataclass
+class Trial:
+    """One demonstration: observations (with their world states), frames, outcome."""
+
+    seed: int
+    success: bool = False
+    failure: str = ""  # "" | contact | grasp | drop | time_out | planning | joint_limit | height
+    reason: str = ""
+    observations: list[tuple[Observation, WorldState]] = field(default_factory=list)
+    frames: list[Frame] = field(default_factory=list)
+    duration_s: float = 0.0
+
+
+class _Failed(Exception):
+    def __init__(self, kind: str, reason: str) -> None:
+        super().__init__(reason)
+        self.kind = kind
+
+
+def _noisy(X: np.ndarray, rng: np.random.Generator, cfg: ExpertConfig) -> np.ndarray:
+    """The pose the arm really reaches: off by execution noise in xy and yaw."""
+    a = rng.uniform(-cfg.goal_yaw_noise, cfg.goal_yaw_noise)
+    c, s = np.cos(a), np.sin(a)
+    Y = np.array(X, float)
+    Y[:3, :3] = np.array([[c, -s, 0], [s, c, 0], [0, 0, 1]]) @ Y[:3, :3]
+    Y[:2, 3] += rng.uniform(-cfg.goal_xy_noise, cfg.goal_xy_noise, 2)
+    return Y
+
+
+def _classify(err: Exception) -> str:
+    text = str(err)
+    return "contact" if ("collision" in text or "contact" in text) else "planning"
+
+
+class Expert:
+    """Runs trials of one problem file; each trial is seeded and self-contained."""
+
+    def __init__(self, problem_loader, cfg: ExpertConfig | None = None) -> None:
+        self.load = problem_loader  # seed -> Problem
+        self.cfg = cfg or ExpertConfig()
+
+    def run(self, seed: int) -> Trial:
+        """One trial from the world sampled with `seed`."""
+        problem = self.load(seed)
+        world = World(problem)
+        motion.seed_planning(seed)
+        rng = np.random.default_rng(seed)
+        sampler = GeometricGoalSampler(seed=seed)
+        planner = motion.MotionPlanner(world, seed=seed)
+        trial = Trial(seed=seed)
+        state = world.initial_state()
+        self._observe(world, state, trial)
+        prev = "none"
+        try:
+            for _ in range(self.cfg.max_options):
+                sym = physics.symbolic_state(world, state)
+                if goal_reached(sym, problem.goal):
+                    trial.success = True
+                    break
+                acts = legal_actions(sym)
+                action = acts[rng.integers(len(acts))]
+                obs = Observation(None, ee_pose_vector(world.fk(state.q)), state.gripper, state.q, state=state,
+                                  symbolic=sym)
+                props = sampler.propose(obs, action, self.cfg.proposals)
+                goal = props[rng.integers(len(props))].pose
+                state, prev = self._option(world, planner, state, action, goal, prev, trial, rng)
+            else:
+                trial.failure, trial.reason = "planning", "goal not reached within the option budget"
+        except _Failed as f:
+            trial.failure, trial.reason = f.kind, str(f)
+        return trial
+
+    # -- helpers -------------------------------------------------------------------------------
+    def _observe(self, world: World, state: WorldState, trial: Trial) -> int:
+        trial.observations.append((world.observe(state), state))
+        return len(trial.observations) - 1
+
+    def _clock(self, trial: Trial, waypoints: np.ndarray) -> None:
+        d = float(np.abs(np.diff(waypoints, axis=0)).max(axis=1).sum()) if len(waypoints) > 1 else 0.0
+        trial.duration_s += d / NOMINAL_SPEED
+        if trial.duration_s > self.cfg.time_limit_s:
+            raise _Failed("time_out", f"time out after {trial.duration_s:.1f} s")
+
+    def _move(self, world, planner, state, X, label, trial, *, free: bool) -> WorldState:
+        try:
+            if free:
+                path = planner.plan(state.q, X, state, time_limit=1.0)
+            else:
+                path = motion.cartesian_path(world, state.q, X, state, certify=False)
+        except motion.MotionError as err:
+            raise _Failed(_classify(err), f"{label}: {err}") from None
+        self._clock(trial, path.waypoints)
+        out = state.with_q(path.waypoints[-1])
+        if out.held is not None and world.block_pose(out, out.held)[2, 3] > MAX_BLOCK_Z:
+            raise _Failed("height", f"{label}: {out.held} above {MAX_BLOCK_Z} m")
+        return out
+
+    def _record(self, world, trial, label, prev, start_idx, state) -> int:
+        goal_idx = self._observe(world, state, trial)
+        trial.frames.append(Frame(label, prev, start_idx, goal_idx))
+        return goal_idx
+
+    def _option(self, world, planner, state, action: Action, G, prev, trial, rng):
+        labels = action.labels()
+        cur = len(trial.observations) - 1
+
+        def step(i, new_state):
+            nonlocal cur, prev
+            cur = self._record(world, trial, labels[i], prev, cur, new_state)
+            prev = labels[i]
+            return new_state
+
+        def fail_at(i, f: _Failed):
+            self._record(world, trial, labels[i], prev, cur, state)
+            raise f
+
+        if action.kind == "pick":
+            plan = [("free", raised(G, PICK_ALIGN_UP)), ("noisy", G), ("grip", None), ("line_up", PICK_LIFT_UP)]
+        else:
+            plan = [("free", raised(G, PLACE_ALIGN_UP)), ("noisy", G), ("grip", None),
+                    ("line_up", PLACE_ALIGN_UP), ("line_up", PLACE_DONE_UP - PLACE_ALIGN_UP)]
+        for i, (kind, arg) in enumerate(plan):
+            try:
+                if kind == "free":
+                    state = step(i, self._move(world, planner, state, arg, labels[i], trial, free=True))
+                elif kind == "noisy":
+                    state = step(i, self._move(world, planner, state, _noisy(arg, rng, self.cfg), labels[i], trial,
+                                               free=False))
+                elif kind == "line_up":
+                    state = step(i, self._move(world, planner, state, raised(world.fk(state.q), arg), labels[i],
+                                               trial, free=False))
+                else:
+                    trial.duration_s += GRIPPER_TIME_S
+                    out = (physics.grasp(world, state, action.block) if action.kind == "pick"
+                           else physics.release(world, state, opened=GRIPPER_OPEN))
+                    if not out.ok:
+                        kind_ = ("contact" if "stopped" in out.reason else "grasp") if action.kind == "pick" else "drop"
+                        raise _Failed(kind_, f"{labels[i]}: {out.reason}")
+                    state = step(i, out.state)
+            except _Failed as f:
+                fail_at(i, f)
+        return state, prev
+
+
+def vocabulary_for(problem) -> tuple[str, ...]:
+    return label_vocabulary(problem.block_names)

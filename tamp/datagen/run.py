@@ -1,0 +1,127 @@
+"""Generate a demonstration dataset: seeded trials in shards, on local processes or Ray tasks.
+
+The trials of shard i are trials [i*S, (i+1)*S) and trial n's world and expert are seeded by
+(base seed, n) alone, so the dataset is the same whatever the number of workers or the backend.
+"""
+from __future__ import annotations
+
+import hashlib
+import multiprocessing
+import os
+from concurrent.futures import ProcessPoolExecutor, as_completed
+from dataclasses import asdict
+from pathlib import Path
+
+import numpy as np
+from tqdm import tqdm
+
+from ..cli import UserError
+from ..problem import load_problem
+from .expert import Expert, ExpertConfig, vocabulary_for
+from .store import FORMAT, MANIFEST, VERSION, DatasetError, check_shard, read_manifest, shard_name, write_json_atomic, \
+    write_shard
+
+
+def trial_seed(base_seed: int, n: int) -> int:
+    """The seed of trial n: independent streams for every (base seed, trial) pair."""
+    return int(np.random.SeedSequence([int(base_seed), int(n)]).generate_state(1, np.uint32)[0])
+
+
+def make_shard(job: dict) -> dict:
+    """Run one shard's trials and write it (in a worker process)."""
+    problem_path = job["problem"]
+    expert = Expert(lambda s: load_problem(problem_path, seed=s), ExpertConfig(**job["expert"]))
+    trials = [expert.run(trial_seed(job["seed"], n)) for n in range(job["lo"], job["hi"])]
+    return write_shard(Path(job["out"]) / shard_name(job["index"]), job["index"], trials, tuple(job["vocab"]),
+                       tuple(job["blocks"]), (job["lo"], job["hi"]))
+
+
+def _new_manifest(problem_path: str, problem_sha: str, seed: int, trials: int, shard_size: int, vocab, expert) -> dict:
+    return {"format": FORMAT, "version": VERSION, "problem": problem_path, "problem_sha256": problem_sha,
+            "seed": seed, "trials_requested": trials, "shard_size": shard_size, "label_vocabulary": list(vocab),
+            "expert": expert, "trial_seeds": "numpy SeedSequence([seed, n]).generate_state(1, uint32)[0]",
+            "shards": [], "counts": {"trials": 0, "successes": 0, "frames": 0}}
+
+
+def _recount(m: dict) -> None:
+    m["shards"].sort(key=lambda e: e["index"])
+    m["counts"] = {"trials": sum(e["n_trials"] for e in m["shards"]),
+                   "successes": sum(e["n_successes"] for e in m["shards"]),
+                   "frames": sum(e["n_frames"] for e in m["shards"])}
+
+
+def generate(problem_path: str, out: str | os.PathLike, trials: int, *, seed: int = 0, workers: int | None = None,
+             shard_size: int = 25, ray_address: str | None | bool = False, expert: ExpertConfig | None = None,
+             progress: bool = True) -> dict:
+    """Make (or resume) a dataset of `trials` trials in `out`; returns the manifest."""
+    out = Path(out)
+    problem = load_problem(problem_path, seed=0)  # validates the file (ProblemError -> exit 2)
+    problem_sha = hashlib.sha256(Path(problem_path).read_bytes()).hexdigest()
+    vocab = vocabulary_for(problem)
+    expert_cfg = asdict(expert or ExpertConfig())
+    out.mkdir(parents=True, exist_ok=True)
+    for stale in out.glob(".shard_*.tmp"):  # half-written shards of an interrupted run
+        stale.unlink()
+    if (out / MANIFEST).exists():
+        m = read_manifest(out)
+        same = (m["problem_sha256"] == problem_sha and m["seed"] == seed and m["shard_size"] == shard_size
+                and m["expert"] == expert_cfg)
+        if not same:
+            raise UserError(f"{out}: holds a dataset of another problem file, seed, shard size or expert; "
+                            "choose another --out")
+        kept = []
+        for e in m["shards"]:
+            try:
+                check_shard(out, e)
+                kept.append(e)
+            except DatasetError:
+                pass  # regenerated below
+        m["shards"] = kept
+        m["trials_requested"] = max(trials, m["trials_requested"])
+    else:
+        m = _new_manifest(str(problem_path), problem_sha, seed, trials, shard_size, vocab, expert_cfg)
+    done = {e["index"] for e in m["shards"]}
+    n_shards = (trials + shard_size - 1) // shard_size
+    jobs = [{"problem": str(problem_path), "index": i, "lo": i * shard_size, "hi": min(trials, (i + 1) * shard_size),
+             "seed": seed, "out": str(out), "vocab": list(vocab), "blocks": list(problem.block_names),
+             "expert": expert_cfg} for i in range(n_shards) if i not in done]
+    _recount(m)
+    write_json_atomic(out / MANIFEST, m)
+    bar = tqdm(total=trials, initial=m["counts"]["trials"], unit="trial", disable=not progress, desc="trials")
+
+    def finished(entry: dict) -> None:
+        m["shards"].append(entry)
+        _recount(m)
+        write_json_atomic(out / MANIFEST, m)
+        c = m["counts"]
+        bar.update(entry["n_trials"])
+        bar.set_postfix(successes=c["successes"], rate=f"{c['successes'] / max(1, c['trials']):.0%}")
+
+    try:
+        if ray_address is not False:
+            _run_ray(jobs, ray_address, finished)
+        elif (workers or os.cpu_count() or 1) == 1:
+            for job in jobs:
+                finished(make_shard(job))
+        else:
+            ctx = multiprocessing.get_context("spawn")
+            with ProcessPoolExecutor(max_workers=workers or os.cpu_count(), mp_context=ctx) as pool:
+                for fut in as_completed([pool.submit(make_shard, j) for j in jobs]):
+                    finished(fut.result())
+    finally:
+        bar.close()
+    return m
+
+
+def _run_ray(jobs: list[dict], address: str | None, finished) -> None:
+    """The same shard jobs as Ray tasks (a local Ray instance when address is None)."""
+    try:
+        import ray
+    except ImportError:
+        raise UserError("--ray: Ray is not installed (pip install -e '.[ray]')") from None
+    ray.init(address=address, ignore_reinit_error=True, log_to_driver=False, include_dashboard=False)
+    remote = ray.remote(make_shard)
+    pending = [remote.remote(j) for j in jobs]
+    while pending:
+        ready, pending = ray.wait(pending, num_returns=1)
+        finished(ray.get(ready[0]))

@@ -1,0 +1,171 @@
+"""Demonstration files: sharded HDF5 with a JSON manifest; atomic shards, resumable runs.
+
+Layout of DIR:
+  manifest.json        format, version, problem file and its sha256, seeds, label vocabulary,
+                       expert settings, the list of finished shards (with sha256) and counts
+  shard_00000.h5 ...   one per `shard_size` consecutive trials, each written to a temporary
+                       name and renamed into place only when complete
+
+In a shard, observations are stored once (obs/*, with the world state that produced each one
+in state/*), and frames (one per sub-action) index their start and goal observations.
+"""
+from __future__ import annotations
+
+import hashlib
+import json
+import os
+from dataclasses import dataclass
+from pathlib import Path
+
+import h5py
+import numpy as np
+
+from .expert import Trial
+
+FORMAT = "tamp-demonstrations"
+VERSION = 1
+MANIFEST = "manifest.json"
+COMPRESSION = dict(compression="gzip", compression_opts=4, shuffle=True)
+
+
+class DatasetError(Exception):
+    """A dataset directory or shard that cannot be used; the message names the file."""
+
+
+def sha256_of(path: Path) -> str:
+    h = hashlib.sha256()
+    with open(path, "rb") as f:
+        for chunk in iter(lambda: f.read(1 << 20), b""):
+            h.update(chunk)
+    return h.hexdigest()
+
+
+def shard_name(index: int) -> str:
+    return f"shard_{index:05d}.h5"
+
+
+def write_json_atomic(path: Path, data: dict) -> None:
+    tmp = path.with_name(f".{path.name}.tmp")
+    with open(tmp, "w") as f:
+        json.dump(data, f, indent=1)
+        f.flush()
+        os.fsync(f.fileno())
+    os.replace(tmp, path)
+
+
+def write_shard(path: Path, index: int, trials: list[Trial], vocab: tuple[str, ...], block_names: tuple[str, ...],
+                trial_range: tuple[int, int]) -> dict:
+    """Write trials to `path` atomically; returns the shard's manifest entry."""
+    label_index = {l: i for i, l in enumerate(vocab)}
+    obs_rows, frame_rows = [], []
+    for t_i, tr in enumerate(trials):
+        base = len(obs_rows)
+        for obs, st in tr.observations:
+            obs_rows.append((t_i, obs, st))
+        n = len(tr.frames)
+        for k, fr in enumerate(tr.frames):
+            rtg = (0.99 ** (n - 1 - k)) if tr.success else 0.0
+            frame_rows.append((t_i, k, label_index[fr.label], label_index[fr.prev_label], base + fr.start,
+                               base + fr.goal, tr.success, rtg))
+    M, F, T, nb = len(obs_rows), len(frame_rows), len(trials), len(block_names)
+    tmp = path.with_name(f".{path.name}.tmp")
+    with h5py.File(tmp, "w") as f:
+        f.attrs.update(format=FORMAT, version=VERSION, index=index, trial_lo=trial_range[0], trial_hi=trial_range[1],
+                       n_trials=T, n_frames=F, n_observations=M, complete=False)
+        g = f.create_group("obs")
+        img = np.stack([o.image for _, o, _ in obs_rows]) if M else np.zeros((0, 64, 64, 3), np.uint8)
+        g.create_dataset("image", data=img, chunks=(min(max(M, 1), 64),) + img.shape[1:], **COMPRESSION)
+        g.create_dataset("ee_pose", data=np.array([o.ee_pose for _, o, _ in obs_rows], np.float32).reshape(M, 6))
+        g.create_dataset("gripper", data=np.array([o.gripper for _, o, _ in obs_rows], np.float32))
+        g.create_dataset("q", data=np.array([o.q for _, o, _ in obs_rows], np.float32).reshape(M, 6))
+        g.create_dataset("trial", data=np.array([r[0] for r in obs_rows], np.int32))
+        s = f.create_group("state")
+        s.create_dataset("q", data=np.array([st.q for _, _, st in obs_rows], np.float64).reshape(M, 6))
+        s.create_dataset("gripper", data=np.array([st.gripper for _, _, st in obs_rows], np.float64))
+        s.create_dataset("block_poses", data=np.array(
+            [[st.block_poses[b] for b in block_names] for _, _, st in obs_rows], np.float64).reshape(M, nb, 4, 4))
+        s.create_dataset("held", data=np.array(
+            [-1 if st.held is None else block_names.index(st.held) for _, _, st in obs_rows], np.int8))
+        s.create_dataset("grasp", data=np.array(
+            [np.eye(4) if st.grasp is None else st.grasp for _, _, st in obs_rows], np.float64).reshape(M, 4, 4))
+        fr = f.create_group("frames")
+        cols = list(zip(*frame_rows)) if F else [[]] * 8
+        for name, dtype, col in zip(("trial", "step", "label", "prev_label", "start", "goal", "success",
+                                     "reward_to_go"),
+                                    (np.int32, np.int16, np.int16, np.int16, np.int32, np.int32, np.uint8,
+                                     np.float32), cols):
+            fr.create_dataset(name, data=np.array(col, dtype))
+        tg = f.create_group("trials")
+        tg.create_dataset("seed", data=np.array([t.seed for t in trials], np.uint64))
+        tg.create_dataset("success", data=np.array([t.success for t in trials], np.uint8))
+        tg.create_dataset("failure", data=np.array([t.failure for t in trials], dtype=h5py.string_dtype()))
+        tg.create_dataset("reason", data=np.array([t.reason for t in trials], dtype=h5py.string_dtype()))
+        tg.create_dataset("duration_s", data=np.array([t.duration_s for t in trials], np.float32))
+        f.attrs["complete"] = True
+    with open(tmp, "rb+") as fh:
+        os.fsync(fh.fileno())
+    os.replace(tmp, path)
+    return {"file": path.name, "index": index, "trials": list(trial_range), "n_trials": T,
+            "n_successes": int(sum(t.success for t in trials)), "n_frames": F, "n_observations": M,
+            "failures": _count([t.failure for t in trials if not t.success]),
+            "bytes": path.stat().st_size, "sha256": sha256_of(path)}
+
+
+def _count(items) -> dict:
+    out: dict = {}
+    for x in items:
+        out[x] = out.get(x, 0) + 1
+    return out
+
+
+def read_manifest(root: Path) -> dict:
+    path = Path(root) / MANIFEST
+    if not path.exists():
+        raise DatasetError(f"{path}: no manifest (not a dataset directory, or nothing was written yet)")
+    try:
+        m = json.loads(path.read_text())
+    except (json.JSONDecodeError, UnicodeDecodeError) as err:
+        raise DatasetError(f"{path}: corrupt manifest ({err})") from None
+    if m.get("format") != FORMAT or m.get("version") != VERSION:
+        raise DatasetError(f"{path}: not a {FORMAT} v{VERSION} manifest")
+    return m
+
+
+def check_shard(root: Path, entry: dict, *, verify_hash: bool = True) -> Path:
+    """The shard's path after checking it is whole: present, hash as recorded, complete, counts match."""
+    path = Path(root) / entry["file"]
+    if not path.exists():
+        raise DatasetError(f"{path}: shard listed in the manifest is missing")
+    if verify_hash and sha256_of(path) != entry["sha256"]:
+        raise DatasetError(f"{path}: corrupt or truncated shard (sha256 differs from the manifest)")
+    try:
+        with h5py.File(path, "r") as f:
+            if not f.attrs.get("complete") or int(f.attrs["n_frames"]) != entry["n_frames"]:
+                raise DatasetError(f"{path}: incomplete shard")
+            f["frames/label"].shape  # noqa: B018 (touch the index)
+    except (OSError, KeyError) as err:
+        raise DatasetError(f"{path}: unreadable shard ({err})") from None
+    return path
+
+
+@dataclass
+class Dataset:
+    """A checked dataset directory: its manifest and the paths of its whole shards."""
+
+    root: Path
+    manifest: dict
+    shards: list[Path]
+
+    @property
+    def vocabulary(self) -> tuple[str, ...]:
+        return tuple(self.manifest["label_vocabulary"])
+
+
+def open_dataset(root: str | os.PathLike, *, verify_hash: bool = True) -> Dataset:
+    """Open a dataset, rejecting (by name) any missing, corrupt or truncated shard."""
+    root = Path(root)
+    if not root.is_dir():
+        raise DatasetError(f"{root}: no such dataset directory")
+    m = read_manifest(root)
+    shards = [check_shard(root, e, verify_hash=verify_hash) for e in sorted(m["shards"], key=lambda e: e["index"])]
+    return Dataset(root, m, shards)
