@@ -28,6 +28,7 @@ class ExpertConfig:
 
     goal_xy_noise: float = 0.018  # m, uniform +-, on the TCP at the end of each descent
     goal_yaw_noise: float = 0.18  # rad, uniform +-
+    place_xy_noise: float | None = None  # m, for the add_to_stack descent (None: goal_xy_noise)
     proposals: int = 4  # geometric proposals drawn per option; one is picked at random
     max_options: int = 8
     time_limit_s: float = 30.0
@@ -62,13 +63,14 @@ class _Failed(Exception):
         self.kind = kind
 
 
-def _noisy(X: np.ndarray, rng: np.random.Generator, cfg: ExpertConfig) -> np.ndarray:
+def _noisy(X: np.ndarray, rng: np.random.Generator, cfg: ExpertConfig, place: bool) -> np.ndarray:
     """The pose the arm really reaches: off by execution noise in xy and yaw."""
     a = rng.uniform(-cfg.goal_yaw_noise, cfg.goal_yaw_noise)
     c, s = np.cos(a), np.sin(a)
     Y = np.array(X, float)
     Y[:3, :3] = np.array([[c, -s, 0], [s, c, 0], [0, 0, 1]]) @ Y[:3, :3]
-    Y[:2, 3] += rng.uniform(-cfg.goal_xy_noise, cfg.goal_xy_noise, 2)
+    xy = cfg.place_xy_noise if (place and cfg.place_xy_noise is not None) else cfg.goal_xy_noise
+    Y[:2, 3] += rng.uniform(-xy, xy, 2)
     return Y
 
 
@@ -169,7 +171,7 @@ class Expert:
                 if kind == "free":
                     state = step(i, self._move(world, planner, state, arg, labels[i], trial, free=True))
                 elif kind == "noisy":
-                    state = step(i, self._move(world, planner, state, _noisy(arg, rng, self.cfg), labels[i], trial,
+                    state = step(i, self._move(world, planner, state, _noisy(arg, rng, self.cfg, action.kind == "place"), labels[i], trial,
                                                free=False))
                 elif kind == "line_up":
                     state = step(i, self._move(world, planner, state, raised(world.fk(state.q), arg), labels[i],

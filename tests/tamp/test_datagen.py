@@ -1,0 +1,120 @@
+"""Demonstrations: determinism across workers, resume, corrupt shards, failure kinds, re-rendered goals."""
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import h5py
+import numpy as np
+import pytest
+
+from tamp.datagen import DatasetError, Expert, ExpertConfig, generate, open_dataset, trial_seed
+from tamp.problem import load_problem
+from tamp.state import WorldState
+from tamp.world import World
+
+ROOT = Path(__file__).resolve().parents[2]
+PROBLEM = str(ROOT / "problems" / "stack_obstacle.yaml")
+
+
+def shard_arrays(root: Path) -> dict:
+    out = {}
+    for path in sorted(root.glob("shard_*.h5")):
+        with h5py.File(path, "r") as f:
+            f.visititems(lambda name, obj: out.__setitem__(f"{path.name}/{name}", obj[()])
+                         if isinstance(obj, h5py.Dataset) else None)
+    return out
+
+
+def same(a: dict, b: dict) -> bool:
+    return a.keys() == b.keys() and all(np.array_equal(a[k], b[k]) for k in a)
+
+
+@pytest.fixture(scope="module")
+def small(tmp_path_factory):
+    out = tmp_path_factory.mktemp("ds") / "one_worker"
+    generate(PROBLEM, out, 8, seed=5, workers=1, shard_size=3, progress=False)
+    return out
+
+
+def test_dataset_is_the_same_whatever_the_number_of_workers(small, tmp_path):
+    generate(PROBLEM, tmp_path / "two", 8, seed=5, workers=2, shard_size=3, progress=False)
+    assert same(shard_arrays(small), shard_arrays(tmp_path / "two"))
+    m = open_dataset(small).manifest
+    assert m["counts"]["trials"] == 8 and len(m["shards"]) == 3
+    assert m["label_vocabulary"][0] == "none" and len(m["label_vocabulary"]) == 37
+
+
+def test_resume_after_a_killed_run_gives_the_same_dataset(small, tmp_path):
+    out = tmp_path / "killed"
+    cmd = [sys.executable, "-m", "tamp.datagen", PROBLEM, "--trials", "8", "--out", str(out), "--seed", "5",
+           "--workers", "1", "--shard-size", "3"]
+    p = subprocess.Popen(cmd, cwd=ROOT, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    deadline = time.time() + 120
+    while not list(out.glob("shard_*.h5")) and time.time() < deadline and p.poll() is None:
+        time.sleep(0.05)
+    p.kill()
+    p.wait()
+    assert len(list(out.glob("shard_*.h5"))) < 3, "the run finished before it could be killed"
+    r = subprocess.run(cmd, cwd=ROOT, capture_output=True, text=True, timeout=300)
+    assert r.returncode == 0, r.stderr
+    assert not list(out.glob(".*.tmp"))
+    assert same(shard_arrays(small), shard_arrays(out))
+
+
+def test_corrupt_or_truncated_shard_is_rejected_by_name(small, tmp_path):
+    import shutil
+
+    copy = tmp_path / "copy"
+    shutil.copytree(small, copy)
+    victim = sorted(copy.glob("shard_*.h5"))[1]
+    data = bytearray(victim.read_bytes())
+    victim.write_bytes(bytes(data[: len(data) // 2]))
+    with pytest.raises(DatasetError, match=victim.name):
+        open_dataset(copy)
+    r = subprocess.run([sys.executable, "-m", "tamp.datagen", "--stats", str(copy)], cwd=ROOT, capture_output=True,
+                       text=True, timeout=120)
+    assert r.returncode == 2 and victim.name in r.stderr and "Traceback" not in r.stderr
+
+
+def test_a_different_dataset_in_the_output_directory_is_refused(small):
+    from tamp.cli import UserError
+
+    with pytest.raises(UserError, match="another problem"):
+        generate(PROBLEM, small, 8, seed=6, workers=1, shard_size=3, progress=False)
+
+
+def test_goal_frame_is_the_observation_at_the_end_of_its_subaction(small):
+    ds = open_dataset(small)
+    names = load_problem(PROBLEM).block_names
+    checked = 0
+    with h5py.File(ds.shards[0], "r") as f:
+        seeds = f["trials/seed"][:]
+        for k in range(0, f["frames/label"].shape[0], 4):
+            g = int(f["frames/goal"][k])
+            t = int(f["frames/trial"][k])
+            world = World(load_problem(PROBLEM, seed=int(seeds[t])))
+            held = int(f["state/held"][g])
+            state = WorldState(q=f["state/q"][g], gripper=float(f["state/gripper"][g]),
+                               block_poses={n: f["state/block_poses"][g][i] for i, n in enumerate(names)},
+                               held=None if held < 0 else names[held], grasp=None if held < 0 else f["state/grasp"][g])
+            image = world.render(state)
+            assert np.abs(image.astype(int) - f["obs/image"][g].astype(int)).mean() < 0.5
+            assert np.allclose(world.fk(state.q)[:3, 3], f["obs/ee_pose"][g][:3], atol=1e-5)
+            checked += 1
+    assert checked >= 2
+
+
+def test_every_kind_of_failure_arises_from_the_world():
+    load = lambda s: load_problem(PROBLEM, seed=s)
+    kinds = set()
+    noisy = Expert(load, ExpertConfig(goal_xy_noise=0.03, goal_yaw_noise=0.3))  # grasps miss, fingers hit
+    careless = Expert(load, ExpertConfig(goal_xy_noise=0.004, goal_yaw_noise=0.05, place_xy_noise=0.05))  # drops
+    for n in range(40):
+        for expert in (noisy, careless):
+            kinds.add(expert.run(trial_seed(11, n)).failure)
+        if {"contact", "grasp", "drop"} <= kinds:
+            break
+    hurried = Expert(load, ExpertConfig(goal_xy_noise=0.0, goal_yaw_noise=0.0, time_limit_s=2.0))
+    kinds.add(hurried.run(trial_seed(11, 0)).failure)
+    assert {"contact", "grasp", "drop", "time_out"} <= kinds, kinds
