@@ -5,6 +5,7 @@ serves any number of states (search trees, datagen trials) without being rebuilt
 """
 from __future__ import annotations
 
+import logging
 from pathlib import Path
 
 import numpy as np
@@ -26,6 +27,8 @@ from pydrake.systems.sensors import CameraInfo, RgbdSensor
 from . import kinematics
 from .state import Observation, WorldState
 from .types import CameraSpec, Problem
+
+logging.getLogger("drake").setLevel(logging.WARNING)  # one INFO line per checker context otherwise
 
 MODELS = Path(__file__).resolve().parent.parent / "drake_models"
 ROBOT_URDF = MODELS / "ur5_gripper.urdf"

@@ -1,0 +1,41 @@
+"""The network's pose encoding: TCP xyz and the orientation relative to a top-down grasp, /pi.
+
+DESIGN.md asks for "xyz, rpy/pi". Raw rpy of a top-down tool is degenerate (roll jumps between
++pi and -pi), so the angles here are the rpy of R_tcp @ diag(1, -1, -1) (zero for a tool
+pointing straight down), with the yaw folded into [-3pi/4, pi/4): a parallel-jaw grasp at yaw
+and at yaw + pi touches the same faces, and this range keeps the goal yaws of the stacking task
+(near 0 and -pi/2) far from the fold.
+"""
+from __future__ import annotations
+
+import numpy as np
+from pydrake.math import RollPitchYaw, RotationMatrix
+
+FLIP = np.diag([1.0, -1.0, -1.0])
+YAW_LO = -0.75 * np.pi
+GRIPPER_MAX = 0.085
+
+
+def encode_pose(X: np.ndarray) -> np.ndarray:
+    """(6,) float32: x, y, z, and roll, pitch, folded yaw of the top-down-relative rotation over pi."""
+    R = np.asarray(X)[:3, :3] @ FLIP
+    r, p, y = RollPitchYaw(RotationMatrix(R)).vector()
+    y = (y - YAW_LO) % np.pi + YAW_LO
+    return np.array([*np.asarray(X)[:3, 3], r / np.pi, p / np.pi, y / np.pi], np.float32)
+
+
+def decode_pose(v: np.ndarray) -> np.ndarray:
+    """The 4x4 TCP pose of an encoded vector (inverse of encode_pose up to the yaw fold)."""
+    v = np.asarray(v, float)
+    X = np.eye(4)
+    X[:3, :3] = RollPitchYaw(*(v[3:6] * np.pi)).ToRotationMatrix().matrix() @ FLIP
+    X[:3, 3] = v[:3]
+    return X
+
+
+def encode_ee(ee_pose: np.ndarray) -> np.ndarray:
+    """Encode an Observation's ee_pose (xyz + world rpy) the same way."""
+    X = np.eye(4)
+    X[:3, :3] = RollPitchYaw(*np.asarray(ee_pose, float)[3:6]).ToRotationMatrix().matrix()
+    X[:3, 3] = ee_pose[:3]
+    return encode_pose(X)
