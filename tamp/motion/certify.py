@@ -1,0 +1,187 @@
+"""Certification: a continuous, independent re-check that a joint-space polyline touches nothing.
+
+Conservative advancement (the scheme behind FCL's continuous collision) on the World's own
+Drake geometry. Along an edge q(t) = q1 + t (q2 - q1), a robot point on body B moves (relative to
+the environment, or to another robot body A) by at most sum_j R[j,B] |dq_j| t, where R[j,B]
+bounds the distance of B's geometry from joint j (a fixed, configuration-free chain bound). So if
+every pair's signed distance (Drake `CalcRobotClearance`) exceeds its motion bound, the whole
+interval is free: the edge is walked in such provably free steps, with no sampling gaps.
+"""
+from __future__ import annotations
+
+import weakref
+from typing import TYPE_CHECKING
+
+import numpy as np
+from pydrake.geometry import Box, Capsule, Cylinder, Ellipsoid, Role, Sphere
+from pydrake.multibody.tree import BodyIndex, PrismaticJoint
+
+from .. import kinematics
+
+if TYPE_CHECKING:
+    from ..state import WorldState
+    from ..world import World
+
+INFLUENCE = 0.05  # m: pairs farther apart than this are bounded together (cheaper clearance query)
+MIN_CLEARANCE = 1e-5  # m: closer than this counts as contact (signed-distance tolerance)
+MAX_STEPS = 5000  # per edge: past this an edge is reported as not certifiable
+
+_models: "weakref.WeakKeyDictionary[World, _ReachModel]" = weakref.WeakKeyDictionary()
+
+
+def _circumradius(shape) -> float:
+    """Radius of a sphere about the shape's origin that contains it."""
+    if isinstance(shape, Box):
+        return 0.5 * float(np.linalg.norm([shape.width(), shape.depth(), shape.height()]))
+    if isinstance(shape, Cylinder):
+        return float(np.hypot(shape.radius(), shape.length() / 2))
+    if isinstance(shape, Sphere):
+        return float(shape.radius())
+    if isinstance(shape, Capsule):
+        return float(shape.radius() + shape.length() / 2)
+    if isinstance(shape, Ellipsoid):
+        return float(max(shape.a(), shape.b(), shape.c()))
+    raise NotImplementedError(f"certification has no bound for {type(shape).__name__} geometry")
+
+
+class _ReachModel:
+    """Per-World kinematic bounds: for each robot body, its arm-joint ancestry and reach R[j, B]."""
+
+    def __init__(self, world: "World") -> None:
+        plant = world.plant
+        self.world = weakref.ref(world)
+        inspector = world.diagram.scene_graph().model_inspector()
+        nb = plant.num_bodies()
+        robot = set()
+        for inst in world.checker.robot_model_instances():
+            robot.update(int(b) for b in plant.GetBodyIndices(inst))
+        inbound = {}
+        for ji in plant.GetJointIndices():
+            j = plant.get_joint(ji)
+            inbound[int(j.child_body().index())] = j
+        arm = [plant.GetJointByName(n) for n in kinematics.JOINT_NAMES]
+        arm_child = {int(j.child_body().index()): k for k, j in enumerate(arm)}
+
+        def anchor(b: int) -> np.ndarray:
+            j = inbound.get(b)
+            return np.zeros(3) if j is None else j.frame_on_child().GetFixedPoseInBodyFrame().translation()
+
+        offset = {}  # |o_B - o_parent| (+ prismatic travel), the anchors of consecutive joints
+        parent = {}
+        for b, j in inbound.items():
+            p = int(j.parent_body().index())
+            parent[b] = p
+            o_in_p = j.frame_on_parent().GetFixedPoseInBodyFrame().translation()
+            travel = 0.0
+            if isinstance(j, PrismaticJoint):
+                travel = float(np.max(np.abs(np.r_[j.position_lower_limits(), j.position_upper_limits()])))
+            offset[b] = float(np.linalg.norm(o_in_p - anchor(p))) + travel
+
+        self._geometry_reach = {}
+        for b in robot:
+            fid = plant.GetBodyFrameIdOrThrow(BodyIndex(b))
+            o = anchor(b)
+            r = 0.0
+            for gid in inspector.GetGeometries(fid, Role.kProximity):
+                X = inspector.GetPoseInFrame(gid)
+                r = max(r, float(np.linalg.norm(X.translation() - o)) + _circumradius(inspector.GetShape(gid)))
+            self._geometry_reach[b] = r
+        self._anchor = {b: anchor(b) for b in robot}
+
+        # chain[j][b]: bound on |o_j - o_b| for body b downstream of arm joint j (None if not downstream)
+        self.robot = sorted(robot)
+        self.nb = nb
+        self.mask = np.zeros((nb, 6), bool)
+        self.chain = np.zeros((nb, 6))
+        for b in robot:
+            cur, total = b, 0.0
+            while cur in inbound:
+                if cur in arm_child:
+                    k = arm_child[cur]
+                    self.mask[b, k] = True
+                    self.chain[b, k] = total
+                total += offset.get(cur, 0.0)
+                cur = parent[cur]
+        self._held_key = object()
+        self._coef = None
+        self._plant = plant
+
+    def coefficients(self, world: "World", state: "WorldState") -> np.ndarray:
+        """(nb, nb, 6): motion bound of each (robot body, other body) pair per rad of each joint."""
+        key = None if state.held is None else (state.held, state.grasp.tobytes())
+        if key == self._held_key and self._coef is not None:
+            return self._coef
+        world.collision_free(state.q, state)  # attaches the held block's shape in the checker
+        plant = self._plant
+        reach = dict(self._geometry_reach)
+        for descs in world.checker.GetAllAddedCollisionShapes().values():
+            for d in descs:
+                body = plant.GetBodyByName(d.body_name(), plant.GetModelInstanceByName(d.model_instance_name()))
+                b = int(body.index())
+                r = float(np.linalg.norm(d.pose_in_body().translation() - self._anchor[b])) + _circumradius(d.shape())
+                reach[b] = max(reach.get(b, 0.0), r)
+        R = np.zeros((self.nb, 6))
+        for b in self.robot:
+            R[b] = np.where(self.mask[b], self.chain[b] + reach.get(b, 0.0), 0.0)
+        coef = np.repeat(R[:, None, :], self.nb, axis=1)  # robot body vs environment body
+        for a in self.robot:
+            for b in self.robot:
+                only_b = self.mask[b] & ~self.mask[a]
+                only_a = self.mask[a] & ~self.mask[b]
+                coef[a, b] = np.where(only_b, R[b], 0.0) + np.where(only_a, R[a], 0.0)
+        self._coef, self._held_key = coef, key
+        return coef
+
+
+def _model(world: "World") -> _ReachModel:
+    m = _models.get(world)
+    if m is None:
+        m = _models[world] = _ReachModel(world)
+    return m
+
+
+def certify_edge(world: "World", q1: np.ndarray, q2: np.ndarray, state: "WorldState", *,
+                 influence: float = INFLUENCE, stats: dict | None = None) -> bool:
+    """True when the whole straight joint segment q1 -> q2 is provably collision-free."""
+    model = _model(world)
+    coef = model.coefficients(world, state)
+    q1, q2 = np.asarray(q1, float), np.asarray(q2, float)
+    rates = coef @ np.abs(q2 - q1)  # (nb, nb): bound on each pair's approach over the whole edge
+    rmax = float(rates.max())
+    checker = world.checker
+    t, steps = 0.0, 0
+    while True:
+        steps += 1
+        if steps > MAX_STEPS:
+            _count(stats, steps)
+            return False
+        x = world.positions(q1 + t * (q2 - q1), state)
+        cl = checker.CalcRobotClearance(x, influence)
+        d = cl.distances()
+        dt = influence / rmax if rmax > 0 else np.inf
+        if len(d):
+            r = rates[[int(i) for i in cl.robot_indices()], [int(i) for i in cl.other_indices()]]
+            moving = r > 0
+            if np.any(d <= 0.0) or np.any(d[moving] <= MIN_CLEARANCE):
+                _count(stats, steps)
+                return False
+            if np.any(moving):
+                dt = min(dt, float(np.min((d[moving] - MIN_CLEARANCE) / r[moving])))
+        if t >= 1.0:
+            _count(stats, steps)
+            return True
+        t = min(1.0, t + dt)
+
+
+def _count(stats: dict | None, steps: int) -> None:
+    if stats is not None:
+        stats["samples"] = stats.get("samples", 0) + steps
+        stats["edges"] = stats.get("edges", 0) + 1
+
+
+def certify_path(world: "World", waypoints: np.ndarray, state: "WorldState", *, stats: dict | None = None) -> bool:
+    """True when every edge of the polyline passes `certify_edge` (a one-point path: its config)."""
+    w = np.asarray(waypoints, float).reshape(-1, 6)
+    if len(w) == 1:
+        return certify_edge(world, w[0], w[0], state, stats=stats)
+    return all(certify_edge(world, a, b, state, stats=stats) for a, b in zip(w[:-1], w[1:]))

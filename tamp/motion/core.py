@@ -1,0 +1,70 @@
+"""Value objects and typed failures of motion planning: `JointPath`, `MotionError` and its kinds."""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+
+class MotionError(Exception):
+    """A motion could not be planned; the message says why in one line."""
+
+
+class StartInCollision(MotionError):
+    """The start configuration itself collides (or lies outside the joint limits)."""
+
+
+class GoalInCollision(MotionError):
+    """Every goal configuration collides (or lies outside the joint limits)."""
+
+
+class NoIKSolution(MotionError):
+    """A target pose has no inverse-kinematics solution within the joint limits."""
+
+
+class PlanningTimeout(MotionError):
+    """No (certified) path was found within the time limit."""
+
+
+class CartesianPathError(MotionError):
+    """A straight tool line cannot be followed: IK branch jump, no IK, or a collision along it."""
+
+
+def path_length(waypoints: np.ndarray) -> float:
+    """Joint-space length of a polyline: the sum of the L2 norms of its segments (rad)."""
+    w = np.asarray(waypoints, float)
+    return float(np.linalg.norm(np.diff(w, axis=0), axis=1).sum()) if len(w) > 1 else 0.0
+
+
+@dataclass(frozen=True, eq=False)
+class JointPath:
+    """A joint-space polyline (N, 6) and how it was obtained; `certified` means every edge
+    passed the independent continuous re-check of `tamp.motion.certify`."""
+
+    waypoints: np.ndarray
+    planner: str
+    planning_time_s: float
+    edge_checks: int
+    state_checks: int
+    length_before_simplify: float
+    length_after: float
+    certified: bool
+    certify_time_s: float = 0.0
+    attempts: int = 1
+    extras: dict = field(default_factory=dict, repr=False)
+
+    def __post_init__(self) -> None:
+        w = np.array(self.waypoints, dtype=float).reshape(-1, 6)
+        w.flags.writeable = False
+        object.__setattr__(self, "waypoints", w)
+
+    @property
+    def start(self) -> np.ndarray:
+        return self.waypoints[0]
+
+    @property
+    def goal(self) -> np.ndarray:
+        return self.waypoints[-1]
+
+    def __len__(self) -> int:
+        return len(self.waypoints)

@@ -1,0 +1,270 @@
+"""OMPL joint-space planning over plain callables: `plan_joint_path(start, goals, state_free=..., edge_free=...)`.
+
+Whole edges go to OMPL through one Python `MotionValidator` (one Python crossing per edge); with
+`edge_free=None` OMPL's own DiscreteMotionValidator calls `state_free` at every interpolated state.
+All OMPL objects live inside the call (no "nanobind: leaked" at exit).
+"""
+from __future__ import annotations
+
+import time
+from typing import Callable, Sequence
+
+import numpy as np
+from ompl import base as ob
+from ompl import geometric as og
+from ompl import util as ou
+
+from .core import GoalInCollision, JointPath, MotionError, PlanningTimeout, StartInCollision, path_length
+
+StateFn = Callable[[np.ndarray], bool]
+EdgeFn = Callable[[np.ndarray, np.ndarray], bool]
+
+# Geometric planners by name (those the ompl 2.0.1 bindings expose; LazyPRM is not among them).
+PLANNERS = ("RRTConnect", "RRT", "RRTstar", "InformedRRTstar", "PRM", "PRMstar", "BITstar", "KPIECE1",
+            "BKPIECE1", "LBKPIECE1", "FMT", "BFMT", "AORRTC")
+DEFAULT_RANGE = 1.0  # rad: longest tree extension of RRT-like planners (OMPL's default is ~5.8 here)
+
+_log_quiet = False
+
+
+def _quiet() -> None:
+    global _log_quiet
+    if not _log_quiet:
+        ou.setLogLevel(ou.LOG_WARN)
+        _log_quiet = True
+
+
+def seed_planning(seed: int) -> None:
+    """Reset OMPL's global seed generator: planning calls after it repeat exactly for the same seed.
+
+    OMPL seeds every planner/sampler RNG from one process-wide generator; re-seeding it after
+    first use works but logs an error, which is silenced here.
+    """
+    _quiet()
+    level = ou.getLogLevel()
+    ou.setLogLevel(ou.LOG_NONE)
+    try:
+        ou.RNG.setSeed(int(seed) % 2_147_483_646 + 1)  # OMPL refuses seed 0
+    finally:
+        ou.setLogLevel(level)
+
+
+class _EdgeValidator(ob.MotionValidator):
+    """OMPL MotionValidator delegating whole edges to a Python callable (holds no SpaceInformation)."""
+
+    def __init__(self, si, edge, counter: list) -> None:
+        super().__init__(si)
+        self._edge = edge
+        self._counter = counter
+
+    def checkMotion(self, s1, s2) -> bool:  # noqa: N802 (OMPL's name)
+        self._counter[0] += 1
+        return bool(self._edge(np.array(s1[0:6]), np.array(s2[0:6])))
+
+
+def _make_planner(name: str, si, rng_range: float | None):
+    cls = getattr(og, name, None)
+    if cls is None or name not in PLANNERS:
+        raise ValueError(f"unknown OMPL planner {name!r}; available: {', '.join(PLANNERS)}")
+    planner = cls(si)
+    if rng_range is not None and hasattr(planner, "setRange"):
+        planner.setRange(float(rng_range))
+    return planner
+
+
+def _to_state(si, q):
+    st = si.allocState()
+    st[0:6] = [float(v) for v in q]
+    return st
+
+
+def _path_array(path) -> np.ndarray:
+    return np.array([s[0:6] for s in path.getStates()], dtype=float)
+
+
+def greedy_shortcut(waypoints: np.ndarray, edge: EdgeFn) -> np.ndarray:
+    """Join each kept waypoint straight to the farthest later one whose edge is free (deterministic)."""
+    w = np.asarray(waypoints, float)
+    out, i = [w[0]], 0
+    while i < len(w) - 1:
+        j = len(w) - 1
+        while j > i + 1 and not edge(w[i], w[j]):
+            j -= 1
+        out.append(w[j])
+        i = j
+    return np.array(out)
+
+
+def plan_joint_path(
+    start: np.ndarray,
+    goals: np.ndarray | Sequence[np.ndarray],
+    *,
+    state_free: StateFn,
+    edge_free: EdgeFn | None,
+    lower: np.ndarray,
+    upper: np.ndarray,
+    planner: str = "RRTConnect",
+    time_limit: float = 1.0,
+    seed: int | None = None,
+    simplify: bool = True,
+    certify_edge: EdgeFn | None = None,
+    resolution: float = 0.02,
+    rng_range: float | None = DEFAULT_RANGE,
+    stop_at_first: bool = True,
+    try_straight: bool = True,
+) -> JointPath:
+    """A collision-free joint path from `start` to one of `goals` (any of them), simplified.
+
+    `edge_free(q1, q2)` validates whole edges; with None, OMPL checks `state_free` every
+    `resolution` rad along each edge. With `certify_edge`, every returned edge is re-checked by
+    it (`certified=True`); an edge failing it is re-planned locally with edges that must pass
+    both (`attempts` counts these repairs + 1).
+    `seed` re-seeds OMPL (see `seed_planning`). Raises StartInCollision, GoalInCollision,
+    PlanningTimeout.
+    """
+    t0 = time.perf_counter()
+    _quiet()
+    if seed is not None:
+        seed_planning(seed)
+    lower, upper = np.asarray(lower, float), np.asarray(upper, float)
+    start = np.asarray(start, float).reshape(6)
+    goal_arr = np.asarray(goals, float).reshape(-1, 6)
+    n_state = [0]
+    n_edge = [0]
+    deadline = t0 + time_limit
+
+    def sfree(q: np.ndarray) -> bool:
+        n_state[0] += 1
+        return bool(state_free(q))
+
+    def sfree_timed(q: np.ndarray) -> bool:  # past the deadline OMPL only simplifies: refuse
+        return time.perf_counter() <= deadline and sfree(q)
+
+    def timed(fn: EdgeFn | None) -> EdgeFn | None:
+        if fn is None:
+            return None
+        return lambda a, b: time.perf_counter() <= deadline and bool(fn(a, b))
+
+    if not (np.all(start >= lower) and np.all(start <= upper)):
+        raise StartInCollision(f"start outside the joint limits: {np.round(start, 3).tolist()}")
+    if not sfree(start):
+        raise StartInCollision(f"start in collision: q={np.round(start, 3).tolist()}")
+    inside = [g for g in goal_arr if np.all(g >= lower) and np.all(g <= upper)]
+    valid = [g for g in inside if sfree(g)]
+    if not valid:
+        n = len(goal_arr)
+        if not inside:
+            raise GoalInCollision(f"goal invalid: all {n} goal configurations lie outside the joint limits")
+        raise GoalInCollision(f"goal in collision: all {n} goal configuration{'s' if n > 1 else ''} collide")
+    valid.sort(key=lambda g: float(np.linalg.norm(g - start)))
+
+    args = (lower, upper, planner, simplify, resolution, rng_range, stop_at_first)
+    w, before, name = _solve_once(start, valid, sfree_timed, timed(edge_free), n_edge, time_limit, try_straight,
+                                  *args)
+    if w is None:
+        raise PlanningTimeout(f"no path found by {planner} within {time_limit:.3g} s")
+    certified, t_cert, repairs = False, 0.0, 0
+    if certify_edge is not None:
+        tc = time.perf_counter()
+        bad = [i for i in range(len(w) - 1) if not certify_edge(w[i], w[i + 1])]
+        t_cert = time.perf_counter() - tc
+        if bad:  # re-plan each rejected edge locally with edges that must also pass certification
+            base = edge_free
+            strict = (lambda a, b: bool(certify_edge(a, b))) if base is None else (
+                lambda a, b: bool(base(a, b)) and bool(certify_edge(a, b)))
+            for i in reversed(bad):
+                remaining = deadline - time.perf_counter()
+                sub = None
+                if remaining > 0:
+                    sub, _, _ = _solve_once(w[i], [w[i + 1]], sfree_timed, timed(strict), n_edge, remaining,
+                                            False, *args)
+                if sub is None:
+                    raise PlanningTimeout(f"no certified path within {time_limit:.3g} s: an edge of the "
+                                          f"{planner} path failed certification and could not be re-planned")
+                tc = time.perf_counter()
+                if not all(certify_edge(a, b) for a, b in zip(sub[:-1], sub[1:])):  # independent re-check
+                    raise PlanningTimeout("re-planned edge failed certification")  # cannot happen: strict edges
+                t_cert += time.perf_counter() - tc
+                w = np.concatenate([w[:i + 1], sub[1:-1], w[i + 1:]])
+                repairs += 1
+        certified = True
+    return JointPath(w, name, time.perf_counter() - t0, n_edge[0], n_state[0], before, path_length(w),
+                     certified, t_cert, 1 + repairs)
+
+
+def _solve_once(start, goals, sfree, edge, n_edge, time_limit, try_straight, lower, upper, planner, simplify,
+                resolution, rng_range, stop_at_first):
+    """One OMPL query; returns (waypoints, length before simplification, planner name) or Nones."""
+    space = ob.RealVectorStateSpace(6)
+    bounds = ob.RealVectorBounds(6)
+    for i in range(6):
+        bounds.setLow(i, float(lower[i]))
+        bounds.setHigh(i, float(upper[i]))
+    space.setBounds(bounds)
+    si = ob.SpaceInformation(space)
+    si.setStateValidityChecker(lambda s: sfree(np.array(s[0:6])))
+    if edge is not None:
+        si.setMotionValidator(_EdgeValidator(si, edge, n_edge))
+    else:
+        si.setStateValidityCheckingResolution(resolution / space.getMaximumExtent())
+    si.setup()
+
+    if edge is not None:
+        def check(a, b):
+            n_edge[0] += 1
+            return bool(edge(a, b))
+    else:  # OMPL's DiscreteMotionValidator; its motions are counted from si at the end
+        def check(a, b):
+            return bool(si.checkMotion(_to_state(si, a), _to_state(si, b)))
+
+    try:
+        return _search(si, start, goals, check, planner, time_limit, simplify, rng_range, stop_at_first,
+                       try_straight)
+    finally:
+        if edge is None:
+            n_edge[0] += int(si.getCheckedMotionCount())
+
+
+def _search(si, start, goals, check, planner, time_limit, simplify, rng_range, stop_at_first, try_straight):
+    if try_straight and check(start, goals[0]):
+        w = np.array([start, goals[0]])
+        return w, path_length(w), "direct"
+    if time_limit <= 0.0:
+        return None, 0.0, planner
+
+    pdef = ob.ProblemDefinition(si)
+    pdef.addStartState(_to_state(si, start))
+    goal = ob.GoalStates(si)
+    for g in goals:
+        goal.addState(_to_state(si, g))
+    pdef.setGoal(goal)
+    if stop_at_first:  # asymptotically optimal planners stop at their first solution too
+        objective = ob.PathLengthOptimizationObjective(si)
+        objective.setCostThreshold(objective.infiniteCost())
+        pdef.setOptimizationObjective(objective)
+    pl = _make_planner(planner, si, rng_range)
+    pl.setProblemDefinition(pdef)
+    pl.setup()
+    ptc = ob.timedPlannerTerminationCondition(float(time_limit))
+    if stop_at_first:
+        ptc = ob.plannerOrTerminationCondition(ptc, ob.exactSolnPlannerTerminationCondition(pdef))
+    pl.solve(ptc)
+    if not pdef.hasExactSolution():
+        return None, 0.0, planner
+    path = pdef.getSolutionPath()
+    w = _path_array(path)
+    before = path_length(w)
+    if simplify and len(w) > 2:
+        ps = og.PathSimplifier(si)
+        ps.reduceVertices(path)
+        ps.collapseCloseVertices(path)
+        ps.reduceVertices(path)
+        ps.partialShortcutPath(path)
+        ps.reduceVertices(path)
+        w = greedy_shortcut(_path_array(path), check)
+        del ps
+    # OMPL may return goal/start copies with rounding; pin the ends to the exact inputs.
+    w[0] = start
+    w[-1] = min(goals, key=lambda g: float(np.linalg.norm(g - w[-1])))
+    del path, pl, pdef, goal
+    return w, before, planner

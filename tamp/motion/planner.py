@@ -1,0 +1,104 @@
+"""`MotionPlanner`: the World adapter of `plan_joint_path` (goals as configurations or TCP poses)."""
+from __future__ import annotations
+
+from typing import TYPE_CHECKING, Sequence
+
+import numpy as np
+
+from .. import kinematics
+from .certify import certify_edge, certify_path
+from .core import GoalInCollision, JointPath, NoIKSolution
+from .ompl_planner import DEFAULT_RANGE, PLANNERS, plan_joint_path
+from .timing import DEFAULT_AMAX, Trajectory, time_parameterize
+
+if TYPE_CHECKING:
+    from ..state import WorldState
+    from ..world import World
+
+
+BOUNDS_MARGIN = 1.0  # rad: the search box is start and goals padded by this (None: the joint limits)
+
+
+def search_bounds(start: np.ndarray, goals: np.ndarray, margin: float | None) -> tuple[np.ndarray, np.ndarray]:
+    """Joint box spanned by start and goals, padded by `margin`, within the joint limits."""
+    lo, hi = kinematics.JOINT_LOWER, kinematics.JOINT_UPPER
+    if margin is None:
+        return lo, hi
+    pts = np.vstack([start, goals])
+    return np.maximum(pts.min(axis=0) - margin, lo), np.minimum(pts.max(axis=0) + margin, hi)
+
+
+def _is_pose(goal) -> bool:
+    a = np.asarray(goal, dtype=float)
+    return a.shape == (4, 4)
+
+
+class MotionPlanner:
+    """Plans certified joint paths in a World; edges by Drake's CheckEdgeCollisionFree, OMPL search."""
+
+    def __init__(self, world: "World", planner: str = "RRTConnect", *, seed: int | None = None,
+                 time_limit: float = 1.0, certify: bool = True, simplify: bool = True,
+                 rng_range: float | None = DEFAULT_RANGE, stop_at_first: bool = True,
+                 bounds_margin: float | None = BOUNDS_MARGIN) -> None:
+        if planner not in PLANNERS:
+            raise ValueError(f"unknown OMPL planner {planner!r}; available: {', '.join(PLANNERS)}")
+        self.world = world
+        self.planner = planner
+        self.seed = seed
+        self.time_limit = time_limit
+        self.certify_paths = certify
+        self.simplify = simplify
+        self.rng_range = rng_range
+        self.stop_at_first = stop_at_first
+        self.bounds_margin = bounds_margin
+
+    def goal_configurations(self, goal, start_q: np.ndarray) -> np.ndarray:
+        """(K, 6) candidate goal configurations: the given ones, or all IK solutions of a 4x4 pose."""
+        if _is_pose(goal):
+            sols = self.world.ik(np.asarray(goal, float), q_near=np.asarray(start_q, float))
+            if not sols:
+                p = np.round(np.asarray(goal, float)[:3, 3], 3).tolist()
+                raise NoIKSolution(f"no IK solution: the target pose at {p} is out of reach or outside the joint limits")
+            return np.array(sols)
+        if isinstance(goal, Sequence) and not isinstance(goal, np.ndarray):
+            return np.array([np.asarray(g, float).reshape(6) for g in goal])
+        return np.asarray(goal, float).reshape(-1, 6)
+
+    def plan(self, start_q: np.ndarray, goal, state: "WorldState", time_limit: float | None = None,
+             *, edge_validator: bool = True, seed: int | None = None) -> JointPath:
+        """A certified path from start_q to `goal` (config (6,), configs (K, 6) or a 4x4 TCP pose).
+
+        `edge_validator=False` lets OMPL check states every 0.02 rad instead (for comparison).
+        """
+        w = self.world
+        start_q = np.asarray(start_q, float)
+        goals = self.goal_configurations(goal, start_q)
+        n_goals = len(goals)
+        cert = (lambda a, b: certify_edge(w, a, b, state)) if self.certify_paths else None
+        inside = goals[[kinematics.within_limits(g) for g in goals]]
+        lower, upper = search_bounds(start_q, inside if len(inside) else goals, self.bounds_margin)
+        try:
+            return plan_joint_path(
+                start_q, goals,
+                state_free=lambda q: w.collision_free(q, state),
+                edge_free=(lambda a, b: w.edge_collision_free(a, b, state)) if edge_validator else None,
+                lower=lower, upper=upper, planner=self.planner,
+                time_limit=self.time_limit if time_limit is None else time_limit,
+                seed=self.seed if seed is None else seed, simplify=self.simplify, certify_edge=cert,
+                resolution=w.edge_step, rng_range=self.rng_range, stop_at_first=self.stop_at_first)
+        except GoalInCollision as e:
+            if not _is_pose(goal) or "outside" in str(e):
+                raise
+            n = len(goals)
+            raise GoalInCollision(f"goal in collision: all {n} IK solution{'s' if n > 1 else ''} "
+                                  "of the target pose collide") from None
+
+    def certify(self, waypoints: np.ndarray, state: "WorldState") -> bool:
+        """Independent continuous re-check of a polyline in this World."""
+        return certify_path(self.world, waypoints, state)
+
+    def trajectory(self, path: JointPath, state: "WorldState", *, dt: float = 0.02,
+                   vmax: float = kinematics.MAX_JOINT_SPEED, amax: float = DEFAULT_AMAX) -> Trajectory:
+        """Time-parameterized path whose dt samples are themselves certified (polyline through them)."""
+        return time_parameterize(path.waypoints, vmax=vmax, amax=amax, dt=dt,
+                                 check=lambda q: certify_path(self.world, q, state))
