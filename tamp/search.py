@@ -66,6 +66,7 @@ class _Node:
     edges: list[_Edge] | None = None
     visits: int = 0
     dead: bool = False
+    prev_label: str = "none"
 
 
 class MCTS:
@@ -78,7 +79,7 @@ class MCTS:
         self.best: list | None = None
 
     # -- sampler access (counted) -------------------------------------------------------------
-    def observe(self, state: WorldState, symbolic: SymbolicState) -> Observation:
+    def observe(self, state: WorldState, symbolic: SymbolicState, prev_label: str = "none") -> Observation:
         """The sampler's view of a node; samplers with `needs_image = False` skip the render."""
         if getattr(self.sampler, "needs_image", True):
             obs = self.world.observe(state)
@@ -86,29 +87,30 @@ class MCTS:
         else:
             image = None
         return Observation(image, ee_pose_vector(self.world.fk(state.q)), state.gripper, np.array(state.q),
-                           state=state, symbolic=symbolic)
+                           prev_label=prev_label, state=state, symbolic=symbolic)
 
-    def _leaf_value(self, node_state: WorldState, symbolic: SymbolicState) -> float:
+    def _leaf_value(self, node_state: WorldState, symbolic: SymbolicState, prev_label: str) -> float:
         self.stats.sampler_calls += 1
-        return float(self.sampler.value(self.observe(node_state, symbolic)))
+        return float(self.sampler.value(self.observe(node_state, symbolic, prev_label)))
 
     def _expand(self, node: _Node) -> None:
         acts = legal_actions(node.symbolic)
         self.stats.sampler_calls += 1
-        prior = self.sampler.prior(self.observe(node.state, node.symbolic)) if acts else {}
+        prior = self.sampler.prior(self.observe(node.state, node.symbolic, node.prev_label)) if acts else {}
         total = sum(max(prior.get(a, 0.0), 0.0) for a in acts)
         node.edges = [_Edge(a, (prior.get(a, 0.0) / total) if total > 0 else 1.0 / len(acts)) for a in acts]
         # Ties broken by a seeded shuffle so equal priors do not always favour the first block.
         order = self.rng.permutation(len(node.edges))
         node.edges = [node.edges[i] for i in order]
 
-    def _make_node(self, state: WorldState, depth: int) -> _Node:
+    def _make_node(self, state: WorldState, depth: int, prev_label: str = "none") -> _Node:
         sym = physics.symbolic_state(self.world, state)
         if goal_reached(sym, self.world.problem.goal):
-            return _Node(state, sym, depth, terminal=True, value=1.0)
+            return _Node(state, sym, depth, terminal=True, value=1.0, prev_label=prev_label)
         if depth >= self.cfg.max_depth or not legal_actions(sym):
-            return _Node(state, sym, depth, terminal=True, value=0.0, dead=True)
-        return _Node(state, sym, depth, terminal=False, value=self._leaf_value(state, sym))
+            return _Node(state, sym, depth, terminal=True, value=0.0, dead=True, prev_label=prev_label)
+        return _Node(state, sym, depth, terminal=False, value=self._leaf_value(state, sym, prev_label),
+                     prev_label=prev_label)
 
     # -- the search ------------------------------------------------------------------------------
     def search(self, root_state: WorldState) -> Plan | None:
@@ -170,7 +172,8 @@ class MCTS:
     def _widen_or_follow(self, node: _Node, edge: _Edge) -> _Child | None:
         if edge.proposals is None:
             self.stats.sampler_calls += 1
-            props = self.sampler.propose(self.observe(node.state, node.symbolic), edge.action, self.cfg.k)
+            props = self.sampler.propose(self.observe(node.state, node.symbolic, node.prev_label), edge.action,
+                                         self.cfg.k)
             edge.proposals = sorted(props, key=lambda p: -p.score)
         allowed = math.ceil(self.cfg.widen_k0 * (edge.visits + 1) ** self.cfg.widen_alpha)
         good = [c for c in edge.children if c.node is not None and not c.node.dead]
@@ -183,7 +186,7 @@ class MCTS:
             if not ref.ok:
                 self.stats.infeasible_proposals += 1
                 return None
-            child.node = self._make_node(ref.end_state, node.depth + 1)
+            child.node = self._make_node(ref.end_state, node.depth + 1, edge.action.labels()[-1])
             return child
         if not good:
             return None
