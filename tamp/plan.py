@@ -67,3 +67,4 @@ class SolveResult:
     stats: SearchStats
     reason: str = ""
     frames: list = field(default_factory=list)  # (t, WorldState) of the executed plan, for viz
+    search: object = field(default=None, repr=False)  # the search object (its tree), for --imagine

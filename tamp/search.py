@@ -77,6 +77,7 @@ class MCTS:
         self.world, self.sampler, self.refiner, self.cfg, self.stats = world, sampler, refiner, config, stats
         self.rng = rng
         self.best: list | None = None
+        self.root: _Node | None = None
 
     # -- sampler access (counted) -------------------------------------------------------------
     def observe(self, state: WorldState, symbolic: SymbolicState, prev_label: str = "none") -> Observation:
@@ -115,7 +116,7 @@ class MCTS:
     # -- the search ------------------------------------------------------------------------------
     def search(self, root_state: WorldState) -> Plan | None:
         start = time.perf_counter()
-        root = self._make_node(root_state, 0)
+        root = self.root = self._make_node(root_state, 0)
         if root.terminal:
             return Plan((), ()) if root.value > 0 else None
         it = 0
@@ -192,3 +193,81 @@ class MCTS:
             return None
         return max(good, key=lambda c: (c.node.value if c.node.visits <= 1 else c.node.value) + c.proposal.score * 1e-3
                    - 0.1 * c.node.visits)
+
+
+class GreedySearch:
+    """The papers' greedy search over imagined futures: at each state take the (option, goal)
+    with the highest prior x imagined value that survives geometric verification; no backtracking
+    beyond trying the next-best goal or option at the same state."""
+
+    def __init__(self, world, sampler: GoalSampler, refiner: OptionRefiner, config: SearchConfig,
+                 stats: SearchStats, rng: np.random.Generator) -> None:
+        self.helper = MCTS(world, sampler, refiner, config, stats, rng)
+        self.world, self.sampler, self.refiner, self.cfg, self.stats = world, sampler, refiner, config, stats
+        self.root: _Node | None = None
+        self.best: list | None = None
+
+    def search(self, root_state: WorldState) -> Plan | None:
+        start = time.perf_counter()
+        h = self.helper
+        node = self.root = h._make_node(root_state, 0)
+        path: list[tuple[_Edge, _Child]] = []
+        while not node.terminal:
+            if time.perf_counter() - start > self.cfg.time_limit_s:
+                return None
+            h._expand(node)
+            obs = h.observe(node.state, node.symbolic, node.prev_label)
+            ranked = []
+            for edge in node.edges:
+                self.stats.sampler_calls += 1
+                edge.proposals = sorted(self.sampler.propose(obs, edge.action, self.cfg.k), key=lambda p: -p.score)
+                ranked += [(edge.prior * max(p.score, 1e-6), i, edge, p) for i, p in enumerate(edge.proposals)]
+            ranked.sort(key=lambda r: (-r[0], r[1]))
+            chosen = None
+            for _, _, edge, prop in ranked:
+                self.stats.mcts_iterations += 1
+                self.stats.proposals_checked += 1
+                ref = self.refiner.refine(node.state, edge.action, prop)
+                child = _Child(prop, ref, None)
+                edge.children.append(child)
+                if ref.ok:
+                    child.node = h._make_node(ref.end_state, node.depth + 1, edge.action.labels()[-1])
+                    if not child.node.dead or child.node.value > 0:
+                        chosen = (edge, child)
+                        break
+                else:
+                    self.stats.infeasible_proposals += 1
+            if chosen is None:
+                return None
+            path.append(chosen)
+            node = chosen[1].node
+        if node.value <= 0:
+            return None
+        self.best = path
+        return Plan(tuple(e.action for e, _ in path), tuple(timed(s) for _, c in path for s in c.refinement.steps))
+
+
+SEARCHES = {"mcts": MCTS, "greedy": GreedySearch}
+
+
+def imagined_rows(search, max_alternatives: int = 3) -> list[dict]:
+    """For each node along the chosen plan (or the root alone): the state and the proposals the
+    search looked at, each with its action, score and status (chosen, infeasible, feasible, untried)."""
+    chosen = [c for _, c in (search.best or [])]
+    rows, node = [], search.root
+    for depth in range(len(chosen) + 1):
+        if node is None or node.edges is None:
+            break
+        pick = chosen[depth] if depth < len(chosen) else None
+        entries = []
+        edges = sorted(node.edges, key=lambda e: (not any(c is pick for c in e.children), -e.prior))
+        for edge in edges[: 1 + max_alternatives]:
+            for i, p in enumerate(edge.proposals or []):
+                c = edge.children[i] if i < len(edge.children) else None
+                status = "untried" if c is None else ("chosen" if c is pick else
+                                                      ("feasible" if c.refinement.ok else "infeasible"))
+                entries.append({"action": str(edge.action), "score": p.score, "status": status, "image": p.image,
+                                "reason": c.refinement.reason if c is not None else ""})
+        rows.append({"state": node.state, "entries": entries})
+        node = pick.node if pick is not None else None
+    return rows

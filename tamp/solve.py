@@ -24,7 +24,7 @@ from .execute import execute
 from .plan import SearchStats, SolveResult
 from .problem import load_problem
 from .samplers import GeometricGoalSampler, GoalSampler, UniformGoalSampler
-from .search import MCTS, SearchConfig
+from .search import SEARCHES, SearchConfig
 from .skills import OptionRefiner
 from .types import Problem
 from .world import World, ee_pose_vector
@@ -57,8 +57,9 @@ def default_sampler_name() -> str:
 
 
 def solve(problem: Problem, sampler: GoalSampler | str | None = None, seed: int = 0, *,
-          time_limit_s: float = 30.0, config: SearchConfig | None = None, world: World | None = None) -> SolveResult:
-    """Plan with MCTS over options, then execute the plan and verify the goal.
+          time_limit_s: float = 30.0, config: SearchConfig | None = None, world: World | None = None,
+          search: str = "mcts") -> SolveResult:
+    """Plan with MCTS over options (or the papers' greedy search), then execute and verify.
 
     `sampler` is a GoalSampler, a name from SAMPLERS, or None for the shipped default.
     """
@@ -72,17 +73,20 @@ def solve(problem: Problem, sampler: GoalSampler | str | None = None, seed: int 
     cfg = config or SearchConfig(time_limit_s=time_limit_s)
     refiner = OptionRefiner(world, motion.MotionPlanner(world, seed=seed), stats,
                             time_limit=cfg.motion_time_limit_s)
-    search = MCTS(world, sampler, refiner, cfg, stats, np.random.default_rng(seed))
+    if search not in SEARCHES:
+        raise UserError(f"--search: unknown search {search!r} (choose from {', '.join(SEARCHES)})")
+    searcher = SEARCHES[search](world, sampler, refiner, cfg, stats, np.random.default_rng(seed))
     state = world.initial_state()
     t = time.perf_counter()
-    plan = search.search(state)
+    plan = searcher.search(state)
     stats.plan_time_s = time.perf_counter() - t
     if plan is None:
         reason = (f"no plan within {cfg.time_limit_s:g} s / {cfg.max_iterations} iterations "
                   f"({stats.infeasible_proposals} of {stats.proposals_checked} proposals infeasible)")
-        return SolveResult(problem.name, seed, name, False, False, None, stats, reason)
+        return SolveResult(problem.name, seed, name, False, False, None, stats, reason, search=searcher)
     result = execute(world, state, plan)
-    return SolveResult(problem.name, seed, name, True, result.success, plan, stats, result.reason, result.frames)
+    return SolveResult(problem.name, seed, name, True, result.success, plan, stats, result.reason, result.frames,
+                       search=searcher)
 
 
 def result_json(result: SolveResult) -> dict:
@@ -138,6 +142,8 @@ def parse_args(argv: list[str] | None) -> argparse.Namespace:
     ap.add_argument("--sampler", choices=SAMPLERS, default=None,
                     help="goal sampler (default: learned when its weights are shipped, else geometric)")
     ap.add_argument("--time-limit", type=float, default=30.0, help="search budget in seconds (default 30)")
+    ap.add_argument("--search", choices=sorted(SEARCHES), default="mcts",
+                    help="mcts (PUCT over options, default) or greedy (the papers' greedy search)")
     ap.add_argument("--json", type=Path, help="write the plan and statistics as JSON")
     ap.add_argument("--html", type=Path, help="write a standalone meshcat recording of the executed plan")
     ap.add_argument("--meshcat", action="store_true", help="serve the animated plan on localhost and wait")
@@ -157,8 +163,13 @@ def main(argv: list[str] | None = None) -> int:
     if args.imagine and name != "learned":
         raise UserError("--imagine: needs the learned sampler (--sampler learned)")
     world = World(problem)
-    result = solve(problem, name, seed=args.seed, time_limit_s=args.time_limit, world=world)
+    result = solve(problem, name, seed=args.seed, time_limit_s=args.time_limit, world=world, search=args.search)
     print(summary(result))
+    if args.imagine:
+        from .imagine import imagination_grid
+        from .search import imagined_rows
+
+        print(f"wrote {imagination_grid(world, imagined_rows(result.search), args.imagine)}")
     if args.json:
         write_atomic(args.json, json.dumps(result_json(result), indent=1))
         print(f"wrote {args.json}")
