@@ -1,0 +1,54 @@
+"""A plain greedy task planner over the GoalSampler protocol only (no MCTS): the sampler is not
+tied to our search. Feasibility of each (option, goal) is checked by our option refiner, and the
+plan is executed and verified.
+
+    python examples/greedy_planner.py [--sampler learned|geometric] [--seed 0]
+"""
+from _common import sampler_from_args
+from tamp import World, load_problem
+from tamp.adapters import greedy_plan
+from tamp.execute import execute
+from tamp.motion import MotionPlanner, seed_planning
+from tamp.physics import symbolic_state
+from tamp.plan import Plan, SearchStats
+from tamp.skills import OptionRefiner, timed
+from tamp.state import Observation
+from tamp.world import ee_pose_vector
+
+
+def main() -> None:
+    sampler, name, seed = sampler_from_args(__doc__.splitlines()[0])
+    problem = load_problem("problems/stack_obstacle.yaml", seed=seed)
+    world = World(problem)
+    seed_planning(seed)
+    refiner = OptionRefiner(world, MotionPlanner(world, seed=seed), SearchStats())
+    start = world.initial_state()
+    current = {"state": start, "prev": "none"}
+    refined = []  # refinements of the accepted (option, goal) pairs, in plan order
+
+    def observe(symbolic):
+        s = current["state"]
+        o = world.observe(s)
+        return Observation(o.image, ee_pose_vector(world.fk(s.q)), s.gripper, s.q, prev_label=current["prev"],
+                           state=s, symbolic=symbolic)
+
+    def feasible(action, proposal):
+        r = refiner.refine(current["state"], action, proposal)
+        if r.ok:
+            refined.append(r)
+            current["state"], current["prev"] = r.end_state, action.labels()[-1]
+        return r.ok
+
+    plan = greedy_plan(sampler, observe, feasible, symbolic_state(world, start), problem.goal)
+    if plan is None:
+        raise SystemExit(f"sampler {name}: greedy planner found no plan")
+    steps = tuple(timed(s) for r in refined for s in r.steps)
+    result = execute(world, start, Plan(tuple(a for a, _ in plan), steps))
+    print(f"sampler {name}: plan {[str(a) for a, _ in plan]} -> "
+          f"{'executed and verified' if result.success else 'FAILED: ' + result.reason}")
+    if not result.success:
+        raise SystemExit(1)
+
+
+if __name__ == "__main__":
+    main()

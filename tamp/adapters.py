@@ -1,0 +1,77 @@
+"""Plug any GoalSampler into other planners: OMPL goals from proposals, PDDLStream-style
+streams, and a minimal greedy task planner written against the protocol alone."""
+from __future__ import annotations
+
+from typing import Callable, Iterator
+
+import numpy as np
+
+from .options import Action, SymbolicState, apply, goal_reached, legal_actions
+from .samplers import GoalProposal, GoalSampler
+from .state import Observation
+from .types import GoalSpec
+
+
+def goal_configurations(proposals: list[GoalProposal], ik: Callable[[np.ndarray], list[np.ndarray]],
+                        is_valid: Callable[[np.ndarray], bool]) -> list[tuple[np.ndarray, GoalProposal]]:
+    """Every valid IK solution of every proposal, best-scored proposal first."""
+    out = []
+    for p in sorted(proposals, key=lambda p: -p.score):
+        out += [(q, p) for q in ik(p.pose) if is_valid(q)]
+    return out
+
+
+def ompl_goal_states(si, proposals: list[GoalProposal], ik: Callable[[np.ndarray], list[np.ndarray]],
+                     is_valid: Callable[[np.ndarray], bool]):
+    """An `ompl.base.GoalStates` holding the valid IK solutions of the proposals (a plain OMPL
+    user's goal from learned proposals); raises ValueError when none is valid."""
+    from ompl import base as ob
+
+    goal = ob.GoalStates(si)
+    configs = goal_configurations(proposals, ik, is_valid)
+    if not configs:
+        raise ValueError(f"none of the {len(proposals)} proposals has a valid IK solution")
+    for q, _ in configs:
+        st = si.allocState()
+        st[0:6] = [float(v) for v in q]
+        goal.addState(st)
+    return goal
+
+
+def goal_stream(sampler: GoalSampler, k: int = 4, batches: int | None = None
+                ) -> Callable[[Observation, Action], Iterator[GoalProposal]]:
+    """A PDDLStream-style stream function: stream(obs, action) yields proposals, best first,
+    asking the sampler for `k` more each time the consumer wants more (at most `batches` times)."""
+
+    def stream(obs: Observation, action: Action) -> Iterator[GoalProposal]:
+        n = 0
+        while batches is None or n < batches:
+            n += 1
+            for p in sorted(sampler.propose(obs, action, k), key=lambda p: -p.score):
+                yield p
+
+    return stream
+
+
+def greedy_plan(sampler: GoalSampler, observe: Callable[[SymbolicState], Observation],
+                feasible: Callable[[Action, GoalProposal], bool], symbolic: SymbolicState, goal: GoalSpec,
+                k: int = 4, max_steps: int = 8) -> list[tuple[Action, GoalProposal]] | None:
+    """A task plan by the protocol alone: at each step take the legal option with the highest
+    prior whose best proposal `feasible` accepts. `observe` gives the sampler's view of a
+    symbolic state (for instance by rendering the world); no MCTS, no knowledge of the sampler."""
+    plan = []
+    for _ in range(max_steps):
+        if goal_reached(symbolic, goal):
+            return plan
+        obs = observe(symbolic)
+        prior = sampler.prior(obs)
+        for action in sorted(legal_actions(symbolic), key=lambda a: -prior.get(a, 0.0)):
+            ok = next((p for p in sorted(sampler.propose(obs, action, k), key=lambda p: -p.score)
+                       if feasible(action, p)), None)
+            if ok is not None:
+                plan.append((action, ok))
+                symbolic = apply(symbolic, action)
+                break
+        else:
+            return None
+    return plan if goal_reached(symbolic, goal) else None
