@@ -25,12 +25,12 @@ def parse_seeds(text: str) -> list[int]:
 
 def one(job: tuple[str, str, int, float]) -> dict:
     """Solve one seeded world in this (fresh) process; return its figures."""
-    problem_path, sampler, seed, time_limit = job
+    problem_path, sampler, seed, time_limit, search = job
     from tamp.problem import load_problem
     from tamp.solve import solve
 
     t = time.perf_counter()
-    result = solve(load_problem(problem_path, seed=seed), sampler, seed=seed, time_limit_s=time_limit)
+    result = solve(load_problem(problem_path, seed=seed), sampler, seed=seed, time_limit_s=time_limit, search=search)
     return {"sampler": sampler, "seed": seed, "success": result.success, "solved": result.solved,
             "reason": result.reason, "wall_s": time.perf_counter() - t, **result.stats.as_dict(),
             "peak_rss_mb": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024}
@@ -55,21 +55,33 @@ def main() -> None:
     ap.add_argument("--samplers", default="geometric,uniform")
     ap.add_argument("--time-limit", type=float, default=10.0)
     ap.add_argument("--workers", type=int, default=1)
+    ap.add_argument("--search", default="mcts", help="mcts or greedy")
     args = ap.parse_args()
     seeds = parse_seeds(args.seeds)
     samplers = args.samplers.split(",")
-    jobs = [(args.problem, s, seed, args.time_limit) for s in samplers for seed in seeds]
+    jobs = [(args.problem, s, seed, args.time_limit, args.search) for s in samplers for seed in seeds]
     rows = []
     with ProcessPoolExecutor(max_workers=args.workers, max_tasks_per_child=1) as pool:
         for row in tqdm(pool.map(one, jobs), total=len(jobs), desc="solving"):
             rows.append(row)
-    print(f"\n{args.problem}, seeds {args.seeds}, time limit {args.time_limit:g} s, {args.workers} worker(s)")
+    print(f"\n{args.problem}, seeds {args.seeds}, {args.search} search, time limit {args.time_limit:g} s, "
+          f"{args.workers} worker(s)")
     print("times and calls are medians over solved worlds; infeasible = share of proposals that failed "
           "geometric verification")
     print(f"{'sampler':10s} {'success':>9s} {'rate':>6s}  {'plan_s':>8s} {'p95_s':>8s}  {'motion':>8s} "
           f"{'ik':>8s}  {'infeas':>7s}  {'peak_MB':>8s}")
     for s in samplers:
         print(report(rows, s))
+    by = {s: [x for x in rows if x["sampler"] == s] for s in samplers}
+    if "learned" in by and "geometric" in by:
+        def med(s, key):
+            ok = [x[key] for x in by[s] if x["success"]]
+            return float(np.median(ok)) if ok else float("nan")
+        rate = lambda s: np.mean([x["success"] for x in by[s]])
+        print(f"learned/geometric: success {rate('learned') / max(rate('geometric'), 1e-9):.2f}x, "
+              f"plan time {med('learned', 'plan_time_s') / med('geometric', 'plan_time_s'):.2f}x, "
+              f"motion calls {med('learned', 'motion_calls') / med('geometric', 'motion_calls'):.2f}x, "
+              f"IK calls {med('learned', 'ik_calls') / med('geometric', 'ik_calls'):.2f}x")
     fails = [x for x in rows if not x["success"]]
     for x in fails[:15]:
         print(f"  failed: {x['sampler']} seed {x['seed']}: {x['reason']}")

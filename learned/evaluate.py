@@ -1,0 +1,287 @@
+"""Evaluate a trained goal predictor on the held-out trials of a dataset.
+
+    python -m learned.evaluate RUN_DIR DATA_DIR [--out DIR] [--batches N] [--batch-size 64]
+        [--examples 6] [--holdout H] [--seed 0] [--device auto]
+
+Held-out = the trials FrameStream(split="test") selects with the run's holdout share (by trial seed;
+none of them was trained on). The network runs in eval mode (no dropout) with noise z from a fixed
+generator. Per sample, the N hypotheses are one set; the metrics are
+
+  image_mae_best / _mean   pixel MAE (0-1 scale) of the best hypothesis (lowest MAE) / over all
+  pos_err_cm_*             best-of-N distance of the goal ee position, cm (median and mean)
+  ori_err_deg_*            best-of-N angle of the goal ee orientation, deg, modulo the grasp half-turn
+  gripper_err              best-of-N |gripper opening error| (0-1 units; gripper_err_mm in mm)
+  winner_*                 the same errors of the single hypothesis with the lowest MHP cost (the one
+                           the loss trains); label_acc_best = its next-label accuracy
+  label_acc_h0             next-label accuracy of hypothesis 0
+  value_acc / value_auc    V(h) of the input state against the trial's success (threshold 0.5; ROC AUC)
+  prior_top1               p(a|h) top-1 = the action taken, on frames of successful trials
+  coverage_2cm             share of held-out goals with some hypothesis within 2 cm
+  winner_share             how often each hypothesis wins (MHP diversity)
+
+Writes DIR (default RUN_DIR)/eval.md, eval.json and imagined.png (rows: examples; columns: the input
+image, the true goal and the N imagined goals, titled with the action label).
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import os
+from pathlib import Path
+from typing import Any, Sequence
+
+import numpy as np
+import torch
+
+from tamp.cli import UserError, run_main
+from tamp.datagen.store import Dataset
+
+from .data import FrameStream, model_targets
+from .loss import hypothesis_costs
+from .metrics import GRIPPER_MM, hypothesis_errors, roc_auc
+from .model import GoalPredictor, load_checkpoint
+from .train import MODEL, _atomic_write_text, open_data, resolve_device, to_device
+
+__all__ = ["evaluate", "load_run", "summarize", "write_markdown", "plot_imagined", "main", "METRICS"]
+
+# name -> (description, lower is better?, (lo, hi) range)
+METRICS: dict[str, tuple[str, bool | None, tuple[float, float]]] = {
+    "image_mae_best": ("image MAE, best hypothesis", True, (0.0, 1.0)),
+    "image_mae_mean": ("image MAE, mean over hypotheses", True, (0.0, 1.0)),
+    "pos_err_cm_median": ("ee position error, best of N, median (cm)", True, (0.0, math.inf)),
+    "pos_err_cm_mean": ("ee position error, best of N, mean (cm)", True, (0.0, math.inf)),
+    "ori_err_deg_median": ("ee orientation error, best of N, median (deg)", True, (0.0, 180.0)),
+    "ori_err_deg_mean": ("ee orientation error, best of N, mean (deg)", True, (0.0, 180.0)),
+    "gripper_err": ("gripper error, best of N (0-1 units)", True, (0.0, 1.0)),
+    "gripper_err_mm": ("gripper error, best of N (mm)", True, (0.0, GRIPPER_MM)),
+    "winner_image_mae": ("image MAE of the MHP winner", True, (0.0, 1.0)),
+    "winner_pos_err_cm_median": ("ee position error of the MHP winner, median (cm)", True, (0.0, math.inf)),
+    "winner_ori_err_deg_median": ("ee orientation error of the MHP winner, median (deg)", True, (0.0, 180.0)),
+    "label_acc_best": ("next-label accuracy, MHP winner", False, (0.0, 1.0)),
+    "label_acc_h0": ("next-label accuracy, hypothesis 0", False, (0.0, 1.0)),
+    "value_acc": ("V(h) accuracy vs trial success (threshold 0.5)", False, (0.0, 1.0)),
+    "value_auc": ("V(h) ROC AUC vs trial success", False, (0.0, 1.0)),
+    "prior_top1": ("p(a|h) top-1 accuracy, successful trials", False, (0.0, 1.0)),
+    "coverage_2cm": ("share of goals with a hypothesis within 2 cm", False, (0.0, 1.0)),
+}
+
+
+def load_run(run_dir: str | os.PathLike, map_location: str | torch.device = "cpu") -> tuple[GoalPredictor, dict]:
+    """(model, checkpoint dict) of RUN_DIR/model.pt (or a model file given directly); UserError if unusable."""
+    p = Path(run_dir)
+    path = p / MODEL if p.is_dir() else p
+    if not path.exists():
+        raise UserError(f"{path}: no trained model (run python -m learned.train first)")
+    try:
+        return load_checkpoint(path, map_location=map_location)
+    except Exception as err:  # noqa: BLE001 - corrupt, truncated, or not a model file
+        msg = str(err).splitlines()[0] if str(err) else ""
+        raise UserError(f"{path}: unreadable or corrupt model file ({type(err).__name__}: {msg[:160]})") from None
+
+
+def _finite(x: float) -> float | None:
+    return float(x) if x is not None and math.isfinite(float(x)) else None
+
+
+def summarize(acc: dict[str, np.ndarray], n_hypotheses: int) -> dict[str, Any]:
+    """Metrics from the per-sample arrays gathered over the held-out batches."""
+    img, pos, ori, grip = acc["image_mae"], acc["pos_err_m"] * 100.0, acc["ori_err_deg"], acc["gripper_err"]
+    win = acc["winner"]
+    rows = np.arange(len(win))
+    pos_best, ori_best = pos.min(1), ori.min(1)
+    success = acc["success"] > 0.5
+    value = acc["value"]
+    m: dict[str, Any] = {
+        "image_mae_best": img.min(1).mean(), "image_mae_mean": img.mean(),
+        "pos_err_cm_median": np.median(pos_best), "pos_err_cm_mean": pos_best.mean(),
+        "ori_err_deg_median": np.median(ori_best), "ori_err_deg_mean": ori_best.mean(),
+        "gripper_err": grip.min(1).mean(), "gripper_err_mm": grip.min(1).mean() * GRIPPER_MM,
+        "winner_image_mae": img[rows, win].mean(),
+        "winner_pos_err_cm_median": np.median(pos[rows, win]),
+        "winner_ori_err_deg_median": np.median(ori[rows, win]),
+        "label_acc_best": acc["label_correct"][rows, win].mean(),
+        "label_acc_h0": acc["label_correct"][:, 0].mean(),
+        "value_acc": ((value >= 0.5) == success).mean(),
+        "value_auc": roc_auc(value, success),
+        "prior_top1": (acc["prior_pred"][success] == acc["action"][success]).mean() if success.any() else math.nan,
+        "coverage_2cm": (pos_best < 2.0).mean(),
+    }
+    out: dict[str, Any] = {k: _finite(v) for k, v in m.items()}
+    out["winner_share"] = (np.bincount(win, minlength=n_hypotheses) / max(len(win), 1)).round(4).tolist()
+    out["n_samples"] = int(len(win))
+    out["n_trials"] = int(len(np.unique(acc["trial_seed"])))
+    out["n_success_samples"] = int(success.sum())
+    out["success_rate"] = _finite(success.mean())
+    return out
+
+
+@torch.no_grad()
+def evaluate(run_dir: str | os.PathLike, data_dir: str | os.PathLike | Dataset, *, out_dir: str | os.PathLike | None = None,
+             batches: int | None = None, batch_size: int = 64, holdout: float | None = None, examples: int = 6,
+             seed: int = 0, device: str = "auto", write: bool = True) -> dict[str, Any]:
+    """Metrics of RUN_DIR's model on DATA_DIR's held-out trials; writes eval.md/eval.json/imagined.png
+    into out_dir (default run_dir) when `write`. Returns {"metrics", "run_dir", "data_dir", "holdout",
+    "step", "config", "files"}; undefined metrics (e.g. AUC with one class) are None."""
+    dev = resolve_device(device)
+    model, ckpt = load_run(run_dir, map_location="cpu")
+    model.to(dev).eval()
+    cfg = model.cfg
+    ds = open_data(data_dir)
+    vocab = list(ckpt.get("vocabulary") or [])
+    if vocab and vocab != list(ds.vocabulary):
+        raise UserError(f"{ds.root}: label vocabulary ({len(ds.vocabulary)} labels) differs from the model's "
+                        f"({len(vocab)} labels) in {run_dir}")
+    if not vocab:
+        vocab = list(ds.vocabulary)
+    if len(vocab) != cfg.num_labels:
+        raise UserError(f"{ds.root}: {len(vocab)} labels but the model has {cfg.num_labels}")
+    holdout = float(ckpt.get("holdout", 0.1) if holdout is None else holdout)
+    stream = FrameStream(ds, split="test", batch_size=batch_size, holdout=holdout, shuffle=False, epochs=1)
+    g = torch.Generator().manual_seed(int(seed) + 104729)
+    keys = ("image_mae", "pos_err_m", "ori_err_deg", "gripper_err", "label_correct")
+    acc: dict[str, list] = {k: [] for k in keys + ("winner", "value", "success", "prior_pred", "action", "trial_seed")}
+    shown: list[dict] = []
+    spare: list[dict] = []
+    for bi, b in enumerate(stream):
+        if batches is not None and bi >= batches:
+            break
+        bd = to_device(b, dev)
+        bs = b["image"].shape[0]
+        noise = torch.rand(bs, cfg.noise_dim, generator=g).to(dev) if cfg.noise_dim else None
+        out = model(bd["image"], bd["ee"], bd["gripper"], bd["prev_label"], bd["action"], noise=noise)
+        winner = hypothesis_costs(out, model_targets(bd), cfg)["total"].argmin(1)
+        o = {k: out[k].float().cpu().numpy() for k in ("image", "arm", "gripper", "label_logits")}
+        t = {k: b[k].numpy() for k in ("goal_image", "goal_arm", "goal_gripper", "next_label")}
+        e = hypothesis_errors(o, t)
+        for k in keys:
+            acc[k].append(e[k])
+        acc["winner"].append(winner.cpu().numpy())
+        acc["value"].append(out["value"].float().cpu().numpy())
+        acc["success"].append(b["success"].numpy())
+        acc["prior_pred"].append(out["prior_logits"].argmax(-1).cpu().numpy())
+        acc["action"].append(b["action"].numpy())
+        acc["trial_seed"].append(b["trial_seed"].numpy())
+        if len(shown) < examples:  # distinct actions, at most 2 per trial, first; in held-out order
+            have = {s["action"] for s in shown}
+            per_trial: dict[int, int] = {}
+            for s in shown:
+                per_trial[s["trial"]] = per_trial.get(s["trial"], 0) + 1
+            vnext = out["value_next"].float().cpu().numpy()
+            for i in range(bs):
+                a = int(b["action"][i])
+                ex = {"input": b["image"][i].permute(1, 2, 0).numpy(), "goal": b["goal_image"][i].permute(1, 2, 0).numpy(),
+                      "hyp": o["image"][i].transpose(0, 2, 3, 1), "action": a, "label": vocab[a],
+                      "pos_cm": e["pos_err_m"][i] * 100.0, "value_next": vnext[i], "winner": int(winner[i]),
+                      "success": bool(b["success"][i] > 0.5), "trial": int(b["trial_seed"][i])}
+                if a not in have and per_trial.get(ex["trial"], 0) < 2 and len(shown) < examples:
+                    shown.append(ex)
+                    have.add(a)
+                    per_trial[ex["trial"]] = per_trial.get(ex["trial"], 0) + 1
+                elif len(spare) < examples:
+                    spare.append(ex)
+    if not acc["winner"]:
+        raise UserError(f"{ds.root}: no held-out frames (holdout {holdout}); use a larger dataset or --holdout")
+    cat = {k: np.concatenate(v) for k, v in acc.items()}
+    metrics = summarize(cat, cfg.n_hypotheses)
+    shown = (shown + spare)[:examples]
+    result = {"metrics": metrics, "run_dir": str(run_dir), "data_dir": str(ds.root), "holdout": holdout,
+              "step": ckpt.get("step"), "config": cfg.to_dict(), "preset": ckpt.get("preset"), "files": {}}
+    if write:
+        out_path = Path(out_dir) if out_dir is not None else (Path(run_dir) if Path(run_dir).is_dir() else Path(run_dir).parent)
+        out_path.mkdir(parents=True, exist_ok=True)
+        files = {"json": out_path / "eval.json", "md": out_path / "eval.md", "png": out_path / "imagined.png"}
+        result["files"] = {k: str(v) for k, v in files.items()}
+        _atomic_write_text(files["json"], json.dumps(result, indent=1) + "\n")
+        _atomic_write_text(files["md"], write_markdown(result))
+        plot_imagined(shown, files["png"], cfg.n_hypotheses)
+    return result
+
+
+def _fmt(v: Any) -> str:
+    if v is None:
+        return "n/a"
+    if isinstance(v, float):
+        return f"{v:.4g}"
+    return str(v)
+
+
+def write_markdown(result: dict[str, Any]) -> str:
+    m = result["metrics"]
+    lines = [f"# Goal-predictor evaluation: {result['run_dir']}", "",
+             f"Held-out trials of `{result['data_dir']}` (holdout {result['holdout']}): {m['n_samples']} frames of "
+             f"{m['n_trials']} trials ({m['n_success_samples']} frames of successful trials); model at step "
+             f"{result.get('step')}, N_H = {result['config']['n_hypotheses']}.", "",
+             "| metric | value | |", "|---|---:|---|"]
+    for k, (desc, lower, _) in METRICS.items():
+        arrow = "" if lower is None else ("lower is better" if lower else "higher is better")
+        lines.append(f"| {desc.replace('|', '&#124;')} (`{k}`) | {_fmt(m.get(k))} | {arrow} |")
+    lines.append(f"| share of wins per hypothesis (`winner_share`) | {', '.join(f'{x:.2f}' for x in m['winner_share'])} | |")
+    return "\n".join(lines) + "\n"
+
+
+def plot_imagined(examples: Sequence[dict], path: str | os.PathLike, n_hypotheses: int) -> None:
+    """Grid: per row an example; columns input, true goal, the N imagined goals (titled with the label)."""
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    rows = max(1, len(examples))
+    cols = 2 + n_hypotheses
+    fig, axes = plt.subplots(rows, cols, figsize=(1.45 * cols, 1.75 * rows), squeeze=False)
+    for r in range(rows):
+        for c in range(cols):
+            axes[r, c].axis("off")
+        if r >= len(examples):
+            continue
+        ex = examples[r]
+        axes[r, 0].imshow(np.clip(ex["input"], 0, 1))
+        axes[r, 0].set_title(f"input\n{ex['label']}", fontsize=6, loc="left")
+        axes[r, 1].imshow(np.clip(ex["goal"], 0, 1))
+        axes[r, 1].set_title("true goal" + ("" if ex["success"] else "\n(failed trial)"), fontsize=6)
+        for i in range(n_hypotheses):
+            ax = axes[r, 2 + i]
+            ax.imshow(np.clip(ex["hyp"][i], 0, 1))
+            star = "*" if i == ex["winner"] else ""
+            ax.set_title(f"h{i}{star} {ex['pos_cm'][i]:.1f}cm\nV={ex['value_next'][i]:.2f}", fontsize=6)
+    fig.suptitle("imagined goals (* = MHP winner; cm = ee position error; V = value of the imagined state)",
+                 fontsize=7)
+    fig.tight_layout(rect=(0, 0, 1, 0.97))
+    tmp = Path(path).with_name(f".{Path(path).stem}.tmp.png")
+    fig.savefig(tmp, dpi=110)
+    plt.close(fig)
+    os.replace(tmp, path)
+
+
+def build_parser() -> argparse.ArgumentParser:
+    ap = argparse.ArgumentParser(prog="python -m learned.evaluate", description=__doc__.splitlines()[0],
+                                 formatter_class=argparse.RawDescriptionHelpFormatter,
+                                 epilog="\n".join(__doc__.splitlines()[4:]))
+    ap.add_argument("run_dir", help="training run directory (holds model.pt), or a model file")
+    ap.add_argument("data_dir", help="dataset directory; its held-out trials are evaluated")
+    ap.add_argument("--out", default=None, help="where to write eval.md/eval.json/imagined.png (default RUN_DIR)")
+    ap.add_argument("--batches", type=int, default=None, help="at most N held-out batches (default all)")
+    ap.add_argument("--batch-size", type=int, default=64)
+    ap.add_argument("--holdout", type=float, default=None, help="held-out share (default: the run's)")
+    ap.add_argument("--examples", type=int, default=6, help="rows of imagined.png")
+    ap.add_argument("--seed", type=int, default=0, help="seed of the noise z")
+    ap.add_argument("--device", default="auto")
+    return ap
+
+
+def main(argv: list[str] | None = None) -> int:
+    args = build_parser().parse_args(argv)
+    res = evaluate(args.run_dir, args.data_dir, out_dir=args.out, batches=args.batches, batch_size=args.batch_size,
+                   holdout=args.holdout, examples=args.examples, seed=args.seed, device=args.device)
+    m = res["metrics"]
+    print(f"{m['n_samples']} held-out frames of {m['n_trials']} trials: image MAE {_fmt(m['image_mae_best'])} (best) "
+          f"{_fmt(m['image_mae_mean'])} (mean); position {_fmt(m['pos_err_cm_median'])} cm median; orientation "
+          f"{_fmt(m['ori_err_deg_median'])} deg median; next label {_fmt(m['label_acc_best'])}; value acc "
+          f"{_fmt(m['value_acc'])} AUC {_fmt(m['value_auc'])}; prior {_fmt(m['prior_top1'])}; coverage@2cm "
+          f"{_fmt(m['coverage_2cm'])}")
+    print(f"wrote {res['files']['md']}, {res['files']['json']}, {res['files']['png']}")
+    return 0
+
+
+if __name__ == "__main__":
+    run_main(main)
