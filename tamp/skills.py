@@ -99,17 +99,21 @@ class OptionRefiner:
         return PlanStep(action, label, np.array(goal), gripper, np.asarray(waypoints))
 
     # -- options ---------------------------------------------------------------------------
-    def _pick(self, s: WorldState, a: Action, p: GoalProposal) -> Refinement:
+    def _approach(self, s: WorldState, a: Action, G: np.ndarray, up: float) -> tuple[list[PlanStep], WorldState]:
+        """The first two sub-actions of either option: free motion to `up` above G, then descend to G."""
         labels = a.labels()
-        G = p.pose
-        steps = []
-        X_align = raised(G, PICK_ALIGN_UP)
+        X_align = raised(G, up)
         wp = self._free(s, X_align)
-        steps.append(self._step(a, labels[0], X_align, s.gripper, wp))
+        steps = [self._step(a, labels[0], X_align, s.gripper, wp)]
         s = s.with_q(wp[-1])
         wp = self._line(s, G)
         steps.append(self._step(a, labels[1], G, s.gripper, wp))
-        s = s.with_q(wp[-1])
+        return steps, s.with_q(wp[-1])
+
+    def _pick(self, s: WorldState, a: Action, p: GoalProposal) -> Refinement:
+        labels = a.labels()
+        G = p.pose
+        steps, s = self._approach(s, a, G, PICK_ALIGN_UP)
         out = physics.grasp(self.world, s, a.block)
         if not out.ok:
             return Refinement(False, f"{a}: {out.reason}")
@@ -123,14 +127,7 @@ class OptionRefiner:
     def _place(self, s: WorldState, a: Action, p: GoalProposal) -> Refinement:
         labels = a.labels()
         G = p.pose
-        steps = []
-        X_align = raised(G, PLACE_ALIGN_UP)
-        wp = self._free(s, X_align)
-        steps.append(self._step(a, labels[0], X_align, s.gripper, wp))
-        s = s.with_q(wp[-1])
-        wp = self._line(s, G)
-        steps.append(self._step(a, labels[1], G, s.gripper, wp))
-        s = s.with_q(wp[-1])
+        steps, s = self._approach(s, a, G, PLACE_ALIGN_UP)
         out = physics.release(self.world, s, opened=GRIPPER_OPEN)
         if not out.ok:
             return Refinement(False, f"{a}: {out.reason}")
