@@ -118,3 +118,13 @@ def test_every_kind_of_failure_arises_from_the_world():
     hurried = Expert(load, ExpertConfig(goal_xy_noise=0.0, goal_yaw_noise=0.0, time_limit_s=2.0))
     kinds.add(hurried.run(trial_seed(11, 0)).failure)
     assert {"contact", "grasp", "drop", "time_out"} <= kinds, kinds
+
+
+def test_local_ray_backend_makes_the_same_dataset(small, tmp_path):
+    ray = pytest.importorskip("ray", reason="the Ray backend is an optional extra: pip install -e '.[ray]'")
+    ray.init(num_cpus=2, include_dashboard=False, log_to_driver=False, ignore_reinit_error=True)
+    try:
+        generate(PROBLEM, tmp_path / "ray", 8, seed=5, shard_size=3, ray_address=None, progress=False)
+    finally:
+        ray.shutdown()
+    assert same(shard_arrays(small), shard_arrays(tmp_path / "ray"))
