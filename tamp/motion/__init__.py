@@ -19,13 +19,14 @@ from .core import (
     StartInCollision,
     path_length,
 )
+from .edges import edge_free_bisect
 from .ompl_planner import PLANNERS, plan_joint_path, seed_planning
 from .planner import MotionPlanner
 from .timing import DEFAULT_AMAX, Trajectory, time_parameterize
 
 __all__ = [
     "MotionPlanner", "plan_joint_path", "seed_planning", "PLANNERS", "JointPath", "path_length",
-    "cartesian_path", "certify_path", "certify_edge", "time_parameterize", "Trajectory", "DEFAULT_AMAX",
+    "cartesian_path", "certify_path", "certify_edge", "edge_free_bisect", "time_parameterize", "Trajectory", "DEFAULT_AMAX",
     "MotionError", "StartInCollision", "GoalInCollision", "NoIKSolution", "PlanningTimeout",
     "CartesianPathError",
 ]

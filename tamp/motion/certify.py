@@ -24,7 +24,9 @@ if TYPE_CHECKING:
 
 INFLUENCE = 0.05  # m: pairs farther apart than this are bounded together (cheaper clearance query)
 MIN_CLEARANCE = 1e-5  # m: closer than this counts as contact (signed-distance tolerance)
-MAX_STEPS = 5000  # per edge: past this an edge is reported as not certifiable
+PROBE_AFTER = 10  # steps into an edge, start probing ahead for the contact the advance is slowing at
+PROBE_DEPTH = 2e-4  # m: how deep past the predicted contact that probe looks
+MAX_STEPS = 2000  # per edge: past this (a long graze) an edge is reported as not certifiable
 
 _models: "weakref.WeakKeyDictionary[World, _ReachModel]" = weakref.WeakKeyDictionary()
 
@@ -49,7 +51,6 @@ class _ReachModel:
 
     def __init__(self, world: "World") -> None:
         plant = world.plant
-        self.world = weakref.ref(world)
         inspector = world.diagram.scene_graph().model_inspector()
         nb = plant.num_bodies()
         robot = set()
@@ -88,7 +89,7 @@ class _ReachModel:
             self._geometry_reach[b] = r
         self._anchor = {b: anchor(b) for b in robot}
 
-        # chain[j][b]: bound on |o_j - o_b| for body b downstream of arm joint j (None if not downstream)
+        # chain[b, j]: bound on |o_j - o_b| for body b downstream of arm joint j (mask[b, j])
         self.robot = sorted(robot)
         self.nb = nb
         self.mask = np.zeros((nb, 6), bool)
@@ -102,6 +103,7 @@ class _ReachModel:
                     self.chain[b, k] = total
                 total += offset.get(cur, 0.0)
                 cur = parent[cur]
+        self.arm_idx = np.array([j.position_start() for j in arm])
         self._held_key = object()
         self._coef = None
         self._plant = plant
@@ -141,18 +143,24 @@ def _model(world: "World") -> _ReachModel:
 
 
 def certify_edge(world: "World", q1: np.ndarray, q2: np.ndarray, state: "WorldState", *,
-                 influence: float = INFLUENCE, stats: dict | None = None) -> bool:
-    """True when the whole straight joint segment q1 -> q2 is provably collision-free."""
+                 influence: float = INFLUENCE, max_steps: int = MAX_STEPS, stats: dict | None = None) -> bool:
+    """True when the whole straight joint segment q1 -> q2 is provably collision-free.
+
+    False when it is not, or when proving it would take more than `max_steps` clearance queries.
+    """
     model = _model(world)
     coef = model.coefficients(world, state)
     q1, q2 = np.asarray(q1, float), np.asarray(q2, float)
+    if not world.collision_free(q1, state):  # also attaches this state's held block in the checker
+        _count(stats, 1)
+        return False
     rates = coef @ np.abs(q2 - q1)  # (nb, nb): bound on each pair's approach over the whole edge
     rmax = float(rates.max())
     checker = world.checker
     t, steps = 0.0, 0
     while True:
         steps += 1
-        if steps > MAX_STEPS:
+        if steps > max_steps:
             _count(stats, steps)
             return False
         x = world.positions(q1 + t * (q2 - q1), state)
@@ -166,11 +174,26 @@ def certify_edge(world: "World", q1: np.ndarray, q2: np.ndarray, state: "WorldSt
                 _count(stats, steps)
                 return False
             if np.any(moving):
-                dt = min(dt, float(np.min((d[moving] - MIN_CLEARANCE) / r[moving])))
+                step = np.where(moving, d / np.where(moving, r, 1.0), np.inf)  # no pair can close its gap
+                i = int(np.argmin(step))
+                dt = min(dt, float(step[i]))
+                if steps > PROBE_AFTER and _probe_hits(world, state, model, cl, i, d[i], q1, q2, t):
+                    _count(stats, steps)
+                    return False
         if t >= 1.0:
             _count(stats, steps)
             return True
         t = min(1.0, t + dt)
+
+
+def _probe_hits(world, state, model, cl, i, d, q1, q2, t) -> bool:
+    """Stalled near a contact: test the configuration where the closest pair's distance,
+    extrapolated linearly (clearance Jacobian), is PROBE_DEPTH deep. True: a real collision there."""
+    rate = float(cl.jacobians()[i, model.arm_idx] @ (q2 - q1))
+    if rate >= 0.0:
+        return False
+    t_hit = t + (d + PROBE_DEPTH) / -rate
+    return t_hit <= 1.0 and not world.collision_free(q1 + t_hit * (q2 - q1), state)
 
 
 def _count(stats: dict | None, steps: int) -> None:

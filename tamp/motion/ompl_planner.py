@@ -14,7 +14,7 @@ from ompl import base as ob
 from ompl import geometric as og
 from ompl import util as ou
 
-from .core import GoalInCollision, JointPath, MotionError, PlanningTimeout, StartInCollision, path_length
+from .core import GoalInCollision, JointPath, PlanningTimeout, StartInCollision, path_length
 
 StateFn = Callable[[np.ndarray], bool]
 EdgeFn = Callable[[np.ndarray, np.ndarray], bool]
@@ -108,6 +108,7 @@ def plan_joint_path(
     seed: int | None = None,
     simplify: bool = True,
     certify_edge: EdgeFn | None = None,
+    strict_edge: EdgeFn | None = None,
     resolution: float = 0.02,
     rng_range: float | None = DEFAULT_RANGE,
     stop_at_first: bool = True,
@@ -118,7 +119,7 @@ def plan_joint_path(
     `edge_free(q1, q2)` validates whole edges; with None, OMPL checks `state_free` every
     `resolution` rad along each edge. With `certify_edge`, every returned edge is re-checked by
     it (`certified=True`); an edge failing it is re-planned locally with edges that must pass
-    both (`attempts` counts these repairs + 1).
+    both (`strict_edge`, default certify_edge; `attempts` counts these repairs + 1).
     `seed` re-seeds OMPL (see `seed_planning`). Raises StartInCollision, GoalInCollision,
     PlanningTimeout.
     """
@@ -169,9 +170,9 @@ def plan_joint_path(
         bad = [i for i in range(len(w) - 1) if not certify_edge(w[i], w[i + 1])]
         t_cert = time.perf_counter() - tc
         if bad:  # re-plan each rejected edge locally with edges that must also pass certification
-            base = edge_free
-            strict = (lambda a, b: bool(certify_edge(a, b))) if base is None else (
-                lambda a, b: bool(base(a, b)) and bool(certify_edge(a, b)))
+            base, cert = edge_free, strict_edge or certify_edge
+            strict = (lambda a, b: bool(cert(a, b))) if base is None else (
+                lambda a, b: bool(base(a, b)) and bool(cert(a, b)))
             for i in reversed(bad):
                 remaining = deadline - time.perf_counter()
                 sub = None

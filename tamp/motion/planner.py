@@ -8,6 +8,7 @@ import numpy as np
 from .. import kinematics
 from .certify import certify_edge, certify_path
 from .core import GoalInCollision, JointPath, NoIKSolution
+from .edges import edge_free_bisect
 from .ompl_planner import DEFAULT_RANGE, PLANNERS, plan_joint_path
 from .timing import DEFAULT_AMAX, Trajectory, time_parameterize
 
@@ -16,6 +17,7 @@ if TYPE_CHECKING:
     from ..world import World
 
 
+STRICT_MAX_STEPS = 300  # clearance queries an edge may cost while re-planning around a rejected edge
 BOUNDS_MARGIN = 1.0  # rad: the search box is start and goals padded by this (None: the joint limits)
 
 
@@ -34,12 +36,17 @@ def _is_pose(goal) -> bool:
 
 
 class MotionPlanner:
-    """Plans certified joint paths in a World; edges by Drake's CheckEdgeCollisionFree, OMPL search."""
+    """Plans certified joint paths in a World: OMPL search, Drake collision checks, certification.
+
+    `edge_check`: "bisect" (default) checks an edge's `world.edge_step` samples in bisection order
+    (`edges.edge_free_bisect`); "drake" uses `world.edge_collision_free` (same samples, in order).
+    The search box is start and goals padded by `bounds_margin` rad (None: the joint limits).
+    """
 
     def __init__(self, world: "World", planner: str = "RRTConnect", *, seed: int | None = None,
                  time_limit: float = 1.0, certify: bool = True, simplify: bool = True,
                  rng_range: float | None = DEFAULT_RANGE, stop_at_first: bool = True,
-                 bounds_margin: float | None = BOUNDS_MARGIN) -> None:
+                 bounds_margin: float | None = BOUNDS_MARGIN, edge_check: str = "bisect") -> None:
         if planner not in PLANNERS:
             raise ValueError(f"unknown OMPL planner {planner!r}; available: {', '.join(PLANNERS)}")
         self.world = world
@@ -51,6 +58,9 @@ class MotionPlanner:
         self.rng_range = rng_range
         self.stop_at_first = stop_at_first
         self.bounds_margin = bounds_margin
+        if edge_check not in ("bisect", "drake"):
+            raise ValueError(f"edge_check must be 'bisect' or 'drake', not {edge_check!r}")
+        self.edge_check = edge_check
 
     def goal_configurations(self, goal, start_q: np.ndarray) -> np.ndarray:
         """(K, 6) candidate goal configurations: the given ones, or all IK solutions of a 4x4 pose."""
@@ -58,7 +68,8 @@ class MotionPlanner:
             sols = self.world.ik(np.asarray(goal, float), q_near=np.asarray(start_q, float))
             if not sols:
                 p = np.round(np.asarray(goal, float)[:3, 3], 3).tolist()
-                raise NoIKSolution(f"no IK solution: the target pose at {p} is out of reach or outside the joint limits")
+                raise NoIKSolution(f"no IK solution: the target pose at {p} is out of reach "
+                                   "or outside the joint limits")
             return np.array(sols)
         if isinstance(goal, Sequence) and not isinstance(goal, np.ndarray):
             return np.array([np.asarray(g, float).reshape(6) for g in goal])
@@ -73,18 +84,21 @@ class MotionPlanner:
         w = self.world
         start_q = np.asarray(start_q, float)
         goals = self.goal_configurations(goal, start_q)
-        n_goals = len(goals)
-        cert = (lambda a, b: certify_edge(w, a, b, state)) if self.certify_paths else None
+        cert = strict = None
+        if self.certify_paths:
+            cert = lambda a, b: certify_edge(w, a, b, state)  # noqa: E731
+            strict = lambda a, b: certify_edge(w, a, b, state, max_steps=STRICT_MAX_STEPS)  # noqa: E731
         inside = goals[[kinematics.within_limits(g) for g in goals]]
         lower, upper = search_bounds(start_q, inside if len(inside) else goals, self.bounds_margin)
         try:
             return plan_joint_path(
                 start_q, goals,
                 state_free=lambda q: w.collision_free(q, state),
-                edge_free=(lambda a, b: w.edge_collision_free(a, b, state)) if edge_validator else None,
+                edge_free=self._edge_fn(state) if edge_validator else None,
                 lower=lower, upper=upper, planner=self.planner,
                 time_limit=self.time_limit if time_limit is None else time_limit,
-                seed=self.seed if seed is None else seed, simplify=self.simplify, certify_edge=cert,
+                seed=self.seed if seed is None else seed, simplify=self.simplify,
+                certify_edge=cert, strict_edge=strict,
                 resolution=w.edge_step, rng_range=self.rng_range, stop_at_first=self.stop_at_first)
         except GoalInCollision as e:
             if not _is_pose(goal) or "outside" in str(e):
@@ -92,6 +106,12 @@ class MotionPlanner:
             n = len(goals)
             raise GoalInCollision(f"goal in collision: all {n} IK solution{'s' if n > 1 else ''} "
                                   "of the target pose collide") from None
+
+    def _edge_fn(self, state: "WorldState"):
+        w = self.world
+        if self.edge_check == "drake":
+            return lambda a, b: w.edge_collision_free(a, b, state)
+        return lambda a, b: edge_free_bisect(w, a, b, state)
 
     def certify(self, waypoints: np.ndarray, state: "WorldState") -> bool:
         """Independent continuous re-check of a polyline in this World."""

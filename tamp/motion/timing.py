@@ -68,7 +68,7 @@ def _densify(w: np.ndarray, h: float) -> tuple[np.ndarray, np.ndarray]:
     return s, pts
 
 
-def _toppra(path, s_end: float, vmax: np.ndarray, amax: np.ndarray):
+def _toppra(path, vmax: np.ndarray, amax: np.ndarray):
     opts = CalcGridPointsOptions()
     opts.max_seg_length = 0.05
     opts.min_points = 50
@@ -85,7 +85,7 @@ def _toppra(path, s_end: float, vmax: np.ndarray, amax: np.ndarray):
 def _sample(traj, T: float, dt: float, k: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Samples of traj stretched in time by k >= 1 (velocities scale by 1/k)."""
     n = max(1, int(np.ceil(k * T / dt - 1e-9)))
-    t = np.linspace(0.0, k * T, n + 1) if abs(n * dt - k * T) < 1e-9 else np.r_[np.arange(n) * dt, k * T]
+    t = np.linspace(0.0, k * T, n + 1)  # uniform steps of at most dt
     tau = np.minimum(t / k, T)
     q = np.array([traj.value(x).ravel() for x in tau])
     qd = np.array([traj.EvalDerivative(x, 1).ravel() for x in tau]) / k
@@ -165,7 +165,7 @@ def time_parameterize(
         d0 = (w[1] - w[0]) / np.linalg.norm(w[1] - w[0])
         d1 = (w[-1] - w[-2]) / np.linalg.norm(w[-1] - w[-2])
         path = PiecewisePolynomial.CubicWithContinuousSecondDerivatives(s, pts.T, d0.reshape(6, 1), d1.reshape(6, 1))
-        traj = _toppra(path, s[-1], vmax, amax)
+        traj = _toppra(path, vmax, amax)
         T = traj.end_time() - traj.start_time()
         k = _limit_ratio(traj, T, vmax, amax, max(200, int(4 * T / dt)))
         k = 1.0 if k <= 1.0 + LIMIT_TOL else k * (1.0 + LIMIT_TOL)

@@ -12,6 +12,7 @@ from tamp.motion import (
     StartInCollision,
     cartesian_path,
     certify_path,
+    edge_free_bisect,
     plan_joint_path,
     seed_planning,
     time_parameterize,
@@ -182,6 +183,21 @@ def test_certify_path_rejects_a_sweep_through_the_obstacle(open_world, around):
     low = arm_at(w, tcp_down(-0.30, 0.0, 0.015), q_near=a)  # fingertips 5 mm above the table
     assert certify_path(w, np.array([low]), s)
     assert not certify_path(w, np.array([low]), s.grasped("red", np.eye(4), 0.05))  # the block in the table
+
+
+def test_bisection_edge_check_agrees_with_drakes_edge_check(open_world, around, rng):
+    from tamp.motion.edges import bisection_levels
+
+    for n in (1, 2, 7, 64, 100):
+        assert sorted(np.concatenate(bisection_levels(n) or (np.zeros(0, int),)).tolist()) == list(range(1, n))
+    w, (a, b) = open_world, around
+    s = w.initial_state()
+    held = s.grasped("red", np.eye(4), 0.05)
+    for _ in range(30):
+        q = a + rng.normal(0.0, 0.6, 6)
+        for st in (s, held):
+            assert edge_free_bisect(w, a, q, st) == w.edge_collision_free(a, q, st)
+    assert not edge_free_bisect(w, a, b, s)
 
 
 def test_cartesian_descend_and_lift(stack_world):
