@@ -42,7 +42,7 @@ def main() -> None:
     plan = greedy_plan(sampler, observe, feasible, symbolic_state(world, start), problem.goal)
     if plan is None:
         raise SystemExit(f"sampler {name}: greedy planner found no plan")
-    steps = tuple(timed(s) for r in refined for s in r.steps)
+    steps = tuple(timed(s, world) for r in refined for s in r.steps)
     result = execute(world, start, Plan(tuple(a for a, _ in plan), steps))
     print(f"sampler {name}: plan {[str(a) for a, _ in plan]} -> "
           f"{'executed and verified' if result.success else 'FAILED: ' + result.reason}")

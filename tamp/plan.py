@@ -7,6 +7,7 @@ import numpy as np
 
 from .motion import Trajectory
 from .options import Action
+from .state import WorldState
 
 
 @dataclass(frozen=True, eq=False)
@@ -23,6 +24,7 @@ class PlanStep:
     gripper: float
     waypoints: np.ndarray
     trajectory: Trajectory | None = None
+    start_state: WorldState | None = None  # the world state the step starts from (held block, gripper)
 
 
 @dataclass(frozen=True, eq=False)

@@ -136,7 +136,7 @@ class MCTS:
         if self.best is None:
             return None
         options = tuple(e.action for e, _ in self.best)
-        steps = tuple(timed(s) for _, c in self.best for s in c.refinement.steps)
+        steps = tuple(timed(s, self.world) for _, c in self.best for s in c.refinement.steps)
         return Plan(options, steps)
 
     def _simulate(self, node: _Node, path: list) -> float:
@@ -244,7 +244,8 @@ class GreedySearch:
         if node.value <= 0:
             return None
         self.best = path
-        return Plan(tuple(e.action for e, _ in path), tuple(timed(s) for _, c in path for s in c.refinement.steps))
+        return Plan(tuple(e.action for e, _ in path),
+                    tuple(timed(s, self.world) for _, c in path for s in c.refinement.steps))
 
 
 SEARCHES = {"mcts": MCTS, "greedy": GreedySearch}

@@ -33,13 +33,17 @@ def hold(q: np.ndarray, duration: float = GRIPPER_TIME_S) -> motion.Trajectory:
     return motion.Trajectory(np.array([0.0, duration]), np.array([q, q]), np.zeros((2, 6)), method="hold")
 
 
-def timed(step: PlanStep) -> PlanStep:
-    """The step with its trajectory: a hold for gripper actions, Toppra on the path otherwise."""
+def timed(step: PlanStep, world=None) -> PlanStep:
+    """The step with its trajectory: a hold for gripper actions, Toppra on the path otherwise;
+    with a world, the trajectory's own samples are certified in the step's start state too."""
     if step.trajectory is not None:
         return step
     if len(step.waypoints) == 1:
         return replace(step, trajectory=hold(step.waypoints[0]))
-    return replace(step, trajectory=motion.time_parameterize(step.waypoints))
+    check = None
+    if world is not None and step.start_state is not None:
+        check = lambda q: motion.certify_path(world, q, step.start_state)  # noqa: E731
+    return replace(step, trajectory=motion.time_parameterize(step.waypoints, check=check))
 
 
 def raised(X: np.ndarray, dz: float) -> np.ndarray:
@@ -95,8 +99,8 @@ class OptionRefiner:
             self.stats.motion_time_s += time.perf_counter() - t
         return path.waypoints
 
-    def _step(self, action, label, goal, gripper, waypoints) -> PlanStep:
-        return PlanStep(action, label, np.array(goal), gripper, np.asarray(waypoints))
+    def _step(self, action, label, goal, state, waypoints) -> PlanStep:
+        return PlanStep(action, label, np.array(goal), state.gripper, np.asarray(waypoints), start_state=state)
 
     # -- options ---------------------------------------------------------------------------
     def _approach(self, s: WorldState, a: Action, G: np.ndarray, up: float) -> tuple[list[PlanStep], WorldState]:
@@ -104,10 +108,10 @@ class OptionRefiner:
         labels = a.labels()
         X_align = raised(G, up)
         wp = self._free(s, X_align)
-        steps = [self._step(a, labels[0], X_align, s.gripper, wp)]
+        steps = [self._step(a, labels[0], X_align, s, wp)]
         s = s.with_q(wp[-1])
         wp = self._line(s, G)
-        steps.append(self._step(a, labels[1], G, s.gripper, wp))
+        steps.append(self._step(a, labels[1], G, s, wp))
         return steps, s.with_q(wp[-1])
 
     def _pick(self, s: WorldState, a: Action, p: GoalProposal) -> Refinement:
@@ -121,7 +125,7 @@ class OptionRefiner:
         steps.append(PlanStep(a, labels[2], np.array(G), s.gripper, np.array([s.q])))
         X_lift = raised(self.world.fk(s.q), PICK_LIFT_UP)
         wp = self._line(s, X_lift)
-        steps.append(self._step(a, labels[3], X_lift, s.gripper, wp))
+        steps.append(self._step(a, labels[3], X_lift, s, wp))
         return Refinement(True, steps=tuple(steps), end_state=s.with_q(wp[-1]))
 
     def _place(self, s: WorldState, a: Action, p: GoalProposal) -> Refinement:
@@ -138,6 +142,6 @@ class OptionRefiner:
         for label, up in ((labels[3], PLACE_ALIGN_UP), (labels[4], PLACE_DONE_UP)):
             X = raised(G, up)
             wp = self._line(s, X)
-            steps.append(self._step(a, label, X, s.gripper, wp))
+            steps.append(self._step(a, label, X, s, wp))
             s = s.with_q(wp[-1])
         return Refinement(True, steps=tuple(steps), end_state=s)
