@@ -25,7 +25,8 @@ class SearchConfig:
 
     time_limit_s: float = 30.0
     max_iterations: int = 2000
-    k: int = 8  # proposals asked of the sampler per option
+    k: int = 8  # proposals asked of the sampler per option, per round
+    proposal_rounds: int = 4  # an option whose proposals all failed asks for k more, this many times
     c_puct: float = 1.5
     widen_k0: float = 1.0  # children allowed at an option edge: ceil(k0 * (N + 1) ** alpha)
     widen_alpha: float = 0.5
@@ -49,11 +50,14 @@ class _Edge:
     value_sum: float = 0.0
     proposals: list[GoalProposal] | None = None
     children: list[_Child] = field(default_factory=list)
+    rounds: int = 0
+    max_rounds: int = 1
 
     @property
     def exhausted(self) -> bool:
-        return self.proposals is not None and len(self.children) == len(self.proposals) and not any(
-            c.node is not None and not c.node.dead for c in self.children)
+        return (self.proposals is not None and self.rounds >= self.max_rounds
+                and len(self.children) == len(self.proposals)
+                and not any(c.node is not None and not c.node.dead for c in self.children))
 
 
 @dataclass(eq=False)
@@ -171,11 +175,15 @@ class MCTS:
         return q + self.cfg.c_puct * e.prior * math.sqrt(node.visits + 1) / (1 + e.visits)
 
     def _widen_or_follow(self, node: _Node, edge: _Edge) -> _Child | None:
-        if edge.proposals is None:
+        good = [c for c in edge.children if c.node is not None and not c.node.dead]
+        tried_all = edge.proposals is not None and len(edge.children) == len(edge.proposals)
+        if edge.proposals is None or (tried_all and not good and edge.rounds < self.cfg.proposal_rounds):
             self.stats.sampler_calls += 1
             props = self.sampler.propose(self.observe(node.state, node.symbolic, node.prev_label), edge.action,
                                          self.cfg.k)
-            edge.proposals = sorted(props, key=lambda p: -p.score)
+            edge.proposals = (edge.proposals or []) + sorted(props, key=lambda p: -p.score)
+            edge.rounds += 1
+            edge.max_rounds = self.cfg.proposal_rounds
         allowed = math.ceil(self.cfg.widen_k0 * (edge.visits + 1) ** self.cfg.widen_alpha)
         good = [c for c in edge.children if c.node is not None and not c.node.dead]
         if (len(edge.children) < len(edge.proposals)) and (len(edge.children) < allowed or not good):
@@ -191,8 +199,8 @@ class MCTS:
             return child
         if not good:
             return None
-        return max(good, key=lambda c: (c.node.value if c.node.visits <= 1 else c.node.value) + c.proposal.score * 1e-3
-                   - 0.1 * c.node.visits)
+        # follow the most promising verified child; visits spread the search over siblings
+        return max(good, key=lambda c: c.node.value + 1e-3 * c.proposal.score - 0.1 * c.node.visits)
 
 
 class GreedySearch:
