@@ -135,3 +135,9 @@ def test_cli_html_recording_opens_in_chromium_and_draws_the_stack(tmp_path):
     blocks = sum(int(color_mask(img, c).sum()) for c in ((0.85, 0.12, 0.12), (0.15, 0.3, 0.85),
                                                           (0.95, 0.85, 0.1), (0.15, 0.7, 0.2)))
     assert blocks > 300
+
+
+def test_tamp_never_imports_torch():
+    code = "import sys, tamp, tamp.solve, tamp.datagen, tamp.viz; print('torch' in sys.modules)"
+    r = subprocess.run([sys.executable, "-c", code], cwd=ROOT, capture_output=True, text=True, timeout=120)
+    assert r.returncode == 0 and r.stdout.strip() == "False", r.stderr
