@@ -30,6 +30,8 @@ class ModelConfig:
     gripper_dim: int = 1          # opening / 0.085 in [0, 1]
     num_labels: int = 37          # size of the action-label vocabulary (prev label, action, next label)
     # ---- the knobs the paper varied ---------------------------------------------------------------
+    arm_residual: bool = True     # arm head predicts the change from the current ee pose (not in the
+                                  # paper; without it the "fast" model was worse than "stay put")
     n_hypotheses: int = 4         # N_H (paper: 1, 4, 8; used 4)
     noise_dim: int = 32           # z ~ U(0,1)^noise_dim concatenated to h before the transforms (0 or 32)
     skips: bool = True            # U-Net skips encoder -> image decoder at S/4, S/2, S
@@ -111,7 +113,8 @@ PRESETS: dict[str, ModelConfig] = {
     # The paper's sizes: 5x5 convs with 64 filters, an extra stride-1 conv per level, 64 keypoint
     # channels -> 128-d h, Dense(128) transforms, robot state through Dense(64).
     "paper": ModelConfig(filters=64, kernel_size=5, extra_convs=1, h_dim=128, transform_dim=128,
-                         state_dense=64, head_dim=128, spatial_dropout=False, light_output=False),
+                         state_dense=64, head_dim=128, spatial_dropout=False, light_output=False,
+                         arm_residual=False),
     # Default: 2-core-CPU-sized (see module docstring); the class defaults are this preset.
     "fast": ModelConfig(),
     # Unit tests.

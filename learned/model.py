@@ -298,6 +298,8 @@ class GoalPredictor(nn.Module):
             noise = self.sample_noise(b, h.device)
         h_next = self.transform(h, action, noise)
         out: dict[str, Any] = self.decode(h_next, skips)
+        if self.cfg.arm_residual:
+            out["arm"] = out["arm"] + ee[:, None, :]
         v_logit = self.value_logits(h)
         vn_logit = self.value_logits(h_next)
         out.update(value=torch.sigmoid(v_logit), value_logits=v_logit, prior_logits=self.prior_logits(h),
