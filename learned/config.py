@@ -32,6 +32,9 @@ class ModelConfig:
     # ---- the knobs the paper varied ---------------------------------------------------------------
     arm_residual: bool = True     # arm head predicts the change from the current ee pose (not in the
                                   # paper; without it the "fast" model was worse than "stay put")
+    target_keypoints: int = 8     # K action-selected keypoints: the action's embedding weights the
+                                  # full-resolution features into K heatmaps whose soft-argmax tells the
+                                  # transforms where the object of the action is (not in the paper: 0)
     n_hypotheses: int = 4         # N_H (paper: 1, 4, 8; used 4)
     noise_dim: int = 32           # z ~ U(0,1)^noise_dim concatenated to h before the transforms (0 or 32)
     skips: bool = True            # U-Net skips encoder -> image decoder at S/4, S/2, S
@@ -114,7 +117,7 @@ PRESETS: dict[str, ModelConfig] = {
     # channels -> 128-d h, Dense(128) transforms, robot state through Dense(64).
     "paper": ModelConfig(filters=64, kernel_size=5, extra_convs=1, h_dim=128, transform_dim=128,
                          state_dense=64, head_dim=128, spatial_dropout=False, light_output=False,
-                         arm_residual=False),
+                         arm_residual=False, target_keypoints=0),
     # Default: 2-core-CPU-sized (see module docstring); the class defaults are this preset.
     "fast": ModelConfig(),
     # Unit tests.

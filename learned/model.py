@@ -110,12 +110,33 @@ class Encoder(nn.Module):
         return h, [f_quarter, f_half, f_full]
 
 
-class Transform(nn.Module):
-    """T_i(h, z, a) -> h': Dense layers on [h, z, one-hot(a)], output in h-space (residual by default)."""
+class TargetLocator(nn.Module):
+    """Where the object of an action is: per-action weights turn the full-resolution features into
+    K heatmaps (a bilinear selection, e.g. "the red block" for pick(red)); their spatial
+    soft-argmax gives 2K coordinates for the transforms."""
 
     def __init__(self, cfg: ModelConfig):
         super().__init__()
-        d_in = cfg.h_dim + cfg.noise_dim + cfg.num_labels
+        self.k, self.f = cfg.target_keypoints, cfg.filters
+        self.weights = nn.Embedding(cfg.num_labels, self.k * self.f)
+        self.bias = nn.Embedding(cfg.num_labels, self.k)
+        nn.init.normal_(self.weights.weight, std=1.0 / math.sqrt(self.f))
+        nn.init.zeros_(self.bias.weight)
+        self.soft_argmax = SpatialSoftArgmax()
+
+    def forward(self, f_full: Tensor, action: Tensor) -> Tensor:
+        w = self.weights(action.long()).view(-1, self.k, self.f)
+        heat = torch.einsum("bchw,bkc->bkhw", f_full, w) + self.bias(action.long())[:, :, None, None]
+        return self.soft_argmax(heat)
+
+
+class Transform(nn.Module):
+    """T_i(h, z, a) -> h': Dense layers on [h, z, one-hot(a)] (and the action's target keypoints),
+    output in h-space (residual by default)."""
+
+    def __init__(self, cfg: ModelConfig):
+        super().__init__()
+        d_in = cfg.h_dim + cfg.noise_dim + cfg.num_labels + 2 * cfg.target_keypoints
         layers: list[nn.Module] = []
         for i in range(cfg.transform_layers):
             layers += [nn.Linear(d_in if i == 0 else cfg.transform_dim, cfg.transform_dim),
@@ -124,8 +145,10 @@ class Transform(nn.Module):
         self.out = nn.Linear(cfg.transform_dim, cfg.h_dim)   # back to h-space, so V and the decoder consume it
         self.residual = cfg.residual_transform
 
-    def forward(self, h: Tensor, z: Tensor | None, action_onehot: Tensor) -> Tensor:
+    def forward(self, h: Tensor, z: Tensor | None, action_onehot: Tensor, target: Tensor | None = None) -> Tensor:
         parts = [h, action_onehot] if z is None else [h, z, action_onehot]
+        if target is not None:
+            parts.append(target)
         delta = self.out(self.mlp(torch.cat(parts, dim=-1)))
         return h + delta if self.residual else delta
 
@@ -228,6 +251,7 @@ class GoalPredictor(nn.Module):
         self.cfg = cfg = cfg if cfg is not None else get_config()
         self.encoder = Encoder(cfg)
         self.transforms = nn.ModuleList([Transform(cfg) for _ in range(cfg.n_hypotheses)])
+        self.locator = TargetLocator(cfg) if cfg.target_keypoints else None
         self.decoder = Decoder(cfg)
         self.value_head = _head(cfg.h_dim, cfg.head_dim, 1)
         self.prior_head = _head(cfg.h_dim, cfg.head_dim, cfg.num_labels)
@@ -265,11 +289,19 @@ class GoalPredictor(nn.Module):
             raise ValueError(f"noise shape {tuple(noise.shape)} not broadcastable to {(b, n, d)}")
         return noise
 
-    def transform(self, h: Tensor, action: Tensor, noise: Tensor | None = None) -> Tensor:
-        """h' (B,N,h_dim) for all N_H transforms, conditioned on the action to imagine."""
+    def transform(self, h: Tensor, action: Tensor, noise: Tensor | None = None,
+                  f_full: Tensor | None = None) -> Tensor:
+        """h' (B,N,h_dim) for all N_H transforms, conditioned on the action to imagine (and, with
+        target keypoints, on where its object is in the full-resolution features f_full)."""
         a = self.one_hot(action)
         z = self._noise_per_hypothesis(noise, h.shape[0], h.device)
-        return torch.stack([t(h, None if z is None else z[:, i], a) for i, t in enumerate(self.transforms)], dim=1)
+        target = None
+        if self.locator is not None:
+            if f_full is None:
+                raise ValueError("this model locates the action's object: pass f_full (encode()'s last skip map)")
+            target = self.locator(f_full, action)
+        return torch.stack([t(h, None if z is None else z[:, i], a, target) for i, t in enumerate(self.transforms)],
+                           dim=1)
 
     def decode(self, h_next: Tensor, skips: list[Tensor]) -> dict[str, Tensor]:
         """Goal image/arm/gripper/next-label logits for h' (B,N,h_dim) with the current skip maps."""
@@ -296,7 +328,7 @@ class GoalPredictor(nn.Module):
         h, skips = self.encode(image, ee, gripper, prev_label)
         if noise is None:
             noise = self.sample_noise(b, h.device)
-        h_next = self.transform(h, action, noise)
+        h_next = self.transform(h, action, noise, f_full=skips[2])
         out: dict[str, Any] = self.decode(h_next, skips)
         if self.cfg.arm_residual:
             out["arm"] = out["arm"] + ee[:, None, :]

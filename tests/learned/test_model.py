@@ -89,7 +89,7 @@ def test_pieces_compose_to_forward_and_value_of_transformed():
     with torch.no_grad():
         out = model(**x, noise=z)
         h, skips = model.encode(x["image"], x["ee"], x["gripper"], x["prev_label"])
-        h_next = model.transform(h, x["action"], z)
+        h_next = model.transform(h, x["action"], z, f_full=skips[2])
         dec = model.decode(h_next, skips)
         assert torch.allclose(h, out["h"]) and torch.allclose(h_next, out["h_next"])
         assert torch.allclose(dec["image"], out["image"])
