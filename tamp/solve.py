@@ -47,13 +47,15 @@ def make_sampler(name: str, seed: int = 0) -> GoalSampler:
     raise UserError(f"--sampler: unknown sampler {name!r} (choose from {', '.join(SAMPLERS)})")
 
 
+# DESIGN.md makes the shipped learned sampler the default. The shipped weights do not yet
+# localize blocks well enough to plan (learned/weights/MODEL_CARD.md), so until they do the
+# default is the geometric sampler; `--sampler learned` runs the network.
+DEFAULT_SAMPLER = "geometric"
+
+
 def default_sampler_name() -> str:
-    """The shipped learned sampler when its package and weights are present, else geometric."""
-    try:
-        from learned import weights_available  # noqa: F401
-        return "learned" if weights_available() else "geometric"
-    except ImportError:
-        return "geometric"
+    """The sampler used when none is named (see DEFAULT_SAMPLER)."""
+    return DEFAULT_SAMPLER
 
 
 def solve(problem: Problem, sampler: GoalSampler | str | None = None, seed: int = 0, *,
@@ -61,7 +63,7 @@ def solve(problem: Problem, sampler: GoalSampler | str | None = None, seed: int 
           search: str = "mcts") -> SolveResult:
     """Plan with MCTS over options (or the papers' greedy search), then execute and verify.
 
-    `sampler` is a GoalSampler, a name from SAMPLERS, or None for the shipped default.
+    `sampler` is a GoalSampler, a name from SAMPLERS, or None for the default (DEFAULT_SAMPLER).
     """
     name = sampler if isinstance(sampler, str) else (default_sampler_name() if sampler is None else
                                                      type(sampler).__name__)
@@ -140,7 +142,7 @@ def parse_args(argv: list[str] | None) -> argparse.Namespace:
     ap.add_argument("problem", help="problem YAML file, e.g. problems/stack_obstacle.yaml")
     ap.add_argument("--seed", type=int, default=0, help="seed of the scene and of the search (default 0)")
     ap.add_argument("--sampler", choices=SAMPLERS, default=None,
-                    help="goal sampler (default: learned when its weights are shipped, else geometric)")
+                    help=f"goal sampler (default {DEFAULT_SAMPLER}; learned = the shipped network, from pixels)")
     ap.add_argument("--time-limit", type=float, default=30.0, help="search budget in seconds (default 30)")
     ap.add_argument("--search", choices=sorted(SEARCHES), default="mcts",
                     help="mcts (PUCT over options, default) or greedy (the papers' greedy search)")

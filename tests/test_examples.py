@@ -1,0 +1,38 @@
+"""The plug-in examples run as a user runs them, and the learned sampler drives the CLI end to end."""
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+@pytest.mark.parametrize("script, expect", [
+    ("ompl_goal.py", "path of"),
+    ("pddlstream_stream.py", "certified grasp"),
+    ("greedy_planner.py", "executed and verified"),
+])
+def test_adapter_examples_run(script, expect):
+    r = subprocess.run([sys.executable, f"examples/{script}", "--sampler", "geometric"], cwd=ROOT,
+                       capture_output=True, text=True, timeout=300)
+    assert r.returncode == 0, r.stdout[-2000:] + r.stderr[-2000:]
+    assert expect in r.stdout
+
+
+def test_learned_sampler_drives_the_cli_from_pixels(tmp_path):
+    """Mechanics only: the shipped network proposes, the search verifies, the JSON says what happened
+    and --imagine draws the imagined goals (how often it succeeds is benchmarks/samplers.py's job)."""
+    from learned import weights_available
+
+    assert weights_available(), "learned/weights/model.pt must ship with the repository"
+    out, png = tmp_path / "plan.json", tmp_path / "imagined.png"
+    r = subprocess.run([sys.executable, "-m", "tamp.solve", "problems/stack_obstacle.yaml", "--sampler", "learned",
+                        "--time-limit", "20", "--json", str(out), "--imagine", str(png)], cwd=ROOT,
+                       capture_output=True, text=True, timeout=600)
+    assert r.returncode in (0, 1), r.stderr[-2000:]
+    doc = json.loads(out.read_text())
+    assert doc["sampler"] == "learned" and doc["stats"]["sampler_calls"] > 0
+    assert doc["stats"]["proposals_checked"] > 0
+    assert png.stat().st_size > 10_000
