@@ -30,8 +30,8 @@ class ModelConfig:
     gripper_dim: int = 1          # opening / 0.085 in [0, 1]
     num_labels: int = 37          # size of the action-label vocabulary (prev label, action, next label)
     # ---- the knobs the paper varied ---------------------------------------------------------------
-    arm_residual: bool = True     # arm head predicts the change from the current ee pose (not in the
-                                  # paper; without it the "fast" model was worse than "stay put")
+    arm_residual: bool = True     # arm = a + g * ee with a learned gate g in (0,1) per dimension: small
+                                  # moves become relative, long ones stay absolute (not in the paper)
     target_keypoints: int = 8     # K action-selected keypoints: the action's embedding weights the
                                   # full-resolution features into K heatmaps whose soft-argmax tells the
                                   # transforms where the object of the action is (not in the paper: 0)

@@ -205,6 +205,7 @@ class Decoder(nn.Module):
             self.skip_rgb = None
         self.trunk = nn.Sequential(nn.Linear(cfg.h_dim, cfg.head_dim), nn.ReLU(inplace=True))
         self.arm = nn.Linear(cfg.head_dim, cfg.arm_dim)
+        self.arm_gate = nn.Linear(cfg.head_dim, cfg.arm_dim) if cfg.arm_residual else None
         self.gripper = nn.Linear(cfg.head_dim, cfg.gripper_dim)
         self.label = nn.Linear(cfg.head_dim, cfg.num_labels)
 
@@ -223,6 +224,7 @@ class Decoder(nn.Module):
         t = self.trunk(z)
         return {"image": image.view(b, n, *image.shape[1:]),
                 "arm": self.arm(t).view(b, n, -1),
+                **({} if self.arm_gate is None else {"arm_gate": torch.sigmoid(self.arm_gate(t)).view(b, n, -1)}),
                 "gripper": torch.sigmoid(self.gripper(t)).view(b, n, -1),
                 "label_logits": self.label(t).view(b, n, -1)}
 
@@ -330,8 +332,8 @@ class GoalPredictor(nn.Module):
             noise = self.sample_noise(b, h.device)
         h_next = self.transform(h, action, noise, f_full=skips[2])
         out: dict[str, Any] = self.decode(h_next, skips)
-        if self.cfg.arm_residual:
-            out["arm"] = out["arm"] + ee[:, None, :]
+        if self.cfg.arm_residual:  # per dimension, a learned gate between absolute and relative goals
+            out["arm"] = out["arm"] + out.pop("arm_gate") * ee[:, None, :]
         v_logit = self.value_logits(h)
         vn_logit = self.value_logits(h_next)
         out.update(value=torch.sigmoid(v_logit), value_logits=v_logit, prior_logits=self.prior_logits(h),
