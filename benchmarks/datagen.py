@@ -17,25 +17,28 @@ from tamp.datagen import generate
 from tamp.datagen.run import make_shard
 
 
+def _peak_job(problem: str, trials: int, q) -> None:
+    """Worker body: one shard of `trials` trials, then report this process's peak RSS (MB)."""
+    from dataclasses import asdict
+
+    from tamp.datagen.expert import ExpertConfig, vocabulary_for
+    from tamp.problem import load_problem
+
+    out = Path(tempfile.mkdtemp())
+    p = load_problem(problem)
+    make_shard({"problem": problem, "index": 0, "lo": 0, "hi": trials, "seed": 0, "out": str(out),
+                "vocab": list(vocabulary_for(p)), "blocks": list(p.block_names), "expert": asdict(ExpertConfig())})
+    q.put(resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024)
+    shutil.rmtree(out)
+
+
 def peak_of_one_worker(problem: str, trials: int) -> float:
     """Peak RSS (MB) of a fresh process that runs one shard of `trials` trials."""
     import multiprocessing
 
-    def job(q):
-        out = Path(tempfile.mkdtemp())
-        from tamp.datagen.expert import ExpertConfig, vocabulary_for
-        from tamp.problem import load_problem
-        from dataclasses import asdict
-
-        p = load_problem(problem)
-        make_shard({"problem": problem, "index": 0, "lo": 0, "hi": trials, "seed": 0, "out": str(out),
-                    "vocab": list(vocabulary_for(p)), "blocks": list(p.block_names), "expert": asdict(ExpertConfig())})
-        q.put(resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024)
-        shutil.rmtree(out)
-
     ctx = multiprocessing.get_context("spawn")
     q = ctx.Queue()
-    proc = ctx.Process(target=job, args=(q,))
+    proc = ctx.Process(target=_peak_job, args=(problem, trials, q))
     proc.start()
     peak = q.get()
     proc.join()
