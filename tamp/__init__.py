@@ -4,8 +4,16 @@ Public entry points: `load_problem`, `World`, `solve`, `WorldState`, `Observatio
 imports torch (the learned sampler lives in the `learned` package).
 """
 from .problem import ProblemError, load_problem
-from .solve import solve
 from .state import Observation, WorldState
 from .world import World
+
+
+def __getattr__(name: str):
+    # `solve` is imported lazily so that `python -m tamp.solve` does not import tamp.solve twice
+    if name == "solve":
+        from .solve import solve
+
+        return solve
+    raise AttributeError(f"module 'tamp' has no attribute {name!r}")
 
 __all__ = ["load_problem", "ProblemError", "World", "solve", "WorldState", "Observation"]

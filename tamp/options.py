@@ -14,6 +14,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import networkx as nx
+import numpy as np
 
 from .types import GoalSpec
 
@@ -122,6 +123,25 @@ def goal_reached(s: SymbolicState, goal: GoalSpec) -> bool:
     if goal.any_stack is not None and max((len(t) for t in s.towers()), default=0) < goal.any_stack:
         return False
     return True
+
+
+def goal_progress(s: SymbolicState, goal: GoalSpec) -> float:
+    """How much of the goal holds, in [0, 1]: the share of goal pairs standing on a correct
+    foundation (their bottom block is itself where the goal wants it), and for `any_stack` the
+    tallest tower's share of the height asked for. A search heuristic, not a learned value."""
+    parts = []
+    if goal.on:
+        wanted = dict(goal.on)  # top -> bottom
+
+        def grounded(top: str) -> bool:
+            bottom = wanted[top]
+            return (top, bottom) in s.on and (bottom not in wanted or grounded(bottom))
+
+        parts.append(sum(grounded(t) for t in wanted) / len(wanted))
+    if goal.any_stack is not None:
+        tallest = max((len(t) for t in s.towers()), default=1)
+        parts.append(min(1.0, (tallest - 1) / max(1, goal.any_stack - 1)))
+    return float(np.mean(parts)) if parts else 0.0
 
 
 def option_graph(blocks: tuple[str, ...] | list[str]) -> nx.DiGraph:

@@ -11,7 +11,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from . import physics
-from .options import Action, SymbolicState, goal_reached, legal_actions
+from .options import Action, SymbolicState, goal_progress, goal_reached, legal_actions
 from .plan import Plan, SearchStats
 from .samplers import GoalProposal, GoalSampler
 from .skills import OptionRefiner, Refinement, timed
@@ -28,11 +28,12 @@ class SearchConfig:
     k: int = 8  # proposals asked of the sampler per option, per round
     proposal_rounds: int = 4  # an option whose proposals all failed asks for k more, this many times
     c_puct: float = 1.5
-    widen_k0: float = 1.0  # children allowed at an option edge: ceil(k0 * (N + 1) ** alpha)
-    widen_alpha: float = 0.5
+    widen_k0: float = 1.0  # verified children allowed at an option edge: floor(k0 * (N + 1) ** alpha)
+    widen_alpha: float = 0.25  # (at least one; a new proposal is also tried whenever all tried ones failed)
     max_depth: int = 12
     stop_at_first: bool = True  # return the first verified plan (anytime search otherwise)
     motion_time_limit_s: float = 1.0
+    progress_weight: float = 0.5  # leaf value = (1 - w) * sampler value + w * the task model's goal progress
 
 
 @dataclass(eq=False)
@@ -114,8 +115,9 @@ class MCTS:
             return _Node(state, sym, depth, terminal=True, value=1.0, prev_label=prev_label)
         if depth >= self.cfg.max_depth or not legal_actions(sym):
             return _Node(state, sym, depth, terminal=True, value=0.0, dead=True, prev_label=prev_label)
-        return _Node(state, sym, depth, terminal=False, value=self._leaf_value(state, sym, prev_label),
-                     prev_label=prev_label)
+        w = self.cfg.progress_weight
+        value = (1 - w) * self._leaf_value(state, sym, prev_label) + w * goal_progress(sym, self.world.problem.goal)
+        return _Node(state, sym, depth, terminal=False, value=value, prev_label=prev_label)
 
     # -- the search ------------------------------------------------------------------------------
     def search(self, root_state: WorldState) -> Plan | None:
@@ -184,7 +186,7 @@ class MCTS:
             edge.proposals = (edge.proposals or []) + sorted(props, key=lambda p: -p.score)
             edge.rounds += 1
             edge.max_rounds = self.cfg.proposal_rounds
-        allowed = math.ceil(self.cfg.widen_k0 * (edge.visits + 1) ** self.cfg.widen_alpha)
+        allowed = max(1, math.floor(self.cfg.widen_k0 * (edge.visits + 1) ** self.cfg.widen_alpha))
         good = [c for c in edge.children if c.node is not None and not c.node.dead]
         if (len(edge.children) < len(edge.proposals)) and (len(edge.children) < allowed or not good):
             prop = edge.proposals[len(edge.children)]
