@@ -15,6 +15,7 @@ from dataclasses import dataclass, replace
 import numpy as np
 
 from . import motion, physics
+from .execute import MAX_BLOCK_Z
 from .options import Action
 from .plan import PlanStep, SearchStats
 from .samplers import GRIPPER_OPEN, GoalProposal
@@ -25,6 +26,7 @@ PICK_LIFT_UP = 0.10
 PLACE_ALIGN_UP = 0.04
 PLACE_DONE_UP = 0.10
 GRIPPER_TIME_S = 0.5
+HEIGHT_MARGIN = 0.03  # m below the height limit, since the timed spline may leave the checked path a little
 
 
 def hold(q: np.ndarray, duration: float = GRIPPER_TIME_S) -> motion.Trajectory:
@@ -87,7 +89,19 @@ class OptionRefiner:
             path = self.planner.plan(state.q, X, state, time_limit=self.time_limit)
         finally:
             self.stats.motion_time_s += time.perf_counter() - t
+        self._check_height(state, path.waypoints)
         return path.waypoints
+
+    def _check_height(self, state: WorldState, waypoints: np.ndarray, step: float = 0.05) -> None:
+        """A held block may not pass above MAX_BLOCK_Z (the task's rule; execution checks it too)."""
+        if state.held is None:
+            return
+        for a, b in zip(waypoints[:-1], waypoints[1:]):
+            for s in np.linspace(0.0, 1.0, max(2, int(np.abs(b - a).max() / step) + 1)):
+                z = (self.world.fk(a + s * (b - a)) @ state.grasp)[2, 3]
+                if z > MAX_BLOCK_Z - HEIGHT_MARGIN:
+                    raise motion.MotionError(f"the path carries {state.held} above {MAX_BLOCK_Z} m "
+                                             f"(less a {HEIGHT_MARGIN} m margin for the timed spline)")
 
     def _line(self, state: WorldState, X: np.ndarray) -> np.ndarray:
         t = time.perf_counter()
