@@ -21,6 +21,7 @@ from typing import Any, Mapping, Sequence
 from tamp.cli import run_main
 
 from .evaluate import METRICS, evaluate
+from .evaluate import _fmt as _f
 from .train import _atomic_write_text, build_config, open_data, parse_overrides, train
 
 __all__ = ["ablate", "main", "BASELINE", "VARIANTS", "COMPARISONS"]
@@ -110,14 +111,6 @@ def ablate(data_dir: str | os.PathLike, out_dir: str | os.PathLike, steps: int =
     _atomic_write_text(out / "ablation.json", json.dumps(result, indent=1) + "\n")
     _atomic_write_text(out / "ablation.md", write_markdown(result))
     return result
-
-
-def _f(v: Any) -> str:
-    if v is None:
-        return "n/a"
-    if isinstance(v, float):
-        return f"{v:.4g}"
-    return str(v)
 
 
 def _effect_text(key: str, r: float | None) -> str:
