@@ -21,7 +21,7 @@ from typing import Any, Mapping, Sequence
 from tamp.cli import run_main
 
 from .evaluate import METRICS, evaluate
-from .evaluate import _fmt as _f
+from .evaluate import format_metric as _f
 from .train import _atomic_write_text, build_config, open_data, parse_overrides, train
 
 __all__ = ["ablate", "main", "BASELINE", "VARIANTS", "COMPARISONS"]

@@ -198,7 +198,7 @@ def evaluate(run_dir: str | os.PathLike, data_dir: str | os.PathLike | Dataset, 
     return result
 
 
-def _fmt(v: Any) -> str:
+def format_metric(v: Any) -> str:
     if v is None:
         return "n/a"
     if isinstance(v, float):
@@ -215,7 +215,7 @@ def write_markdown(result: dict[str, Any]) -> str:
              "| metric | value | |", "|---|---:|---|"]
     for k, (desc, lower, _) in METRICS.items():
         arrow = "" if lower is None else ("lower is better" if lower else "higher is better")
-        lines.append(f"| {desc.replace('|', '&#124;')} (`{k}`) | {_fmt(m.get(k))} | {arrow} |")
+        lines.append(f"| {desc.replace('|', '&#124;')} (`{k}`) | {format_metric(m.get(k))} | {arrow} |")
     lines.append(f"| share of wins per hypothesis (`winner_share`) | {', '.join(f'{x:.2f}' for x in m['winner_share'])} | |")
     return "\n".join(lines) + "\n"
 
@@ -274,11 +274,11 @@ def main(argv: list[str] | None = None) -> int:
     res = evaluate(args.run_dir, args.data_dir, out_dir=args.out, batches=args.batches, batch_size=args.batch_size,
                    holdout=args.holdout, examples=args.examples, seed=args.seed, device=args.device)
     m = res["metrics"]
-    print(f"{m['n_samples']} held-out frames of {m['n_trials']} trials: image MAE {_fmt(m['image_mae_best'])} (best) "
-          f"{_fmt(m['image_mae_mean'])} (mean); position {_fmt(m['pos_err_cm_median'])} cm median; orientation "
-          f"{_fmt(m['ori_err_deg_median'])} deg median; next label {_fmt(m['label_acc_best'])}; value acc "
-          f"{_fmt(m['value_acc'])} AUC {_fmt(m['value_auc'])}; prior {_fmt(m['prior_top1'])}; coverage@2cm "
-          f"{_fmt(m['coverage_2cm'])}")
+    print(f"{m['n_samples']} held-out frames of {m['n_trials']} trials: image MAE {format_metric(m['image_mae_best'])} (best) "
+          f"{format_metric(m['image_mae_mean'])} (mean); position {format_metric(m['pos_err_cm_median'])} cm median; orientation "
+          f"{format_metric(m['ori_err_deg_median'])} deg median; next label {format_metric(m['label_acc_best'])}; value acc "
+          f"{format_metric(m['value_acc'])} AUC {format_metric(m['value_auc'])}; prior {format_metric(m['prior_top1'])}; coverage@2cm "
+          f"{format_metric(m['coverage_2cm'])}")
     print(f"wrote {res['files']['md']}, {res['files']['json']}, {res['files']['png']}")
     return 0
 
