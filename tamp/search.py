@@ -148,7 +148,6 @@ class MCTS:
     def _simulate(self, node: _Node, path: list) -> float:
         """One descent: select, widen or follow, refine lazily, evaluate; returns the leaf value."""
         while True:
-            node.visits += 0
             if node.edges is None:
                 self._expand(node)
             live = [e for e in node.edges if not e.exhausted]
