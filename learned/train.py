@@ -42,6 +42,8 @@ import torch
 from tamp.cli import UserError, run_main
 from tamp.datagen.store import Dataset, DatasetError, open_dataset
 
+from tamp.fileio import write_text_atomic
+
 from .config import PRESETS, ModelConfig, get_config
 from .data import FrameStream, model_targets
 from .loss import mhp_loss
@@ -166,13 +168,7 @@ def _atomic_torch_save(obj: Any, path: Path) -> None:
     os.replace(tmp, path)
 
 
-def _atomic_write_text(path: Path, text: str) -> None:
-    tmp = path.with_name(f".{path.name}.tmp")
-    with open(tmp, "w") as f:
-        f.write(text)
-        f.flush()
-        os.fsync(f.fileno())
-    os.replace(tmp, path)
+_atomic_write_text = write_text_atomic  # used by evaluate and ablate too
 
 
 def _save_model(model: GoalPredictor, path: Path, **extra: Any) -> None:

@@ -10,9 +10,6 @@ from __future__ import annotations
 
 import argparse
 import json
-import os
-import sys
-import tempfile
 import time
 from pathlib import Path
 
@@ -21,6 +18,7 @@ import numpy as np
 from . import motion
 from .cli import EXIT_BAD_INPUT, EXIT_FAILED, EXIT_OK, UserError, run_main
 from .execute import execute
+from .fileio import write_text_atomic
 from .plan import SearchStats, SolveResult
 from .problem import load_problem
 from .samplers import GeometricGoalSampler, GoalSampler, UniformGoalSampler
@@ -108,15 +106,6 @@ def result_json(result: SolveResult) -> dict:
             "success": result.success, "reason": result.reason, "plan": plan, "stats": result.stats.as_dict()}
 
 
-def write_atomic(path: Path, text: str) -> None:
-    """Write a file whole or not at all (a temporary file renamed into place)."""
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.")
-    with os.fdopen(fd, "w") as f:
-        f.write(text)
-    os.replace(tmp, path)
-
-
 def summary(result: SolveResult) -> str:
     """A human table of the plan's steps and the outcome."""
     lines = [f"problem {result.problem}  seed {result.seed}  sampler {result.sampler}"]
@@ -173,7 +162,7 @@ def main(argv: list[str] | None = None) -> int:
 
         print(f"wrote {imagination_grid(world, imagined_rows(result.search), args.imagine)}")
     if args.json:
-        write_atomic(args.json, json.dumps(result_json(result), indent=1))
+        write_text_atomic(args.json, json.dumps(result_json(result), indent=1))
         print(f"wrote {args.json}")
     if (args.html or args.meshcat) and result.frames:
         from . import viz

@@ -9,7 +9,6 @@ from __future__ import annotations
 
 import os
 import re
-import tempfile
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -17,6 +16,7 @@ import numpy as np
 from pydrake.geometry import Meshcat, MeshcatAnimation, MeshcatParams, Rgba, Role
 from pydrake.math import RigidTransform
 
+from .fileio import write_text_atomic
 from .state import WorldState
 from .world import World
 
@@ -170,18 +170,7 @@ def write_html(world: World, frames: list[Frame], path: str | os.PathLike, fps: 
     path = Path(path)
     meshcat = make_meshcat()
     animate(meshcat, world, frames, fps, loop=loop)
-    html = meshcat.StaticHtml()
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
-    try:
-        with os.fdopen(fd, "w", encoding="utf-8") as f:
-            f.write(html)
-        os.chmod(tmp, 0o644)
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
-    return path
+    return write_text_atomic(path, meshcat.StaticHtml())
 
 
 def serve(world: World, frames: list[Frame], *, port: int | None = None, fps: float = 30,

@@ -60,7 +60,7 @@ def generate(problem_path: str, out: str | os.PathLike, trials: int, *, seed: in
     vocab = vocabulary_for(problem)
     expert_cfg = asdict(expert or ExpertConfig())
     out.mkdir(parents=True, exist_ok=True)
-    for stale in out.glob(".shard_*.tmp"):  # half-written shards of an interrupted run
+    for stale in out.glob(".*.tmp"):  # half-written shards or manifests of an interrupted run
         stale.unlink()
     if (out / MANIFEST).exists():
         m = read_manifest(out)

@@ -20,6 +20,7 @@ from pathlib import Path
 import h5py
 import numpy as np
 
+from ..fileio import write_text_atomic
 from .expert import Trial
 
 FORMAT = "tamp-demonstrations"
@@ -45,12 +46,7 @@ def shard_name(index: int) -> str:
 
 
 def write_json_atomic(path: Path, data: dict) -> None:
-    tmp = path.with_name(f".{path.name}.tmp")
-    with open(tmp, "w") as f:
-        json.dump(data, f, indent=1)
-        f.flush()
-        os.fsync(f.fileno())
-    os.replace(tmp, path)
+    write_text_atomic(path, json.dumps(data, indent=1))
 
 
 def write_shard(path: Path, index: int, trials: list[Trial], vocab: tuple[str, ...], block_names: tuple[str, ...],
