@@ -6,7 +6,6 @@ Run: python benchmarks/datagen.py [--trials 60] [--problem problems/stack_obstac
 from __future__ import annotations
 
 import argparse
-import json
 import resource
 import shutil
 import tempfile

@@ -15,14 +15,6 @@ MAX_BLOCK_Z = 0.55  # m: a block carried above this is a failure (as in the pape
 CLEARANCE = 0.03  # m: at the end the TCP must be this far above every block top
 
 
-@dataclass(frozen=True)
-class ExecutionNoise:
-    """Stochastic execution (datagen): the arm ends a grasp or release off its goal by this much."""
-
-    xy: float = 0.0  # m, uniform in [-xy, xy] on x and y of the TCP
-    yaw: float = 0.0  # rad, uniform
-
-
 @dataclass(eq=False)
 class ExecutionResult:
     """Whether the executed plan reached the goal, why not, and the state timeline."""
@@ -63,32 +55,17 @@ def follow(world, step: PlanStep, state: WorldState, t0: float, frames: list) ->
     return True, "", s
 
 
-def _perturbed(world, state: WorldState, noise: ExecutionNoise, rng) -> WorldState:
-    if noise.xy == 0 and noise.yaw == 0:
-        return state
-    X = world.fk(state.q)
-    c, s_ = np.cos(rng.uniform(-noise.yaw, noise.yaw)), np.sin(rng.uniform(-noise.yaw, noise.yaw))
-    R = np.array([[c, -s_, 0], [s_, c, 0], [0, 0, 1]])
-    Y = np.array(X)
-    Y[:3, :3] = R @ X[:3, :3]
-    Y[:2, 3] += rng.uniform(-noise.xy, noise.xy, 2)
-    q = kinematics.closest_ik(Y, state.q, world.X_world_base)
-    return state if q is None else state.with_q(q)
+def execute(world, state: WorldState, plan: Plan, *, time_limit_s: float | None = None) -> ExecutionResult:
+    """Execute `plan` from `state`; the result says whether the goal was really reached.
 
-
-def execute(world, state: WorldState, plan: Plan, *, noise: ExecutionNoise | None = None,
-            rng: np.random.Generator | None = None, time_limit_s: float | None = None) -> ExecutionResult:
-    """Execute `plan` from `state`; the result says whether the goal was really reached."""
+    (Execution noise for demonstrations lives in the expert, tamp.datagen.expert.)"""
     time_limit_s = world.problem.time_limit_s if time_limit_s is None else time_limit_s
-    noise = noise or ExecutionNoise()
-    rng = rng or np.random.default_rng(0)
     frames: list = [(0.0, state)]
     t = 0.0
     s = state
     for n, step in enumerate(plan.steps):
         sub = step.label.split(":")[1]
         if sub in ("close_gripper", "open_gripper"):
-            s = _perturbed(world, s, noise, rng)
             out = physics.grasp(world, s, step.action.block) if sub == "close_gripper" else physics.release(world, s)
             if not out.ok:
                 return ExecutionResult(False, f"{step.label}: {out.reason}", s, frames, t, n)
@@ -97,10 +74,8 @@ def execute(world, state: WorldState, plan: Plan, *, noise: ExecutionNoise | Non
             frames.append((t, s))
             continue
         if np.abs(step.trajectory.q[0] - s.q).max() > 1e-3:
-            # after noise the arm is not where the plan starts: move there first (checked)
-            if not world.edge_collision_free(s.q, step.trajectory.q[0], s):
-                return ExecutionResult(False, f"contact with {_collider(world, step.trajectory.q[0], s)} "
-                                       f"correcting into {step.label}", s, frames, t, n)
+            return ExecutionResult(False, f"{step.label} starts away from where the arm is (a broken plan)",
+                                   s, frames, t, n)
         ok, reason, s = follow(world, step, s, t, frames)
         t += step.trajectory.duration
         if not ok:
