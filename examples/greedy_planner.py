@@ -12,8 +12,7 @@ from tamp.motion import MotionPlanner, seed_planning
 from tamp.physics import symbolic_state
 from tamp.plan import Plan, SearchStats
 from tamp.skills import OptionRefiner, timed
-from tamp.state import Observation
-from tamp.world import ee_pose_vector
+from tamp.samplers import sampler_observation
 
 
 def main() -> None:
@@ -27,10 +26,7 @@ def main() -> None:
     refined = []  # refinements of the accepted (option, goal) pairs, in plan order
 
     def observe(symbolic):
-        s = current["state"]
-        o = world.observe(s)
-        return Observation(o.image, ee_pose_vector(world.fk(s.q)), s.gripper, s.q, prev_label=current["prev"],
-                           state=s, symbolic=symbolic)
+        return sampler_observation(world, current["state"], symbolic, current["prev"])
 
     def feasible(action, proposal):
         r = refiner.refine(current["state"], action, proposal)

@@ -10,18 +10,15 @@ from _common import sampler_from_args
 from tamp import World, load_problem
 from tamp.adapters import ompl_goal_states
 from tamp.options import Action
-from tamp.physics import symbolic_state
+from tamp.samplers import sampler_observation
 from tamp.world import ee_pose_vector
-from tamp.state import Observation
 
 
 def main() -> None:
     sampler, name, seed = sampler_from_args(__doc__.splitlines()[0])
     world = World(load_problem("problems/stack_obstacle.yaml", seed=seed))
     state = world.initial_state()
-    obs = world.observe(state)
-    obs = Observation(obs.image, obs.ee_pose, obs.gripper, obs.q, state=state,
-                      symbolic=symbolic_state(world, state))  # state/symbolic only for non-learned baselines
+    obs = sampler_observation(world, state)  # .state/.symbolic are read by the non-learned baselines only
     proposals = sampler.propose(obs, Action("pick", "red"), k=8)
 
     space = ob.RealVectorStateSpace(6)

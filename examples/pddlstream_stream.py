@@ -13,16 +13,14 @@ from _common import sampler_from_args
 from tamp import World, load_problem
 from tamp.adapters import goal_stream
 from tamp.options import Action
-from tamp.physics import symbolic_state
-from tamp.state import Observation
+from tamp.samplers import sampler_observation
 
 
 def main() -> None:
     sampler, name, seed = sampler_from_args(__doc__.splitlines()[0])
     world = World(load_problem("problems/stack_obstacle.yaml", seed=seed))
     state = world.initial_state()
-    o = world.observe(state)
-    obs = Observation(o.image, o.ee_pose, o.gripper, o.q, state=state, symbolic=symbolic_state(world, state))
+    obs = sampler_observation(world, state)
     stream = goal_stream(sampler, k=4, batches=3)
     # PDDLStream: grasp_gen = from_gen_fn(lambda block: ((p.pose,) for p in stream(obs, Action("pick", block))))
     for n, p in enumerate(itertools.islice(stream(obs, Action("pick", "red")), 12), start=1):

@@ -11,6 +11,8 @@ from __future__ import annotations
 import numpy as np
 from pydrake.math import RollPitchYaw, RotationMatrix
 
+from tamp.world import pose_from_ee_vector
+
 FLIP = np.diag([1.0, -1.0, -1.0])
 YAW_LO = -0.75 * np.pi
 GRIPPER_MAX = 0.085
@@ -35,7 +37,4 @@ def decode_pose(v: np.ndarray) -> np.ndarray:
 
 def encode_ee(ee_pose: np.ndarray) -> np.ndarray:
     """Encode an Observation's ee_pose (xyz + world rpy) the same way."""
-    X = np.eye(4)
-    X[:3, :3] = RollPitchYaw(*np.asarray(ee_pose, float)[3:6]).ToRotationMatrix().matrix()
-    X[:3, 3] = ee_pose[:3]
-    return encode_pose(X)
+    return encode_pose(pose_from_ee_vector(ee_pose))

@@ -13,8 +13,10 @@ from typing import Protocol, runtime_checkable
 
 import numpy as np
 
-from .options import Action, legal_actions
-from .state import Observation
+from . import physics
+from .options import Action, SymbolicState, legal_actions
+from .state import Observation, WorldState
+from .world import ee_pose_vector, pose_from_ee_vector
 
 GRIPPER_OPEN = 0.085
 STACK_OFFSET = 0.06  # m, held block centre above the target block's centre at add_to_stack
@@ -40,6 +42,15 @@ class GoalSampler(Protocol):
     def prior(self, obs: Observation) -> dict[Action, float]: ...
 
     def value(self, obs: Observation) -> float: ...
+
+
+def sampler_observation(world, state: WorldState, symbolic: SymbolicState | None = None,
+                        prev_label: str = "none", image: bool = True) -> Observation:
+    """What a planner hands a sampler: the camera image (skipped with image=False), the robot's
+    own state and previous label, plus the true and symbolic state for non-learned baselines."""
+    return Observation(world.render(state) if image else None, ee_pose_vector(world.fk(state.q)), state.gripper,
+                       np.array(state.q), prev_label=prev_label, state=state,
+                       symbolic=physics.symbolic_state(world, state) if symbolic is None else symbolic)
 
 
 def top_down(position, yaw: float) -> np.ndarray:
@@ -137,12 +148,7 @@ def _block_pose(centre, yaw: float) -> np.ndarray:
 
 
 def _current_tcp(obs: Observation) -> np.ndarray:
-    from pydrake.math import RollPitchYaw
-
-    X = np.eye(4)
-    X[:3, :3] = RollPitchYaw(obs.ee_pose[3:]).ToRotationMatrix().matrix()
-    X[:3, 3] = obs.ee_pose[:3]
-    return X
+    return pose_from_ee_vector(obs.ee_pose)
 
 
 def _wrap(a: float) -> float:

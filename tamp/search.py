@@ -13,10 +13,9 @@ import numpy as np
 from . import physics
 from .options import Action, SymbolicState, goal_progress, goal_reached, legal_actions
 from .plan import Plan, SearchStats
-from .samplers import GoalProposal, GoalSampler
+from .samplers import GoalProposal, GoalSampler, sampler_observation
 from .skills import OptionRefiner, Refinement, timed
 from .state import Observation, WorldState
-from .world import ee_pose_vector
 
 
 @dataclass
@@ -87,13 +86,8 @@ class MCTS:
     # -- sampler access (counted) -------------------------------------------------------------
     def observe(self, state: WorldState, symbolic: SymbolicState, prev_label: str = "none") -> Observation:
         """The sampler's view of a node; samplers with `needs_image = False` skip the render."""
-        if getattr(self.sampler, "needs_image", True):
-            obs = self.world.observe(state)
-            image = obs.image
-        else:
-            image = None
-        return Observation(image, ee_pose_vector(self.world.fk(state.q)), state.gripper, np.array(state.q),
-                           prev_label=prev_label, state=state, symbolic=symbolic)
+        return sampler_observation(self.world, state, symbolic, prev_label,
+                                   image=getattr(self.sampler, "needs_image", True))
 
     def _leaf_value(self, node_state: WorldState, symbolic: SymbolicState, prev_label: str) -> float:
         self.stats.sampler_calls += 1

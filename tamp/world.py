@@ -54,6 +54,15 @@ def ee_pose_vector(X: np.ndarray) -> np.ndarray:
     return np.concatenate([X[:3, 3], rpy])
 
 
+def pose_from_ee_vector(v) -> np.ndarray:
+    """4x4 pose of an (6,) xyz + roll, pitch, yaw vector (the inverse of ee_pose_vector)."""
+    v = np.asarray(v, float)
+    X = np.eye(4)
+    X[:3, :3] = RollPitchYaw(*v[3:6]).ToRotationMatrix().matrix()
+    X[:3, 3] = v[:3]
+    return X
+
+
 def camera_pose(spec: CameraSpec) -> np.ndarray:
     """Camera pose (Drake convention: z forward, x right, y down) aimed at spec.target.
 

@@ -14,10 +14,10 @@ import numpy as np
 from .. import motion, physics
 from ..execute import MAX_BLOCK_Z
 from ..options import Action, goal_reached, label_vocabulary, legal_actions
-from ..samplers import GRIPPER_OPEN, GeometricGoalSampler
+from ..samplers import GRIPPER_OPEN, GeometricGoalSampler, sampler_observation
 from ..skills import PICK_ALIGN_UP, PICK_LIFT_UP, PLACE_ALIGN_UP, PLACE_DONE_UP, GRIPPER_TIME_S, raised
 from ..state import Observation, WorldState
-from ..world import World, ee_pose_vector
+from ..world import World
 
 NOMINAL_SPEED = 0.8  # rad/s: joint-space speed used to clock the trial (time-out rule)
 
@@ -106,8 +106,7 @@ class Expert:
                     break
                 acts = legal_actions(sym)
                 action = acts[rng.integers(len(acts))]
-                obs = Observation(None, ee_pose_vector(world.fk(state.q)), state.gripper, state.q, state=state,
-                                  symbolic=sym)
+                obs = sampler_observation(world, state, sym, image=False)
                 props = sampler.propose(obs, action, self.cfg.proposals)
                 goal = props[rng.integers(len(props))].pose
                 state, prev = self._option(world, planner, state, action, goal, prev, trial, rng)
