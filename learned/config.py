@@ -35,6 +35,8 @@ class ModelConfig:
     target_keypoints: int = 8     # K action-selected keypoints: the action's embedding weights the
                                   # full-resolution features into K heatmaps whose soft-argmax tells the
                                   # transforms where the object of the action is (not in the paper: 0)
+    target_to_heads: bool = True  # the target keypoints also feed the decoder's pose heads directly (a
+                                  # linear path from "where the object is" to "where the tool goes")
     n_hypotheses: int = 4         # N_H (paper: 1, 4, 8; used 4)
     noise_dim: int = 32           # z ~ U(0,1)^noise_dim concatenated to h before the transforms (0 or 32)
     skips: bool = True            # U-Net skips encoder -> image decoder at S/4, S/2, S
@@ -64,6 +66,8 @@ class ModelConfig:
     w_mean: float = 0.05          # lambda * mean_i c_i  (lambda = 0.05)
     w_value: float = 1.0          # BCE(V(h), success) on all samples
     w_prior: float = 1.0          # CE(p(a|h), action) on successful samples only
+    w_locate: float = 1.0         # CE of the first target heatmap against the action's reference object's
+                                  # pixel (target "ref_px"/"ref_valid", from the dataset's world states)
     w_latent: float = 0.0         # optional per-hypothesis MAE(h'_i, enc(goal)) when target has "h_goal"
 
     def __post_init__(self) -> None:
@@ -117,7 +121,7 @@ PRESETS: dict[str, ModelConfig] = {
     # channels -> 128-d h, Dense(128) transforms, robot state through Dense(64).
     "paper": ModelConfig(filters=64, kernel_size=5, extra_convs=1, h_dim=128, transform_dim=128,
                          state_dense=64, head_dim=128, spatial_dropout=False, light_output=False,
-                         arm_residual=False, target_keypoints=0),
+                         arm_residual=False, target_keypoints=0, target_to_heads=False, w_locate=0.0),
     # Default: 2-core-CPU-sized (see module docstring); the class defaults are this preset.
     "fast": ModelConfig(),
     # Unit tests.

@@ -8,6 +8,7 @@ chosen by trial seed, never by frame, so no trial is split between train and tes
 from __future__ import annotations
 
 import os
+import re
 from pathlib import Path
 
 import h5py
@@ -16,6 +17,8 @@ import torch
 from torch.utils.data import IterableDataset, get_worker_info
 
 from tamp.datagen.store import Dataset, open_dataset
+from tamp.types import CameraSpec
+from tamp.world import project_to_image
 
 from .pose import GRIPPER_MAX, encode_ee
 
@@ -25,8 +28,60 @@ def is_heldout(trial_seed: int, fraction: float) -> bool:
     return (int(trial_seed) * 2654435761 % 2**32) / 2**32 < fraction
 
 
-def load_shard(path: Path, split: str, holdout: float) -> dict[str, np.ndarray]:
-    """All frames of one shard in `split` ("train", "test" or "all") as arrays."""
+_REFERENCE = re.compile(r"\((?:[a-z_]+=)?([^)=]+)\)")
+
+
+def reference_object(label: str) -> str | None:
+    """The object a label's goal is defined by: "pick(red):align" -> red, "place(on=blue):..." -> blue."""
+    m = _REFERENCE.search(label)
+    return m.group(1) if m else None
+
+
+def object_names(vocab: tuple[str, ...] | list[str]) -> tuple[str, ...]:
+    """The objects the vocabulary names, in order of first mention (the order of state/block_poses)."""
+    names: list[str] = []
+    for label in vocab:
+        name = reference_object(label)
+        if name is not None and name not in names:
+            names.append(name)
+    return tuple(names)
+
+
+def dataset_camera(ds: Dataset) -> CameraSpec | None:
+    """The camera the dataset's images were taken with: from the manifest, else from its problem file
+    (None when neither is at hand; training then skips the object-location loss)."""
+    cam = ds.manifest.get("camera")
+    if cam:
+        return CameraSpec(**{k: tuple(v) if isinstance(v, list) else v for k, v in cam.items()})
+    path = Path(ds.manifest.get("problem", ""))
+    if not path.is_file():
+        return None
+    from tamp.problem import load_problem
+    return load_problem(path, seed=0).camera
+
+
+def reference_pixels(block_poses: np.ndarray, labels: np.ndarray, vocab: tuple[str, ...],
+                     camera: CameraSpec) -> tuple[np.ndarray, np.ndarray]:
+    """Where each label's reference object is in its start image, in the soft-argmax's [-1, 1]
+    coordinates (pixel centres at -1 + 2 i / (S - 1)), and whether it has one and it is in view.
+
+    block_poses (N, n_objects, 4, 4) world poses; labels (N,) indices into vocab.
+    """
+    names = object_names(vocab)
+    ref = np.array([names.index(r) if (r := reference_object(l)) in names else -1 for l in vocab])[labels]
+    valid = ref >= 0
+    centres = block_poses[np.arange(len(labels)), np.maximum(ref, 0), :3, 3]
+    uv = project_to_image(camera, centres) - 0.5 if len(labels) else np.zeros((0, 2))
+    size = np.array([camera.width, camera.height], float)
+    norm = -1.0 + 2.0 * uv / (size - 1.0)
+    valid &= np.all(np.abs(norm) <= 1.0, axis=1)
+    return norm.astype(np.float32), valid.astype(np.float32)
+
+
+def load_shard(path: Path, split: str, holdout: float, vocab: tuple[str, ...] | None = None,
+               camera: CameraSpec | None = None) -> dict[str, np.ndarray]:
+    """All frames of one shard in `split` ("train", "test" or "all") as arrays; with the vocabulary
+    and camera also each frame's reference-object pixel (ref_px, ref_valid; see reference_pixels)."""
     with h5py.File(path, "r") as f:
         seeds = f["trials/seed"][:]
         fr = {k: f[f"frames/{k}"][:] for k in ("trial", "step", "label", "prev_label", "start", "goal", "success")}
@@ -42,14 +97,19 @@ def load_shard(path: Path, split: str, holdout: float) -> dict[str, np.ndarray]:
         images = f["obs/image"][:]
         ee = f["obs/ee_pose"][:].astype(float)
         grip = f["obs/gripper"][:]
+        poses = f["state/block_poses"][:] if camera is not None and vocab is not None else None
     enc = np.stack([encode_ee(e) for e in ee]) if len(ee) else np.zeros((0, 6), np.float32)
     s, g = fr["start"][idx], fr["goal"][idx]
+    extra = {}
+    if poses is not None:
+        px, valid = reference_pixels(poses[s], fr["label"][idx].astype(np.int64), vocab, camera)
+        extra = {"ref_px": px, "ref_valid": valid}
     return {
         "image": images[s], "ee": enc[s], "gripper": grip[s, None] / GRIPPER_MAX,
         "prev_label": fr["prev_label"][idx].astype(np.int64), "action": fr["label"][idx].astype(np.int64),
         "goal_image": images[g], "goal_arm": enc[g], "goal_gripper": grip[g, None] / GRIPPER_MAX,
         "next_label": nxt[idx].astype(np.int64), "success": fr["success"][idx].astype(np.float32),
-        "trial_seed": seeds[fr["trial"][idx]].astype(np.int64),
+        "trial_seed": seeds[fr["trial"][idx]].astype(np.int64), **extra,
     }
 
 
@@ -58,8 +118,9 @@ def to_tensors(batch: dict[str, np.ndarray]) -> dict[str, torch.Tensor]:
     out = {k: torch.from_numpy(np.ascontiguousarray(v)) for k, v in batch.items()}
     for k in ("image", "goal_image"):
         out[k] = out[k].permute(0, 3, 1, 2).float().div_(255.0)
-    for k in ("ee", "gripper", "goal_arm", "goal_gripper", "success"):
-        out[k] = out[k].float()
+    for k in ("ee", "gripper", "goal_arm", "goal_gripper", "success", "ref_px", "ref_valid"):
+        if k in out:
+            out[k] = out[k].float()
     return out
 
 
@@ -72,6 +133,7 @@ class FrameStream(IterableDataset):
         self.ds = root if isinstance(root, Dataset) else open_dataset(root)
         self.split, self.batch_size, self.holdout = split, batch_size, holdout
         self.shuffle, self.seed, self.buffer_shards, self.epochs = shuffle, seed, buffer_shards, epochs
+        self.camera = dataset_camera(self.ds)
 
     def __iter__(self):
         info = get_worker_info()
@@ -83,7 +145,7 @@ class FrameStream(IterableDataset):
             if self.shuffle:
                 rng.shuffle(shards)
             for i in range(0, len(shards), self.buffer_shards):
-                parts = [load_shard(p, self.split, self.holdout) for p in shards[i:i + self.buffer_shards]]
+                parts = [load_shard(p, self.split, self.holdout, self.ds.vocabulary, self.camera) for p in shards[i:i + self.buffer_shards]]
                 buf = {k: np.concatenate([p[k] for p in parts]) for k in parts[0]}
                 n = len(buf["action"])
                 order = rng.permutation(n) if self.shuffle else np.arange(n)
@@ -96,5 +158,8 @@ class FrameStream(IterableDataset):
 
 def model_targets(batch: dict[str, torch.Tensor]) -> dict[str, torch.Tensor]:
     """The loss's target dict (learned.loss.mhp_loss) from a batch."""
-    return {"image": batch["goal_image"], "arm": batch["goal_arm"], "gripper": batch["goal_gripper"],
-            "label": batch["next_label"], "success": batch["success"], "action_label": batch["action"]}
+    t = {"image": batch["goal_image"], "arm": batch["goal_arm"], "gripper": batch["goal_gripper"],
+         "label": batch["next_label"], "success": batch["success"], "action_label": batch["action"]}
+    if "ref_px" in batch:
+        t.update(ref_px=batch["ref_px"], ref_valid=batch["ref_valid"])
+    return t

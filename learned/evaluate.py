@@ -64,7 +64,25 @@ METRICS: dict[str, tuple[str, bool | None, tuple[float, float]]] = {
     "value_auc": ("V(h) ROC AUC vs trial success", False, (0.0, 1.0)),
     "prior_top1": ("p(a|h) top-1 accuracy, successful trials", False, (0.0, 1.0)),
     "coverage_2cm": ("share of goals with a hypothesis within 2 cm", False, (0.0, 1.0)),
+    "start_pos_err_cm_median": ("option-start goals (what a planner asks for): position error, best of N, "
+                                "median (cm)", True, (0.0, math.inf)),
+    "start_coverage_2cm": ("option-start goals: share with a hypothesis within 2 cm", False, (0.0, 1.0)),
+    "locate_err_px_median": ("action's object located by the first target heatmap: error, median (px)", True,
+                             (0.0, math.inf)),
 }
+
+
+def option_start_labels(vocab: Sequence[str]) -> set[int]:
+    """Indices of each option's first sub-action (the first label of every "head:" prefix, in
+    vocabulary order): the goals a planner asks the sampler for."""
+    seen: set[str] = set()
+    out: set[int] = set()
+    for i, label in enumerate(vocab):
+        head = label.split(":", 1)[0]
+        if ":" in label and head not in seen:
+            seen.add(head)
+            out.add(i)
+    return out
 
 
 def load_run(run_dir: str | os.PathLike, map_location: str | torch.device = "cpu") -> tuple[GoalPredictor, dict]:
@@ -107,6 +125,13 @@ def summarize(acc: dict[str, np.ndarray], n_hypotheses: int) -> dict[str, Any]:
         "prior_top1": (acc["prior_pred"][success] == acc["action"][success]).mean() if success.any() else math.nan,
         "coverage_2cm": (pos_best < 2.0).mean(),
     }
+    start = acc.get("option_start")
+    if start is not None and start.any():
+        m["start_pos_err_cm_median"] = np.median(pos_best[start])
+        m["start_coverage_2cm"] = (pos_best[start] < 2.0).mean()
+    located = acc.get("locate_err_px")
+    if located is not None and np.isfinite(located).any():
+        m["locate_err_px_median"] = np.nanmedian(located)
     out: dict[str, Any] = {k: _finite(v) for k, v in m.items()}
     out["winner_share"] = (np.bincount(win, minlength=n_hypotheses) / max(len(win), 1)).round(4).tolist()
     out["n_samples"] = int(len(win))
@@ -140,7 +165,9 @@ def evaluate(run_dir: str | os.PathLike, data_dir: str | os.PathLike | Dataset, 
     stream = FrameStream(ds, split="test", batch_size=batch_size, holdout=holdout, shuffle=False, epochs=1)
     g = torch.Generator().manual_seed(int(seed) + 104729)
     keys = ("image_mae", "pos_err_m", "ori_err_deg", "gripper_err", "label_correct")
-    acc: dict[str, list] = {k: [] for k in keys + ("winner", "value", "success", "prior_pred", "action", "trial_seed")}
+    acc: dict[str, list] = {k: [] for k in keys + ("winner", "value", "success", "prior_pred", "action", "trial_seed",
+                                                  "option_start", "locate_err_px")}
+    starts = np.array(sorted(option_start_labels(vocab)), dtype=np.int64)
     shown: list[dict] = []
     spare: list[dict] = []
     for bi, b in enumerate(stream):
@@ -162,6 +189,12 @@ def evaluate(run_dir: str | os.PathLike, data_dir: str | os.PathLike | Dataset, 
         acc["prior_pred"].append(out["prior_logits"].argmax(-1).cpu().numpy())
         acc["action"].append(b["action"].numpy())
         acc["trial_seed"].append(b["trial_seed"].numpy())
+        acc["option_start"].append(np.isin(b["action"].numpy(), starts))
+        err_px = np.full(bs, np.nan)
+        if out.get("target") is not None and "ref_px" in b:
+            d = (out["target"][:, :2].float().cpu().numpy() - b["ref_px"].numpy()) * 0.5 * (cfg.image_size - 1)
+            err_px = np.where(b["ref_valid"].numpy() > 0.5, np.linalg.norm(d, axis=1), np.nan)
+        acc["locate_err_px"].append(err_px)
         if len(shown) < examples:  # distinct actions, at most 2 per trial, first; in held-out order
             have = {s["action"] for s in shown}
             per_trial: dict[int, int] = {}

@@ -6,10 +6,12 @@ Per hypothesis i (per sample):
     mhp  = mean_batch( w_min * min_i c_i + w_mean * mean_i c_i )        (0.95 / 0.05: lambda = 0.05)
     value = BCE(V(h), success)                                          on all samples
     prior = CE(p(a|h), action_label)                                    on successful samples only
-    total = mhp + w_value * value + w_prior * prior
+    locate = CE(first target heatmap, Gaussian at the reference object's pixel)  where ref_valid
+    total = mhp + w_value * value + w_prior * prior + w_locate * locate
 
 Targets: image (B,3,H,W), arm (B,6), gripper (B,1), label (B,) int (next label), success (B,) float,
-action_label (B,) int (the action taken from this state, for the prior); optional h_goal (B,h_dim).
+action_label (B,) int (the action taken from this state, for the prior); optional h_goal (B,h_dim),
+ref_px (B,2) in the soft-argmax's [-1, 1] coordinates and ref_valid (B,) (learned.data.reference_pixels).
 """
 from __future__ import annotations
 
@@ -21,7 +23,24 @@ from torch import Tensor
 
 from .config import ModelConfig
 
-__all__ = ["hypothesis_costs", "mhp_loss"]
+__all__ = ["hypothesis_costs", "mhp_loss", "locate_loss"]
+
+LOCATE_SIGMA_PX = 1.0  # width of the target distribution around the reference pixel
+
+
+def locate_loss(logp: Tensor, ref_px: Tensor, valid: Tensor) -> Tensor:
+    """Cross-entropy of log-probabilities over an S x S grid (B, S*S) against a Gaussian of
+    LOCATE_SIGMA_PX pixels centred on ref_px (B,2, [-1, 1] soft-argmax coordinates); mean over valid."""
+    s = int(round(logp.shape[-1] ** 0.5))
+    grid = torch.arange(s, device=logp.device, dtype=logp.dtype)
+    uv = (ref_px + 1.0) * 0.5 * (s - 1)                              # pixel-index coordinates
+    gx = torch.exp(-0.5 * ((grid[None, :] - uv[:, :1]) / LOCATE_SIGMA_PX) ** 2)
+    gy = torch.exp(-0.5 * ((grid[None, :] - uv[:, 1:]) / LOCATE_SIGMA_PX) ** 2)
+    q = (gy[:, :, None] * gx[:, None, :]).flatten(1)
+    q = q / q.sum(-1, keepdim=True).clamp(min=1e-12)
+    ce = -(q * logp).sum(-1)
+    valid = valid.to(ce.dtype)
+    return (ce * valid).sum() / valid.sum().clamp(min=1.0)
 
 
 def hypothesis_costs(out: Mapping[str, Any], target: Mapping[str, Tensor], cfg: ModelConfig) -> dict[str, Tensor]:
@@ -64,8 +83,14 @@ def mhp_loss(out: Mapping[str, Any], target: Mapping[str, Tensor], cfg: ModelCon
     prior = (ce * mask).sum() / mask.sum().clamp(min=1.0)
 
     total = mhp + cfg.w_value * value + cfg.w_prior * prior
+    locate = None
+    if cfg.w_locate > 0 and out.get("locate_logp") is not None and target.get("ref_px") is not None:
+        locate = locate_loss(out["locate_logp"], target["ref_px"], target["ref_valid"])
+        total = total + cfg.w_locate * locate
     rows = torch.arange(costs.shape[0], device=costs.device)
     parts: dict[str, Tensor] = {k: v[rows, winner].mean().detach() for k, v in terms.items() if k != "total"}
     parts.update(mhp=mhp.detach(), value=value.detach(), prior=prior.detach(), winner=winner.detach(),
                  costs=costs.detach(), n_success=mask.sum().detach())
+    if locate is not None:
+        parts["locate"] = locate.detach()
     return total, parts

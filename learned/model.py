@@ -76,6 +76,10 @@ class SpatialSoftArgmax(nn.Module):
         super().__init__()
         self.log_temperature = nn.Parameter(torch.zeros(()))
 
+    def logits(self, x: Tensor) -> Tensor:
+        """The per-channel log-probabilities over pixels the expectation is taken under, (B,C,H*W)."""
+        return torch.log_softmax(x.flatten(2) / self.log_temperature.exp(), dim=-1)
+
     def forward(self, x: Tensor) -> Tensor:
         b, c, hh, ww = x.shape
         p = torch.softmax(x.flatten(2) / self.log_temperature.exp(), dim=-1).view(b, c, hh, ww)
@@ -113,7 +117,8 @@ class Encoder(nn.Module):
 class TargetLocator(nn.Module):
     """Where the object of an action is: per-action weights turn the full-resolution features into
     K heatmaps (a bilinear selection, e.g. "the red block" for pick(red)); their spatial
-    soft-argmax gives 2K coordinates for the transforms."""
+    soft-argmax gives 2K coordinates for the transforms. The first heatmap can be supervised with
+    the pixel of the action's reference object (``cfg.w_locate``; see :meth:`log_heatmap`)."""
 
     def __init__(self, cfg: ModelConfig):
         super().__init__()
@@ -124,10 +129,14 @@ class TargetLocator(nn.Module):
         nn.init.zeros_(self.bias.weight)
         self.soft_argmax = SpatialSoftArgmax()
 
-    def forward(self, f_full: Tensor, action: Tensor) -> Tensor:
+    def heatmaps(self, f_full: Tensor, action: Tensor) -> Tensor:
         w = self.weights(action.long()).view(-1, self.k, self.f)
-        heat = torch.einsum("bchw,bkc->bkhw", f_full, w) + self.bias(action.long())[:, :, None, None]
-        return self.soft_argmax(heat)
+        return torch.einsum("bchw,bkc->bkhw", f_full, w) + self.bias(action.long())[:, :, None, None]
+
+    def forward(self, f_full: Tensor, action: Tensor) -> tuple[Tensor, Tensor]:
+        """(2K coordinates, log-probabilities over pixels of the first heatmap (B, H*W))."""
+        heat = self.heatmaps(f_full, action)
+        return self.soft_argmax(heat), self.soft_argmax.logits(heat[:, :1])[:, 0]
 
 
 class Transform(nn.Module):
@@ -203,13 +212,15 @@ class Decoder(nn.Module):
             self.up = nn.ModuleList([ConvBlock(f, f, cfg, transpose=True) for _ in range(2)])  # -> S/2 -> S
             self.to_rgb = nn.Conv2d(f, 3, k, padding=k // 2)
             self.skip_rgb = None
-        self.trunk = nn.Sequential(nn.Linear(cfg.h_dim, cfg.head_dim), nn.ReLU(inplace=True))
+        d_target = 2 * cfg.target_keypoints if cfg.target_to_heads else 0
+        self.trunk = nn.Sequential(nn.Linear(cfg.h_dim + d_target, cfg.head_dim), nn.ReLU(inplace=True))
         self.arm = nn.Linear(cfg.head_dim, cfg.arm_dim)
+        self.arm_from_target = nn.Linear(d_target, cfg.arm_dim, bias=False) if d_target else None
         self.arm_gate = nn.Linear(cfg.head_dim, cfg.arm_dim) if cfg.arm_residual else None
         self.gripper = nn.Linear(cfg.head_dim, cfg.gripper_dim)
         self.label = nn.Linear(cfg.head_dim, cfg.num_labels)
 
-    def forward(self, h_next: Tensor, skips: list[Tensor]) -> dict[str, Tensor]:
+    def forward(self, h_next: Tensor, skips: list[Tensor], target: Tensor | None = None) -> dict[str, Tensor]:
         b, n, d = h_next.shape
         z = h_next.reshape(b * n, d)
         x = self.pre(self.dense(z).view(b * n, self.filters, 4, 4))
@@ -221,9 +232,15 @@ class Decoder(nn.Module):
         if self.skip_rgb is not None:
             rgb = (rgb.unflatten(0, (b, n)) + self.skip_rgb(skips[2]).unsqueeze(1)).flatten(0, 1)
         image = torch.sigmoid(rgb)
-        t = self.trunk(z)
+        head_in, arm_extra = z, 0.0
+        if self.arm_from_target is not None:
+            if target is None:
+                raise ValueError("this decoder reads the target keypoints: pass target")
+            tgt = target[:, None, :].expand(b, n, -1).reshape(b * n, -1)
+            head_in, arm_extra = torch.cat([z, tgt], dim=-1), self.arm_from_target(tgt)
+        t = self.trunk(head_in)
         return {"image": image.view(b, n, *image.shape[1:]),
-                "arm": self.arm(t).view(b, n, -1),
+                "arm": (self.arm(t) + arm_extra).view(b, n, -1),
                 **({} if self.arm_gate is None else {"arm_gate": torch.sigmoid(self.arm_gate(t)).view(b, n, -1)}),
                 "gripper": torch.sigmoid(self.gripper(t)).view(b, n, -1),
                 "label_logits": self.label(t).view(b, n, -1)}
@@ -241,7 +258,9 @@ class GoalPredictor(nn.Module):
         image (B,N,3,S,S), arm (B,N,6), gripper (B,N,1), label_logits (B,N,L),
         value (B,) = V(h) in (0,1), value_logits (B,), prior_logits (B,L), h (B,h_dim),
         h_next (B,N,h_dim), value_next (B,N) = V(h'_i), value_next_logits (B,N),
-        noise (B,noise_dim) or (B,N,noise_dim): the z used (None when noise_dim == 0).
+        noise (B,noise_dim) or (B,N,noise_dim): the z used (None when noise_dim == 0),
+        target (B,2K) the action's target keypoints and locate_logp (B,S*S) the first target
+        heatmap's log-probabilities (both None without target keypoints).
 
     ``noise``: None samples z ~ U(0,1) with torch's global RNG; otherwise a tensor of shape
     (noise_dim,), (B, noise_dim) (shared by all transforms, as in the paper) or (B, N, noise_dim)
@@ -291,23 +310,31 @@ class GoalPredictor(nn.Module):
             raise ValueError(f"noise shape {tuple(noise.shape)} not broadcastable to {(b, n, d)}")
         return noise
 
+    def locate(self, f_full: Tensor | None, action: Tensor) -> tuple[Tensor | None, Tensor | None]:
+        """Where the action's object is: (2K target coordinates, first heatmap's log-probabilities
+        (B, H*W)), or (None, None) for a model without target keypoints."""
+        if self.locator is None:
+            return None, None
+        if f_full is None:
+            raise ValueError("this model locates the action's object: pass f_full (encode()'s last skip map)")
+        return self.locator(f_full, action)
+
     def transform(self, h: Tensor, action: Tensor, noise: Tensor | None = None,
-                  f_full: Tensor | None = None) -> Tensor:
+                  f_full: Tensor | None = None, target: Tensor | None = None) -> Tensor:
         """h' (B,N,h_dim) for all N_H transforms, conditioned on the action to imagine (and, with
-        target keypoints, on where its object is in the full-resolution features f_full)."""
+        target keypoints, on where its object is: `target` from :meth:`locate`, else located in the
+        full-resolution features f_full)."""
         a = self.one_hot(action)
         z = self._noise_per_hypothesis(noise, h.shape[0], h.device)
-        target = None
-        if self.locator is not None:
-            if f_full is None:
-                raise ValueError("this model locates the action's object: pass f_full (encode()'s last skip map)")
-            target = self.locator(f_full, action)
+        if target is None:
+            target, _ = self.locate(f_full, action)
         return torch.stack([t(h, None if z is None else z[:, i], a, target) for i, t in enumerate(self.transforms)],
                            dim=1)
 
-    def decode(self, h_next: Tensor, skips: list[Tensor]) -> dict[str, Tensor]:
-        """Goal image/arm/gripper/next-label logits for h' (B,N,h_dim) with the current skip maps."""
-        return self.decoder(h_next, skips)
+    def decode(self, h_next: Tensor, skips: list[Tensor], target: Tensor | None = None) -> dict[str, Tensor]:
+        """Goal image/arm/gripper/next-label logits for h' (B,N,h_dim) with the current skip maps
+        (and the target keypoints, for a model with cfg.target_to_heads)."""
+        return self.decoder(h_next, skips, target)
 
     def value_logits(self, h: Tensor) -> Tensor:
         """Logit of V for any (..., h_dim) state, encoded or imagined -> (...)."""
@@ -330,15 +357,16 @@ class GoalPredictor(nn.Module):
         h, skips = self.encode(image, ee, gripper, prev_label)
         if noise is None:
             noise = self.sample_noise(b, h.device)
-        h_next = self.transform(h, action, noise, f_full=skips[2])
-        out: dict[str, Any] = self.decode(h_next, skips)
+        target, locate_logp = self.locate(skips[2], action)
+        h_next = self.transform(h, action, noise, target=target)
+        out: dict[str, Any] = self.decode(h_next, skips, target)
         if self.cfg.arm_residual:  # per dimension, a learned gate between absolute and relative goals
             out["arm"] = out["arm"] + out.pop("arm_gate") * ee[:, None, :]
         v_logit = self.value_logits(h)
         vn_logit = self.value_logits(h_next)
         out.update(value=torch.sigmoid(v_logit), value_logits=v_logit, prior_logits=self.prior_logits(h),
                    h=h, h_next=h_next, value_next=torch.sigmoid(vn_logit), value_next_logits=vn_logit,
-                   noise=noise)
+                   noise=noise, target=target, locate_logp=locate_logp)
         return out
 
 

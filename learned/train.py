@@ -63,7 +63,7 @@ from .model import GoalPredictor, count_parameters, save_checkpoint
 __all__ = ["train", "main", "parse_overrides", "dataset_fingerprint", "resolve_device", "build_config",
            "open_data", "PARTS", "CHECKPOINT", "MODEL", "CONFIG", "LOG"]
 
-PARTS = ("total", "mhp", "image", "arm", "gripper", "label", "value", "prior")
+PARTS = ("total", "mhp", "image", "arm", "gripper", "label", "value", "prior", "locate")
 CHECKPOINT, MODEL, CONFIG, LOG = "checkpoint.pt", "model.pt", "config.json", "log.csv"
 CKPT_FORMAT = "learned-train-checkpoint"
 CKPT_VERSION = 1
@@ -292,7 +292,7 @@ def heldout_loss(model: GoalPredictor, batches: list[dict], device: torch.device
             noise = torch.rand(bs, model.cfg.noise_dim, generator=g).to(device)
         out = model(b["image"], b["ee"], b["gripper"], b["prev_label"], b["action"], noise=noise)
         total, parts = mhp_loss(out, targets(model, b), model.cfg)
-        vals = {"total": total, **{p: parts[p] for p in PARTS if p != "total"}}
+        vals = {"total": total, **{p: parts.get(p, 0.0) for p in PARTS if p != "total"}}
         for p in PARTS:
             sums[p] += float(vals[p]) * bs
         count += bs
@@ -482,6 +482,7 @@ def train(data_dir: str | os.PathLike | Dataset, out_dir: str | os.PathLike,
     train_time = 0.0           # seconds spent in training steps (no eval / checkpoint)
     trained_samples = 0
     acc = torch.zeros(len(PARTS), device=dev)
+    zero = torch.zeros((), device=dev)  # a part this model/dataset has not (e.g. locate)
     acc_n, interval_samples, interval_time = 0, 0, 0.0
     last_train: dict[str, float] = {}
     last_test: dict[str, float] = {}
@@ -497,7 +498,7 @@ def train(data_dir: str | os.PathLike | Dataset, out_dir: str | os.PathLike,
             if grad_clip:
                 torch.nn.utils.clip_grad_norm_(model.parameters(), grad_clip)
             opt.step()
-            acc += torch.stack([loss.detach()] + [parts[p] for p in PARTS[1:]])
+            acc += torch.stack([loss.detach()] + [parts.get(p, zero) for p in PARTS[1:]])
             acc_n += 1
             step += 1
             bs = b["image"].shape[0]

@@ -81,6 +81,20 @@ def camera_pose(spec: CameraSpec) -> np.ndarray:
     return X
 
 
+def project_to_image(spec: CameraSpec, points) -> np.ndarray:
+    """Pixel coordinates (u, v) of world points (N, 3) in the camera's image, (N, 2).
+
+    Pinhole model of Drake's CameraInfo(width, height, fov_y): principal point at the image
+    centre, u to the right and v down, pixel i spanning [i, i + 1). Points behind the camera
+    come out mirrored; callers project only what the camera looks at.
+    """
+    X = camera_pose(spec)
+    p = (np.asarray(points, float).reshape(-1, 3) - X[:3, 3]) @ X[:3, :3]  # camera frame
+    focal = 0.5 * spec.height / np.tan(0.5 * spec.fov_y)
+    return np.stack([0.5 * spec.width + focal * p[:, 0] / p[:, 2],
+                     0.5 * spec.height + focal * p[:, 1] / p[:, 2]], axis=1)
+
+
 def _fill(template: str, **values) -> str:
     text = (MODELS / template).read_text()
     return text.format(**{k: (f"{v:.9g}" if isinstance(v, float) else v) for k, v in values.items()})

@@ -80,6 +80,7 @@ def generate(problem_path: str, out: str | os.PathLike, trials: int, *, seed: in
         m["trials_requested"] = max(trials, m["trials_requested"])
     else:
         m = _new_manifest(str(problem_path), problem_sha, seed, trials, shard_size, vocab, expert_cfg)
+        m["camera"] = asdict(problem.camera)  # lets training project world states into the images
     done = {e["index"] for e in m["shards"]}
     n_shards = (trials + shard_size - 1) // shard_size
     jobs = [{"problem": str(problem_path), "index": i, "lo": i * shard_size, "hi": min(trials, (i + 1) * shard_size),

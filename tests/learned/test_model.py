@@ -90,9 +90,10 @@ def test_pieces_compose_to_forward_and_value_of_transformed():
         out = model(**x, noise=z)
         h, skips = model.encode(x["image"], x["ee"], x["gripper"], x["prev_label"])
         h_next = model.transform(h, x["action"], z, f_full=skips[2])
-        dec = model.decode(h_next, skips)
+        target, _ = model.locate(skips[2], x["action"])
+        dec = model.decode(h_next, skips, target)
         assert torch.allclose(h, out["h"]) and torch.allclose(h_next, out["h_next"])
-        assert torch.allclose(dec["image"], out["image"])
+        assert torch.allclose(dec["image"], out["image"]) and torch.allclose(target, out["target"])
         assert torch.allclose(model.value_of_transformed(out["h_next"]), out["value_next"])
         assert torch.allclose(model.value_of_transformed(out["h"]), out["value"])
         # per-hypothesis noise (B, N, D) equal to the shared one gives the same result
