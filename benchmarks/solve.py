@@ -82,6 +82,18 @@ def main() -> None:
               f"plan time {med('learned', 'plan_time_s') / med('geometric', 'plan_time_s'):.2f}x, "
               f"motion calls {med('learned', 'motion_calls') / med('geometric', 'motion_calls'):.2f}x, "
               f"IK calls {med('learned', 'ik_calls') / med('geometric', 'ik_calls'):.2f}x")
+    if "geometric" in by and len(by) > 1:
+        # Worlds where some choices fail: the geometric sampler (true poses) met at least one proposal
+        # that failed verification there (a grasp or place blocked by the obstacle, the arm or reach).
+        hard = {x["seed"] for x in by["geometric"] if x["infeasible_proposals"] > 0}
+        print(f"\nworlds where some choices fail (the geometric sampler met an infeasible proposal): "
+              f"{len(hard)}/{len(seeds)}")
+        for s in samplers:
+            r = [x for x in by[s] if x["seed"] in hard]
+            if r:
+                print(f"  {s:10s} success {sum(x['success'] for x in r)}/{len(r)}, infeasible proposals per world "
+                      f"{np.mean([x['infeasible_proposals'] for x in r]):.2f}, motion calls per world "
+                      f"{np.mean([x['motion_calls'] for x in r]):.1f}")
     fails = [x for x in rows if not x["success"]]
     for x in fails[:15]:
         print(f"  failed: {x['sampler']} seed {x['seed']}: {x['reason']}")

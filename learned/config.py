@@ -37,6 +37,18 @@ class ModelConfig:
                                   # transforms where the object of the action is (not in the paper: 0)
     target_to_heads: bool = True  # the target keypoints also feed the decoder's pose heads directly (a
                                   # linear path from "where the object is" to "where the tool goes")
+    frame_fit: bool = True        # pose = F_a(tool pose, object position) + the network's residual, F_a a
+                                  # per-label linear map least-squares fitted to the training frames before
+                                  # training (learned.frames): "5 cm above the object" or "5 cm below the
+                                  # tool" is then exact from the start and the network learns what varies
+                                  # (grasp yaw, noise). Replaces the arm_residual / object-anchor gates.
+    object_anchor: bool = True    # a head reads the world position of the action's object off the target
+                                  # keypoints (supervised, w_anchor), and the pose heads add it through a
+                                  # learned per-dimension gate: "go to the object" is then an identity, not a
+                                  # pixel-to-metre regression each head must learn (needs target_keypoints)
+    hypothesis_confidence: bool = True  # a head p(i | h, a) predicting which hypothesis the MHP loss picks
+                                  # for this state and action (multiple-choice learning's scoring head), so
+                                  # a planner can try the likely-right hypotheses first (not in the paper)
     n_hypotheses: int = 4         # N_H (paper: 1, 4, 8; used 4)
     noise_dim: int = 32           # z ~ U(0,1)^noise_dim concatenated to h before the transforms (0 or 32)
     skips: bool = True            # U-Net skips encoder -> image decoder at S/4, S/2, S
@@ -68,6 +80,8 @@ class ModelConfig:
     w_prior: float = 1.0          # CE(p(a|h), action) on successful samples only
     w_locate: float = 1.0         # CE of the first target heatmap against the action's reference object's
                                   # pixel (target "ref_px"/"ref_valid", from the dataset's world states)
+    w_anchor: float = 1.0         # L1 (m) of the object anchor against the reference object's centre ("ref_xyz")
+    w_confidence: float = 0.1     # CE of the confidence head against the MHP winner
     w_latent: float = 0.0         # optional per-hypothesis MAE(h'_i, enc(goal)) when target has "h_goal"
 
     def __post_init__(self) -> None:
@@ -88,6 +102,8 @@ class ModelConfig:
             raise ValueError(f"norm must be one of {NORMS}, got {self.norm!r}")
         if self.num_labels < 1:
             raise ValueError("num_labels must be >= 1")
+        if (self.object_anchor or self.target_to_heads) and not self.target_keypoints:
+            raise ValueError("object_anchor and target_to_heads need target_keypoints > 0")
 
     @property
     def keypoints(self) -> int:
@@ -102,11 +118,13 @@ class ModelConfig:
 
     @classmethod
     def from_dict(cls, d: Mapping[str, Any]) -> "ModelConfig":
+        """The config of a saved dict; fields added since it was written take the value that
+        reproduces the older network (ADDED_FIELDS), so old checkpoints still load."""
         known = {f.name for f in dataclasses.fields(cls)}
         unknown = set(d) - known
         if unknown:
             raise ValueError(f"unknown ModelConfig fields: {sorted(unknown)}")
-        return cls(**dict(d))
+        return cls(**{**{k: v for k, v in ADDED_FIELDS.items() if k not in d}, **dict(d)})
 
     def to_json(self, **kw: Any) -> str:
         return json.dumps(self.to_dict(), **kw)
@@ -116,12 +134,18 @@ class ModelConfig:
         return cls.from_dict(json.loads(s))
 
 
+# Fields added after the first shipped checkpoints, with the value that turns each feature off.
+ADDED_FIELDS: dict[str, Any] = {"frame_fit": False, "target_to_heads": False, "object_anchor": False, "hypothesis_confidence": False,
+                                "w_locate": 0.0, "w_anchor": 0.0, "w_confidence": 0.0}
+
 PRESETS: dict[str, ModelConfig] = {
     # The paper's sizes: 5x5 convs with 64 filters, an extra stride-1 conv per level, 64 keypoint
     # channels -> 128-d h, Dense(128) transforms, robot state through Dense(64).
     "paper": ModelConfig(filters=64, kernel_size=5, extra_convs=1, h_dim=128, transform_dim=128,
                          state_dense=64, head_dim=128, spatial_dropout=False, light_output=False,
-                         arm_residual=False, target_keypoints=0, target_to_heads=False, w_locate=0.0),
+                         arm_residual=False, target_keypoints=0, target_to_heads=False, w_locate=0.0,
+                         object_anchor=False, w_anchor=0.0, hypothesis_confidence=False, w_confidence=0.0,
+                         frame_fit=False),
     # Default: 2-core-CPU-sized (see module docstring); the class defaults are this preset.
     "fast": ModelConfig(),
     # Unit tests.

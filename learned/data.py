@@ -61,9 +61,10 @@ def dataset_camera(ds: Dataset) -> CameraSpec | None:
 
 
 def reference_pixels(block_poses: np.ndarray, labels: np.ndarray, vocab: tuple[str, ...],
-                     camera: CameraSpec) -> tuple[np.ndarray, np.ndarray]:
+                     camera: CameraSpec) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Where each label's reference object is in its start image, in the soft-argmax's [-1, 1]
-    coordinates (pixel centres at -1 + 2 i / (S - 1)), and whether it has one and it is in view.
+    coordinates (pixel centres at -1 + 2 i / (S - 1)), whether it has one and it is in view, and
+    where it is in the world (its centre, (N, 3)).
 
     block_poses (N, n_objects, 4, 4) world poses; labels (N,) indices into vocab.
     """
@@ -75,13 +76,14 @@ def reference_pixels(block_poses: np.ndarray, labels: np.ndarray, vocab: tuple[s
     size = np.array([camera.width, camera.height], float)
     norm = -1.0 + 2.0 * uv / (size - 1.0)
     valid &= np.all(np.abs(norm) <= 1.0, axis=1)
-    return norm.astype(np.float32), valid.astype(np.float32)
+    return norm.astype(np.float32), valid.astype(np.float32), centres.astype(np.float32)
 
 
 def load_shard(path: Path, split: str, holdout: float, vocab: tuple[str, ...] | None = None,
                camera: CameraSpec | None = None) -> dict[str, np.ndarray]:
     """All frames of one shard in `split` ("train", "test" or "all") as arrays; with the vocabulary
-    and camera also each frame's reference-object pixel (ref_px, ref_valid; see reference_pixels)."""
+    and camera also each frame's reference object's pixel and world position (ref_px, ref_valid,
+    ref_xyz; see reference_pixels)."""
     with h5py.File(path, "r") as f:
         seeds = f["trials/seed"][:]
         fr = {k: f[f"frames/{k}"][:] for k in ("trial", "step", "label", "prev_label", "start", "goal", "success")}
@@ -102,8 +104,8 @@ def load_shard(path: Path, split: str, holdout: float, vocab: tuple[str, ...] | 
     s, g = fr["start"][idx], fr["goal"][idx]
     extra = {}
     if poses is not None:
-        px, valid = reference_pixels(poses[s], fr["label"][idx].astype(np.int64), vocab, camera)
-        extra = {"ref_px": px, "ref_valid": valid}
+        px, valid, xyz = reference_pixels(poses[s], fr["label"][idx].astype(np.int64), vocab, camera)
+        extra = {"ref_px": px, "ref_valid": valid, "ref_xyz": xyz}
     return {
         "image": images[s], "ee": enc[s], "gripper": grip[s, None] / GRIPPER_MAX,
         "prev_label": fr["prev_label"][idx].astype(np.int64), "action": fr["label"][idx].astype(np.int64),
@@ -118,7 +120,7 @@ def to_tensors(batch: dict[str, np.ndarray]) -> dict[str, torch.Tensor]:
     out = {k: torch.from_numpy(np.ascontiguousarray(v)) for k, v in batch.items()}
     for k in ("image", "goal_image"):
         out[k] = out[k].permute(0, 3, 1, 2).float().div_(255.0)
-    for k in ("ee", "gripper", "goal_arm", "goal_gripper", "success", "ref_px", "ref_valid"):
+    for k in ("ee", "gripper", "goal_arm", "goal_gripper", "success", "ref_px", "ref_valid", "ref_xyz"):
         if k in out:
             out[k] = out[k].float()
     return out
@@ -161,5 +163,5 @@ def model_targets(batch: dict[str, torch.Tensor]) -> dict[str, torch.Tensor]:
     t = {"image": batch["goal_image"], "arm": batch["goal_arm"], "gripper": batch["goal_gripper"],
          "label": batch["next_label"], "success": batch["success"], "action_label": batch["action"]}
     if "ref_px" in batch:
-        t.update(ref_px=batch["ref_px"], ref_valid=batch["ref_valid"])
+        t.update(ref_px=batch["ref_px"], ref_valid=batch["ref_valid"], ref_xyz=batch["ref_xyz"])
     return t

@@ -69,6 +69,8 @@ METRICS: dict[str, tuple[str, bool | None, tuple[float, float]]] = {
     "start_coverage_2cm": ("option-start goals: share with a hypothesis within 2 cm", False, (0.0, 1.0)),
     "locate_err_px_median": ("action's object located by the first target heatmap: error, median (px)", True,
                              (0.0, math.inf)),
+    "anchor_err_cm_median": ("action's object's world position read off the image (anchor): error, median (cm)",
+                             True, (0.0, math.inf)),
 }
 
 
@@ -132,6 +134,9 @@ def summarize(acc: dict[str, np.ndarray], n_hypotheses: int) -> dict[str, Any]:
     located = acc.get("locate_err_px")
     if located is not None and np.isfinite(located).any():
         m["locate_err_px_median"] = np.nanmedian(located)
+    anchored = acc.get("anchor_err_cm")
+    if anchored is not None and np.isfinite(anchored).any():
+        m["anchor_err_cm_median"] = np.nanmedian(anchored)
     out: dict[str, Any] = {k: _finite(v) for k, v in m.items()}
     out["winner_share"] = (np.bincount(win, minlength=n_hypotheses) / max(len(win), 1)).round(4).tolist()
     out["n_samples"] = int(len(win))
@@ -166,7 +171,7 @@ def evaluate(run_dir: str | os.PathLike, data_dir: str | os.PathLike | Dataset, 
     g = torch.Generator().manual_seed(int(seed) + 104729)
     keys = ("image_mae", "pos_err_m", "ori_err_deg", "gripper_err", "label_correct")
     acc: dict[str, list] = {k: [] for k in keys + ("winner", "value", "success", "prior_pred", "action", "trial_seed",
-                                                  "option_start", "locate_err_px")}
+                                                  "option_start", "locate_err_px", "anchor_err_cm")}
     starts = np.array(sorted(option_start_labels(vocab)), dtype=np.int64)
     shown: list[dict] = []
     spare: list[dict] = []
@@ -195,6 +200,11 @@ def evaluate(run_dir: str | os.PathLike, data_dir: str | os.PathLike | Dataset, 
             d = (out["target"][:, :2].float().cpu().numpy() - b["ref_px"].numpy()) * 0.5 * (cfg.image_size - 1)
             err_px = np.where(b["ref_valid"].numpy() > 0.5, np.linalg.norm(d, axis=1), np.nan)
         acc["locate_err_px"].append(err_px)
+        err_cm = np.full(bs, np.nan)
+        if out.get("anchor") is not None and "ref_xyz" in b:
+            d = out["anchor"].float().cpu().numpy() - b["ref_xyz"].numpy()
+            err_cm = np.where(b["ref_valid"].numpy() > 0.5, 100.0 * np.linalg.norm(d, axis=1), np.nan)
+        acc["anchor_err_cm"].append(err_cm)
         if len(shown) < examples:  # distinct actions, at most 2 per trial, first; in held-out order
             have = {s["action"] for s in shown}
             per_trial: dict[int, int] = {}

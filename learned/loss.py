@@ -7,11 +7,15 @@ Per hypothesis i (per sample):
     value = BCE(V(h), success)                                          on all samples
     prior = CE(p(a|h), action_label)                                    on successful samples only
     locate = CE(first target heatmap, Gaussian at the reference object's pixel)  where ref_valid
-    total = mhp + w_value * value + w_prior * prior + w_locate * locate
+    anchor = MAE(object anchor, reference object's centre (m))                  where ref_valid
+    confidence = CE(p(i | h, a), MHP winner)
+    total = mhp + w_value * value + w_prior * prior + w_locate * locate + w_anchor * anchor
+            + w_confidence * confidence
 
 Targets: image (B,3,H,W), arm (B,6), gripper (B,1), label (B,) int (next label), success (B,) float,
 action_label (B,) int (the action taken from this state, for the prior); optional h_goal (B,h_dim),
-ref_px (B,2) in the soft-argmax's [-1, 1] coordinates and ref_valid (B,) (learned.data.reference_pixels).
+ref_px (B,2) in the soft-argmax's [-1, 1] coordinates, ref_valid (B,) and ref_xyz (B,3)
+(learned.data.reference_pixels).
 """
 from __future__ import annotations
 
@@ -87,10 +91,24 @@ def mhp_loss(out: Mapping[str, Any], target: Mapping[str, Tensor], cfg: ModelCon
     if cfg.w_locate > 0 and out.get("locate_logp") is not None and target.get("ref_px") is not None:
         locate = locate_loss(out["locate_logp"], target["ref_px"], target["ref_valid"])
         total = total + cfg.w_locate * locate
+    anchor = None
+    if cfg.w_anchor > 0 and out.get("anchor") is not None and target.get("ref_xyz") is not None:
+        valid = target["ref_valid"].to(costs.dtype)
+        err = (out["anchor"] - target["ref_xyz"]).abs().mean(-1)
+        anchor = (err * valid).sum() / valid.sum().clamp(min=1.0)
+        total = total + cfg.w_anchor * anchor
+    confidence = None
+    if cfg.w_confidence > 0 and out.get("confidence_logits") is not None:
+        confidence = F.cross_entropy(out["confidence_logits"], winner.detach())
+        total = total + cfg.w_confidence * confidence
     rows = torch.arange(costs.shape[0], device=costs.device)
     parts: dict[str, Tensor] = {k: v[rows, winner].mean().detach() for k, v in terms.items() if k != "total"}
     parts.update(mhp=mhp.detach(), value=value.detach(), prior=prior.detach(), winner=winner.detach(),
                  costs=costs.detach(), n_success=mask.sum().detach())
     if locate is not None:
         parts["locate"] = locate.detach()
+    if anchor is not None:
+        parts["anchor"] = anchor.detach()
+    if confidence is not None:
+        parts["confidence"] = confidence.detach()
     return total, parts

@@ -25,6 +25,8 @@ from torch import Tensor, nn
 
 from .config import ModelConfig, get_config
 
+ANCHOR_DIM = 3  # the object anchor is a position: the first three pose dimensions (x, y, z)
+
 __all__ = ["GoalPredictor", "Encoder", "Transform", "Decoder", "SpatialSoftArgmax",
            "save_checkpoint", "load_checkpoint", "count_parameters"]
 
@@ -216,7 +218,9 @@ class Decoder(nn.Module):
         self.trunk = nn.Sequential(nn.Linear(cfg.h_dim + d_target, cfg.head_dim), nn.ReLU(inplace=True))
         self.arm = nn.Linear(cfg.head_dim, cfg.arm_dim)
         self.arm_from_target = nn.Linear(d_target, cfg.arm_dim, bias=False) if d_target else None
-        self.arm_gate = nn.Linear(cfg.head_dim, cfg.arm_dim) if cfg.arm_residual else None
+        head_gates = not cfg.frame_fit  # else the fitted per-label frame of GoalPredictor takes their place
+        self.arm_gate = nn.Linear(cfg.head_dim, cfg.arm_dim) if cfg.arm_residual and head_gates else None
+        self.anchor_gate = nn.Linear(cfg.head_dim, ANCHOR_DIM) if cfg.object_anchor and head_gates else None
         self.gripper = nn.Linear(cfg.head_dim, cfg.gripper_dim)
         self.label = nn.Linear(cfg.head_dim, cfg.num_labels)
 
@@ -242,6 +246,8 @@ class Decoder(nn.Module):
         return {"image": image.view(b, n, *image.shape[1:]),
                 "arm": (self.arm(t) + arm_extra).view(b, n, -1),
                 **({} if self.arm_gate is None else {"arm_gate": torch.sigmoid(self.arm_gate(t)).view(b, n, -1)}),
+                **({} if self.anchor_gate is None else
+                   {"anchor_gate": torch.sigmoid(self.anchor_gate(t)).view(b, n, -1)}),
                 "gripper": torch.sigmoid(self.gripper(t)).view(b, n, -1),
                 "label_logits": self.label(t).view(b, n, -1)}
 
@@ -260,7 +266,9 @@ class GoalPredictor(nn.Module):
         h_next (B,N,h_dim), value_next (B,N) = V(h'_i), value_next_logits (B,N),
         noise (B,noise_dim) or (B,N,noise_dim): the z used (None when noise_dim == 0),
         target (B,2K) the action's target keypoints and locate_logp (B,S*S) the first target
-        heatmap's log-probabilities (both None without target keypoints).
+        heatmap's log-probabilities (both None without target keypoints), anchor (B,3) the
+        object's position read off them (None without cfg.object_anchor), confidence_logits (B,N)
+        which hypothesis is likely right (None without cfg.hypothesis_confidence).
 
     ``noise``: None samples z ~ U(0,1) with torch's global RNG; otherwise a tensor of shape
     (noise_dim,), (B, noise_dim) (shared by all transforms, as in the paper) or (B, N, noise_dim)
@@ -273,9 +281,17 @@ class GoalPredictor(nn.Module):
         self.encoder = Encoder(cfg)
         self.transforms = nn.ModuleList([Transform(cfg) for _ in range(cfg.n_hypotheses)])
         self.locator = TargetLocator(cfg) if cfg.target_keypoints else None
+        # world position of the action's object, read off its target keypoints
+        self.anchor = _head(2 * cfg.target_keypoints, cfg.head_dim, ANCHOR_DIM) if cfg.object_anchor else None
         self.decoder = Decoder(cfg)
         self.value_head = _head(cfg.h_dim, cfg.head_dim, 1)
         self.prior_head = _head(cfg.h_dim, cfg.head_dim, cfg.num_labels)
+        if cfg.frame_fit:  # per label: goal = w_tool * tool pose + w_object * object position + bias
+            self.register_buffer("frame_tool", torch.zeros(cfg.num_labels, cfg.arm_dim))
+            self.register_buffer("frame_object", torch.zeros(cfg.num_labels, ANCHOR_DIM))
+            self.register_buffer("frame_bias", torch.zeros(cfg.num_labels, cfg.arm_dim))
+        self.confidence_head = (_head(cfg.h_dim + cfg.num_labels, cfg.head_dim, cfg.n_hypotheses)
+                                if cfg.hypothesis_confidence else None)
 
     # ---- pieces, usable separately by a planner -------------------------------------------------
     def one_hot(self, labels: Tensor) -> Tensor:
@@ -350,6 +366,21 @@ class GoalPredictor(nn.Module):
     def prior_logits(self, h: Tensor) -> Tensor:
         return self.prior_head(h)
 
+    def confidence_logits(self, h: Tensor, action: Tensor) -> Tensor | None:
+        """Logits (B,N) of which hypothesis is right for this state and action (None without the head)."""
+        if self.confidence_head is None:
+            return None
+        return self.confidence_head(torch.cat([h, self.one_hot(action)], dim=-1))
+
+    def frame(self, action: Tensor, ee: Tensor, anchor: Tensor | None) -> Tensor:
+        """The fitted per-label part of the pose, (B, arm_dim): w_tool * ee + w_object * object + bias."""
+        a = action.long()
+        out = self.frame_tool[a] * ee + self.frame_bias[a]
+        if anchor is not None:
+            out = out + torch.cat([self.frame_object[a] * anchor, out.new_zeros(out.shape[0], out.shape[1] - ANCHOR_DIM)],
+                                  dim=-1)
+        return out
+
     # ---- the whole network ------------------------------------------------------------------------
     def forward(self, image: Tensor, ee: Tensor, gripper: Tensor, prev_label: Tensor, action: Tensor,
                 noise: Tensor | None = None) -> dict[str, Any]:
@@ -360,13 +391,21 @@ class GoalPredictor(nn.Module):
         target, locate_logp = self.locate(skips[2], action)
         h_next = self.transform(h, action, noise, target=target)
         out: dict[str, Any] = self.decode(h_next, skips, target)
-        if self.cfg.arm_residual:  # per dimension, a learned gate between absolute and relative goals
-            out["arm"] = out["arm"] + out.pop("arm_gate") * ee[:, None, :]
+        anchor = self.anchor(target) if self.anchor is not None else None
+        if self.cfg.frame_fit:
+            out["arm"] = out["arm"] + self.frame(action, ee, anchor)[:, None, :]
+        else:
+            if self.cfg.arm_residual:  # per dimension, a learned gate between absolute and relative goals
+                out["arm"] = out["arm"] + out.pop("arm_gate") * ee[:, None, :]
+            if anchor is not None:  # ... and one that adds where the action's object is
+                lift = out.pop("anchor_gate") * anchor[:, None, :]
+                out["arm"] = torch.cat([out["arm"][..., :ANCHOR_DIM] + lift, out["arm"][..., ANCHOR_DIM:]], dim=-1)
         v_logit = self.value_logits(h)
         vn_logit = self.value_logits(h_next)
         out.update(value=torch.sigmoid(v_logit), value_logits=v_logit, prior_logits=self.prior_logits(h),
                    h=h, h_next=h_next, value_next=torch.sigmoid(vn_logit), value_next_logits=vn_logit,
-                   noise=noise, target=target, locate_logp=locate_logp)
+                   noise=noise, target=target, locate_logp=locate_logp, anchor=anchor,
+                   confidence_logits=self.confidence_logits(h, action))
         return out
 
 

@@ -3,7 +3,9 @@
 For an option it imagines the goal of the option's first sub-action (pick: align, 5 cm above
 the grasp; place: align_with_stack, 4 cm above the release) with every hypothesis of the
 network, and returns the key goal under it. Each proposal is scored by the value of its
-imagined future V(h'), so the planner can try promising goals first, before any geometry. It
+imagined future V(h'), times the network's confidence that this hypothesis is the right one for
+the scene (when the model has that head), so the planner tries promising goals first, before
+any geometry. It
 never reads the true world state: only `obs.image`, `obs.ee_pose`, `obs.gripper`, `obs.prev_label`.
 """
 from __future__ import annotations
@@ -113,7 +115,10 @@ class LearnedGoalSampler:
             raise ValueError(f"{action}: block not in this model's vocabulary ({', '.join(self.blocks)})")
         out = self._run(obs, label, repeats)
         arm = out["arm"].reshape(-1, out["arm"].shape[-1]).cpu().numpy()
-        value = out["value_next"].reshape(-1).cpu().numpy()
+        value = out["value_next"]
+        if out.get("confidence_logits") is not None:  # the imagined value, weighted by how likely this
+            value = value * torch.softmax(out["confidence_logits"], dim=-1)  # hypothesis is the right one
+        value = value.reshape(-1).cpu().numpy()
         images = out["image"].reshape(-1, *out["image"].shape[2:]).cpu().numpy()
         props = []
         for i in range(len(arm)):

@@ -46,6 +46,7 @@ from tamp.fileio import write_text_atomic
 
 from .config import PRESETS, ModelConfig, get_config
 from .data import FrameStream, model_targets
+from .frames import fit_frames
 from .loss import mhp_loss
 
 
@@ -63,7 +64,7 @@ from .model import GoalPredictor, count_parameters, save_checkpoint
 __all__ = ["train", "main", "parse_overrides", "dataset_fingerprint", "resolve_device", "build_config",
            "open_data", "PARTS", "CHECKPOINT", "MODEL", "CONFIG", "LOG"]
 
-PARTS = ("total", "mhp", "image", "arm", "gripper", "label", "value", "prior", "locate")
+PARTS = ("total", "mhp", "image", "arm", "gripper", "label", "value", "prior", "locate", "anchor", "confidence")
 CHECKPOINT, MODEL, CONFIG, LOG = "checkpoint.pt", "model.pt", "config.json", "log.csv"
 CKPT_FORMAT = "learned-train-checkpoint"
 CKPT_VERSION = 1
@@ -353,6 +354,21 @@ class RunLog:
 
 # ---- training ----------------------------------------------------------------------------------------
 
+def warm_start(model: GoalPredictor, path: str | os.PathLike) -> dict[str, Any]:
+    """Copy the weights of the model file at `path` into `model` wherever name and shape agree;
+    returns {"from", "copied", "new"} (counts of tensors) for the run's config.json."""
+    from .model import load_checkpoint
+    try:
+        src, _ = load_checkpoint(path)
+    except Exception as err:  # noqa: BLE001 - missing, corrupt or foreign file
+        raise UserError(f"{path}: --init needs a model file ({type(err).__name__}: {str(err)[:120]})") from None
+    theirs, mine = src.state_dict(), model.state_dict()
+    same = {k: v for k, v in theirs.items() if k in mine and mine[k].shape == v.shape}
+    mine.update(same)
+    model.load_state_dict(mine)
+    return {"from": str(path), "copied": len(same), "new": len(mine) - len(same)}
+
+
 def _settings_mismatch(saved: Mapping[str, Any], cfg: ModelConfig, settings: Mapping[str, Any]) -> list[str]:
     diffs = []
     saved_cfg = saved.get("config", {})
@@ -383,8 +399,11 @@ def train(data_dir: str | os.PathLike | Dataset, out_dir: str | os.PathLike,
           buffer_shards: int = 8, threads: int | None = None, device: str = "auto",
           resume: bool | None = None, overrides: Mapping[str, Any] | Sequence[str] | None = None,
           progress: bool = False, tensorboard: bool = True, prefetch: int = 4,
-          grad_clip: float | None = None) -> dict[str, Any]:
+          grad_clip: float | None = None, init: str | os.PathLike | None = None) -> dict[str, Any]:
     """Train (or resume) a run in out_dir for `steps` total steps; returns a summary dict.
+
+    init: a model file (model.pt) whose weights start a fresh run wherever names and shapes
+    match (a warm start, e.g. after adding a head); ignored when resuming.
 
     resume: None = resume when out_dir has a checkpoint of the same settings (refuse when it differs),
     True = require a checkpoint, False = start afresh (overwriting out_dir's run files).
@@ -448,12 +467,22 @@ def train(data_dir: str | os.PathLike | Dataset, out_dir: str | os.PathLike,
                 torch.cuda.set_rng_state_all(ckpt["rng"]["cuda"])
             except (RuntimeError, IndexError):
                 pass
+    warm = frames = None
+    if init is not None and ckpt is None:
+        warm = warm_start(model, init)
+    if cfg.frame_fit and ckpt is None:
+        stream = FrameStream(ds, split="train", batch_size=512, holdout=holdout, shuffle=True,
+                             seed=_epoch_seed(seed, 10**6 + 1), buffer_shards=buffer_shards, epochs=1)
+        if stream.camera is None:
+            raise UserError(f"{ds.root}: frame_fit needs the dataset's camera (in its manifest, or its problem file "
+                            f"{ds.manifest.get('problem')!r}) to find each frame's object; pass --set frame_fit=false")
+        frames = fit_frames(model, stream)
     model.train()
 
     dataset_info = {"root": str(ds.root), "fingerprint": fingerprint, "vocabulary": vocab,
                     "n_shards": len(ds.shards), "trials": ds.manifest.get("counts", {}).get("trials")}
     _atomic_write_text(run_dir / CONFIG, json.dumps(
-        {"preset": preset, "model": cfg.to_dict(), "train": settings, "dataset": dataset_info,
+        {"preset": preset, "model": cfg.to_dict(), "train": settings, "dataset": dataset_info, "init": warm, "frames": frames,
          "device": str(dev), "torch": torch.__version__, "parameters": count_parameters(model)}, indent=1) + "\n")
 
     def save_all(step: int, data_epoch: int, data_index: int, elapsed: float) -> None:
@@ -572,6 +601,8 @@ def build_parser() -> argparse.ArgumentParser:
     ap.add_argument("--checkpoint-every", type=int, default=500)
     ap.add_argument("--log-every", type=int, default=10)
     ap.add_argument("--buffer-shards", type=int, default=8, help="shards shuffled together in memory")
+    ap.add_argument("--init", default=None, metavar="MODEL.pt",
+                    help="warm start: copy a model file's weights where names and shapes match (fresh runs only)")
     ap.add_argument("--grad-clip", type=float, default=None, help="clip the gradient norm (default off)")
     ap.add_argument("--threads", type=int, default=None, help="torch CPU threads")
     ap.add_argument("--device", default="auto", help="auto (CUDA when present), cpu or cuda[:i]")
@@ -593,7 +624,7 @@ def main(argv: list[str] | None = None) -> int:
                 checkpoint_every=args.checkpoint_every, log_every=args.log_every,
                 buffer_shards=args.buffer_shards, threads=args.threads, device=args.device, resume=resume,
                 overrides=args.overrides, progress=not args.no_progress, tensorboard=not args.no_tensorboard,
-                grad_clip=args.grad_clip)
+                grad_clip=args.grad_clip, init=args.init)
     tr, te = res["train"], res["test"]
     how = f"resumed at step {res['start_step']}" if res["resumed"] else "fresh run"
     line = (f"{res['run_dir']}: step {res['step']} ({how}) on {res['device']}, {res['parameters']} parameters, "
