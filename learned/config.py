@@ -42,6 +42,10 @@ class ModelConfig:
                                   # training (learned.frames): "5 cm above the object" or "5 cm below the
                                   # tool" is then exact from the start and the network learns what varies
                                   # (grasp yaw, noise). Replaces the arm_residual / object-anchor gates.
+    hypothesis_offsets: float = 0.0  # > 0: a free offset per (label, hypothesis) added to the pose, drawn at
+                                  # this scale at init, to start the N_H hypotheses apart (meant against MHP
+                                  # mode collapse; a 300-step try did not split the grasp yaws, the yaw fold
+                                  # of learned.pose did: off by default)
     object_anchor: bool = True    # a head reads the world position of the action's object off the target
                                   # keypoints (supervised, w_anchor), and the pose heads add it through a
                                   # learned per-dimension gate: "go to the object" is then an identity, not a
@@ -92,6 +96,8 @@ class ModelConfig:
             raise ValueError(f"h_dim must be even (2 coords per keypoint channel), got {self.h_dim}")
         if self.n_hypotheses < 1:
             raise ValueError("n_hypotheses must be >= 1")
+        if self.hypothesis_offsets < 0:
+            raise ValueError("hypothesis_offsets must be >= 0")
         if self.noise_dim < 0 or self.extra_convs < 0 or self.transform_layers < 1:
             raise ValueError("noise_dim, extra_convs must be >= 0 and transform_layers >= 1")
         if self.kernel_size < 1 or self.kernel_size % 2 == 0:
@@ -135,7 +141,7 @@ class ModelConfig:
 
 
 # Fields added after the first shipped checkpoints, with the value that turns each feature off.
-ADDED_FIELDS: dict[str, Any] = {"frame_fit": False, "target_to_heads": False, "object_anchor": False, "hypothesis_confidence": False,
+ADDED_FIELDS: dict[str, Any] = {"frame_fit": False, "hypothesis_offsets": 0.0, "target_to_heads": False, "object_anchor": False, "hypothesis_confidence": False,
                                 "w_locate": 0.0, "w_anchor": 0.0, "w_confidence": 0.0}
 
 PRESETS: dict[str, ModelConfig] = {
@@ -145,7 +151,7 @@ PRESETS: dict[str, ModelConfig] = {
                          state_dense=64, head_dim=128, spatial_dropout=False, light_output=False,
                          arm_residual=False, target_keypoints=0, target_to_heads=False, w_locate=0.0,
                          object_anchor=False, w_anchor=0.0, hypothesis_confidence=False, w_confidence=0.0,
-                         frame_fit=False),
+                         frame_fit=False, hypothesis_offsets=0.0),
     # Default: 2-core-CPU-sized (see module docstring); the class defaults are this preset.
     "fast": ModelConfig(),
     # Unit tests.

@@ -290,6 +290,11 @@ class GoalPredictor(nn.Module):
             self.register_buffer("frame_tool", torch.zeros(cfg.num_labels, cfg.arm_dim))
             self.register_buffer("frame_object", torch.zeros(cfg.num_labels, ANCHOR_DIM))
             self.register_buffer("frame_bias", torch.zeros(cfg.num_labels, cfg.arm_dim))
+        if cfg.hypothesis_offsets > 0:
+            self.hypothesis_offset = nn.Embedding(cfg.num_labels, cfg.n_hypotheses * cfg.arm_dim)
+            nn.init.normal_(self.hypothesis_offset.weight, std=cfg.hypothesis_offsets)
+        else:
+            self.hypothesis_offset = None
         self.confidence_head = (_head(cfg.h_dim + cfg.num_labels, cfg.head_dim, cfg.n_hypotheses)
                                 if cfg.hypothesis_confidence else None)
 
@@ -400,6 +405,8 @@ class GoalPredictor(nn.Module):
             if anchor is not None:  # ... and one that adds where the action's object is
                 lift = out.pop("anchor_gate") * anchor[:, None, :]
                 out["arm"] = torch.cat([out["arm"][..., :ANCHOR_DIM] + lift, out["arm"][..., ANCHOR_DIM:]], dim=-1)
+        if self.hypothesis_offset is not None:
+            out["arm"] = out["arm"] + self.hypothesis_offset(action.long()).view(b, self.cfg.n_hypotheses, -1)
         v_logit = self.value_logits(h)
         vn_logit = self.value_logits(h_next)
         out.update(value=torch.sigmoid(v_logit), value_logits=v_logit, prior_logits=self.prior_logits(h),

@@ -2,9 +2,12 @@
 
 DESIGN.md asks for "xyz, rpy/pi". Raw rpy of a top-down tool is degenerate (roll jumps between
 +pi and -pi), so the angles here are the rpy of R_tcp @ diag(1, -1, -1) (zero for a tool
-pointing straight down), with the yaw folded into [-3pi/4, pi/4): a parallel-jaw grasp at yaw
-and at yaw + pi touches the same faces, and this range keeps the goal yaws of the stacking task
-(near 0 and -pi/2) far from the fold.
+pointing straight down), with the yaw folded by the grasp's symmetry, YAW_PERIOD = pi/2, into
+[-pi/4, pi/4): a parallel-jaw grasp of a cube at yaw, yaw + pi/2, yaw + pi ... closes on the same
+pair of faces or the other, equally good, pair. Unfolded, the demonstrations' goal yaws are
+bimodal (near 0 and -pi/2, whichever the expert chose) and a regression learns their mean, a
+diagonal grasp that fails; folded they are unimodal (the block's own yaw). The sampler turns
+every proposal back into both choices (learned.sampler).
 """
 from __future__ import annotations
 
@@ -14,15 +17,16 @@ from pydrake.math import RollPitchYaw, RotationMatrix
 from tamp.world import pose_from_ee_vector
 
 FLIP = np.diag([1.0, -1.0, -1.0])
-YAW_LO = -0.75 * np.pi
+YAW_PERIOD = 0.5 * np.pi
+YAW_LO = -0.25 * np.pi
 GRIPPER_MAX = 0.085
 
 
 def encode_pose(X: np.ndarray) -> np.ndarray:
-    """(6,) float32: x, y, z, and roll, pitch, folded yaw of the top-down-relative rotation over pi."""
+    """(6,) float32: x, y, z, and roll, pitch, folded yaw (YAW_PERIOD) of the top-down-relative rotation, over pi."""
     R = np.asarray(X)[:3, :3] @ FLIP
     r, p, y = RollPitchYaw(RotationMatrix(R)).vector()
-    y = (y - YAW_LO) % np.pi + YAW_LO
+    y = (y - YAW_LO) % YAW_PERIOD + YAW_LO
     return np.array([*np.asarray(X)[:3, 3], r / np.pi, p / np.pi, y / np.pi], np.float32)
 
 

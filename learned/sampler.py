@@ -22,9 +22,20 @@ from tamp.skills import PICK_ALIGN_UP, PLACE_ALIGN_UP, raised
 from tamp.state import Observation
 
 from .model import GoalPredictor, load_checkpoint
-from .pose import GRIPPER_MAX, decode_pose, encode_ee
+from .pose import GRIPPER_MAX, YAW_PERIOD, decode_pose, encode_ee
 
 WEIGHTS = Path(__file__).resolve().parent / "weights" / "model.pt"
+
+
+SYMMETRIC_GRASPS = 2  # each hypothesis at its folded yaw and turned by -YAW_PERIOD (learned.pose)
+
+
+def turned(X: np.ndarray, angle: float) -> np.ndarray:
+    """The pose X turned by `angle` about the world z axis through its own origin."""
+    c, s = np.cos(angle), np.sin(angle)
+    Y = np.array(X, dtype=float)
+    Y[:3, :3] = np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]]) @ Y[:3, :3]
+    return Y
 
 
 def weights_available(path: str | Path = WEIGHTS) -> bool:
@@ -106,7 +117,7 @@ class LearnedGoalSampler:
     def propose(self, obs: Observation, action: Action, k: int) -> list[GoalProposal]:
         """k imagined key goals of `action`, best imagined value first."""
         n_h = self.model.cfg.n_hypotheses
-        repeats = max(1, -(-k // n_h))
+        repeats = max(1, -(-k // (n_h * SYMMETRIC_GRASPS)))
         if action.kind == "pick":
             label, up, gripper = f"pick({action.block}):align", PICK_ALIGN_UP, 0.05
         else:
@@ -124,8 +135,10 @@ class LearnedGoalSampler:
         for i in range(len(arm)):
             X = raised(decode_pose(arm[i]), -up)
             img = (np.clip(images[i].transpose(1, 2, 0), 0, 1) * 255).astype(np.uint8)
-            props.append(GoalProposal(pose=X, gripper=gripper, score=float(value[i]), image=img))
-        props.sort(key=lambda p: -p.score)
+            for turn in range(SYMMETRIC_GRASPS):  # the folded yaw, and the same grasp turned by YAW_PERIOD
+                props.append(GoalProposal(pose=turned(X, -turn * YAW_PERIOD), gripper=gripper,
+                                          score=float(value[i]), image=img))
+        props.sort(key=lambda p: -p.score)  # stable: a hypothesis' two grasps stay side by side
         return props[:k]
 
     def prior(self, obs: Observation) -> dict[Action, float]:

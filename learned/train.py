@@ -366,7 +366,8 @@ def warm_start(model: GoalPredictor, path: str | os.PathLike) -> dict[str, Any]:
     same = {k: v for k, v in theirs.items() if k in mine and mine[k].shape == v.shape}
     mine.update(same)
     model.load_state_dict(mine)
-    return {"from": str(path), "copied": len(same), "new": len(mine) - len(same)}
+    return {"from": str(path), "copied": len(same), "new": len(mine) - len(same),
+            "frames_copied": all(k in same for k in ("frame_tool", "frame_object", "frame_bias"))}
 
 
 def _settings_mismatch(saved: Mapping[str, Any], cfg: ModelConfig, settings: Mapping[str, Any]) -> list[str]:
@@ -403,7 +404,7 @@ def train(data_dir: str | os.PathLike | Dataset, out_dir: str | os.PathLike,
     """Train (or resume) a run in out_dir for `steps` total steps; returns a summary dict.
 
     init: a model file (model.pt) whose weights start a fresh run wherever names and shapes
-    match (a warm start, e.g. after adding a head); ignored when resuming.
+    match (a warm start, e.g. after adding a head; its fitted frames are kept); ignored when resuming.
 
     resume: None = resume when out_dir has a checkpoint of the same settings (refuse when it differs),
     True = require a checkpoint, False = start afresh (overwriting out_dir's run files).
@@ -470,7 +471,7 @@ def train(data_dir: str | os.PathLike | Dataset, out_dir: str | os.PathLike,
     warm = frames = None
     if init is not None and ckpt is None:
         warm = warm_start(model, init)
-    if cfg.frame_fit and ckpt is None:
+    if cfg.frame_fit and ckpt is None and not (warm and warm.get("frames_copied")):
         stream = FrameStream(ds, split="train", batch_size=512, holdout=holdout, shuffle=True,
                              seed=_epoch_seed(seed, 10**6 + 1), buffer_shards=buffer_shards, epochs=1)
         if stream.camera is None:
