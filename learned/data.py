@@ -20,7 +20,7 @@ from tamp.datagen.store import Dataset, open_dataset
 from tamp.types import CameraSpec
 from tamp.world import project_to_image
 
-from .pose import GRIPPER_MAX, encode_ee
+from .pose import GRIPPER_MAX, encode_ee, encoding_for
 
 
 def is_heldout(trial_seed: int, fraction: float) -> bool:
@@ -79,9 +79,10 @@ def reference_pixels(block_poses: np.ndarray, labels: np.ndarray, vocab: tuple[s
 
 
 def load_shard(path: Path, split: str, holdout: float, vocab: tuple[str, ...] | None = None,
-               camera: CameraSpec | None = None) -> dict[str, np.ndarray]:
+               camera: CameraSpec | None = None, encode=encode_ee) -> dict[str, np.ndarray]:
     """All frames of one shard in `split` ("train", "test" or "all") as arrays; with the vocabulary
-    and camera also each frame's reference-object pixel (ref_px, ref_valid; see reference_pixels)."""
+    and camera also each frame's reference-object pixel (ref_px, ref_valid; see reference_pixels).
+    `encode` turns a stored pose vector into the network's (the dataset domain's, learned.pose.encoding_for)."""
     with h5py.File(path, "r") as f:
         seeds = f["trials/seed"][:]
         fr = {k: f[f"frames/{k}"][:] for k in ("trial", "step", "label", "prev_label", "start", "goal", "success")}
@@ -98,7 +99,7 @@ def load_shard(path: Path, split: str, holdout: float, vocab: tuple[str, ...] | 
         ee = f["obs/ee_pose"][:].astype(float)
         grip = f["obs/gripper"][:]
         poses = f["state/block_poses"][:] if camera is not None and vocab is not None else None
-    enc = np.stack([encode_ee(e) for e in ee]) if len(ee) else np.zeros((0, 6), np.float32)
+    enc = np.stack([encode(e) for e in ee]) if len(ee) else np.zeros((0, 6), np.float32)
     s, g = fr["start"][idx], fr["goal"][idx]
     extra = {}
     if poses is not None:
@@ -134,6 +135,7 @@ class FrameStream(IterableDataset):
         self.split, self.batch_size, self.holdout = split, batch_size, holdout
         self.shuffle, self.seed, self.buffer_shards, self.epochs = shuffle, seed, buffer_shards, epochs
         self.camera = dataset_camera(self.ds)
+        self.encode = encoding_for(self.ds.manifest.get("domain", "stack"))[0]  # the domain's pose encoding
 
     def __iter__(self):
         info = get_worker_info()
@@ -145,7 +147,7 @@ class FrameStream(IterableDataset):
             if self.shuffle:
                 rng.shuffle(shards)
             for i in range(0, len(shards), self.buffer_shards):
-                parts = [load_shard(p, self.split, self.holdout, self.ds.vocabulary, self.camera) for p in shards[i:i + self.buffer_shards]]
+                parts = [load_shard(p, self.split, self.holdout, self.ds.vocabulary, self.camera, self.encode) for p in shards[i:i + self.buffer_shards]]
                 buf = {k: np.concatenate([p[k] for p in parts]) for k in parts[0]}
                 n = len(buf["action"])
                 order = rng.permutation(n) if self.shuffle else np.arange(n)

@@ -1,40 +1,28 @@
-"""The network's pose encoding: TCP xyz and the orientation relative to a top-down grasp, /pi.
+"""The network's robot-pose encoding, chosen by domain (each domain defines its own in tamp.domains).
 
-DESIGN.md asks for "xyz, rpy/pi". Raw rpy of a top-down tool is degenerate (roll jumps between
-+pi and -pi), so the angles here are the rpy of R_tcp @ diag(1, -1, -1) (zero for a tool
-pointing straight down), with the yaw folded into [-3pi/4, pi/4): a parallel-jaw grasp at yaw
-and at yaw + pi touches the same faces, and this range keeps the goal yaws of the stacking task
-(near 0 and -pi/2) far from the fold.
+The stacking domain's encoding (DESIGN.md's "xyz, rpy/pi", relative to a top-down tool, yaw folded
+by the grasp's half-turn) keeps its names here: `encode_pose`, `decode_pose`, `encode_ee`, `FLIP`,
+`YAW_LO`, `GRIPPER_MAX`. `encoding_for(domain)` gives any domain's (encode_ee, decode_pose, gripper_max).
 """
 from __future__ import annotations
 
+from typing import Callable
+
 import numpy as np
-from pydrake.math import RollPitchYaw, RotationMatrix
 
+from tamp.domains import get_domain
+from tamp.domains.stack import FLIP, GRIPPER_MAX, YAW_LO, decode_pose, encode_pose  # noqa: F401 (re-exported)
 from tamp.world import pose_from_ee_vector
-
-FLIP = np.diag([1.0, -1.0, -1.0])
-YAW_LO = -0.75 * np.pi
-GRIPPER_MAX = 0.085
-
-
-def encode_pose(X: np.ndarray) -> np.ndarray:
-    """(6,) float32: x, y, z, and roll, pitch, folded yaw of the top-down-relative rotation over pi."""
-    R = np.asarray(X)[:3, :3] @ FLIP
-    r, p, y = RollPitchYaw(RotationMatrix(R)).vector()
-    y = (y - YAW_LO) % np.pi + YAW_LO
-    return np.array([*np.asarray(X)[:3, 3], r / np.pi, p / np.pi, y / np.pi], np.float32)
-
-
-def decode_pose(v: np.ndarray) -> np.ndarray:
-    """The 4x4 TCP pose of an encoded vector (inverse of encode_pose up to the yaw fold)."""
-    v = np.asarray(v, float)
-    X = np.eye(4)
-    X[:3, :3] = RollPitchYaw(*(v[3:6] * np.pi)).ToRotationMatrix().matrix() @ FLIP
-    X[:3, 3] = v[:3]
-    return X
 
 
 def encode_ee(ee_pose: np.ndarray) -> np.ndarray:
-    """Encode an Observation's ee_pose (xyz + world rpy) the same way."""
+    """Encode an Observation's ee_pose (xyz + world rpy) the stacking way."""
     return encode_pose(pose_from_ee_vector(ee_pose))
+
+
+def encoding_for(domain: str = "stack") -> tuple[Callable, Callable, float]:
+    """(encode_ee, decode_pose, gripper_max) of a domain: observation pose vector -> (6,) float32,
+    (6,) -> 4x4 pose, and the gripper opening that encodes as 1."""
+    hooks = get_domain(domain).learned
+    enc = hooks.encode_pose
+    return (lambda ee_pose: enc(pose_from_ee_vector(ee_pose))), hooks.decode_pose, hooks.gripper_max

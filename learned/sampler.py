@@ -1,8 +1,10 @@
 """`LearnedGoalSampler`: the GoalSampler protocol from pixels and the robot's own state.
 
-For an option it imagines the goal of the option's first sub-action (pick: align, 5 cm above
-the grasp; place: align_with_stack, 4 cm above the release) with every hypothesis of the
-network, and returns the key goal under it. Each proposal is scored by the value of its
+For an option it imagines the goal of the option's key sub-action (the domain says which:
+stacking: pick's align, 5 cm above the grasp, place's align_with_stack, 4 cm above the release;
+navigation: the drive's standoff pose) with every hypothesis of the network, and returns the
+key goal under it. The domain (tamp.domains, `LearnedHooks`) also gives the pose encoding and
+the shipped weights file. Each proposal is scored by the value of its
 imagined future V(h'), so the planner can try promising goals first, before any geometry. It
 never reads the true world state: only `obs.image`, `obs.ee_pose`, `obs.gripper`, `obs.prev_label`.
 """
@@ -14,24 +16,27 @@ import numpy as np
 import torch
 
 from tamp.cli import UserError
-from tamp.options import Action, all_actions
-from tamp.samplers import GRIPPER_OPEN, GoalProposal
-from tamp.skills import PICK_ALIGN_UP, PLACE_ALIGN_UP, raised
+from tamp.domains import get_domain
+from tamp.samplers import GoalProposal
 from tamp.state import Observation
 
 from .model import GoalPredictor, load_checkpoint
-from .pose import GRIPPER_MAX, decode_pose, encode_ee
+from .pose import encoding_for
 
-WEIGHTS = Path(__file__).resolve().parent / "weights" / "model.pt"
+PACKAGE = Path(__file__).resolve().parent
+WEIGHTS = PACKAGE / "weights" / "model.pt"  # the stacking domain's shipped weights
 
-
-def weights_available(path: str | Path = WEIGHTS) -> bool:
-    """Whether the shipped (or given) weights file exists."""
-    return Path(path).is_file()
+Action = object  # an option of the sampler's domain
 
 
-def _blocks_of(vocab: tuple[str, ...]) -> tuple[str, ...]:
-    return tuple(l[len("pick("):-len("):align")] for l in vocab if l.startswith("pick(") and l.endswith("):align"))
+def weights_for(domain: str = "stack") -> Path:
+    """The shipped weights file of a domain."""
+    return PACKAGE / get_domain(domain).learned.weights
+
+
+def weights_available(path: str | Path | None = None, domain: str = "stack") -> bool:
+    """Whether the given weights file (or the domain's shipped one) exists."""
+    return Path(path or weights_for(domain)).is_file()
 
 
 class LearnedGoalSampler:
@@ -40,7 +45,7 @@ class LearnedGoalSampler:
     needs_image = True
 
     def __init__(self, model: GoalPredictor, vocabulary: tuple[str, ...], device: str | None = None,
-                 seed: int = 0) -> None:
+                 seed: int = 0, domain: str = "stack") -> None:
         if len(vocabulary) != model.cfg.num_labels:
             raise UserError(f"weights: the model has {model.cfg.num_labels} labels but the vocabulary has "
                             f"{len(vocabulary)}")
@@ -48,14 +53,18 @@ class LearnedGoalSampler:
         self.model = model.to(self.device).eval()
         self.vocab = tuple(vocabulary)
         self.index = {l: i for i, l in enumerate(self.vocab)}
-        self.blocks = _blocks_of(self.vocab)
+        self.domain = domain
+        self.hooks = get_domain(domain).learned
+        self.encode_ee, self.decode_pose, self.gripper_max = encoding_for(domain)
+        self.actions = list(self.hooks.actions(self.vocab))
         self.generator = torch.Generator(device="cpu").manual_seed(seed)
         self._cache: dict = {}
 
     @classmethod
-    def load(cls, path: str | Path = WEIGHTS, device: str | None = None, seed: int = 0) -> "LearnedGoalSampler":
-        """The shipped weights (learned/weights/model.pt) unless a path is given."""
-        path = Path(path)
+    def load(cls, path: str | Path | None = None, device: str | None = None, seed: int = 0,
+             domain: str = "stack") -> "LearnedGoalSampler":
+        """The domain's shipped weights (stacking: learned/weights/model.pt) unless a path is given."""
+        path = Path(path) if path is not None else weights_for(domain)
         if not path.is_file():
             raise UserError(f"{path}: weights file not found (train one: see learned/weights/MODEL_CARD.md)")
         try:
@@ -65,15 +74,15 @@ class LearnedGoalSampler:
         vocab = ckpt.get("vocabulary") or ckpt.get("label_vocabulary")
         if not vocab:
             raise UserError(f"{path}: checkpoint has no label vocabulary")
-        return cls(model, tuple(vocab), device=device, seed=seed)
+        return cls(model, tuple(vocab), device=device, seed=seed, domain=domain)
 
     # -- the network on one observation --------------------------------------------------------
     def _inputs(self, obs: Observation, n: int):
         if obs.image is None:
             raise ValueError("LearnedGoalSampler needs obs.image")
         img = torch.from_numpy(np.ascontiguousarray(obs.image)).permute(2, 0, 1).float().div(255.0)
-        ee = torch.from_numpy(encode_ee(obs.ee_pose)).float()
-        grip = torch.tensor([obs.gripper / GRIPPER_MAX], dtype=torch.float32)
+        ee = torch.from_numpy(self.encode_ee(obs.ee_pose)).float()
+        grip = torch.tensor([obs.gripper / self.gripper_max], dtype=torch.float32)
         prev = torch.tensor(self.index.get(getattr(obs, "prev_label", None) or "none", 0))
         rep = lambda t: t.unsqueeze(0).expand(n, *t.shape).to(self.device)
         return rep(img), rep(ee), rep(grip), rep(prev)
@@ -105,32 +114,28 @@ class LearnedGoalSampler:
         """k imagined key goals of `action`, best imagined value first."""
         n_h = self.model.cfg.n_hypotheses
         repeats = max(1, -(-k // n_h))
-        if action.kind == "pick":
-            label, up, gripper = f"pick({action.block}):align", PICK_ALIGN_UP, 0.05
-        else:
-            label, up, gripper = f"place(on={action.target}):align_with_stack", PLACE_ALIGN_UP, GRIPPER_OPEN
+        label = self.hooks.key_label(action)
         if label not in self.index:
-            raise ValueError(f"{action}: block not in this model's vocabulary ({', '.join(self.blocks)})")
+            raise ValueError(f"{action}: label {label!r} is not in this model's vocabulary")
         out = self._run(obs, label, repeats)
         arm = out["arm"].reshape(-1, out["arm"].shape[-1]).cpu().numpy()
         value = out["value_next"].reshape(-1).cpu().numpy()
         images = out["image"].reshape(-1, *out["image"].shape[2:]).cpu().numpy()
         props = []
         for i in range(len(arm)):
-            X = raised(decode_pose(arm[i]), -up)
+            X, gripper = self.hooks.key_goal(action, self.decode_pose(arm[i]))
             img = (np.clip(images[i].transpose(1, 2, 0), 0, 1) * 255).astype(np.uint8)
             props.append(GoalProposal(pose=X, gripper=gripper, score=float(value[i]), image=img))
         props.sort(key=lambda p: -p.score)
         return props[:k]
 
     def prior(self, obs: Observation) -> dict[Action, float]:
-        """p(a|h) over every option of the vocabulary's blocks (the planner keeps the legal ones)."""
+        """p(a|h) over every option the vocabulary expresses (the planner keeps the legal ones)."""
         with torch.no_grad():
             p = torch.softmax(self.model.prior_logits(self._encode(obs)), dim=-1)[0].cpu().numpy()
         out = {}
-        for a in all_actions(self.blocks):
-            label = f"pick({a.block}):align" if a.kind == "pick" else f"place(on={a.target}):align_with_stack"
-            out[a] = float(p[self.index[label]])
+        for a in self.actions:
+            out[a] = float(p[self.index[self.hooks.key_label(a)]])
         return out
 
     def value(self, obs: Observation) -> float:

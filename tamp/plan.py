@@ -39,6 +39,16 @@ class Plan:
         return sum(s.trajectory.duration for s in self.steps)
 
 
+@dataclass(frozen=True, eq=False)
+class Refinement:
+    """An option made concrete: its steps and the state after it, or why it cannot be done."""
+
+    ok: bool
+    reason: str = ""
+    steps: tuple[PlanStep, ...] = ()
+    end_state: WorldState | None = None
+
+
 @dataclass
 class SearchStats:
     """Counters of the JSON contract's `stats`."""

@@ -377,10 +377,11 @@ def parse_table(value: Any, where: Where) -> TableSpec:
     )
 
 
-def parse_camera(value: Any, where: Where) -> CameraSpec:
-    """The ``camera`` section (angles in degrees in the file, radians in the result)."""
+def parse_camera(value: Any, where: Where, base: CameraSpec | None = None) -> CameraSpec:
+    """The ``camera`` section (angles in degrees in the file, radians in the result); absent keys
+    take `base`'s values (default: the stacking task's camera)."""
     data = expect_mapping(value, where, CAMERA_KEYS)
-    base = CameraSpec()
+    base = base or CameraSpec()
 
     def degrees(key: str, default: float, **bounds: float) -> float:
         """The angle at `key`, converted to radians."""
@@ -684,8 +685,12 @@ def check_scene(blocks: list[_Placed], obstacles: list[_Placed], table: TableSpe
 # Entry points
 
 
-def problem_from_dict(data: Any, source: str = "<dict>", seed: int = 0) -> Problem:
-    """Validate parsed problem data (as from a YAML file called `source`) and sample it with `seed`."""
+def problem_from_dict(data: Any, source: str = "<dict>", seed: int = 0) -> Any:
+    """Validate parsed problem data (as from a YAML file called `source`) and sample it with `seed`.
+
+    The ``domain:`` key (default "stack") chooses the schema: each domain parses its own file
+    (tamp.domains), with the helpers and the one-line errors of this module.
+    """
     root = Where(str(source))
     if not isinstance(seed, (int, np.integer)) or isinstance(seed, (bool, np.bool_)) or seed < 0:
         Where(str(source), "seed").fail(f"expected a whole number >= 0, got {describe(seed)}")
@@ -693,6 +698,17 @@ def problem_from_dict(data: Any, source: str = "<dict>", seed: int = 0) -> Probl
         root.fail("the file is empty; expected a mapping at the top level")
     if not isinstance(data, dict):
         root.fail(f"expected a mapping at the top level, got {describe(data)}")
+    from .domains import get_domain, known_domains
+
+    name = _get(data, "domain", root, expect_str, "stack")
+    if name not in known_domains():
+        root.at("domain").fail(f"unknown domain {name!r} (known: {', '.join(known_domains())})")
+    return get_domain(name).parse_problem(data, str(source), int(seed))
+
+
+def stack_problem_from_dict(data: dict, source: str, seed: int) -> Problem:
+    """The stacking domain's schema (a top-level mapping already checked by problem_from_dict)."""
+    root = Where(str(source))
     expect_mapping(data, root, TOP_KEYS, required=("robot", "blocks", "goal"))
     default_name = "problem" if str(source).startswith("<") else Path(str(source)).stem
     name = _get(data, "name", root, expect_str, default_name)
@@ -724,6 +740,6 @@ def problem_from_dict(data: Any, source: str = "<dict>", seed: int = 0) -> Probl
     )
 
 
-def load_problem(path: str | os.PathLike, seed: int = 0) -> Problem:
+def load_problem(path: str | os.PathLike, seed: int = 0) -> Any:
     """Read, validate and sample the problem file at `path` (same `seed`, same Problem)."""
     return problem_from_dict(_read_yaml(path), source=os.fspath(path), seed=seed)

@@ -10,12 +10,13 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from . import physics
-from .options import Action, SymbolicState, goal_progress, goal_reached, legal_actions
-from .plan import Plan, SearchStats
-from .samplers import GoalProposal, GoalSampler, sampler_observation
-from .skills import OptionRefiner, Refinement, timed
+from .domains import domain_of
+from .plan import Plan, Refinement, SearchStats
+from .samplers import GoalProposal, GoalSampler
 from .state import Observation, WorldState
+
+Action = object  # an option of the world's domain (hashable; .labels() gives its sub-action labels)
+SymbolicState = object  # the domain's symbolic state
 
 
 @dataclass
@@ -76,9 +77,10 @@ class _Node:
 class MCTS:
     """Searches options; `search()` returns the best verified Plan found, or None."""
 
-    def __init__(self, world, sampler: GoalSampler, refiner: OptionRefiner, config: SearchConfig,
+    def __init__(self, world, sampler: GoalSampler, refiner, config: SearchConfig,
                  stats: SearchStats, rng: np.random.Generator) -> None:
         self.world, self.sampler, self.refiner, self.cfg, self.stats = world, sampler, refiner, config, stats
+        self.domain = domain_of(world)  # the task model: symbolic state, legal options, goal tests
         self.rng = rng
         self.best: list | None = None
         self.root: _Node | None = None
@@ -86,15 +88,15 @@ class MCTS:
     # -- sampler access (counted) -------------------------------------------------------------
     def observe(self, state: WorldState, symbolic: SymbolicState, prev_label: str = "none") -> Observation:
         """The sampler's view of a node; samplers with `needs_image = False` skip the render."""
-        return sampler_observation(self.world, state, symbolic, prev_label,
-                                   image=getattr(self.sampler, "needs_image", True))
+        return self.domain.sampler_observation(self.world, state, symbolic, prev_label,
+                                               image=getattr(self.sampler, "needs_image", True))
 
     def _leaf_value(self, node_state: WorldState, symbolic: SymbolicState, prev_label: str) -> float:
         self.stats.sampler_calls += 1
         return float(self.sampler.value(self.observe(node_state, symbolic, prev_label)))
 
     def _expand(self, node: _Node) -> None:
-        acts = legal_actions(node.symbolic)
+        acts = self.domain.legal_actions(node.symbolic)
         self.stats.sampler_calls += 1
         prior = self.sampler.prior(self.observe(node.state, node.symbolic, node.prev_label)) if acts else {}
         total = sum(max(prior.get(a, 0.0), 0.0) for a in acts)
@@ -104,13 +106,14 @@ class MCTS:
         node.edges = [node.edges[i] for i in order]
 
     def _make_node(self, state: WorldState, depth: int, prev_label: str = "none") -> _Node:
-        sym = physics.symbolic_state(self.world, state)
-        if goal_reached(sym, self.world.problem.goal):
+        d, goal = self.domain, self.world.problem.goal
+        sym = d.symbolic_state(self.world, state)
+        if d.goal_reached(sym, goal):
             return _Node(state, sym, depth, terminal=True, value=1.0, prev_label=prev_label)
-        if depth >= self.cfg.max_depth or not legal_actions(sym):
+        if depth >= self.cfg.max_depth or not d.legal_actions(sym):
             return _Node(state, sym, depth, terminal=True, value=0.0, dead=True, prev_label=prev_label)
         w = self.cfg.progress_weight
-        value = (1 - w) * self._leaf_value(state, sym, prev_label) + w * goal_progress(sym, self.world.problem.goal)
+        value = (1 - w) * self._leaf_value(state, sym, prev_label) + w * d.goal_progress(sym, goal)
         return _Node(state, sym, depth, terminal=False, value=value, prev_label=prev_label)
 
     # -- the search ------------------------------------------------------------------------------
@@ -136,7 +139,7 @@ class MCTS:
         if self.best is None:
             return None
         options = tuple(e.action for e, _ in self.best)
-        steps = tuple(timed(s, self.world) for _, c in self.best for s in c.refinement.steps)
+        steps = tuple(self.domain.timed(s, self.world) for _, c in self.best for s in c.refinement.steps)
         return Plan(options, steps)
 
     def _simulate(self, node: _Node, path: list) -> float:
@@ -203,7 +206,7 @@ class GreedySearch:
     with the highest prior x imagined value that survives geometric verification; no backtracking
     beyond trying the next-best goal or option at the same state."""
 
-    def __init__(self, world, sampler: GoalSampler, refiner: OptionRefiner, config: SearchConfig,
+    def __init__(self, world, sampler: GoalSampler, refiner, config: SearchConfig,
                  stats: SearchStats, rng: np.random.Generator) -> None:
         self.helper = MCTS(world, sampler, refiner, config, stats, rng)
         self.world, self.sampler, self.refiner, self.cfg, self.stats = world, sampler, refiner, config, stats
@@ -248,7 +251,7 @@ class GreedySearch:
             return None
         self.best = path
         return Plan(tuple(e.action for e, _ in path),
-                    tuple(timed(s, self.world) for _, c in path for s in c.refinement.steps))
+                    tuple(h.domain.timed(s, self.world) for _, c in path for s in c.refinement.steps))
 
 
 SEARCHES = {"mcts": MCTS, "greedy": GreedySearch}

@@ -17,7 +17,7 @@ import numpy as np
 from . import motion, physics
 from .execute import MAX_BLOCK_Z
 from .options import Action
-from .plan import PlanStep, SearchStats
+from .plan import PlanStep, Refinement, SearchStats  # Refinement re-exported (it lived here)
 from .samplers import GRIPPER_OPEN, GoalProposal
 from .state import WorldState
 
@@ -53,16 +53,6 @@ def raised(X: np.ndarray, dz: float) -> np.ndarray:
     Y = np.array(X, float)
     Y[2, 3] += dz
     return Y
-
-
-@dataclass(frozen=True, eq=False)
-class Refinement:
-    """An option made concrete: its steps and the state after it, or why it cannot be done."""
-
-    ok: bool
-    reason: str = ""
-    steps: tuple[PlanStep, ...] = ()
-    end_state: WorldState | None = None
 
 
 class OptionRefiner:

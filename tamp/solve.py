@@ -17,31 +17,30 @@ import numpy as np
 
 from . import motion
 from .cli import EXIT_BAD_INPUT, EXIT_FAILED, EXIT_OK, UserError, run_main
-from .execute import execute
+from .domains import domain_of, get_domain
 from .fileio import write_text_atomic
 from .plan import SearchStats, SolveResult
 from .problem import load_problem
-from .samplers import GeometricGoalSampler, GoalSampler, UniformGoalSampler
+from .samplers import GoalSampler
 from .search import SEARCHES, SearchConfig
-from .skills import OptionRefiner
 from .types import Problem
-from .world import World, ee_pose_vector
+from .world import ee_pose_vector
 
 SAMPLERS = ("learned", "geometric", "uniform")
 
 
-def make_sampler(name: str, seed: int = 0) -> GoalSampler:
-    """A sampler by name; "learned" loads the shipped weights (learned.LearnedGoalSampler)."""
-    if name == "geometric":
-        return GeometricGoalSampler(seed=seed)
-    if name == "uniform":
-        return UniformGoalSampler(seed=seed)
+def make_sampler(name: str, seed: int = 0, domain: str = "stack") -> GoalSampler:
+    """A sampler by name for a domain: its baselines ("geometric", "uniform"), or "learned", which
+    loads the domain's shipped weights (learned.LearnedGoalSampler)."""
+    d = get_domain(domain)
+    if name in d.samplers:
+        return d.samplers[name](seed)
     if name == "learned":
         try:
             from learned import LearnedGoalSampler  # imports torch; tamp itself never does
         except ImportError as err:
             raise UserError(f"--sampler learned: the learned sampler is not available ({err})") from None
-        return LearnedGoalSampler.load()
+        return LearnedGoalSampler.load(domain=d.name, seed=seed)
     raise UserError(f"--sampler: unknown sampler {name!r} (choose from {', '.join(SAMPLERS)})")
 
 
@@ -57,22 +56,23 @@ def default_sampler_name() -> str:
 
 
 def solve(problem: Problem, sampler: GoalSampler | str | None = None, seed: int = 0, *,
-          time_limit_s: float = 30.0, config: SearchConfig | None = None, world: World | None = None,
+          time_limit_s: float = 30.0, config: SearchConfig | None = None, world=None,
           search: str = "mcts") -> SolveResult:
     """Plan with MCTS over options (or the papers' greedy search), then execute and verify.
 
     `sampler` is a GoalSampler, a name from SAMPLERS, or None for the default (DEFAULT_SAMPLER).
+    Everything task-specific (world, refiner, execution check) comes from the problem's domain.
     """
+    domain = domain_of(problem)
     name = sampler if isinstance(sampler, str) else (default_sampler_name() if sampler is None else
                                                      type(sampler).__name__)
     if sampler is None or isinstance(sampler, str):
-        sampler = make_sampler(name, seed)
+        sampler = make_sampler(name, seed, domain.name)
     motion.seed_planning(seed)
-    world = world or World(problem)
+    world = world or domain.make_world(problem)
     stats = SearchStats()
     cfg = config or SearchConfig(time_limit_s=time_limit_s)
-    refiner = OptionRefiner(world, motion.MotionPlanner(world, seed=seed), stats,
-                            time_limit=cfg.motion_time_limit_s)
+    refiner = domain.make_refiner(world, stats, seed, cfg.motion_time_limit_s)
     if search not in SEARCHES:
         raise UserError(f"--search: unknown search {search!r} (choose from {', '.join(SEARCHES)})")
     searcher = SEARCHES[search](world, sampler, refiner, cfg, stats, np.random.default_rng(seed))
@@ -84,7 +84,7 @@ def solve(problem: Problem, sampler: GoalSampler | str | None = None, seed: int 
         reason = (f"no plan within {cfg.time_limit_s:g} s / {cfg.max_iterations} iterations "
                   f"({stats.infeasible_proposals} of {stats.proposals_checked} proposals infeasible)")
         return SolveResult(problem.name, seed, name, False, False, None, stats, reason, search=searcher)
-    result = execute(world, state, plan)
+    result = domain.execute(world, state, plan)
     return SolveResult(problem.name, seed, name, True, result.success, plan, stats, result.reason, result.frames,
                        search=searcher)
 
@@ -127,7 +127,8 @@ def summary(result: SolveResult) -> str:
 
 
 def parse_args(argv: list[str] | None) -> argparse.Namespace:
-    ap = argparse.ArgumentParser(prog="python -m tamp.solve", description="Plan and execute a stacking problem.")
+    ap = argparse.ArgumentParser(prog="python -m tamp.solve", description="Plan and execute a problem of any domain "
+                                 "(chosen by the problem file: stacking, navigation).")
     ap.add_argument("problem", help="problem YAML file, e.g. problems/stack_obstacle.yaml")
     ap.add_argument("--seed", type=int, default=0, help="seed of the scene and of the search (default 0)")
     ap.add_argument("--sampler", choices=SAMPLERS, default=None,
@@ -153,7 +154,7 @@ def main(argv: list[str] | None = None) -> int:
     name = args.sampler or default_sampler_name()
     if args.imagine and name != "learned":
         raise UserError("--imagine: needs the learned sampler (--sampler learned)")
-    world = World(problem)
+    world = domain_of(problem).make_world(problem)
     result = solve(problem, name, seed=args.seed, time_limit_s=args.time_limit, world=world, search=args.search)
     print(summary(result))
     if args.imagine:

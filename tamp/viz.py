@@ -18,7 +18,6 @@ from pydrake.math import RigidTransform
 
 from .fileio import write_text_atomic
 from .state import WorldState
-from .world import World
 
 Frame = tuple[float, WorldState]  # (time in seconds, state); a playback is a list with increasing times
 
@@ -49,13 +48,15 @@ def make_meshcat(port: int | None = None) -> Meshcat:
     return Meshcat(params)
 
 
-def set_default_camera(meshcat: Meshcat) -> None:
-    """Aim the viewer's camera at the blocks region, and hide the ground grid (it z-fights the table top)."""
-    meshcat.SetCameraPose(np.array(CAMERA_POSITION, dtype=float), np.array(CAMERA_TARGET, dtype=float))
+def set_default_camera(meshcat: Meshcat, world=None) -> None:
+    """Aim the viewer's camera (the world's `viewer_camera` (position, target) when it has one, else at
+    the blocks region), and hide the ground grid (it z-fights the table top)."""
+    position, target = getattr(world, "viewer_camera", None) or (CAMERA_POSITION, CAMERA_TARGET)
+    meshcat.SetCameraPose(np.array(position, dtype=float), np.array(target, dtype=float))
     meshcat.SetProperty("/Grid", "visible", False)
 
 
-def _add_geometry(meshcat: Meshcat, world: World) -> list[_BodyGeometry]:
+def _add_geometry(meshcat: Meshcat, world) -> list[_BodyGeometry]:
     """Set every illustration geometry of the world as a Meshcat object under its body's folder."""
     plant = world.plant
     inspector = world.diagram.scene_graph().model_inspector()
@@ -84,7 +85,7 @@ def _add_geometry(meshcat: Meshcat, world: World) -> list[_BodyGeometry]:
 class _Poser:
     """Body world poses of a World at given states, from one plant context."""
 
-    def __init__(self, world: World) -> None:
+    def __init__(self, world) -> None:
         self.world = world
         self.context = world.plant.CreateDefaultContext()
 
@@ -94,16 +95,16 @@ class _Poser:
         return [plant.EvalBodyPoseInWorld(self.context, b.body) for b in bodies]
 
 
-def _draw(meshcat: Meshcat, world: World, state: WorldState) -> list[_BodyGeometry]:
+def _draw(meshcat: Meshcat, world, state: WorldState) -> list[_BodyGeometry]:
     meshcat.Delete(ROOT)
     bodies = _add_geometry(meshcat, world)
     for b, X in zip(bodies, _Poser(world).poses(state, bodies)):
         meshcat.SetTransform(b.path, X)
-    set_default_camera(meshcat)
+    set_default_camera(meshcat, world)
     return bodies
 
 
-def draw_scene(meshcat: Meshcat, world: World, state: WorldState) -> None:
+def draw_scene(meshcat: Meshcat, world, state: WorldState) -> None:
     """Draw the world at one state (replacing anything this module drew before) and aim the camera."""
     _draw(meshcat, world, state)
 
@@ -127,7 +128,7 @@ def resample(frames: list[Frame], fps: float = 30.0) -> list[int]:
     return idx.tolist()
 
 
-def animate(meshcat: Meshcat, world: World, frames: list[Frame], fps: float = 30, *, loop: bool = True) -> None:
+def animate(meshcat: Meshcat, world, frames: list[Frame], fps: float = 30, *, loop: bool = True) -> None:
     """Draw the world and set a Meshcat animation of the playback, resampled at fps holding the latest frame.
 
     It plays on load; with `loop` it repeats, otherwise it plays once and stays on the last frame.
@@ -164,7 +165,7 @@ def animate(meshcat: Meshcat, world: World, frames: list[Frame], fps: float = 30
     meshcat.SetAnimation(animation)
 
 
-def write_html(world: World, frames: list[Frame], path: str | os.PathLike, fps: float = 30, *,
+def write_html(world, frames: list[Frame], path: str | os.PathLike, fps: float = 30, *,
                loop: bool = True) -> Path:
     """Write a self-contained HTML file that plays the playback offline (atomically); returns its path."""
     path = Path(path)
@@ -173,7 +174,7 @@ def write_html(world: World, frames: list[Frame], path: str | os.PathLike, fps: 
     return write_text_atomic(path, meshcat.StaticHtml())
 
 
-def serve(world: World, frames: list[Frame], *, port: int | None = None, fps: float = 30,
+def serve(world, frames: list[Frame], *, port: int | None = None, fps: float = 30,
           loop: bool = True) -> str:
     """Start a live Meshcat on localhost, publish the playback, return its URL.
 

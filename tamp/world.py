@@ -68,12 +68,12 @@ def camera_pose(spec: CameraSpec) -> np.ndarray:
 
     Angles follow pybullet's computeViewMatrixFromYawPitchRoll (the seed task's source): yaw 0
     looks along +y and yaw turns the view about world z, so the viewing heading is yaw + pi/2;
-    negative pitch looks down. The camera stands `distance` back from the target.
+    negative pitch looks down (-90: straight down, image right along the heading turned by -90 deg).
+    The camera stands `distance` back from the target.
     """
     heading = spec.yaw + np.pi / 2
     f = np.array([np.cos(spec.pitch) * np.cos(heading), np.cos(spec.pitch) * np.sin(heading), np.sin(spec.pitch)])
-    right = np.cross(f, [0.0, 0.0, 1.0])
-    right /= np.linalg.norm(right)
+    right = np.array([np.sin(heading), -np.cos(heading), 0.0])  # = cross(f, z) normalised; defined at pitch +-90 too
     down = np.cross(f, right)
     X = np.eye(4)
     X[:3, 0], X[:3, 1], X[:3, 2] = right, down, f

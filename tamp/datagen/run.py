@@ -16,8 +16,8 @@ import numpy as np
 from tqdm import tqdm
 
 from ..cli import UserError
+from ..domains import domain_of
 from ..problem import load_problem
-from .expert import Expert, ExpertConfig, vocabulary_for
 from .store import FORMAT, MANIFEST, VERSION, DatasetError, check_shard, read_manifest, shard_name, write_json_atomic, \
     write_shard
 
@@ -30,7 +30,8 @@ def trial_seed(base_seed: int, n: int) -> int:
 def make_shard(job: dict) -> dict:
     """Run one shard's trials and write it (in a worker process)."""
     problem_path = job["problem"]
-    expert = Expert(lambda s: load_problem(problem_path, seed=s), ExpertConfig(**job["expert"]))
+    domain = domain_of(load_problem(problem_path, seed=0))
+    expert = domain.make_expert(lambda s: load_problem(problem_path, seed=s), domain.expert_config(**job["expert"]))
     trials = [expert.run(trial_seed(job["seed"], n)) for n in range(job["lo"], job["hi"])]
     return write_shard(Path(job["out"]) / shard_name(job["index"]), job["index"], trials, tuple(job["vocab"]),
                        tuple(job["blocks"]), (job["lo"], job["hi"]))
@@ -53,12 +54,18 @@ def _recount(m: dict) -> None:
 def generate(problem_path: str, out: str | os.PathLike, trials: int, *, seed: int = 0, workers: int | None = None,
              shard_size: int = 25, ray_address: str | None | bool = False, expert: ExpertConfig | None = None,
              progress: bool = True) -> dict:
-    """Make (or resume) a dataset of `trials` trials in `out`; returns the manifest."""
+    """Make (or resume) a dataset of `trials` trials in `out`; returns the manifest.
+
+    The problem file's domain supplies the expert, the label vocabulary and the stored objects;
+    `expert` is that domain's expert settings (its defaults when None)."""
     out = Path(out)
     problem = load_problem(problem_path, seed=0)  # validates the file (ProblemError -> exit 2)
+    domain = domain_of(problem)
+    if domain.make_expert is None:
+        raise UserError(f"{problem_path}: the {domain.name!r} domain has no demonstrating expert")
     problem_sha = hashlib.sha256(Path(problem_path).read_bytes()).hexdigest()
-    vocab = vocabulary_for(problem)
-    expert_cfg = asdict(expert or ExpertConfig())
+    vocab = domain.vocabulary(problem)
+    expert_cfg = asdict(expert or domain.expert_config())
     out.mkdir(parents=True, exist_ok=True)
     for stale in out.glob(".*.tmp"):  # half-written shards or manifests of an interrupted run
         stale.unlink()
@@ -81,10 +88,11 @@ def generate(problem_path: str, out: str | os.PathLike, trials: int, *, seed: in
     else:
         m = _new_manifest(str(problem_path), problem_sha, seed, trials, shard_size, vocab, expert_cfg)
         m["camera"] = asdict(problem.camera)  # lets training project world states into the images
+        m["domain"] = domain.name  # lets training choose the domain's pose encoding
     done = {e["index"] for e in m["shards"]}
     n_shards = (trials + shard_size - 1) // shard_size
     jobs = [{"problem": str(problem_path), "index": i, "lo": i * shard_size, "hi": min(trials, (i + 1) * shard_size),
-             "seed": seed, "out": str(out), "vocab": list(vocab), "blocks": list(problem.block_names),
+             "seed": seed, "out": str(out), "vocab": list(vocab), "blocks": list(domain.object_names(problem)),
              "expert": expert_cfg} for i in range(n_shards) if i not in done]
     _recount(m)
     write_json_atomic(out / MANIFEST, m)
