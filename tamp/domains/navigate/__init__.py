@@ -1,0 +1,119 @@
+"""The navigation domain: a Husky-sized base drives to a standoff pose facing one of four objects
+(barrel, barricade, pylon, block) in a cluttered yard, seen by an overhead 64x64 camera.
+
+It plugs into the shared search, solve, datagen and learned code through `DOMAIN` (tamp.domains):
+option investigate(object) with the label "investigate(object):drive", OMPL Reeds-Shepp motions
+with Drake collision checks, geometric and uniform baselines, a noisy expert, an execution check.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from ...state import Observation, WorldState
+from .. import Domain, LearnedHooks
+from . import task
+
+
+@dataclass(frozen=True, eq=False)
+class NavObservation(Observation):
+    """An Observation that also carries the problem (privileged, for the non-learned baselines only)."""
+
+    problem: object | None = None
+
+
+def sampler_observation(world, state: WorldState, symbolic=None, prev_label: str = "none",
+                        image: bool = True) -> NavObservation:
+    """What a planner hands a sampler: the overhead image (skipped with image=False) and the robot's pose
+    and previous label, plus the true state, symbolic state and problem for the baselines."""
+    return NavObservation(world.render(state) if image else None, np.array(state.q), 0.0, np.array(state.q),
+                          prev_label=prev_label, state=state,
+                          symbolic=task.symbolic_state(world, state) if symbolic is None else symbolic,
+                          problem=world.problem)
+
+
+def encode_pose(X: np.ndarray) -> np.ndarray:
+    """(6,) float32 of a base pose: x, y, z (m), cos yaw, sin yaw, and 0 (roll and pitch are fixed).
+
+    Heading as (cos, sin) has no wrap-around at +-pi, where a standoff pose may face."""
+    X = np.asarray(X, float)
+    yaw = math.atan2(X[1, 0], X[0, 0])
+    return np.array([X[0, 3], X[1, 3], X[2, 3], math.cos(yaw), math.sin(yaw), 0.0], np.float32)
+
+
+def decode_pose(v: np.ndarray) -> np.ndarray:
+    """The 4x4 base pose of an encoded vector (z kept, heading from the (cos, sin) pair)."""
+    v = np.asarray(v, float)
+    return task.pose_of_q([v[0], v[1], v[2], 0.0, 0.0, math.atan2(v[4], v[3])])
+
+
+def _parse(data, source, seed):
+    from .problem import parse_navigate
+    return parse_navigate(data, source, seed)
+
+
+def _world(problem, render: bool = True):
+    from .world import NavWorld
+    return NavWorld(problem, render=render)
+
+
+def _refiner(world, stats, seed: int = 0, time_limit: float = 1.0):
+    from .skills import DriveRefiner
+    return DriveRefiner(world, stats, seed, time_limit)
+
+
+def _timed(step, world=None):
+    from .skills import timed
+    return timed(step, world)
+
+
+def _execute(world, state, plan):
+    from .execute import execute
+    return execute(world, state, plan)
+
+
+def _geometric(seed: int = 0):
+    from .samplers import GeometricNavSampler
+    return GeometricNavSampler(seed=seed)
+
+
+def _uniform(seed: int = 0):
+    from .samplers import UniformNavSampler
+    return UniformNavSampler(seed=seed)
+
+
+def _expert(loader, config):
+    from .expert import NavExpert
+    return NavExpert(loader, config)
+
+
+def _expert_config(**kw):
+    from .expert import NavExpertConfig
+    return NavExpertConfig(**kw)
+
+
+DOMAIN = Domain(
+    name="navigate",
+    parse_problem=_parse,
+    make_world=_world,
+    symbolic_state=task.symbolic_state,
+    legal_actions=task.legal_actions,
+    goal_reached=task.goal_reached,
+    goal_progress=task.goal_progress,
+    vocabulary=task.label_vocabulary,
+    object_names=lambda problem: tuple(problem.object_names),
+    sampler_observation=sampler_observation,
+    make_refiner=_refiner,
+    timed=_timed,
+    execute=_execute,
+    samplers={"geometric": _geometric, "uniform": _uniform},
+    make_expert=_expert,
+    expert_config=_expert_config,
+    learned=LearnedHooks(key_label=lambda a: a.labels()[0], key_goal=lambda a, X: (np.array(X), 0.0),
+                         actions=lambda vocab: task.all_actions(task.objects_of(vocab)),
+                         encode_pose=encode_pose, decode_pose=decode_pose, gripper_max=1.0,
+                         weights="weights/navigate/model.pt"),
+    summary_noun="a navigation problem",
+)

@@ -1,0 +1,84 @@
+"""Non-learned goal samplers of investigate(object): the geometric baseline (true object poses) and a
+uniform one (no object knowledge). Proposals are base poses (4x4) with gripper 0."""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from ...samplers import GoalProposal
+from ...state import Observation
+from .task import legal_actions, pose_of_q, standoff_q, wrap
+
+ANGLE_STEP = math.radians(30.0)
+
+
+def _uniform_prior(obs: Observation) -> dict:
+    if obs.symbolic is None:
+        raise ValueError("this sampler needs obs.symbolic (the task state) for its prior")
+    acts = legal_actions(obs.symbolic)
+    return {a: 1.0 / len(acts) for a in acts} if acts else {}
+
+
+class GeometricNavSampler:
+    """Standoff poses of the true object (obs.state): first straight on from where the robot is, then
+    fanning out by 30 degrees either side; beyond one full circle, random bearings."""
+
+    needs_image = False
+
+    def __init__(self, seed: int = 0) -> None:
+        self.rng = np.random.default_rng(seed)
+
+    def propose(self, obs: Observation, action, k: int) -> list[GoalProposal]:
+        state = obs.state
+        if state is None:
+            raise ValueError("GeometricNavSampler needs obs.state (the true world state)")
+        O = state.block_poses[action.target]
+        q = obs.q
+        direct = math.atan2(q[1] - O[1, 3], q[0] - O[0, 3])
+        out = []
+        n_ring = int(round(2 * math.pi / ANGLE_STEP))
+        for i in range(k):
+            if i < n_ring:
+                m = (i + 1) // 2 * (1 if i % 2 else -1)
+                bearing = wrap(direct + m * ANGLE_STEP)
+            else:
+                bearing = float(self.rng.uniform(-math.pi, math.pi))
+            out.append(GoalProposal(pose=pose_of_q(self._standoff(obs, action.target, bearing)), gripper=0.0,
+                                    score=1.0 / (1 + i)))
+        return out
+
+    def _standoff(self, obs: Observation, name: str, bearing: float) -> np.ndarray:
+        if getattr(obs, "problem", None) is None:
+            raise ValueError("GeometricNavSampler needs obs.problem (object sizes, the standoff rule)")
+        return standoff_q(obs.problem, name, bearing)
+
+    def prior(self, obs: Observation) -> dict:
+        return _uniform_prior(obs)
+
+    def value(self, obs: Observation) -> float:
+        return 0.5
+
+
+class UniformNavSampler:
+    """Weak baseline: base poses uniform over the yard, any heading."""
+
+    needs_image = False
+
+    def __init__(self, seed: int = 0) -> None:
+        self.rng = np.random.default_rng(seed)
+
+    def propose(self, obs: Observation, action, k: int) -> list[GoalProposal]:
+        hx, hy = obs.problem.yard[0] / 2, obs.problem.yard[1] / 2
+        lx, ly = -hx, -hy
+        out = []
+        for _ in range(k):
+            q = np.array([self.rng.uniform(lx, hx), self.rng.uniform(ly, hy), 0, 0, 0, self.rng.uniform(-math.pi, math.pi)])
+            out.append(GoalProposal(pose=pose_of_q(q), gripper=0.0, score=1.0 / k))
+        return out
+
+    def prior(self, obs: Observation) -> dict:
+        return _uniform_prior(obs)
+
+    def value(self, obs: Observation) -> float:
+        return 0.5
