@@ -16,7 +16,7 @@ from ...datagen.expert import Frame, Trial
 from .motion import path_length, plan_base_path
 from .samplers import GeometricNavSampler
 from .skills import SPEED
-from .task import at_standoff, goal_reached, legal_actions, symbolic_state, wrap
+from .task import at_standoff, goal_reached, legal_actions, q_of_pose, symbolic_state, wrap
 
 NOISE_BLEND_M = 1.0  # m: the execution error builds up over the last metre of the path
 
@@ -25,9 +25,9 @@ NOISE_BLEND_M = 1.0  # m: the execution error builds up over the last metre of t
 class NavExpertConfig:
     """Execution noise of the expert and its limits."""
 
-    xy_noise: float = 0.25  # m, uniform +-, on the final pose
-    yaw_noise: float = 0.25  # rad, uniform +-
-    proposals: int = 4  # geometric proposals drawn per option; one is picked at random
+    xy_noise: float = 0.15  # m, uniform +-, on the final pose
+    yaw_noise: float = 0.15  # rad, uniform +-
+    proposals: int = 4  # geometric proposals drawn per option; one with a free goal pose is picked at random
     max_options: int = 3
     time_limit_s: float = 60.0
 
@@ -82,7 +82,9 @@ class NavExpert:
                 acts = legal_actions(sym)
                 action = acts[rng.integers(len(acts))]
                 props = sampler.propose(sampler_observation(world, state, sym, image=False), action, self.cfg.proposals)
-                goal = props[rng.integers(len(props))].pose
+                free = [p for p in props if world.in_bounds(q_of_pose(p.pose))
+                        and world.collision_free(q_of_pose(p.pose))] or props
+                goal = free[rng.integers(len(free))].pose
                 state = self._drive(world, state, action, goal, prev, trial, rng)
                 prev = action.labels()[0]
             else:
@@ -102,7 +104,7 @@ class NavExpert:
             trial.observations.append((world.observe(s), s))
             trial.frames.append(Frame(label, prev, start, len(trial.observations) - 1))
 
-        goal = np.array([X_goal[0, 3], X_goal[1, 3], 0.0, 0.0, 0.0, np.arctan2(X_goal[1, 0], X_goal[0, 0])])
+        goal = q_of_pose(X_goal)
         try:
             planned = plan_base_path(world, np.array(state.q), goal, time_limit=1.0)
         except motion.MotionError as err:

@@ -69,7 +69,7 @@ def plan_base_path(world, start: np.ndarray, goal: np.ndarray, *, time_limit: fl
         path = pdef.getSolutionPath()
         ps = og.PathSimplifier(si)
         ps.reduceVertices(path)
-        ps.shortcutPath(path)
+        ps.partialShortcutPath(path)
         ps.reduceVertices(path)
         del ps
     path.interpolate(max(2, int(math.ceil(path.length() / WAYPOINT_STEP)) + 1))
