@@ -1,4 +1,5 @@
-"""Task-and-motion planning for a UR5 stacking blocks, with a pluggable (learned) goal sampler.
+"""Task-and-motion planning with a pluggable (learned) goal sampler, over domains (tamp.domains):
+a UR5 stacking blocks (the default; `World` is its world) and a mobile base navigating a yard.
 
 Public entry points: `load_problem`, `World`, `solve`, `WorldState`, `Observation`. Nothing here
 imports torch (the learned sampler lives in the `learned` package).

@@ -1,0 +1,77 @@
+"""The learned sampler in the navigation domain: weights chosen by domain, proposals of investigate(object)."""
+from pathlib import Path
+
+import numpy as np
+import pytest
+import torch
+
+from learned.config import get_config
+from learned.model import GoalPredictor, save_checkpoint
+from learned.pose import encoding_for
+from learned.sampler import LearnedGoalSampler, weights_for
+from tamp.domains.navigate import decode_pose, encode_pose, sampler_observation
+from tamp.domains.navigate.task import Investigate, label_vocabulary, pose_of_q
+from tamp.domains.navigate.world import NavWorld
+from tamp.problem import load_problem
+from tamp.samplers import GoalSampler
+from tamp.solve import make_sampler, solve
+
+ROOT = Path(__file__).resolve().parents[2]
+FILE = ROOT / "problems" / "navigate.yaml"
+
+
+@pytest.fixture(scope="module")
+def problem():
+    return load_problem(FILE, seed=5)
+
+
+@pytest.fixture(scope="module")
+def obs(problem):
+    world = NavWorld(problem)
+    return sampler_observation(world, world.initial_state())
+
+
+def test_the_pose_encoding_keeps_the_heading_without_a_wrap(problem):
+    for yaw in (-3.1, -1.0, 0.0, 2.0, 3.1):
+        q = np.array([1.5, -2.0, 0.0, 0.0, 0.0, yaw])
+        v = encode_pose(pose_of_q(q))
+        assert v.shape == (6,) and np.allclose(decode_pose(v), pose_of_q(q), atol=1e-6)
+    a, b = encode_pose(pose_of_q([0, 0, 0, 0, 0, 3.14])), encode_pose(pose_of_q([0, 0, 0, 0, 0, -3.14]))
+    assert np.abs(a - b).max() < 0.01  # the same heading either side of pi encodes the same
+    enc, _, gmax = encoding_for("navigate")
+    assert np.allclose(enc(np.array([1.0, 2.0, 0.0, 0.0, 0.0, 0.5])), [1.0, 2.0, 0.0, np.cos(0.5), np.sin(0.5), 0.0])
+    assert gmax == 1.0
+
+
+def test_the_shipped_navigation_weights_are_small_and_chosen_by_domain():
+    path = weights_for("navigate")
+    assert path.is_file() and path.stat().st_size < 5e6 and path != weights_for("stack")
+    s = make_sampler("learned", 0, "navigate")
+    assert isinstance(s, LearnedGoalSampler) and isinstance(s, GoalSampler)
+    assert s.vocab == ("none",) + tuple(f"investigate({o}):drive" for o in ("barrel", "barricade", "pylon", "block"))
+    assert s.model.cfg.n_hypotheses == 4
+
+
+def test_the_shipped_sampler_proposes_prior_and_value_from_the_image_and_pose(obs):
+    s = LearnedGoalSampler.load(domain="navigate", seed=0)
+    props = s.propose(obs, Investigate("barrel"), k=4)
+    assert len(props) == 4 and [p.score for p in props] == sorted([p.score for p in props], reverse=True)
+    for p in props:
+        assert p.pose.shape == (4, 4) and np.allclose(p.pose[:3, :3] @ p.pose[:3, :3].T, np.eye(3), atol=1e-6)
+        assert p.gripper == 0.0 and p.image.shape == (64, 64, 3) and 0.0 <= p.score <= 1.0
+    prior = s.prior(obs)
+    assert set(prior) == {Investigate(o) for o in ("barrel", "barricade", "pylon", "block")}
+    assert 0.0 < sum(prior.values()) <= 1.0 + 1e-6 and 0.0 <= s.value(obs) <= 1.0
+    again = LearnedGoalSampler.load(domain="navigate", seed=0).propose(obs, Investigate("barrel"), k=4)
+    assert all(np.allclose(a.pose, b.pose) for a, b in zip(props, again))  # seeded
+
+
+def test_an_untrained_model_plugs_into_the_shared_solve(tmp_path, problem):
+    torch.manual_seed(0)
+    vocab = label_vocabulary(problem)
+    path = tmp_path / "model.pt"
+    save_checkpoint(GoalPredictor(get_config("tiny", num_labels=len(vocab))), path, vocabulary=list(vocab))
+    s = LearnedGoalSampler.load(path, domain="navigate")
+    r = solve(problem, s, seed=0, time_limit_s=2)
+    assert r.stats.sampler_calls > 0 and r.stats.proposals_checked > 0
+    assert r.success or "proposals infeasible" in r.reason
