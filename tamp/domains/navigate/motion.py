@@ -15,6 +15,7 @@ from ompl import geometric as og
 
 from ...motion import GoalInCollision, MotionError, PlanningTimeout, StartInCollision
 from ...motion.ompl_planner import _quiet
+from .task import wrap
 
 WAYPOINT_STEP = 0.05  # m of Reeds-Shepp path length between returned waypoints
 CHECK_STEP = 0.02  # m of path between state checks while planning
@@ -29,8 +30,8 @@ def plan_base_path(world, start: np.ndarray, goal: np.ndarray, *, time_limit: fl
     """Waypoints (N, 6) of a collision-free Reeds-Shepp path from `start` to `goal` (planar q vectors).
 
     Raises StartInCollision, GoalInCollision (also for poses outside the yard), PlanningTimeout, or
-    MotionError when the dense path fails certification (every consecutive pair of waypoints
-    checked as a straight segment by Drake every world.edge_step).
+    MotionError when the dense path fails certification (every waypoint inside the yard, every
+    consecutive pair checked as a straight segment by Drake every world.edge_step).
     """
     _quiet()
     t0 = time.perf_counter()
@@ -48,12 +49,14 @@ def plan_base_path(world, start: np.ndarray, goal: np.ndarray, *, time_limit: fl
     space.setBounds(bounds)
     si = ob.SpaceInformation(space)
     deadline = t0 + time_limit
-    si.setStateValidityChecker(lambda s: time.perf_counter() <= deadline and world.collision_free(_q(s)))
+    # Reeds-Shepp curves between states inside the bounds may leave them: bounds are part of validity
+    si.setStateValidityChecker(lambda s: time.perf_counter() <= deadline and world.in_bounds(_q(s))
+                               and world.collision_free(_q(s)))
     si.setStateValidityCheckingResolution(CHECK_STEP / space.getMaximumExtent())
     si.setup()
     s0, s1 = si.allocState(), si.allocState()
     for st, q in ((s0, start), (s1, goal)):
-        st.setX(float(q[0])), st.setY(float(q[1])), st.setYaw(float(q[5]))
+        st.setX(float(q[0])), st.setY(float(q[1])), st.setYaw(wrap(float(q[5])))  # SO2 bounds: [-pi, pi)
     pdef = ob.ProblemDefinition(si)
     pdef.setStartAndGoalStates(s0, s1, 1e-6)
     pl = getattr(og, planner)(si)
@@ -77,6 +80,8 @@ def plan_base_path(world, start: np.ndarray, goal: np.ndarray, *, time_limit: fl
     del path, pl, pdef
     w[0], w[-1] = start, goal
     for a, b in zip(w[:-1], w[1:]):
+        if not world.in_bounds(b):
+            raise MotionError(f"path failed certification: it leaves the yard at {np.round(b[[0, 1, 5]], 3).tolist()}")
         if not world.edge_collision_free(a, b):
             raise MotionError(f"path failed certification: segment at {np.round(a[[0, 1, 5]], 3).tolist()} "
                               f"touches {', '.join(world.colliders(b)) or 'something'}")

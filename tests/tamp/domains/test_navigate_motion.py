@@ -55,3 +55,12 @@ def test_goals_in_collision_or_outside_the_yard_are_typed_errors(walled):
         plan_base_path(walled, q(-2.0, 0.0), q(4.5, 0.0))
     with pytest.raises(motion.StartInCollision):
         plan_base_path(walled, q(0.0, 0.0), q(-2.0, 0.0))
+
+
+def test_paths_near_the_yard_edge_stay_inside_it(walled):
+    # a turn-around at the yard's edge: the Reeds-Shepp curve between two in-bound poses may bulge outside
+    (lx, ly), (hx, hy) = walled.bounds
+    for seed in range(3):
+        motion.seed_planning(seed)
+        w = plan_base_path(walled, q(-2.0, hy - 0.4, 0.0), q(-2.5, hy - 0.4, math.pi), time_limit=2.0)
+        assert all(walled.in_bounds(p) for p in w)
