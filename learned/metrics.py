@@ -16,12 +16,20 @@ from typing import Mapping
 
 import numpy as np
 
-from .pose import GRIPPER_MAX, decode_pose
+from .pose import GRIPPER_MAX, YAW_PERIOD, decode_pose
 
 __all__ = ["rankdata", "roc_auc", "position_error", "rotation_angle_deg", "orientation_error_deg",
            "hypothesis_errors", "RZ_PI"]
 
 RZ_PI = np.diag([-1.0, -1.0, 1.0])
+
+
+def _rz(angle: float) -> np.ndarray:
+    c, s = np.cos(angle), np.sin(angle)
+    return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
+
+
+_SYMMETRY = [_rz(k * YAW_PERIOD) for k in range(int(round(2 * np.pi / YAW_PERIOD)))]
 
 
 def rankdata(x: np.ndarray) -> np.ndarray:
@@ -65,11 +73,11 @@ def rotation_angle_deg(R: np.ndarray) -> float:
 
 
 def orientation_error_deg(pred: np.ndarray, true: np.ndarray) -> float:
-    """Angle (deg) between the tool rotations of two encoded poses, modulo the grasp's half-turn."""
+    """Angle (deg) between the tool rotations of two encoded poses, modulo the grasp's symmetry
+    (turns by YAW_PERIOD about the tool axis, on either side: the encoding folds them away)."""
     Rp = decode_pose(pred)[:3, :3]
     Rt = decode_pose(true)[:3, :3]
-    return min(rotation_angle_deg(Rp.T @ Rt), rotation_angle_deg(Rp.T @ Rt @ RZ_PI),
-               rotation_angle_deg(Rp.T @ RZ_PI @ Rt), rotation_angle_deg(Rp.T @ RZ_PI @ Rt @ RZ_PI))
+    return min(rotation_angle_deg(Rp.T @ a @ Rt @ b) for a in _SYMMETRY for b in _SYMMETRY)
 
 
 def hypothesis_errors(out: Mapping[str, np.ndarray], target: Mapping[str, np.ndarray]) -> dict[str, np.ndarray]:

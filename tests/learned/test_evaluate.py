@@ -153,8 +153,9 @@ def test_orientation_error_symmetry(yaw, tilt):
     v[5] += 1.0
     assert orientation_error_deg(v, true) == pytest.approx(0.0, abs=1e-4)
     assert not np.allclose(decode_pose(v)[:3, :3], decode_pose(true)[:3, :3], atol=1e-3)
-    # a quarter turn is 90 degrees, a 10 degree tilt is 10 degrees
-    assert orientation_error_deg(encode_pose(_tool(yaw + math.pi / 2, tilt)), true) == pytest.approx(90.0, abs=1e-3)
+    # a quarter turn is the cube's other grasp (0), a 30 degree turn 30, a 10 degree tilt 10
+    assert orientation_error_deg(encode_pose(_tool(yaw + math.pi / 2, tilt)), true) == pytest.approx(0.0, abs=1e-3)
+    assert orientation_error_deg(encode_pose(_tool(yaw + math.radians(30), tilt)), true) == pytest.approx(30.0, abs=1e-3)
     assert orientation_error_deg(encode_pose(_tool(yaw, tilt + math.radians(10))), true) == pytest.approx(10.0, abs=1e-3)
 
 
