@@ -44,10 +44,9 @@ def make_sampler(name: str, seed: int = 0, domain: str = "stack") -> GoalSampler
     raise UserError(f"--sampler: unknown sampler {name!r} (choose from {', '.join(SAMPLERS)})")
 
 
-# DESIGN.md makes the shipped learned sampler the default. The shipped weights do not yet
-# localize blocks well enough to plan (learned/weights/MODEL_CARD.md), so until they do the
-# default is the geometric sampler; `--sampler learned` runs the network.
-DEFAULT_SAMPLER = "geometric"
+# DESIGN.md makes the shipped learned sampler the default: it plans from the camera image and
+# the robot's own state (learned/weights/MODEL_CARD.md, README's sampler benchmark).
+DEFAULT_SAMPLER = "learned"
 
 
 def default_sampler_name() -> str:

@@ -43,7 +43,7 @@ def test_the_cli_solves_the_shipped_problem_and_writes_json_and_html(tmp_path):
     assert r.returncode == 0, r.stdout + r.stderr
     assert "SUCCESS" in r.stdout and "investigate(barrel):drive" in r.stdout
     doc = json.loads(out.read_text())
-    assert doc["success"] and doc["problem"] == "navigate" and doc["sampler"] == "geometric"
+    assert doc["success"] and doc["problem"] == "navigate" and doc["sampler"] == "learned"
     step = doc["plan"][-1]
     assert step["action"] == "investigate(barrel):drive" and len(step["goal"]["xyz"]) == 3
     assert all(len(row) == 6 for row in step["trajectory"]["q"]) and len(step["trajectory"]["t"]) >= 2
