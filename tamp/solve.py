@@ -40,7 +40,7 @@ def make_sampler(name: str, seed: int = 0, domain: str = "stack") -> GoalSampler
             from learned import LearnedGoalSampler  # imports torch; tamp itself never does
         except ImportError as err:
             raise UserError(f"--sampler learned: the learned sampler is not available ({err})") from None
-        return LearnedGoalSampler.load(domain=d.name, seed=seed)
+        return LearnedGoalSampler.load(domain=d.name)  # noise seed 0, as before domains existed
     raise UserError(f"--sampler: unknown sampler {name!r} (choose from {', '.join(SAMPLERS)})")
 
 
