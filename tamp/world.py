@@ -95,9 +95,34 @@ def project_to_image(spec: CameraSpec, points) -> np.ndarray:
                      0.5 * spec.height + focal * p[:, 1] / p[:, 2]], axis=1)
 
 
-def _fill(template: str, **values) -> str:
+def fill_model(template: str, **values) -> str:
+    """A model template of drake_models/ with its {fields} filled (floats to 9 significant digits)."""
     text = (MODELS / template).read_text()
     return text.format(**{k: (f"{v:.9g}" if isinstance(v, float) else v) for k, v in values.items()})
+
+
+def add_camera(builder: RobotDiagramBuilder, spec: CameraSpec, X_world_camera: np.ndarray,
+               clipping: tuple[float, float], depth_range: tuple[float, float]) -> RgbdSensor:
+    """A VTK-rendered RGB(-D) camera of `spec` at X_world_camera, wired to the builder's scene graph;
+    `clipping` (near, far) and `depth_range` (inside it) in metres."""
+    scene_graph = builder.scene_graph()
+    scene_graph.AddRenderer(RENDERER, MakeRenderEngineVtk(RenderEngineVtkParams()))
+    near, far = clipping
+    core = RenderCameraCore(RENDERER, CameraInfo(spec.width, spec.height, spec.fov_y), ClippingRange(near, far),
+                            RigidTransform())
+    sensor = RgbdSensor(scene_graph.world_frame_id(), RigidTransform(X_world_camera), ColorRenderCamera(core, False),
+                        DepthRenderCamera(core, DepthRange(*depth_range)))
+    b = builder.builder()
+    b.AddSystem(sensor)
+    b.Connect(scene_graph.get_query_output_port(), sensor.query_object_input_port())
+    return sensor
+
+
+def render_rgb(plant, sensor: RgbdSensor, root_context, positions: np.ndarray) -> np.ndarray:
+    """The sensor's RGB image, uint8 (H, W, 3), with the plant at `positions` in root_context."""
+    plant.SetPositions(plant.GetMyMutableContextFromRoot(root_context), positions)
+    image = sensor.color_image_output_port().Eval(sensor.GetMyContextFromRoot(root_context))
+    return np.array(image.data[:, :, :3], dtype=np.uint8)
 
 
 class World:
@@ -107,24 +132,24 @@ class World:
         self.problem = problem
         self.X_world_base = np.eye(4)
         builder = RobotDiagramBuilder(time_step=0.0)
-        plant, scene_graph = builder.plant(), builder.scene_graph()
+        plant = builder.plant()
         parser = Parser(plant)
         self.robot = parser.AddModels(str(ROBOT_URDF))[0]
         plant.WeldFrames(plant.world_frame(), plant.GetFrameByName("base_link", self.robot),
                          RigidTransform(self.X_world_base))
         t = problem.table
-        parser.AddModelsFromString(_fill(
+        parser.AddModelsFromString(fill_model(
             "table.sdf", cx=float(t.center_xy[0]), cy=float(t.center_xy[1]), cz=float(t.top_z - t.size[2] / 2),
             sx=float(t.size[0]), sy=float(t.size[1]), sz=float(t.size[2]),
             r=float(t.color[0]), g=float(t.color[1]), b=float(t.color[2]), a=float(t.color[3])), "sdf")
         for o in problem.obstacles:
-            parser.AddModelsFromString(_fill(
+            parser.AddModelsFromString(fill_model(
                 "obstacle.sdf", name=o.name, x=float(o.position[0]), y=float(o.position[1]), z=float(o.position[2]),
                 yaw=float(o.yaw), sx=float(o.size[0]), sy=float(o.size[1]), sz=float(o.size[2]),
                 r=float(o.color[0]), g=float(o.color[1]), b=float(o.color[2]), a=float(o.color[3])), "sdf")
         self._block_bodies = {}
         for blk in problem.blocks:
-            inst = parser.AddModelsFromString(_fill(
+            inst = parser.AddModelsFromString(fill_model(
                 "block.sdf", name=blk.name, size=float(blk.size), inertia=float(0.1 * blk.size**2 / 6),
                 r=float(blk.color[0]), g=float(blk.color[1]), b=float(blk.color[2]), a=float(blk.color[3])), "sdf")[0]
             self._block_bodies[blk.name] = plant.GetBodyByName(blk.name, inst)
@@ -134,15 +159,7 @@ class World:
         self.X_world_camera = camera_pose(problem.camera)
         self._sensor = None
         if render:
-            scene_graph.AddRenderer(RENDERER, MakeRenderEngineVtk(RenderEngineVtkParams()))
-            c = problem.camera
-            core = RenderCameraCore(RENDERER, CameraInfo(c.width, c.height, c.fov_y), ClippingRange(0.05, 5.0),
-                                    RigidTransform())
-            sensor = RgbdSensor(scene_graph.world_frame_id(), RigidTransform(self.X_world_camera),
-                                ColorRenderCamera(core, False), DepthRenderCamera(core, DepthRange(0.06, 4.9)))
-            b = builder.builder()
-            self._sensor = b.AddSystem(sensor)
-            b.Connect(scene_graph.get_query_output_port(), sensor.query_object_input_port())
+            self._sensor = add_camera(builder, problem.camera, self.X_world_camera, (0.05, 5.0), (0.06, 4.9))
 
         self.nq = plant.num_positions()
         self._arm_idx = np.array([plant.GetJointByName(n, self.robot).position_start()
@@ -250,11 +267,8 @@ class World:
         """The camera's RGB image of the state, uint8 (H, W, 3)."""
         if self._render_context is None:
             raise RuntimeError("this World was built with render=False")
-        plant_ctx = self.plant.GetMyMutableContextFromRoot(self._render_context)
-        self.plant.SetPositions(plant_ctx, self.positions(state.q, state, park_held=False))
-        image = self._sensor.color_image_output_port().Eval(
-            self._sensor.GetMyContextFromRoot(self._render_context))
-        return np.array(image.data[:, :, :3], dtype=np.uint8)
+        return render_rgb(self.plant, self._sensor, self._render_context,
+                          self.positions(state.q, state, park_held=False))
 
     def observe(self, state: WorldState) -> Observation:
         """What a learned sampler sees: the camera image and the robot's own state."""

@@ -10,35 +10,18 @@ import logging
 import math
 
 import numpy as np
-from pydrake.geometry import (
-    ClippingRange,
-    ColorRenderCamera,
-    DepthRange,
-    DepthRenderCamera,
-    MakeRenderEngineVtk,
-    RenderCameraCore,
-    RenderEngineVtkParams,
-)
-from pydrake.math import RigidTransform
 from pydrake.multibody.parsing import Parser
 from pydrake.multibody.tree import PlanarJoint
 from pydrake.planning import RobotDiagramBuilder, SceneGraphCollisionChecker
-from pydrake.systems.sensors import CameraInfo, RgbdSensor
 
 from ...state import Observation, WorldState
-from ...world import MODELS, camera_pose, pose_matrix
+from ...world import add_camera, camera_pose, fill_model, pose_matrix, render_rgb
 from .task import pose_of_q
 from .types import NavProblem
 
 logging.getLogger("drake").setLevel(logging.WARNING)
 
-RENDERER = "vtk"
 EDGE_STEP = 0.02  # m (and rad) between collision checks along a straight segment of (x, y, yaw)
-
-
-def _fill(template: str, **values) -> str:
-    text = (MODELS / template).read_text()
-    return text.format(**{k: (f"{v:.9g}" if isinstance(v, float) else v) for k, v in values.items()})
 
 
 def _rgba(c) -> dict:
@@ -50,7 +33,7 @@ def husky_sdf(robot) -> str:
     L, W, H = robot.size
     r = robot.wheel_radius
     chassis_h = H - r
-    return _fill("husky.sdf", length=float(L), width=float(W), chassis_l=float(L - 0.02), chassis_w=float(W - 0.2),
+    return fill_model("husky.sdf", length=float(L), width=float(W), chassis_l=float(L - 0.02), chassis_w=float(W - 0.2),
                  chassis_h=float(chassis_h), chassis_z=float(r + chassis_h / 2 - 0.05),
                  top_l=float(0.6 * L), top_w=float(0.6 * (W - 0.2)), top_z=float(H - 0.04),
                  bumper_x=float(L / 2 - 0.03), wheel_x=float(L / 2 - r - 0.02), wheel_y=float(W / 2 - 0.05),
@@ -63,16 +46,16 @@ def object_sdf(o) -> str:
     sx, sy, h = o.size
     x, y = o.position
     if o.shape == "cylinder":
-        return _fill("nav_cylinder.sdf", name=o.name, x=float(x), y=float(y), z=float(h / 2), yaw=float(o.yaw),
+        return fill_model("nav_cylinder.sdf", name=o.name, x=float(x), y=float(y), z=float(h / 2), yaw=float(o.yaw),
                      radius=float(sx / 2), height=float(h), lid_z=float(h / 2), lid_r=float(0.8 * sx / 2),
                      **_rgba(o.color))
     if o.shape == "cone":
         seg = (h - 0.04) / 3
-        return _fill("nav_cone.sdf", name=o.name, x=float(x), y=float(y), yaw=float(o.yaw), base=float(0.9 * sx),
+        return fill_model("nav_cone.sdf", name=o.name, x=float(x), y=float(y), yaw=float(o.yaw), base=float(0.9 * sx),
                      h=float(seg), r1=float(0.42 * sx), r2=float(0.30 * sx), r3=float(0.18 * sx),
                      z1=float(0.04 + seg / 2), z2=float(0.04 + 1.5 * seg), z3=float(0.04 + 2.5 * seg),
                      radius=float(sx / 2), height=float(h), cz=float(h / 2), **_rgba(o.color))
-    return _fill("obstacle.sdf", name=o.name, x=float(x), y=float(y), z=float(h / 2), yaw=float(o.yaw),
+    return fill_model("obstacle.sdf", name=o.name, x=float(x), y=float(y), z=float(h / 2), yaw=float(o.yaw),
                  sx=float(sx), sy=float(sy), sz=float(h), **_rgba(o.color))
 
 
@@ -82,9 +65,9 @@ class NavWorld:
     def __init__(self, problem: NavProblem, *, render: bool = True, edge_step: float = EDGE_STEP) -> None:
         self.problem = problem
         builder = RobotDiagramBuilder(time_step=0.0)
-        plant, scene_graph = builder.plant(), builder.scene_graph()
+        plant = builder.plant()
         parser = Parser(plant)
-        parser.AddModelsFromString(_fill("ground.sdf", sx=float(problem.yard[0] + 2.0),
+        parser.AddModelsFromString(fill_model("ground.sdf", sx=float(problem.yard[0] + 2.0),
                                          sy=float(problem.yard[1] + 2.0), **_rgba(problem.ground_color)), "sdf")
         self.robot = parser.AddModelsFromString(husky_sdf(problem.robot), "sdf")[0]
         base = plant.GetBodyByName("base_link", self.robot)
@@ -93,7 +76,7 @@ class NavWorld:
         for o in problem.objects:
             parser.AddModelsFromString(object_sdf(o), "sdf")
         for c in problem.clutter:
-            parser.AddModelsFromString(_fill(
+            parser.AddModelsFromString(fill_model(
                 "obstacle.sdf", name=c.name, x=float(c.position[0]), y=float(c.position[1]), z=float(c.position[2]),
                 yaw=float(c.yaw), sx=float(c.size[0]), sy=float(c.size[1]), sz=float(c.size[2]), **_rgba(c.color)),
                 "sdf")
@@ -103,15 +86,7 @@ class NavWorld:
         self.X_world_camera = camera_pose(problem.camera)
         self._sensor = None
         if render:
-            scene_graph.AddRenderer(RENDERER, MakeRenderEngineVtk(RenderEngineVtkParams()))
-            c = problem.camera
-            core = RenderCameraCore(RENDERER, CameraInfo(c.width, c.height, c.fov_y), ClippingRange(0.1, 60.0),
-                                    RigidTransform())
-            sensor = RgbdSensor(scene_graph.world_frame_id(), RigidTransform(self.X_world_camera),
-                                ColorRenderCamera(core, False), DepthRenderCamera(core, DepthRange(0.11, 59.0)))
-            b = builder.builder()
-            self._sensor = b.AddSystem(sensor)
-            b.Connect(scene_graph.get_query_output_port(), sensor.query_object_input_port())
+            self._sensor = add_camera(builder, problem.camera, self.X_world_camera, (0.1, 60.0), (0.11, 59.0))
         self.nq = plant.num_positions()
         self._idx = np.array([self._joint.position_start() + i for i in range(3)])
         diagram = builder.Build()
@@ -170,10 +145,7 @@ class NavWorld:
         """The overhead camera's RGB image of the state, uint8 (H, W, 3)."""
         if self._render_context is None:
             raise RuntimeError("this NavWorld was built with render=False")
-        ctx = self.plant.GetMyMutableContextFromRoot(self._render_context)
-        self.plant.SetPositions(ctx, self.positions(state.q))
-        image = self._sensor.color_image_output_port().Eval(self._sensor.GetMyContextFromRoot(self._render_context))
-        return np.array(image.data[:, :, :3], dtype=np.uint8)
+        return render_rgb(self.plant, self._sensor, self._render_context, self.positions(state.q))
 
     def observe(self, state: WorldState) -> Observation:
         """What a learned sampler sees: the image and the robot's own pose (ee_pose = q; no gripper)."""
