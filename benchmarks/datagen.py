@@ -20,7 +20,7 @@ def _peak_job(problem: str, trials: int, q) -> None:
     """Worker body: one shard of `trials` trials, then report this process's peak RSS (MB)."""
     from dataclasses import asdict
 
-    from tamp.datagen.expert import ExpertConfig, vocabulary_for
+    from tamp.domains.stack.expert import ExpertConfig, vocabulary_for
     from tamp.problem import load_problem
 
     out = Path(tempfile.mkdtemp())

@@ -21,7 +21,7 @@ ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 
 from tamp.motion import MotionError, MotionPlanner, certify_path  # noqa: E402
-from tamp.world import World  # noqa: E402
+from tamp.domains.stack.world import World  # noqa: E402
 
 ELBOW_UP = np.array([0.30, -1.33, -1.80, -0.27, 1.50, 1.60])
 DOWN = np.diag([1.0, -1.0, -1.0])

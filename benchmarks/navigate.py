@@ -34,7 +34,7 @@ def solve_rows(problem_path: str, sampler: str, seeds: list[int], time_limit: fl
         problem = load_problem(problem_path, seed=seed)
         s = make_sampler(sampler, seed, problem.domain)
         t = time.perf_counter()
-        r = solve(problem, s, seed=seed, time_limit_s=time_limit)
+        r = solve(problem, s, seed=seed, plan_time_limit_s=time_limit)
         rows.append({"seed": seed, "success": r.success, "reason": r.reason, "wall_s": time.perf_counter() - t,
                      **r.stats.as_dict()})
     return rows

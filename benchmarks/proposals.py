@@ -2,7 +2,7 @@
 
 Run: python benchmarks/proposals.py [--seeds 100000:100010] [--weights learned/weights/model.pt]
 Prints the median / p90 distance (cm) of the top-ranked and of the best of k proposals from the
-true block centre, and the share within the grasp tolerance (tamp.physics.GRASP_TOL_X).
+true block centre, and the share within the grasp tolerance (tamp.domains.stack.contact.GRASP_TOL_X).
 """
 import argparse
 import dataclasses
@@ -11,11 +11,11 @@ import numpy as np
 from tqdm import tqdm
 
 from learned.sampler import WEIGHTS, LearnedGoalSampler
-from tamp import physics
-from tamp.options import Action
+from tamp.domains.stack import contact as physics
+from tamp.domains.stack.options import Action
 from tamp.problem import load_problem
-from tamp.samplers import sampler_observation
-from tamp.world import World
+from tamp.domains.stack.samplers import sampler_observation
+from tamp.domains.stack.world import World
 
 
 def main() -> None:

@@ -30,7 +30,7 @@ def one(job: tuple[str, str, int, float]) -> dict:
     from tamp.solve import solve
 
     t = time.perf_counter()
-    result = solve(load_problem(problem_path, seed=seed), sampler, seed=seed, time_limit_s=time_limit, search=search)
+    result = solve(load_problem(problem_path, seed=seed), sampler, seed=seed, plan_time_limit_s=time_limit, search=search)
     return {"sampler": sampler, "seed": seed, "success": result.success, "solved": result.solved,
             "reason": result.reason, "wall_s": time.perf_counter() - t, **result.stats.as_dict(),
             "peak_rss_mb": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024}

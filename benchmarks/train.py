@@ -23,7 +23,8 @@ from learned.config import get_config
 from learned.data import FrameStream, model_targets
 from learned.loss import mhp_loss
 from learned.model import GoalPredictor, count_parameters
-from learned.train import TrainBatches, open_data, resolve_device, to_device
+from learned.train_config import resolve_device
+from learned.train_data import TrainBatches, open_data, to_device
 
 
 def rss_mb() -> float:

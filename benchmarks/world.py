@@ -11,7 +11,7 @@ import time
 import numpy as np
 
 from tamp import World, load_problem
-from tamp.samplers import top_down
+from tamp.domains.stack.samplers import top_down
 
 
 def timed(fn, n):

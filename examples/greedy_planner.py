@@ -7,12 +7,13 @@ plan is executed and verified.
 from _common import sampler_from_args
 from tamp import World, load_problem
 from tamp.adapters import greedy_plan
-from tamp.execute import execute
+from tamp.domains.stack.contact import symbolic_state
+from tamp.domains.stack.execute import execute
+from tamp.domains.stack.options import apply, goal_reached, legal_actions
+from tamp.domains.stack.refine import OptionRefiner, timed
+from tamp.domains.stack.samplers import sampler_observation
 from tamp.motion import MotionPlanner, seed_planning
-from tamp.physics import symbolic_state
 from tamp.plan import Plan, SearchStats
-from tamp.skills import OptionRefiner, timed
-from tamp.samplers import sampler_observation
 
 
 def main() -> None:
@@ -35,7 +36,8 @@ def main() -> None:
             current["state"], current["prev"] = r.end_state, action.labels()[-1]
         return r.ok
 
-    plan = greedy_plan(sampler, observe, feasible, symbolic_state(world, start), problem.goal)
+    plan = greedy_plan(sampler, observe, feasible, symbolic_state(world, start), legal_actions=legal_actions,
+                       apply=apply, goal_reached=lambda s: goal_reached(s, problem.goal))
     if plan is None:
         raise SystemExit(f"sampler {name}: greedy planner found no plan")
     steps = tuple(timed(s, world) for r in refined for s in r.steps)

@@ -9,9 +9,9 @@ from ompl import geometric as og
 from _common import sampler_from_args
 from tamp import World, load_problem
 from tamp.adapters import ompl_goal_states
-from tamp.options import Action
-from tamp.samplers import sampler_observation
-from tamp.world import ee_pose_vector
+from tamp.domains.stack.options import Action
+from tamp.domains.stack.samplers import sampler_observation
+from tamp.geometry import ee_pose_vector
 
 
 def main() -> None:

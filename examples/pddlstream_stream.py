@@ -12,8 +12,8 @@ import numpy as np
 from _common import sampler_from_args
 from tamp import World, load_problem
 from tamp.adapters import goal_stream
-from tamp.options import Action
-from tamp.samplers import sampler_observation
+from tamp.domains.stack.options import Action
+from tamp.domains.stack.samplers import sampler_observation
 
 
 def main() -> None:

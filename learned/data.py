@@ -10,6 +10,7 @@ from __future__ import annotations
 import os
 import re
 from pathlib import Path
+from typing import Callable
 
 import h5py
 import numpy as np
@@ -17,10 +18,10 @@ import torch
 from torch.utils.data import IterableDataset, get_worker_info
 
 from tamp.datagen.store import Dataset, open_dataset
+from tamp.scene import project_to_image
 from tamp.types import CameraSpec
-from tamp.world import project_to_image
 
-from .pose import GRIPPER_MAX, encode_ee, encoding_for
+from .pose import encoding_for
 
 
 def is_heldout(trial_seed: int, fraction: float) -> bool:
@@ -45,6 +46,11 @@ def object_names(vocab: tuple[str, ...] | list[str]) -> tuple[str, ...]:
         if name is not None and name not in names:
             names.append(name)
     return tuple(names)
+
+
+def dataset_domain(ds: Dataset) -> str:
+    """The domain a dataset was generated in (its manifest's "domain"; "stack" for older datasets)."""
+    return ds.manifest.get("domain", "stack")
 
 
 def dataset_camera(ds: Dataset) -> CameraSpec | None:
@@ -80,11 +86,12 @@ def reference_pixels(block_poses: np.ndarray, labels: np.ndarray, vocab: tuple[s
 
 
 def load_shard(path: Path, split: str, holdout: float, vocab: tuple[str, ...] | None = None,
-               camera: CameraSpec | None = None, encode=encode_ee) -> dict[str, np.ndarray]:
+               camera: CameraSpec | None = None, *, encode: Callable[[np.ndarray], np.ndarray],
+               gripper_max: float) -> dict[str, np.ndarray]:
     """All frames of one shard in `split` ("train", "test" or "all") as arrays; with the vocabulary
     and camera also each frame's reference object's pixel and world position (ref_px, ref_valid,
-    ref_xyz; see reference_pixels). `encode` turns a stored pose vector into the network's (the
-    dataset domain's, learned.pose.encoding_for)."""
+    ref_xyz; see reference_pixels). `encode` turns a stored pose vector into the network's and
+    `gripper_max` is the opening that encodes as 1 (the dataset domain's, learned.pose.encoding_for)."""
     with h5py.File(path, "r") as f:
         seeds = f["trials/seed"][:]
         fr = {k: f[f"frames/{k}"][:] for k in ("trial", "step", "label", "prev_label", "start", "goal", "success")}
@@ -108,9 +115,9 @@ def load_shard(path: Path, split: str, holdout: float, vocab: tuple[str, ...] | 
         px, valid, xyz = reference_pixels(poses[s], fr["label"][idx].astype(np.int64), vocab, camera)
         extra = {"ref_px": px, "ref_valid": valid, "ref_xyz": xyz}
     return {
-        "image": images[s], "ee": enc[s], "gripper": grip[s, None] / GRIPPER_MAX,
+        "image": images[s], "ee": enc[s], "gripper": grip[s, None] / gripper_max,
         "prev_label": fr["prev_label"][idx].astype(np.int64), "action": fr["label"][idx].astype(np.int64),
-        "goal_image": images[g], "goal_arm": enc[g], "goal_gripper": grip[g, None] / GRIPPER_MAX,
+        "goal_image": images[g], "goal_arm": enc[g], "goal_gripper": grip[g, None] / gripper_max,
         "next_label": nxt[idx].astype(np.int64), "success": fr["success"][idx].astype(np.float32),
         "trial_seed": seeds[fr["trial"][idx]].astype(np.int64), **extra,
     }
@@ -137,7 +144,7 @@ class FrameStream(IterableDataset):
         self.split, self.batch_size, self.holdout = split, batch_size, holdout
         self.shuffle, self.seed, self.buffer_shards, self.epochs = shuffle, seed, buffer_shards, epochs
         self.camera = dataset_camera(self.ds)
-        self.encode = encoding_for(self.ds.manifest.get("domain", "stack"))[0]  # the domain's pose encoding
+        self.encode, _, self.gripper_max = encoding_for(dataset_domain(self.ds))  # the domain's pose encoding
 
     def __iter__(self):
         info = get_worker_info()
@@ -149,7 +156,8 @@ class FrameStream(IterableDataset):
             if self.shuffle:
                 rng.shuffle(shards)
             for i in range(0, len(shards), self.buffer_shards):
-                parts = [load_shard(p, self.split, self.holdout, self.ds.vocabulary, self.camera, self.encode) for p in shards[i:i + self.buffer_shards]]
+                parts = [load_shard(p, self.split, self.holdout, self.ds.vocabulary, self.camera,
+                                    encode=self.encode, gripper_max=self.gripper_max) for p in shards[i:i + self.buffer_shards]]
                 buf = {k: np.concatenate([p[k] for p in parts]) for k in parts[0]}
                 n = len(buf["action"])
                 order = rng.permutation(n) if self.shuffle else np.arange(n)

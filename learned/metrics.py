@@ -1,35 +1,18 @@
-"""Evaluation metrics of the goal predictor, in numpy: ROC AUC by ranks, pose errors with the grasp symmetry.
+"""Evaluation metrics of the goal predictor, in numpy: ROC AUC by ranks, per-hypothesis pose errors.
 
 * :func:`roc_auc` -- the Mann-Whitney statistic from average ranks (ties count one half), no sklearn.
 * :func:`position_error` -- Euclidean distance of the encoded xyz (metres).
-* :func:`orientation_error_deg` -- the angle between the decoded tool rotations, minimised over the
-  half-turn symmetry of a parallel-jaw grasp: a turn by pi about the tool's approach axis
-  (``R_true @ Rz(pi)``, tool frame) and the yaw fold of :func:`learned.pose.encode_pose`
-  (``Rz(pi) @ R_true``, world frame; the two coincide for a top-down tool), and their composition.
-  The encoding cannot tell the folded orientations apart, and the flipped jaws grasp the same faces,
-  so none of these is an error.
-* :func:`hypothesis_errors` -- the per-sample, per-hypothesis errors of one batch of network outputs.
+* :func:`hypothesis_errors` -- the per-sample, per-hypothesis errors of one batch of network outputs;
+  orientation errors come from the dataset domain's `LearnedHooks.orientation_error_deg` (each domain
+  knows its encoding and which orientations count as the same goal).
 """
 from __future__ import annotations
 
-from typing import Mapping
+from typing import Callable, Mapping
 
 import numpy as np
 
-from .pose import GRIPPER_MAX, YAW_PERIOD, decode_pose
-
-__all__ = ["rankdata", "roc_auc", "position_error", "rotation_angle_deg", "orientation_error_deg",
-           "hypothesis_errors", "RZ_PI"]
-
-RZ_PI = np.diag([-1.0, -1.0, 1.0])
-
-
-def _rz(angle: float) -> np.ndarray:
-    c, s = np.cos(angle), np.sin(angle)
-    return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
-
-
-_SYMMETRY = [_rz(k * YAW_PERIOD) for k in range(int(round(2 * np.pi / YAW_PERIOD)))]
+__all__ = ["rankdata", "roc_auc", "position_error", "rotation_angle_deg", "hypothesis_errors"]
 
 
 def rankdata(x: np.ndarray) -> np.ndarray:
@@ -72,20 +55,13 @@ def rotation_angle_deg(R: np.ndarray) -> float:
     return float(np.degrees(np.arccos(np.clip(c, -1.0, 1.0))))
 
 
-def orientation_error_deg(pred: np.ndarray, true: np.ndarray) -> float:
-    """Angle (deg) between the tool rotations of two encoded poses, modulo the grasp's symmetry
-    (turns by YAW_PERIOD about the tool axis, on either side: the encoding folds them away)."""
-    Rp = decode_pose(pred)[:3, :3]
-    Rt = decode_pose(true)[:3, :3]
-    return min(rotation_angle_deg(Rp.T @ a @ Rt @ b) for a in _SYMMETRY for b in _SYMMETRY)
-
-
-def hypothesis_errors(out: Mapping[str, np.ndarray], target: Mapping[str, np.ndarray]) -> dict[str, np.ndarray]:
+def hypothesis_errors(out: Mapping[str, np.ndarray], target: Mapping[str, np.ndarray],
+                      orientation_error_deg: Callable[[np.ndarray, np.ndarray], float]) -> dict[str, np.ndarray]:
     """Per-sample, per-hypothesis errors of one batch (numpy arrays).
 
     out: image (B,N,3,S,S), arm (B,N,6), gripper (B,N,1), label_logits (B,N,L).
     target: goal_image (B,3,S,S), goal_arm (B,6), goal_gripper (B,1), next_label (B,).
-    Returns image_mae, pos_err_m, ori_err_deg, gripper_err (in [0,1] units: opening / GRIPPER_MAX),
+    Returns image_mae, pos_err_m, ori_err_deg, gripper_err (in [0,1] units: opening / the domain's gripper_max),
     label_correct -- each (B,N).
     """
     img, arm = np.asarray(out["image"]), np.asarray(out["arm"])
@@ -98,6 +74,3 @@ def hypothesis_errors(out: Mapping[str, np.ndarray], target: Mapping[str, np.nda
     label = np.asarray(out["label_logits"]).argmax(-1) == np.asarray(target["next_label"]).reshape(b, 1)
     return {"image_mae": image_mae, "pos_err_m": pos, "ori_err_deg": ori, "gripper_err": grip,
             "label_correct": label}
-
-
-GRIPPER_MM = GRIPPER_MAX * 1000.0  # a gripper error of 1.0 in network units, in millimetres

@@ -19,7 +19,7 @@ import torch
 
 from tamp.cli import UserError
 from tamp.domains import get_domain
-from tamp.samplers import GoalProposal
+from tamp.protocol import GoalProposal
 from tamp.state import Observation
 
 from .model import GoalPredictor, load_checkpoint

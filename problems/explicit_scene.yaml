@@ -3,7 +3,7 @@
 # carry the red block over or around.
 
 name: explicit_scene
-time_limit_s: 30
+episode_time_limit_s: 30  # longest executed plan (motion time), seconds
 
 robot:
   start_q: [0.30, -1.33, -1.80, -0.27, 1.50, 1.60]

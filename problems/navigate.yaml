@@ -8,7 +8,7 @@
 
 name: navigate
 domain: navigate
-time_limit_s: 30          # planning budget per episode, seconds
+episode_time_limit_s: 30  # longest executed plan (the arm's or base's motion time), seconds
 
 yard:
   size: [8.0, 8.0]        # centred at the origin; the base's centre stays inside it

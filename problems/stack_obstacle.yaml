@@ -10,7 +10,7 @@
 
 name: stack_obstacle
 domain: stack
-time_limit_s: 30          # planning budget per episode, seconds
+episode_time_limit_s: 30  # longest executed plan (the arm's or base's motion time), seconds
 
 # Table top at z = 0, 1.2 m x 1.2 m, centred 0.3 m in front of the robot base.
 table:

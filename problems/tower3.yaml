@@ -5,7 +5,7 @@
 
 name: tower3
 domain: stack
-time_limit_s: 60
+episode_time_limit_s: 60  # longest executed plan (motion time), seconds
 
 camera:
   target: [-0.45, 0.0, 0.25]

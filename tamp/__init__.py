@@ -1,12 +1,21 @@
 """Task-and-motion planning with a pluggable (learned) goal sampler, over domains (tamp.domains):
-a UR5 stacking blocks (the default; `World` is its world) and a mobile base navigating a yard.
+a UR5 stacking blocks (the default) and a mobile base navigating a yard.
 
 Public entry points: `load_problem`, `World`, `solve`, `WorldState`, `Observation`. Nothing here
 imports torch (the learned sampler lives in the `learned` package).
 """
+from typing import Any
+
 from .problem import ProblemError, load_problem
 from .state import Observation, WorldState
-from .world import World
+
+
+def World(problem: Any, render: bool = True) -> Any:
+    """The world of a problem's domain (Domain.make_world; for the stacking task its UR5 World):
+    the Drake model that evaluates WorldStates (FK, IK, collisions, camera)."""
+    from .domains import domain_of
+
+    return domain_of(problem).make_world(problem, render=render)
 
 
 def __getattr__(name: str):

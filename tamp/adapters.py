@@ -2,14 +2,12 @@
 streams, and a minimal greedy task planner written against the protocol alone."""
 from __future__ import annotations
 
-from typing import Callable, Iterator
+from typing import Any, Callable, Iterator
 
 import numpy as np
 
-from .options import Action, SymbolicState, apply, goal_reached, legal_actions
-from .samplers import GoalProposal, GoalSampler
+from .protocol import Action, GoalProposal, GoalSampler
 from .state import Observation
-from .types import GoalSpec
 
 
 def goal_configurations(proposals: list[GoalProposal], ik: Callable[[np.ndarray], list[np.ndarray]],
@@ -53,15 +51,18 @@ def goal_stream(sampler: GoalSampler, k: int = 4, batches: int | None = None
     return stream
 
 
-def greedy_plan(sampler: GoalSampler, observe: Callable[[SymbolicState], Observation],
-                feasible: Callable[[Action, GoalProposal], bool], symbolic: SymbolicState, goal: GoalSpec,
-                k: int = 4, max_steps: int = 8) -> list[tuple[Action, GoalProposal]] | None:
+def greedy_plan(sampler: GoalSampler, observe: Callable[[Any], Observation],
+                feasible: Callable[[Action, GoalProposal], bool], symbolic: Any,
+                legal_actions: Callable[[Any], list[Action]], apply: Callable[[Any, Action], Any],
+                goal_reached: Callable[[Any], bool], k: int = 4,
+                max_steps: int = 8) -> list[tuple[Action, GoalProposal]] | None:
     """A task plan by the protocol alone: at each step take the legal option with the highest
-    prior whose best proposal `feasible` accepts. `observe` gives the sampler's view of a
-    symbolic state (for instance by rendering the world); no MCTS, no knowledge of the sampler."""
+    prior whose best proposal `feasible` accepts. The task model comes as plain callables
+    (`legal_actions(s)`, `apply(s, a)`, `goal_reached(s)`, e.g. a domain's); `observe` gives the
+    sampler's view of a symbolic state (for instance by rendering the world); no MCTS."""
     plan = []
     for _ in range(max_steps):
-        if goal_reached(symbolic, goal):
+        if goal_reached(symbolic):
             return plan
         obs = observe(symbolic)
         prior = sampler.prior(obs)
@@ -74,4 +75,4 @@ def greedy_plan(sampler: GoalSampler, observe: Callable[[SymbolicState], Observa
                 break
         else:
             return None
-    return plan if goal_reached(symbolic, goal) else None
+    return plan if goal_reached(symbolic) else None

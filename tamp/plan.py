@@ -1,4 +1,4 @@
-"""Plan value objects: labelled steps with their trajectories, plans, search statistics, results."""
+"""Plan value objects: labelled steps with their trajectories, plans, search statistics, solve and execution results."""
 from __future__ import annotations
 
 from dataclasses import dataclass, field
@@ -6,7 +6,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .motion import Trajectory
-from .options import Action
+from .protocol import Action
 from .state import WorldState
 
 
@@ -80,3 +80,15 @@ class SolveResult:
     reason: str = ""
     frames: list = field(default_factory=list)  # (t, WorldState) of the executed plan, for viz
     search: object = field(default=None, repr=False)  # the search object (its tree), for --imagine
+
+
+@dataclass(eq=False)
+class ExecutionResult:
+    """Whether the executed plan reached the goal, why not, and the state timeline."""
+
+    success: bool
+    reason: str
+    final_state: WorldState
+    frames: list = field(default_factory=list)  # (t, WorldState)
+    duration_s: float = 0.0
+    steps_done: int = 0

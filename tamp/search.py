@@ -12,7 +12,7 @@ import numpy as np
 
 from .domains import domain_of
 from .plan import Plan, Refinement, SearchStats
-from .samplers import GoalProposal, GoalSampler
+from .protocol import GoalProposal, GoalSampler
 from .state import Observation, WorldState
 
 Action = object  # an option of the world's domain (hashable; .labels() gives its sub-action labels)
@@ -23,7 +23,7 @@ SymbolicState = object  # the domain's symbolic state
 class SearchConfig:
     """Budget and exploration constants of the search."""
 
-    time_limit_s: float = 30.0
+    plan_time_limit_s: float = 30.0  # wall-clock seconds the search may run
     max_iterations: int = 2000
     k: int = 8  # proposals asked of the sampler per option, per round
     proposal_rounds: int = 4  # an option whose proposals all failed asks for k more, this many times
@@ -123,7 +123,7 @@ class MCTS:
         if root.terminal:
             return Plan((), ()) if root.value > 0 else None
         it = 0
-        while it < self.cfg.max_iterations and time.perf_counter() - start < self.cfg.time_limit_s:
+        while it < self.cfg.max_iterations and time.perf_counter() - start < self.cfg.plan_time_limit_s:
             it += 1
             if root.dead:
                 break
@@ -219,7 +219,7 @@ class GreedySearch:
         node = self.root = h._make_node(root_state, 0)
         path: list[tuple[_Edge, _Child]] = []
         while not node.terminal:
-            if time.perf_counter() - start > self.cfg.time_limit_s:
+            if time.perf_counter() - start > self.cfg.plan_time_limit_s:
                 return None
             h._expand(node)
             obs = h.observe(node.state, node.symbolic, node.prev_label)

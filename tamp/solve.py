@@ -12,6 +12,7 @@ import argparse
 import json
 import time
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -21,10 +22,9 @@ from .domains import domain_of, get_domain
 from .fileio import write_text_atomic
 from .plan import SearchStats, SolveResult
 from .problem import load_problem
-from .samplers import GoalSampler
+from .geometry import ee_pose_vector
+from .protocol import GoalSampler
 from .search import SEARCHES, SearchConfig
-from .types import Problem
-from .world import ee_pose_vector
 
 SAMPLERS = ("learned", "geometric", "uniform")
 
@@ -36,6 +36,9 @@ def make_sampler(name: str, seed: int = 0, domain: str = "stack") -> GoalSampler
     if name in d.samplers:
         return d.samplers[name](seed)
     if name == "learned":
+        if d.learned is None:
+            raise UserError(f"--sampler learned: the {d.name!r} domain has no learned sampler "
+                            f"(choose from {', '.join(d.samplers)})")
         try:
             from learned import LearnedGoalSampler  # imports torch; tamp itself never does
         except ImportError as err:
@@ -44,7 +47,7 @@ def make_sampler(name: str, seed: int = 0, domain: str = "stack") -> GoalSampler
     raise UserError(f"--sampler: unknown sampler {name!r} (choose from {', '.join(SAMPLERS)})")
 
 
-# DESIGN.md makes the shipped learned sampler the default: it plans from the camera image and
+# The shipped learned sampler is the default: it plans from the camera image and
 # the robot's own state (learned/weights/MODEL_CARD.md, README's sampler benchmark).
 DEFAULT_SAMPLER = "learned"
 
@@ -54,8 +57,8 @@ def default_sampler_name() -> str:
     return DEFAULT_SAMPLER
 
 
-def solve(problem: Problem, sampler: GoalSampler | str | None = None, seed: int = 0, *,
-          time_limit_s: float = 30.0, config: SearchConfig | None = None, world=None,
+def solve(problem: Any, sampler: GoalSampler | str | None = None, seed: int = 0, *,
+          plan_time_limit_s: float = 30.0, config: SearchConfig | None = None, world=None,
           search: str = "mcts") -> SolveResult:
     """Plan with MCTS over options (or the papers' greedy search), then execute and verify.
 
@@ -70,7 +73,7 @@ def solve(problem: Problem, sampler: GoalSampler | str | None = None, seed: int 
     motion.seed_planning(seed)
     world = world or domain.make_world(problem)
     stats = SearchStats()
-    cfg = config or SearchConfig(time_limit_s=time_limit_s)
+    cfg = config or SearchConfig(plan_time_limit_s=plan_time_limit_s)
     refiner = domain.make_refiner(world, stats, seed, cfg.motion_time_limit_s)
     if search not in SEARCHES:
         raise UserError(f"--search: unknown search {search!r} (choose from {', '.join(SEARCHES)})")
@@ -80,7 +83,7 @@ def solve(problem: Problem, sampler: GoalSampler | str | None = None, seed: int 
     plan = searcher.search(state)
     stats.plan_time_s = time.perf_counter() - t
     if plan is None:
-        reason = (f"no plan within {cfg.time_limit_s:g} s / {cfg.max_iterations} iterations "
+        reason = (f"no plan within {cfg.plan_time_limit_s:g} s / {cfg.max_iterations} iterations "
                   f"({stats.infeasible_proposals} of {stats.proposals_checked} proposals infeasible)")
         return SolveResult(problem.name, seed, name, False, False, None, stats, reason, search=searcher)
     result = domain.execute(world, state, plan)
@@ -89,7 +92,7 @@ def solve(problem: Problem, sampler: GoalSampler | str | None = None, seed: int 
 
 
 def result_json(result: SolveResult) -> dict:
-    """The JSON contract of DESIGN.md."""
+    """The plan JSON documented in the README (problem, seed, sampler, success, plan steps, stats)."""
     plan = []
     for step in result.plan.steps if result.plan else ():
         v = ee_pose_vector(step.goal)
@@ -154,7 +157,7 @@ def main(argv: list[str] | None = None) -> int:
     if args.imagine and name != "learned":
         raise UserError("--imagine: needs the learned sampler (--sampler learned)")
     world = domain_of(problem).make_world(problem)
-    result = solve(problem, name, seed=args.seed, time_limit_s=args.time_limit, world=world, search=args.search)
+    result = solve(problem, name, seed=args.seed, plan_time_limit_s=args.time_limit, world=world, search=args.search)
     print(summary(result))
     if args.imagine:
         from .imagine import imagination_grid

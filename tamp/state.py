@@ -1,6 +1,6 @@
 """World-state and observation value objects: plain data, no Drake.
 
-`WorldState` is what the planner reasons over; `tamp.world.World` is the machinery that
+`WorldState` is what the planner reasons over; a domain's world (Domain.make_world) is the machinery that
 evaluates it (FK, collisions, rendering). Poses are 4x4 homogeneous transforms in the world frame.
 """
 from __future__ import annotations

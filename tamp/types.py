@@ -1,25 +1,15 @@
-"""Value objects of a problem: what the YAML file describes, after validation and sampling.
+"""Value objects every domain's problem uses: colours, boxes standing in the scene, the camera.
 
 All are frozen dataclasses. Lengths in metres, angles in radians, colours as RGBA in [0, 1].
-Poses of objects resting on the table are given by a centre position (x, y, z) and a yaw.
+Poses of objects resting on the ground or a table are a centre position (x, y, z) and a yaw.
+A domain's own problem type (tamp.domains.<name>.types) is built from these.
 """
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 Vec3 = tuple[float, float, float]
 RGBA = tuple[float, float, float, float]
-
-
-@dataclass(frozen=True)
-class BlockSpec:
-    """A cube to be stacked; `position` is its centre in the world frame."""
-
-    name: str
-    color: RGBA
-    size: float
-    position: Vec3
-    yaw: float = 0.0
 
 
 @dataclass(frozen=True)
@@ -34,16 +24,6 @@ class ObstacleSpec:
 
 
 @dataclass(frozen=True)
-class TableSpec:
-    """The table; its top surface is the plane z = `top_z`, centred at `center_xy`."""
-
-    size: Vec3 = (1.2, 1.2, 0.05)
-    center_xy: tuple[float, float] = (-0.3, 0.0)
-    top_z: float = 0.0
-    color: RGBA = (0.76, 0.65, 0.50, 1.0)
-
-
-@dataclass(frozen=True)
 class CameraSpec:
     """A pinhole RGB camera looking at `target` from `distance`, aimed by `pitch` and `yaw`."""
 
@@ -54,42 +34,3 @@ class CameraSpec:
     fov_y: float = 0.6981317007977318
     width: int = 64
     height: int = 64
-
-
-@dataclass(frozen=True)
-class GoalSpec:
-    """What counts as solved: every (top, bottom) pair in `on` holds, and, when
-    `any_stack` is set, some tower of at least that many blocks stands."""
-
-    on: tuple[tuple[str, str], ...] = ()
-    any_stack: int | None = None
-
-
-@dataclass(frozen=True)
-class Problem:
-    """A concrete scene (sampled from a distribution when the file gives one) and its goal."""
-
-    name: str
-    source: str
-    seed: int
-    blocks: tuple[BlockSpec, ...]
-    obstacles: tuple[ObstacleSpec, ...]
-    table: TableSpec
-    camera: CameraSpec
-    goal: GoalSpec
-    start_q: tuple[float, ...]
-    start_gripper: float = 0.085
-    time_limit_s: float = 30.0
-    domain: str = "stack"
-    extras: dict = field(default_factory=dict, compare=False, hash=False)
-
-    def block(self, name: str) -> BlockSpec:
-        """The block called `name` (KeyError if there is none)."""
-        for b in self.blocks:
-            if b.name == name:
-                return b
-        raise KeyError(name)
-
-    @property
-    def block_names(self) -> tuple[str, ...]:
-        return tuple(b.name for b in self.blocks)

@@ -2,7 +2,7 @@
 import numpy as np
 import pytest
 
-from tamp.types import BlockSpec, CameraSpec, GoalSpec, ObstacleSpec, Problem, TableSpec
+from tamp.domains.stack.types import BlockSpec, CameraSpec, GoalSpec, ObstacleSpec, Problem, TableSpec
 
 COLORS = {"red": (0.85, 0.12, 0.12, 1.0), "blue": (0.15, 0.3, 0.85, 1.0),
           "yellow": (0.95, 0.85, 0.1, 1.0), "green": (0.15, 0.7, 0.2, 1.0)}
@@ -26,7 +26,7 @@ def stack_problem() -> Problem:
 
 @pytest.fixture(scope="session")
 def stack_world(stack_problem):
-    from tamp.world import World
+    from tamp.domains.stack.world import World
     return World(stack_problem)
 
 

@@ -21,7 +21,7 @@ import h5py
 import numpy as np
 
 from ..fileio import write_text_atomic
-from .expert import Trial
+from .records import Trial
 
 FORMAT = "tamp-demonstrations"
 VERSION = 1

@@ -8,7 +8,11 @@ expert, execution check and learned-model hooks, and never branch on the domain'
     domain = get_domain(problem.domain)   # "stack" (the UR5 blocks task) or "navigate"
     world = domain.make_world(problem)
 
-A new domain is a module exposing ``DOMAIN`` plus an entry in `REGISTRY`.
+A new domain is a module exposing ``DOMAIN`` plus an entry in `REGISTRY`; a domain kept outside
+this repository needs no entry: a problem file names it by its module path (``domain: mypkg.mydomain``),
+which every process (datagen workers too) imports the same way. What the shared code relies on
+beyond the field comments below (6-joint-sized states, stored object poses, ...) is listed in
+ARCHITECTURE.md, "What a domain provides".
 """
 from __future__ import annotations
 
@@ -36,7 +40,9 @@ class LearnedHooks:
     gripper_max: the gripper opening that encodes as 1 (robots without one report 0);
     weights: the shipped weights file, relative to the `learned` package;
     goal_variants(X) -> [X, ...]: the equivalent goals one imagined goal stands for (a symmetry the
-    pose encoding folds away, e.g. a cube's quarter-turn grasps); default: itself.
+    pose encoding folds away, e.g. a cube's quarter-turn grasps); default: itself;
+    orientation_error_deg(v_pred, v_true): the angle (deg) between two encoded poses' orientations,
+    modulo what the domain counts as the same goal (evaluation metrics).
     """
 
     key_label: Callable[[Any], str]
@@ -47,6 +53,7 @@ class LearnedHooks:
     gripper_max: float
     weights: str
     goal_variants: Callable[[Any], list] = lambda X: [X]
+    orientation_error_deg: Callable[[Any, Any], float] | None = None
 
 
 @dataclass(frozen=True)
@@ -55,21 +62,21 @@ class Domain:
 
     name: str
     parse_problem: Callable[..., Any]  # (data: dict, source: str, seed: int) -> problem; raises ProblemError
-    make_world: Callable[..., Any]  # (problem, render=True) -> world (world.problem, .render, .observe, .plant...)
+    make_world: Callable[..., Any]  # (problem, render=True) -> world with .problem, .initial_state(), .render(state)
     symbolic_state: Callable[[Any, Any], Any]  # (world, WorldState) -> symbolic state
-    legal_actions: Callable[[Any], list]  # symbolic -> options whose preconditions hold
+    legal_actions: Callable[[Any], list]  # symbolic -> options (hashable, .labels(), str()) whose preconditions hold
     goal_reached: Callable[[Any, Any], bool]  # (symbolic, problem.goal)
     goal_progress: Callable[[Any, Any], float]  # (symbolic, problem.goal) -> [0, 1], a search heuristic
     vocabulary: Callable[[Any], tuple]  # problem -> label vocabulary ("none" first)
     object_names: Callable[[Any], tuple]  # problem -> the objects whose poses datasets store, in order
-    sampler_observation: Callable[..., Any]  # (world, state, symbolic=None, prev_label="none", image=True)
-    make_refiner: Callable[..., Any]  # (world, stats, seed, time_limit) -> object with .refine(state, action, proposal)
-    timed: Callable[..., Any]  # (PlanStep, world) -> the step with its trajectory
+    sampler_observation: Callable[..., Any]  # (world, state, symbolic=None, prev_label="none", image=True) -> Observation
+    make_refiner: Callable[..., Any]  # (world, stats, seed, motion_time_limit_s) -> .refine(state, action, proposal) -> Refinement
+    timed: Callable[..., Any]  # (PlanStep, world) -> the step with its trajectory (a 4x4 .goal pose)
     execute: Callable[..., Any]  # (world, state, plan) -> ExecutionResult (success, reason, frames)
     samplers: dict[str, Callable[..., Any]] = field(default_factory=dict)  # baseline name -> (seed) -> GoalSampler
-    make_expert: Callable[..., Any] | None = None  # (problem_loader, config dict) -> object with .run(seed) -> Trial
-    expert_config: Callable[..., Any] | None = None  # (**overrides) -> the expert's settings (a dataclass)
-    learned: LearnedHooks | None = None
+    make_expert: Callable[..., Any] | None = None  # (problem_loader, expert_config(...)) -> .run(seed) -> Trial
+    expert_config: Callable[..., Any] | None = None  # (**overrides) -> the expert's settings (a JSON-able dataclass)
+    learned: LearnedHooks | None = None  # None: the domain has no learned sampler (baselines only)
     summary_noun: str = "problem"  # how the CLI describes the task ("a stacking problem")
 
 
@@ -82,11 +89,25 @@ _loaded: dict[str, Domain] = {}
 
 
 def get_domain(name: str) -> Domain:
-    """The domain called `name` (KeyError naming the known ones if there is none)."""
+    """The domain called `name`: a registered name, or the module path of a module defining DOMAIN
+    (KeyError naming the known ones if it is neither)."""
     if name not in _loaded:
-        if name not in REGISTRY:
-            raise KeyError(f"unknown domain {name!r} (known: {', '.join(REGISTRY)})")
-        _loaded[name] = importlib.import_module(REGISTRY[name]).DOMAIN
+        module = REGISTRY.get(name) or (name if "." in name else None)
+        try:
+            domain = importlib.import_module(module).DOMAIN if module else None
+        except ModuleNotFoundError as err:
+            if err.name is None or not module.startswith(err.name):
+                raise  # the domain module exists but an import inside it failed
+            domain = None
+        except AttributeError:
+            domain = None
+        if not isinstance(domain, Domain):
+            raise KeyError(f"unknown domain {name!r} (known: {', '.join(REGISTRY)}, or a module path "
+                           "whose module defines DOMAIN)")
+        if domain.name != name:
+            raise KeyError(f"{module} defines a domain named {domain.name!r}, not {name!r} (a domain outside "
+                           "the registry is named by its module path)")
+        _loaded[name] = domain
     return _loaded[name]
 
 

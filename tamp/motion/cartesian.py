@@ -12,13 +12,13 @@ from .core import CartesianPathError, JointPath, StartInCollision, path_length
 
 if TYPE_CHECKING:
     from ..state import WorldState
-    from ..world import World
+    from .core import ArmWorld
 
 MAX_JOINT_STEP = 0.2  # rad per 5 mm of tool travel: more is an IK branch jump
 ROT_STEP_PER_M = 10.0  # rad of tool rotation that counts like 1 m of travel (0.05 rad ~ 5 mm)
 
 
-def cartesian_path(world: "World", start_q: np.ndarray, X_target: np.ndarray, state: "WorldState",
+def cartesian_path(world: "ArmWorld", start_q: np.ndarray, X_target: np.ndarray, state: "WorldState",
                    step: float = 0.005, *, max_joint_step: float = MAX_JOINT_STEP, certify: bool = True) -> JointPath:
     """Joint path moving the TCP on the straight line fk(start_q) -> X_target (slerped rotation).
 

@@ -16,11 +16,11 @@ import numpy as np
 from pydrake.geometry import Box, Capsule, Cylinder, Ellipsoid, Role, Sphere
 from pydrake.multibody.tree import BodyIndex, PrismaticJoint
 
-from .. import kinematics
+from ..robots import ur5 as kinematics
 
 if TYPE_CHECKING:
     from ..state import WorldState
-    from ..world import World
+    from .core import ArmWorld
 
 INFLUENCE = 0.05  # m: pairs farther apart than this are bounded together (cheaper clearance query)
 MIN_CLEARANCE = 1e-5  # m: closer than this counts as contact (signed-distance tolerance)
@@ -49,7 +49,7 @@ def _circumradius(shape) -> float:
 class _ReachModel:
     """Per-World kinematic bounds: for each robot body, its arm-joint ancestry and reach R[j, B]."""
 
-    def __init__(self, world: "World") -> None:
+    def __init__(self, world: "ArmWorld") -> None:
         plant = world.plant
         inspector = world.diagram.scene_graph().model_inspector()
         nb = plant.num_bodies()
@@ -108,7 +108,7 @@ class _ReachModel:
         self._coef = None
         self._plant = plant
 
-    def coefficients(self, world: "World", state: "WorldState") -> np.ndarray:
+    def coefficients(self, world: "ArmWorld", state: "WorldState") -> np.ndarray:
         """(nb, nb, 6): motion bound of each (robot body, other body) pair per rad of each joint."""
         key = None if state.held is None else (state.held, state.grasp.tobytes())
         if key == self._held_key and self._coef is not None:
@@ -135,14 +135,14 @@ class _ReachModel:
         return coef
 
 
-def _model(world: "World") -> _ReachModel:
+def _model(world: "ArmWorld") -> _ReachModel:
     m = _models.get(world)
     if m is None:
         m = _models[world] = _ReachModel(world)
     return m
 
 
-def certify_edge(world: "World", q1: np.ndarray, q2: np.ndarray, state: "WorldState", *,
+def certify_edge(world: "ArmWorld", q1: np.ndarray, q2: np.ndarray, state: "WorldState", *,
                  influence: float = INFLUENCE, max_steps: int = MAX_STEPS, stats: dict | None = None) -> bool:
     """True when the whole straight joint segment q1 -> q2 is provably collision-free.
 
@@ -202,7 +202,7 @@ def _count(stats: dict | None, steps: int) -> None:
         stats["edges"] = stats.get("edges", 0) + 1
 
 
-def certify_path(world: "World", waypoints: np.ndarray, state: "WorldState", *, stats: dict | None = None) -> bool:
+def certify_path(world: "ArmWorld", waypoints: np.ndarray, state: "WorldState", *, stats: dict | None = None) -> bool:
     """True when every edge of the polyline passes `certify_edge` (a one-point path: its config)."""
     w = np.asarray(waypoints, float).reshape(-1, 6)
     if len(w) == 1:

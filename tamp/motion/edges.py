@@ -10,11 +10,11 @@ from typing import TYPE_CHECKING
 import numpy as np
 from pydrake.common import Parallelism
 
-from .. import kinematics
+from ..robots import ur5 as kinematics
 
 if TYPE_CHECKING:
     from ..state import WorldState
-    from ..world import World
+    from .core import ArmWorld
 
 _SERIAL = Parallelism(False)
 FIRST_SINGLES = 6  # bisection levels checked one call each; the rest go in one batch
@@ -39,7 +39,7 @@ def bisection_levels(n: int) -> tuple[np.ndarray, ...]:
 _arm_idx: "weakref.WeakKeyDictionary[World, np.ndarray]" = weakref.WeakKeyDictionary()
 
 
-def _arm_indices(world: "World") -> np.ndarray:
+def _arm_indices(world: "ArmWorld") -> np.ndarray:
     idx = _arm_idx.get(world)
     if idx is None:
         idx = _arm_idx[world] = np.array([world.plant.GetJointByName(n).position_start()
@@ -47,7 +47,7 @@ def _arm_indices(world: "World") -> np.ndarray:
     return idx
 
 
-def edge_free_bisect(world: "World", q1: np.ndarray, q2: np.ndarray, state: "WorldState",
+def edge_free_bisect(world: "ArmWorld", q1: np.ndarray, q2: np.ndarray, state: "WorldState",
                      step: float | None = None) -> bool:
     """True when q2 and every `step` sample (default world.edge_step) strictly inside q1 -> q2 are free.
 

@@ -24,14 +24,14 @@ PLANNERS = ("RRTConnect", "RRT", "RRTstar", "InformedRRTstar", "PRM", "PRMstar",
             "BKPIECE1", "LBKPIECE1", "FMT", "BFMT", "AORRTC")
 DEFAULT_RANGE = 1.0  # rad: longest tree extension of RRT-like planners (OMPL's default is ~5.8 here)
 
-_log_quiet = False
+_ompl_quieted = False
 
 
-def _quiet() -> None:
-    global _log_quiet
-    if not _log_quiet:
+def quiet_ompl() -> None:
+    global _ompl_quieted
+    if not _ompl_quieted:
         ou.setLogLevel(ou.LOG_WARN)
-        _log_quiet = True
+        _ompl_quieted = True
 
 
 def seed_planning(seed: int) -> None:
@@ -40,7 +40,7 @@ def seed_planning(seed: int) -> None:
     OMPL seeds every planner/sampler RNG from one process-wide generator; re-seeding it after
     first use works but logs an error, which is silenced here.
     """
-    _quiet()
+    quiet_ompl()
     level = ou.getLogLevel()
     ou.setLogLevel(ou.LOG_NONE)
     try:
@@ -124,7 +124,7 @@ def plan_joint_path(
     PlanningTimeout.
     """
     t0 = time.perf_counter()
-    _quiet()
+    quiet_ompl()
     if seed is not None:
         seed_planning(seed)
     lower, upper = np.asarray(lower, float), np.asarray(upper, float)

@@ -5,7 +5,7 @@ from typing import TYPE_CHECKING, Sequence
 
 import numpy as np
 
-from .. import kinematics
+from ..robots import ur5 as kinematics
 from .certify import certify_edge, certify_path
 from .core import GoalInCollision, JointPath, NoIKSolution
 from .edges import edge_free_bisect
@@ -14,7 +14,7 @@ from .timing import DEFAULT_AMAX, Trajectory, time_parameterize
 
 if TYPE_CHECKING:
     from ..state import WorldState
-    from ..world import World
+    from .core import ArmWorld
 
 
 STRICT_MAX_STEPS = 300  # clearance queries an edge may cost while re-planning around a rejected edge
@@ -43,7 +43,7 @@ class MotionPlanner:
     The search box is start and goals padded by `bounds_margin` rad (None: the joint limits).
     """
 
-    def __init__(self, world: "World", planner: str = "RRTConnect", *, seed: int | None = None,
+    def __init__(self, world: "ArmWorld", planner: str = "RRTConnect", *, seed: int | None = None,
                  time_limit: float = 1.0, certify: bool = True, simplify: bool = True,
                  rng_range: float | None = DEFAULT_RANGE, stop_at_first: bool = True,
                  bounds_margin: float | None = BOUNDS_MARGIN, edge_check: str = "bisect") -> None:

@@ -18,7 +18,7 @@ from pydrake.multibody.plant import MultibodyPlant
 from pydrake.multibody.tree import RevoluteJoint, SpatialInertia
 from pydrake.trajectories import PathParameterizedTrajectory, PiecewisePolynomial
 
-from .. import kinematics
+from ..robots import ur5 as kinematics
 from .core import MotionError
 
 DEFAULT_AMAX = 3.0  # rad/s^2, every joint

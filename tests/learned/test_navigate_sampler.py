@@ -13,7 +13,7 @@ from tamp.domains.navigate import decode_pose, encode_pose, sampler_observation
 from tamp.domains.navigate.task import Investigate, label_vocabulary, pose_of_q
 from tamp.domains.navigate.world import NavWorld
 from tamp.problem import load_problem
-from tamp.samplers import GoalSampler
+from tamp.protocol import GoalSampler
 from tamp.solve import make_sampler, solve
 
 ROOT = Path(__file__).resolve().parents[2]

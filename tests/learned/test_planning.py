@@ -13,12 +13,12 @@ import numpy as np
 import pytest
 
 from learned.sampler import LearnedGoalSampler
-from tamp import physics
-from tamp.options import Action
+from tamp.domains.stack import contact as physics
+from tamp.domains.stack.options import Action
 from tamp.problem import load_problem
-from tamp.samplers import STACK_OFFSET, sampler_observation
+from tamp.domains.stack.samplers import STACK_OFFSET, sampler_observation
 from tamp.solve import DEFAULT_SAMPLER
-from tamp.world import World
+from tamp.domains.stack.world import World
 
 ROOT = Path(__file__).resolve().parents[2]
 PROBLEM = ROOT / "problems/stack_obstacle.yaml"

@@ -7,8 +7,8 @@ from learned.config import get_config
 from learned.model import GoalPredictor, save_checkpoint
 from learned.sampler import LearnedGoalSampler
 from tamp.cli import UserError
-from tamp.options import Action, label_vocabulary
-from tamp.samplers import GoalSampler
+from tamp.domains.stack.options import Action, label_vocabulary
+from tamp.protocol import GoalSampler
 from tamp.state import Observation
 
 VOCAB = label_vocabulary(("red", "blue", "yellow", "green"))

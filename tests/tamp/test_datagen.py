@@ -8,10 +8,11 @@ import h5py
 import numpy as np
 import pytest
 
-from tamp.datagen import DatasetError, Expert, ExpertConfig, generate, open_dataset, trial_seed
+from tamp.datagen import DatasetError, generate, open_dataset, trial_seed
+from tamp.domains.stack.expert import Expert, ExpertConfig
 from tamp.problem import load_problem
 from tamp.state import WorldState
-from tamp.world import World
+from tamp.domains.stack.world import World
 
 ROOT = Path(__file__).resolve().parents[2]
 PROBLEM = str(ROOT / "problems" / "stack_obstacle.yaml")
@@ -115,7 +116,7 @@ def test_every_kind_of_failure_arises_from_the_world():
             kinds.add(expert.run(trial_seed(11, n)).failure)
         if {"contact", "grasp", "drop"} <= kinds:
             break
-    hurried = Expert(load, ExpertConfig(goal_xy_noise=0.0, goal_yaw_noise=0.0, time_limit_s=2.0))
+    hurried = Expert(load, ExpertConfig(goal_xy_noise=0.0, goal_yaw_noise=0.0, trial_time_limit_s=2.0))
     kinds.add(hurried.run(trial_seed(11, 0)).failure)
     assert {"contact", "grasp", "drop", "time_out"} <= kinds, kinds
 

@@ -2,7 +2,7 @@
 import numpy as np
 import pytest
 
-from tamp import kinematics
+from tamp.robots import ur5 as kinematics
 from tamp.motion import (
     CartesianPathError,
     GoalInCollision,
@@ -17,7 +17,7 @@ from tamp.motion import (
     seed_planning,
     time_parameterize,
 )
-from tests.tamp.test_world import arm_at, tcp_down
+from tests.tamp.domains.stack.test_world import arm_at, tcp_down
 
 FINE = 0.002  # rad: the independent re-check's step
 
@@ -46,7 +46,7 @@ def assert_good_path(world, path, start, state, goal=None):
 @pytest.fixture(scope="module")
 def open_world():
     """Blocks far from the obstacle, so the arm may pass low on either side of it."""
-    from tamp.world import World
+    from tamp.domains.stack.world import World
     from tests.conftest import make_problem
 
     return World(make_problem(spots=((-0.62, -0.25), (-0.62, 0.25), (-0.30, -0.25), (-0.30, 0.25))), render=False)

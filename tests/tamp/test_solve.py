@@ -107,10 +107,10 @@ def test_malformed_yaml_is_exit_2_and_names_the_file(tmp_path):
 
 
 def test_solve_api_uses_a_sampler_object_and_reports_stats():
-    from tamp.samplers import GeometricGoalSampler
+    from tamp.domains.stack.samplers import GeometricGoalSampler
 
     problem = load_problem(DEFAULT, seed=2)
-    result = solve(problem, GeometricGoalSampler(seed=2), seed=2, time_limit_s=30)
+    result = solve(problem, GeometricGoalSampler(seed=2), seed=2, plan_time_limit_s=30)
     assert result.success, result.reason
     assert result.stats.motion_calls > 0 and result.stats.mcts_iterations >= 1
     assert result.plan.options[0].kind == "pick" and result.plan.options[-1].kind == "place"

@@ -49,6 +49,12 @@ def decode_pose(v: np.ndarray) -> np.ndarray:
     return task.pose_of_q([v[0], v[1], v[2], 0.0, 0.0, math.atan2(v[4], v[3])])
 
 
+def heading_error_deg(pred: np.ndarray, true: np.ndarray) -> float:
+    """Angle (deg, in [0, 180]) between the headings of two encoded base poses."""
+    a = math.atan2(pred[4], pred[3]) - math.atan2(true[4], true[3])
+    return abs(math.degrees(math.atan2(math.sin(a), math.cos(a))))
+
+
 def _parse(data, source, seed):
     from .problem import parse_navigate
     return parse_navigate(data, source, seed)
@@ -114,6 +120,6 @@ DOMAIN = Domain(
     learned=LearnedHooks(key_label=lambda a: a.labels()[0], key_goal=lambda a, X: (np.array(X), 0.0),
                          actions=lambda vocab: task.all_actions(task.objects_of(vocab)),
                          encode_pose=encode_pose, decode_pose=decode_pose, gripper_max=1.0,
-                         weights="weights/navigate/model.pt"),
+                         weights="weights/navigate/model.pt", orientation_error_deg=heading_error_deg),
     summary_noun="a navigation problem",
 )

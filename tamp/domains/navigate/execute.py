@@ -4,8 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ...execute import ExecutionResult
-from ...plan import Plan
+from ...plan import ExecutionResult, Plan
 from ...state import WorldState
 from .task import at_object, standoff_error
 
@@ -13,7 +12,7 @@ from .task import at_object, standoff_error
 def execute(world, state: WorldState, plan: Plan, *, time_limit_s: float | None = None) -> ExecutionResult:
     """Execute `plan` from `state`; the result says whether the robot really ends facing the goal object."""
     problem = world.problem
-    time_limit_s = problem.time_limit_s if time_limit_s is None else time_limit_s
+    time_limit_s = problem.episode_time_limit_s if time_limit_s is None else time_limit_s
     frames: list = [(0.0, state)]
     t, s = 0.0, state
     for n, step in enumerate(plan.steps):

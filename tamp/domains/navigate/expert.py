@@ -12,7 +12,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ... import motion
-from ...datagen.expert import Frame, Trial
+from ...datagen.records import Frame, Trial
 from .motion import path_length, plan_base_path
 from .samplers import GeometricNavSampler
 from .skills import SPEED
@@ -29,7 +29,7 @@ class NavExpertConfig:
     yaw_noise: float = 0.15  # rad, uniform +-
     proposals: int = 4  # geometric proposals drawn per option; one with a free goal pose is picked at random
     max_options: int = 3
-    time_limit_s: float = 60.0
+    trial_time_limit_s: float = 60.0  # s of executed driving a trial may take
 
 
 class _Failed(Exception):
@@ -120,7 +120,7 @@ class NavExpert:
                               f"{', '.join(world.colliders(driven[i])) or 'the yard edge'}")
         state = state.with_q(driven[-1])
         record(state)
-        if trial.duration_s > self.cfg.time_limit_s:
+        if trial.duration_s > self.cfg.trial_time_limit_s:
             raise _Failed("time_out", f"time out after {trial.duration_s:.1f} s")
         if not at_standoff(world.problem, action.target, state.q):
             raise _Failed("missed", f"{label}: ended outside the standoff tolerances of {action.target}")

@@ -14,7 +14,7 @@ from ompl import base as ob
 from ompl import geometric as og
 
 from ...motion import GoalInCollision, MotionError, PlanningTimeout, StartInCollision
-from ...motion.ompl_planner import _quiet
+from ...motion.ompl_planner import quiet_ompl
 from .task import wrap
 
 WAYPOINT_STEP = 0.05  # m of Reeds-Shepp path length between returned waypoints
@@ -33,7 +33,7 @@ def plan_base_path(world, start: np.ndarray, goal: np.ndarray, *, time_limit: fl
     MotionError when the dense path fails certification (every waypoint inside the yard, every
     consecutive pair checked as a straight segment by Drake every world.edge_step).
     """
-    _quiet()
+    quiet_ompl()
     t0 = time.perf_counter()
     if not world.in_bounds(start) or not world.collision_free(start):
         raise StartInCollision(f"start pose in collision or outside the yard: {np.round(start[[0, 1, 5]], 3).tolist()}")

@@ -12,9 +12,10 @@ from typing import Any
 
 import numpy as np
 
-from ...problem import (
+from ...schema import (
     Where,
-    _get,
+    get_field,
+    renamed_key,
     describe,
     expect_color,
     expect_int,
@@ -29,7 +30,7 @@ from ...problem import (
 from ...types import CameraSpec, ObstacleSpec
 from .types import SHAPES, NavGoal, NavObject, NavProblem, RobotSpec, StandoffSpec
 
-TOP_KEYS = ("name", "domain", "time_limit_s", "yard", "camera", "robot", "objects", "clutter", "standoff", "goal")
+TOP_KEYS = ("name", "domain", "episode_time_limit_s", "yard", "camera", "robot", "objects", "clutter", "standoff", "goal")
 YARD_KEYS = ("size", "color")
 ROBOT_KEYS = ("size", "wheel_radius", "turning_radius", "start")
 OBJECT_KEYS = ("shape", "size", "color", "position", "yaw")
@@ -47,14 +48,15 @@ TRIES = 2000
 def parse_navigate(data: dict, source: str, seed: int) -> NavProblem:
     """Validate a navigation problem file's data and sample its yard with `seed`."""
     root = Where(str(source))
+    data = renamed_key(data, "time_limit_s", "episode_time_limit_s", root)
     expect_mapping(data, root, TOP_KEYS, required=("objects", "goal"))
-    name = _get(data, "name", root, expect_str, "navigate")
-    time_limit = _get(data, "time_limit_s", root, number(positive=True), 30.0)
+    name = get_field(data, "name", root, expect_str, "navigate")
+    episode_limit = get_field(data, "episode_time_limit_s", root, number(positive=True), 30.0)
     yard_data = expect_mapping(data.get("yard", {}), root.at("yard"), YARD_KEYS)
     yw = root.at("yard")
-    yard = _get(yard_data, "size", yw, vec(2, positive=True), (8.0, 8.0))
+    yard = get_field(yard_data, "size", yw, vec(2, positive=True), (8.0, 8.0))
     ground = expect_color(yard_data.get("color", [0.42, 0.47, 0.36]), yw.at("color"))
-    camera = _get(data, "camera", root, lambda v, w: parse_camera(v, w, OVERHEAD), OVERHEAD)
+    camera = get_field(data, "camera", root, lambda v, w: parse_camera(v, w, OVERHEAD), OVERHEAD)
     robot, start = _robot(data.get("robot", {}), root.at("robot"), yard)
     standoff = _standoff(data.get("standoff", {}), root.at("standoff"))
     objects_w = root.at("objects")
@@ -69,16 +71,16 @@ def parse_navigate(data: dict, source: str, seed: int) -> NavProblem:
     clutter = _clutter(data.get("clutter", {}), root.at("clutter"), yard, placed, start, robot, rng, seed)
     return NavProblem(name=name, source=str(source), seed=int(seed), yard=yard, ground_color=ground, camera=camera,
                       robot=robot, objects=tuple(placed), clutter=tuple(clutter), start_pose=start,
-                      standoff=standoff, goal=goal, time_limit_s=time_limit,
+                      standoff=standoff, goal=goal, episode_time_limit_s=episode_limit,
                       extras={"sampled": True})
 
 
 def _robot(value: Any, where: Where, yard) -> tuple[RobotSpec, tuple[float, float, float] | None]:
     data = expect_mapping(value, where, ROBOT_KEYS)
     base = RobotSpec()
-    robot = RobotSpec(size=_get(data, "size", where, vec(3, positive=True), base.size),
-                      wheel_radius=_get(data, "wheel_radius", where, number(positive=True), base.wheel_radius),
-                      turning_radius=_get(data, "turning_radius", where, number(positive=True), base.turning_radius))
+    robot = RobotSpec(size=get_field(data, "size", where, vec(3, positive=True), base.size),
+                      wheel_radius=get_field(data, "wheel_radius", where, number(positive=True), base.wheel_radius),
+                      turning_radius=get_field(data, "turning_radius", where, number(positive=True), base.turning_radius))
     if robot.wheel_radius * 2 > robot.size[2]:
         where.at("wheel_radius").fail(f"wheels of radius {robot.wheel_radius:g} m are taller than the robot "
                                       f"({robot.size[2]:g} m)")
@@ -92,9 +94,9 @@ def _robot(value: Any, where: Where, yard) -> tuple[RobotSpec, tuple[float, floa
 def _standoff(value: Any, where: Where) -> StandoffSpec:
     data = expect_mapping(value, where, STANDOFF_KEYS)
     base = StandoffSpec()
-    facing = _get(data, "facing_tol_deg", where, number(positive=True, maximum=90.0), None)
-    return StandoffSpec(gap=_get(data, "gap", where, number(minimum=0.0), base.gap),
-                        distance_tol=_get(data, "distance_tol", where, number(positive=True), base.distance_tol),
+    facing = get_field(data, "facing_tol_deg", where, number(positive=True, maximum=90.0), None)
+    return StandoffSpec(gap=get_field(data, "gap", where, number(minimum=0.0), base.gap),
+                        distance_tol=get_field(data, "distance_tol", where, number(positive=True), base.distance_tol),
                         facing_tol=base.facing_tol if facing is None else math.radians(facing))
 
 
@@ -115,8 +117,8 @@ def _objects(value: Any, where: Where) -> list[dict]:
         if shape != "box" and abs(size[0] - size[1]) > 1e-9:
             w.at("size").fail(f"a {shape} has one diameter: sx and sy must be equal, got {describe(list(size))}")
         color = expect_color(spec.get("color", "grey"), w.at("color"))
-        position = _get(spec, "position", w, vec(2), None)
-        yaw = _get(spec, "yaw", w, number(), None)
+        position = get_field(spec, "position", w, vec(2), None)
+        yaw = get_field(spec, "yaw", w, number(), None)
         out.append({"name": name, "shape": shape, "size": size, "color": color, "position": position, "yaw": yaw,
                     "where": w})
     return out
@@ -203,9 +205,9 @@ def _clutter(value: Any, where: Where, yard, placed: list[NavObject], start, rob
              seed) -> list[ObstacleSpec]:
     """`count` boxes sized uniformly in [size_min, size_max], clear of each object's close ring and of the start."""
     data = expect_mapping(value, where, CLUTTER_KEYS)
-    count = _get(data, "count", where, lambda v, w: expect_int(v, w, minimum=0, maximum=50), 0)
-    lo = _get(data, "size_min", where, vec(3, positive=True), (0.3, 0.3, 0.3))
-    hi = _get(data, "size_max", where, vec(3, positive=True), (0.9, 0.9, 0.8))
+    count = get_field(data, "count", where, lambda v, w: expect_int(v, w, minimum=0, maximum=50), 0)
+    lo = get_field(data, "size_min", where, vec(3, positive=True), (0.3, 0.3, 0.3))
+    hi = get_field(data, "size_max", where, vec(3, positive=True), (0.9, 0.9, 0.8))
     for i, (a, b) in enumerate(zip(lo, hi)):
         if a > b:
             where.at("size_min").at(i).fail(f"{a:g} is above size_max[{i}] = {b:g}")

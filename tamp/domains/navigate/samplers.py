@@ -6,7 +6,7 @@ import math
 
 import numpy as np
 
-from ...samplers import GoalProposal
+from ...protocol import GoalProposal
 from ...state import Observation
 from .task import legal_actions, pose_of_q, standoff_q, wrap
 

@@ -12,7 +12,7 @@ import numpy as np
 
 from ...motion import MotionError, Trajectory
 from ...plan import PlanStep, Refinement, SearchStats
-from ...samplers import GoalProposal
+from ...protocol import GoalProposal
 from ...state import WorldState
 from .motion import plan_base_path
 from .task import q_of_pose, standoff_error, wrap

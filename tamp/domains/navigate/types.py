@@ -80,7 +80,7 @@ class NavProblem:
     start_pose: tuple[float, float, float]  # x, y, yaw
     standoff: StandoffSpec
     goal: NavGoal
-    time_limit_s: float = 30.0
+    episode_time_limit_s: float = 30.0  # s of executed driving the plan may take
     domain: str = "navigate"
     extras: dict = field(default_factory=dict, compare=False, hash=False)
 

@@ -1,7 +1,7 @@
 """The Drake model of a navigation problem: a Husky-sized base on a PlanarJoint (x, y, yaw) in a yard
 with four objects and clutter, a SceneGraphCollisionChecker and an overhead 64x64 RGB camera.
 
-Like tamp.world.World, one NavWorld evaluates any number of WorldStates: q is the base pose
+Like the stacking World (tamp.domains.stack.world), one NavWorld evaluates any number of WorldStates: q is the base pose
 (x, y, z, roll, pitch, yaw) with z, roll, pitch fixed at 0; the objects never move.
 """
 from __future__ import annotations
@@ -15,7 +15,8 @@ from pydrake.multibody.tree import PlanarJoint
 from pydrake.planning import RobotDiagramBuilder, SceneGraphCollisionChecker
 
 from ...state import Observation, WorldState
-from ...world import add_camera, camera_pose, fill_model, pose_matrix, render_rgb
+from ...geometry import pose_matrix
+from ...scene import add_camera, camera_pose, fill_model, render_rgb
 from .task import pose_of_q
 from .types import NavProblem
 

@@ -1,5 +1,5 @@
-"""The domain registry and the claim that the shared code has no domain special cases."""
-import re
+"""The domain registry: both domains registered and complete, problem files choose theirs by `domain:`
+(that the shared code imports no domain is tests/test_layout.py)."""
 from pathlib import Path
 
 import pytest
@@ -8,8 +8,6 @@ from tamp.domains import Domain, domain_of, get_domain, known_domains
 from tamp.problem import ProblemError, load_problem, problem_from_dict
 
 ROOT = Path(__file__).resolve().parents[3]
-SHARED = ["tamp/search.py", "tamp/solve.py", "tamp/datagen/run.py", "tamp/datagen/__main__.py", "tamp/viz.py",
-          "tamp/problem.py", "learned/sampler.py", "learned/pose.py", "learned/data.py", "learned/train.py"]
 
 
 def test_both_domains_are_registered_and_complete():
@@ -35,13 +33,5 @@ def test_problem_files_choose_their_domain():
 def test_an_unknown_domain_in_a_file_is_one_line_naming_the_field():
     with pytest.raises(ProblemError) as err:
         problem_from_dict({"domain": "kitchen", "goal": {}}, "x.yaml")
-    assert str(err.value) == "x.yaml: domain: unknown domain 'kitchen' (known: stack, navigate)"
-
-
-@pytest.mark.parametrize("path", SHARED)
-def test_shared_code_never_branches_on_a_domain_name(path):
-    """No `== "stack"`, no import of a domain's task modules: the shared code asks the Domain."""
-    text = (ROOT / path).read_text()
-    assert not re.search(r"""==\s*["'](stack|navigate)["']""", text), path
-    assert not re.search(r"from (tamp|\.+)\.?(options|physics|skills|execute|domains\.navigate)\b", text), path
-    assert not re.search(r"from (tamp|\.+) import .*\b(options|physics|skills)\b", text), path
+    assert str(err.value) == ("x.yaml: domain: unknown domain 'kitchen' (known: stack, navigate, "
+                              "or a module path whose module defines DOMAIN)")

@@ -1,47 +1,25 @@
-"""Goal samplers: the `GoalSampler` protocol the planner knows, and two non-learned baselines.
+"""The stacking domain's non-learned goal samplers (geometric: true block poses; uniform: none).
 
 A sampler proposes, for a high-level `Action`, the k most likely *key goals* as TCP poses:
 for pick(b) the grasp pose (TCP between the finger pads around the block), for place(b, on=t)
 the release pose (add_to_stack: the held block's centre 6 cm above t's centre). The other
-sub-action poses follow from the key goal (tamp.skills). `prior` ranks actions; `value`
+sub-action poses follow from the key goal (refine.py). `prior` ranks actions; `value`
 estimates how likely the task is to succeed from here, in [0, 1].
 """
 from __future__ import annotations
 
-from dataclasses import dataclass
-from typing import Protocol, runtime_checkable
-
 import numpy as np
 
-from . import physics
+from ...geometry import ee_pose_vector, pose_from_ee_vector
+from ...protocol import GoalProposal, GoalSampler  # noqa: F401  (re-exported for the domain's users)
+from ...robots.ur5 import GRIPPER_MAX
+from ...state import Observation, WorldState
+from . import contact as physics
 from .options import Action, SymbolicState, legal_actions
-from .state import Observation, WorldState
-from .world import ee_pose_vector, pose_from_ee_vector
 
-GRIPPER_OPEN = 0.085
+GRIPPER_OPEN = GRIPPER_MAX  # the gripper fully open, as the sampler proposes after a release
 STACK_OFFSET = 0.06  # m, held block centre above the target block's centre at add_to_stack
 TOP_DOWN = np.diag([1.0, -1.0, -1.0])  # TCP z axis pointing down at the table
-
-
-@dataclass(frozen=True, eq=False)
-class GoalProposal:
-    """One imagined goal of an action: TCP pose (4x4), gripper opening after it, a score."""
-
-    pose: np.ndarray
-    gripper: float
-    score: float
-    image: np.ndarray | None = None  # the imagined goal image, if the sampler makes one
-
-
-@runtime_checkable
-class GoalSampler(Protocol):
-    """What the planner needs from a sampler; any object with these methods plugs in."""
-
-    def propose(self, obs: Observation, action: Action, k: int) -> list[GoalProposal]: ...
-
-    def prior(self, obs: Observation) -> dict[Action, float]: ...
-
-    def value(self, obs: Observation) -> float: ...
 
 
 def sampler_observation(world, state: WorldState, symbolic: SymbolicState | None = None,

@@ -7,17 +7,18 @@ target's centre falls (drop), or the clock runs out (time out). The trial ends a
 """
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import numpy as np
 
-from .. import motion, physics
-from ..execute import MAX_BLOCK_Z
-from ..options import Action, goal_reached, label_vocabulary, legal_actions
-from ..samplers import GRIPPER_OPEN, GeometricGoalSampler, sampler_observation
-from ..skills import PICK_ALIGN_UP, PICK_LIFT_UP, PLACE_ALIGN_UP, PLACE_DONE_UP, GRIPPER_TIME_S, raised
-from ..state import Observation, WorldState
-from ..world import World
+from ... import motion
+from ...datagen.records import Frame, Trial
+from ...state import Observation, WorldState
+from . import contact as physics
+from .options import MAX_BLOCK_Z, Action, goal_reached, label_vocabulary, legal_actions
+from .refine import GRIPPER_TIME_S, PICK_ALIGN_UP, PICK_LIFT_UP, PLACE_ALIGN_UP, PLACE_DONE_UP, raised
+from .samplers import GRIPPER_OPEN, GeometricGoalSampler, sampler_observation
+from .world import World
 
 NOMINAL_SPEED = 0.8  # rad/s: joint-space speed used to clock the trial (time-out rule)
 
@@ -31,30 +32,7 @@ class ExpertConfig:
     place_xy_noise: float | None = None  # m, for the add_to_stack descent (None: goal_xy_noise)
     proposals: int = 4  # geometric proposals drawn per option; one is picked at random
     max_options: int = 8
-    time_limit_s: float = 30.0
-
-
-@dataclass
-class Frame:
-    """One sub-action: the observation at its start, its labels, and the observation at its end."""
-
-    label: str
-    prev_label: str
-    start: int  # index into Trial.observations
-    goal: int
-
-
-@dataclass
-class Trial:
-    """One demonstration: observations (with their world states), frames, outcome."""
-
-    seed: int
-    success: bool = False
-    failure: str = ""  # "" | contact | grasp | drop | time_out | planning | joint_limit | height
-    reason: str = ""
-    observations: list[tuple[Observation, WorldState]] = field(default_factory=list)
-    frames: list[Frame] = field(default_factory=list)
-    duration_s: float = 0.0
+    trial_time_limit_s: float = 30.0  # s of executed motion a trial may take (the papers' time-out)
 
 
 class _Failed(Exception):
@@ -124,7 +102,7 @@ class Expert:
     def _clock(self, trial: Trial, waypoints: np.ndarray) -> None:
         d = float(np.abs(np.diff(waypoints, axis=0)).max(axis=1).sum()) if len(waypoints) > 1 else 0.0
         trial.duration_s += d / NOMINAL_SPEED
-        if trial.duration_s > self.cfg.time_limit_s:
+        if trial.duration_s > self.cfg.trial_time_limit_s:
             raise _Failed("time_out", f"time out after {trial.duration_s:.1f} s")
 
     def _move(self, world, planner, state, X, label, trial, *, free: bool) -> WorldState:

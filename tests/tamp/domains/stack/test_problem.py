@@ -10,10 +10,12 @@ from typing import Any, Callable
 import pytest
 import yaml
 
-from tamp.problem import ProblemError, footprint, footprints_overlap, load_problem, problem_from_dict
-from tamp.types import BlockSpec, GoalSpec, ObstacleSpec, Problem
+from tamp.domains.stack.footprints import footprint, footprints_overlap
+from tamp.problem import ProblemError, load_problem, problem_from_dict
+from tamp.schema import read_yaml
+from tamp.domains.stack.types import BlockSpec, GoalSpec, ObstacleSpec, Problem
 
-ROOT = Path(__file__).resolve().parents[2]
+ROOT = Path(__file__).resolve().parents[4]
 STACK = ROOT / "problems" / "stack_obstacle.yaml"
 EXPLICIT = ROOT / "problems" / "explicit_scene.yaml"
 TOWER3 = ROOT / "problems" / "tower3.yaml"
@@ -97,7 +99,7 @@ def test_default_file_loads() -> None:
     assert [o.name for o in p.obstacles] == ["obstacle"]
     assert p.obstacles[0].size == (0.08, 0.08, 0.10)
     assert p.goal == GoalSpec(on=(), any_stack=2)
-    assert p.time_limit_s == 30.0 and p.start_gripper == 0.085
+    assert p.episode_time_limit_s == 30.0 and p.start_gripper == 0.085
     assert p.camera.pitch == pytest.approx(-math.pi / 4) and p.camera.yaw == pytest.approx(-math.pi / 2)
     assert p.camera.fov_y == pytest.approx(math.radians(40)) and (p.camera.width, p.camera.height) == (64, 64)
     assert p.table.size == (1.2, 1.2, 0.05) and p.table.center_xy == (-0.3, 0.0)
@@ -192,7 +194,7 @@ def test_problem_from_dict_defaults() -> None:
     data = explicit()
     del data["name"]
     p = problem_from_dict(data)
-    assert p.name == "problem" and p.source == "<dict>" and p.domain == "stack" and p.time_limit_s == 30.0
+    assert p.name == "problem" and p.source == "<dict>" and p.domain == "stack" and p.episode_time_limit_s == 30.0
     assert p.block("red").color == (0.85, 0.12, 0.12, 1.0)  # palette colour of the name
     assert p.block("blue").color == (0.1, 0.2, 0.9, 1.0)  # alpha 1 added
     assert p.obstacles[0].position == (-0.46, 0.0, 0.05)
@@ -215,9 +217,9 @@ def test_goal_forms() -> None:
 
 def test_yaml_1_2_on_key_and_exponent_floats(tmp_path: Path) -> None:
     text = yaml.safe_dump({k: v for k, v in explicit().items() if k != "goal"}, sort_keys=False)
-    text += "time_limit_s: 1e2\ngoal:\n  on: [red, blue]\n"
+    text += "episode_time_limit_s: 1e2\ngoal:\n  on: [red, blue]\n"
     p = load_problem(write(tmp_path, text))
-    assert p.goal.on == (("red", "blue"),) and p.time_limit_s == 100.0
+    assert p.goal.on == (("red", "blue"),) and p.episode_time_limit_s == 100.0
 
 
 def test_palette_names_and_rgba() -> None:
@@ -290,7 +292,7 @@ def drop(path: str) -> Callable[[dict[str, Any]], None]:
 
 BAD = [
     # unknown keys, at the top level and nested
-    ("unknown top key", explicit, set_in("colour", 1), "colour", "unknown key 'colour' (allowed: name, domain, time_limit_s,"),
+    ("unknown top key", explicit, set_in("colour", 1), "colour", "unknown key 'colour' (allowed: name, domain, episode_time_limit_s,"),
     ("unknown table key", explicit, set_in("table", {"hieght": 1}), "table.hieght", "unknown key 'hieght' (allowed: size, center_xy, top_z, color)"),
     ("unknown camera key", explicit, set_in("camera", {"zoom": 2}), "camera.zoom", "unknown key 'zoom'"),
     ("unknown robot key", explicit, set_in("robot.q0", [0]), "robot.q0", "unknown key 'q0' (allowed: start_q, start_q_jitter, start_gripper)"),
@@ -318,7 +320,7 @@ BAD = [
     ("nan joint", explicit, set_in("robot.start_q.0", float("nan")), "robot.start_q[0]", "expected a finite number, got nan"),
     ("list for obstacles", explicit, set_in("obstacles", {"a": 1}), "obstacles", "expected a list of obstacles, got a mapping"),
     # bool is not a number
-    ("bool time limit", explicit, set_in("time_limit_s", True), "time_limit_s", "expected a number, got true"),
+    ("bool time limit", explicit, set_in("episode_time_limit_s", True), "episode_time_limit_s", "expected a number, got true"),
     ("bool block size", explicit, set_in("blocks.0.size", False), "blocks[0].size", "expected a number, got false"),
     ("bool any_stack", explicit, set_in("goal", {"any_stack": True}), "goal.any_stack", "expected a whole number, got true"),
     # wrong list lengths
@@ -330,7 +332,7 @@ BAD = [
     ("short yaw range", sampled, set_in("blocks.yaw_range", [0.1]), "blocks.yaw_range", "expected a list of 2 numbers, got [0.1]"),
     # out-of-range values
     ("negative size", explicit, set_in("obstacles.0.size.2", -0.1), "obstacles[0].size[2]", "expected a positive number, got -0.1"),
-    ("zero time limit", explicit, set_in("time_limit_s", 0), "time_limit_s", "expected a positive number, got 0"),
+    ("zero time limit", explicit, set_in("episode_time_limit_s", 0), "episode_time_limit_s", "expected a positive number, got 0"),
     ("negative jitter", sampled, set_in("blocks.jitter_xy", -0.01), "blocks.jitter_xy", "expected a number >= 0, got -0.01"),
     ("negative q jitter", sampled, set_in("robot.start_q_jitter", -1), "robot.start_q_jitter", "expected a number >= 0, got -1"),
     ("gripper too wide", explicit, set_in("robot.start_gripper", 0.1), "robot.start_gripper", "expected a number <= 0.085, got 0.1"),
@@ -457,3 +459,14 @@ def test_problem_error_is_a_value_error_and_pickles() -> None:
     again = pickle.loads(pickle.dumps(err))
     assert (again.path, again.field, again.message, str(again)) == (err.path, err.field, err.message, str(err))
     assert str(ProblemError("a.yaml", "", "whole file")) == "a.yaml: -: whole file"
+
+
+def test_the_old_time_limit_key_is_read_as_episode_time_limit_s_with_a_deprecation_line(capsys):
+    data = read_yaml(ROOT / "problems/explicit_scene.yaml")
+    data["time_limit_s"] = data.pop("episode_time_limit_s") + 5
+    p = problem_from_dict(data, "old.yaml")
+    assert p.episode_time_limit_s == 35.0
+    assert capsys.readouterr().err.strip() == "old.yaml: time_limit_s: deprecated name, read as 'episode_time_limit_s'"
+    data["episode_time_limit_s"] = 30
+    with pytest.raises(ProblemError, match="^old.yaml: time_limit_s: is the old name of 'episode_time_limit_s'"):
+        problem_from_dict(data, "old.yaml")

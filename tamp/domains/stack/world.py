@@ -1,128 +1,28 @@
-"""The Drake model of a problem: UR5 + gripper, table, blocks, obstacles, collision checker, camera.
+"""The Drake model of a stacking problem: UR5 + gripper, table, blocks, obstacles, collision checker, camera.
 
 `World(problem)` builds the machinery once; every query takes a `WorldState` value, so one World
 serves any number of states (search trees, datagen trials) without being rebuilt.
 """
 from __future__ import annotations
 
-import logging
-from pathlib import Path
-
 import numpy as np
-from pydrake.geometry import (
-    Box,
-    ClippingRange,
-    ColorRenderCamera,
-    DepthRange,
-    DepthRenderCamera,
-    MakeRenderEngineVtk,
-    RenderCameraCore,
-    RenderEngineVtkParams,
-)
-from pydrake.math import RigidTransform, RollPitchYaw, RotationMatrix
+from pydrake.geometry import Box
+from pydrake.math import RigidTransform, RotationMatrix
 from pydrake.multibody.parsing import Parser
 from pydrake.planning import RobotDiagramBuilder, SceneGraphCollisionChecker
-from pydrake.systems.sensors import CameraInfo, RgbdSensor
 
-from . import kinematics
-from .state import Observation, WorldState
-from .types import CameraSpec, Problem
+from ...geometry import ee_pose_vector, pose_matrix
+from ...resources import MODELS
+from ...robots import ur5 as kinematics
+from ...robots.ur5 import GRIPPER_MAX
+from ...scene import add_camera, camera_pose, fill_model, render_rgb
+from ...state import Observation, WorldState
+from .types import Problem
 
-logging.getLogger("drake").setLevel(logging.WARNING)  # one INFO line per checker context otherwise
-
-MODELS = Path(__file__).resolve().parent.parent / "drake_models"
 ROBOT_URDF = MODELS / "ur5_gripper.urdf"
-GRIPPER_MAX = 0.085  # m, full opening of the parallel-jaw gripper
 HELD_MARGIN = 0.002  # m: the held block's collision box is this much smaller per face, so the
 # block resting in the grasp (touching the table or its support) is not itself a collision.
 PARK_Z = -5.0  # m: where a held block's free body is parked for collision queries
-RENDERER = "vtk"
-
-
-def pose_matrix(position, yaw: float = 0.0) -> np.ndarray:
-    """4x4 pose from a position and a yaw about world z."""
-    X = np.eye(4)
-    c, s = np.cos(yaw), np.sin(yaw)
-    X[:2, :2] = [[c, -s], [s, c]]
-    X[:3, 3] = position
-    return X
-
-
-def ee_pose_vector(X: np.ndarray) -> np.ndarray:
-    """(6,) xyz + roll, pitch, yaw of a 4x4 pose."""
-    rpy = RollPitchYaw(RotationMatrix(X[:3, :3].copy())).vector()
-    return np.concatenate([X[:3, 3], rpy])
-
-
-def pose_from_ee_vector(v) -> np.ndarray:
-    """4x4 pose of an (6,) xyz + roll, pitch, yaw vector (the inverse of ee_pose_vector)."""
-    v = np.asarray(v, float)
-    X = np.eye(4)
-    X[:3, :3] = RollPitchYaw(*v[3:6]).ToRotationMatrix().matrix()
-    X[:3, 3] = v[:3]
-    return X
-
-
-def camera_pose(spec: CameraSpec) -> np.ndarray:
-    """Camera pose (Drake convention: z forward, x right, y down) aimed at spec.target.
-
-    Angles follow pybullet's computeViewMatrixFromYawPitchRoll (the seed task's source): yaw 0
-    looks along +y and yaw turns the view about world z, so the viewing heading is yaw + pi/2;
-    negative pitch looks down (-90: straight down, image right along the heading turned by -90 deg).
-    The camera stands `distance` back from the target.
-    """
-    heading = spec.yaw + np.pi / 2
-    f = np.array([np.cos(spec.pitch) * np.cos(heading), np.cos(spec.pitch) * np.sin(heading), np.sin(spec.pitch)])
-    right = np.array([np.sin(heading), -np.cos(heading), 0.0])  # = cross(f, z) normalised; defined at pitch +-90 too
-    down = np.cross(f, right)
-    X = np.eye(4)
-    X[:3, 0], X[:3, 1], X[:3, 2] = right, down, f
-    X[:3, 3] = np.asarray(spec.target) - spec.distance * f
-    return X
-
-
-def project_to_image(spec: CameraSpec, points) -> np.ndarray:
-    """Pixel coordinates (u, v) of world points (N, 3) in the camera's image, (N, 2).
-
-    Pinhole model of Drake's CameraInfo(width, height, fov_y): principal point at the image
-    centre, u to the right and v down, pixel i spanning [i, i + 1). Points behind the camera
-    come out mirrored; callers project only what the camera looks at.
-    """
-    X = camera_pose(spec)
-    p = (np.asarray(points, float).reshape(-1, 3) - X[:3, 3]) @ X[:3, :3]  # camera frame
-    focal = 0.5 * spec.height / np.tan(0.5 * spec.fov_y)
-    return np.stack([0.5 * spec.width + focal * p[:, 0] / p[:, 2],
-                     0.5 * spec.height + focal * p[:, 1] / p[:, 2]], axis=1)
-
-
-def fill_model(template: str, **values) -> str:
-    """A model template of drake_models/ with its {fields} filled (floats to 9 significant digits)."""
-    text = (MODELS / template).read_text()
-    return text.format(**{k: (f"{v:.9g}" if isinstance(v, float) else v) for k, v in values.items()})
-
-
-def add_camera(builder: RobotDiagramBuilder, spec: CameraSpec, X_world_camera: np.ndarray,
-               clipping: tuple[float, float], depth_range: tuple[float, float]) -> RgbdSensor:
-    """A VTK-rendered RGB(-D) camera of `spec` at X_world_camera, wired to the builder's scene graph;
-    `clipping` (near, far) and `depth_range` (inside it) in metres."""
-    scene_graph = builder.scene_graph()
-    scene_graph.AddRenderer(RENDERER, MakeRenderEngineVtk(RenderEngineVtkParams()))
-    near, far = clipping
-    core = RenderCameraCore(RENDERER, CameraInfo(spec.width, spec.height, spec.fov_y), ClippingRange(near, far),
-                            RigidTransform())
-    sensor = RgbdSensor(scene_graph.world_frame_id(), RigidTransform(X_world_camera), ColorRenderCamera(core, False),
-                        DepthRenderCamera(core, DepthRange(*depth_range)))
-    b = builder.builder()
-    b.AddSystem(sensor)
-    b.Connect(scene_graph.get_query_output_port(), sensor.query_object_input_port())
-    return sensor
-
-
-def render_rgb(plant, sensor: RgbdSensor, root_context, positions: np.ndarray) -> np.ndarray:
-    """The sensor's RGB image, uint8 (H, W, 3), with the plant at `positions` in root_context."""
-    plant.SetPositions(plant.GetMyMutableContextFromRoot(root_context), positions)
-    image = sensor.color_image_output_port().Eval(sensor.GetMyContextFromRoot(root_context))
-    return np.array(image.data[:, :, :3], dtype=np.uint8)
 
 
 class World:
@@ -216,7 +116,7 @@ class World:
         """Full plant position vector: arm q, fingers from state.gripper, every block's free pose.
 
         For collision queries the held block's body is parked far away and its shape rides on
-        the TCP frame instead (see `_sync_held`); for rendering it is drawn where it is held.
+        the TCP frame instead (see `sync_held`); for rendering it is drawn where it is held.
         """
         key = ("positions", park_held)
         base = state._cache.get(key)
@@ -237,7 +137,7 @@ class World:
         x[self._arm_idx] = q
         return x
 
-    def _sync_held(self, state: WorldState) -> None:
+    def sync_held(self, state: WorldState) -> None:
         """Attach the held block's box to the TCP frame in the checker (robot geometry)."""
         key = None if state.held is None else (state.held, state.grasp.tobytes())
         if key == self._held_key:
@@ -251,12 +151,12 @@ class World:
 
     def collision_free(self, q: np.ndarray, state: WorldState) -> bool:
         """True when arm, gripper and held block touch nothing (self, table, blocks, obstacles)."""
-        self._sync_held(state)
+        self.sync_held(state)
         return bool(self.checker.CheckConfigCollisionFree(self.positions(q, state)))
 
     def edge_collision_free(self, q1: np.ndarray, q2: np.ndarray, state: WorldState) -> bool:
         """True when the straight joint-space segment q1 -> q2 is free, checked every `edge_step`."""
-        self._sync_held(state)
+        self.sync_held(state)
         return bool(self.checker.CheckEdgeCollisionFree(self.positions(q1, state), self.positions(q2, state)))
 
     def within_limits(self, q: np.ndarray) -> bool:

@@ -11,9 +11,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ...robots.ur5 import GRIPPER_MAX
+from ...state import WorldState
+from .footprints import footprints_overlap
 from .options import SymbolicState
-from .problem import footprints_overlap
-from .state import WorldState
 
 STACK_TOLERANCE = 0.035  # m: a block rests on another if within this of its top centre
 GRASP_TOL_Y = 0.015  # m: block centre off the closing axis that the fingers still centre
@@ -83,7 +84,7 @@ def _nearest_other_block(world, state: WorldState, block: str) -> str:
     return min(others, key=lambda n: np.linalg.norm(state.block_poses[n][:3, 3] - p)) if others else "another"
 
 
-def release(world, state: WorldState, opened: float = 0.085) -> Outcome:
+def release(world, state: WorldState, opened: float = GRIPPER_MAX) -> Outcome:
     """Open the gripper: the held block falls straight down onto its support and rests there."""
     if state.held is None:
         return Outcome(False, "nothing to release")

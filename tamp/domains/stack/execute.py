@@ -2,34 +2,19 @@
 joint limits, grasps and releases by the contact rules, block heights, time, and the goal."""
 from __future__ import annotations
 
-from dataclasses import dataclass, field
-
 import numpy as np
 
-from . import kinematics, physics
-from .options import goal_reached
-from .plan import Plan, PlanStep
-from .state import WorldState
-
-MAX_BLOCK_Z = 0.55  # m: a block carried above this is a failure (as in the papers' data)
+from ...plan import ExecutionResult, Plan, PlanStep
+from ...robots import ur5 as kinematics
+from ...state import WorldState
+from . import contact as physics
+from .options import MAX_BLOCK_Z, goal_reached
 CLEARANCE = 0.03  # m: at the end the TCP must be this far above every block top
-
-
-@dataclass(eq=False)
-class ExecutionResult:
-    """Whether the executed plan reached the goal, why not, and the state timeline."""
-
-    success: bool
-    reason: str
-    final_state: WorldState
-    frames: list = field(default_factory=list)  # (t, WorldState)
-    duration_s: float = 0.0
-    steps_done: int = 0
 
 
 def _collider(world, q, state) -> str:
     """Names of what the robot touches at q (for the failure message)."""
-    world._sync_held(state)
+    world.sync_held(state)
     clearance = world.checker.CalcRobotClearance(world.positions(q, state), 0.0)
     names = set()
     for other, d in zip(clearance.other_indices(), clearance.distances()):
@@ -58,8 +43,8 @@ def follow(world, step: PlanStep, state: WorldState, t0: float, frames: list) ->
 def execute(world, state: WorldState, plan: Plan, *, time_limit_s: float | None = None) -> ExecutionResult:
     """Execute `plan` from `state`; the result says whether the goal was really reached.
 
-    (Execution noise for demonstrations lives in the expert, tamp.datagen.expert.)"""
-    time_limit_s = world.problem.time_limit_s if time_limit_s is None else time_limit_s
+    (Execution noise for demonstrations lives in the expert, expert.py.)"""
+    time_limit_s = world.problem.episode_time_limit_s if time_limit_s is None else time_limit_s
     frames: list = [(0.0, state)]
     t = 0.0
     s = state

@@ -1,9 +1,10 @@
 """Contact rules: grasps that reach the block, grasps spoiled by a neighbour, releases and supports."""
 import numpy as np
 
-from tamp import physics
-from tamp.samplers import top_down, yaw_of
-from tamp.world import World, pose_matrix
+from tamp.domains.stack import contact as physics
+from tamp.domains.stack.samplers import top_down, yaw_of
+from tamp.domains.stack.world import World
+from tamp.geometry import pose_matrix
 from tests.conftest import make_problem
 
 

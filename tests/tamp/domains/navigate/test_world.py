@@ -6,7 +6,7 @@ import pytest
 
 from tamp.domains.navigate import sampler_observation
 from tamp.domains.navigate.task import at_object, standoff_distance, standoff_error, standoff_q, symbolic_state
-from tamp.world import project_to_image
+from tamp.scene import project_to_image
 
 
 def q(x, y, yaw=0.0):

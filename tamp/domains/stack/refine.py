@@ -14,12 +14,13 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
-from . import motion, physics
-from .execute import MAX_BLOCK_Z
-from .options import Action
-from .plan import PlanStep, Refinement, SearchStats  # Refinement re-exported (it lived here)
-from .samplers import GRIPPER_OPEN, GoalProposal
-from .state import WorldState
+from ... import motion
+from ...plan import PlanStep, Refinement, SearchStats
+from ...protocol import GoalProposal
+from ...state import WorldState
+from . import contact as physics
+from .options import MAX_BLOCK_Z, Action
+from .samplers import GRIPPER_OPEN
 
 PICK_ALIGN_UP = 0.05
 PICK_LIFT_UP = 0.10

@@ -11,7 +11,7 @@ from tamp.problem import ProblemError, load_problem, problem_from_dict
 
 from .conftest import nav_data, write_yaml
 
-ROOT = Path(__file__).resolve().parents[3]
+ROOT = Path(__file__).resolve().parents[4]
 FILE = ROOT / "problems" / "navigate.yaml"
 
 

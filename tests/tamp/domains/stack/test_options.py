@@ -2,9 +2,9 @@
 import networkx as nx
 import pytest
 
-from tamp.options import (Action, SymbolicState, all_actions, apply, goal_reached, label_vocabulary, legal_actions,
+from tamp.domains.stack.options import (Action, SymbolicState, all_actions, apply, goal_reached, label_vocabulary, legal_actions,
                           option_graph)
-from tamp.types import GoalSpec
+from tamp.domains.stack.types import GoalSpec
 
 BLOCKS = ("red", "blue", "yellow", "green")
 

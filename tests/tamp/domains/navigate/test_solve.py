@@ -10,12 +10,12 @@ from tamp.domains.navigate.task import at_object
 from tamp.problem import load_problem
 from tamp.solve import solve
 
-ROOT = Path(__file__).resolve().parents[3]
+ROOT = Path(__file__).resolve().parents[4]
 FILE = ROOT / "problems" / "navigate.yaml"
 
 
 def test_solve_plans_executes_and_verifies_a_drive_to_the_goal_object(nav_problem):
-    r = solve(nav_problem, "geometric", seed=0, time_limit_s=10)
+    r = solve(nav_problem, "geometric", seed=0, plan_time_limit_s=10)
     assert r.success, r.reason
     assert [str(a) for a in r.plan.options][-1] == "investigate(barrel)"
     end = r.frames[-1][1]
@@ -24,7 +24,7 @@ def test_solve_plans_executes_and_verifies_a_drive_to_the_goal_object(nav_proble
 
 def test_same_seed_same_plan():
     p = load_problem(FILE, seed=3)
-    a, b = solve(p, "geometric", seed=3, time_limit_s=10), solve(p, "geometric", seed=3, time_limit_s=10)
+    a, b = solve(p, "geometric", seed=3, plan_time_limit_s=10), solve(p, "geometric", seed=3, plan_time_limit_s=10)
     assert a.success and b.success
     wa = np.concatenate([s.waypoints for s in a.plan.steps])
     wb = np.concatenate([s.waypoints for s in b.plan.steps])
@@ -32,7 +32,7 @@ def test_same_seed_same_plan():
 
 
 def test_the_uniform_baseline_proposes_no_standoff_and_fails_cleanly():
-    r = solve(load_problem(FILE, seed=0), "uniform", seed=0, time_limit_s=3)
+    r = solve(load_problem(FILE, seed=0), "uniform", seed=0, plan_time_limit_s=3)
     assert not r.solved and "infeasible" in r.reason
 
 

@@ -2,7 +2,7 @@
 import numpy as np
 import pytest
 
-from tamp import kinematics
+from tamp.robots import ur5 as kinematics
 
 
 @pytest.fixture(scope="module")

@@ -10,7 +10,7 @@ ROOT_PROBLEM = "problems/navigate.yaml"
 
 # Barrel at (2, 0), the robot 4 m west of it facing east; one clutter box between them.
 EXPLICIT = {
-    "name": "nav_fixture", "domain": "navigate", "time_limit_s": 20,
+    "name": "nav_fixture", "domain": "navigate", "episode_time_limit_s": 20,
     "yard": {"size": [8.0, 8.0]},
     "robot": {"start": [-2.0, 0.0, 0.0]},
     "objects": {

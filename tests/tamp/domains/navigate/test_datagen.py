@@ -11,7 +11,7 @@ from tamp.datagen.run import generate, trial_seed
 from tamp.domains.navigate.expert import NavExpert, NavExpertConfig, noisy_path
 from tamp.problem import load_problem
 
-ROOT = Path(__file__).resolve().parents[3]
+ROOT = Path(__file__).resolve().parents[4]
 FILE = str(ROOT / "problems" / "navigate.yaml")
 
 

@@ -78,7 +78,7 @@ def test_arm_folded_onto_itself_is_a_self_collision(stack_world):
 
 
 def test_edge_check_catches_a_sweep_through_the_obstacle():
-    from tamp.world import World
+    from tamp.domains.stack.world import World
     from tests.conftest import make_problem
 
     w = World(make_problem(spots=((-0.62, -0.25), (-0.62, 0.25), (-0.30, -0.25), (-0.30, 0.25))), render=False)

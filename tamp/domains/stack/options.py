@@ -21,6 +21,7 @@ from .types import GoalSpec
 PICK_SUBACTIONS = ("align", "grasp", "close_gripper", "lift")
 PLACE_SUBACTIONS = ("align_with_stack", "add_to_stack", "open_gripper", "align_with_stack_again", "done")
 ROOT_LABEL = "none"
+MAX_BLOCK_Z = 0.55  # m: a block carried above this is a failure (as in the papers' data)
 
 
 @dataclass(frozen=True, order=True)

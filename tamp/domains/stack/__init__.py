@@ -1,0 +1,85 @@
+"""The stacking domain: a UR5 stacks coloured blocks on a table around obstacles.
+
+Its modules: `types` and `problem` (the problem and its YAML schema), `world` (the Drake model),
+`options` (pick/place options, labels, symbolic state, goal), `contact` (quasi-static grasp and
+release rules), `refine` (an option and key goal -> verified motions), `execute` (the execution
+check), `samplers` (geometric and uniform baselines), `expert` (demonstrations), `encoding` (the
+learned model's tool-pose encoding). This module registers them as the `DOMAIN` record.
+"""
+from __future__ import annotations
+
+import numpy as np
+
+from ... import motion
+from .. import Domain, LearnedHooks
+from . import contact, options, refine, samplers
+from . import execute as _execute
+from .encoding import GRIPPER_MAX, decode_pose, encode_pose, goal_variants, orientation_error_deg
+
+
+def _key_label(action: options.Action) -> str:
+    """The first sub-action of an option: its goal is what the network imagines."""
+    return action.labels()[0]
+
+
+def _key_goal(action: options.Action, X_imagined: np.ndarray) -> tuple[np.ndarray, float]:
+    """Grasp / release pose under the imagined align pose (5 cm / 4 cm above it) and the gripper after it."""
+    if action.kind == "pick":
+        return refine.raised(X_imagined, -refine.PICK_ALIGN_UP), 0.05
+    return refine.raised(X_imagined, -refine.PLACE_ALIGN_UP), samplers.GRIPPER_OPEN
+
+
+def blocks_of(vocab) -> tuple[str, ...]:
+    """The blocks a stacking vocabulary names (from its pick(b):align labels)."""
+    return tuple(l[len("pick("):-len("):align")] for l in vocab if l.startswith("pick(") and l.endswith("):align"))
+
+
+def _parse(data, source, seed):
+    from .problem import parse_stack
+    return parse_stack(data, source, seed)
+
+
+def _world(problem, render: bool = True):
+    from .world import World
+    return World(problem, render=render)
+
+
+def _refiner(world, stats, seed: int = 0, time_limit: float = 1.0):
+    return refine.OptionRefiner(world, motion.MotionPlanner(world, seed=seed), stats, time_limit=time_limit)
+
+
+def _expert(loader, config):
+    from .expert import Expert
+    return Expert(loader, config)
+
+
+def _expert_config(**kw):
+    from .expert import ExpertConfig
+    return ExpertConfig(**kw)
+
+
+DOMAIN = Domain(
+    name="stack",
+    parse_problem=_parse,
+    make_world=_world,
+    symbolic_state=contact.symbolic_state,
+    legal_actions=options.legal_actions,
+    goal_reached=options.goal_reached,
+    goal_progress=options.goal_progress,
+    vocabulary=lambda problem: options.label_vocabulary(problem.block_names),
+    object_names=lambda problem: tuple(problem.block_names),
+    sampler_observation=samplers.sampler_observation,
+    make_refiner=_refiner,
+    timed=refine.timed,
+    execute=_execute.execute,
+    samplers={"geometric": lambda seed=0: samplers.GeometricGoalSampler(seed=seed),
+              "uniform": lambda seed=0: samplers.UniformGoalSampler(seed=seed)},
+    make_expert=_expert,
+    expert_config=_expert_config,
+    learned=LearnedHooks(key_label=_key_label, key_goal=_key_goal,
+                         actions=lambda vocab: list(options.all_actions(blocks_of(vocab))),
+                         encode_pose=encode_pose, decode_pose=decode_pose, gripper_max=GRIPPER_MAX,
+                         weights="weights/model.pt", goal_variants=goal_variants,
+                         orientation_error_deg=orientation_error_deg),
+    summary_noun="a stacking problem",
+)

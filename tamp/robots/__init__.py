@@ -1,0 +1,1 @@
+"""Robot models shared by domains (kinematics, limits, hardware constants); each module is one robot."""

@@ -1,0 +1,358 @@
+"""Checking YAML problem files: the one-line `ProblemError`, a strict YAML reader, typed field checks.
+
+Every domain's schema (tamp.domains.<name>.problem) is written with these helpers, so every
+mistake in any problem file reads the same: one line ``"<path>: <field>: <message>"``, where
+field is a dotted/indexed path such as ``blocks[2].position`` or ``goal.on[0]`` (``-`` when the
+error concerns the whole file).
+"""
+from __future__ import annotations
+
+import itertools
+import math
+import os
+import re
+import sys
+from collections.abc import Callable, Collection, Sequence
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any, NoReturn
+
+import numpy as np
+import yaml
+
+from .types import RGBA, CameraSpec
+
+__all__ = ["Checker", "ProblemError", "Where", "describe", "expect_color", "expect_int", "expect_list",
+           "expect_mapping", "expect_number", "expect_range", "expect_spots", "expect_str", "expect_vec",
+           "get_field", "number", "parse_camera", "read_yaml", "renamed_key", "vec"]
+
+PALETTE: dict[str, RGBA] = {
+    "red": (0.85, 0.12, 0.12, 1.0),
+    "green": (0.15, 0.70, 0.20, 1.0),
+    "blue": (0.15, 0.30, 0.85, 1.0),
+    "yellow": (0.95, 0.85, 0.10, 1.0),
+    "orange": (1.00, 0.55, 0.10, 1.0),
+    "purple": (0.55, 0.25, 0.75, 1.0),
+    "cyan": (0.10, 0.80, 0.85, 1.0),
+    "magenta": (0.90, 0.20, 0.70, 1.0),
+    "white": (0.95, 0.95, 0.95, 1.0),
+    "black": (0.08, 0.08, 0.08, 1.0),
+    "grey": (0.50, 0.50, 0.50, 1.0),
+    "gray": (0.50, 0.50, 0.50, 1.0),
+}
+
+SPOT_GRID_KEYS = ("x", "y")
+CAMERA_KEYS = ("target", "distance", "pitch_deg", "yaw_deg", "fov_y_deg", "width", "height")
+
+
+class ProblemError(ValueError):
+    """A problem file is wrong; ``str(err)`` is the one line ``"<path>: <field>: <message>"``."""
+
+    def __init__(self, path: str | os.PathLike, field: str, message: str) -> None:
+        """An error about `field` (``-`` or empty: the whole file) of the file at `path`."""
+        self.path = _one_line(str(path))
+        self.field = _one_line(field) or "-"
+        self.message = _one_line(message)
+        super().__init__(f"{self.path}: {self.field}: {self.message}")
+
+    def __reduce__(self) -> tuple[type, tuple[str, str, str]]:
+        """Pickle by the three attributes (the constructor does not take the formatted text)."""
+        return (type(self), (self.path, self.field, self.message))
+
+
+def _one_line(text: str) -> str:
+    """`text` with line breaks turned into spaces."""
+    return " ".join(text.splitlines())
+
+
+# --------------------------------------------------------------------------------------------
+# Reading YAML
+
+
+class _Loader(getattr(yaml, "CSafeLoader", yaml.SafeLoader)):  # libyaml when there is one
+    """SafeLoader with YAML 1.2 booleans and floats, rejecting duplicate keys.
+
+    Plain YAML 1.1 reads the goal key ``on:`` as the boolean true and ``1e-3`` as a string.
+    """
+
+    def construct_mapping(self, node: yaml.MappingNode, deep: bool = False) -> dict:
+        """Build a mapping, failing on a key that appears twice."""
+        seen: set = set()
+        for key_node, _ in node.value:
+            if key_node.tag == "tag:yaml.org,2002:merge":
+                continue
+            key = self.construct_object(key_node, deep=True)
+            try:
+                duplicate = key in seen
+            except TypeError:  # unhashable key; the constructor reports it
+                continue
+            if duplicate:
+                raise yaml.constructor.ConstructorError(
+                    None, None, f"duplicate key {key!r}", key_node.start_mark
+                )
+            seen.add(key)
+        return super().construct_mapping(node, deep)
+
+
+_BOOL_TAG = "tag:yaml.org,2002:bool"
+_Loader.yaml_implicit_resolvers = {
+    first: [(tag, rx) for tag, rx in resolvers if tag != _BOOL_TAG]
+    for first, resolvers in yaml.SafeLoader.yaml_implicit_resolvers.items()
+}
+_Loader.add_implicit_resolver(_BOOL_TAG, re.compile(r"^(?:true|True|TRUE|false|False|FALSE)$"), list("tTfF"))
+_Loader.add_implicit_resolver(
+    "tag:yaml.org,2002:float",
+    re.compile(r"^[-+]?(?:[0-9]+(?:\.[0-9]*)?|\.[0-9]+)[eE][-+]?[0-9]+$"),
+    list("-+0123456789."),
+)
+
+
+def read_yaml(path: str | os.PathLike) -> Any:
+    """The parsed contents of the YAML file at `path`."""
+    try:
+        text = Path(path).read_text(encoding="utf-8")
+    except FileNotFoundError:
+        raise ProblemError(path, "-", "no such file") from None
+    except IsADirectoryError:
+        raise ProblemError(path, "-", "is a directory, not a file") from None
+    except UnicodeDecodeError:
+        raise ProblemError(path, "-", "not UTF-8 text") from None
+    except OSError as err:
+        raise ProblemError(path, "-", f"cannot read file: {err.strerror or err}") from None
+    try:
+        return yaml.load(text, Loader=_Loader)
+    except yaml.MarkedYAMLError as err:
+        mark = err.problem_mark or err.context_mark
+        where = f" at line {mark.line + 1}, column {mark.column + 1}" if mark else ""
+        raise ProblemError(path, "-", f"invalid YAML{where}: {err.problem or err.context}") from None
+    except yaml.YAMLError as err:
+        raise ProblemError(path, "-", f"invalid YAML: {err}") from None
+
+
+# --------------------------------------------------------------------------------------------
+# Typed field checking
+
+
+@dataclass(frozen=True)
+class Where:
+    """The place of a value: the file it came from and its field path inside it."""
+
+    source: str
+    field: str = ""
+
+    def at(self, key: str | int) -> Where:
+        """The place of mapping key `key` (a name) or list index `key` (an int) below this one."""
+        if isinstance(key, int):
+            return Where(self.source, f"{self.field}[{key}]")
+        return Where(self.source, f"{self.field}.{key}" if self.field else key)
+
+    def named(self, name: str) -> Where:
+        """The place of the list item called `name`, e.g. ``blocks[red]``."""
+        return Where(self.source, f"{self.field}[{name}]")
+
+    def fail(self, message: str) -> NoReturn:
+        """Raise a ProblemError about the value here."""
+        raise ProblemError(self.source, self.field, message)
+
+
+def describe(value: Any, limit: int = 60) -> str:
+    """A short YAML-flavoured rendering of `value` for error messages."""
+    if isinstance(value, bool):
+        text = "true" if value else "false"
+    elif value is None:
+        text = "null"
+    elif isinstance(value, (list, tuple)):
+        text = "[" + ", ".join(describe(v, limit) for v in value) + "]"
+    elif isinstance(value, dict):
+        text = "a mapping {" + ", ".join(f"{describe(k)}: ..." for k in value) + "}"
+    elif isinstance(value, (str, int, float)):
+        text = repr(value)
+    else:
+        text = f"a {type(value).__name__}"
+    return text if len(text) <= limit else text[: limit - 3] + "..."
+
+
+def _is_number(value: Any) -> bool:
+    """Whether `value` is an int or float (a bool is not a number)."""
+    return isinstance(value, (int, float, np.integer, np.floating)) and not isinstance(value, (bool, np.bool_))
+
+
+def expect_mapping(
+    value: Any, where: Where, allowed: Collection[str], required: Collection[str] = ()
+) -> dict[str, Any]:
+    """`value` as a mapping with string keys, all in `allowed`, including every `required` one."""
+    if not isinstance(value, dict):
+        where.fail(f"expected a mapping, got {describe(value)}")
+    for key in value:
+        if not isinstance(key, str):
+            where.fail(f"keys must be names, got {describe(key)}")
+        if key not in allowed:
+            where.at(key).fail(f"unknown key {key!r} (allowed: {', '.join(allowed)})")
+    for key in required:
+        if key not in value:
+            where.at(key).fail("missing required key")
+    return value
+
+
+def expect_list(value: Any, where: Where, what: str = "a list", min_len: int = 0) -> list[Any]:
+    """`value` as a list (a tuple is accepted too) of at least `min_len` items."""
+    if not isinstance(value, (list, tuple)):
+        where.fail(f"expected {what}, got {describe(value)}")
+    if len(value) < min_len:
+        need = "not empty" if min_len == 1 else f"at least {min_len} items"
+        where.fail(f"expected {what} ({need}), got {describe(value)}")
+    return list(value)
+
+
+def expect_str(value: Any, where: Where) -> str:
+    """`value` as a non-empty string."""
+    if not isinstance(value, str):
+        where.fail(f"expected a name (a string), got {describe(value)}")
+    if not value.strip():
+        where.fail("expected a non-empty name")
+    return value
+
+
+def expect_number(
+    value: Any,
+    where: Where,
+    *,
+    positive: bool = False,
+    minimum: float | None = None,
+    maximum: float | None = None,
+) -> float:
+    """`value` as a finite float, optionally > 0 and within [minimum, maximum]."""
+    if not _is_number(value):
+        where.fail(f"expected a number, got {describe(value)}")
+    number = float(value)
+    if not math.isfinite(number):
+        where.fail(f"expected a finite number, got {describe(value)}")
+    if positive and number <= 0:
+        where.fail(f"expected a positive number, got {describe(value)}")
+    if minimum is not None and number < minimum:
+        where.fail(f"expected a number >= {minimum:g}, got {describe(value)}")
+    if maximum is not None and number > maximum:
+        where.fail(f"expected a number <= {maximum:g}, got {describe(value)}")
+    return number
+
+
+def expect_int(value: Any, where: Where, *, minimum: int | None = None, maximum: int | None = None) -> int:
+    """`value` as an int (not a bool, not a float) within [minimum, maximum]."""
+    if not isinstance(value, (int, np.integer)) or isinstance(value, (bool, np.bool_)):
+        where.fail(f"expected a whole number, got {describe(value)}")
+    number = int(value)
+    if minimum is not None and number < minimum:
+        where.fail(f"expected a whole number >= {minimum}, got {number}")
+    if maximum is not None and number > maximum:
+        where.fail(f"expected a whole number <= {maximum}, got {number}")
+    return number
+
+
+def expect_vec(value: Any, where: Where, n: int | Sequence[int], *, positive: bool = False) -> tuple[float, ...]:
+    """`value` as a tuple of `n` finite floats (`n` may list several allowed lengths)."""
+    lengths = (n,) if isinstance(n, int) else tuple(n)
+    what = "a list of " + " or ".join(str(k) for k in lengths) + " numbers"
+    if not isinstance(value, (list, tuple)) or len(value) not in lengths:
+        where.fail(f"expected {what}, got {describe(value)}")
+    return tuple(expect_number(v, where.at(i), positive=positive) for i, v in enumerate(value))
+
+
+def expect_range(value: Any, where: Where) -> tuple[float, float]:
+    """`value` as an interval [lo, hi] with lo <= hi."""
+    lo, hi = expect_vec(value, where, 2)
+    if lo > hi:
+        where.fail(f"lower bound {lo:g} is above upper bound {hi:g}")
+    return lo, hi
+
+
+def expect_color(value: Any, where: Where, default_name: str | None = None) -> RGBA:
+    """`value` as RGBA: a palette name, [r, g, b] or [r, g, b, a] in [0, 1]; null means the
+    palette colour called `default_name`."""
+    if value is None and default_name is not None:
+        value = default_name
+        if value not in PALETTE:
+            where.fail(f"no colour given and {value!r} is not a palette colour ({', '.join(PALETTE)})")
+    if isinstance(value, str):
+        if value not in PALETTE:
+            where.fail(f"unknown colour {value!r} (palette: {', '.join(PALETTE)})")
+        return PALETTE[value]
+    if not isinstance(value, (list, tuple)) or len(value) not in (3, 4):
+        where.fail(f"expected a palette name or a list of 3 or 4 numbers (RGB or RGBA), got {describe(value)}")
+    rgba = [expect_number(v, where.at(i), minimum=0.0, maximum=1.0) for i, v in enumerate(value)]
+    return (rgba[0], rgba[1], rgba[2], rgba[3] if len(rgba) == 4 else 1.0)
+
+
+def expect_spots(value: Any, where: Where) -> tuple[tuple[float, float], ...]:
+    """Candidate (x, y) spots: a list of [x, y] pairs or a grid mapping {x: [...], y: [...]}."""
+    if isinstance(value, dict):
+        grid = expect_mapping(value, where, SPOT_GRID_KEYS, required=SPOT_GRID_KEYS)
+        axes = []
+        for key in SPOT_GRID_KEYS:
+            values = expect_list(grid[key], where.at(key), "a list of numbers", 1)
+            axes.append([expect_number(v, where.at(key).at(i)) for i, v in enumerate(values)])
+        spots = tuple(itertools.product(*axes))
+    else:
+        items = expect_list(value, where, "a list of [x, y] spots or a mapping {x: [...], y: [...]}", 1)
+        spots = tuple(expect_vec(item, where.at(i), 2) for i, item in enumerate(items))
+    for i, spot in enumerate(spots):
+        if spot in spots[:i]:
+            where.fail(f"spot {describe(list(spot))} is listed twice")
+    return spots
+
+
+Checker = Callable[[Any, Where], Any]
+
+
+def number(**bounds: Any) -> Checker:
+    """A checker of numbers with the given `expect_number` bounds."""
+    return lambda value, where: expect_number(value, where, **bounds)
+
+
+def vec(n: int | Sequence[int], **bounds: Any) -> Checker:
+    """A checker of lists of `n` numbers."""
+    return lambda value, where: expect_vec(value, where, n, **bounds)
+
+
+def renamed_key(data: dict[str, Any], old: str, new: str, where: Where) -> dict[str, Any]:
+    """`data` with a deprecated key `old` read as `new` (one line on stderr says so); both at once fail."""
+    if old not in data:
+        return data
+    if new in data:
+        where.at(old).fail(f"is the old name of {new!r}; give only {new!r}")
+    print(f"{where.source}: {where.at(old).field}: deprecated name, read as {new!r}", file=sys.stderr)
+    return {(new if k == old else k): v for k, v in data.items()}
+
+
+def get_field(data: dict[str, Any], key: str, where: Where, check: Checker, default: Any) -> Any:
+    """`check(data[key])` at the key's place, or `default` when the key is absent."""
+    return check(data[key], where.at(key)) if key in data else default
+
+
+# --------------------------------------------------------------------------------------------
+# Sections every domain shares
+
+
+def parse_camera(value: Any, where: Where, base: CameraSpec | None = None) -> CameraSpec:
+    """The ``camera`` section (angles in degrees in the file, radians in the result); absent keys
+    take `base`'s values (default: the stacking task's camera)."""
+    data = expect_mapping(value, where, CAMERA_KEYS)
+    base = base or CameraSpec()
+
+    def degrees(key: str, default: float, **bounds: float) -> float:
+        """The angle at `key`, converted to radians."""
+        if key not in data:
+            return default
+        return math.radians(expect_number(data[key], where.at(key), **bounds))
+
+    fov = degrees("fov_y_deg", base.fov_y, positive=True)
+    if fov >= math.pi:
+        where.at("fov_y_deg").fail(f"expected a field of view below 180 degrees, got {data['fov_y_deg']!r}")
+    return CameraSpec(
+        target=get_field(data, "target", where, vec(3), base.target),
+        distance=get_field(data, "distance", where, number(positive=True), base.distance),
+        pitch=degrees("pitch_deg", base.pitch),
+        yaw=degrees("yaw_deg", base.yaw),
+        fov_y=fov,
+        width=get_field(data, "width", where, lambda v, w: expect_int(v, w, minimum=1), base.width),
+        height=get_field(data, "height", where, lambda v, w: expect_int(v, w, minimum=1), base.height),
+    )

@@ -1,0 +1,98 @@
+"""The layout's promises: the shared core (tamp outside tamp/domains/<name>/, and learned) imports no
+domain module, only the registry names domains, and no module-level import loop exists."""
+import ast
+import re
+from pathlib import Path
+
+import networkx as nx
+import pytest
+
+ROOT = Path(__file__).resolve().parents[1]
+PACKAGES = ("tamp", "learned")
+
+
+def module_name(path: Path) -> str:
+    parts = path.relative_to(ROOT).with_suffix("").parts
+    return ".".join(parts[:-1] if parts[-1] == "__init__" else parts)
+
+
+def imports(path: Path, module_level_only: bool = False) -> set[str]:
+    """The absolute module names `path` imports (relative imports resolved)."""
+    tree = ast.parse(path.read_text())
+    package = module_name(path) if path.name == "__init__.py" else module_name(path).rpartition(".")[0]
+    nodes = tree.body if module_level_only else list(ast.walk(tree))
+    found = set()
+    for node in nodes:
+        if isinstance(node, ast.Import):
+            found |= {a.name for a in node.names}
+        elif isinstance(node, ast.ImportFrom):
+            base = node.module or ""
+            if node.level:
+                parts = package.split(".")
+                parts = parts[:len(parts) - node.level + 1]
+                base = ".".join(parts + ([node.module] if node.module else []))
+            found.add(base)
+            found |= {f"{base}.{a.name}" for a in node.names}
+    return found
+
+
+def python_files():
+    return sorted(p for pkg in PACKAGES for p in (ROOT / pkg).rglob("*.py"))
+
+
+DOMAIN_PACKAGES = sorted(f"tamp.domains.{d.name}" for d in (ROOT / "tamp/domains").iterdir()
+                         if (d / "__init__.py").is_file())
+
+
+def is_domain_module(name: str) -> bool:
+    return any(name == d or name.startswith(d + ".") for d in DOMAIN_PACKAGES)
+
+
+SHARED = [p for p in python_files() if not is_domain_module(module_name(p)) and module_name(p) != "tamp.domains"]
+
+
+def test_the_shared_code_list_covers_the_core_and_learned():
+    names = {module_name(p) for p in SHARED}
+    assert {"tamp.search", "tamp.solve", "tamp.motion.planner", "tamp.datagen.run", "tamp.viz",
+            "learned.sampler", "learned.data", "learned.metrics", "learned.train"} <= names
+
+
+@pytest.mark.parametrize("path", SHARED, ids=lambda p: str(p.relative_to(ROOT)))
+def test_shared_code_imports_no_domain_module(path):
+    """Anywhere in the file, lazily or not: the shared code asks the Domain record instead."""
+    bad = sorted(m for m in imports(path) if is_domain_module(m))
+    assert not bad, f"{path.relative_to(ROOT)} imports {bad}"
+    text = path.read_text()
+    assert not re.search(r"""==\s*["'](stack|navigate)["']""", text), "branches on a domain name"
+    named = [d for d in DOMAIN_PACKAGES if d in text]
+    assert not named, f"names the domain module(s) {named}"
+
+
+def test_the_registry_names_every_domain_package():
+    from tamp.domains import REGISTRY
+
+    assert sorted(REGISTRY.values()) == DOMAIN_PACKAGES
+
+
+def test_domains_do_not_import_each_other():
+    for path in python_files():
+        name = module_name(path)
+        if not is_domain_module(name):
+            continue
+        own = ".".join(name.split(".")[:3])
+        other = sorted(m for m in imports(path) if is_domain_module(m) and not m.startswith(own))
+        assert not other, f"{name} imports {other}"
+
+
+def test_no_module_level_import_loop():
+    graph = nx.DiGraph()
+    names = {module_name(p) for p in python_files()}
+    for path in python_files():
+        src = module_name(path)
+        for target in imports(path, module_level_only=True):
+            while target and target not in names:  # `from pkg import name` where name is not a module
+                target = target.rpartition(".")[0]
+            if target and target != src and not src.startswith(target + "."):
+                graph.add_edge(src, target)
+    cycles = list(nx.simple_cycles(graph))
+    assert not cycles, f"import loops: {cycles[:3]}"
