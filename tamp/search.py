@@ -123,9 +123,11 @@ class MCTS:
         if root.terminal:
             return Plan((), ()) if root.value > 0 else None
         it = 0
+        self.stop_reason = "budget"
         while it < self.cfg.max_iterations and time.perf_counter() - start < self.cfg.plan_time_limit_s:
             it += 1
             if root.dead:
+                self.stop_reason = "exhausted"
                 break
             path: list[tuple[_Edge, _Child]] = []
             leaf_value = self._simulate(root, path)

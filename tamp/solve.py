@@ -83,8 +83,11 @@ def solve(problem: Any, sampler: GoalSampler | str | None = None, seed: int = 0,
     plan = searcher.search(state)
     stats.plan_time_s = time.perf_counter() - t
     if plan is None:
-        reason = (f"no plan within {cfg.plan_time_limit_s:g} s / {cfg.max_iterations} iterations "
-                  f"({stats.infeasible_proposals} of {stats.proposals_checked} proposals infeasible)")
+        infeasible = f"{stats.infeasible_proposals} of {stats.proposals_checked} proposals infeasible"
+        if getattr(searcher, "stop_reason", None) == "exhausted":
+            reason = f"no plan: every option and proposal was tried after {stats.mcts_iterations} iterations ({infeasible})"
+        else:
+            reason = (f"no plan within {cfg.plan_time_limit_s:g} s / {cfg.max_iterations} iterations ({infeasible})")
         return SolveResult(problem.name, seed, name, False, False, None, stats, reason, search=searcher)
     result = domain.execute(world, state, plan)
     return SolveResult(problem.name, seed, name, True, result.success, plan, stats, result.reason, result.frames,

@@ -94,7 +94,7 @@ def test_the_uniform_baseline_exhausts_its_proposals_and_reports_no_plan():
     cfg = SearchConfig(max_iterations=500)  # default time budget; the tree runs dry long before it
     r = solve(problem_from_dict(PROBLEM, seed=0), "uniform", seed=0, config=cfg, search="mcts")
     assert not r.solved and not r.success and r.plan is None
-    assert r.reason.startswith("no plan within")
+    assert r.reason.startswith("no plan: every option and proposal was tried after")
     # random points rarely land within 0.1 m of a mark: nearly every proposal is refused
     assert r.stats.proposals_checked >= 2 * cfg.k and r.stats.infeasible_proposals >= r.stats.proposals_checked - 2
     assert r.stats.mcts_iterations < cfg.max_iterations  # the tree ran dry before the budget
