@@ -19,10 +19,13 @@ from pathlib import Path
 from typing import Any, Mapping, Sequence
 
 from tamp.cli import run_main
+from tamp.fileio import write_text_atomic
 
 from .evaluate import METRICS, evaluate
 from .evaluate import format_metric as _f
-from .train import _atomic_write_text, build_config, open_data, parse_overrides, train
+from .train import train
+from .train_config import TrainConfig, build_config, parse_overrides
+from .train_data import open_data
 
 __all__ = ["ablate", "main", "BASELINE", "VARIANTS", "COMPARISONS"]
 
@@ -66,7 +69,8 @@ def ablate(data_dir: str | os.PathLike, out_dir: str | os.PathLike, steps: int =
            variants: Sequence[str] | None = None, threads: int | None = None, device: str = "auto",
            progress: bool = False, train_kwargs: Mapping[str, Any] | None = None) -> dict[str, Any]:
     """Train and evaluate the ablation variants; writes out_dir/ablation.md and ablation.json; returns
-    {"runs": {name: {"overrides", "run", "metrics", "shared_with"}}, "effects": [...], "files": {...}}."""
+    {"runs": {name: {"overrides", "run", "metrics", "shared_with"}}, "effects": [...], "files": {...}}.
+    train_kwargs: further TrainConfig fields for every variant's run (e.g. eval_every)."""
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     ds = open_data(data_dir)
@@ -74,6 +78,8 @@ def ablate(data_dir: str | os.PathLike, out_dir: str | os.PathLike, steps: int =
     names = list(variants) if variants else list(VARIANTS)
     if "baseline" not in names:
         names.insert(0, "baseline")
+    tc = TrainConfig(steps=steps, batch_size=batch_size, lr=lr, seed=seed, holdout=holdout, threads=threads,
+                     device=device, progress=progress).replace(**dict(train_kwargs or {}))
     runs: dict[str, dict[str, Any]] = {}
     by_config: dict[str, str] = {}
     for name in names:
@@ -88,8 +94,7 @@ def ablate(data_dir: str | os.PathLike, out_dir: str | os.PathLike, steps: int =
         run_dir = out / "runs" / name
         if progress:
             print(f"[ablate] {name}: {VARIANTS[name] or 'baseline'} -> {run_dir}", flush=True)
-        res = train(ds, run_dir, cfg, steps, batch_size=batch_size, lr=lr, seed=seed, holdout=holdout,
-                    threads=threads, device=device, progress=progress, **dict(train_kwargs or {}))
+        res = train(ds, run_dir, tc, model_config=cfg)
         ev = evaluate(run_dir, ds, batches=eval_batches, device=device)
         runs[name] = {"overrides": VARIANTS[name], "run": str(run_dir), "metrics": ev["metrics"],
                       "test_loss": res["test"].get("total"), "train_loss": res["train"].get("total"),
@@ -108,8 +113,8 @@ def ablate(data_dir: str | os.PathLike, out_dir: str | os.PathLike, steps: int =
     result = {"data_dir": str(ds.root), "steps": steps, "config": config, "batch_size": batch_size, "seed": seed,
               "holdout": holdout, "baseline": base_ov, "runs": runs, "effects": effects,
               "files": {"md": str(out / "ablation.md"), "json": str(out / "ablation.json")}}
-    _atomic_write_text(out / "ablation.json", json.dumps(result, indent=1) + "\n")
-    _atomic_write_text(out / "ablation.md", write_markdown(result))
+    write_text_atomic(out / "ablation.json", json.dumps(result, indent=1) + "\n")
+    write_text_atomic(out / "ablation.md", write_markdown(result))
     return result
 
 

@@ -30,8 +30,6 @@ class ModelConfig:
     gripper_dim: int = 1          # opening / 0.085 in [0, 1]
     num_labels: int = 37          # size of the action-label vocabulary (prev label, action, next label)
     # ---- the knobs the paper varied ---------------------------------------------------------------
-    arm_residual: bool = True     # arm = a + g * ee with a learned gate g in (0,1) per dimension: small
-                                  # moves become relative, long ones stay absolute (not in the paper)
     target_keypoints: int = 8     # K action-selected keypoints: the action's embedding weights the
                                   # full-resolution features into K heatmaps whose soft-argmax tells the
                                   # transforms where the object of the action is (not in the paper: 0)
@@ -41,15 +39,11 @@ class ModelConfig:
                                   # per-label linear map least-squares fitted to the training frames before
                                   # training (learned.frames): "5 cm above the object" or "5 cm below the
                                   # tool" is then exact from the start and the network learns what varies
-                                  # (grasp yaw, noise). Replaces the arm_residual / object-anchor gates.
-    hypothesis_offsets: float = 0.0  # > 0: a free offset per (label, hypothesis) added to the pose, drawn at
-                                  # this scale at init, to start the N_H hypotheses apart (meant against MHP
-                                  # mode collapse; a 300-step try did not split the grasp yaws, the yaw fold
-                                  # of learned.pose did: off by default)
+                                  # (grasp yaw, noise). Off: the heads predict absolute poses (the paper).
     object_anchor: bool = True    # a head reads the world position of the action's object off the target
-                                  # keypoints (supervised, w_anchor), and the pose heads add it through a
-                                  # learned per-dimension gate: "go to the object" is then an identity, not a
-                                  # pixel-to-metre regression each head must learn (needs target_keypoints)
+                                  # keypoints (supervised, w_anchor); with frame_fit the fitted frame adds it
+                                  # to the pose: "go to the object" is then an identity, not a pixel-to-metre
+                                  # regression each head must learn (needs target_keypoints)
     hypothesis_confidence: bool = True  # a head p(i | h, a) predicting which hypothesis the MHP loss picks
                                   # for this state and action (multiple-choice learning's scoring head), so
                                   # a planner can try the likely-right hypotheses first (not in the paper)
@@ -96,8 +90,6 @@ class ModelConfig:
             raise ValueError(f"h_dim must be even (2 coords per keypoint channel), got {self.h_dim}")
         if self.n_hypotheses < 1:
             raise ValueError("n_hypotheses must be >= 1")
-        if self.hypothesis_offsets < 0:
-            raise ValueError("hypothesis_offsets must be >= 0")
         if self.noise_dim < 0 or self.extra_convs < 0 or self.transform_layers < 1:
             raise ValueError("noise_dim, extra_convs must be >= 0 and transform_layers >= 1")
         if self.kernel_size < 1 or self.kernel_size % 2 == 0:
@@ -124,13 +116,17 @@ class ModelConfig:
 
     @classmethod
     def from_dict(cls, d: Mapping[str, Any]) -> "ModelConfig":
-        """The config of a saved dict; fields added since it was written take the value that
-        reproduces the older network (ADDED_FIELDS), so old checkpoints still load."""
+        """The config of a saved dict, which must name every field: a checkpoint written by an older
+        version of the network fails here, naming what it lacks (retrain it with today's code)."""
         known = {f.name for f in dataclasses.fields(cls)}
         unknown = set(d) - known
         if unknown:
             raise ValueError(f"unknown ModelConfig fields: {sorted(unknown)}")
-        return cls(**{**{k: v for k, v in ADDED_FIELDS.items() if k not in d}, **dict(d)})
+        missing = sorted(known - set(d))
+        if missing:
+            raise ValueError(f"the model config lacks the field(s) {', '.join(missing)}: written by an older "
+                             "version of the network; retrain it with today's code")
+        return cls(**dict(d))
 
     def to_json(self, **kw: Any) -> str:
         return json.dumps(self.to_dict(), **kw)
@@ -140,18 +136,14 @@ class ModelConfig:
         return cls.from_dict(json.loads(s))
 
 
-# Fields added after the first shipped checkpoints, with the value that turns each feature off.
-ADDED_FIELDS: dict[str, Any] = {"frame_fit": False, "hypothesis_offsets": 0.0, "target_to_heads": False, "object_anchor": False, "hypothesis_confidence": False,
-                                "w_locate": 0.0, "w_anchor": 0.0, "w_confidence": 0.0}
-
 PRESETS: dict[str, ModelConfig] = {
     # The paper's sizes: 5x5 convs with 64 filters, an extra stride-1 conv per level, 64 keypoint
     # channels -> 128-d h, Dense(128) transforms, robot state through Dense(64).
     "paper": ModelConfig(filters=64, kernel_size=5, extra_convs=1, h_dim=128, transform_dim=128,
                          state_dense=64, head_dim=128, spatial_dropout=False, light_output=False,
-                         arm_residual=False, target_keypoints=0, target_to_heads=False, w_locate=0.0,
+                         target_keypoints=0, target_to_heads=False, w_locate=0.0,
                          object_anchor=False, w_anchor=0.0, hypothesis_confidence=False, w_confidence=0.0,
-                         frame_fit=False, hypothesis_offsets=0.0),
+                         frame_fit=False),
     # Default: 2-core-CPU-sized (see module docstring); the class defaults are this preset.
     "fast": ModelConfig(),
     # Unit tests.

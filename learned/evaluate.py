@@ -35,13 +35,17 @@ import numpy as np
 import torch
 
 from tamp.cli import UserError, run_main
+from tamp.domains import get_domain
 from tamp.datagen.store import Dataset
+from tamp.fileio import write_text_atomic
 
-from .data import FrameStream, model_targets
+from .data import FrameStream, dataset_domain, model_targets
 from .loss import hypothesis_costs
-from .metrics import GRIPPER_MM, hypothesis_errors, roc_auc
-from .model import GoalPredictor, load_checkpoint
-from .train import MODEL, _atomic_write_text, open_data, resolve_device, to_device
+from .metrics import hypothesis_errors, roc_auc
+from .checkpoint import load_model_file
+from .model import GoalPredictor
+from .train_config import resolve_device
+from .train_data import open_data, to_device
 
 __all__ = ["evaluate", "load_run", "summarize", "write_markdown", "plot_imagined", "main", "METRICS"]
 
@@ -54,7 +58,7 @@ METRICS: dict[str, tuple[str, bool | None, tuple[float, float]]] = {
     "ori_err_deg_median": ("ee orientation error, best of N, median (deg)", True, (0.0, 180.0)),
     "ori_err_deg_mean": ("ee orientation error, best of N, mean (deg)", True, (0.0, 180.0)),
     "gripper_err": ("gripper error, best of N (0-1 units)", True, (0.0, 1.0)),
-    "gripper_err_mm": ("gripper error, best of N (mm)", True, (0.0, GRIPPER_MM)),
+    "gripper_err_mm": ("gripper error, best of N (mm)", True, (0.0, math.inf)),
     "winner_image_mae": ("image MAE of the MHP winner", True, (0.0, 1.0)),
     "winner_pos_err_cm_median": ("ee position error of the MHP winner, median (cm)", True, (0.0, math.inf)),
     "winner_ori_err_deg_median": ("ee orientation error of the MHP winner, median (deg)", True, (0.0, 180.0)),
@@ -89,23 +93,16 @@ def option_start_labels(vocab: Sequence[str]) -> set[int]:
 
 def load_run(run_dir: str | os.PathLike, map_location: str | torch.device = "cpu") -> tuple[GoalPredictor, dict]:
     """(model, checkpoint dict) of RUN_DIR/model.pt (or a model file given directly); UserError if unusable."""
-    p = Path(run_dir)
-    path = p / MODEL if p.is_dir() else p
-    if not path.exists():
-        raise UserError(f"{path}: no trained model (run python -m learned.train first)")
-    try:
-        return load_checkpoint(path, map_location=map_location)
-    except Exception as err:  # noqa: BLE001 - corrupt, truncated, or not a model file
-        msg = str(err).splitlines()[0] if str(err) else ""
-        raise UserError(f"{path}: unreadable or corrupt model file ({type(err).__name__}: {msg[:160]})") from None
+    return load_model_file(run_dir, map_location=map_location)
 
 
 def _finite(x: float) -> float | None:
     return float(x) if x is not None and math.isfinite(float(x)) else None
 
 
-def summarize(acc: dict[str, np.ndarray], n_hypotheses: int) -> dict[str, Any]:
-    """Metrics from the per-sample arrays gathered over the held-out batches."""
+def summarize(acc: dict[str, np.ndarray], n_hypotheses: int, gripper_max_m: float = 1.0) -> dict[str, Any]:
+    """Metrics from the per-sample arrays gathered over the held-out batches (`gripper_max_m`: the
+    domain's gripper opening that encodes as 1, for the error in mm)."""
     img, pos, ori, grip = acc["image_mae"], acc["pos_err_m"] * 100.0, acc["ori_err_deg"], acc["gripper_err"]
     win = acc["winner"]
     rows = np.arange(len(win))
@@ -116,7 +113,7 @@ def summarize(acc: dict[str, np.ndarray], n_hypotheses: int) -> dict[str, Any]:
         "image_mae_best": img.min(1).mean(), "image_mae_mean": img.mean(),
         "pos_err_cm_median": np.median(pos_best), "pos_err_cm_mean": pos_best.mean(),
         "ori_err_deg_median": np.median(ori_best), "ori_err_deg_mean": ori_best.mean(),
-        "gripper_err": grip.min(1).mean(), "gripper_err_mm": grip.min(1).mean() * GRIPPER_MM,
+        "gripper_err": grip.min(1).mean(), "gripper_err_mm": grip.min(1).mean() * gripper_max_m * 1000.0,
         "winner_image_mae": img[rows, win].mean(),
         "winner_pos_err_cm_median": np.median(pos[rows, win]),
         "winner_ori_err_deg_median": np.median(ori[rows, win]),
@@ -158,6 +155,7 @@ def evaluate(run_dir: str | os.PathLike, data_dir: str | os.PathLike | Dataset, 
     model.to(dev).eval()
     cfg = model.cfg
     ds = open_data(data_dir)
+    hooks = get_domain(dataset_domain(ds)).learned
     vocab = list(ckpt.get("vocabulary") or [])
     if vocab and vocab != list(ds.vocabulary):
         raise UserError(f"{ds.root}: label vocabulary ({len(ds.vocabulary)} labels) differs from the model's "
@@ -185,7 +183,7 @@ def evaluate(run_dir: str | os.PathLike, data_dir: str | os.PathLike | Dataset, 
         winner = hypothesis_costs(out, model_targets(bd), cfg)["total"].argmin(1)
         o = {k: out[k].float().cpu().numpy() for k in ("image", "arm", "gripper", "label_logits")}
         t = {k: b[k].numpy() for k in ("goal_image", "goal_arm", "goal_gripper", "next_label")}
-        e = hypothesis_errors(o, t)
+        e = hypothesis_errors(o, t, hooks.orientation_error_deg)
         for k in keys:
             acc[k].append(e[k])
         acc["winner"].append(winner.cpu().numpy())
@@ -226,7 +224,7 @@ def evaluate(run_dir: str | os.PathLike, data_dir: str | os.PathLike | Dataset, 
     if not acc["winner"]:
         raise UserError(f"{ds.root}: no held-out frames (holdout {holdout}); use a larger dataset or --holdout")
     cat = {k: np.concatenate(v) for k, v in acc.items()}
-    metrics = summarize(cat, cfg.n_hypotheses)
+    metrics = summarize(cat, cfg.n_hypotheses, hooks.gripper_max)
     shown = (shown + spare)[:examples]
     result = {"metrics": metrics, "run_dir": str(run_dir), "data_dir": str(ds.root), "holdout": holdout,
               "step": ckpt.get("step"), "config": cfg.to_dict(), "preset": ckpt.get("preset"), "files": {}}
@@ -235,8 +233,8 @@ def evaluate(run_dir: str | os.PathLike, data_dir: str | os.PathLike | Dataset, 
         out_path.mkdir(parents=True, exist_ok=True)
         files = {"json": out_path / "eval.json", "md": out_path / "eval.md", "png": out_path / "imagined.png"}
         result["files"] = {k: str(v) for k, v in files.items()}
-        _atomic_write_text(files["json"], json.dumps(result, indent=1) + "\n")
-        _atomic_write_text(files["md"], write_markdown(result))
+        write_text_atomic(files["json"], json.dumps(result, indent=1) + "\n")
+        write_text_atomic(files["md"], write_markdown(result))
         plot_imagined(shown, files["png"], cfg.n_hypotheses)
     return result
 

@@ -218,9 +218,6 @@ class Decoder(nn.Module):
         self.trunk = nn.Sequential(nn.Linear(cfg.h_dim + d_target, cfg.head_dim), nn.ReLU(inplace=True))
         self.arm = nn.Linear(cfg.head_dim, cfg.arm_dim)
         self.arm_from_target = nn.Linear(d_target, cfg.arm_dim, bias=False) if d_target else None
-        head_gates = not cfg.frame_fit  # else the fitted per-label frame of GoalPredictor takes their place
-        self.arm_gate = nn.Linear(cfg.head_dim, cfg.arm_dim) if cfg.arm_residual and head_gates else None
-        self.anchor_gate = nn.Linear(cfg.head_dim, ANCHOR_DIM) if cfg.object_anchor and head_gates else None
         self.gripper = nn.Linear(cfg.head_dim, cfg.gripper_dim)
         self.label = nn.Linear(cfg.head_dim, cfg.num_labels)
 
@@ -245,9 +242,6 @@ class Decoder(nn.Module):
         t = self.trunk(head_in)
         return {"image": image.view(b, n, *image.shape[1:]),
                 "arm": (self.arm(t) + arm_extra).view(b, n, -1),
-                **({} if self.arm_gate is None else {"arm_gate": torch.sigmoid(self.arm_gate(t)).view(b, n, -1)}),
-                **({} if self.anchor_gate is None else
-                   {"anchor_gate": torch.sigmoid(self.anchor_gate(t)).view(b, n, -1)}),
                 "gripper": torch.sigmoid(self.gripper(t)).view(b, n, -1),
                 "label_logits": self.label(t).view(b, n, -1)}
 
@@ -290,11 +284,6 @@ class GoalPredictor(nn.Module):
             self.register_buffer("frame_tool", torch.zeros(cfg.num_labels, cfg.arm_dim))
             self.register_buffer("frame_object", torch.zeros(cfg.num_labels, ANCHOR_DIM))
             self.register_buffer("frame_bias", torch.zeros(cfg.num_labels, cfg.arm_dim))
-        if cfg.hypothesis_offsets > 0:
-            self.hypothesis_offset = nn.Embedding(cfg.num_labels, cfg.n_hypotheses * cfg.arm_dim)
-            nn.init.normal_(self.hypothesis_offset.weight, std=cfg.hypothesis_offsets)
-        else:
-            self.hypothesis_offset = None
         self.confidence_head = (_head(cfg.h_dim + cfg.num_labels, cfg.head_dim, cfg.n_hypotheses)
                                 if cfg.hypothesis_confidence else None)
 
@@ -397,16 +386,8 @@ class GoalPredictor(nn.Module):
         h_next = self.transform(h, action, noise, target=target)
         out: dict[str, Any] = self.decode(h_next, skips, target)
         anchor = self.anchor(target) if self.anchor is not None else None
-        if self.cfg.frame_fit:
+        if self.cfg.frame_fit:  # goal = the label's fitted frame (tool pose, object position) + residual
             out["arm"] = out["arm"] + self.frame(action, ee, anchor)[:, None, :]
-        else:
-            if self.cfg.arm_residual:  # per dimension, a learned gate between absolute and relative goals
-                out["arm"] = out["arm"] + out.pop("arm_gate") * ee[:, None, :]
-            if anchor is not None:  # ... and one that adds where the action's object is
-                lift = out.pop("anchor_gate") * anchor[:, None, :]
-                out["arm"] = torch.cat([out["arm"][..., :ANCHOR_DIM] + lift, out["arm"][..., ANCHOR_DIM:]], dim=-1)
-        if self.hypothesis_offset is not None:
-            out["arm"] = out["arm"] + self.hypothesis_offset(action.long()).view(b, self.cfg.n_hypotheses, -1)
         v_logit = self.value_logits(h)
         vn_logit = self.value_logits(h_next)
         out.update(value=torch.sigmoid(v_logit), value_logits=v_logit, prior_logits=self.prior_logits(h),

@@ -73,7 +73,7 @@ class LearnedGoalSampler:
             model, ckpt = load_checkpoint(path)
         except Exception as err:  # a truncated or foreign file
             raise UserError(f"{path}: not a GoalPredictor checkpoint ({type(err).__name__}: {err})") from None
-        vocab = ckpt.get("vocabulary") or ckpt.get("label_vocabulary")
+        vocab = ckpt.get("vocabulary")
         if not vocab:
             raise UserError(f"{path}: checkpoint has no label vocabulary")
         return cls(model, tuple(vocab), device=device, seed=seed, domain=domain)

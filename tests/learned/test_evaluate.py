@@ -12,9 +12,9 @@ import pytest
 torch = pytest.importorskip("torch")
 
 from learned.evaluate import METRICS, evaluate  # noqa: E402
-from learned.metrics import orientation_error_deg, rankdata, roc_auc  # noqa: E402
-from learned.pose import decode_pose, encode_pose  # noqa: E402
-from learned.train import train  # noqa: E402
+from learned.metrics import rankdata, roc_auc  # noqa: E402
+from tamp.domains.stack.encoding import decode_pose, encode_pose, orientation_error_deg  # noqa: E402
+from learned.train import TrainConfig, train  # noqa: E402
 from tamp.cli import UserError  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -32,7 +32,8 @@ def dataset(tmp_path_factory):
 @pytest.fixture(scope="module")
 def run(dataset, tmp_path_factory):
     out = tmp_path_factory.mktemp("run") / "r"
-    train(dataset, out, "tiny", 30, batch_size=8, holdout=HOLDOUT, eval_every=10, tensorboard=False)
+    train(dataset, out, TrainConfig(steps=30, batch_size=8, holdout=HOLDOUT, eval_every=10, tensorboard=False),
+          model_config="tiny")
     return out
 
 

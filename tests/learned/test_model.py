@@ -35,6 +35,9 @@ def test_presets_and_json_round_trip():
     assert back == cfg
     with pytest.raises(ValueError):
         ModelConfig.from_dict({**cfg.to_dict(), "bogus": 1})
+    older = {k: v for k, v in cfg.to_dict().items() if k not in ("frame_fit", "w_anchor")}
+    with pytest.raises(ValueError, match="lacks the field[(]s[)] frame_fit, w_anchor: written by an older version"):
+        ModelConfig.from_dict(older)
     with pytest.raises(ValueError):
         get_config("tiny", image_size=48)
     with pytest.raises(KeyError):
@@ -73,7 +76,8 @@ def test_output_shapes(n_h, noise_dim, skips):
 
 @pytest.mark.parametrize("overrides", [dict(light_output=False), dict(image_size=32), dict(image_size=16),
                                        dict(norm="batch"), dict(norm="none", extra_convs=1, kernel_size=5),
-                                       dict(residual_transform=False, spatial_dropout=False)])
+                                       dict(residual_transform=False, spatial_dropout=False),
+                                       dict(frame_fit=False, object_anchor=True, target_keypoints=4)])
 def test_structural_variants(overrides):
     torch.manual_seed(0)
     cfg = get_config("tiny", **overrides)

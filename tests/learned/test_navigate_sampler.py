@@ -72,6 +72,6 @@ def test_an_untrained_model_plugs_into_the_shared_solve(tmp_path, problem):
     path = tmp_path / "model.pt"
     save_checkpoint(GoalPredictor(get_config("tiny", num_labels=len(vocab))), path, vocabulary=list(vocab))
     s = LearnedGoalSampler.load(path, domain="navigate")
-    r = solve(problem, s, seed=0, time_limit_s=2)
+    r = solve(problem, s, seed=0, plan_time_limit_s=2)
     assert r.stats.sampler_calls > 0 and r.stats.proposals_checked > 0
     assert r.success or "proposals infeasible" in r.reason

@@ -1,4 +1,5 @@
-"""learned.train: the CLI end to end on a small generated dataset, loss decrease, exact resume, bad input."""
+"""learned.train: the CLI end to end on a small generated dataset, loss decrease, exact resume, bad input,
+TrainConfig's defaults and its mapping from the command line, and the checkpoint module."""
 import csv
 import json
 import shutil
@@ -11,13 +12,17 @@ import pytest
 torch = pytest.importorskip("torch")
 
 from learned.model import load_checkpoint  # noqa: E402
-from learned.train import parse_overrides, train  # noqa: E402
+from learned.train import TrainConfig, build_parser, config_from_args, parse_overrides, train  # noqa: E402
 from tamp.cli import UserError  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[2]
 HOLDOUT = 0.4  # of the 12 trials of seed 1, 4 (3 successful, 1 failed) are held out at 0.4
 TINY = ["--config", "tiny", "--batch-size", "8", "--holdout", str(HOLDOUT), "--no-progress"]
 KW = dict(batch_size=8, holdout=HOLDOUT, tensorboard=False)
+
+
+def _tc(steps, **kw):
+    return TrainConfig(steps=steps, **{**KW, **kw})
 
 
 @pytest.fixture(scope="module")
@@ -94,25 +99,50 @@ def test_loss_decreases(cli_run):
 
 
 def test_resume_is_identical_to_an_uninterrupted_run(dataset, tmp_path):
-    a = train(dataset, tmp_path / "a", "tiny", 12, checkpoint_every=100, **KW)
-    b1 = train(dataset, tmp_path / "b", "tiny", 5, checkpoint_every=100, **KW)
+    a = train(dataset, tmp_path / "a", _tc(12, checkpoint_every=100), model_config="tiny")
+    b1 = train(dataset, tmp_path / "b", _tc(5, checkpoint_every=100), model_config="tiny")
     assert not b1["resumed"] and b1["step"] == 5
-    b2 = train(dataset, tmp_path / "b", "tiny", 12, checkpoint_every=100, **KW)
+    b2 = train(dataset, tmp_path / "b", _tc(12, checkpoint_every=100), model_config="tiny")
     assert b2["resumed"] and b2["start_step"] == 5 and b2["step"] == 12
-    sa = torch.load(tmp_path / "a/model.pt", weights_only=True)["state_dict"]
-    sb = torch.load(tmp_path / "b/model.pt", weights_only=True)["state_dict"]
-    assert sa.keys() == sb.keys() and all(torch.equal(sa[k], sb[k]) for k in sa)
+    _assert_same_weights(tmp_path / "a/model.pt", tmp_path / "b/model.pt")
     assert a["test"]["total"] == pytest.approx(b2["test"]["total"], abs=0.0)
     # the resumed log keeps the rows up to the checkpoint and continues after it
     assert [int(r["step"]) for r in _log(tmp_path / "b")] == [5, 10, 12]
     # asking for a step already reached trains nothing
-    b3 = train(dataset, tmp_path / "b", "tiny", 12, **KW)
+    b3 = train(dataset, tmp_path / "b", _tc(12), model_config="tiny")
     assert b3["resumed"] and b3["start_step"] == 12 and b3["step"] == 12
     # different settings are refused, --overwrite (resume=False) starts afresh
     with pytest.raises(UserError, match="other settings"):
-        train(dataset, tmp_path / "b", "tiny", 14, **{**KW, "lr": 3e-4})
-    c = train(dataset, tmp_path / "b", "tiny", 3, resume=False, **{**KW, "lr": 3e-4})
+        train(dataset, tmp_path / "b", _tc(14, lr=3e-4), model_config="tiny")
+    c = train(dataset, tmp_path / "b", _tc(3, lr=3e-4, resume=False), model_config="tiny")
     assert not c["resumed"] and c["step"] == 3
+
+
+def _assert_same_weights(pa, pb):
+    sa = torch.load(pa, weights_only=True)["state_dict"]
+    sb = torch.load(pb, weights_only=True)["state_dict"]
+    assert sa.keys() == sb.keys() and all(torch.equal(sa[k], sb[k]) for k in sa)
+
+
+def test_an_interrupted_run_resumes_from_its_last_periodic_checkpoint(dataset, tmp_path, monkeypatch):
+    import learned.train as lt
+    ref = train(dataset, tmp_path / "ref", _tc(12, log_every=2, eval_every=6), model_config="tiny")
+    calls = []
+
+    def interrupted(*args, **kwargs):  # the first evaluation (step 6) is where the run "dies"
+        calls.append(1)
+        raise RuntimeError("interrupted")
+
+    with monkeypatch.context() as m:
+        m.setattr(lt, "heldout_loss", interrupted)
+        with pytest.raises(RuntimeError, match="interrupted"):
+            train(dataset, tmp_path / "r", _tc(12, log_every=2, eval_every=6, checkpoint_every=4), model_config="tiny")
+    assert calls and torch.load(tmp_path / "r/checkpoint.pt", weights_only=True)["step"] == 4
+    res = train(dataset, tmp_path / "r", _tc(12, log_every=2, eval_every=6, checkpoint_every=4), model_config="tiny")
+    assert res["resumed"] and res["start_step"] == 4 and res["step"] == 12
+    _assert_same_weights(tmp_path / "ref/model.pt", tmp_path / "r/model.pt")
+    assert res["test"]["total"] == pytest.approx(ref["test"]["total"], abs=0.0)
+    assert [int(r["step"]) for r in _log(tmp_path / "r")] == [2, 4, 6, 8, 10, 12]
 
 
 def test_cli_resume_continues_at_the_saved_step(cli_run, dataset, tmp_path):
@@ -163,3 +193,73 @@ def test_parse_overrides_types():
         parse_overrides(["n_hypotheses=many"])
     with pytest.raises(UserError):
         parse_overrides(["skips"])
+
+
+# ---- TrainConfig and the command line ------------------------------------------------------------------
+
+def _args(*flags):
+    return build_parser().parse_args(["DATA", "--out", "RUN", *flags])
+
+
+def test_train_config_has_one_step_default_shared_with_the_cli():
+    import learned.train as lt
+    from learned.train_config import DEFAULT_STEPS
+    assert DEFAULT_STEPS == 20000 and TrainConfig().steps == DEFAULT_STEPS
+    assert build_parser().get_default("steps") == DEFAULT_STEPS and f"--steps {DEFAULT_STEPS}" in lt.__doc__
+    # no flag: TrainConfig's defaults (the CLI shows a progress bar unless --no-progress)
+    assert config_from_args(_args()) == TrainConfig(progress=True)
+    assert config_from_args(_args("--no-progress")) == TrainConfig()
+
+
+def test_cli_flags_map_to_train_config_fields():
+    # the navigation model card's command
+    args = _args("--config", "fast", "--steps", "1200", "--set", "n_hypotheses=4", "--eval-every", "300",
+                 "--checkpoint-every", "300", "--threads", "2", "--no-progress")
+    assert args.config == "fast" and args.overrides == ["n_hypotheses=4"]
+    assert config_from_args(args) == TrainConfig(steps=1200, eval_every=300, checkpoint_every=300, threads=2)
+    # a warm start and every other flag
+    args = _args("--init", "runs/default/model.pt", "--lr", "5e-4", "--batch-size", "16", "--seed", "3",
+                 "--holdout", "0.2", "--eval-batches", "2", "--log-every", "5", "--buffer-shards", "4",
+                 "--grad-clip", "1.5", "--device", "cpu", "--overwrite", "--no-tensorboard")
+    assert config_from_args(args) == TrainConfig(
+        init="runs/default/model.pt", lr=5e-4, batch_size=16, seed=3, holdout=0.2, eval_batches=2, log_every=5,
+        buffer_shards=4, grad_clip=1.5, device="cpu", resume=False, tensorboard=False, progress=True)
+    assert config_from_args(_args("--resume")).resume is True and config_from_args(_args()).resume is None
+
+
+def test_train_config_settings_validation_and_api():
+    tc = TrainConfig()
+    # the "train" section of config.json / checkpoint.pt keeps its keys
+    assert list(tc.settings()) == ["batch_size", "lr", "seed", "holdout", "buffer_shards", "steps", "eval_every",
+                                   "eval_batches", "checkpoint_every", "log_every", "grad_clip", "optimizer"]
+    assert tc.settings()["optimizer"] == "adam" and tc.settings()["steps"] == 20000
+    assert TrainConfig(eval_every=0, checkpoint_every=-1, log_every=0).settings()["eval_every"] == 1
+    assert tc.replace(steps=5).steps == 5 and tc.steps == 20000
+    import dataclasses
+    with pytest.raises(dataclasses.FrozenInstanceError):
+        tc.steps = 3
+    for bad in (dict(steps=-1), dict(batch_size=0), dict(lr=0.0), dict(holdout=1.0), dict(optimizer="sgd")):
+        with pytest.raises(UserError):
+            TrainConfig(**bad)
+    with pytest.raises(TypeError, match="TrainConfig"):
+        train("nowhere", "nowhere", "tiny")
+
+
+def test_checkpoint_files_are_atomic_and_checked(tmp_path):
+    from learned.checkpoint import load_run_checkpoint, save_atomic, save_torch_atomic
+    path = tmp_path / "x.pt"
+    save_torch_atomic({"format": "other"}, path)
+    assert torch.load(path, weights_only=True) == {"format": "other"}
+
+    def failing(tmp):
+        tmp.write_bytes(b"half")
+        raise OSError("disk full")
+
+    with pytest.raises(OSError):
+        save_atomic(path, failing)
+    assert torch.load(path, weights_only=True) == {"format": "other"}  # the old file is intact
+    assert not list(tmp_path.glob(".*.tmp"))
+    with pytest.raises(UserError, match="not a training checkpoint"):
+        load_run_checkpoint(path)
+    with pytest.raises(UserError, match="unreadable checkpoint"):
+        load_run_checkpoint(tmp_path / "missing.pt")
