@@ -27,7 +27,7 @@ class ModelConfig:
     # ---- inputs ---------------------------------------------------------------------------------
     image_size: int = 64          # square RGB input/output; must be 16 * 2**k (encoder goes S -> S/2 -> S/4)
     arm_dim: int = 6              # ee pose: xyz and rpy/pi
-    gripper_dim: int = 1          # opening / 0.085 in [0, 1]
+    gripper_dim: int = 1          # opening / the domain's gripper_max, in [0, 1]
     num_labels: int = 37          # size of the action-label vocabulary (prev label, action, next label)
     # ---- the knobs the paper varied ---------------------------------------------------------------
     target_keypoints: int = 8     # K action-selected keypoints: the action's embedding weights the

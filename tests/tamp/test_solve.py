@@ -21,7 +21,7 @@ def run_cli(*args, timeout=240):
 
 
 def check_contract(doc: dict) -> None:
-    """The JSON contract of DESIGN.md, field by field."""
+    """The plan JSON the README documents, field by field."""
     assert set(doc) >= {"problem", "seed", "sampler", "solved", "success", "plan", "stats"}
     assert isinstance(doc["solved"], bool) and isinstance(doc["success"], bool)
     for key in ("plan_time_s", "mcts_iterations", "sampler_calls", "ik_calls", "motion_calls", "motion_time_s"):
