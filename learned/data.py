@@ -135,14 +135,16 @@ def to_tensors(batch: dict[str, np.ndarray]) -> dict[str, torch.Tensor]:
 
 
 class FrameStream(IterableDataset):
-    """Batches of frames streamed shard by shard, shuffled within a buffer of a few shards."""
+    """Batches of frames streamed shard by shard, shuffled within a buffer of a few shards (a shuffled
+    stream drops each buffer's last, partial batch unless drop_last=False)."""
 
     def __init__(self, root: str | os.PathLike | Dataset, split: str = "train", batch_size: int = 32,
                  holdout: float = 0.1, shuffle: bool = True, seed: int = 0, buffer_shards: int = 8,
-                 epochs: int | None = None) -> None:
+                 epochs: int | None = None, drop_last: bool | None = None) -> None:
         self.ds = root if isinstance(root, Dataset) else open_dataset(root)
         self.split, self.batch_size, self.holdout = split, batch_size, holdout
         self.shuffle, self.seed, self.buffer_shards, self.epochs = shuffle, seed, buffer_shards, epochs
+        self.drop_last = shuffle if drop_last is None else drop_last  # shuffled: full batches only (default)
         self.camera = dataset_camera(self.ds)
         self.encode, _, self.gripper_max = encoding_for(dataset_domain(self.ds))  # the domain's pose encoding
 
@@ -163,7 +165,7 @@ class FrameStream(IterableDataset):
                 order = rng.permutation(n) if self.shuffle else np.arange(n)
                 for j in range(0, n, self.batch_size):
                     sel = order[j:j + self.batch_size]
-                    if len(sel) == self.batch_size or not self.shuffle:
+                    if len(sel) == self.batch_size or not self.drop_last:
                         yield to_tensors({k: v[sel] for k, v in buf.items()})
             epoch += 1
 

@@ -41,7 +41,7 @@ from tamp.fileio import write_text_atomic
 from .checkpoint import CHECKPOINT, CONFIG, MODEL, RunPosition, find_resumable, restore, save_run, warm_start
 from .config import PRESETS, ModelConfig
 from .data import FrameStream, model_targets
-from .frames import fit_frames
+from .frames import MIN_FRAMES, fit_frames
 from .loss import mhp_loss
 from .model import GoalPredictor, count_parameters
 from .train_config import DEFAULT_STEPS, TrainConfig, build_config, parse_overrides, resolve_device
@@ -132,11 +132,16 @@ def _open_run(data_dir: str | os.PathLike | Dataset, out_dir: str | os.PathLike,
 
 def _fit_frames(run: _Run, model: GoalPredictor) -> Any:
     stream = FrameStream(run.ds, split="train", batch_size=512, holdout=run.tc.holdout, shuffle=True,
-                         seed=epoch_seed(run.tc.seed, 10**6 + 1), buffer_shards=run.tc.buffer_shards, epochs=1)
+                         seed=epoch_seed(run.tc.seed, 10**6 + 1), buffer_shards=run.tc.buffer_shards, epochs=1,
+                         drop_last=False)  # every frame counts (small shards hold fewer than a batch)
     if stream.camera is None:
         raise UserError(f"{run.ds.root}: frame_fit needs the dataset's camera (in its manifest, or its problem file "
                         f"{run.ds.manifest.get('problem')!r}) to find each frame's object; pass --set frame_fit=false")
-    return fit_frames(model, stream)
+    frames = fit_frames(model, stream)
+    if not frames["labels_fitted"]:  # the network then predicts whole poses, as with frame_fit off
+        print(f"warning: {run.ds.root}: frame_fit found no label with {MIN_FRAMES} or more training frames "
+              f"({frames['frames']} frames in all); no frame fitted", file=sys.stderr)
+    return frames
 
 
 def _start_model(run: _Run, ckpt: Mapping[str, Any] | None

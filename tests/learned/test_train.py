@@ -11,6 +11,7 @@ import pytest
 
 torch = pytest.importorskip("torch")
 
+from learned.data import FrameStream  # noqa: E402
 from learned.model import load_checkpoint  # noqa: E402
 from learned.train import TrainConfig, build_parser, config_from_args, parse_overrides, train  # noqa: E402
 from tamp.cli import UserError  # noqa: E402
@@ -263,3 +264,24 @@ def test_checkpoint_files_are_atomic_and_checked(tmp_path):
         load_run_checkpoint(path)
     with pytest.raises(UserError, match="unreadable checkpoint"):
         load_run_checkpoint(tmp_path / "missing.pt")
+
+
+def test_a_shuffled_stream_keeps_partial_batches_when_asked_so_the_frame_fit_sees_small_shards(dataset):
+    """Shards of 4 trials hold fewer frames than a 512-frame batch: dropping partial batches used to leave
+    the frame fit with no frame at all (the navigation weights were once trained so)."""
+    def count(**kw):
+        return sum(len(b["action"]) for b in FrameStream(dataset, split="all", batch_size=512, shuffle=True,
+                                                         epochs=1, **kw))
+
+    total = sum(len(b["action"]) for b in FrameStream(dataset, split="all", batch_size=512, shuffle=False, epochs=1))
+    assert total > 0 and count() == 0 and count(drop_last=False) == total
+
+
+def test_the_frame_fit_reads_every_training_frame_and_says_when_no_label_has_enough(dataset, tmp_path, capsys):
+    train(dataset, tmp_path / "r", _tc(2), model_config="tiny")
+    frames = json.loads((tmp_path / "r" / "config.json").read_text())["frames"]
+    n_train = sum(len(b["action"]) for b in FrameStream(dataset, split="train", holdout=HOLDOUT, batch_size=512,
+                                                         shuffle=False, epochs=1))
+    assert frames["frames"] == n_train > 0
+    assert frames["labels_fitted"] == 0  # 12 trials: no label has 20 frames
+    assert "frame_fit found no label with 20 or more training frames" in capsys.readouterr().err
