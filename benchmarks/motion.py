@@ -20,7 +20,7 @@ import numpy as np
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 
-from tamp.motion import MotionError, MotionPlanner, certify_path  # noqa: E402
+from tamp.motion import DEFAULT_MAX_CHECKS, MotionError, MotionPlanner, certify_path  # noqa: E402
 from tamp.domains.stack.world import World  # noqa: E402
 
 ELBOW_UP = np.array([0.30, -1.33, -1.80, -0.27, 1.50, 1.60])
@@ -104,9 +104,10 @@ LABELS = {
 }
 
 
-def plan_one(world, state, q0, X1, held, *, mode: str, time_limit: float, seed: int, recheck: bool) -> dict:
+def plan_one(world, state, q0, X1, held, *, mode: str, time_limit: float, max_checks: int, seed: int,
+             recheck: bool) -> dict:
     edge_check, edge_validator = MODES[mode]
-    planner = MotionPlanner(world, seed=seed, time_limit=time_limit, edge_check=edge_check)
+    planner = MotionPlanner(world, seed=seed, max_checks=max_checks, edge_check=edge_check)
     t = time.perf_counter()
     try:
         p = planner.plan(q0, X1, state, edge_validator=edge_validator)
@@ -120,13 +121,14 @@ def plan_one(world, state, q0, X1, held, *, mode: str, time_limit: float, seed: 
                 direct=p.planner == "direct", held=held, attempts=p.attempts)
 
 
-def run(queries, modes, *, time_limit: float, seed: int, recheck: bool) -> dict:
+def run(queries, modes, *, time_limit: float, max_checks: int, seed: int, recheck: bool) -> dict:
     """Rows per mode; the modes run query by query in alternating order, so that load drift on
     a shared machine hits all of them alike."""
     rows = {m: [] for m in modes}
     for i, q in enumerate(queries):
         for m in (modes if i % 2 == 0 else modes[::-1]):
-            rows[m].append(plan_one(*q, mode=m, time_limit=time_limit, seed=seed + i, recheck=recheck))
+            rows[m].append(plan_one(*q, mode=m, time_limit=time_limit, max_checks=max_checks, seed=seed + i,
+                                    recheck=recheck))
     return rows
 
 
@@ -168,7 +170,8 @@ def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--queries", type=int, default=200)
     ap.add_argument("--seed", type=int, default=0)
-    ap.add_argument("--time-limit", type=float, default=1.0)
+    ap.add_argument("--time-limit", type=float, default=1.0, help="a query counts as a success within this many s")
+    ap.add_argument("--max-checks", type=int, default=DEFAULT_MAX_CHECKS, help="validity checks a query may spend")
     ap.add_argument("--per-scene", type=int, default=20)
     ap.add_argument("--blocked", type=int, default=None,
                     help="queries whose straight line collides (default: as many as --queries; 0: none)")
@@ -183,10 +186,11 @@ def main(argv=None) -> int:
         t0 = time.perf_counter()
         queries = make_queries(n, args.seed, args.per_scene, blocked)
         print(f"#### {title}: {len(queries)} queries in {int(np.ceil(n / args.per_scene))} sampled scenes "
-              f"(made in {time.perf_counter() - t0:.1f} s); RRTConnect, limit {args.time_limit:g} s, "
+              f"(made in {time.perf_counter() - t0:.1f} s); RRTConnect, {args.max_checks} checks, success within {args.time_limit:g} s, "
               f"seed {args.seed}")
         modes = ["edge"] if args.no_compare else list(MODES)
-        rows = run(queries, modes, time_limit=args.time_limit, seed=args.seed, recheck=args.recheck)
+        rows = run(queries, modes, time_limit=args.time_limit, max_checks=args.max_checks, seed=args.seed,
+                   recheck=args.recheck)
         stats = {m: summarize(rows[m], LABELS[m]) for m in modes}
         base = stats["edge"]
         for m in modes[1:]:

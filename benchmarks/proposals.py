@@ -5,7 +5,6 @@ Prints the median / p90 distance (cm) of the top-ranked and of the best of k pro
 true block centre, and the share within the grasp tolerance (tamp.domains.stack.contact.GRASP_TOL_X).
 """
 import argparse
-import dataclasses
 
 import numpy as np
 from tqdm import tqdm
@@ -31,7 +30,7 @@ def main() -> None:
     for seed in tqdm(range(lo, hi), desc="worlds"):
         world = World(load_problem(args.problem, seed=seed))
         state = world.initial_state()
-        obs = dataclasses.replace(sampler_observation(world, state), state=None, symbolic=None)
+        obs = sampler_observation(world, state)
         for block in world.problem.block_names:
             centre = state.block_poses[block][:2, 3]
             d = [np.linalg.norm(p.pose[:2, 3] - centre) for p in sampler.propose(obs, Action("pick", block), args.k)]

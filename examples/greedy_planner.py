@@ -14,6 +14,7 @@ from tamp.domains.stack.refine import OptionRefiner, timed
 from tamp.domains.stack.samplers import sampler_observation
 from tamp.motion import MotionPlanner, seed_planning
 from tamp.plan import Plan, SearchStats
+from tamp.protocol import Truth
 
 
 def main() -> None:
@@ -27,7 +28,7 @@ def main() -> None:
     refined = []  # refinements of the accepted (option, goal) pairs, in plan order
 
     def observe(symbolic):
-        return sampler_observation(world, current["state"], symbolic, current["prev"])
+        return sampler_observation(world, current["state"], current["prev"])
 
     def feasible(action, proposal):
         r = refiner.refine(current["state"], action, proposal)
@@ -37,7 +38,8 @@ def main() -> None:
         return r.ok
 
     plan = greedy_plan(sampler, observe, feasible, symbolic_state(world, start), legal_actions=legal_actions,
-                       apply=apply, goal_reached=lambda s: goal_reached(s, problem.goal))
+                       apply=apply, goal_reached=lambda s: goal_reached(s, problem.goal),
+                       truth=lambda s: Truth(current["state"], s, problem))
     if plan is None:
         raise SystemExit(f"sampler {name}: greedy planner found no plan")
     steps = tuple(timed(s, world) for r in refined for s in r.steps)

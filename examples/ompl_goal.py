@@ -10,7 +10,8 @@ from _common import sampler_from_args
 from tamp import World, load_problem
 from tamp.adapters import ompl_goal_states
 from tamp.domains.stack.options import Action
-from tamp.domains.stack.samplers import sampler_observation
+from tamp.domains.stack.samplers import sampler_observation, truth_of
+from tamp.protocol import propose
 from tamp.geometry import ee_pose_vector
 
 
@@ -18,8 +19,9 @@ def main() -> None:
     sampler, name, seed = sampler_from_args(__doc__.splitlines()[0])
     world = World(load_problem("problems/stack_obstacle.yaml", seed=seed))
     state = world.initial_state()
-    obs = sampler_observation(world, state)  # .state/.symbolic are read by the non-learned baselines only
-    proposals = sampler.propose(obs, Action("pick", "red"), k=8)
+    obs = sampler_observation(world, state)  # image and robot state only
+    # a baseline that reads the true scene (needs_truth) also gets it; the learned sampler never does
+    proposals = propose(sampler, obs, Action("pick", "red"), 8, truth=lambda: truth_of(world, state))
 
     space = ob.RealVectorStateSpace(6)
     bounds = ob.RealVectorBounds(6)

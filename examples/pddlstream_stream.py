@@ -13,7 +13,7 @@ from _common import sampler_from_args
 from tamp import World, load_problem
 from tamp.adapters import goal_stream
 from tamp.domains.stack.options import Action
-from tamp.domains.stack.samplers import sampler_observation
+from tamp.domains.stack.samplers import sampler_observation, truth_of
 
 
 def main() -> None:
@@ -23,7 +23,8 @@ def main() -> None:
     obs = sampler_observation(world, state)
     stream = goal_stream(sampler, k=4, batches=3)
     # PDDLStream: grasp_gen = from_gen_fn(lambda block: ((p.pose,) for p in stream(obs, Action("pick", block))))
-    for n, p in enumerate(itertools.islice(stream(obs, Action("pick", "red")), 12), start=1):
+    truth = truth_of(world, state)  # read only by baselines that declare needs_truth
+    for n, p in enumerate(itertools.islice(stream(obs, Action("pick", "red"), truth), 12), start=1):
         sols = [q for q in world.ik(p.pose, q_near=state.q) if world.collision_free(q, state)]
         print(f"proposal {n}: xyz {np.round(p.pose[:3, 3], 3).tolist()} score {p.score:.2f} "
               f"-> {len(sols)} collision-free IK solutions")

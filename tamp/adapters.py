@@ -6,7 +6,8 @@ from typing import Any, Callable, Iterator
 
 import numpy as np
 
-from .protocol import Action, GoalProposal, GoalSampler
+from . import protocol
+from .protocol import Action, GoalProposal, GoalSampler, Truth
 from .state import Observation
 
 
@@ -37,15 +38,16 @@ def ompl_goal_states(si, proposals: list[GoalProposal], ik: Callable[[np.ndarray
 
 
 def goal_stream(sampler: GoalSampler, k: int = 4, batches: int | None = None
-                ) -> Callable[[Observation, Action], Iterator[GoalProposal]]:
-    """A PDDLStream-style stream function: stream(obs, action) yields proposals, best first,
-    asking the sampler for `k` more each time the consumer wants more (at most `batches` times)."""
+                ) -> Callable[..., Iterator[GoalProposal]]:
+    """A PDDLStream-style stream function: stream(obs, action, truth=None) yields proposals, best
+    first, asking the sampler for `k` more each time the consumer wants more (at most `batches`
+    times). `truth` reaches only samplers that declare `needs_truth` (the non-learned baselines)."""
 
-    def stream(obs: Observation, action: Action) -> Iterator[GoalProposal]:
+    def stream(obs: Observation, action: Action, truth: Truth | None = None) -> Iterator[GoalProposal]:
         n = 0
         while batches is None or n < batches:
             n += 1
-            for p in sorted(sampler.propose(obs, action, k), key=lambda p: -p.score):
+            for p in sorted(protocol.propose(sampler, obs, action, k, truth), key=lambda p: -p.score):
                 yield p
 
     return stream
@@ -54,12 +56,13 @@ def goal_stream(sampler: GoalSampler, k: int = 4, batches: int | None = None
 def greedy_plan(sampler: GoalSampler, observe: Callable[[Any], Observation],
                 feasible: Callable[[Action, GoalProposal], bool], symbolic: Any,
                 legal_actions: Callable[[Any], list[Action]], apply: Callable[[Any, Action], Any],
-                goal_reached: Callable[[Any], bool], k: int = 4,
-                max_steps: int = 8) -> list[tuple[Action, GoalProposal]] | None:
+                goal_reached: Callable[[Any], bool], k: int = 4, max_steps: int = 8,
+                truth: Callable[[Any], Truth] | None = None) -> list[tuple[Action, GoalProposal]] | None:
     """A task plan by the protocol alone: at each step take the legal option with the highest
     prior whose best proposal `feasible` accepts. The task model comes as plain callables
     (`legal_actions(s)`, `apply(s, a)`, `goal_reached(s)`, e.g. a domain's); `observe` gives the
-    sampler's view of a symbolic state (for instance by rendering the world); no MCTS."""
+    sampler's view of a symbolic state (for instance by rendering the world) and `truth` its `Truth`
+    for samplers that declare `needs_truth`; no MCTS."""
     plan = []
     for _ in range(max_steps):
         if goal_reached(symbolic):
@@ -67,7 +70,8 @@ def greedy_plan(sampler: GoalSampler, observe: Callable[[Any], Observation],
         obs = observe(symbolic)
         prior = sampler.prior(obs)
         for action in sorted(legal_actions(symbolic), key=lambda a: -prior.get(a, 0.0)):
-            ok = next((p for p in sorted(sampler.propose(obs, action, k), key=lambda p: -p.score)
+            ok = next((p for p in sorted(protocol.propose(sampler, obs, action, k, lambda: truth(symbolic)),
+                                         key=lambda p: -p.score)
                        if feasible(action, p)), None)
             if ok is not None:
                 plan.append((action, ok))

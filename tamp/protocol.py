@@ -1,14 +1,19 @@
-"""The `GoalSampler` protocol the planner knows, and the `GoalProposal` value it returns.
+"""The `GoalSampler` protocol the planner knows, the `GoalProposal` value it returns, and `Truth`.
 
 A sampler proposes, for a high-level action, the k most likely *key goals* of the action (a robot
 pose as a 4x4 matrix, and the gripper opening after it), ranks actions (`prior`) and estimates how
 likely the task is to succeed from an observation (`value`, in [0, 1]). Any object with these
 three methods plugs into the search; nothing else about it is assumed.
+
+An `Observation` holds only what a robot has (image, robot state, previous label). A baseline
+that reads the true scene declares ``needs_truth = True``; the planner then also passes it the
+`Truth` of the state, as the named argument ``propose(obs, action, k, truth=...)``. A learned
+sampler never declares it, so it cannot read the scene by accident.
 """
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Any, Protocol, runtime_checkable
+from typing import Any, Callable, Protocol, runtime_checkable
 
 import numpy as np
 
@@ -25,6 +30,25 @@ class GoalProposal:
     gripper: float
     score: float
     image: np.ndarray | None = None  # the imagined goal image, if the sampler makes one
+
+
+@dataclass(frozen=True, eq=False)
+class Truth:
+    """What only the simulator knows of a state: the true world state, its symbolic (task) state and
+    the problem. Handed only to samplers with ``needs_truth = True``."""
+
+    state: Any  # WorldState
+    symbolic: Any
+    problem: Any
+
+
+def propose(sampler: "GoalSampler", obs: Observation, action: Action, k: int,
+            truth: "Truth | Callable[[], Truth]") -> list[GoalProposal]:
+    """`sampler.propose(obs, action, k)`, with `truth=` for samplers that declare `needs_truth`
+    (`truth` may be a callable, evaluated only for them)."""
+    if getattr(sampler, "needs_truth", False):
+        return sampler.propose(obs, action, k, truth=truth() if callable(truth) else truth)
+    return sampler.propose(obs, action, k)
 
 
 @runtime_checkable

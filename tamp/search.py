@@ -11,8 +11,10 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .domains import domain_of
+from .motion.core import DEFAULT_MAX_CHECKS
 from .plan import Plan, Refinement, SearchStats
-from .protocol import GoalProposal, GoalSampler
+from . import protocol
+from .protocol import GoalProposal, GoalSampler, Truth
 from .state import Observation, WorldState
 
 Action = object  # an option of the world's domain (hashable; .labels() gives its sub-action labels)
@@ -23,8 +25,8 @@ SymbolicState = object  # the domain's symbolic state
 class SearchConfig:
     """Budget and exploration constants of the search."""
 
-    plan_time_limit_s: float = 30.0  # wall-clock seconds the search may run
-    max_iterations: int = 2000
+    plan_time_limit_s: float = 30.0  # wall-clock safety cap: it only stops a search, which then says so
+    max_iterations: int = 2000  # the counted budget that decides results (same seed, same plan, any load)
     k: int = 8  # proposals asked of the sampler per option, per round
     proposal_rounds: int = 4  # an option whose proposals all failed asks for k more, this many times
     c_puct: float = 1.5
@@ -32,7 +34,7 @@ class SearchConfig:
     widen_alpha: float = 0.25  # (at least one; a new proposal is also tried whenever all tried ones failed)
     max_depth: int = 12
     stop_at_first: bool = True  # return the first verified plan (anytime search otherwise)
-    motion_time_limit_s: float = 1.0
+    motion_max_checks: int = DEFAULT_MAX_CHECKS  # validity checks one motion query may spend (counted)
     progress_weight: float = 0.5  # leaf value = (1 - w) * sampler value + w * the task model's goal progress
 
 
@@ -86,19 +88,25 @@ class MCTS:
         self.root: _Node | None = None
 
     # -- sampler access (counted) -------------------------------------------------------------
-    def observe(self, state: WorldState, symbolic: SymbolicState, prev_label: str = "none") -> Observation:
+    def observe(self, state: WorldState, prev_label: str = "none") -> Observation:
         """The sampler's view of a node; samplers with `needs_image = False` skip the render."""
-        return self.domain.sampler_observation(self.world, state, symbolic, prev_label,
+        return self.domain.sampler_observation(self.world, state, prev_label,
                                                image=getattr(self.sampler, "needs_image", True))
+
+    def propose(self, node: "_Node", action: Action) -> list[GoalProposal]:
+        """The sampler's k proposals of `action` at `node` (baselines that need it also get the truth)."""
+        self.stats.sampler_calls += 1
+        truth = lambda: Truth(node.state, node.symbolic, self.world.problem)  # noqa: E731
+        return protocol.propose(self.sampler, self.observe(node.state, node.prev_label), action, self.cfg.k, truth)
 
     def _leaf_value(self, node_state: WorldState, symbolic: SymbolicState, prev_label: str) -> float:
         self.stats.sampler_calls += 1
-        return float(self.sampler.value(self.observe(node_state, symbolic, prev_label)))
+        return float(self.sampler.value(self.observe(node_state, prev_label)))
 
     def _expand(self, node: _Node) -> None:
         acts = self.domain.legal_actions(node.symbolic)
         self.stats.sampler_calls += 1
-        prior = self.sampler.prior(self.observe(node.state, node.symbolic, node.prev_label)) if acts else {}
+        prior = self.sampler.prior(self.observe(node.state, node.prev_label)) if acts else {}
         total = sum(max(prior.get(a, 0.0), 0.0) for a in acts)
         node.edges = [_Edge(a, (prior.get(a, 0.0) / total) if total > 0 else 1.0 / len(acts)) for a in acts]
         # Ties broken by a seeded shuffle so equal priors do not always favour the first block.
@@ -124,7 +132,10 @@ class MCTS:
             return Plan((), ()) if root.value > 0 else None
         it = 0
         self.stop_reason = "budget"
-        while it < self.cfg.max_iterations and time.perf_counter() - start < self.cfg.plan_time_limit_s:
+        while it < self.cfg.max_iterations:
+            if time.perf_counter() - start >= self.cfg.plan_time_limit_s:
+                self.stop_reason = "wall_clock"
+                break
             it += 1
             if root.dead:
                 self.stop_reason = "exhausted"
@@ -178,9 +189,7 @@ class MCTS:
         good = [c for c in edge.children if c.node is not None and not c.node.dead]
         tried_all = edge.proposals is not None and len(edge.children) == len(edge.proposals)
         if edge.proposals is None or (tried_all and not good and edge.rounds < self.cfg.proposal_rounds):
-            self.stats.sampler_calls += 1
-            props = self.sampler.propose(self.observe(node.state, node.symbolic, node.prev_label), edge.action,
-                                         self.cfg.k)
+            props = self.propose(node, edge.action)
             edge.proposals = (edge.proposals or []) + sorted(props, key=lambda p: -p.score)
             edge.rounds += 1
             edge.max_rounds = self.cfg.proposal_rounds
@@ -220,15 +229,15 @@ class GreedySearch:
         h = self.helper
         node = self.root = h._make_node(root_state, 0)
         path: list[tuple[_Edge, _Child]] = []
+        self.stop_reason = "exhausted"
         while not node.terminal:
             if time.perf_counter() - start > self.cfg.plan_time_limit_s:
+                self.stop_reason = "wall_clock"
                 return None
             h._expand(node)
-            obs = h.observe(node.state, node.symbolic, node.prev_label)
             ranked = []
             for edge in node.edges:
-                self.stats.sampler_calls += 1
-                edge.proposals = sorted(self.sampler.propose(obs, edge.action, self.cfg.k), key=lambda p: -p.score)
+                edge.proposals = sorted(h.propose(node, edge.action), key=lambda p: -p.score)
                 ranked += [(edge.prior * max(p.score, 1e-6), i, edge, p) for i, p in enumerate(edge.proposals)]
             ranked.sort(key=lambda r: (-r[0], r[1]))
             chosen = None

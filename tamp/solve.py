@@ -1,7 +1,7 @@
 """Solve a problem: build the world, search options with a goal sampler, execute and verify.
 
     python -m tamp.solve PROBLEM.yaml [--seed N] [--sampler learned|geometric|uniform]
-        [--time-limit S] [--json OUT.json] [--html OUT.html] [--meshcat] [--imagine OUT.png]
+        [--iterations N] [--time-limit S] [--json OUT.json] [--html OUT.html] [--meshcat] [--imagine OUT.png]
 
 Exit 0: plan found and its execution verified; 1: no plan within the budget or execution
 failed (the reason is printed); 2: bad input (one line on stderr).
@@ -58,9 +58,13 @@ def default_sampler_name() -> str:
 
 
 def solve(problem: Any, sampler: GoalSampler | str | None = None, seed: int = 0, *,
-          plan_time_limit_s: float = 30.0, config: SearchConfig | None = None, world=None,
-          search: str = "mcts") -> SolveResult:
+          plan_time_limit_s: float = 30.0, max_iterations: int | None = None,
+          config: SearchConfig | None = None, world=None, search: str = "mcts") -> SolveResult:
     """Plan with MCTS over options (or the papers' greedy search), then execute and verify.
+
+    Results are decided by counted budgets (`max_iterations` search iterations, each motion query
+    a fixed number of validity checks), so the same seed gives the same plan under any load;
+    `plan_time_limit_s` is only a wall-clock safety cap, and a search it stops says so.
 
     `sampler` is a GoalSampler, a name from SAMPLERS, or None for the default (DEFAULT_SAMPLER).
     Everything task-specific (world, refiner, execution check) comes from the problem's domain.
@@ -73,8 +77,9 @@ def solve(problem: Any, sampler: GoalSampler | str | None = None, seed: int = 0,
     motion.seed_planning(seed)
     world = world or domain.make_world(problem)
     stats = SearchStats()
-    cfg = config or SearchConfig(plan_time_limit_s=plan_time_limit_s)
-    refiner = domain.make_refiner(world, stats, seed, cfg.motion_time_limit_s)
+    cfg = config or SearchConfig(plan_time_limit_s=plan_time_limit_s,
+                                 **({} if max_iterations is None else {"max_iterations": max_iterations}))
+    refiner = domain.make_refiner(world, stats, seed, cfg.motion_max_checks)
     if search not in SEARCHES:
         raise UserError(f"--search: unknown search {search!r} (choose from {', '.join(SEARCHES)})")
     searcher = SEARCHES[search](world, sampler, refiner, cfg, stats, np.random.default_rng(seed))
@@ -84,10 +89,14 @@ def solve(problem: Any, sampler: GoalSampler | str | None = None, seed: int = 0,
     stats.plan_time_s = time.perf_counter() - t
     if plan is None:
         infeasible = f"{stats.infeasible_proposals} of {stats.proposals_checked} proposals infeasible"
-        if getattr(searcher, "stop_reason", None) == "exhausted":
+        stop = getattr(searcher, "stop_reason", None)
+        if stop == "exhausted":
             reason = f"no plan: every option and proposal was tried after {stats.mcts_iterations} iterations ({infeasible})"
+        elif stop == "wall_clock":
+            reason = (f"stopped by the wall-clock cap ({cfg.plan_time_limit_s:g} s) after {stats.mcts_iterations} of "
+                      f"{cfg.max_iterations} iterations, before a plan was found ({infeasible})")
         else:
-            reason = (f"no plan within {cfg.plan_time_limit_s:g} s / {cfg.max_iterations} iterations ({infeasible})")
+            reason = f"no plan within {cfg.max_iterations} iterations ({infeasible})"
         return SolveResult(problem.name, seed, name, False, False, None, stats, reason, search=searcher)
     result = domain.execute(world, state, plan)
     return SolveResult(problem.name, seed, name, True, result.success, plan, stats, result.reason, result.frames,
@@ -138,7 +147,10 @@ def parse_args(argv: list[str] | None) -> argparse.Namespace:
     ap.add_argument("--seed", type=int, default=0, help="seed of the scene and of the search (default 0)")
     ap.add_argument("--sampler", choices=SAMPLERS, default=None,
                     help=f"goal sampler (default {DEFAULT_SAMPLER}; learned = the shipped network, from pixels)")
-    ap.add_argument("--time-limit", type=float, default=30.0, help="search budget in seconds (default 30)")
+    ap.add_argument("--iterations", type=int, default=SearchConfig.max_iterations,
+                    help=f"search budget in iterations: decides the result (default {SearchConfig.max_iterations})")
+    ap.add_argument("--time-limit", type=float, default=30.0,
+                    help="wall-clock safety cap in seconds (default 30): it only stops a search, and says so")
     ap.add_argument("--search", choices=sorted(SEARCHES), default="mcts",
                     help="mcts (PUCT over options, default) or greedy (the papers' greedy search)")
     ap.add_argument("--json", type=Path, help="write the plan and statistics as JSON")
@@ -155,12 +167,15 @@ def main(argv: list[str] | None = None) -> int:
     args = parse_args(argv)
     if args.time_limit <= 0:
         raise UserError(f"--time-limit: expected a positive number of seconds, got {args.time_limit}")
+    if args.iterations < 1:
+        raise UserError(f"--iterations: expected a whole number >= 1, got {args.iterations}")
     problem = load_problem(args.problem, seed=args.seed)
     name = args.sampler or default_sampler_name()
     if args.imagine and name != "learned":
         raise UserError("--imagine: needs the learned sampler (--sampler learned)")
     world = domain_of(problem).make_world(problem)
-    result = solve(problem, name, seed=args.seed, plan_time_limit_s=args.time_limit, world=world, search=args.search)
+    result = solve(problem, name, seed=args.seed, plan_time_limit_s=args.time_limit, max_iterations=args.iterations,
+                   world=world, search=args.search)
     print(summary(result))
     if args.imagine:
         from .imagine import imagination_grid

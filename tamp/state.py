@@ -72,7 +72,3 @@ class Observation:
     gripper: float  # opening (m)
     q: np.ndarray  # (6,) joint angles (rad)
     prev_label: str = "none"  # the sub-action label that led here ("none" at the start)
-    # Privileged information, for non-learned baselines only (the learned sampler never reads
-    # these): the true world state and the task layer's symbolic state.
-    state: "WorldState | None" = None
-    symbolic: object | None = None

@@ -70,7 +70,7 @@ class Domain:
     vocabulary: Callable[[Any], tuple]  # problem -> label vocabulary ("none" first)
     object_names: Callable[[Any], tuple]  # problem -> the objects whose poses datasets store, in order
     sampler_observation: Callable[..., Any]  # (world, state, symbolic=None, prev_label="none", image=True) -> Observation
-    make_refiner: Callable[..., Any]  # (world, stats, seed, motion_time_limit_s) -> .refine(state, action, proposal) -> Refinement
+    make_refiner: Callable[..., Any]  # (world, stats, seed, motion_max_checks) -> .refine(state, action, proposal) -> Refinement
     timed: Callable[..., Any]  # (PlanStep, world) -> the step with its trajectory (a 4x4 .goal pose)
     execute: Callable[..., Any]  # (world, state, plan) -> ExecutionResult (success, reason, frames)
     samplers: dict[str, Callable[..., Any]] = field(default_factory=dict)  # baseline name -> (seed) -> GoalSampler

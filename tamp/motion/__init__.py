@@ -10,6 +10,7 @@
 from .cartesian import cartesian_path
 from .certify import certify_edge, certify_path
 from .core import (
+    DEFAULT_MAX_CHECKS,
     CartesianPathError,
     GoalInCollision,
     JointPath,
@@ -27,6 +28,6 @@ from .timing import DEFAULT_AMAX, Trajectory, time_parameterize
 __all__ = [
     "MotionPlanner", "plan_joint_path", "seed_planning", "PLANNERS", "JointPath", "path_length",
     "cartesian_path", "certify_path", "certify_edge", "edge_free_bisect", "time_parameterize", "Trajectory", "DEFAULT_AMAX",
-    "MotionError", "StartInCollision", "GoalInCollision", "NoIKSolution", "PlanningTimeout",
+    "MotionError", "DEFAULT_MAX_CHECKS", "StartInCollision", "GoalInCollision", "NoIKSolution", "PlanningTimeout",
     "CartesianPathError",
 ]

@@ -28,6 +28,12 @@ class ArmWorld(Protocol):
     def edge_collision_free(self, q1: np.ndarray, q2: np.ndarray, state: Any) -> bool: ...
 
 
+# The work one motion query may spend, counted in validity checks (configurations + edges), not in
+# seconds: the same query and seed then give the same answer on an idle laptop and a loaded node.
+# About 1 s of checks on an idle 2-core machine; a query that needs more is reported infeasible.
+DEFAULT_MAX_CHECKS = 5000
+
+
 class MotionError(Exception):
     """A motion could not be planned; the message says why in one line."""
 
@@ -45,7 +51,7 @@ class NoIKSolution(MotionError):
 
 
 class PlanningTimeout(MotionError):
-    """No (certified) path was found within the time limit."""
+    """No (certified) path was found within the query's check budget."""
 
 
 class CartesianPathError(MotionError):

@@ -14,7 +14,7 @@ from ompl import base as ob
 from ompl import geometric as og
 from ompl import util as ou
 
-from .core import GoalInCollision, JointPath, PlanningTimeout, StartInCollision, path_length
+from .core import DEFAULT_MAX_CHECKS, GoalInCollision, JointPath, PlanningTimeout, StartInCollision, path_length
 
 StateFn = Callable[[np.ndarray], bool]
 EdgeFn = Callable[[np.ndarray, np.ndarray], bool]
@@ -104,7 +104,7 @@ def plan_joint_path(
     lower: np.ndarray,
     upper: np.ndarray,
     planner: str = "RRTConnect",
-    time_limit: float = 1.0,
+    max_checks: int = DEFAULT_MAX_CHECKS,
     seed: int | None = None,
     simplify: bool = True,
     certify_edge: EdgeFn | None = None,
@@ -120,8 +120,9 @@ def plan_joint_path(
     `resolution` rad along each edge. With `certify_edge`, every returned edge is re-checked by
     it (`certified=True`); an edge failing it is re-planned locally with edges that must pass
     both (`strict_edge`, default certify_edge; `attempts` counts these repairs + 1).
-    `seed` re-seeds OMPL (see `seed_planning`). Raises StartInCollision, GoalInCollision,
-    PlanningTimeout.
+    `seed` re-seeds OMPL (see `seed_planning`). The work is bounded by `max_checks` validity checks
+    (configurations + edges, counted; no clock), so the same query and seed give the same path under
+    any machine load. Raises StartInCollision, GoalInCollision, PlanningTimeout (budget spent).
     """
     t0 = time.perf_counter()
     quiet_ompl()
@@ -132,19 +133,21 @@ def plan_joint_path(
     goal_arr = np.asarray(goals, float).reshape(-1, 6)
     n_state = [0]
     n_edge = [0]
-    deadline = t0 + time_limit
+
+    def spent() -> bool:
+        return n_state[0] + n_edge[0] >= max_checks
 
     def sfree(q: np.ndarray) -> bool:
         n_state[0] += 1
         return bool(state_free(q))
 
-    def sfree_timed(q: np.ndarray) -> bool:  # past the deadline OMPL only simplifies: refuse
-        return time.perf_counter() <= deadline and sfree(q)
+    def sfree_budget(q: np.ndarray) -> bool:  # once the budget is spent OMPL only simplifies: refuse
+        return not spent() and sfree(q)
 
-    def timed(fn: EdgeFn | None) -> EdgeFn | None:
+    def budgeted(fn: EdgeFn | None) -> EdgeFn | None:
         if fn is None:
             return None
-        return lambda a, b: time.perf_counter() <= deadline and bool(fn(a, b))
+        return lambda a, b: not spent() and bool(fn(a, b))
 
     if not (np.all(start >= lower) and np.all(start <= upper)):
         raise StartInCollision(f"start outside the joint limits: {np.round(start, 3).tolist()}")
@@ -160,10 +163,10 @@ def plan_joint_path(
     valid.sort(key=lambda g: float(np.linalg.norm(g - start)))
 
     args = (lower, upper, planner, simplify, resolution, rng_range, stop_at_first)
-    w, before, name = _solve_once(start, valid, sfree_timed, timed(edge_free), n_edge, time_limit, try_straight,
+    w, before, name = _solve_once(start, valid, sfree_budget, budgeted(edge_free), n_edge, spent, try_straight,
                                   *args)
     if w is None:
-        raise PlanningTimeout(f"no path found by {planner} within {time_limit:.3g} s")
+        raise PlanningTimeout(f"no path found by {planner} within {max_checks} validity checks")
     certified, t_cert, repairs = False, 0.0, 0
     if certify_edge is not None:
         tc = time.perf_counter()
@@ -174,14 +177,13 @@ def plan_joint_path(
             strict = (lambda a, b: bool(cert(a, b))) if base is None else (
                 lambda a, b: bool(base(a, b)) and bool(cert(a, b)))
             for i in reversed(bad):
-                remaining = deadline - time.perf_counter()
                 sub = None
-                if remaining > 0:
-                    sub, _, _ = _solve_once(w[i], [w[i + 1]], sfree_timed, timed(strict), n_edge, remaining,
+                if not spent():
+                    sub, _, _ = _solve_once(w[i], [w[i + 1]], sfree_budget, budgeted(strict), n_edge, spent,
                                             False, *args)
                 if sub is None:
-                    raise PlanningTimeout(f"no certified path within {time_limit:.3g} s: an edge of the "
-                                          f"{planner} path failed certification and could not be re-planned")
+                    raise PlanningTimeout(f"no certified path within {max_checks} validity checks: an edge of "
+                                          f"the {planner} path failed certification and could not be re-planned")
                 tc = time.perf_counter()
                 if not all(certify_edge(a, b) for a, b in zip(sub[:-1], sub[1:])):  # independent re-check
                     raise PlanningTimeout("re-planned edge failed certification")  # cannot happen: strict edges
@@ -193,7 +195,7 @@ def plan_joint_path(
                      certified, t_cert, 1 + repairs)
 
 
-def _solve_once(start, goals, sfree, edge, n_edge, time_limit, try_straight, lower, upper, planner, simplify,
+def _solve_once(start, goals, sfree, edge, n_edge, spent, try_straight, lower, upper, planner, simplify,
                 resolution, rng_range, stop_at_first):
     """One OMPL query; returns (waypoints, length before simplification, planner name) or Nones."""
     space = ob.RealVectorStateSpace(6)
@@ -219,18 +221,18 @@ def _solve_once(start, goals, sfree, edge, n_edge, time_limit, try_straight, low
             return bool(si.checkMotion(_to_state(si, a), _to_state(si, b)))
 
     try:
-        return _search(si, start, goals, check, planner, time_limit, simplify, rng_range, stop_at_first,
+        return _search(si, start, goals, check, planner, spent, simplify, rng_range, stop_at_first,
                        try_straight)
     finally:
         if edge is None:
             n_edge[0] += int(si.getCheckedMotionCount())
 
 
-def _search(si, start, goals, check, planner, time_limit, simplify, rng_range, stop_at_first, try_straight):
+def _search(si, start, goals, check, planner, spent, simplify, rng_range, stop_at_first, try_straight):
     if try_straight and check(start, goals[0]):
         w = np.array([start, goals[0]])
         return w, path_length(w), "direct"
-    if time_limit <= 0.0:
+    if spent():
         return None, 0.0, planner
 
     pdef = ob.ProblemDefinition(si)
@@ -246,7 +248,7 @@ def _search(si, start, goals, check, planner, time_limit, simplify, rng_range, s
     pl = _make_planner(planner, si, rng_range)
     pl.setProblemDefinition(pdef)
     pl.setup()
-    ptc = ob.timedPlannerTerminationCondition(float(time_limit))
+    ptc = ob.PlannerTerminationCondition(spent)  # counted work, never the clock
     if stop_at_first:
         ptc = ob.plannerOrTerminationCondition(ptc, ob.exactSolnPlannerTerminationCondition(pdef))
     pl.solve(ptc)

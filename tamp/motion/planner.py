@@ -7,7 +7,7 @@ import numpy as np
 
 from ..robots import ur5 as kinematics
 from .certify import certify_edge, certify_path
-from .core import GoalInCollision, JointPath, NoIKSolution
+from .core import DEFAULT_MAX_CHECKS, GoalInCollision, JointPath, NoIKSolution
 from .edges import edge_free_bisect
 from .ompl_planner import DEFAULT_RANGE, PLANNERS, plan_joint_path
 from .timing import DEFAULT_AMAX, Trajectory, time_parameterize
@@ -44,7 +44,7 @@ class MotionPlanner:
     """
 
     def __init__(self, world: "ArmWorld", planner: str = "RRTConnect", *, seed: int | None = None,
-                 time_limit: float = 1.0, certify: bool = True, simplify: bool = True,
+                 max_checks: int = DEFAULT_MAX_CHECKS, certify: bool = True, simplify: bool = True,
                  rng_range: float | None = DEFAULT_RANGE, stop_at_first: bool = True,
                  bounds_margin: float | None = BOUNDS_MARGIN, edge_check: str = "bisect") -> None:
         if planner not in PLANNERS:
@@ -52,7 +52,7 @@ class MotionPlanner:
         self.world = world
         self.planner = planner
         self.seed = seed
-        self.time_limit = time_limit
+        self.max_checks = max_checks
         self.certify_paths = certify
         self.simplify = simplify
         self.rng_range = rng_range
@@ -75,9 +75,10 @@ class MotionPlanner:
             return np.array([np.asarray(g, float).reshape(6) for g in goal])
         return np.asarray(goal, float).reshape(-1, 6)
 
-    def plan(self, start_q: np.ndarray, goal, state: "WorldState", time_limit: float | None = None,
+    def plan(self, start_q: np.ndarray, goal, state: "WorldState", max_checks: int | None = None,
              *, edge_validator: bool = True, seed: int | None = None) -> JointPath:
-        """A certified path from start_q to `goal` (config (6,), configs (K, 6) or a 4x4 TCP pose).
+        """A certified path from start_q to `goal` (config (6,), configs (K, 6) or a 4x4 TCP pose),
+        within `max_checks` validity checks (default: the planner's).
 
         `edge_validator=False` lets OMPL check states every 0.02 rad instead (for comparison).
         """
@@ -96,7 +97,7 @@ class MotionPlanner:
                 state_free=lambda q: w.collision_free(q, state),
                 edge_free=self._edge_fn(state) if edge_validator else None,
                 lower=lower, upper=upper, planner=self.planner,
-                time_limit=self.time_limit if time_limit is None else time_limit,
+                max_checks=self.max_checks if max_checks is None else max_checks,
                 seed=self.seed if seed is None else seed, simplify=self.simplify,
                 certify_edge=cert, strict_edge=strict,
                 resolution=w.edge_step, rng_range=self.rng_range, stop_at_first=self.stop_at_first)

@@ -3,7 +3,6 @@
 The scenes are seeds far above any training trial's world (datagen draws trial worlds from
 SeedSequence, the CLI from --seed; 1000xx is used by neither the shipped dataset nor the tests).
 """
-import dataclasses
 import json
 import subprocess
 import sys
@@ -36,7 +35,7 @@ def scene(request):
     world = World(problem)
     state = world.initial_state()
     # the learned sampler gets no privileged state: only the image and the robot's own state
-    return world, state, dataclasses.replace(sampler_observation(world, state), state=None, symbolic=None)
+    return world, state, sampler_observation(world, state)
 
 
 def test_pick_proposals_land_within_grasp_tolerance_of_the_true_block(sampler, scene):

@@ -157,14 +157,14 @@ def test_core_planner_takes_plain_callables():
         plan_joint_path(np.zeros(6), [goal], state_free=free, edge_free=edge, lower=lo, upper=hi)
     with pytest.raises(PlanningTimeout):  # a wall across the whole space at 0.1 < q0 < 0.3
         plan_joint_path(start, [goal], state_free=lambda q: q[0] < 0.1 or q[0] > 0.3,
-                        edge_free=lambda p, q: (p[0] < 0.1) == (q[0] < 0.1), lower=lo, upper=hi, time_limit=0.05)
+                        edge_free=lambda p, q: (p[0] < 0.1) == (q[0] < 0.1), lower=lo, upper=hi, max_checks=300)
 
 
 @pytest.mark.parametrize("name", ["PRM", "RRTstar", "BITstar", "KPIECE1"])
 def test_other_ompl_planners_by_name(open_world, around, name):
     w, (a, b) = open_world, around
     s = w.initial_state()
-    path = MotionPlanner(w, planner=name, seed=0).plan(a, b, s, time_limit=3.0)
+    path = MotionPlanner(w, planner=name, seed=0).plan(a, b, s, max_checks=15000)
     assert path.planner == name
     assert_good_path(w, path, a, s, goal=b)
 

@@ -141,3 +141,45 @@ def test_tamp_never_imports_torch():
     code = "import sys, tamp, tamp.solve, tamp.datagen, tamp.viz; print('torch' in sys.modules)"
     r = subprocess.run([sys.executable, "-c", code], cwd=ROOT, capture_output=True, text=True, timeout=120)
     assert r.returncode == 0 and r.stdout.strip() == "False", r.stderr
+
+
+def test_the_wall_clock_cap_only_stops_a_search_and_says_so():
+    problem = load_problem(ROOT / "problems/stack_obstacle.yaml", seed=0)
+    r = solve(problem, "geometric", seed=0, plan_time_limit_s=1e-9)
+    assert not r.solved and r.plan is None
+    assert r.reason.startswith("stopped by the wall-clock cap (1e-09 s) after 0 of 2000 iterations")
+    counted = solve(problem, "geometric", seed=0, max_iterations=1)  # the counted budget decides: 5 are needed
+    assert not counted.solved and counted.stats.mcts_iterations == 1
+    assert counted.reason == "no plan within 1 iterations (0 of 1 proposals infeasible)"
+    assert solve(problem, "geometric", seed=0, max_iterations=5).solved
+
+
+def test_samplers_see_only_what_a_robot_has_and_baselines_get_the_truth_by_name():
+    """The Observation carries no scene; the search hands `truth=` only to samplers declaring needs_truth."""
+    from tamp.protocol import GoalProposal
+    from tamp.state import Observation
+
+    assert {f for f in Observation.__dataclass_fields__} == {"image", "ee_pose", "gripper", "q", "prev_label"}
+    seen = []
+
+    class Spy:
+        needs_image = False
+
+        def __init__(self, needs_truth):
+            self.needs_truth = needs_truth
+
+        def propose(self, obs, action, k, **kw):
+            seen.append((self.needs_truth, sorted(kw)))
+            return [GoalProposal(np.eye(4), 0.0, 1.0)]
+
+        def prior(self, obs):
+            return {}
+
+        def value(self, obs):
+            return 0.5
+
+    problem = load_problem(ROOT / "problems/stack_obstacle.yaml", seed=0)
+    for needs in (False, True):
+        solve(problem, Spy(needs), seed=0, max_iterations=2)
+    assert (False, []) in seen and (True, ["truth"]) in seen
+    assert all(kw == (["truth"] if needs else []) for needs, kw in seen)

@@ -19,7 +19,7 @@ from tamp.domains import Domain
 from tamp.geometry import pose_matrix
 from tamp.motion import Trajectory
 from tamp.plan import ExecutionResult, Plan, PlanStep, Refinement, SearchStats
-from tamp.protocol import GoalProposal
+from tamp.protocol import GoalProposal, Truth
 from tamp.schema import Where, expect_mapping, expect_str, get_field, number, vec
 from tamp.state import Observation, WorldState
 from tamp.types import CameraSpec
@@ -91,13 +91,6 @@ def parse_problem(data: dict, source: str, seed: int) -> ToyProblem:
 
 def q_of(xy) -> np.ndarray:
     return np.array([xy[0], xy[1], 0.0, 0.0, 0.0, 0.0])
-
-
-@dataclass(frozen=True, eq=False)
-class ToyObservation(Observation):
-    """An Observation that also carries the problem (privileged, for the baselines only)."""
-
-    problem: ToyProblem | None = None
 
 
 class ToyWorld:
@@ -173,12 +166,10 @@ def legal_actions(s: ToySymbolic) -> list[Reach]:
     return [Reach(m) for m in MARKS if m != s.at]
 
 
-def sampler_observation(world: ToyWorld, state: WorldState, symbolic: ToySymbolic | None = None,
-                        prev_label: str = "none", image: bool = True) -> ToyObservation:
-    return ToyObservation(world.render(state) if image else None, np.array(state.q), 0.0, np.array(state.q),
-                          prev_label=prev_label, state=state,
-                          symbolic=symbolic_state(world, state) if symbolic is None else symbolic,
-                          problem=world.problem)
+def sampler_observation(world: ToyWorld, state: WorldState, prev_label: str = "none",
+                        image: bool = True) -> Observation:
+    return Observation(world.render(state) if image else None, np.array(state.q), 0.0, np.array(state.q),
+                       prev_label=prev_label)
 
 
 # -- refinement, timing, execution -----------------------------------------------------------------
@@ -192,7 +183,7 @@ def segment(q1, q2) -> np.ndarray:
 class Refiner:
     """(state, reach(m), proposal) -> a straight, disc-free move ending within the tolerance of m."""
 
-    def __init__(self, world: ToyWorld, stats: SearchStats, seed: int = 0, time_limit: float = 1.0) -> None:
+    def __init__(self, world: ToyWorld, stats: SearchStats, seed: int = 0, max_checks: int | None = None) -> None:
         self.world, self.stats = world, stats
 
     def refine(self, state: WorldState, action: Reach, proposal: GoalProposal) -> Refinement:
@@ -239,28 +230,28 @@ def execute(world: ToyWorld, state: WorldState, plan: Plan) -> ExecutionResult:
 
 # -- baselines and expert --------------------------------------------------------------------------
 
-def _uniform_prior(obs: Observation) -> dict:
-    acts = legal_actions(obs.symbolic)
-    return {a: 1.0 / len(acts) for a in acts}
+def _no_preference(obs: Observation) -> dict:
+    return {}  # the planner spreads the prior uniformly over the legal options
 
 
 class GeometricSampler:
     """The true mark first, then points on a ring at half the tolerance around it."""
 
     needs_image = False
+    needs_truth = True
 
     def __init__(self, seed: int = 0) -> None:
         self.rng = np.random.default_rng(seed)
 
-    def propose(self, obs: Observation, action: Reach, k: int) -> list[GoalProposal]:
-        centre = obs.state.block_poses[action.mark][:2, 3]
-        r = 0.5 * obs.problem.tolerance
+    def propose(self, obs: Observation, action: Reach, k: int, *, truth: Truth) -> list[GoalProposal]:
+        centre = truth.state.block_poses[action.mark][:2, 3]
+        r = 0.5 * truth.problem.tolerance
         pts = [centre] + [centre + r * np.array([math.cos(a), math.sin(a)])
                           for a in self.rng.uniform(0, 2 * math.pi, k - 1)]
         return [GoalProposal(pose_matrix((*p, 0.0)), 0.0, 1.0 / (1 + i)) for i, p in enumerate(pts)]
 
     def prior(self, obs: Observation) -> dict:
-        return _uniform_prior(obs)
+        return _no_preference(obs)
 
     def value(self, obs: Observation) -> float:
         return 0.5
@@ -269,8 +260,8 @@ class GeometricSampler:
 class UniformSampler(GeometricSampler):
     """Points uniform over the plane, knowing nothing of the marks."""
 
-    def propose(self, obs: Observation, action: Reach, k: int) -> list[GoalProposal]:
-        half = np.array(obs.problem.plane) / 2
+    def propose(self, obs: Observation, action: Reach, k: int, *, truth: Truth) -> list[GoalProposal]:
+        half = np.array(truth.problem.plane) / 2
         return [GoalProposal(pose_matrix((*self.rng.uniform(-half, half), 0.0)), 0.0, 1.0 / k) for _ in range(k)]
 
 
@@ -299,7 +290,8 @@ class ToyExpert:
                 return trial
             acts = legal_actions(sym)
             action = acts[rng.integers(len(acts))]
-            props = sampler.propose(sampler_observation(world, state, sym, image=False), action, self.cfg.proposals)
+            props = sampler.propose(sampler_observation(world, state, image=False), action, self.cfg.proposals,
+                                    truth=Truth(state, sym, world.problem))
             end = q_of(props[rng.integers(len(props))].pose[:2, 3] + rng.uniform(-self.cfg.noise, self.cfg.noise, 2))
             free = world.segment_free(state.q, end)
             start, label = len(trial.observations) - 1, action.labels()[0]

@@ -8,7 +8,6 @@ with Drake collision checks, geometric and uniform baselines, a noisy expert, an
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
 
 import numpy as np
 
@@ -17,21 +16,11 @@ from .. import Domain, LearnedHooks
 from . import task
 
 
-@dataclass(frozen=True, eq=False)
-class NavObservation(Observation):
-    """An Observation that also carries the problem (privileged, for the non-learned baselines only)."""
-
-    problem: object | None = None
-
-
-def sampler_observation(world, state: WorldState, symbolic=None, prev_label: str = "none",
-                        image: bool = True) -> NavObservation:
+def sampler_observation(world, state: WorldState, prev_label: str = "none", image: bool = True) -> Observation:
     """What a planner hands a sampler: the overhead image (skipped with image=False) and the robot's pose
-    and previous label, plus the true state, symbolic state and problem for the baselines."""
-    return NavObservation(world.render(state) if image else None, np.array(state.q), 0.0, np.array(state.q),
-                          prev_label=prev_label, state=state,
-                          symbolic=task.symbolic_state(world, state) if symbolic is None else symbolic,
-                          problem=world.problem)
+    and previous label; nothing of the scene (baselines get it as `Truth`)."""
+    return Observation(world.render(state) if image else None, np.array(state.q), 0.0, np.array(state.q),
+                       prev_label=prev_label)
 
 
 def encode_pose(X: np.ndarray) -> np.ndarray:
@@ -65,9 +54,9 @@ def _world(problem, render: bool = True):
     return NavWorld(problem, render=render)
 
 
-def _refiner(world, stats, seed: int = 0, time_limit: float = 1.0):
+def _refiner(world, stats, seed: int = 0, max_checks: int | None = None):
     from .skills import DriveRefiner
-    return DriveRefiner(world, stats, seed, time_limit)
+    return DriveRefiner(world, stats, seed, max_checks)
 
 
 def _timed(step, world=None):

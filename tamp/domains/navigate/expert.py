@@ -13,6 +13,7 @@ import numpy as np
 
 from ... import motion
 from ...datagen.records import Frame, Trial
+from ...protocol import Truth
 from .motion import path_length, plan_base_path
 from .samplers import GeometricNavSampler
 from .skills import SPEED
@@ -81,7 +82,8 @@ class NavExpert:
                     break
                 acts = legal_actions(sym)
                 action = acts[rng.integers(len(acts))]
-                props = sampler.propose(sampler_observation(world, state, sym, image=False), action, self.cfg.proposals)
+                props = sampler.propose(sampler_observation(world, state, image=False), action, self.cfg.proposals,
+                                        truth=Truth(state, sym, world.problem))
                 free = [p for p in props if world.in_bounds(q_of_pose(p.pose))
                         and world.collision_free(q_of_pose(p.pose))] or props
                 goal = free[rng.integers(len(free))].pose
@@ -106,7 +108,7 @@ class NavExpert:
 
         goal = q_of_pose(X_goal)
         try:
-            planned = plan_base_path(world, np.array(state.q), goal, time_limit=1.0)
+            planned = plan_base_path(world, np.array(state.q), goal)
         except motion.MotionError as err:
             record(state)
             raise _Failed("planning", f"{label}: {err}") from None

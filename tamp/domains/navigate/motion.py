@@ -7,7 +7,6 @@ tamp.motion.seed_planning, so the same seed gives the same path.
 from __future__ import annotations
 
 import math
-import time
 
 import numpy as np
 from ompl import base as ob
@@ -19,22 +18,24 @@ from .task import wrap
 
 WAYPOINT_STEP = 0.05  # m of Reeds-Shepp path length between returned waypoints
 CHECK_STEP = 0.02  # m of path between state checks while planning
+MAX_CHECKS = 20000  # state validity checks one query may spend (counted, not timed; ~1 s on an idle core)
 
 
 def _q(st) -> np.ndarray:
     return np.array([st.getX(), st.getY(), 0.0, 0.0, 0.0, st.getYaw()])
 
 
-def plan_base_path(world, start: np.ndarray, goal: np.ndarray, *, time_limit: float = 1.0,
+def plan_base_path(world, start: np.ndarray, goal: np.ndarray, *, max_checks: int = MAX_CHECKS,
                    planner: str = "RRTConnect") -> np.ndarray:
-    """Waypoints (N, 6) of a collision-free Reeds-Shepp path from `start` to `goal` (planar q vectors).
+    """Waypoints (N, 6) of a collision-free Reeds-Shepp path from `start` to `goal` (planar q vectors),
+    searched within `max_checks` state validity checks (counted, so the same seed gives the same path
+    under any machine load).
 
     Raises StartInCollision, GoalInCollision (also for poses outside the yard), PlanningTimeout, or
     MotionError when the dense path fails certification (every waypoint inside the yard, every
     consecutive pair checked as a straight segment by Drake every world.edge_step).
     """
     quiet_ompl()
-    t0 = time.perf_counter()
     if not world.in_bounds(start) or not world.collision_free(start):
         raise StartInCollision(f"start pose in collision or outside the yard: {np.round(start[[0, 1, 5]], 3).tolist()}")
     if not world.in_bounds(goal):
@@ -48,10 +49,19 @@ def plan_base_path(world, start: np.ndarray, goal: np.ndarray, *, time_limit: fl
     bounds.setLow(0, lx), bounds.setLow(1, ly), bounds.setHigh(0, hx), bounds.setHigh(1, hy)
     space.setBounds(bounds)
     si = ob.SpaceInformation(space)
-    deadline = t0 + time_limit
-    # Reeds-Shepp curves between states inside the bounds may leave them: bounds are part of validity
-    si.setStateValidityChecker(lambda s: time.perf_counter() <= deadline and world.in_bounds(_q(s))
-                               and world.collision_free(_q(s)))
+    checks = [0]
+
+    def spent() -> bool:
+        return checks[0] >= max_checks
+
+    def valid(s) -> bool:  # once the budget is spent OMPL only simplifies: refuse
+        if spent():
+            return False
+        checks[0] += 1
+        # Reeds-Shepp curves between states inside the bounds may leave them: bounds are part of validity
+        return world.in_bounds(_q(s)) and world.collision_free(_q(s))
+
+    si.setStateValidityChecker(valid)
     si.setStateValidityCheckingResolution(CHECK_STEP / space.getMaximumExtent())
     si.setup()
     s0, s1 = si.allocState(), si.allocState()
@@ -65,10 +75,10 @@ def plan_base_path(world, start: np.ndarray, goal: np.ndarray, *, time_limit: fl
     if si.checkMotion(s0, s1):  # the direct Reeds-Shepp curve is free
         path = og.PathGeometric(si, s0, s1)
     else:
-        pl.solve(ob.plannerOrTerminationCondition(ob.timedPlannerTerminationCondition(float(time_limit)),
+        pl.solve(ob.plannerOrTerminationCondition(ob.PlannerTerminationCondition(spent),
                                                   ob.exactSolnPlannerTerminationCondition(pdef)))
         if not pdef.hasExactSolution():
-            raise PlanningTimeout(f"no Reeds-Shepp path found by {planner} within {time_limit:.3g} s")
+            raise PlanningTimeout(f"no Reeds-Shepp path found by {planner} within {max_checks} validity checks")
         path = pdef.getSolutionPath()
         ps = og.PathSimplifier(si)
         ps.reduceVertices(path)

@@ -6,34 +6,30 @@ import math
 
 import numpy as np
 
-from ...protocol import GoalProposal
+from ...protocol import GoalProposal, Truth
 from ...state import Observation
-from .task import legal_actions, pose_of_q, standoff_q, wrap
+from .task import pose_of_q, standoff_q, wrap
 
 ANGLE_STEP = math.radians(30.0)
 
 
-def _uniform_prior(obs: Observation) -> dict:
-    if obs.symbolic is None:
-        raise ValueError("this sampler needs obs.symbolic (the task state) for its prior")
-    acts = legal_actions(obs.symbolic)
-    return {a: 1.0 / len(acts) for a in acts} if acts else {}
+def _no_preference(obs: Observation) -> dict:
+    """No prior: the planner spreads it uniformly over the legal options."""
+    return {}
 
 
 class GeometricNavSampler:
-    """Standoff poses of the true object (obs.state): first straight on from where the robot is, then
+    """Standoff poses of the true object (`truth.state`): first straight on from where the robot is, then
     fanning out by 30 degrees either side; beyond one full circle, random bearings."""
 
     needs_image = False
+    needs_truth = True
 
     def __init__(self, seed: int = 0) -> None:
         self.rng = np.random.default_rng(seed)
 
-    def propose(self, obs: Observation, action, k: int) -> list[GoalProposal]:
-        state = obs.state
-        if state is None:
-            raise ValueError("GeometricNavSampler needs obs.state (the true world state)")
-        O = state.block_poses[action.target]
+    def propose(self, obs: Observation, action, k: int, *, truth: Truth) -> list[GoalProposal]:
+        O = truth.state.block_poses[action.target]
         q = obs.q
         direct = math.atan2(q[1] - O[1, 3], q[0] - O[0, 3])
         out = []
@@ -44,32 +40,28 @@ class GeometricNavSampler:
                 bearing = wrap(direct + m * ANGLE_STEP)
             else:
                 bearing = float(self.rng.uniform(-math.pi, math.pi))
-            out.append(GoalProposal(pose=pose_of_q(self._standoff(obs, action.target, bearing)), gripper=0.0,
+            out.append(GoalProposal(pose=pose_of_q(standoff_q(truth.problem, action.target, bearing)), gripper=0.0,
                                     score=1.0 / (1 + i)))
         return out
 
-    def _standoff(self, obs: Observation, name: str, bearing: float) -> np.ndarray:
-        if getattr(obs, "problem", None) is None:
-            raise ValueError("GeometricNavSampler needs obs.problem (object sizes, the standoff rule)")
-        return standoff_q(obs.problem, name, bearing)
-
     def prior(self, obs: Observation) -> dict:
-        return _uniform_prior(obs)
+        return _no_preference(obs)
 
     def value(self, obs: Observation) -> float:
         return 0.5
 
 
 class UniformNavSampler:
-    """Weak baseline: base poses uniform over the yard, any heading."""
+    """Weak baseline: base poses uniform over the yard (its size from `truth.problem`), any heading."""
 
     needs_image = False
+    needs_truth = True
 
     def __init__(self, seed: int = 0) -> None:
         self.rng = np.random.default_rng(seed)
 
-    def propose(self, obs: Observation, action, k: int) -> list[GoalProposal]:
-        hx, hy = obs.problem.yard[0] / 2, obs.problem.yard[1] / 2
+    def propose(self, obs: Observation, action, k: int, *, truth: Truth) -> list[GoalProposal]:
+        hx, hy = truth.problem.yard[0] / 2, truth.problem.yard[1] / 2
         lx, ly = -hx, -hy
         out = []
         for _ in range(k):
@@ -78,7 +70,7 @@ class UniformNavSampler:
         return out
 
     def prior(self, obs: Observation) -> dict:
-        return _uniform_prior(obs)
+        return _no_preference(obs)
 
     def value(self, obs: Observation) -> float:
         return 0.5

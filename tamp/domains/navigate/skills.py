@@ -14,7 +14,7 @@ from ...motion import MotionError, Trajectory
 from ...plan import PlanStep, Refinement, SearchStats
 from ...protocol import GoalProposal
 from ...state import WorldState
-from .motion import plan_base_path
+from .motion import MAX_CHECKS, plan_base_path
 from .task import q_of_pose, standoff_error, wrap
 
 SPEED = 1.0  # m/s along the path (a Husky's top speed)
@@ -46,8 +46,8 @@ def timed(step: PlanStep, world=None) -> PlanStep:
 class DriveRefiner:
     """Turns (state, investigate(o), proposal) into a certified drive; counts the work in `stats`."""
 
-    def __init__(self, world, stats: SearchStats, seed: int = 0, time_limit: float = 1.0) -> None:
-        self.world, self.stats, self.time_limit = world, stats, time_limit
+    def __init__(self, world, stats: SearchStats, seed: int = 0, max_checks: int | None = None) -> None:
+        self.world, self.stats, self.max_checks = world, stats, max_checks or MAX_CHECKS
 
     def refine(self, state: WorldState, action, proposal: GoalProposal) -> Refinement:
         problem = self.world.problem
@@ -59,7 +59,7 @@ class DriveRefiner:
         t = time.perf_counter()
         self.stats.motion_calls += 1
         try:
-            waypoints = plan_base_path(self.world, np.array(state.q), goal, time_limit=self.time_limit)
+            waypoints = plan_base_path(self.world, np.array(state.q), goal, max_checks=self.max_checks)
         except MotionError as err:
             return Refinement(False, f"{action}: {err}")
         finally:

@@ -44,8 +44,8 @@ def _world(problem, render: bool = True):
     return World(problem, render=render)
 
 
-def _refiner(world, stats, seed: int = 0, time_limit: float = 1.0):
-    return refine.OptionRefiner(world, motion.MotionPlanner(world, seed=seed), stats, time_limit=time_limit)
+def _refiner(world, stats, seed: int = 0, max_checks: int = motion.DEFAULT_MAX_CHECKS):
+    return refine.OptionRefiner(world, motion.MotionPlanner(world, seed=seed, max_checks=max_checks), stats)
 
 
 def _expert(loader, config):

@@ -13,6 +13,7 @@ import numpy as np
 
 from ... import motion
 from ...datagen.records import Frame, Trial
+from ...protocol import Truth
 from ...state import Observation, WorldState
 from . import contact as physics
 from .options import MAX_BLOCK_Z, Action, goal_reached, label_vocabulary, legal_actions
@@ -84,8 +85,8 @@ class Expert:
                     break
                 acts = legal_actions(sym)
                 action = acts[rng.integers(len(acts))]
-                obs = sampler_observation(world, state, sym, image=False)
-                props = sampler.propose(obs, action, self.cfg.proposals)
+                obs = sampler_observation(world, state, image=False)
+                props = sampler.propose(obs, action, self.cfg.proposals, truth=Truth(state, sym, world.problem))
                 goal = props[rng.integers(len(props))].pose
                 state, prev = self._option(world, planner, state, action, goal, prev, trial, rng)
             else:
@@ -108,7 +109,7 @@ class Expert:
     def _move(self, world, planner, state, X, label, trial, *, free: bool) -> WorldState:
         try:
             if free:
-                path = planner.plan(state.q, X, state, time_limit=1.0)
+                path = planner.plan(state.q, X, state)
             else:
                 path = motion.cartesian_path(world, state.q, X, state, certify=False)
         except motion.MotionError as err:

@@ -59,8 +59,8 @@ def raised(X: np.ndarray, dz: float) -> np.ndarray:
 class OptionRefiner:
     """Turns (state, action, proposal) into motions with a motion planner; counts the work."""
 
-    def __init__(self, world, planner: "motion.MotionPlanner", stats: SearchStats, time_limit: float = 1.0) -> None:
-        self.world, self.planner, self.stats, self.time_limit = world, planner, stats, time_limit
+    def __init__(self, world, planner: "motion.MotionPlanner", stats: SearchStats) -> None:
+        self.world, self.planner, self.stats = world, planner, stats
 
     def refine(self, state: WorldState, action: Action, proposal: GoalProposal) -> Refinement:
         """All sub-actions of the option, or the first one that fails (typed motion errors become reasons)."""
@@ -77,7 +77,7 @@ class OptionRefiner:
         self.stats.ik_calls += 1
         self.stats.motion_calls += 1
         try:
-            path = self.planner.plan(state.q, X, state, time_limit=self.time_limit)
+            path = self.planner.plan(state.q, X, state)
         finally:
             self.stats.motion_time_s += time.perf_counter() - t
         self._check_height(state, path.waypoints)

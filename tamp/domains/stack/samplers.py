@@ -11,24 +11,27 @@ from __future__ import annotations
 import numpy as np
 
 from ...geometry import ee_pose_vector, pose_from_ee_vector
-from ...protocol import GoalProposal, GoalSampler  # noqa: F401  (re-exported for the domain's users)
+from ...protocol import GoalProposal, GoalSampler, Truth  # noqa: F401  (GoalSampler: for the domain's users)
 from ...robots.ur5 import GRIPPER_MAX
 from ...state import Observation, WorldState
 from . import contact as physics
-from .options import Action, SymbolicState, legal_actions
+from .options import Action
 
 GRIPPER_OPEN = GRIPPER_MAX  # the gripper fully open, as the sampler proposes after a release
 STACK_OFFSET = 0.06  # m, held block centre above the target block's centre at add_to_stack
 TOP_DOWN = np.diag([1.0, -1.0, -1.0])  # TCP z axis pointing down at the table
 
 
-def sampler_observation(world, state: WorldState, symbolic: SymbolicState | None = None,
-                        prev_label: str = "none", image: bool = True) -> Observation:
+def sampler_observation(world, state: WorldState, prev_label: str = "none", image: bool = True) -> Observation:
     """What a planner hands a sampler: the camera image (skipped with image=False), the robot's
-    own state and previous label, plus the true and symbolic state for non-learned baselines."""
+    own state and previous label; nothing of the scene (baselines get it as `Truth`)."""
     return Observation(world.render(state) if image else None, ee_pose_vector(world.fk(state.q)), state.gripper,
-                       np.array(state.q), prev_label=prev_label, state=state,
-                       symbolic=physics.symbolic_state(world, state) if symbolic is None else symbolic)
+                       np.array(state.q), prev_label=prev_label)
+
+
+def truth_of(world, state: WorldState) -> Truth:
+    """The `Truth` of a state in a stacking world (for the baselines that read the scene)."""
+    return Truth(state, physics.symbolic_state(world, state), world.problem)
 
 
 def top_down(position, yaw: float) -> np.ndarray:
@@ -44,28 +47,24 @@ def yaw_of(X: np.ndarray) -> float:
     return float(np.arctan2(X[1, 0], X[0, 0]))
 
 
-def _uniform_prior(obs: Observation) -> dict[Action, float]:
-    """Uniform over the legal options of the observation's symbolic state."""
-    if obs.symbolic is None:
-        raise ValueError("this sampler needs obs.symbolic (the task state) for its prior")
-    acts = legal_actions(obs.symbolic)
-    return {a: 1.0 / len(acts) for a in acts} if acts else {}
+def _no_preference(obs: Observation) -> dict[Action, float]:
+    """No prior: the planner spreads it uniformly over the legal options."""
+    return {}
 
 
 class GeometricGoalSampler:
-    """Baseline that reads the true block poses (obs.state): top-down grasps on the block's
+    """Baseline that reads the true block poses (`truth.state`): top-down grasps on the block's
     four side pairs with small random yaw/offset noise, and places aligned with the target."""
 
     needs_image = False
+    needs_truth = True
 
     def __init__(self, seed: int = 0, yaw_noise: float = 0.05, xy_noise: float = 0.003) -> None:
         self.rng = np.random.default_rng(seed)
         self.yaw_noise, self.xy_noise = yaw_noise, xy_noise
 
-    def propose(self, obs: Observation, action: Action, k: int) -> list[GoalProposal]:
-        state = obs.state
-        if state is None:
-            raise ValueError("GeometricGoalSampler needs obs.state (the true world state)")
+    def propose(self, obs: Observation, action: Action, k: int, *, truth: Truth) -> list[GoalProposal]:
+        state = truth.state
         if action.kind == "pick":
             B = state.block_poses[action.block]
             base_yaw, centre, gripper = yaw_of(B), B[:3, 3], 0.05
@@ -90,7 +89,7 @@ class GeometricGoalSampler:
         return out
 
     def prior(self, obs: Observation) -> dict[Action, float]:
-        return _uniform_prior(obs)
+        return _no_preference(obs)
 
     def value(self, obs: Observation) -> float:
         return 0.5
@@ -111,7 +110,7 @@ class UniformGoalSampler:
                              gripper=gripper, score=1.0 / k) for _ in range(k)]
 
     def prior(self, obs: Observation) -> dict[Action, float]:
-        return _uniform_prior(obs)
+        return _no_preference(obs)
 
     def value(self, obs: Observation) -> float:
         return 0.5

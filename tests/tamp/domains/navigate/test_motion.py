@@ -31,7 +31,7 @@ def walled():
 def test_a_path_around_a_wall_is_found_certified_and_avoids_the_clutter(walled):
     motion.seed_planning(0)
     start, goal = q(-2.0, 0.0), q(1.3, 0.0)
-    w = plan_base_path(walled, start, goal, time_limit=2.0)
+    w = plan_base_path(walled, start, goal, max_checks=40000)
     assert np.allclose(w[0], start) and np.allclose(w[-1], goal)
     assert np.linalg.norm(np.diff(w[:, :2], axis=0), axis=1).max() < 0.08  # dense
     assert all(walled.collision_free(p) for p in w)
@@ -44,7 +44,7 @@ def test_same_seed_same_path(walled):
     paths = []
     for _ in range(2):
         motion.seed_planning(7)
-        paths.append(plan_base_path(walled, q(-2.0, 0.0), q(1.3, 0.0, 0.2), time_limit=2.0))
+        paths.append(plan_base_path(walled, q(-2.0, 0.0), q(1.3, 0.0, 0.2), max_checks=40000))
     assert paths[0].shape == paths[1].shape and np.allclose(paths[0], paths[1])
 
 
@@ -62,5 +62,5 @@ def test_paths_near_the_yard_edge_stay_inside_it(walled):
     (lx, ly), (hx, hy) = walled.bounds
     for seed in range(3):
         motion.seed_planning(seed)
-        w = plan_base_path(walled, q(-2.0, hy - 0.4, 0.0), q(-2.5, hy - 0.4, math.pi), time_limit=2.0)
+        w = plan_base_path(walled, q(-2.0, hy - 0.4, 0.0), q(-2.5, hy - 0.4, math.pi), max_checks=40000)
         assert all(walled.in_bounds(p) for p in w)

@@ -65,4 +65,5 @@ def test_the_symbolic_state_says_which_object_the_robot_is_at(nav_world, nav_pro
     at = s.with_q(standoff_q(nav_problem, "pylon", 2.0))
     assert symbolic_state(nav_world, at).at == "pylon"
     obs = sampler_observation(nav_world, at, image=False)
-    assert obs.image is None and obs.problem is nav_problem and np.allclose(obs.ee_pose, at.q)
+    assert obs.image is None and np.allclose(obs.ee_pose, at.q)
+    assert not hasattr(obs, "problem") and not hasattr(obs, "state")  # the scene reaches baselines as Truth only
