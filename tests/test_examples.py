@@ -22,8 +22,8 @@ def test_adapter_examples_run(script, expect):
 
 
 def test_learned_sampler_drives_the_cli_from_pixels(tmp_path):
-    """Mechanics only: the shipped network proposes, the search verifies, the JSON says what happened
-    and --imagine draws the imagined goals (how often it succeeds is benchmarks/samplers.py's job)."""
+    """The shipped network plans the default scene from pixels: exit 0, a verified plan in the JSON, and
+    --imagine draws the imagined goals (how often it succeeds over many scenes is benchmarks/samplers.py's job)."""
     from learned import weights_available
 
     assert weights_available(), "learned/weights/model.pt must ship with the repository"
@@ -31,8 +31,9 @@ def test_learned_sampler_drives_the_cli_from_pixels(tmp_path):
     r = subprocess.run([sys.executable, "-m", "tamp.solve", "problems/stack_obstacle.yaml", "--sampler", "learned",
                         "--time-limit", "20", "--json", str(out), "--imagine", str(png)], cwd=ROOT,
                        capture_output=True, text=True, timeout=600)
-    assert r.returncode in (0, 1), r.stderr[-2000:]
+    assert r.returncode == 0, r.stdout[-2000:] + r.stderr[-2000:]
     doc = json.loads(out.read_text())
-    assert doc["sampler"] == "learned" and doc["stats"]["sampler_calls"] > 0
+    assert doc["sampler"] == "learned" and doc["solved"] and doc["success"] and doc["plan"]
+    assert doc["stats"]["sampler_calls"] > 0
     assert doc["stats"]["proposals_checked"] > 0
     assert png.stat().st_size > 10_000

@@ -26,6 +26,20 @@ def find() -> str | None:
     return None
 
 
+def require(why: str) -> str:
+    """The Chromium executable; without one the calling test is skipped on a developer's machine and
+    fails in CI (CI=true), where .ci/run installs it: a page test must not silently not run there."""
+    import pytest
+
+    exe = find()
+    if exe is None:
+        message = f"chromium is not installed (apt-get install chromium): {why}"
+        if os.environ.get("CI", "").lower() == "true":
+            pytest.fail(message + " -- in CI a missing browser is a failure")
+        pytest.skip(message)
+    return exe
+
+
 def screenshot(page: Path | str, png: Path, *, size: tuple[int, int] = (800, 600), budget_ms: int = 5000,
                timeout_s: float = 30.0, attempts: int = 1) -> np.ndarray:
     """Render `page` (a file, or an http URL) headless after `budget_ms` of virtual time.

@@ -123,8 +123,7 @@ def test_cli_html_recording_opens_in_chromium_and_draws_the_stack(tmp_path):
     from tests.tamp import chromium
     from tests.tamp.test_viz import color_mask
 
-    if chromium.find() is None:
-        pytest.skip("chromium is not installed (.ci/run installs Debian's chromium)")
+    chromium.require("cannot screenshot the recording")
     html, png = tmp_path / "plan.html", tmp_path / "plan.png"
     r = run_cli(DEFAULT, "--sampler", "geometric", "--seed", "3", "--html", html)
     assert r.returncode == 0, r.stdout + r.stderr

@@ -53,8 +53,7 @@ def playback(stack_world):
 @pytest.fixture(scope="module")
 def shots(stack_world, playback, tmp_path_factory):
     """Screenshots: the animation after it has finished, and single-state pages of its first and last state."""
-    if chromium.find() is None:
-        pytest.skip("chromium is not installed (apt-get install chromium): cannot screenshot the HTML")
+    chromium.require("cannot screenshot the HTML")
     out = tmp_path_factory.mktemp("viz")
     pages = {"anim": viz.write_html(stack_world, playback, out / "anim.html", loop=False),
              "first": viz.write_html(stack_world, playback[:1], out / "first.html"),
@@ -109,8 +108,7 @@ def test_make_meshcat_binds_localhost_and_animate_runs(stack_world, playback):
 def test_serve_returns_a_localhost_url_that_shows_the_playback(stack_world, playback, tmp_path):
     url = viz.serve(stack_world, playback, loop=False)
     assert urlparse(url).hostname in ("localhost", "127.0.0.1") and urlparse(url).port
-    if chromium.find() is None:
-        pytest.skip("chromium is not installed (apt-get install chromium): cannot screenshot the live page")
+    chromium.require("cannot screenshot the live page")
     img = chromium.screenshot(url, tmp_path / "live.png", budget_ms=4000, timeout_s=15, attempts=3)
     assert color_mask(img, TABLE).sum() > 0.10 * img.shape[0] * img.shape[1]
     assert color_mask(img, RED).sum() > 100

@@ -53,7 +53,9 @@ def test_release_on_target_top_makes_a_stack_and_off_edge_falls(stack_world):
     w = stack_world
     s = physics.grasp(w, grasp_state(w, "red"), "red").state
     T = s.block_poses["yellow"]
-    for offset, expect in ((0.0, True), (0.02, True), (0.045, False)):
+    tol = physics.STACK_TOLERANCE  # the rule's edge: both sides of it, including the 2.5-3.5 cm band
+    for offset, expect in ((0.0, True), (0.02, True), (0.025, True), (0.03, True), (tol - 0.001, True),
+                           (tol + 0.001, False), (0.045, False)):
         X = pose_matrix(T[:3, 3] + [offset, 0.0, 0.06], yaw_of(T)) @ np.linalg.inv(s.grasp)
         q = arm_at(w, X, s.q)
         out = physics.release(w, s.with_q(q))

@@ -1,0 +1,125 @@
+"""The stacking execution check: a verified plan succeeds, and each way a plan can fail is caught
+and named (a broken step, joint limits, contact, a block carried too high, the episode clock,
+grasp and release rules, a goal that does not hold, an arm not back clear)."""
+from dataclasses import replace
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from tamp.domains.stack.execute import execute
+from tamp.domains.stack.options import MAX_BLOCK_Z
+from tamp.domains.stack.samplers import top_down
+from tamp.motion import Trajectory
+from tamp.plan import Plan
+from tamp.problem import load_problem
+from tamp.solve import solve
+
+ROOT = Path(__file__).resolve().parents[4]
+
+
+@pytest.fixture(scope="module")
+def solved():
+    """A verified geometric plan of the default scene, its world and start state."""
+    problem = load_problem(ROOT / "problems/stack_obstacle.yaml", seed=0)
+    r = solve(problem, "geometric", seed=0)
+    assert r.success, r.reason
+    world = r.search.world
+    return world, world.initial_state(), r.plan
+
+
+def _index(plan: Plan, sub: str) -> int:
+    return next(i for i, s in enumerate(plan.steps) if s.label.endswith(":" + sub))
+
+
+def _with_trajectory(plan: Plan, i: int, q: np.ndarray) -> Plan:
+    """The plan with step i moving through the joint samples q (evenly timed, 0.05 s apart)."""
+    q = np.asarray(q, float)
+    t = np.arange(len(q)) * 0.05
+    steps = list(plan.steps)
+    steps[i] = replace(steps[i], trajectory=Trajectory(t, q, np.zeros_like(q)))
+    return Plan(plan.options, tuple(steps))
+
+
+def _truncated(plan: Plan, n: int) -> Plan:
+    return Plan(plan.options, plan.steps[:n])
+
+
+def test_the_verified_plan_succeeds(solved):
+    world, start, plan = solved
+    r = execute(world, start, plan)
+    assert r.success and r.reason == "" and r.steps_done == len(plan.steps)
+
+
+def test_a_step_that_starts_away_from_the_arm_is_a_broken_plan(solved):
+    world, start, plan = solved
+    q = plan.steps[0].trajectory.q.copy()
+    q[0, 0] += 0.1
+    r = execute(world, start, _with_trajectory(plan, 0, q))
+    assert not r.success and r.reason.endswith("starts away from where the arm is (a broken plan)")
+
+
+def test_leaving_the_joint_limits_fails(solved):
+    world, start, plan = solved
+    q = plan.steps[0].trajectory.q.copy()
+    beyond = q[-1].copy()
+    beyond[2] = 3.5  # the elbow past its +-pi limit
+    q = np.vstack([q, beyond])
+    r = execute(world, start, _with_trajectory(plan, 0, q))
+    assert not r.success and r.reason.startswith("joint limit at t=")
+
+
+def test_moving_into_the_scene_fails_naming_what_was_touched(solved):
+    world, start, plan = solved
+    q0 = plan.steps[0].trajectory.q[0]
+    X = world.fk(q0).copy()
+    X[2, 3] = -0.05  # the tool 5 cm inside the table
+    below = min(world.ik(X, q_near=q0), key=lambda s: np.linalg.norm(s - q0))
+    r = execute(world, start, _with_trajectory(plan, 0, np.linspace(q0, below, 40)))
+    assert not r.success and r.reason.startswith("contact with ")
+    assert r.reason.split()[2] in {"table", "obstacle"}  # names what it touched (the obstacle is on the way)
+
+
+def test_carrying_a_block_above_the_height_limit_fails(solved):
+    world, start, plan = solved
+    i = _index(plan, "lift")  # the first step with a block in the fingers
+    q0 = plan.steps[i].trajectory.q[0]
+    X = world.fk(q0).copy()
+    yaw, qs = np.arctan2(X[1, 0], X[0, 0]), [q0]
+    for z in np.linspace(X[2, 3], MAX_BLOCK_Z + 0.03, 80)[1:]:  # straight up, IK sample by sample
+        qs.append(min(world.ik(top_down([X[0, 3], X[1, 3], z], yaw), q_near=qs[-1]),
+                      key=lambda s: np.linalg.norm(s - qs[-1])))
+    r = execute(world, start, _with_trajectory(plan, i, np.array(qs)))
+    assert not r.success and f"carried above {MAX_BLOCK_Z} m during" in r.reason
+
+
+def test_the_episode_clock_runs_out(solved):
+    world, start, plan = solved
+    r = execute(world, start, plan, time_limit_s=0.5)
+    assert not r.success and r.reason.startswith("time out: ") and r.reason.endswith("> 0 s")
+
+
+def test_closing_the_gripper_away_from_the_block_misses_it(solved):
+    world, start, plan = solved
+    i = _index(plan, "close_gripper")
+    r = execute(world, start, Plan(plan.options, (plan.steps[i],)))  # closes where the arm starts
+    assert not r.success and r.reason.startswith(plan.steps[i].label + ": ") and r.steps_done == 0
+
+
+def test_opening_an_empty_gripper_releases_nothing(solved):
+    world, start, plan = solved
+    i = _index(plan, "open_gripper")
+    r = execute(world, start, Plan(plan.options, (plan.steps[i],)))
+    assert not r.success and r.reason == f"{plan.steps[i].label}: nothing to release"
+
+
+def test_a_plan_that_stops_after_the_pick_does_not_reach_the_goal(solved):
+    world, start, plan = solved
+    r = execute(world, start, _truncated(plan, _index(plan, "lift") + 1))
+    assert not r.success and r.reason == "plan executed but the goal does not hold"
+
+
+def test_a_plan_that_stops_before_done_leaves_the_arm_too_close(solved):
+    world, start, plan = solved
+    r = execute(world, start, _truncated(plan, _index(plan, "done")))
+    assert not r.success and r.reason == "goal holds but the arm is not back clear of the blocks"
