@@ -1,8 +1,10 @@
 """Solve sampled worlds with each sampler and print success, plan time, motion and IK calls, memory.
 
 Run: python benchmarks/solve.py --seeds 0:100 [--samplers geometric,uniform] [--time-limit 10]
-     [--problem problems/stack_obstacle.yaml] [--workers 2]
-Each solve runs in a fresh worker process (so peak RSS is that of one solve process).
+     [--problem problems/stack_obstacle.yaml] [--workers 2] [--dataset data/stack_obstacle_7500]
+Each solve runs in a fresh worker process (so peak RSS is that of one solve process). With
+--dataset, the worlds that share a layout with a training world (every object on the same spot,
+tamp.datagen.layouts) are counted, and the table is repeated for the layout-disjoint worlds.
 """
 from __future__ import annotations
 
@@ -36,6 +38,16 @@ def one(job: tuple[str, str, int, float]) -> dict:
             "peak_rss_mb": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024}
 
 
+def layout_shared(problem_path: str, seeds: list[int], dataset: str) -> set[int]:
+    """The seeds whose world shares its layout with one of the dataset's training worlds."""
+    from tamp.datagen import open_dataset
+    from tamp.datagen.layouts import shares_layout, training_layouts
+    from tamp.problem import load_problem
+
+    names, train, _ = training_layouts(open_dataset(dataset, verify_hash=False))
+    return {s for s in seeds if shares_layout(load_problem(problem_path, seed=s), names, train)}
+
+
 def report(rows: list[dict], sampler: str) -> str:
     r = [x for x in rows if x["sampler"] == sampler]
     ok = [x for x in r if x["success"]]
@@ -56,8 +68,10 @@ def main() -> None:
     ap.add_argument("--time-limit", type=float, default=10.0)
     ap.add_argument("--workers", type=int, default=1)
     ap.add_argument("--search", default="mcts", help="mcts or greedy")
+    ap.add_argument("--dataset", help="a training dataset: report the worlds sharing a layout with it")
     args = ap.parse_args()
     seeds = parse_seeds(args.seeds)
+    shared = layout_shared(args.problem, seeds, args.dataset) if args.dataset else set()
     samplers = args.samplers.split(",")
     jobs = [(args.problem, s, seed, args.time_limit, args.search) for s in samplers for seed in seeds]
     rows = []
@@ -72,6 +86,13 @@ def main() -> None:
           f"{'ik':>8s}  {'infeas':>7s}  {'peak_MB':>8s}")
     for s in samplers:
         print(report(rows, s))
+    if args.dataset:
+        print(f"\n{len(shared)} of {len(seeds)} worlds share a layout with a training world of {args.dataset}; "
+              f"the {len(seeds) - len(shared)} layout-disjoint worlds:")
+        disjoint = [x for x in rows if x["seed"] not in shared]
+        for s in samplers:
+            if any(x["sampler"] == s for x in disjoint):
+                print(report(disjoint, s))
     by = {s: [x for x in rows if x["sampler"] == s] for s in samplers}
     if "learned" in by and "geometric" in by:
         def med(s, key):

@@ -35,7 +35,10 @@ import numpy as np
 import torch
 
 from tamp.cli import UserError, run_main
+from tamp.datagen.layouts import shares_layout, training_layouts
 from tamp.domains import get_domain
+from tamp.problem import problem_from_dict
+from tamp.schema import read_yaml
 from tamp.datagen.store import Dataset
 from tamp.fileio import write_text_atomic
 
@@ -75,7 +78,26 @@ METRICS: dict[str, tuple[str, bool | None, tuple[float, float]]] = {
                              (0.0, math.inf)),
     "anchor_err_cm_median": ("action's object's world position read off the image (anchor): error, median (cm)",
                              True, (0.0, math.inf)),
+    "heldout_trials_sharing_a_layout": ("held-out trials whose world shares its layout (every object on the same "
+                                        "spot, within 3 cm) with a training world", None, (0.0, math.inf)),
+    "layout_disjoint_pos_err_cm_median": ("ee position error, best of N, median, on the layout-disjoint held-out "
+                                          "trials only (cm)", True, (0.0, math.inf)),
 }
+
+
+def layout_metrics(ds: Dataset, trial_seed: np.ndarray, pos_err_cm: np.ndarray) -> dict[str, Any]:
+    """How many held-out trials share a training world's layout (unseen-ness by content, not by seed),
+    and the position error on the others; Nones when the dataset's problem file or layout is not at hand."""
+    try:
+        names, train, _ = training_layouts(ds, heldout=np.unique(trial_seed))
+        data, source = read_yaml(ds.manifest["problem"]), str(ds.manifest["problem"])
+        shared = {int(s) for s in np.unique(trial_seed)
+                  if shares_layout(problem_from_dict(data, source, int(s)), names, train)}
+    except (KeyError, OSError, ValueError):
+        return {"heldout_trials_sharing_a_layout": None, "layout_disjoint_pos_err_cm_median": None}
+    keep = ~np.isin(trial_seed, list(shared))
+    return {"heldout_trials_sharing_a_layout": len(shared),
+            "layout_disjoint_pos_err_cm_median": float(np.median(pos_err_cm[keep])) if keep.any() else None}
 
 
 def option_start_labels(vocab: Sequence[str]) -> set[int]:
@@ -225,6 +247,7 @@ def evaluate(run_dir: str | os.PathLike, data_dir: str | os.PathLike | Dataset, 
         raise UserError(f"{ds.root}: no held-out frames (holdout {holdout}); use a larger dataset or --holdout")
     cat = {k: np.concatenate(v) for k, v in acc.items()}
     metrics = summarize(cat, cfg.n_hypotheses, hooks.gripper_max)
+    metrics.update(layout_metrics(ds, cat["trial_seed"], cat["pos_err_m"].min(1) * 100.0))
     shown = (shown + spare)[:examples]
     result = {"metrics": metrics, "run_dir": str(run_dir), "data_dir": str(ds.root), "holdout": holdout,
               "step": ckpt.get("step"), "config": cfg.to_dict(), "preset": ckpt.get("preset"), "files": {}}

@@ -77,6 +77,7 @@ class Domain:
     make_expert: Callable[..., Any] | None = None  # (problem_loader, expert_config(...)) -> .run(seed) -> Trial
     expert_config: Callable[..., Any] | None = None  # (**overrides) -> the expert's settings (a JSON-able dataclass)
     learned: LearnedHooks | None = None  # None: the domain has no learned sampler (baselines only)
+    layout: Callable[[Any], dict] | None = None  # problem -> {object name: (x, y)}, to compare worlds by content
     summary_noun: str = "problem"  # how the CLI describes the task ("a stacking problem")
 
 

@@ -111,4 +111,5 @@ DOMAIN = Domain(
                          encode_pose=encode_pose, decode_pose=decode_pose, gripper_max=1.0,
                          weights="weights/navigate/model.pt", orientation_error_deg=heading_error_deg),
     summary_noun="a navigation problem",
+    layout=lambda problem: {o.name: o.position[:2] for o in (*problem.objects, *problem.clutter)},
 )

@@ -82,4 +82,5 @@ DOMAIN = Domain(
                          weights="weights/model.pt", goal_variants=goal_variants,
                          orientation_error_deg=orientation_error_deg),
     summary_noun="a stacking problem",
+    layout=lambda problem: {o.name: o.position[:2] for o in (*problem.blocks, *problem.obstacles)},
 )

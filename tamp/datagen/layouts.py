@@ -1,0 +1,54 @@
+"""Whether evaluation worlds are really unseen, judged by content: a world's layout (where each named
+object stands on the ground) against the layouts of a dataset's training worlds, rebuilt from its
+problem file and trial seeds. Seeds alone say nothing: two seeds can draw the same spots."""
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any, Iterable
+
+import h5py
+import numpy as np
+
+from ..domains import domain_of
+from ..problem import problem_from_dict
+from ..schema import read_yaml
+from .store import Dataset
+
+SAME_LAYOUT_M = 0.03  # every object within this of its namesake: the same spots up to their jitter
+
+
+def layout(problem: Any) -> dict[str, np.ndarray]:
+    """Object name -> (x, y) of a problem's scene (the domain's `layout` hook)."""
+    hook = domain_of(problem).layout
+    if hook is None:
+        raise ValueError(f"the {domain_of(problem).name!r} domain defines no layout")
+    return {name: np.asarray(xy, float)[:2] for name, xy in hook(problem).items()}
+
+
+def training_layouts(ds: Dataset, *, heldout: Iterable[int] = ()) -> tuple[tuple[str, ...], np.ndarray, np.ndarray]:
+    """(object names, (N, n_objects, 2) positions, (N,) trial seeds) of the dataset's training worlds,
+    rebuilt from its problem file and trial seeds; trial seeds in `heldout` are left out."""
+    data, source = read_yaml(ds.manifest["problem"]), str(ds.manifest["problem"])
+    skip = set(int(s) for s in heldout)
+    seeds = sorted({int(s) for shard in ds.shards for s in _trial_seeds(shard)} - skip)
+    names: tuple[str, ...] = ()
+    rows = []
+    for seed in seeds:
+        lay = layout(problem_from_dict(data, source, seed))
+        names = names or tuple(sorted(lay))
+        rows.append([lay[n] for n in names])
+    return names, np.array(rows, float).reshape(len(rows), len(names), 2), np.array(seeds, np.int64)
+
+
+def shares_layout(problem: Any, names: tuple[str, ...], train: np.ndarray, tol: float = SAME_LAYOUT_M) -> bool:
+    """Whether some training world puts every object of `problem` within `tol` of where it stands."""
+    lay = layout(problem)
+    if tuple(sorted(lay)) != names or not len(train):
+        return False
+    xy = np.array([lay[n] for n in names])
+    return bool((np.linalg.norm(train - xy, axis=-1).max(axis=1) <= tol).any())
+
+
+def _trial_seeds(shard: Path) -> np.ndarray:
+    with h5py.File(shard, "r") as f:
+        return f["trials/seed"][:]
