@@ -1,6 +1,6 @@
 """Scene-building helpers shared by every domain's world: model templates, the camera, rendering.
 
-A domain's world fills its model templates from `drake_models/` (`fill_model`), adds the problem's
+A domain's world fills its model templates from `tamp/models/` (`fill_model`), adds the problem's
 camera (`camera_pose`, `add_camera`) and renders RGB observations (`render_rgb`); `project_to_image`
 maps world points to pixels for supervision and metrics.
 """
@@ -63,7 +63,7 @@ def project_to_image(spec: CameraSpec, points) -> np.ndarray:
 
 
 def fill_model(template: str, **values) -> str:
-    """A model template of drake_models/ with its {fields} filled (floats to 9 significant digits)."""
+    """A model template of tamp/models/ with its {fields} filled (floats to 9 significant digits)."""
     text = (MODELS / template).read_text()
     return text.format(**{k: (f"{v:.9g}" if isinstance(v, float) else v) for k, v in values.items()})
 

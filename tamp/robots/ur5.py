@@ -23,7 +23,7 @@ JOINT_UPPER = -JOINT_LOWER
 MAX_JOINT_SPEED = np.deg2rad(180.0)  # rad/s, every joint of the UR5
 
 GRIPPER_MAX = 0.085  # m, full opening of the parallel-jaw gripper mounted on tool0
-TCP_OFFSET = 0.11  # m from tool0 to the TCP along tool0's z (see drake_models/ur5_gripper.urdf)
+TCP_OFFSET = 0.11  # m from tool0 to the TCP along tool0's z (see tamp/models/ur5_gripper.urdf)
 
 # base_link <- DH base: a half turn about z.
 X_BASELINK_DH = np.diag([-1.0, -1.0, 1.0, 1.0])

@@ -30,7 +30,7 @@ def _rgba(c) -> dict:
 
 
 def husky_sdf(robot) -> str:
-    """The base's SDF from drake_models/husky.sdf, sized by the problem's robot spec."""
+    """The base's SDF from tamp/models/husky.sdf, sized by the problem's robot spec."""
     L, W, H = robot.size
     r = robot.wheel_radius
     chassis_h = H - r
