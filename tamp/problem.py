@@ -2,7 +2,8 @@
 domain's schema validate and sample it (same file and seed, same problem).
 
 Every mistake in a file raises `ProblemError` (tamp.schema), whose text is one line
-``"<path>: <field>: <message>"``.
+``"<path>: <field>: <message>"``. A shipped problem (tamp/problems/NAME.yaml, package data) can be
+named instead of given by path: ``load_problem("stack_obstacle")``; a file that exists wins over a name.
 """
 from __future__ import annotations
 
@@ -11,11 +12,34 @@ from typing import Any
 
 import numpy as np
 
+from .resources import package_path
 from .schema import ProblemError, Where, describe, expect_str, get_field, read_yaml
 
-__all__ = ["ProblemError", "load_problem", "problem_from_dict"]
+__all__ = ["ProblemError", "load_problem", "problem_file", "problem_from_dict", "shipped_problems"]
 
 DEFAULT_DOMAIN = "stack"
+PROBLEMS = package_path(__package__, "problems")  # the shipped problem files, NAME.yaml
+
+
+def shipped_problems() -> tuple[str, ...]:
+    """The names of the shipped problems (tamp/problems/NAME.yaml), sorted."""
+    return tuple(sorted(p.stem for p in PROBLEMS.glob("*.yaml")))
+
+
+def problem_file(path_or_name: str | os.PathLike) -> str | os.PathLike:
+    """The problem file a command line names: a file that exists, as given; else the shipped problem
+    of that NAME (or NAME.yaml; no folder part); else the path as given when something is there (the
+    reader says what is wrong with it). Nothing there: ProblemError "<path>: -: no such file (shipped
+    problems: ...)"."""
+    if os.path.isfile(path_or_name):
+        return path_or_name
+    text = os.fspath(path_or_name)
+    name = text.removesuffix(".yaml")
+    if name and os.path.basename(text) == text and name in shipped_problems():
+        return PROBLEMS / f"{name}.yaml"
+    if os.path.lexists(path_or_name):
+        return path_or_name
+    raise ProblemError(text, "-", f"no such file (shipped problems: {', '.join(shipped_problems())})")
 
 
 def problem_from_dict(data: Any, source: str = "<dict>", seed: int = 0) -> Any:
@@ -43,5 +67,7 @@ def problem_from_dict(data: Any, source: str = "<dict>", seed: int = 0) -> Any:
 
 
 def load_problem(path: str | os.PathLike, seed: int = 0) -> Any:
-    """Read, validate and sample the problem file at `path` (same `seed`, same problem)."""
+    """Read, validate and sample the problem file at `path`, or the shipped problem of that name
+    (`problem_file`; same `seed`, same problem)."""
+    path = problem_file(path)
     return problem_from_dict(read_yaml(path), source=os.fspath(path), seed=seed)

@@ -46,10 +46,11 @@ def main(argv=None) -> int:
             raise UserError("give PROBLEM.yaml --trials N --out DIR (or --stats DIR)")
         if args.trials <= 0 or args.shard_size <= 0 or (args.workers is not None and args.workers <= 0):
             raise UserError("--trials, --shard-size and --workers must be positive")
+        from ..problem import problem_file
         from .run import generate
 
         ray = False if args.ray is None else (args.ray or None)
-        m = generate(args.problem, args.out, args.trials, seed=args.seed, workers=args.workers,
+        m = generate(str(problem_file(args.problem)), args.out, args.trials, seed=args.seed, workers=args.workers,
                      shard_size=args.shard_size, ray_address=ray)
         c = m["counts"]
         print(f"{args.out}: {c['trials']} trials, {c['successes']} successes "

@@ -409,8 +409,8 @@ def test_bad_input(tmp_path: Path, name: str, base: Callable, edit: Callable, fi
 def test_missing_file(tmp_path: Path) -> None:
     path = tmp_path / "nope.yaml"
     err = error_of(path)
-    assert err.field == "-" and err.message == "no such file"
-    assert str(err) == f"{path}: -: no such file"
+    assert err.field == "-" and err.message.startswith("no such file (shipped problems: ")
+    assert str(err) == f"{path}: -: {err.message}" and "stack_obstacle" in err.message
 
 
 @pytest.mark.parametrize(
