@@ -20,12 +20,13 @@ import torch
 from tamp.cli import UserError
 from tamp.domains import get_domain
 from tamp.protocol import GoalProposal
+from tamp.resources import package_path
 from tamp.state import Observation
 
 from .model import GoalPredictor, load_checkpoint
 from .pose import encoding_for
 
-PACKAGE = Path(__file__).resolve().parent
+PACKAGE = package_path(__package__)  # importlib.resources: the installed learned/ (weights/ is package data)
 WEIGHTS = PACKAGE / "weights" / "model.pt"  # the stacking domain's shipped weights
 
 Action = object  # an option of the sampler's domain
