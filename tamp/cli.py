@@ -1,6 +1,8 @@
-"""Shared command-line plumbing: user errors become one line on stderr and exit code 2."""
+"""Shared command-line plumbing: user errors become one line on stderr and exit code 2; the console
+scripts of pyproject.toml ([project.scripts]: tamp-solve, tamp-datagen, tamp-train, tamp-evaluate)."""
 from __future__ import annotations
 
+import importlib
 import sys
 from typing import Callable
 
@@ -24,3 +26,17 @@ def run_main(main: Callable[[list[str] | None], int], argv: list[str] | None = N
         print("interrupted", file=sys.stderr)
         code = 130
     sys.exit(code)
+
+
+def console_script(module: str) -> Callable[[], None]:
+    """A console script that runs `module`'s main() as ``python -m module`` does (run_main)."""
+    def script() -> None:
+        run_main(importlib.import_module(module).main)
+    script.__doc__ = f"python -m {module.removesuffix('.__main__')}"
+    return script
+
+
+tamp_solve = console_script("tamp.solve")
+tamp_datagen = console_script("tamp.datagen.__main__")
+tamp_train = console_script("learned.train")
+tamp_evaluate = console_script("learned.evaluate")
