@@ -1,0 +1,118 @@
+"""The shipped files are package data, found through importlib.resources (as from the wheel, which
+.ci/wheel_check.sh builds and runs): the Drake models, the weights with their model cards, the problem
+files, and a problem loads by name."""
+import json
+import subprocess
+import sys
+import tomllib
+from fnmatch import fnmatch
+from importlib import import_module
+from importlib.resources import files
+from pathlib import Path
+
+import pytest
+
+from tamp.domains import get_domain, known_domains
+from tamp.problem import ProblemError, load_problem, problem_file, shipped_problems
+
+ROOT = Path(__file__).resolve().parents[1]
+PROBLEMS = ("explicit_scene", "navigate", "stack_obstacle", "tower3")
+
+
+def test_the_drake_models_are_package_data():
+    from tamp.resources import MODELS
+
+    models = files("tamp") / "models"
+    assert MODELS == models
+    for name in ("ur5_gripper.urdf", "block.sdf", "table.sdf", "obstacle.sdf", "ground.sdf", "husky.sdf",
+                 "nav_cone.sdf", "nav_cylinder.sdf"):
+        assert (models / name).is_file(), name
+    assert "package://" not in (models / "ur5_gripper.urdf").read_text()  # primitives only: nothing to resolve
+
+
+def test_the_weights_and_model_cards_are_package_data():
+    from learned.sampler import WEIGHTS, weights_for
+
+    weights = files("learned") / "weights"
+    assert WEIGHTS == weights / "model.pt"
+    for folder in (weights, weights / "navigate"):
+        for name in ("model.pt", "config.json", "MODEL_CARD.md", "eval.json", "eval.md"):
+            assert (folder / name).is_file(), folder / name
+    for name in known_domains():
+        path = weights_for(name)
+        assert path.is_file() and path == files("learned") / get_domain(name).learned.weights
+
+
+def test_the_problems_are_package_data_and_load_by_name():
+    folder = files("tamp") / "problems"
+    assert shipped_problems() == PROBLEMS
+    assert all((folder / f"{n}.yaml").is_file() for n in PROBLEMS)
+    assert problem_file("stack_obstacle") == problem_file("stack_obstacle.yaml") == folder / "stack_obstacle.yaml"
+    by_name, by_path = load_problem("stack_obstacle", seed=3), load_problem(folder / "stack_obstacle.yaml", seed=3)
+    assert by_name.name == by_path.name == "stack_obstacle" and by_name.source == by_path.source
+    assert [b.name for b in by_name.blocks] == [b.name for b in by_path.blocks]
+    assert load_problem("navigate").domain == "navigate"
+
+
+def test_a_file_that_exists_wins_over_a_name(tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    Path("tower3").write_text("blocks: [1, 2\n")  # not the shipped tower3: its error names this file
+    with pytest.raises(ProblemError, match=r"^tower3: -: invalid YAML"):
+        load_problem("tower3")
+    assert problem_file("tower3") == "tower3"
+    assert problem_file("tower3.yaml") == files("tamp") / "problems/tower3.yaml"
+
+
+@pytest.mark.parametrize("given", ["stack_obstacl", "nowhere/stack_obstacle.yaml"])
+def test_an_unknown_name_lists_the_shipped_ones(given):
+    with pytest.raises(ProblemError) as info:
+        load_problem(given)
+    assert str(info.value) == f"{given}: -: no such file (shipped problems: {', '.join(PROBLEMS)})"
+
+
+def test_the_checkout_problems_folder_is_the_shipped_one():
+    """The repo-root problems/ (the README's problems/NAME.yaml) links to tamp/problems/: one place."""
+    root = ROOT / "problems"
+    assert root.is_symlink() and root.resolve() == (ROOT / "tamp/problems").resolve()
+
+
+def test_pyproject_ships_every_tracked_data_file():
+    """Each file git tracks in tamp/ and learned/ is a module or matches the package-data globs."""
+    config = tomllib.loads((ROOT / "pyproject.toml").read_text())["tool"]["setuptools"]
+    globs = config["package-data"]
+    tracked = subprocess.run(["git", "ls-files", "tamp", "learned"], cwd=ROOT, capture_output=True, text=True)
+    if tracked.returncode or not tracked.stdout:
+        pytest.skip("not a git checkout")
+    for rel in tracked.stdout.split():
+        if rel.endswith(".py"):
+            continue
+        package, _, inner = rel.partition("/")
+        assert any(fnmatch(inner, g) and inner.count("/") == g.count("/") for g in globs.get(package, [])), rel
+
+
+def test_every_console_script_runs_a_main_through_run_main():
+    scripts = tomllib.loads((ROOT / "pyproject.toml").read_text())["project"]["scripts"]
+    assert set(scripts) == {"tamp-solve", "tamp-datagen", "tamp-train", "tamp-evaluate"}
+    for target in scripts.values():
+        module, _, attr = target.partition(":")
+        assert callable(getattr(import_module(module), attr)), target
+    for module in ("tamp.solve", "tamp.datagen.__main__", "learned.train", "learned.evaluate"):
+        assert callable(import_module(module).main), module
+
+
+def test_a_console_script_exits_2_on_a_bad_problem_name():
+    code = "import sys; from tamp.cli import tamp_solve; sys.argv = ['tamp-solve', 'nope']; tamp_solve()"
+    r = subprocess.run([sys.executable, "-c", code], cwd=ROOT, capture_output=True, text=True, timeout=120)
+    assert r.returncode == 2 and "Traceback" not in r.stderr
+    assert r.stderr.strip() == f"error: nope: -: no such file (shipped problems: {', '.join(PROBLEMS)})"
+
+
+def test_datagen_takes_a_problem_name(tmp_path):
+    from learned.data import dataset_camera
+    from tamp.datagen.__main__ import main
+    from tamp.datagen.store import open_dataset
+
+    assert main(["stack_obstacle", "--trials", "1", "--out", str(tmp_path / "ds"), "--workers", "1"]) == 0
+    manifest = json.loads((tmp_path / "ds/manifest.json").read_text())
+    assert Path(manifest["problem"]) == files("tamp") / "problems/stack_obstacle.yaml"  # a file, for the camera
+    assert dataset_camera(open_dataset(tmp_path / "ds")) == load_problem("stack_obstacle").camera
