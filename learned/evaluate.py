@@ -35,7 +35,7 @@ import numpy as np
 import torch
 
 from tamp.cli import UserError, run_main
-from tamp.datagen.layouts import shares_layout, training_layouts
+from tamp.datagen.layouts import dataset_problem, shares_layout, training_layouts
 from tamp.domains import get_domain
 from tamp.problem import problem_from_dict
 from tamp.schema import read_yaml
@@ -90,7 +90,8 @@ def layout_metrics(ds: Dataset, trial_seed: np.ndarray, pos_err_cm: np.ndarray) 
     and the position error on the others; Nones when the dataset's problem file or layout is not at hand."""
     try:
         names, train, _ = training_layouts(ds, heldout=np.unique(trial_seed))
-        data, source = read_yaml(ds.manifest["problem"]), str(ds.manifest["problem"])
+        source = str(dataset_problem(ds))
+        data = read_yaml(source)
         shared = {int(s) for s in np.unique(trial_seed)
                   if shares_layout(problem_from_dict(data, source, int(s)), names, train)}
     except (KeyError, OSError, ValueError):

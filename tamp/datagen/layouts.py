@@ -3,6 +3,7 @@ object stands on the ground) against the layouts of a dataset's training worlds,
 problem file and trial seeds. Seeds alone say nothing: two seeds can draw the same spots."""
 from __future__ import annotations
 
+import hashlib
 from pathlib import Path
 from typing import Any, Iterable
 
@@ -10,7 +11,7 @@ import h5py
 import numpy as np
 
 from ..domains import domain_of
-from ..problem import problem_from_dict
+from ..problem import PROBLEMS, problem_from_dict
 from ..schema import read_yaml
 from .store import Dataset
 
@@ -28,7 +29,8 @@ def layout(problem: Any) -> dict[str, np.ndarray]:
 def training_layouts(ds: Dataset, *, heldout: Iterable[int] = ()) -> tuple[tuple[str, ...], np.ndarray, np.ndarray]:
     """(object names, (N, n_objects, 2) positions, (N,) trial seeds) of the dataset's training worlds,
     rebuilt from its problem file and trial seeds; trial seeds in `heldout` are left out."""
-    data, source = read_yaml(ds.manifest["problem"]), str(ds.manifest["problem"])
+    source = str(dataset_problem(ds))
+    data = read_yaml(source)
     skip = set(int(s) for s in heldout)
     seeds = sorted({int(s) for shard in ds.shards for s in _trial_seeds(shard)} - skip)
     names: tuple[str, ...] = ()
@@ -38,6 +40,19 @@ def training_layouts(ds: Dataset, *, heldout: Iterable[int] = ()) -> tuple[tuple
         names = names or tuple(sorted(lay))
         rows.append([lay[n] for n in names])
     return names, np.array(rows, float).reshape(len(rows), len(names), 2), np.array(seeds, np.int64)
+
+
+def dataset_problem(ds: Dataset) -> Path:
+    """The dataset's problem file: its manifest's path when that file is there, else the shipped problem
+    of the same name if its content is the same (sha256); FileNotFoundError otherwise."""
+    path = Path(ds.manifest["problem"])
+    if path.is_file():
+        return path
+    shipped = PROBLEMS / path.name
+    if shipped.is_file() and hashlib.sha256(shipped.read_bytes()).hexdigest() == ds.manifest.get("problem_sha256"):
+        return shipped
+    raise FileNotFoundError(f"{ds.root}: its problem file {str(path)!r} is not here (nor a shipped file of that "
+                            "name with the same content)")
 
 
 def shares_layout(problem: Any, names: tuple[str, ...], train: np.ndarray, tol: float = SAME_LAYOUT_M) -> bool:
