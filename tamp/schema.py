@@ -22,9 +22,10 @@ import yaml
 
 from .types import RGBA, CameraSpec
 
-__all__ = ["Checker", "ProblemError", "Where", "describe", "expect_color", "expect_int", "expect_list",
-           "expect_mapping", "expect_number", "expect_range", "expect_spots", "expect_str", "expect_vec",
-           "get_field", "number", "parse_camera", "read_yaml", "renamed_key", "vec"]
+__all__ = ["Checker", "MAX_FILE_BYTES", "MAX_NODES", "MAX_SPOTS", "ProblemError", "Where", "describe",
+           "expect_color", "expect_int", "expect_list", "expect_mapping", "expect_number", "expect_range",
+           "expect_spots", "expect_str", "expect_vec", "get_field", "number", "parse_camera", "read_yaml",
+           "renamed_key", "vec"]
 
 PALETTE: dict[str, RGBA] = {
     "red": (0.85, 0.12, 0.12, 1.0),
@@ -107,26 +108,93 @@ _Loader.add_implicit_resolver(
 )
 
 
+MAX_FILE_BYTES = 1 << 20  # 1 MiB: the shipped problem files are a few kB
+MAX_NODES = 1_000_000  # values in a document, counting each alias as a copy of what it names
+
+
 def read_yaml(path: str | os.PathLike) -> Any:
-    """The parsed contents of the YAML file at `path`."""
+    """The parsed contents of the YAML file at `path`.
+
+    The work is bounded: a file over MAX_FILE_BYTES is refused unread, and a document whose
+    aliases expand it to more than MAX_NODES values (a "billion laughs") or make it contain
+    itself is refused before anything walks it.
+    """
     try:
-        text = Path(path).read_text(encoding="utf-8")
+        with open(path, "rb") as f:
+            raw = f.read(MAX_FILE_BYTES + 1)
     except FileNotFoundError:
         raise ProblemError(path, "-", "no such file") from None
     except IsADirectoryError:
         raise ProblemError(path, "-", "is a directory, not a file") from None
-    except UnicodeDecodeError:
-        raise ProblemError(path, "-", "not UTF-8 text") from None
     except OSError as err:
         raise ProblemError(path, "-", f"cannot read file: {err.strerror or err}") from None
+    if len(raw) > MAX_FILE_BYTES:
+        raise ProblemError(path, "-", f"file is too large (over {MAX_FILE_BYTES // (1 << 20)} MB, "
+                                      f"{MAX_FILE_BYTES} bytes, the limit for a problem file)")
     try:
-        return yaml.load(text, Loader=_Loader)
+        text = raw.decode("utf-8")
+    except UnicodeDecodeError:
+        raise ProblemError(path, "-", "not UTF-8 text") from None
+    loader = _Loader(text)
+    try:
+        node = loader.get_single_node()
+        if node is None:
+            return None
+        if "*" in text:  # no alias without a '*'; without aliases the size is bounded by the file's
+            _check_expansion(node, path)
+        return loader.construct_document(node)
+    except ProblemError:
+        raise
     except yaml.MarkedYAMLError as err:
         mark = err.problem_mark or err.context_mark
         where = f" at line {mark.line + 1}, column {mark.column + 1}" if mark else ""
         raise ProblemError(path, "-", f"invalid YAML{where}: {err.problem or err.context}") from None
     except yaml.YAMLError as err:
         raise ProblemError(path, "-", f"invalid YAML: {err}") from None
+    except (ValueError, TypeError, OverflowError) as err:  # e.g. an int of more than 4300 digits
+        raise ProblemError(path, "-", f"invalid YAML: a value cannot be read ({str(err)[:120]})") from None
+    except RecursionError:
+        raise ProblemError(path, "-", "invalid YAML: nested too deeply") from None
+    finally:
+        loader.dispose()
+
+
+def _children(node: yaml.Node) -> list[yaml.Node]:
+    """The nodes directly under a composed YAML node (keys and values of a mapping)."""
+    if isinstance(node, yaml.SequenceNode):
+        return list(node.value)
+    if isinstance(node, yaml.MappingNode):
+        return [n for pair in node.value for n in pair]
+    return []
+
+
+def _check_expansion(root: yaml.Node, path: str | os.PathLike) -> None:
+    """Fail unless the document under `root` expands to at most MAX_NODES values and does not
+    contain itself. An alias is the very node of its anchor, so this walks each node once
+    (memoised expanded sizes), however much the aliases would expand."""
+    sizes: dict[int, int] = {}
+    in_progress: set[int] = set()  # the nodes on the current depth-first path
+    stack: list[tuple[yaml.Node, bool]] = [(root, False)]
+    while stack:
+        node, finished = stack.pop()
+        key = id(node)
+        if finished:
+            in_progress.discard(key)
+            size = 1 + sum(sizes[id(c)] for c in _children(node))
+            if size > MAX_NODES:
+                raise ProblemError(path, "-", f"too large: its aliases expand the document to more than "
+                                              f"{MAX_NODES} values")
+            sizes[key] = size
+            continue
+        if key in sizes:
+            continue
+        if key in in_progress:
+            mark = node.start_mark
+            raise ProblemError(path, "-", f"invalid YAML at line {mark.line + 1}, column {mark.column + 1}: "
+                                          "an alias refers to a value that contains it (a recursive document)")
+        in_progress.add(key)
+        stack.append((node, True))
+        stack.extend((c, False) for c in _children(node) if id(c) not in sizes)
 
 
 # --------------------------------------------------------------------------------------------
@@ -155,20 +223,67 @@ class Where:
         raise ProblemError(self.source, self.field, message)
 
 
+class _Full(Exception):
+    """The rendering reached its length limit."""
+
+
 def describe(value: Any, limit: int = 60) -> str:
-    """A short YAML-flavoured rendering of `value` for error messages."""
-    if isinstance(value, bool):
-        text = "true" if value else "false"
-    elif value is None:
-        text = "null"
-    elif isinstance(value, (list, tuple)):
-        text = "[" + ", ".join(describe(v, limit) for v in value) + "]"
-    elif isinstance(value, dict):
-        text = "a mapping {" + ", ".join(f"{describe(k)}: ..." for k in value) + "}"
-    elif isinstance(value, (str, int, float)):
-        text = repr(value)
-    else:
-        text = f"a {type(value).__name__}"
+    """A short YAML-flavoured rendering of `value` for error messages.
+
+    Never longer than `limit` characters, and bounded work whatever the value: the rendering
+    stops as soon as it has more than `limit` characters, long strings and huge numbers are cut
+    before they are rendered, and nesting deeper than a few levels is shown as ``...``.
+    """
+    limit = max(int(limit), 3)
+    parts: list[str] = []
+    room = [limit + 1]  # characters still wanted; one more than fits tells that the text was cut
+
+    def put(text: str) -> None:
+        parts.append(text[: room[0]])
+        room[0] -= len(text)
+        if room[0] <= 0:
+            raise _Full
+
+    def render(v: Any, depth: int) -> None:
+        if isinstance(v, bool):
+            put("true" if v else "false")
+        elif v is None:
+            put("null")
+        elif isinstance(v, (list, tuple)):
+            if depth >= 8:
+                put("[...]")
+                return
+            put("[")
+            for i, item in enumerate(v):
+                if i:
+                    put(", ")
+                render(item, depth + 1)
+            put("]")
+        elif isinstance(v, dict):
+            if depth >= 8:
+                put("a mapping {...}")
+                return
+            put("a mapping {")
+            for i, key in enumerate(v):
+                if i:
+                    put(", ")
+                render(key, 8)  # a key is shown flat
+                put(": ...")
+            put("}")
+        elif isinstance(v, str):
+            put(repr(v[: limit + 1]) if len(v) > limit else repr(v))
+        elif isinstance(v, int):
+            put(repr(v) if v.bit_length() <= 256 else "a very large whole number")
+        elif isinstance(v, float):
+            put(repr(v))
+        else:
+            put(f"a {type(v).__name__}")
+
+    try:
+        render(value, 0)
+    except _Full:
+        pass
+    text = "".join(parts)
     return text if len(text) <= limit else text[: limit - 3] + "..."
 
 
@@ -282,21 +397,33 @@ def expect_color(value: Any, where: Where, default_name: str | None = None) -> R
     return (rgba[0], rgba[1], rgba[2], rgba[3] if len(rgba) == 4 else 1.0)
 
 
+MAX_SPOTS = 100_000  # candidate spots of one distribution (a grid counts x values times y values)
+
+
 def expect_spots(value: Any, where: Where) -> tuple[tuple[float, float], ...]:
-    """Candidate (x, y) spots: a list of [x, y] pairs or a grid mapping {x: [...], y: [...]}."""
+    """Candidate (x, y) spots: a list of [x, y] pairs or a grid mapping {x: [...], y: [...]};
+    at most MAX_SPOTS of them, none listed twice."""
     if isinstance(value, dict):
         grid = expect_mapping(value, where, SPOT_GRID_KEYS, required=SPOT_GRID_KEYS)
         axes = []
         for key in SPOT_GRID_KEYS:
             values = expect_list(grid[key], where.at(key), "a list of numbers", 1)
+            if len(values) > MAX_SPOTS:
+                where.at(key).fail(f"too many spots: {len(values)} values (at most {MAX_SPOTS} spots)")
             axes.append([expect_number(v, where.at(key).at(i)) for i, v in enumerate(values)])
+        if len(axes[0]) * len(axes[1]) > MAX_SPOTS:
+            where.fail(f"too many spots: a grid of {len(axes[0])} x {len(axes[1])} (at most {MAX_SPOTS} spots)")
         spots = tuple(itertools.product(*axes))
     else:
         items = expect_list(value, where, "a list of [x, y] spots or a mapping {x: [...], y: [...]}", 1)
+        if len(items) > MAX_SPOTS:
+            where.fail(f"too many spots: {len(items)} (at most {MAX_SPOTS})")
         spots = tuple(expect_vec(item, where.at(i), 2) for i, item in enumerate(items))
+    first: dict[tuple[float, float], int] = {}
     for i, spot in enumerate(spots):
-        if spot in spots[:i]:
-            where.fail(f"spot {describe(list(spot))} is listed twice")
+        if spot in first:
+            where.fail(f"spot {describe(list(spot))} is listed twice (items {first[spot]} and {i})")
+        first[spot] = i
     return spots
 
 
