@@ -1,4 +1,5 @@
-"""Footprints of blocks and obstacles on the table, and whether two of them overlap (separating axes)."""
+"""Footprints of blocks and obstacles on the table, and whether two of them overlap: in the plane
+(separating axes), and in space (footprints and height ranges both)."""
 from __future__ import annotations
 
 import math
@@ -31,3 +32,33 @@ def footprints_overlap(a: np.ndarray, b: np.ndarray, tol: float = TOUCH_TOL) -> 
             if pa.max() <= pb.min() + tol or pb.max() <= pa.min() + tol:
                 return False
     return True
+
+
+def z_extent(spec: BlockSpec | ObstacleSpec) -> tuple[float, float]:
+    """The lowest and highest z of an object (its box is upright: only yaw turns it)."""
+    height = spec.size if isinstance(spec, BlockSpec) else spec.size[2]
+    return spec.position[2] - height / 2, spec.position[2] + height / 2
+
+
+def extents_overlap(a: tuple[float, float], b: tuple[float, float], tol: float = TOUCH_TOL) -> bool:
+    """Whether two intervals share more than a point (intervals that only touch do not overlap)."""
+    return a[0] < b[1] - tol and b[0] < a[1] - tol
+
+
+def boxes_overlap(a: BlockSpec | ObstacleSpec, b: BlockSpec | ObstacleSpec,
+                  corners_a: np.ndarray | None = None, corners_b: np.ndarray | None = None) -> bool:
+    """Whether two objects interpenetrate in space; objects that only touch (side by side, or one
+    resting on the other) do not. Precomputed footprints may be passed."""
+    if not extents_overlap(z_extent(a), z_extent(b)):
+        return False
+    return footprints_overlap(footprint(a) if corners_a is None else corners_a,
+                              footprint(b) if corners_b is None else corners_b)
+
+
+def footprint_distance(spec: BlockSpec | ObstacleSpec, xy: tuple[float, float] = (0.0, 0.0)) -> float:
+    """The distance in the plane from the point `xy` to an object's footprint (0 when inside it)."""
+    sx, sy = (spec.size, spec.size) if isinstance(spec, BlockSpec) else spec.size[:2]
+    c, s = math.cos(spec.yaw), math.sin(spec.yaw)
+    dx, dy = xy[0] - spec.position[0], xy[1] - spec.position[1]
+    local = np.array([c * dx + s * dy, -s * dx + c * dy])  # the point in the object's frame
+    return float(np.linalg.norm(np.maximum(np.abs(local) - np.array([sx, sy]) / 2, 0.0)))

@@ -8,7 +8,7 @@ commented example. Mistakes raise `tamp.schema.ProblemError` (one line, file and
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
+from collections.abc import Collection, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, NamedTuple, NoReturn
@@ -35,12 +35,19 @@ from ...schema import (
     parse_camera,
     vec,
 )
-from .footprints import TOUCH_TOL, footprint, footprints_overlap
+from .footprints import TOUCH_TOL, boxes_overlap, extents_overlap, footprint, footprint_distance, z_extent
+from ...types import RGBA
 from .types import BlockSpec, CameraSpec, GoalSpec, ObstacleSpec, Problem, TableSpec, Vec3
 
 __all__ = ["parse_stack"]
 
 REACH_M = (0.25, 0.80)  # horizontal distance from the UR5 base (at the origin) it can work at
+# The UR5's base link, welded at the origin: drake_models/ur5_gripper.urdf, base_link's collision
+# cylinder (radius 0.075, length 0.08, centred 0.045 above the link frame).
+BASE_RADIUS_M = 0.075
+BASE_Z_M = (0.005, 0.085)
+MAX_BLOCKS = 100  # blocks in a problem (the shipped ones have 3 or 4); every pair is checked
+MAX_OBSTACLES = 100
 NUM_JOINTS = 6
 DEFAULT_BLOCK_SIZE = 0.05
 DEFAULT_EPISODE_TIME_LIMIT_S = 30.0  # s of executed motion an episode may take (the papers' time-out)
@@ -128,15 +135,24 @@ def parse_block_colors(value: Any, where: Where) -> list[tuple[str, RGBA]]:
         expect_mapping(value, where, allowed=list(value))
         if not value:
             where.fail("expected at least one colour")
+        _at_most(value, MAX_BLOCKS, "blocks", where)
         names = [expect_str(name, where) for name in value]
         return [(name, expect_color(value[name], where.at(name), default_name=name)) for name in names]
     names = expect_list(value, where, "a mapping of colour names to colours, or a list of palette names", 1)
-    result = []
+    _at_most(names, MAX_BLOCKS, "blocks", where)
+    result, seen = [], set()
     for i, name in enumerate(names):
         result.append((expect_str(name, where.at(i)), expect_color(name, where.at(i))))
-        if name in names[:i]:
+        if name in seen:
             where.at(i).fail(f"colour {name!r} is listed twice")
+        seen.add(name)
     return result
+
+
+def _at_most(items: Sequence[Any] | dict, limit: int, what: str, where: Where) -> None:
+    """Fail when there are more than `limit` items (the scene checks compare every pair)."""
+    if len(items) > limit:
+        where.fail(f"too many {what}: {len(items)} (at most {limit})")
 
 
 def sample_blocks(value: Any, where: Where, table: TableSpec, rng: np.random.Generator) -> list[_Placed]:
@@ -169,6 +185,7 @@ def parse_explicit_blocks(value: list[Any], where: Where, table: TableSpec) -> l
     """The list form of ``blocks``."""
     if not value:
         where.fail("expected at least one block")
+    _at_most(value, MAX_BLOCKS, "blocks", where)
     blocks = []
     for i, item in enumerate(value):
         w = where.at(i)
@@ -190,9 +207,11 @@ def parse_blocks(value: Any, where: Where, table: TableSpec, rng: np.random.Gene
         blocks = sample_blocks(value, where, table, rng)
     else:
         where.fail(f"expected a list of blocks or a block distribution (a mapping), got {describe(value)}")
+    seen: set[str] = set()
     for i, block in enumerate(blocks):
-        if any(b.spec.name == block.spec.name for b in blocks[:i]):
+        if block.spec.name in seen:
             where.at(i).at("name").fail(f"block name {block.spec.name!r} is used twice")
+        seen.add(block.spec.name)
     return blocks
 
 
@@ -219,14 +238,17 @@ def parse_obstacles(
     value: Any, where: Where, table: TableSpec, rng: np.random.Generator, block_names: Collection[str]
 ) -> list[_Placed]:
     """The ``obstacles`` list; names unique and distinct from block names."""
-    obstacles = []
-    for i, item in enumerate(expect_list(value, where, "a list of obstacles")):
+    items = expect_list(value, where, "a list of obstacles")
+    _at_most(items, MAX_OBSTACLES, "obstacles", where)
+    obstacles, seen, blocks = [], set(), set(block_names)
+    for i, item in enumerate(items):
         obstacle = parse_obstacle(item, where.at(i), i, table, rng)
         name = obstacle.spec.name
-        if name in block_names:
+        if name in blocks:
             where.at(i).at("name").fail(f"obstacle name {name!r} is also a block name")
-        if any(o.spec.name == name for o in obstacles):
+        if name in seen:
             where.at(i).at("name").fail(f"obstacle name {name!r} is used twice")
+        seen.add(name)
         obstacles.append(obstacle)
     return obstacles
 
@@ -322,7 +344,9 @@ def _kind(spec: BlockSpec | ObstacleSpec) -> str:
 
 
 def check_scene(blocks: list[_Placed], obstacles: list[_Placed], table: TableSpec, seed: int) -> None:
-    """Every object on the table, every block within reach and clear of the others."""
+    """Every object on the table and clear of the robot's base, every block within reach and clear
+    of the others. Objects are compared in space: side by side, or one resting on another, is fine;
+    interpenetrating is not."""
     half = np.array(table.size[:2]) / 2
     lo, hi = np.array(table.center_xy) - half, np.array(table.center_xy) + half
     shapes = {id(p): footprint(p.spec) for p in blocks + obstacles}
@@ -337,9 +361,11 @@ def check_scene(blocks: list[_Placed], obstacles: list[_Placed], table: TableSpe
         if (corners < lo - TOUCH_TOL).any() or (corners > hi + TOUCH_TOL).any():
             fail(placed, f"{_kind(spec)} {spec.name!r} is not fully on the table "
                  f"(x {lo[0]:g}..{hi[0]:g}, y {lo[1]:g}..{hi[1]:g})")
-        height = spec.size if isinstance(spec, BlockSpec) else spec.size[2]
-        if spec.position[2] - height / 2 < table.top_z - TOUCH_TOL:
+        if z_extent(spec)[0] < table.top_z - TOUCH_TOL:
             fail(placed, f"{_kind(spec)} {spec.name!r} reaches below the table top (z = {table.top_z:g})")
+        if footprint_distance(spec) < BASE_RADIUS_M - TOUCH_TOL and extents_overlap(z_extent(spec), BASE_Z_M):
+            fail(placed, f"{_kind(spec)} {spec.name!r} overlaps the UR5 base (a cylinder of radius "
+                 f"{BASE_RADIUS_M:g} m at the origin, z {BASE_Z_M[0]:g}..{BASE_Z_M[1]:g})")
     for block in blocks:
         distance = math.hypot(*block.spec.position[:2])
         if not REACH_M[0] <= distance <= REACH_M[1]:
@@ -347,7 +373,7 @@ def check_scene(blocks: list[_Placed], obstacles: list[_Placed], table: TableSpe
                  f"reachable {REACH_M[0]:.2f}-{REACH_M[1]:.2f} m)")
     for i, block in enumerate(blocks):
         for other in blocks[:i] + obstacles:
-            if footprints_overlap(shapes[id(block)], shapes[id(other)]):
+            if boxes_overlap(block.spec, other.spec, shapes[id(block)], shapes[id(other)]):
                 fail(block, f"block {block.spec.name!r} overlaps {_kind(other.spec)} {other.spec.name!r} "
                      f"({other.where.field})", other)
 

@@ -262,6 +262,33 @@ def test_touching_blocks_are_allowed_rotated_clear_blocks_too() -> None:
     problem_from_dict(data)
 
 
+def test_objects_resting_on_each_other_or_beside_the_base_are_allowed() -> None:
+    data = explicit()
+    data["blocks"][2]["position"] = [-0.46, 0.15, 0.075]  # green stands on red
+    data["blocks"][1]["position"] = [-0.46, 0.0, 0.125]  # blue stands on the 10 cm box
+    p = problem_from_dict(data)
+    assert p.block("green").position[2] == 0.075 and p.block("blue").position[2] == 0.125
+    data = explicit()
+    data["obstacles"][0]["position"] = [0.115, 0.0]  # its face touches the base's cylinder
+    problem_from_dict(data)
+    data["obstacles"][0]["position"] = [0.0, 0.0, 0.14]  # 5 mm above the base's top (z 0.085)
+    problem_from_dict(data)
+
+
+def test_the_base_cylinder_is_the_urdf_base_link_collision_geometry() -> None:
+    import xml.etree.ElementTree as ET
+
+    from tamp.domains.stack.problem import BASE_RADIUS_M, BASE_Z_M
+
+    link = ET.parse(ROOT / "drake_models" / "ur5_gripper.urdf").getroot().find("link[@name='base_link']")
+    (collision,) = link.findall("collision")
+    cylinder = collision.find("geometry/cylinder")
+    z = float(collision.find("origin").get("xyz").split()[2])
+    radius, length = float(cylinder.get("radius")), float(cylinder.get("length"))
+    assert BASE_RADIUS_M == radius
+    assert BASE_Z_M == pytest.approx((z - length / 2, z + length / 2))
+
+
 # ---------------------------------------------------------------------------------------------
 # Bad input: each case names the exact field
 
@@ -390,6 +417,24 @@ BAD = [
      "block 'blue' is out of reach of the UR5 (0.85 m from the base; reachable 0.25-0.80 m)"),
     ("block too close", explicit, set_in("blocks.1.position", [-0.2, 0.0]), "blocks[1].position",
      "block 'blue' is out of reach of the UR5 (0.20 m from the base; reachable 0.25-0.80 m)"),
+    ("obstacle on the robot base", explicit, set_in("obstacles.0.position", [0.0, 0.1]), "obstacles[0].position",
+     "obstacle 'box' overlaps the UR5 base (a cylinder of radius 0.075 m at the origin"),
+    ("rotated obstacle corner in the base", explicit, lambda d: d["obstacles"][0].update(position=[0.1, 0.0], yaw=math.pi / 4),
+     "obstacles[0].position", "obstacle 'box' overlaps the UR5 base"),
+    ("sampled obstacle on the base", sampled, set_in("obstacles.0.spots", [[-0.08, 0.05]]), "obstacles[0]",
+     "obstacle 'obstacle' overlaps the UR5 base (a cylinder of radius 0.075 m at the origin, z 0.005..0.085); sampled with seed 0"),
+    ("large block on the base", explicit, lambda d: d["blocks"][1].update(position=[-0.3, 0.0], size=0.5), "blocks[1].position",
+     "block 'blue' overlaps the UR5 base"),
+    ("block sunk into a block", explicit, set_in("blocks.2.position", [-0.46, 0.15, 0.07]), "blocks[2].position",
+     "block 'green' overlaps block 'red' (blocks[0].position)"),
+    ("block sunk into the obstacle", explicit, set_in("blocks.0.position", [-0.46, 0.0, 0.12]), "blocks[0].position",
+     "block 'red' overlaps obstacle 'box' (obstacles[0].position)"),
+    ("too many blocks", explicit, set_in("blocks", [{"name": f"b{i}", "color": "red", "position": [-0.46, 0.0]}
+                                                    for i in range(101)]), "blocks", "too many blocks: 101 (at most 100)"),
+    ("too many colours", sampled, set_in("blocks.colors", {f"c{i}": "red" for i in range(101)}), "blocks.colors",
+     "too many blocks: 101 (at most 100)"),
+    ("too many obstacles", explicit, set_in("obstacles", [{"size": [0.01] * 3, "position": [-0.6, 0.4]}] * 101),
+     "obstacles", "too many obstacles: 101 (at most 100)"),
     ("too few spots", sampled, set_in("blocks.spots", [[-0.46, 0.15], [-0.46, -0.15]]), "blocks.spots",
      "2 spots for 4 blocks; need at least one spot per block"),
 ]
