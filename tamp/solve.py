@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
 import time
 from pathlib import Path
 from typing import Any
@@ -19,7 +20,7 @@ import numpy as np
 from . import motion
 from .cli import EXIT_BAD_INPUT, EXIT_FAILED, EXIT_OK, UserError, run_main
 from .domains import domain_of, get_domain
-from .fileio import write_text_atomic
+from .fileio import unwritable_reason, write_text_atomic
 from .plan import SearchStats, SolveResult
 from .problem import load_problem
 from .geometry import ee_pose_vector
@@ -153,8 +154,12 @@ def parse_args(argv: list[str] | None) -> argparse.Namespace:
 
 def main(argv: list[str] | None = None) -> int:
     args = parse_args(argv)
-    if args.time_limit <= 0:
-        raise UserError(f"--time-limit: expected a positive number of seconds, got {args.time_limit}")
+    if not (math.isfinite(args.time_limit) and args.time_limit > 0):
+        raise UserError(f"--time-limit: expected a positive, finite number of seconds, got {args.time_limit}")
+    for flag, path in (("--json", args.json), ("--html", args.html), ("--imagine", args.imagine)):
+        reason = path is not None and unwritable_reason(path)
+        if reason:  # found before planning, not after it
+            raise UserError(f"{flag} {path}: cannot write the file: {reason}")
     problem = load_problem(args.problem, seed=args.seed)
     name = args.sampler or default_sampler_name()
     if args.imagine and name != "learned":

@@ -89,6 +89,8 @@ def test_boxed_in_target_ends_with_exit_1_and_a_reason(tmp_path):
 @pytest.mark.parametrize("args, needle", [
     (["missing.yaml"], "no such file"),
     ([DEFAULT, "--time-limit", "-1"], "--time-limit"),
+    ([DEFAULT, "--time-limit", "nan"], "--time-limit: expected a positive, finite number of seconds, got nan"),
+    ([DEFAULT, "--time-limit", "inf"], "--time-limit: expected a positive, finite number of seconds, got inf"),
     ([DEFAULT, "--sampler", "bogus"], "invalid choice"),
     ([DEFAULT, "--sampler", "geometric", "--imagine", "x.png"], "--imagine"),
 ])
@@ -96,6 +98,18 @@ def test_bad_input_is_one_line_and_exit_2(args, needle):
     r = run_cli(*args)
     assert r.returncode == 2
     assert needle in r.stderr and "Traceback" not in r.stderr
+
+
+@pytest.mark.parametrize("flag", ["--json", "--html", "--imagine"])
+def test_an_unwritable_output_is_refused_before_planning(tmp_path, flag):
+    a_file = tmp_path / "not_a_folder"
+    a_file.write_text("kept\n")
+    for target, reason in ((a_file / "out.x", f"{a_file} is not a directory"), (tmp_path, "is a directory")):
+        r = run_cli(DEFAULT, "--sampler", "learned", flag, target)
+        assert r.returncode == 2, r.stdout + r.stderr
+        assert r.stderr.strip() == f"error: {flag} {target}: cannot write the file: {reason}"
+        assert "plan time" not in r.stdout  # refused before the search
+    assert a_file.read_text() == "kept\n"
 
 
 def test_malformed_yaml_is_exit_2_and_names_the_file(tmp_path):
