@@ -66,7 +66,12 @@ def generate(problem_path: str, out: str | os.PathLike, trials: int, *, seed: in
     problem_sha = hashlib.sha256(Path(problem_path).read_bytes()).hexdigest()
     vocab = domain.vocabulary(problem)
     expert_cfg = asdict(expert or domain.expert_config())
-    out.mkdir(parents=True, exist_ok=True)
+    if out.exists() and not out.is_dir():
+        raise UserError(f"{out}: --out names an existing file, not a dataset directory; choose another --out")
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+    except OSError as err:
+        raise UserError(f"{out}: cannot make the dataset directory ({err.strerror or err})") from None
     for stale in out.glob(".*.tmp"):  # half-written shards or manifests of an interrupted run
         stale.unlink()
     if (out / MANIFEST).exists():

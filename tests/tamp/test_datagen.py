@@ -129,3 +129,15 @@ def test_local_ray_backend_makes_the_same_dataset(small, tmp_path):
     finally:
         ray.shutdown()
     assert same(shard_arrays(small), shard_arrays(tmp_path / "ray"))
+
+
+def test_an_out_that_names_a_file_is_one_line_and_exit_2(tmp_path):
+    a_file = tmp_path / "notes.txt"
+    a_file.write_text("kept\n")
+    for out, message in ((a_file, "--out names an existing file, not a dataset directory"),
+                         (a_file / "ds", "cannot make the dataset directory")):
+        r = subprocess.run([sys.executable, "-m", "tamp.datagen", PROBLEM, "--trials", "2", "--out", str(out),
+                            "--workers", "1"], cwd=ROOT, capture_output=True, text=True, timeout=120)
+        assert r.returncode == 2 and "Traceback" not in r.stderr, r.stderr
+        assert r.stderr.startswith(f"error: {out}: {message}") and len(r.stderr.splitlines()) == 1, r.stderr
+    assert a_file.read_text() == "kept\n"
