@@ -184,7 +184,7 @@ def _rng_state(device: torch.device) -> dict[str, Any]:
 def save_run(run_dir: Path, model: GoalPredictor, opt: torch.optim.Optimizer, pos: RunPosition, device: torch.device,
              *, preset: str | None, settings: Mapping[str, Any], dataset_info: Mapping[str, Any]) -> None:
     """Write run_dir/checkpoint.pt (everything a resume needs) and run_dir/model.pt (weights, vocabulary,
-    step, holdout, seed, dataset fingerprint, preset), both atomically."""
+    step, holdout, seed, dataset fingerprint, preset, the dataset's domain), both atomically."""
     save_torch_atomic({"format": CKPT_FORMAT, "version": CKPT_VERSION, "step": pos.step, "epoch": pos.epoch,
                        "batch_in_epoch": pos.batch_in_epoch, "elapsed_s": pos.elapsed_s, "model": model.state_dict(),
                        "optimizer": opt.state_dict(), "rng": _rng_state(device), "config": model.cfg.to_dict(),
@@ -192,4 +192,5 @@ def save_run(run_dir: Path, model: GoalPredictor, opt: torch.optim.Optimizer, po
                       run_dir / CHECKPOINT)
     save_model_file(model, run_dir / MODEL, vocabulary=list(dataset_info["vocabulary"]), step=pos.step,
                     holdout=float(settings["holdout"]), seed=int(settings["seed"]),
-                    dataset_fingerprint=dataset_info["fingerprint"], preset=preset)
+                    dataset_fingerprint=dataset_info["fingerprint"], preset=preset,
+                    domain=dataset_info.get("domain"))

@@ -12,13 +12,15 @@ never reads the true world state: only `obs.image`, `obs.ee_pose`, `obs.gripper`
 """
 from __future__ import annotations
 
+import re
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import torch
 
 from tamp.cli import UserError
-from tamp.domains import get_domain
+from tamp.domains import domain_of, get_domain, known_domains
 from tamp.protocol import GoalProposal
 from tamp.state import Observation
 
@@ -36,6 +38,37 @@ def weights_for(domain: str = "stack") -> Path:
     return PACKAGE / get_domain(domain).learned.weights
 
 
+def label_objects(label: str) -> list[str]:
+    """The objects a label names: its arguments, as in 'pick(red):align', 'place(on=red):release',
+    'investigate(barrel):drive'."""
+    return re.findall(r"[(,=]([^(),=:]+)(?=[),])", label.partition(":")[0])
+
+
+def expresses(domain: str, vocabulary: tuple[str, ...] | list[str]) -> bool:
+    """Whether `vocabulary` is a label vocabulary of `domain`: the domain reads options from it,
+    and the key label of every one of them is in it."""
+    hooks = get_domain(domain).learned
+    if hooks is None:
+        return False
+    try:
+        actions = list(hooks.actions(tuple(vocabulary)))
+        return bool(actions) and all(hooks.key_label(a) in vocabulary for a in actions)
+    except Exception:  # noqa: BLE001 - a vocabulary the domain cannot read at all
+        return False
+
+
+def vocabulary_domain(vocabulary: tuple[str, ...] | list[str], first: str | None = None) -> str | None:
+    """The registered domain whose vocabulary this is (trying `first` first), or None."""
+    names = ([first] if first else []) + [d for d in known_domains() if d != first]
+    return next((d for d in names if expresses(d, vocabulary)), None)
+
+
+def _first_line(err: BaseException, limit: int = 160) -> str:
+    """The first line of an error's text, without terminal colour codes, at most `limit` characters."""
+    text = re.sub(r"\x1b\[[0-9;]*[A-Za-z]", "", str(err)).strip()
+    return text.splitlines()[0][:limit].rstrip() if text else ""
+
+
 def weights_available(path: str | Path | None = None, domain: str = "stack") -> bool:
     """Whether the given weights file (or the domain's shipped one) exists."""
     return Path(path or weights_for(domain)).is_file()
@@ -47,13 +80,14 @@ class LearnedGoalSampler:
     needs_image = True
 
     def __init__(self, model: GoalPredictor, vocabulary: tuple[str, ...], device: str | None = None,
-                 seed: int = 0, domain: str = "stack") -> None:
+                 seed: int = 0, domain: str = "stack", source: str | Path | None = None) -> None:
         if len(vocabulary) != model.cfg.num_labels:
             raise UserError(f"weights: the model has {model.cfg.num_labels} labels but the vocabulary has "
                             f"{len(vocabulary)}")
         self.device = torch.device(device or ("cuda" if torch.cuda.is_available() else "cpu"))
         self.model = model.to(self.device).eval()
         self.vocab = tuple(vocabulary)
+        self.source = str(source) if source is not None else "the given model"  # names the weights in errors
         self.index = {l: i for i, l in enumerate(self.vocab)}
         self.domain = domain
         self.hooks = get_domain(domain).learned
@@ -65,18 +99,60 @@ class LearnedGoalSampler:
     @classmethod
     def load(cls, path: str | Path | None = None, device: str | None = None, seed: int = 0,
              domain: str = "stack") -> "LearnedGoalSampler":
-        """The domain's shipped weights (stacking: learned/weights/model.pt) unless a path is given."""
+        """The domain's shipped weights (stacking: learned/weights/model.pt) unless a path is given.
+
+        Weights of another domain are refused here (by the domain the file stores, or, in files
+        that store none, by which domain its label vocabulary is); so is an unreadable file. Each
+        is a one-line UserError naming the file."""
+        if get_domain(domain).learned is None:
+            raise UserError(f"the {domain!r} domain has no learned sampler")
         path = Path(path) if path is not None else weights_for(domain)
         if not path.is_file():
             raise UserError(f"{path}: weights file not found (train one: see learned/weights/MODEL_CARD.md)")
         try:
             model, ckpt = load_checkpoint(path)
-        except Exception as err:  # a truncated or foreign file
-            raise UserError(f"{path}: not a GoalPredictor checkpoint ({type(err).__name__}: {err})") from None
+        except Exception as err:  # noqa: BLE001 - a truncated, corrupt or foreign file
+            raise UserError(f"{path}: not a GoalPredictor checkpoint, or a corrupt one "
+                            f"({type(err).__name__}: {_first_line(err)})") from None
         vocab = ckpt.get("vocabulary")
         if not vocab:
             raise UserError(f"{path}: checkpoint has no label vocabulary")
-        return cls(model, tuple(vocab), device=device, seed=seed, domain=domain)
+        vocab = tuple(vocab)
+        stored = ckpt.get("domain")
+        if stored is not None and stored != domain:
+            raise UserError(f"{path}: weights of the {stored!r} domain (as the file says), not of the {domain!r} "
+                            f"domain; use that domain's weights")
+        if not expresses(domain, vocab):
+            other = vocabulary_domain(vocab)
+            whose = f"of the {other!r} domain" if other else "of no known domain"
+            raise UserError(f"{path}: weights {whose} (by their label vocabulary), not of the {domain!r} domain; "
+                            "use that domain's weights")
+        return cls(model, vocab, device=device, seed=seed, domain=domain, source=path)
+
+    def check_problem(self, problem: Any) -> None:
+        """Refuse, before any planning, a problem with options these weights cannot imagine.
+
+        The search asks the sampler about every legal option sooner or later (an option missing
+        from the prior is still tried), so any object of the problem the weights were not trained
+        on (a label of the problem's vocabulary missing from the model's) is refused, whether or
+        not the goal names it. One-line UserError naming the problem file, the weights and the objects.
+        """
+        d = domain_of(problem)
+        source = getattr(problem, "source", None) or getattr(problem, "name", "the problem")
+        if d.name != self.domain:
+            raise UserError(f"{source}: a problem of the {d.name!r} domain, but the learned sampler's weights "
+                            f"({self.source}) are of the {self.domain!r} domain")
+        missing = [label for label in d.vocabulary(problem) if label not in self.index]
+        if not missing:
+            return
+        named = {o for label in missing for o in label_objects(label)}
+        unknown = [o for o in d.object_names(problem) if o in named]
+        known = list(dict.fromkeys(o for label in self.vocab for o in label_objects(label)))
+        what = (f"{'object' if len(unknown) == 1 else 'objects'} {', '.join(map(repr, unknown))}" if unknown
+                else f"the label{'s' if len(missing) > 1 else ''} {', '.join(map(repr, missing[:3]))}")
+        raise UserError(f"{source}: the learned sampler's weights ({self.source}) were not trained on {what} "
+                        f"(they know {', '.join(known) or 'no objects'}); use a problem of those objects, "
+                        "or --sampler geometric")
 
     # -- the network on one observation --------------------------------------------------------
     def _inputs(self, obs: Observation, n: int):

@@ -40,7 +40,7 @@ from tamp.fileio import write_text_atomic
 
 from .checkpoint import CHECKPOINT, CONFIG, MODEL, RunPosition, find_resumable, restore, save_run, warm_start
 from .config import PRESETS, ModelConfig
-from .data import FrameStream, model_targets
+from .data import FrameStream, dataset_domain, model_targets
 from .frames import MIN_FRAMES, fit_frames
 from .loss import mhp_loss
 from .model import GoalPredictor, count_parameters
@@ -125,7 +125,8 @@ def _open_run(data_dir: str | os.PathLike | Dataset, out_dir: str | os.PathLike,
     if tc.threads:
         torch.set_num_threads(int(tc.threads))
     dataset_info = {"root": str(ds.root), "fingerprint": fingerprint, "vocabulary": vocab,
-                    "n_shards": len(ds.shards), "trials": ds.manifest.get("counts", {}).get("trials")}
+                    "domain": dataset_domain(ds), "n_shards": len(ds.shards),
+                    "trials": ds.manifest.get("counts", {}).get("trials")}
     return _Run(tc, ds, cfg, model_config if isinstance(model_config, str) else None, run_dir, dev, fingerprint,
                 tc.settings(), dataset_info)
 

@@ -3,7 +3,9 @@
 A sampler proposes, for a high-level action, the k most likely *key goals* of the action (a robot
 pose as a 4x4 matrix, and the gripper opening after it), ranks actions (`prior`) and estimates how
 likely the task is to succeed from an observation (`value`, in [0, 1]). Any object with these
-three methods plugs into the search; nothing else about it is assumed.
+three methods plugs into the search; nothing else about it is assumed. A sampler may also have
+`check_problem(problem)`, which `tamp.solve.solve` calls before planning, to refuse a problem it
+cannot serve (raising `tamp.cli.UserError`).
 """
 from __future__ import annotations
 

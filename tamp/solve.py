@@ -48,6 +48,15 @@ def make_sampler(name: str, seed: int = 0, domain: str = "stack") -> GoalSampler
     raise UserError(f"--sampler: unknown sampler {name!r} (choose from {', '.join(SAMPLERS)})")
 
 
+def check_sampler(sampler: GoalSampler, problem: Any) -> None:
+    """Let a sampler refuse a problem before any planning, through its optional
+    `check_problem(problem)` (the learned sampler refuses objects its weights were not trained
+    on); a refusal is a UserError (one line, exit 2)."""
+    check = getattr(sampler, "check_problem", None)
+    if callable(check):
+        check(problem)
+
+
 # The shipped learned sampler is the default: it plans from the camera image and
 # the robot's own state (learned/weights/MODEL_CARD.md, README's sampler benchmark).
 DEFAULT_SAMPLER = "learned"
@@ -71,6 +80,7 @@ def solve(problem: Any, sampler: GoalSampler | str | None = None, seed: int = 0,
                                                      type(sampler).__name__)
     if sampler is None or isinstance(sampler, str):
         sampler = make_sampler(name, seed, domain.name)
+    check_sampler(sampler, problem)
     motion.seed_planning(seed)
     world = world or domain.make_world(problem)
     stats = SearchStats()

@@ -59,3 +59,71 @@ def test_missing_or_corrupt_weights_are_one_line_errors(tmp_path):
     bad.write_bytes(b"not a checkpoint")
     with pytest.raises(UserError, match="not a GoalPredictor checkpoint"):
         LearnedGoalSampler.load(bad)
+
+
+def test_an_unloadable_weights_file_is_one_line_naming_it(tiny, tmp_path):
+    truncated = tmp_path / "truncated.pt"
+    truncated.write_bytes(tiny.read_bytes()[:5000])
+    foreign = tmp_path / "foreign.pt"
+    torch.save({"config": {}, "state_dict": {}, "model": torch.nn.Linear(2, 2)}, foreign)  # not weights-only
+    for path in (truncated, foreign):
+        with pytest.raises(UserError) as info:
+            LearnedGoalSampler.load(path)
+        text = str(info.value)
+        assert text.startswith(f"{path}: not a GoalPredictor checkpoint") and "\n" not in text, text
+        assert "\x1b" not in text and len(text) < len(str(path)) + 250, text
+
+
+NAV_VOCAB = ("none", "investigate(barrel):drive", "investigate(barricade):drive", "investigate(pylon):drive",
+             "investigate(block):drive")
+
+
+def save_tiny(path, vocab, **extra):
+    torch.manual_seed(0)
+    save_checkpoint(GoalPredictor(get_config("tiny", num_labels=len(vocab))), path, vocabulary=list(vocab), **extra)
+    return path
+
+
+def test_weights_of_another_domain_are_refused_at_load_naming_the_file_and_both_domains(tiny, tmp_path):
+    nav = save_tiny(tmp_path / "nav.pt", NAV_VOCAB)  # an older file: no stored domain, its vocabulary tells
+    with pytest.raises(UserError) as info:
+        LearnedGoalSampler.load(nav, domain="stack")
+    assert str(info.value) == (f"{nav}: weights of the 'navigate' domain (by their label vocabulary), not of the "
+                               "'stack' domain; use that domain's weights")
+    with pytest.raises(UserError, match=r"weights of the 'stack' domain .by their label vocabulary., not of the 'navigate'"):
+        LearnedGoalSampler.load(tiny, domain="navigate")
+    assert LearnedGoalSampler.load(nav, domain="navigate").domain == "navigate"
+    stored = save_tiny(tmp_path / "stored.pt", VOCAB, domain="navigate")  # the file's own word comes first
+    with pytest.raises(UserError, match=r"stored.pt: weights of the 'navigate' domain .as the file says., not of the 'stack'"):
+        LearnedGoalSampler.load(stored, domain="stack")
+    odd = save_tiny(tmp_path / "odd.pt", ("none", "fly(kite):up"))
+    with pytest.raises(UserError, match=r"odd.pt: weights of no known domain"):
+        LearnedGoalSampler.load(odd, domain="stack")
+
+
+def stack_problem(colors, goal):
+    from tamp.problem import problem_from_dict
+
+    blocks = [{"name": c, "position": [-0.46 + 0.1 * (i % 2), -0.2 + 0.1 * i]} for i, c in enumerate(colors)]
+    return problem_from_dict({"robot": {"start_q": [0.3, -1.33, -1.8, -0.27, 1.5, 1.6]}, "blocks": blocks,
+                              "goal": goal}, source="mem.yaml")
+
+
+def test_a_problem_with_objects_the_weights_were_not_trained_on_is_refused(tiny):
+    s = LearnedGoalSampler.load(tiny)
+    s.check_problem(stack_problem(["red", "blue", "green"], {"on": ["red", "blue"]}))  # a subset is fine
+    with pytest.raises(UserError) as info:
+        s.check_problem(stack_problem(["red", "purple"], {"on": ["purple", "red"]}))
+    assert str(info.value) == (f"mem.yaml: the learned sampler's weights ({tiny}) were not trained on object 'purple' "
+                               "(they know red, blue, yellow, green); use a problem of those objects, or --sampler geometric")
+    # also when the goal does not need it: the search tries every legal option sooner or later
+    with pytest.raises(UserError, match="not trained on objects 'purple', 'white'"):
+        s.check_problem(stack_problem(["red", "blue", "purple", "white"], {"on": ["red", "blue"]}))
+
+
+def test_solve_refuses_such_a_problem_before_planning(tiny):
+    from tamp.solve import solve
+
+    with pytest.raises(UserError, match="not trained on object 'purple'"):
+        solve(stack_problem(["red", "purple"], {"on": ["purple", "red"]}), LearnedGoalSampler.load(tiny),
+              world=object())  # the world is never used: refused before the search

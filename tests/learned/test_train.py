@@ -83,6 +83,7 @@ def test_cli_end_to_end_writes_run_files(cli_run, dataset):
     assert cfg["train"]["holdout"] == HOLDOUT and cfg["train"]["batch_size"] == 8
     model, meta = load_checkpoint(run / "model.pt")
     assert meta["vocabulary"] == vocab and meta["step"] == 30 and meta["holdout"] == HOLDOUT
+    assert meta["domain"] == "stack" and cfg["dataset"]["domain"] == "stack"  # LearnedGoalSampler.load checks it
     assert model.cfg.num_labels == len(vocab) and model.cfg.filters == 8
     ck = torch.load(run / "checkpoint.pt", weights_only=True)
     assert ck["step"] == 30 and "optimizer" in ck and "torch" in ck["rng"]

@@ -112,6 +112,21 @@ def test_an_unwritable_output_is_refused_before_planning(tmp_path, flag):
     assert a_file.read_text() == "kept\n"
 
 
+def test_a_goal_block_the_shipped_weights_do_not_know_is_exit_2_before_planning(tmp_path):
+    path = tmp_path / "purple.yaml"
+    path.write_text(textwrap.dedent("""
+        robot: {start_q: [0.30, -1.33, -1.80, -0.27, 1.50, 1.60]}
+        blocks:
+          - {name: red, position: [-0.46, 0.15]}
+          - {name: purple, position: [-0.46, -0.15]}
+        goal: {on: [purple, red]}
+        """))
+    r = run_cli(path, "--time-limit", "5")  # the default, learned sampler
+    assert r.returncode == 2 and "Traceback" not in r.stderr, r.stdout + r.stderr
+    assert len(r.stderr.splitlines()) == 1 and r.stderr.startswith(f"error: {path}: the learned sampler's weights")
+    assert "not trained on object 'purple'" in r.stderr and "plan time" not in r.stdout
+
+
 def test_malformed_yaml_is_exit_2_and_names_the_file(tmp_path):
     bad = tmp_path / "bad.yaml"
     bad.write_text("blocks: [1, 2\n")
