@@ -39,7 +39,11 @@ def main(argv=None) -> int:
 
             ds = open_dataset(args.stats)
             print(summary(ds))
-            sheet = contact_sheet(ds, args.sheet or args.stats / "contact_sheet.png")
+            target = args.sheet or args.stats / "contact_sheet.png"
+            try:
+                sheet = contact_sheet(ds, target)
+            except OSError as err:
+                raise UserError(f"{target}: cannot write the contact sheet ({err.strerror or err})") from None
             print(f"wrote {sheet}")
             return EXIT_OK
         if not args.problem or args.trials is None or args.out is None:

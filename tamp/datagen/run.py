@@ -5,9 +5,12 @@ The trials of shard i are trials [i*S, (i+1)*S) and trial n's world and expert a
 """
 from __future__ import annotations
 
+import ctypes
 import hashlib
 import multiprocessing
 import os
+import signal
+import sys
 from concurrent.futures import ProcessPoolExecutor, as_completed
 from dataclasses import asdict
 from pathlib import Path
@@ -18,8 +21,8 @@ from tqdm import tqdm
 from ..cli import UserError
 from ..domains import domain_of
 from ..problem import load_problem
-from .store import FORMAT, MANIFEST, VERSION, DatasetError, check_shard, read_manifest, shard_name, write_json_atomic, \
-    write_shard
+from .store import FORMAT, MANIFEST, VERSION, DatasetError, check_shard, is_disk_full, read_manifest, shard_name, \
+    write_json_atomic, write_shard, writer_lock
 
 
 def trial_seed(base_seed: int, n: int) -> int:
@@ -27,12 +30,42 @@ def trial_seed(base_seed: int, n: int) -> int:
     return int(np.random.SeedSequence([int(base_seed), int(n)]).generate_state(1, np.uint32)[0])
 
 
+# ---- local worker processes die with the run that started them ------------------------------------
+
+PR_SET_PDEATHSIG = 1  # linux/prctl.h
+_PARENT: int | None = None  # in a local worker process: the pid of the run that started it
+
+
+def _worker_init(parent: int) -> None:
+    """Initializer of each local worker: ask Linux to SIGKILL it when its parent dies (prctl
+    PR_SET_PDEATHSIG), and remember the parent, so that a worker of a killed run writes nothing."""
+    global _PARENT
+    _PARENT = parent
+    if sys.platform.startswith("linux"):
+        try:
+            libc = ctypes.CDLL(None, use_errno=True)
+            libc.prctl(PR_SET_PDEATHSIG, int(signal.SIGKILL), 0, 0, 0)
+        except (OSError, AttributeError):  # no prctl: the check before each write remains
+            pass
+    if parent_is_gone():  # the parent died before prctl took effect
+        os._exit(1)
+
+
+def parent_is_gone() -> bool:
+    """In a local worker: whether the run that started it has died (the worker then has another
+    parent). Always False outside local workers."""
+    return _PARENT is not None and os.getppid() != _PARENT
+
+
 def make_shard(job: dict) -> dict:
-    """Run one shard's trials and write it (in a worker process)."""
+    """Run one shard's trials and write it (in a worker process); a worker whose run has died
+    exits without writing."""
     problem_path = job["problem"]
     domain = domain_of(load_problem(problem_path, seed=0))
     expert = domain.make_expert(lambda s: load_problem(problem_path, seed=s), domain.expert_config(**job["expert"]))
     trials = [expert.run(trial_seed(job["seed"], n)) for n in range(job["lo"], job["hi"])]
+    if parent_is_gone():
+        os._exit(1)
     return write_shard(Path(job["out"]) / shard_name(job["index"]), job["index"], trials, tuple(job["vocab"]),
                        tuple(job["blocks"]), (job["lo"], job["hi"]))
 
@@ -57,21 +90,36 @@ def generate(problem_path: str, out: str | os.PathLike, trials: int, *, seed: in
     """Make (or resume) a dataset of `trials` trials in `out`; returns the manifest.
 
     The problem file's domain supplies the expert, the label vocabulary and the stored objects;
-    `expert` is that domain's expert settings (its defaults when None)."""
+    `expert` is that domain's expert settings (its defaults when None). One run at a time writes a
+    dataset (DatasetError naming the lock file otherwise). A full disk stops the run with a
+    UserError naming `out`; the shards finished before it stay listed, so the same call resumes."""
     out = Path(out)
     problem = load_problem(problem_path, seed=0)  # validates the file (ProblemError -> exit 2)
     domain = domain_of(problem)
     if domain.make_expert is None:
         raise UserError(f"{problem_path}: the {domain.name!r} domain has no demonstrating expert")
-    problem_sha = hashlib.sha256(Path(problem_path).read_bytes()).hexdigest()
-    vocab = domain.vocabulary(problem)
-    expert_cfg = asdict(expert or domain.expert_config())
     if out.exists() and not out.is_dir():
         raise UserError(f"{out}: --out names an existing file, not a dataset directory; choose another --out")
     try:
         out.mkdir(parents=True, exist_ok=True)
     except OSError as err:
         raise UserError(f"{out}: cannot make the dataset directory ({err.strerror or err})") from None
+    with writer_lock(out):
+        try:
+            return _fill(problem_path, problem, domain, out, trials, seed, workers, shard_size, ray_address,
+                         asdict(expert or domain.expert_config()), progress)
+        except (OSError, RuntimeError) as err:
+            if not is_disk_full(err):
+                raise
+            raise UserError(f"{out}: no space left on device; the shards finished before are kept "
+                            "(free some space and run the same command again to resume)") from None
+
+
+def _fill(problem_path, problem, domain, out: Path, trials: int, seed: int, workers, shard_size: int,
+          ray_address, expert_cfg: dict, progress: bool) -> dict:
+    """generate's work, under the dataset's writer lock."""
+    problem_sha = hashlib.sha256(Path(problem_path).read_bytes()).hexdigest()
+    vocab = domain.vocabulary(problem)
     for stale in out.glob(".*.tmp"):  # half-written shards or manifests of an interrupted run
         stale.unlink()
     if (out / MANIFEST).exists():
@@ -118,13 +166,25 @@ def generate(problem_path: str, out: str | os.PathLike, trials: int, *, seed: in
             for job in jobs:
                 finished(make_shard(job))
         else:
-            ctx = multiprocessing.get_context("spawn")
-            with ProcessPoolExecutor(max_workers=workers or os.cpu_count(), mp_context=ctx) as pool:
-                for fut in as_completed([pool.submit(make_shard, j) for j in jobs]):
-                    finished(fut.result())
+            _run_local(jobs, workers or os.cpu_count() or 1, finished)
     finally:
         bar.close()
     return m
+
+
+def _run_local(jobs: list[dict], workers: int, finished) -> None:
+    """The shard jobs on local worker processes, which die with this process. The first failure
+    (a full disk) cancels the jobs not started and is raised once the running ones end."""
+    ctx = multiprocessing.get_context("spawn")
+    pool = ProcessPoolExecutor(max_workers=workers, mp_context=ctx, initializer=_worker_init,
+                               initargs=(os.getpid(),))
+    try:
+        for fut in as_completed([pool.submit(make_shard, j) for j in jobs]):
+            finished(fut.result())
+    except BaseException:
+        pool.shutdown(wait=True, cancel_futures=True)
+        raise
+    pool.shutdown(wait=True)
 
 
 def _run_ray(jobs: list[dict], address: str | None, finished) -> None:

@@ -1,13 +1,14 @@
 """Dataset statistics: counts, success fraction, failure kinds, label histogram, a contact sheet."""
 from __future__ import annotations
 
+import io
 from collections import Counter
 from pathlib import Path
 
 import h5py
 import numpy as np
 
-from .store import Dataset
+from .store import Dataset, write_bytes_atomic
 
 
 def label_histogram(ds: Dataset) -> Counter:
@@ -69,7 +70,10 @@ def contact_sheet(ds: Dataset, out: Path, n: int = 12, seed: int = 0) -> Path:
         axes[r, 2 * c + 1].set_title("goal" + ("" if ok else " (failed trial)"), fontsize=6)
     fig.suptitle(f"{ds.root.name}: frames (left) and their goal observations (right)", fontsize=8)
     fig.tight_layout()
-    out.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(out, dpi=110)
+    png = io.BytesIO()
+    fig.savefig(png, format="png", dpi=110)
     plt.close(fig)
+    out = Path(out)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    write_bytes_atomic(out, png.getbuffer())  # a full disk leaves the previous sheet as it was
     return out

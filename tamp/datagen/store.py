@@ -3,17 +3,22 @@
 Layout of DIR:
   manifest.json        format, version, problem file and its sha256, seeds, label vocabulary,
                        expert settings, the list of finished shards (with sha256) and counts
-  shard_00000.h5 ...   one per `shard_size` consecutive trials, each written to a temporary
-                       name and renamed into place only when complete
+  shard_00000.h5 ...   one per `shard_size` consecutive trials, each built in memory, written to
+                       a temporary name and renamed into place only when complete
+  .datagen.lock        held (flock) by the one run that writes the dataset; holds its pid
 
 In a shard, observations are stored once (obs/*, with the world state that produced each one
 in state/*), and frames (one per sub-action) index their start and goal observations.
 """
 from __future__ import annotations
 
+import errno
 import hashlib
+import io
 import json
 import os
+from collections.abc import Iterator
+from contextlib import contextmanager
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -26,11 +31,46 @@ from .records import Trial
 FORMAT = "tamp-demonstrations"
 VERSION = 1
 MANIFEST = "manifest.json"
+LOCK = ".datagen.lock"
 COMPRESSION = dict(compression="gzip", compression_opts=4, shuffle=True)
 
 
 class DatasetError(Exception):
     """A dataset directory or shard that cannot be used; the message names the file."""
+
+
+def is_disk_full(err: BaseException) -> bool:
+    """Whether an error is a full disk (or quota): errno ENOSPC / EDQUOT, or HDF5's text of it."""
+    if isinstance(err, OSError) and err.errno in (errno.ENOSPC, getattr(errno, "EDQUOT", errno.ENOSPC)):
+        return True
+    return "No space left on device" in str(err) or "errno = 28," in str(err)
+
+
+@contextmanager
+def writer_lock(root: Path) -> Iterator[Path]:
+    """Hold the dataset's writer lock (ROOT/.datagen.lock, flock) for the block; DatasetError naming
+    the lock file (and the pid of its holder) when another process holds it. The kernel drops the
+    lock when its holder exits, however it exits, so a lock file left by a dead run blocks nothing."""
+    try:
+        import fcntl
+    except ImportError:  # not POSIX: no lock
+        yield Path(root) / LOCK
+        return
+    path = Path(root) / LOCK
+    fd = os.open(path, os.O_RDWR | os.O_CREAT, 0o644)  # not inherited by worker processes
+    try:
+        try:
+            fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except BlockingIOError:
+            holder = os.pread(fd, 32, 0).decode(errors="replace").strip()
+            by = f" (pid {holder})" if holder.isdigit() else ""
+            raise DatasetError(f"{path}: another datagen run{by} is writing this dataset; wait for it to end "
+                               "or choose another --out") from None
+        os.ftruncate(fd, 0)
+        os.pwrite(fd, f"{os.getpid()}\n".encode(), 0)
+        yield path
+    finally:
+        os.close(fd)  # releases the lock
 
 
 def sha256_of(path: Path) -> str:
@@ -64,8 +104,8 @@ def write_shard(path: Path, index: int, trials: list[Trial], vocab: tuple[str, .
             frame_rows.append((t_i, k, label_index[fr.label], label_index[fr.prev_label], base + fr.start,
                                base + fr.goal, tr.success, rtg))
     M, F, T, nb = len(obs_rows), len(frame_rows), len(trials), len(block_names)
-    tmp = path.with_name(f".{path.name}.tmp")
-    with h5py.File(tmp, "w") as f:
+    buffer = io.BytesIO()  # built in memory: HDF5 never meets a full disk (its errors there are a flood)
+    with h5py.File(buffer, "w") as f:
         f.attrs.update(format=FORMAT, version=VERSION, index=index, trial_lo=trial_range[0], trial_hi=trial_range[1],
                        n_trials=T, n_frames=F, n_observations=M, complete=False)
         g = f.create_group("obs")
@@ -98,13 +138,26 @@ def write_shard(path: Path, index: int, trials: list[Trial], vocab: tuple[str, .
         tg.create_dataset("reason", data=np.array([t.reason for t in trials], dtype=h5py.string_dtype()))
         tg.create_dataset("duration_s", data=np.array([t.duration_s for t in trials], np.float32))
         f.attrs["complete"] = True
-    with open(tmp, "rb+") as fh:
-        os.fsync(fh.fileno())
-    os.replace(tmp, path)
+    write_bytes_atomic(path, buffer.getbuffer())
     return {"file": path.name, "index": index, "trials": list(trial_range), "n_trials": T,
             "n_successes": int(sum(t.success for t in trials)), "n_frames": F, "n_observations": M,
             "failures": _count([t.failure for t in trials if not t.success]),
             "bytes": path.stat().st_size, "sha256": sha256_of(path)}
+
+
+def write_bytes_atomic(path: Path, data: bytes | memoryview) -> None:
+    """Write `data` to `path` atomically: a temporary name beside it (.NAME.tmp), synced, renamed into
+    place; on any failure (a full disk) the temporary file is removed and `path` is untouched."""
+    tmp = path.with_name(f".{path.name}.tmp")
+    try:
+        with open(tmp, "wb") as fh:
+            fh.write(data)
+            fh.flush()
+            os.fsync(fh.fileno())
+        os.replace(tmp, path)
+    except BaseException:
+        tmp.unlink(missing_ok=True)
+        raise
 
 
 def _count(items) -> dict:

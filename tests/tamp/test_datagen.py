@@ -141,3 +141,179 @@ def test_an_out_that_names_a_file_is_one_line_and_exit_2(tmp_path):
         assert r.returncode == 2 and "Traceback" not in r.stderr, r.stderr
         assert r.stderr.startswith(f"error: {out}: {message}") and len(r.stderr.splitlines()) == 1, r.stderr
     assert a_file.read_text() == "kept\n"
+
+
+# ---- a full disk, one writer at a time, workers that die with their run ------------------------------
+
+def test_a_shard_write_on_a_full_disk_leaves_no_temporary_and_the_old_file(tmp_path, monkeypatch):
+    import errno
+    import os
+
+    from tamp.datagen import store
+
+    target = tmp_path / "shard_00000.h5"
+    target.write_bytes(b"old")
+
+    def full(fd):
+        raise OSError(errno.ENOSPC, os.strerror(errno.ENOSPC))
+
+    monkeypatch.setattr(store.os, "fsync", full)
+    with pytest.raises(OSError) as info:
+        store.write_bytes_atomic(target, b"new")
+    assert store.is_disk_full(info.value)
+    assert target.read_bytes() == b"old" and sorted(p.name for p in tmp_path.iterdir()) == ["shard_00000.h5"]
+    assert store.is_disk_full(RuntimeError("Can't decrement id ref count (file write failed: errno = 28, "
+                                           "error message = 'No space left on device')"))  # HDF5's form
+    assert not store.is_disk_full(OSError(errno.EACCES, "Permission denied"))
+
+
+def test_a_full_disk_stops_the_run_with_one_line_and_keeps_the_finished_shards(small, tmp_path, monkeypatch):
+    import errno
+
+    from tamp.cli import UserError
+    from tamp.datagen import run
+
+    real, calls = run.write_shard, []
+
+    def fills_up(*args, **kw):
+        calls.append(1)
+        if len(calls) == 2:
+            raise OSError(errno.ENOSPC, "No space left on device")
+        return real(*args, **kw)
+
+    monkeypatch.setattr(run, "write_shard", fills_up)
+    out = tmp_path / "full"
+    with pytest.raises(UserError) as info:
+        generate(PROBLEM, out, 8, seed=5, workers=1, shard_size=3, progress=False)
+    assert str(info.value).startswith(f"{out}: no space left on device")
+    assert len(open_dataset(out).shards) == 1 and not list(out.glob(".*.tmp"))  # the first shard is kept
+    monkeypatch.setattr(run, "write_shard", real)
+    generate(PROBLEM, out, 8, seed=5, workers=1, shard_size=3, progress=False)  # space again: resumes
+    assert same(shard_arrays(small), shard_arrays(out))
+
+
+def test_a_full_disk_under_local_workers_cancels_the_jobs_not_started(tmp_path, monkeypatch):
+    import errno
+
+    from tamp.cli import UserError
+    from tamp.datagen import run
+
+    real, calls = run.write_json_atomic, []
+
+    def fills_up(path, data):  # the manifest after the first shard meets the full disk
+        calls.append(1)
+        if len(calls) == 2:
+            raise OSError(errno.ENOSPC, "No space left on device")
+        return real(path, data)
+
+    monkeypatch.setattr(run, "write_json_atomic", fills_up)
+    out = tmp_path / "full"
+    with pytest.raises(UserError, match="no space left on device"):
+        generate(PROBLEM, out, 12, seed=5, workers=2, shard_size=1, progress=False)
+    assert len(list(out.glob("shard_*.h5"))) < 12  # the rest was cancelled, not run to the end
+    assert len(open_dataset(out).shards) == 0  # the manifest is the one written before the failure
+
+
+def _cli_generate(out, trials, *extra):
+    return [sys.executable, "-m", "tamp.datagen", PROBLEM, "--trials", str(trials), "--out", str(out), "--seed", "5",
+            *extra]
+
+
+def _wait_for(condition, timeout=120.0, step=0.05):
+    deadline = time.time() + timeout
+    while not condition():
+        assert time.time() < deadline, "timed out"
+        time.sleep(step)
+
+
+def test_a_second_writer_of_one_dataset_is_refused_naming_the_lock(tmp_path):
+    out = tmp_path / "ds"
+    first = subprocess.Popen(_cli_generate(out, 300, "--workers", "1", "--shard-size", "3"), cwd=ROOT,
+                             stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    try:
+        _wait_for(lambda: (out / "manifest.json").exists() or first.poll() is not None)
+        assert first.poll() is None
+        second = subprocess.run(_cli_generate(out, 300, "--workers", "1", "--shard-size", "3"), cwd=ROOT,
+                                capture_output=True, text=True, timeout=120)
+        assert first.poll() is None, "the first run ended before the second one could meet it"
+    finally:
+        first.kill()
+        first.wait()
+    assert second.returncode == 2 and "Traceback" not in second.stderr, second.stderr
+    assert second.stderr.strip() == (f"error: {out / '.datagen.lock'}: another datagen run (pid {first.pid}) is "
+                                     "writing this dataset; wait for it to end or choose another --out")
+
+
+def test_the_lock_file_of_a_dead_run_blocks_nothing(small):
+    (small / ".datagen.lock").write_text("999999999\n")  # left by a run that was killed
+    m = generate(PROBLEM, small, 8, seed=5, workers=1, shard_size=3, progress=False)
+    assert m["counts"]["trials"] == 8
+
+
+def test_a_worker_writes_no_shard_once_its_run_has_died(monkeypatch):
+    import os
+
+    from tamp.datagen import run
+
+    assert not run.parent_is_gone()  # not a worker
+    monkeypatch.setattr(run, "_PARENT", os.getppid())
+    assert not run.parent_is_gone()
+    monkeypatch.setattr(run, "_PARENT", os.getppid() + 1)  # its parent is no longer the one that started it
+    assert run.parent_is_gone()
+
+
+def _workers_of(pid: int) -> list[int]:
+    """The pids of the multiprocessing workers whose parent is `pid` (Linux /proc)."""
+    found = []
+    for entry in Path("/proc").iterdir():
+        if not entry.name.isdigit():
+            continue
+        try:
+            stat = (entry / "stat").read_text()
+            cmdline = (entry / "cmdline").read_bytes()
+        except OSError:
+            continue
+        ppid = int(stat.rsplit(")", 1)[1].split()[1])
+        if ppid == pid and b"spawn_main" in cmdline:
+            found.append(int(entry.name))
+    return found
+
+
+def _alive(pid: int) -> bool:
+    try:
+        state = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()[0]
+    except OSError:
+        return False
+    return state != "Z"
+
+
+@pytest.mark.skipif(not sys.platform.startswith("linux"), reason="reads /proc; PR_SET_PDEATHSIG is Linux's")
+def test_local_workers_die_with_a_killed_run_and_write_nothing_after_it(tmp_path):
+    import signal
+
+    out = tmp_path / "ds"
+    parent = subprocess.Popen(_cli_generate(out, 60, "--workers", "2", "--shard-size", "1"), cwd=ROOT,
+                              stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    try:
+        _wait_for(lambda: list(out.glob("shard_*.h5")) or parent.poll() is not None)
+        workers = _workers_of(parent.pid)
+        assert parent.poll() is None and workers, "no running workers to test"
+    finally:
+        parent.send_signal(signal.SIGKILL)
+        parent.wait()
+    time.sleep(0.3)
+    at_death = sorted(p.name for p in out.glob("shard_*.h5"))
+    _wait_for(lambda: not any(_alive(w) for w in workers), timeout=10)
+    time.sleep(2.0)  # a worker of the old kind would be writing its next shards now
+    assert sorted(p.name for p in out.glob("shard_*.h5")) == at_death
+    assert len(at_death) < 60
+
+
+def test_a_contact_sheet_that_cannot_be_written_is_one_line(small, tmp_path):
+    a_file = tmp_path / "a_file"
+    a_file.write_text("")
+    sheet = a_file / "sheet.png"
+    r = subprocess.run([sys.executable, "-m", "tamp.datagen", "--stats", str(small), "--sheet", str(sheet)], cwd=ROOT,
+                       capture_output=True, text=True, timeout=120)
+    assert r.returncode == 2 and "Traceback" not in r.stderr, r.stderr
+    assert r.stderr.startswith(f"error: {sheet}: cannot write the contact sheet") and len(r.stderr.splitlines()) == 1
