@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
 import time
 from pathlib import Path
 from typing import Any
@@ -19,7 +20,7 @@ import numpy as np
 from . import motion
 from .cli import EXIT_BAD_INPUT, EXIT_FAILED, EXIT_OK, UserError, run_main
 from .domains import domain_of, get_domain
-from .fileio import write_text_atomic
+from .fileio import unwritable_reason, write_text_atomic
 from .plan import SearchStats, SolveResult
 from .problem import load_problem
 from .geometry import ee_pose_vector
@@ -45,6 +46,15 @@ def make_sampler(name: str, seed: int = 0, domain: str = "stack") -> GoalSampler
             raise UserError(f"--sampler learned: the learned sampler is not available ({err})") from None
         return LearnedGoalSampler.load(domain=d.name)  # noise seed 0, as before domains existed
     raise UserError(f"--sampler: unknown sampler {name!r} (choose from {', '.join(SAMPLERS)})")
+
+
+def check_sampler(sampler: GoalSampler, problem: Any) -> None:
+    """Let a sampler refuse a problem before any planning, through its optional
+    `check_problem(problem)` (the learned sampler refuses objects its weights were not trained
+    on); a refusal is a UserError (one line, exit 2)."""
+    check = getattr(sampler, "check_problem", None)
+    if callable(check):
+        check(problem)
 
 
 # The shipped learned sampler is the default: it plans from the camera image and
@@ -74,6 +84,7 @@ def solve(problem: Any, sampler: GoalSampler | str | None = None, seed: int = 0,
                                                      type(sampler).__name__)
     if sampler is None or isinstance(sampler, str):
         sampler = make_sampler(name, seed, domain.name)
+    check_sampler(sampler, problem)
     motion.seed_planning(seed)
     world = world or domain.make_world(problem)
     stats = SearchStats()
@@ -165,8 +176,12 @@ def parse_args(argv: list[str] | None) -> argparse.Namespace:
 
 def main(argv: list[str] | None = None) -> int:
     args = parse_args(argv)
-    if args.time_limit <= 0:
-        raise UserError(f"--time-limit: expected a positive number of seconds, got {args.time_limit}")
+    if not (math.isfinite(args.time_limit) and args.time_limit > 0):
+        raise UserError(f"--time-limit: expected a positive, finite number of seconds, got {args.time_limit}")
+    for flag, path in (("--json", args.json), ("--html", args.html), ("--imagine", args.imagine)):
+        reason = path is not None and unwritable_reason(path)
+        if reason:  # found before planning, not after it
+            raise UserError(f"{flag} {path}: cannot write the file: {reason}")
     if args.iterations < 1:
         raise UserError(f"--iterations: expected a whole number >= 1, got {args.iterations}")
     problem = load_problem(args.problem, seed=args.seed)
