@@ -42,7 +42,7 @@ from .types import BlockSpec, CameraSpec, GoalSpec, ObstacleSpec, Problem, Table
 __all__ = ["parse_stack"]
 
 REACH_M = (0.25, 0.80)  # horizontal distance from the UR5 base (at the origin) it can work at
-# The UR5's base link, welded at the origin: drake_models/ur5_gripper.urdf, base_link's collision
+# The UR5's base link, welded at the origin: tamp/models/ur5_gripper.urdf, base_link's collision
 # cylinder (radius 0.075, length 0.08, centred 0.045 above the link frame).
 BASE_RADIUS_M = 0.075
 BASE_Z_M = (0.005, 0.085)

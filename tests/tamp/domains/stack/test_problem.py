@@ -12,6 +12,7 @@ import yaml
 
 from tamp.domains.stack.footprints import footprint, footprints_overlap
 from tamp.problem import ProblemError, load_problem, problem_from_dict
+from tamp.resources import MODELS
 from tamp.schema import read_yaml
 from tamp.domains.stack.types import BlockSpec, GoalSpec, ObstacleSpec, Problem
 
@@ -280,7 +281,7 @@ def test_the_base_cylinder_is_the_urdf_base_link_collision_geometry() -> None:
 
     from tamp.domains.stack.problem import BASE_RADIUS_M, BASE_Z_M
 
-    link = ET.parse(ROOT / "drake_models" / "ur5_gripper.urdf").getroot().find("link[@name='base_link']")
+    link = ET.parse(MODELS / "ur5_gripper.urdf").getroot().find("link[@name='base_link']")
     (collision,) = link.findall("collision")
     cylinder = collision.find("geometry/cylinder")
     z = float(collision.find("origin").get("xyz").split()[2])
