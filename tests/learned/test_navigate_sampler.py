@@ -10,7 +10,7 @@ from learned.model import GoalPredictor, save_checkpoint
 from learned.pose import encoding_for
 from learned.sampler import LearnedGoalSampler, weights_for
 from tamp.domains.navigate import decode_pose, encode_pose, sampler_observation
-from tamp.domains.navigate.task import Investigate, label_vocabulary, pose_of_q
+from tamp.domains.navigate.task import Investigate, at_standoff, label_vocabulary, pose_of_q, q_of_pose
 from tamp.domains.navigate.world import NavWorld
 from tamp.problem import load_problem
 from tamp.protocol import GoalSampler
@@ -66,12 +66,32 @@ def test_the_shipped_sampler_proposes_prior_and_value_from_the_image_and_pose(ob
     assert all(np.allclose(a.pose, b.pose) for a, b in zip(props, again))  # seeded
 
 
-def test_an_untrained_model_plugs_into_the_shared_solve(tmp_path, problem):
+def test_an_untrained_model_plugs_into_the_shared_solve_and_its_proposals_are_verified(tmp_path, problem):
+    """Mechanics: an untrained network's proposals reach the search and are checked against the
+    standoff rule there, and none of them passes it (they are noise), so no plan within the budget."""
     torch.manual_seed(0)
     vocab = label_vocabulary(problem)
     path = tmp_path / "model.pt"
     save_checkpoint(GoalPredictor(get_config("tiny", num_labels=len(vocab))), path, vocabulary=list(vocab))
     s = LearnedGoalSampler.load(path, domain="navigate")
-    r = solve(problem, s, seed=0, plan_time_limit_s=2)
-    assert r.stats.sampler_calls > 0 and r.stats.proposals_checked > 0
-    assert r.success or "proposals infeasible" in r.reason
+    r = solve(problem, s, seed=0, max_iterations=20, plan_time_limit_s=600)
+    assert r.stats.sampler_calls > 0 and not r.success
+    assert r.reason == "no plan within 20 iterations (20 of 20 proposals infeasible)"
+
+
+def test_the_shipped_navigation_proposals_reach_standoffs_and_the_learned_solve_plans():
+    """From the start image and pose alone the shipped weights put a proposal within the standoff
+    tolerances of the goal object (what the planner checks) in most yards (measured: 80% of 20 yards
+    within the first 8 proposals, 32% of all proposals), and the learned solve reaches the goal."""
+    s = LearnedGoalSampler.load(domain="navigate", seed=0)
+    any_hit = []
+    for seed in range(100000, 100010):
+        problem = load_problem(FILE, seed=seed)
+        world = NavWorld(problem)
+        obs = sampler_observation(world, world.initial_state())
+        goal = problem.goal.investigate
+        any_hit.append(any(at_standoff(problem, goal, q_of_pose(p.pose)) for p in s.propose(obs, Investigate(goal), k=8)))
+    assert np.mean(any_hit) >= 0.6, any_hit
+    for seed in (5, 11, 23):
+        r = solve(load_problem(FILE, seed=seed), s, seed=seed)
+        assert r.success, (seed, r.reason)
