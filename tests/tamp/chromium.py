@@ -41,7 +41,7 @@ def require(why: str) -> str:
 
 
 def screenshot(page: Path | str, png: Path, *, size: tuple[int, int] = (800, 600), budget_ms: int = 5000,
-               timeout_s: float = 30.0, attempts: int = 1) -> np.ndarray:
+               timeout_s: float = 90.0, attempts: int = 2) -> np.ndarray:
     """Render `page` (a file, or an http URL) headless after `budget_ms` of virtual time.
 
     Saves the screenshot to `png` and returns it as RGB floats in [0, 1], shape (H, W, 3).
