@@ -23,6 +23,12 @@ EdgeFn = Callable[[np.ndarray, np.ndarray], bool]
 PLANNERS = ("RRTConnect", "RRT", "RRTstar", "InformedRRTstar", "PRM", "PRMstar", "BITstar", "KPIECE1",
             "BKPIECE1", "LBKPIECE1", "FMT", "BFMT", "AORRTC")
 DEFAULT_RANGE = 1.0  # rad: longest tree extension of RRT-like planners (OMPL's default is ~5.8 here)
+# PRM and PRM* look for solutions in a second C++ thread, which must not call back into Python (it
+# waits for the GIL while the main thread waits for it: a deadlock). They stop on this clock instead
+# of the counted budget; the budget still refuses every check past it, so a result never depends on
+# the clock unless the cap expires first on a very loaded machine. The default RRTConnect is counted.
+THREADED_PLANNERS = ("PRM", "PRMstar")
+THREADED_CAP_S = 10.0
 
 _ompl_quieted = False
 
@@ -248,7 +254,8 @@ def _search(si, start, goals, check, planner, spent, simplify, rng_range, stop_a
     pl = _make_planner(planner, si, rng_range)
     pl.setProblemDefinition(pdef)
     pl.setup()
-    ptc = ob.PlannerTerminationCondition(spent)  # counted work, never the clock
+    ptc = (ob.timedPlannerTerminationCondition(THREADED_CAP_S) if planner in THREADED_PLANNERS
+           else ob.PlannerTerminationCondition(spent))  # counted work, never the clock
     if stop_at_first:
         ptc = ob.plannerOrTerminationCondition(ptc, ob.exactSolnPlannerTerminationCondition(pdef))
     pl.solve(ptc)
