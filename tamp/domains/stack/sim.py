@@ -1,0 +1,444 @@
+"""Execution in physics: a plan of the stacking domain run in Drake's Simulator.
+
+`simulate(problem, plan, start_state)` builds a discrete `MultibodyPlant` (SAP solver) + SceneGraph
+from the same models as the planning World (tamp/models/ur5_gripper.urdf, the table, block and
+obstacle templates filled by `tamp.scene.fill_model`), and runs the plan's timed joint
+trajectories on it:
+
+- the UR5's six joints track the plan through the plant's implicit joint PD actuators (SAP's
+  PD-controlled actuators), with an inverse-dynamics feed-forward of the planned motion (the arm's
+  own model, no payload) and the UR5's torque limits (150 N m shoulder and elbow, 28 N m wrists,
+  the URDF's `effort`), clamped on the sum;
+- both fingers are PD-driven to half the step's gripper opening, less SQUEEZE when the step holds a
+  block (so they press on it), with a force limit of FINGER_FORCE_N each;
+- blocks are free bodies (mass BLOCK_MASS_KG, a uniform cube's inertia) with compliant
+  hydroelastic contact (modulus BLOCK_HYDRO_MODULUS) and friction BLOCK_FRICTION; the table, the
+  obstacles and the finger pads are rigid hydroelastic, welded (fingers on their joints); arm links
+  keep point contact (the fallback of `hydroelastic_with_fallback`).
+
+Success in physics: every step ran without the held block slipping from the fingers, without the
+arm (or its held block) pressing on an obstacle, the table or an untouched block with more than
+CONTACT_LIMIT_N; after the plan the arm holds still while the scene settles (at most SETTLE_S,
+until every block is slower than SETTLE_SPEED); then no block is tilted beyond TOPPLE_DEG, every
+placed block stands on its target, the domain's goal holds in the symbolic state read from the
+simulated poses, and the TCP is clear above the blocks.
+"""
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+from types import SimpleNamespace
+
+import numpy as np
+from pydrake.geometry import (
+    AddCompliantHydroelasticProperties,
+    AddContactMaterial,
+    AddRigidHydroelasticProperties,
+    ProximityProperties,
+    RoleAssign,
+)
+from pydrake.math import RigidTransform
+from pydrake.multibody.parsing import Parser
+from pydrake.multibody.plant import (
+    AddMultibodyPlant,
+    CoulombFriction,
+    MultibodyPlant,
+    MultibodyPlantConfig,
+)
+from pydrake.multibody.tree import MultibodyForces, PdControllerGains
+from pydrake.systems.analysis import Simulator
+from pydrake.systems.framework import DiagramBuilder
+from pydrake.systems.primitives import TrajectorySource
+from pydrake.trajectories import PiecewisePolynomial
+
+from ...robots import ur5 as kinematics
+from ...robots.ur5 import GRIPPER_MAX
+from ...scene import fill_model
+from ...state import WorldState
+from .contact import symbolic_state
+from .options import goal_reached
+from .world import ROBOT_URDF
+
+# ---- physical parameters (documented in the module docstring and README) ----------------------
+TIME_STEP = 0.004  # s, discrete SAP step
+BLOCK_MASS_KG = 0.1  # the block template's mass (a 5 cm wooden cube weighs ~0.09 kg)
+BLOCK_FRICTION = (0.8, 0.6)  # static, dynamic (wood on wood / rubber pads)
+PAD_FRICTION = (1.2, 1.0)  # finger pads (rubber)
+TABLE_FRICTION = (0.6, 0.5)
+BLOCK_HYDRO_MODULUS = 1.0e7  # Pa, compliant hydroelastic blocks (1e6 let a block 2 cm off its support's
+# centre tip over after a 1 cm drop; 1e7 holds it, 1e8 is chaotic at the edge)
+HUNT_CROSSLEY = 5.0  # s/m, hydroelastic dissipation
+POINT_STIFFNESS = 2.0e4  # N/m, point contact of the arm links (fallback)
+FINGER_FORCE_N = 20.0  # per finger (a Robotiq 2F-85 grips with 20-235 N)
+FINGER_KP, FINGER_KD = 4000.0, 40.0  # N/m, N s/m
+SQUEEZE = 0.01  # m: a holding command closes this much below the block's width
+GRIPPER_RAMP_S = 0.3  # s: the finger target moves to a new opening over this time
+ARM_KP = np.array([6000.0, 6000.0, 3000.0, 600.0, 600.0, 300.0])  # N m/rad
+ARM_KD = np.array([300.0, 300.0, 150.0, 20.0, 20.0, 10.0])  # N m s/rad
+ARM_TORQUE_LIMIT = np.array([150.0, 150.0, 150.0, 28.0, 28.0, 28.0])  # N m (UR5 CB3, the URDF's effort)
+
+# ---- verdict thresholds ----------------------------------------------------------------------
+CONTACT_LIMIT_N = 2.0  # arm or held block on an obstacle, the table or an untouched block
+SLIP_M = 0.01  # held block moved this far in the tool frame: it slipped
+TOPPLE_DEG = 10.0  # a block tilted more than this has toppled
+SETTLE_S = 1.0  # at most this long holding still after the plan
+SETTLE_MIN_S = 0.2
+SETTLE_SPEED = 0.01  # m/s (and 10x in rad/s): below this every block counts as at rest
+CHECK_DT = 0.02  # s between monitor checks
+CLEARANCE = 0.03  # m: the TCP must end this far above every block top (as tamp/domains/stack/execute.py)
+
+
+@dataclass(eq=False)
+class PhysicsResult:
+    """What the simulated execution says: success, why not, where the blocks ended, how long it took."""
+
+    success: bool
+    reason: str
+    final_block_poses: dict
+    sim_time_s: float
+    wall_s: float
+    frames: list = field(default_factory=list)  # (t, WorldState) sampled every CHECK_DT, for viz
+    max_contact_n: float = 0.0
+
+
+def _set_contact(scene_graph, plant, body, props: ProximityProperties) -> None:
+    for gid in plant.GetCollisionGeometriesForBody(body):
+        scene_graph.AssignRole(plant.get_source_id(), gid, props, RoleAssign.kReplace)
+
+
+def _props(friction, *, compliant: float | None = None, rigid: bool = False,
+           stiffness: float | None = None) -> ProximityProperties:
+    p = ProximityProperties()
+    AddContactMaterial(dissipation=HUNT_CROSSLEY, point_stiffness=stiffness or POINT_STIFFNESS,
+                       friction=CoulombFriction(*friction), properties=p)
+    if compliant is not None:
+        AddCompliantHydroelasticProperties(resolution_hint=0.01, hydroelastic_modulus=compliant, properties=p)
+    elif rigid:
+        AddRigidHydroelasticProperties(resolution_hint=0.01, properties=p)
+    return p
+
+
+def _timeline(plan, start_q, start_gripper, block_sizes: dict):
+    """Dense (t, q_arm, qd_arm, qdd_arm, finger joint target) of the whole plan, and step windows."""
+    ts, qs, qds = [], [], []
+    windows = []  # (t0, t1, step)
+    t0 = 0.0
+    for step in plan.steps:
+        tr = step.trajectory
+        t = t0 + np.asarray(tr.t, float)
+        start = 1 if ts else 0
+        if ts and t[0] <= ts[-1][-1] + 1e-9:
+            t, q, qd = t[start:], np.asarray(tr.q)[start:], np.asarray(tr.qd)[start:]
+        else:
+            q, qd = np.asarray(tr.q), np.asarray(tr.qd)
+        if len(t):
+            ts.append(t)
+            qs.append(q)
+            qds.append(qd)
+        windows.append((t0, t0 + tr.duration, step))
+        t0 += tr.duration
+    t = np.concatenate(ts)
+    q = np.concatenate(qs)
+    qd = np.concatenate(qds)
+    keep = np.concatenate([[True], np.diff(t) > 1e-6])
+    t, q, qd = t[keep], q[keep], qd[keep]
+    if len(t) < 2:
+        t = np.array([0.0, 0.1])
+        q = np.array([start_q, start_q])
+        qd = np.zeros((2, 6))
+    arm = PiecewisePolynomial.CubicHermite(t, q.T, qd.T)
+    # finger targets: piecewise linear ramps at each step's start
+    g_t, g_v = [0.0], [start_gripper / 2]
+    for (a, b, step) in windows:
+        g = float(step.gripper)
+        held = _step_holds(step)
+        if held is not None and g < GRIPPER_MAX - 1e-3:
+            g = min(g, block_sizes.get(held, g)) - SQUEEZE
+        target = max(g, 0.0) / 2
+        if abs(target - g_v[-1]) > 1e-9:
+            g_t += [a + 1e-4 if a > g_t[-1] else g_t[-1] + 1e-4, a + GRIPPER_RAMP_S]
+            g_v += [g_v[-1], target]
+    return arm, (np.array(g_t), np.array(g_v)), windows, t0
+
+
+def _step_holds(step) -> str | None:
+    """The block a step holds (or closes on): pick's close_gripper and lift, place's approach."""
+    sub = step.label.split(":")[-1]
+    if sub in ("close_gripper", "lift", "align_with_stack", "add_to_stack"):
+        return step.action.block
+    return None
+
+
+class _Sim:
+    def __init__(self, problem, time_step: float = TIME_STEP):
+        self.problem = problem
+        builder = DiagramBuilder()
+        plant, scene_graph = AddMultibodyPlant(
+            MultibodyPlantConfig(time_step=time_step, discrete_contact_approximation="sap",
+                                 contact_model="hydroelastic_with_fallback"), builder)
+        parser = Parser(plant)
+        robot = parser.AddModels(str(ROBOT_URDF))[0]
+        plant.WeldFrames(plant.world_frame(), plant.GetFrameByName("base_link", robot), RigidTransform())
+        t = problem.table
+        parser.AddModelsFromString(fill_model(
+            "table.sdf", cx=float(t.center_xy[0]), cy=float(t.center_xy[1]), cz=float(t.top_z - t.size[2] / 2),
+            sx=float(t.size[0]), sy=float(t.size[1]), sz=float(t.size[2]),
+            r=float(t.color[0]), g=float(t.color[1]), b=float(t.color[2]), a=float(t.color[3])), "sdf")
+        self.obstacle_bodies = []
+        for o in problem.obstacles:
+            inst = parser.AddModelsFromString(fill_model(
+                "obstacle.sdf", name=o.name, x=float(o.position[0]), y=float(o.position[1]), z=float(o.position[2]),
+                yaw=float(o.yaw), sx=float(o.size[0]), sy=float(o.size[1]), sz=float(o.size[2]),
+                r=float(o.color[0]), g=float(o.color[1]), b=float(o.color[2]), a=float(o.color[3])), "sdf")[0]
+            self.obstacle_bodies.append(plant.GetBodyByName(o.name, inst))
+        self.blocks = {}
+        for blk in problem.blocks:
+            inst = parser.AddModelsFromString(fill_model(
+                "block.sdf", name=blk.name, size=float(blk.size), inertia=float(BLOCK_MASS_KG * blk.size**2 / 6),
+                r=float(blk.color[0]), g=float(blk.color[1]), b=float(blk.color[2]), a=float(blk.color[3])), "sdf")[0]
+            body = plant.GetBodyByName(blk.name, inst)
+            self.blocks[blk.name] = body
+        table = plant.GetBodyByName("table_top")
+        self.table_body = table
+        # contact properties (the planning World keeps the templates' defaults)
+        for body in self.blocks.values():
+            _set_contact(scene_graph, plant, body, _props(BLOCK_FRICTION, compliant=BLOCK_HYDRO_MODULUS))
+        _set_contact(scene_graph, plant, table, _props(TABLE_FRICTION, rigid=True))
+        for body in self.obstacle_bodies:
+            _set_contact(scene_graph, plant, body, _props(TABLE_FRICTION, rigid=True))
+        for name in ("left_finger", "right_finger"):
+            _set_contact(scene_graph, plant, plant.GetBodyByName(name, robot), _props(PAD_FRICTION, rigid=True))
+        # actuators: six arm joints, two fingers, PD-controlled (implicit in SAP)
+        joints = [plant.GetJointByName(n, robot) for n in kinematics.JOINT_NAMES]
+        fingers = [plant.GetJointByName(n, robot) for n in ("left_finger_joint", "right_finger_joint")]
+        for j, kp, kd, lim in zip(joints, ARM_KP, ARM_KD, ARM_TORQUE_LIMIT):
+            a = plant.AddJointActuator(j.name(), j, float(lim))
+            a.set_controller_gains(PdControllerGains(p=float(kp), d=float(kd)))
+        for j in fingers:
+            a = plant.AddJointActuator(j.name(), j, FINGER_FORCE_N)
+            a.set_controller_gains(PdControllerGains(p=FINGER_KP, d=FINGER_KD))
+        plant.Finalize()
+        self.plant, self.scene_graph, self.builder, self.robot = plant, scene_graph, builder, robot
+        self.joints, self.fingers = joints, fingers
+        self.robot_bodies = set(plant.GetBodyIndices(robot))
+        self.tcp = plant.GetFrameByName("tool_tcp", robot)
+
+    def geometry_body(self, gid):
+        return self.plant.GetBodyFromFrameId(self.scene_graph.model_inspector().GetFrameId(gid)).index()
+
+
+def _control_plant():
+    plant = MultibodyPlant(0.0)
+    robot = Parser(plant).AddModels(str(ROBOT_URDF))[0]
+    plant.WeldFrames(plant.world_frame(), plant.GetFrameByName("base_link", robot), RigidTransform())
+    plant.Finalize()
+    return plant, robot
+
+
+def _feedforward(arm: PiecewisePolynomial, times: np.ndarray) -> np.ndarray:
+    """Inverse dynamics of the planned arm motion (gravity, inertia, Coriolis), clamped to the limits."""
+    plant, robot = _control_plant()
+    ctx = plant.CreateDefaultContext()
+    qi = [plant.GetJointByName(n, robot).position_start() for n in kinematics.JOINT_NAMES]
+    vi = [plant.GetJointByName(n, robot).velocity_start() for n in kinematics.JOINT_NAMES]
+    d1, d2 = arm.derivative(1), arm.derivative(2)
+    out = np.zeros((len(times), 6))
+    forces = MultibodyForces(plant)
+    for k, t in enumerate(times):
+        q = np.zeros(plant.num_positions())
+        v = np.zeros(plant.num_velocities())
+        a = np.zeros(plant.num_velocities())
+        q[qi] = arm.value(t).ravel()
+        v[vi] = d1.value(t).ravel()
+        a[vi] = d2.value(t).ravel()
+        plant.SetPositions(ctx, q)
+        plant.SetVelocities(ctx, v)
+        plant.CalcForceElementsContribution(ctx, forces)
+        tau = plant.CalcInverseDynamics(ctx, a, forces)
+        out[k] = np.clip(tau[vi], -ARM_TORQUE_LIMIT, ARM_TORQUE_LIMIT)
+    return out
+
+
+def _tilt_deg(R: np.ndarray) -> float:
+    """Angle between world z and the cube's nearest face normal (a cube has no preferred up face)."""
+    return float(np.degrees(np.arccos(np.clip(np.abs(R[2, :]).max(), -1.0, 1.0))))
+
+
+def simulate(problem, plan, start_state: WorldState | None = None, *, time_step: float = TIME_STEP,
+             settle_s: float = SETTLE_S, record: bool = True) -> PhysicsResult:
+    """Run `plan` from `start_state` (default: the problem's start) in Drake's simulator; see the module doc."""
+    wall0 = time.perf_counter()
+    start_q = np.asarray(start_state.q if start_state is not None else problem.start_q, float)
+    start_gripper = float(start_state.gripper if start_state is not None else problem.start_gripper)
+    block_poses = (dict(start_state.block_poses) if start_state is not None else
+                   {b.name: _pose(b.position, b.yaw) for b in problem.blocks})
+    sizes = {b.name: b.size for b in problem.blocks}
+    sim = _Sim(problem, time_step)
+    plant, builder = sim.plant, sim.builder
+    arm, (g_t, g_v), windows, t_end = _timeline(plan, start_q, start_gripper, sizes)
+    # desired state [q_arm, q_fingers, v_arm, v_fingers] sampled every 10 ms
+    T = max(t_end, arm.end_time()) + settle_s + 0.5
+    grid = np.arange(0.0, T + 0.01, 0.01)
+    ta = np.clip(grid, arm.start_time(), arm.end_time())
+    qa = np.stack([arm.value(t).ravel() for t in ta])
+    va = np.stack([arm.derivative(1).value(t).ravel() for t in ta])
+    va[grid > arm.end_time()] = 0.0
+    gf = np.interp(grid, g_t, g_v)
+    xd = np.hstack([qa, gf[:, None], gf[:, None], va, np.zeros((len(grid), 2))])
+    ff = np.hstack([_feedforward(arm, ta), np.zeros((len(grid), 2))])
+    ff[grid > arm.end_time(), :6] = _feedforward(arm, [arm.end_time()])[0]
+    src_x = builder.AddSystem(TrajectorySource(PiecewisePolynomial.FirstOrderHold(grid, xd.T)))
+    src_u = builder.AddSystem(TrajectorySource(PiecewisePolynomial.FirstOrderHold(grid, ff.T)))
+    builder.Connect(src_x.get_output_port(), plant.get_desired_state_input_port(sim.robot))
+    builder.Connect(src_u.get_output_port(), plant.get_actuation_input_port(sim.robot))
+    diagram = builder.Build()
+    simulator = Simulator(diagram)
+    ctx = simulator.get_mutable_context()
+    pctx = plant.GetMyMutableContextFromRoot(ctx)
+    for j, q in zip(sim.joints, start_q):
+        j.set_angle(pctx, float(q))
+    for j in sim.fingers:
+        j.set_translation(pctx, start_gripper / 2)
+    for name, body in sim.blocks.items():
+        plant.SetFreeBodyPose(pctx, body, RigidTransform(np.asarray(block_poses[name])))
+    simulator.Initialize()
+
+    held_rel = {}  # block -> its pose in the TCP frame when the grasp closed
+    placed = {}  # block -> target, for placements done
+    touched = set()
+    frames: list = []
+    max_contact = 0.0
+
+    def read():
+        X_tcp = plant.CalcRelativeTransform(pctx, plant.world_frame(), sim.tcp).GetAsMatrix4()
+        poses = {n: plant.EvalBodyPoseInWorld(pctx, b).GetAsMatrix4() for n, b in sim.blocks.items()}
+        return X_tcp, poses
+
+    def state_now(poses):
+        q = np.array([j.get_angle(pctx) for j in sim.joints])
+        g = 2 * float(np.mean([j.get_translation(pctx) for j in sim.fingers]))
+        return WorldState(q=q, gripper=g, block_poses=poses)
+
+    def contacts(held: str | None, busy: set):
+        """Largest force of an arm / held-block contact that is not allowed: (force, what, other)."""
+        results = plant.get_contact_results_output_port().Eval(pctx)
+        worst = (0.0, "", "")
+        pairs = []
+        for i in range(results.num_point_pair_contacts()):
+            info = results.point_pair_contact_info(i)
+            pairs.append((info.bodyA_index(), info.bodyB_index(), float(np.linalg.norm(info.contact_force()))))
+        for i in range(results.num_hydroelastic_contacts()):
+            info = results.hydroelastic_contact_info(i)
+            s = info.contact_surface()
+            pairs.append((sim.geometry_body(s.id_M()), sim.geometry_body(s.id_N()),
+                          float(np.linalg.norm(info.F_Ac_W().translational()))))
+        held_body = sim.blocks[held].index() if held else None
+        obstacles = {b.index(): b.name() for b in sim.obstacle_bodies}
+        blocks = {b.index(): n for n, b in sim.blocks.items()}
+        for a, b, f in pairs:
+            for me, other in ((a, b), (b, a)):
+                arm_side = me in sim.robot_bodies
+                if not (arm_side or me == held_body):
+                    continue
+                what = "arm" if arm_side else held
+                if other in obstacles:
+                    name = f"the {obstacles[other]}"
+                elif other == sim.table_body.index() and arm_side:
+                    name = "the table"
+                elif other in blocks and arm_side and blocks[other] not in busy:
+                    name = blocks[other]
+                else:
+                    continue
+                if f > worst[0]:
+                    worst = (f, what, name)
+        return worst
+
+    t = 0.0
+    reason = ""
+    for (a, b, step) in windows:
+        held = _step_holds(step)
+        sub = step.label.split(":")[-1]
+        busy = {step.action.block} | ({step.action.target} if getattr(step.action, "target", None) else set())
+        while t < b - 1e-9:
+            t = min(t + CHECK_DT, b)
+            simulator.AdvanceTo(t)
+            X_tcp, poses = read()
+            f, what, other = contacts(held, busy)
+            max_contact = max(max_contact, f)
+            if f > CONTACT_LIMIT_N:
+                who = "arm" if what == "arm" else f"{what} (held)"
+                reason = f"{who} touched {other} ({f:.0f} N) at t={t:.2f} s during {step.label}"
+                break
+            if held is not None and sub != "close_gripper" and held in held_rel:
+                rel = np.linalg.inv(X_tcp) @ poses[held]
+                if np.linalg.norm(rel[:3, 3] - held_rel[held][:3, 3]) > SLIP_M:
+                    reason = f"block {held} slipped from the gripper at t={t:.1f} s during {step.label}"
+                    break
+            if record:
+                frames.append((t, state_now(poses)))
+        if reason:
+            break
+        if sub == "close_gripper" and held is not None:
+            X_tcp, poses = read()
+            rel = np.linalg.inv(X_tcp) @ poses[held]
+            if np.linalg.norm(rel[:3, 3]) > 0.02:
+                reason = f"the gripper closed beside {held} ({100*np.linalg.norm(rel[:3, 3]):.1f} cm off the TCP) at t={t:.1f} s"
+                break
+            held_rel[held] = rel
+            touched.add(held)
+        if sub == "open_gripper":
+            held_rel.pop(step.action.block, None)
+            placed[step.action.block] = step.action.target
+    sim_t = t
+    X_tcp, poses = read()
+    if not reason:
+        # settle: hold the last command until every block is at rest
+        t_stop = t + settle_s
+        while t < t_stop - 1e-9:
+            t = min(t + 0.05, t_stop)
+            simulator.AdvanceTo(t)
+            speeds = [plant.EvalBodySpatialVelocityInWorld(pctx, body) for body in sim.blocks.values()]
+            if t - sim_t >= SETTLE_MIN_S and all(np.linalg.norm(v.translational()) < SETTLE_SPEED and
+                                                 np.linalg.norm(v.rotational()) < 10 * SETTLE_SPEED for v in speeds):
+                break
+        sim_t = t
+        X_tcp, poses = read()
+        if record:
+            frames.append((t, state_now(poses)))
+        reason = _verdict(problem, plan, poses, X_tcp, placed, block_poses)
+    final = {n: np.round(P, 6) for n, P in poses.items()}
+    return PhysicsResult(not reason, reason, final, sim_t, time.perf_counter() - wall0, frames, max_contact)
+
+
+def _verdict(problem, plan, poses, X_tcp, placed, start_poses) -> str:
+    world = SimpleNamespace(problem=problem)
+    sym = symbolic_state(world, WorldState(q=np.zeros(6), gripper=GRIPPER_MAX, block_poses=poses))
+    for name, P in poses.items():
+        tilt = _tilt_deg(P[:3, :3])
+        if tilt > TOPPLE_DEG:
+            where = f" off {placed[name]}" if name in placed else ""
+            return f"{name} toppled{where} (tilted {tilt:.0f} deg)"
+    for name, target in placed.items():
+        if (name, target) not in sym.on:
+            d = float(np.linalg.norm(poses[name][:2, 3] - poses[target][:2, 3]))
+            how = "toppled off" if poses[name][2, 3] < poses[target][2, 3] + 0.04 else "is not standing on"
+            return f"{name} {how} {target} (it rests {100*d:.1f} cm off its centre)"
+    for name, P in poses.items():
+        if name not in placed and sym.below(name) is None:
+            moved = float(np.linalg.norm(P[:3, 3] - np.asarray(start_poses[name])[:3, 3]))
+            if moved > 0.02 and name not in [s.action.block for s in plan.steps]:
+                return f"{name} was pushed {100*moved:.1f} cm"
+    if not goal_reached(sym, problem.goal):
+        return "the goal does not hold in physics"
+    tops = [poses[b.name][2, 3] + b.size / 2 for b in problem.blocks]
+    if X_tcp[2, 3] < max(tops) + CLEARANCE:
+        return "goal holds but the arm is not back clear of the blocks"
+    return ""
+
+
+def _pose(position, yaw) -> np.ndarray:
+    X = np.eye(4)
+    c, s = np.cos(yaw), np.sin(yaw)
+    X[:2, :2] = [[c, -s], [s, c]]
+    X[:3, 3] = position
+    return X
