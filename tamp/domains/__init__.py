@@ -79,6 +79,10 @@ class Domain:
     learned: LearnedHooks | None = None  # None: the domain has no learned sampler (baselines only)
     layout: Callable[[Any], dict] | None = None  # problem -> {object name: (x, y)}, to compare worlds by content
     summary_noun: str = "problem"  # how the CLI describes the task ("a stacking problem")
+    # (problem, plan, start WorldState) -> a physics verdict with .success, .reason, .sim_time_s,
+    # .wall_s, .final_block_poses ({name: 4x4}) and .frames ([(t, WorldState)]); None: the domain has no
+    # physics and solve falls back to the kinematic check (`execute`)
+    simulate: Callable[..., Any] | None = None
 
 
 def known_domains() -> tuple[str, ...]:

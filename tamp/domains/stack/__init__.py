@@ -3,7 +3,7 @@
 Its modules: `types` and `problem` (the problem and its YAML schema), `world` (the Drake model),
 `options` (pick/place options, labels, symbolic state, goal), `contact` (quasi-static grasp and
 release rules), `refine` (an option and key goal -> verified motions), `execute` (the execution
-check), `samplers` (geometric and uniform baselines), `expert` (demonstrations), `encoding` (the
+check), `sim` (execution in Drake's simulator), `samplers` (geometric and uniform baselines), `expert` (demonstrations), `encoding` (the
 learned model's tool-pose encoding). This module registers them as the `DOMAIN` record.
 """
 from __future__ import annotations
@@ -48,6 +48,11 @@ def _refiner(world, stats, seed: int = 0, max_checks: int = motion.DEFAULT_MAX_C
     return refine.OptionRefiner(world, motion.MotionPlanner(world, seed=seed, max_checks=max_checks), stats)
 
 
+def _simulate(problem, plan, start_state=None):
+    from .sim import simulate
+    return simulate(problem, plan, start_state)
+
+
 def _expert(loader, config):
     from .expert import Expert
     return Expert(loader, config)
@@ -83,4 +88,5 @@ DOMAIN = Domain(
                          orientation_error_deg=orientation_error_deg),
     summary_noun="a stacking problem",
     layout=lambda problem: {o.name: o.position[:2] for o in (*problem.blocks, *problem.obstacles)},
+    simulate=_simulate,
 )

@@ -1,0 +1,102 @@
+"""Kinematic vs physics verification on held-out worlds: physics success, verdict agreement, sim speed.
+
+Run: python benchmarks/verify.py [--seeds 100000:100200] [--samplers learned,geometric]
+     [--problem problems/stack_obstacle.yaml] [--time-limit 10] [--workers 1] [--out rows.jsonl]
+Each world is solved (search + the kinematic execution check, tamp.solve.solve) in a fresh worker
+process, then its plan, if any, runs in the domain's physics simulator (Domain.simulate). Printed per
+sampler: plans found, kinematic successes, physics successes, the agreement of the two verdicts
+(the target: kinematic accepts nothing physics rejects), and the simulation wall time per plan
+against the plan's own motion time (median ratio; <= 2 is faster than half real time).
+Seeds from 100000 up are not training worlds of the shipped datasets (README, samplers benchmark).
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import time
+from concurrent.futures import ProcessPoolExecutor
+
+import numpy as np
+from tqdm import tqdm
+
+
+def parse_seeds(text: str) -> list[int]:
+    """'0:100' -> 0..99; '1,5,9' -> those."""
+    if ":" in text:
+        a, b = text.split(":")
+        return list(range(int(a), int(b)))
+    return [int(s) for s in text.split(",") if s]
+
+
+def one(job: tuple) -> dict:
+    """Solve one seeded world, then simulate its plan; return both verdicts and the timings."""
+    problem_path, sampler, seed, time_limit = job
+    from tamp.domains import domain_of
+    from tamp.problem import load_problem
+    from tamp.solve import solve
+
+    problem = load_problem(problem_path, seed=seed)
+    t = time.perf_counter()
+    result = solve(problem, sampler, seed=seed, plan_time_limit_s=time_limit)
+    row = {"sampler": sampler, "seed": seed, "solved": result.solved, "kinematic": result.success,
+           "kinematic_reason": result.reason, "solve_wall_s": time.perf_counter() - t,
+           "physics": None, "physics_reason": "", "sim_wall_s": None, "motion_s": None}
+    simulate = domain_of(problem).simulate
+    if result.plan is not None and simulate is not None:
+        world = result.search.world
+        phys = simulate(problem, result.plan, world.initial_state())
+        row.update(physics=bool(phys.success), physics_reason=phys.reason, sim_wall_s=phys.wall_s,
+                   sim_time_s=phys.sim_time_s, motion_s=result.plan.duration)
+    return row
+
+
+def report(rows: list[dict], sampler: str) -> list[str]:
+    r = [x for x in rows if x["sampler"] == sampler]
+    sim = [x for x in r if x["physics"] is not None]
+    kin = sum(x["kinematic"] for x in r)
+    phys = sum(bool(x["physics"]) for x in r)
+    agree = sum(x["kinematic"] == x["physics"] for x in sim)
+    kin_only = [x for x in sim if x["kinematic"] and not x["physics"]]
+    phys_only = [x for x in sim if x["physics"] and not x["kinematic"]]
+    ratio = np.array([x["sim_wall_s"] / x["motion_s"] for x in sim if x["motion_s"]]) if sim else np.array([np.nan])
+    wall = np.array([x["sim_wall_s"] for x in sim]) if sim else np.array([np.nan])
+    lines = [f"{sampler:10s} {sum(x['solved'] for x in r):4d}/{len(r):<4d} {kin:5d} {phys:5d}   "
+             f"{agree:4d}/{len(sim):<4d} {len(kin_only):5d} {len(phys_only):5d}   "
+             f"{np.median(wall):7.2f} {np.median(ratio):6.2f} {np.percentile(ratio, 95):6.2f}"]
+    for x in kin_only[:10]:
+        lines.append(f"    kinematic accepts, physics rejects: seed {x['seed']}: {x['physics_reason']}")
+    for x in phys_only[:5]:
+        lines.append(f"    physics accepts, kinematic rejects: seed {x['seed']}: {x['kinematic_reason']}")
+    return lines
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--problem", default="problems/stack_obstacle.yaml")
+    ap.add_argument("--seeds", default="100000:100200")
+    ap.add_argument("--samplers", default="learned,geometric")
+    ap.add_argument("--time-limit", type=float, default=10.0)
+    ap.add_argument("--workers", type=int, default=1)
+    ap.add_argument("--out", help="also write the rows as JSON lines")
+    args = ap.parse_args()
+    seeds = parse_seeds(args.seeds)
+    samplers = args.samplers.split(",")
+    jobs = [(args.problem, s, seed, args.time_limit) for s in samplers for seed in seeds]
+    rows = []
+    with ProcessPoolExecutor(max_workers=args.workers, max_tasks_per_child=1) as pool:
+        for row in tqdm(pool.map(one, jobs), total=len(jobs), desc="solve + simulate"):
+            rows.append(row)
+    if args.out:
+        with open(args.out, "w") as f:
+            f.writelines(json.dumps(r) + "\n" for r in rows)
+    print(f"\n{args.problem}, seeds {args.seeds}, time limit {args.time_limit:g} s, {args.workers} worker(s)")
+    print("kin = kinematic check succeeded, phys = physics succeeded; agree over the plans simulated; "
+          "sim_s = simulation wall time per plan, ratio = sim wall time / the plan's motion time (medians, p95)")
+    print(f"{'sampler':10s} {'solved':>9s} {'kin':>5s} {'phys':>5s}   {'agree':>9s} {'k-only':>5s} {'p-only':>5s}   "
+          f"{'sim_s':>7s} {'ratio':>6s} {'p95':>6s}")
+    for s in samplers:
+        print("\n".join(report(rows, s)))
+
+
+if __name__ == "__main__":
+    main()
