@@ -65,11 +65,12 @@ def _picked(world, state, block):
 
 def test_place_proposals_put_the_held_block_within_the_release_rule_of_the_target(sampler):
     """Queried as the planner queries them: holding the block, after its pick, with the release rule's
-    tolerances (centre within STACK_TOLERANCE of the target's top centre, dropped at most MAX_DROP),
-    every (held, target) pair of every scene whose pick is feasible. Measured with the shipped weights:
-    113 queries on 10 scenes, 93% within tolerance, median 0.6 cm; the misses (4.5-11 cm) are left to
-    the search, which asks for more proposals or another option. Here: at least 85% and a 1.5 cm median."""
-    errors, drops = [], []
+    tolerances (centre of mass over the target's top, COM_MARGIN inside its edges, `physics.com_over`;
+    dropped at most MAX_DROP), every (held, target) pair of every scene whose pick is feasible. Measured
+    with the shipped weights under the older 3.5 cm-radius rule: 113 queries on 10 scenes, 93% within
+    tolerance, median 0.6 cm; the misses (4.5-11 cm) are left to the search, which asks for more
+    proposals or another option. Here: at least 85% and a 1.5 cm median."""
+    errors, drops, over = [], [], []
     for seed in SEEDS:
         world = World(load_problem(PROBLEM, seed=seed))
         state, names = world.initial_state(), world.problem.block_names
@@ -81,14 +82,17 @@ def test_place_proposals_put_the_held_block_within_the_release_rule_of_the_targe
             for target in (n for n in names if n != held):
                 top = s.block_poses[target][:3, 3] + [0.0, 0.0, world.problem.block(target).size / 2]
                 best = None
+                T, size = s.block_poses[target], world.problem.block(target).size
                 for p in sampler.propose(obs, Action("place", held, target), k=4):
                     B = p.pose @ s.grasp  # where the held block would be at the release pose
-                    e = (float(np.linalg.norm(B[:2, 3] - top[:2])), B[2, 3] - world.problem.block(held).size / 2 - top[2])
-                    best = e if best is None or e < best else best
+                    e = (float(np.linalg.norm(B[:2, 3] - top[:2])), B[2, 3] - world.problem.block(held).size / 2 - top[2],
+                         physics.com_over(B, T, size))
+                    best = e if best is None or e[:2] < best[:2] else best
                 errors.append(best[0])
                 drops.append(best[1])
-    errors, drops = np.array(errors), np.array(drops)
-    ok = (errors <= physics.STACK_TOLERANCE) & (drops >= -0.005) & (drops <= physics.MAX_DROP)
+                over.append(best[2])
+    errors, drops, over = np.array(errors), np.array(drops), np.array(over)
+    ok = over & (drops >= -0.005) & (drops <= physics.MAX_DROP)
     assert len(errors) >= 40
     assert ok.mean() >= 0.85 and np.median(errors) <= 0.015, (ok.mean(), np.round(100 * errors, 1))
 

@@ -2,8 +2,12 @@
 
 A grasp succeeds only if the closing fingers reach the block (centred between the pads, pads
 on its side faces) and sweep through no other block on the way closed (that is how the papers'
-"blue block stopped the gripper" failure happens). A released block must come to rest on a
-support: the table, or within 3.5 cm of another block's top centre.
+"blue block stopped the gripper" failure happens). A released block falls straight down onto
+the highest thing under its footprint: the table, or a block, and then it stands only if its centre
+of mass is over that block's top face with COM_MARGIN to spare along both of the block's axes (1.5 cm
+of a 5 cm cube's centre). Drake's simulator (sim.py) is the reference: with a 1 cm drop a 5 cm cube
+2.0 cm off its support's centre stands there and one 2.25 cm off topples; the margin keeps the
+kinematic rule on the safe side of that edge, so it accepts nothing physics rejects.
 """
 from __future__ import annotations
 
@@ -16,7 +20,8 @@ from ...state import WorldState
 from .footprints import footprints_overlap
 from .options import SymbolicState
 
-STACK_TOLERANCE = 0.035  # m: a block rests on another if within this of its top centre
+STACK_TOLERANCE = 0.035  # m: reading the symbolic state, a block stands on another within this of its top centre
+COM_MARGIN = 0.01  # m: a released block's centre of mass must be this far inside its support's top face
 GRASP_TOL_Y = 0.015  # m: block centre off the closing axis that the fingers still centre
 GRASP_TOL_X = 0.015  # m: block centre off the pad's width direction
 GRASP_TOL_Z = 0.015  # m: block centre off the TCP along the approach axis
@@ -96,17 +101,18 @@ def release(world, state: WorldState, opened: float = GRIPPER_MAX) -> Outcome:
         return Outcome(False, f"{name} released tilted {np.degrees(tilt):.0f} deg; it falls over")
     bottom = B[2, 3] - size / 2
     support_top, support = world.problem.table.top_z, "table"
-    for other, T in state.block_poses.items():  # the highest block within tolerance of its top centre
-        top = T[2, 3] + world.problem.block(other).size / 2
-        if other != name and np.linalg.norm(B[:2, 3] - T[:2, 3]) <= STACK_TOLERANCE and top > support_top:
-            support_top, support = top, other
     mine = _footprint(B, size)
-    for other, T in state.block_poses.items():  # anything higher under the block's footprint tips it
+    for other, T in state.block_poses.items():  # the highest block under the released block's footprint
         top = T[2, 3] + world.problem.block(other).size / 2
-        if other not in (name, support) and top > support_top + 1e-6 and footprints_overlap(
+        if other != name and top > support_top and footprints_overlap(
                 mine, _footprint(T, world.problem.block(other).size)):
+            support_top, support = top, other
+    if support != "table":
+        T = state.block_poses[support]
+        if not com_over(B, T, world.problem.block(support).size):
             d = float(np.linalg.norm(B[:2, 3] - T[:2, 3]))
-            return Outcome(False, f"{name} released over the edge of {other} ({100*d:.1f} cm off its centre); it falls")
+            return Outcome(False, f"{name} released {100*d:.1f} cm off {support}'s centre: its centre of mass "
+                                  f"is not over {support} ({100*COM_MARGIN:.0f} cm inside its edge); it topples")
     drop = bottom - support_top
     if drop < -0.005:
         return Outcome(False, f"{name} released {100*-drop:.1f} cm inside {support}")
@@ -117,6 +123,13 @@ def release(world, state: WorldState, opened: float = GRIPPER_MAX) -> Outcome:
     rest[:2, :2] = [[np.cos(yaw), -np.sin(yaw)], [np.sin(yaw), np.cos(yaw)]]
     rest[:3, 3] = [B[0, 3], B[1, 3], support_top + size / 2]
     return Outcome(True, state=state.released(rest, gripper=opened))
+
+
+def com_over(B: np.ndarray, T: np.ndarray, support_size: float, margin: float = COM_MARGIN) -> bool:
+    """Whether the centre of a block at pose B lies over the top face of the block at T, `margin`
+    inside its edges (measured along T's own axes)."""
+    d = T[:2, :2].T @ (B[:2, 3] - T[:2, 3])
+    return bool(np.abs(d).max() <= support_size / 2 - margin)
 
 
 def _footprint(X: np.ndarray, size: float) -> np.ndarray:

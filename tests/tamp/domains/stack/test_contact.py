@@ -53,15 +53,25 @@ def test_release_on_target_top_makes_a_stack_and_off_edge_falls(stack_world):
     w = stack_world
     s = physics.grasp(w, grasp_state(w, "red"), "red").state
     T = s.block_poses["yellow"]
-    tol = physics.STACK_TOLERANCE  # the rule's edge: both sides of it, including the 2.5-3.5 cm band
-    for offset, expect in ((0.0, True), (0.02, True), (0.025, True), (0.03, True), (tol - 0.001, True),
-                           (tol + 0.001, False), (0.045, False)):
-        X = pose_matrix(T[:3, 3] + [offset, 0.0, 0.06], yaw_of(T)) @ np.linalg.inv(s.grasp)
-        q = arm_at(w, X, s.q)
-        out = physics.release(w, s.with_q(q))
-        assert out.ok == expect, (offset, out.reason)
-        if expect:
-            assert ("red", "yellow") in physics.symbolic_state(w, out.state).on
+    # the rule's edge: red's centre of mass over yellow's top, COM_MARGIN inside its edge (1.5 cm of the
+    # centre along yellow's axes); physics (sim.py) keeps 2.0 cm and topples 2.25 cm, so the 1.5-3.5 cm
+    # band the old 3.5 cm tolerance accepted (2.5-3.5 cm: the centre of mass off the support) is rejected
+    edge = 0.05 / 2 - physics.COM_MARGIN
+    c, si = np.cos(yaw_of(T)), np.sin(yaw_of(T))
+    along, across = np.array([c, si, 0.0]), np.array([-si, c, 0.0])
+    for offset in (0.0, 0.01, edge - 0.0005, edge + 0.0005, 0.02, 0.025, 0.03, 0.034, 0.045):
+        # along either axis, and diagonally (where each axis carries offset / sqrt 2)
+        for direction, per_axis in ((along, 1.0), (-across, 1.0), ((along + across) / np.sqrt(2), 1 / np.sqrt(2))):
+            d = offset * direction
+            expect_d = offset * per_axis <= edge
+            X = pose_matrix(T[:3, 3] + d + [0.0, 0.0, 0.06], yaw_of(T)) @ np.linalg.inv(s.grasp)
+            q = arm_at(w, X, s.q)
+            out = physics.release(w, s.with_q(q))
+            assert out.ok == expect_d, (offset, direction, out.reason)
+            if expect_d:
+                assert ("red", "yellow") in physics.symbolic_state(w, out.state).on
+            else:
+                assert "centre of mass" in out.reason and "topples" in out.reason, out.reason
     high = arm_at(w, pose_matrix(T[:3, 3] + [0.0, 0.0, 0.15], yaw_of(T)) @ np.linalg.inv(s.grasp), s.q)
     assert not physics.release(w, s.with_q(high)).ok  # dropped from 10 cm
 
