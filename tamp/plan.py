@@ -80,6 +80,7 @@ class SolveResult:
     reason: str = ""
     frames: list = field(default_factory=list)  # (t, WorldState) of the executed plan, for viz
     search: object = field(default=None, repr=False)  # the search object (its tree), for --imagine
+    verification: dict | None = None  # {"kind", "verdict", "reason", "final_block_poses", "sim_time_s"}
 
 
 @dataclass(eq=False)

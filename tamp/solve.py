@@ -1,10 +1,12 @@
 """Solve a problem: build the world, search options with a goal sampler, execute and verify.
 
     python -m tamp.solve PROBLEM.yaml [--seed N] [--sampler learned|geometric|uniform]
-        [--iterations N] [--time-limit S] [--json OUT.json] [--html OUT.html] [--meshcat] [--imagine OUT.png]
+        [--iterations N] [--time-limit S] [--verify physics|kinematic]
+        [--json OUT.json] [--html OUT.html] [--meshcat] [--imagine OUT.png]
 
-Exit 0: plan found and its execution verified; 1: no plan within the budget or execution
-failed (the reason is printed); 2: bad input (one line on stderr).
+Exit 0: plan found and its execution verified (by default in the domain's physics simulator,
+`Domain.simulate`; a domain without one falls back to its kinematic check and says so); 1: no plan
+within the budget or execution failed (the reason is printed); 2: bad input (one line on stderr).
 """
 from __future__ import annotations
 
@@ -27,6 +29,8 @@ from .protocol import GoalSampler
 from .search import SEARCHES, SearchConfig
 
 SAMPLERS = ("learned", "geometric", "uniform")
+VERIFY = ("physics", "kinematic")
+DEFAULT_VERIFY = "physics"  # the CLI's default; solve() defaults to the fast kinematic check
 
 
 def make_sampler(name: str, seed: int = 0, domain: str = "stack") -> GoalSampler:
@@ -59,7 +63,8 @@ def default_sampler_name() -> str:
 
 def solve(problem: Any, sampler: GoalSampler | str | None = None, seed: int = 0, *,
           plan_time_limit_s: float = 30.0, max_iterations: int | None = None,
-          config: SearchConfig | None = None, world=None, search: str = "mcts") -> SolveResult:
+          config: SearchConfig | None = None, world=None, search: str = "mcts",
+          verify: str = "kinematic") -> SolveResult:
     """Plan with MCTS over options (or the papers' greedy search), then execute and verify.
 
     Results are decided by counted budgets (`max_iterations` search iterations, each motion query
@@ -68,7 +73,13 @@ def solve(problem: Any, sampler: GoalSampler | str | None = None, seed: int = 0,
 
     `sampler` is a GoalSampler, a name from SAMPLERS, or None for the default (DEFAULT_SAMPLER).
     Everything task-specific (world, refiner, execution check) comes from the problem's domain.
+
+    `verify`: "kinematic" (the domain's fast execution rules, `Domain.execute`; the default here, for
+    search-heavy callers) or "physics" (then the plan also runs in `Domain.simulate` and its verdict
+    decides `success`; the CLI's default). `result.verification` records which ran and what it found.
     """
+    if verify not in VERIFY:
+        raise UserError(f"--verify: unknown verification {verify!r} (choose from {', '.join(VERIFY)})")
     domain = domain_of(problem)
     name = sampler if isinstance(sampler, str) else (default_sampler_name() if sampler is None else
                                                      type(sampler).__name__)
@@ -98,9 +109,46 @@ def solve(problem: Any, sampler: GoalSampler | str | None = None, seed: int = 0,
         else:
             reason = f"no plan within {cfg.max_iterations} iterations ({infeasible})"
         return SolveResult(problem.name, seed, name, False, False, None, stats, reason, search=searcher)
-    result = domain.execute(world, state, plan)
-    return SolveResult(problem.name, seed, name, True, result.success, plan, stats, result.reason, result.frames,
-                       search=searcher)
+    success, reason, frames, verification = verify_plan(problem, world, state, plan, verify)
+    return SolveResult(problem.name, seed, name, True, success, plan, stats, reason, frames,
+                       search=searcher, verification=verification)
+
+
+def _poses_json(poses: dict) -> dict:
+    out = {}
+    for n, X in poses.items():
+        v = ee_pose_vector(np.asarray(X))
+        out[n] = {"xyz": [round(float(x), 6) for x in v[:3]], "rpy": [round(float(x), 6) for x in v[3:]]}
+    return out
+
+
+def verify_plan(problem: Any, world, state, plan, verify: str = DEFAULT_VERIFY) -> tuple[bool, str, list, dict]:
+    """Check a plan: the domain's kinematic rules, then (verify="physics") its simulator.
+
+    Returns (success, reason, frames, verification) where verification is the JSON record
+    {"kind", "verdict", "reason", "final_block_poses", "sim_time_s"} (+ "kinematic" and "note"
+    where they apply). Physics decides when it runs; a domain without `simulate` falls back to
+    the kinematic check with a note.
+    """
+    domain = domain_of(problem)
+    kin = domain.execute(world, state, plan)
+    final = getattr(kin.final_state, "block_poses", {}) if kin.final_state is not None else {}
+    record = {"kind": "kinematic", "verdict": "verified" if kin.success else "failed", "reason": kin.reason,
+              "final_block_poses": _poses_json(final), "sim_time_s": None}
+    if verify != "physics":
+        return kin.success, kin.reason, kin.frames, record
+    if domain.simulate is None:
+        record["note"] = (f"the {domain.name!r} domain has no physics simulation: verified by its kinematic "
+                          "rules instead")
+        return kin.success, kin.reason, kin.frames, record
+    phys = domain.simulate(problem, plan, state)
+    physics = {"kind": "physics", "verdict": "verified" if phys.success else "failed", "reason": phys.reason,
+               "final_block_poses": _poses_json(phys.final_block_poses), "sim_time_s": round(float(phys.sim_time_s), 4),
+               "kinematic": {"verdict": record["verdict"], "reason": kin.reason}}
+    reason = phys.reason if not phys.success else ""
+    if phys.success and not kin.success:
+        physics["note"] = f"the kinematic rules rejected this plan ({kin.reason}); physics accepts it"
+    return bool(phys.success), (f"in physics: {reason}" if reason else ""), (phys.frames or kin.frames), physics
 
 
 def result_json(result: SolveResult) -> dict:
@@ -117,7 +165,8 @@ def result_json(result: SolveResult) -> dict:
                            "q": [[round(float(x), 6) for x in q] for q in step.trajectory.q]},
         })
     return {"problem": result.problem, "seed": result.seed, "sampler": result.sampler, "solved": result.solved,
-            "success": result.success, "reason": result.reason, "plan": plan, "stats": result.stats.as_dict()}
+            "success": result.success, "reason": result.reason, "plan": plan, "stats": result.stats.as_dict(),
+            "verification": result.verification}
 
 
 def summary(result: SolveResult) -> str:
@@ -133,8 +182,13 @@ def summary(result: SolveResult) -> str:
     lines.append(f"plan time {st.plan_time_s:.2f} s, {st.mcts_iterations} MCTS iterations, "
                  f"{st.motion_calls} motion calls ({st.motion_time_s:.2f} s), {st.ik_calls} IK calls, "
                  f"{st.sampler_calls} sampler calls")
+    v = result.verification or {}
+    if v.get("note"):
+        lines.append(f"note: {v['note']}")
     if result.success:
-        lines.append(f"SUCCESS: executed and verified ({result.plan.duration:.1f} s of motion)")
+        how = ("in physics (Drake simulator, %.1f s simulated)" % v["sim_time_s"] if v.get("kind") == "physics"
+               else "by the kinematic rules")
+        lines.append(f"SUCCESS: executed and verified {how} ({result.plan.duration:.1f} s of motion)")
     else:
         lines.append(f"FAILED: {result.reason}")
     return "\n".join(lines)
@@ -153,6 +207,9 @@ def parse_args(argv: list[str] | None) -> argparse.Namespace:
                     help="wall-clock safety cap in seconds (default 30): it only stops a search, and says so")
     ap.add_argument("--search", choices=sorted(SEARCHES), default="mcts",
                     help="mcts (PUCT over options, default) or greedy (the papers' greedy search)")
+    ap.add_argument("--verify", choices=VERIFY, default=DEFAULT_VERIFY,
+                    help="physics (default: run the plan in the domain's Drake simulator) or kinematic "
+                         "(the fast quasi-static rules)")
     ap.add_argument("--json", type=Path, help="write the plan and statistics as JSON")
     ap.add_argument("--html", type=Path, help="write a standalone meshcat recording of the executed plan")
     ap.add_argument("--meshcat", action="store_true", help="serve the animated plan on localhost and wait")
@@ -175,7 +232,7 @@ def main(argv: list[str] | None = None) -> int:
         raise UserError("--imagine: needs the learned sampler (--sampler learned)")
     world = domain_of(problem).make_world(problem)
     result = solve(problem, name, seed=args.seed, plan_time_limit_s=args.time_limit, max_iterations=args.iterations,
-                   world=world, search=args.search)
+                   world=world, search=args.search, verify=args.verify)
     print(summary(result))
     if args.imagine:
         from .imagine import imagination_grid

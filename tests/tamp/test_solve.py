@@ -44,6 +44,13 @@ def test_seeded_solve_of_the_default_problem_succeeds_and_its_json_follows_the_c
     assert doc["success"] and doc["solved"] and doc["sampler"] == "geometric"
     labels = [s["action"] for s in doc["plan"]]
     assert labels[0].endswith(":align") and labels[-1].endswith(":done") and len(labels) == 9
+    # verified in physics by default: the record names the kind, the verdict and where the blocks ended
+    v = doc["verification"]
+    assert v["kind"] == "physics" and v["verdict"] == "verified" and v["reason"] == ""
+    assert set(v["final_block_poses"]) == {"red", "blue", "yellow", "green"}
+    motion = sum(s["trajectory"]["t"][-1] for s in doc["plan"])
+    assert motion <= v["sim_time_s"] <= motion + 1.0 + 1e-3  # the plan, then at most 1 s settling
+    assert "in physics" in r.stdout
     # consecutive steps join up: each trajectory starts where the previous one ended
     for a, b in zip(doc["plan"], doc["plan"][1:]):
         assert np.allclose(a["trajectory"]["q"][-1], b["trajectory"]["q"][0], atol=1e-6)
@@ -182,3 +189,36 @@ def test_samplers_see_only_what_a_robot_has_and_baselines_get_the_truth_by_name(
         solve(problem, Spy(needs), seed=0, max_iterations=2)
     assert (False, []) in seen and (True, ["truth"]) in seen
     assert all(kw == (["truth"] if needs else []) for needs, kw in seen)
+
+
+def test_verify_kinematic_skips_physics_and_a_domain_without_physics_falls_back_with_a_note(tmp_path):
+    out = tmp_path / "k.json"
+    r = run_cli(DEFAULT, "--sampler", "geometric", "--seed", "1", "--verify", "kinematic", "--json", out)
+    assert r.returncode == 0, r.stdout + r.stderr
+    v = json.loads(out.read_text())["verification"]
+    assert v["kind"] == "kinematic" and v["verdict"] == "verified" and v["sim_time_s"] is None
+    nav = tmp_path / "n.json"
+    r = run_cli(ROOT / "problems" / "navigate.yaml", "--sampler", "geometric", "--json", nav)
+    assert r.returncode == 0, r.stdout + r.stderr
+    v = json.loads(nav.read_text())["verification"]
+    assert v["kind"] == "kinematic" and "no physics simulation" in v["note"] and "note:" in r.stdout
+
+
+def test_the_physics_verdict_decides_and_its_reason_is_the_result_s():
+    """solve(verify="physics"): the simulator's verdict decides, and its reason is the result's."""
+    from dataclasses import replace
+
+    from tamp.domains import get_domain
+    problem = load_problem(DEFAULT, seed=0)
+    r = solve(problem, "geometric", seed=0, verify="physics")
+    assert r.success and r.verification["kind"] == "physics"
+    # the same plan replayed with its support moved 3 cm: kinematic rules and physics both reject it
+    from tamp.solve import verify_plan
+    place = next(s.action for s in r.plan.steps if s.action.kind == "place")
+    moved = replace(problem, blocks=tuple(replace(b, position=(b.position[0] + 0.03, *b.position[1:]))
+                                          if b.name == place.target else b for b in problem.blocks))
+    world = get_domain("stack").make_world(moved, render=False)
+    ok, reason, frames, record = verify_plan(moved, world, world.initial_state(), r.plan, "physics")
+    assert not ok and reason.startswith("in physics:") and "toppled" in reason, reason
+    assert record["verdict"] == "failed" and record["kinematic"]["verdict"] == "failed"
+    assert len(frames) > 10  # the simulated run, for the recording
