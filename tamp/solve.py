@@ -2,7 +2,7 @@
 
     python -m tamp.solve PROBLEM.yaml [--seed N] [--sampler learned|geometric|uniform]
         [--iterations N] [--time-limit S] [--verify physics|kinematic]
-        [--json OUT.json] [--html OUT.html] [--meshcat] [--imagine OUT.png]
+        [--json OUT.json] [--scene-out SCENE.yaml] [--html OUT.html] [--meshcat] [--imagine OUT.png]
 
 Exit 0: plan found and its execution verified (by default in the domain's physics simulator,
 `Domain.simulate`; a domain without one falls back to its kinematic check and says so); 1: no plan
@@ -194,6 +194,18 @@ def summary(result: SolveResult) -> str:
     return "\n".join(lines)
 
 
+def write_scene(problem: Any, path: Path) -> Path:
+    """The problem's scene as an explicit problem file (Domain.scene_data), written atomically."""
+    import yaml
+
+    domain = domain_of(problem)
+    if domain.scene_data is None:
+        raise UserError(f"--scene-out: the {domain.name!r} domain cannot write its scenes as problem files")
+    head = (f"# The scene of {problem.source} at seed {problem.seed}, every pose given (python -m tamp.solve "
+            f"--scene-out).\n")
+    return write_text_atomic(path, head + yaml.safe_dump(domain.scene_data(problem), sort_keys=False, default_flow_style=None))
+
+
 def parse_args(argv: list[str] | None) -> argparse.Namespace:
     ap = argparse.ArgumentParser(prog="python -m tamp.solve", description="Plan and execute a problem of any domain "
                                  "(chosen by the problem file: stacking, navigation).")
@@ -211,7 +223,10 @@ def parse_args(argv: list[str] | None) -> argparse.Namespace:
                     help="physics (default: run the plan in the domain's Drake simulator) or kinematic "
                          "(the fast quasi-static rules)")
     ap.add_argument("--json", type=Path, help="write the plan and statistics as JSON")
-    ap.add_argument("--html", type=Path, help="write a standalone meshcat recording of the executed plan")
+    ap.add_argument("--scene-out", type=Path, help="write the (sampled) scene as an explicit problem file, every "
+                    "pose given (replay a plan on it: python -m tamp.verify SCENE.yaml PLAN.json)")
+    ap.add_argument("--html", type=Path, help="write a standalone meshcat recording of the executed plan "
+                    "(with --verify physics, the blocks move as simulated)")
     ap.add_argument("--meshcat", action="store_true", help="serve the animated plan on localhost and wait")
     ap.add_argument("--imagine", type=Path, help="write a grid of imagined goal images (learned sampler)")
     try:
@@ -230,6 +245,9 @@ def main(argv: list[str] | None = None) -> int:
     name = args.sampler or default_sampler_name()
     if args.imagine and name != "learned":
         raise UserError("--imagine: needs the learned sampler (--sampler learned)")
+    if args.scene_out:
+        write_scene(problem, args.scene_out)
+        print(f"wrote {args.scene_out}")
     world = domain_of(problem).make_world(problem)
     result = solve(problem, name, seed=args.seed, plan_time_limit_s=args.time_limit, max_iterations=args.iterations,
                    world=world, search=args.search, verify=args.verify)

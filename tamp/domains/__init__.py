@@ -83,6 +83,8 @@ class Domain:
     # .wall_s, .final_block_poses ({name: 4x4}) and .frames ([(t, WorldState)]); None: the domain has no
     # physics and solve falls back to the kinematic check (`execute`)
     simulate: Callable[..., Any] | None = None
+    scene_data: Callable[[Any], dict] | None = None  # problem -> an explicit problem file's data (every pose given)
+    parse_option: Callable[[str], Any] | None = None  # str(option) -> the option (to read a saved plan back)
 
 
 def known_domains() -> tuple[str, ...]:

@@ -53,6 +53,20 @@ def _simulate(problem, plan, start_state=None):
     return simulate(problem, plan, start_state)
 
 
+def _scene_data(problem):
+    from .problem import scene_data
+    return scene_data(problem)
+
+
+def _parse_option(text: str) -> options.Action:
+    """'pick(red)' or 'place(red,on=blue)' (str of an Action) -> the Action."""
+    import re
+    m = re.fullmatch(r"pick\((\w+)\)|place\((\w+),on=(\w+)\)", text.strip())
+    if m is None:
+        raise ValueError(f"not a stacking option: {text!r}")
+    return options.Action("pick", m[1]) if m[1] else options.Action("place", m[2], m[3])
+
+
 def _expert(loader, config):
     from .expert import Expert
     return Expert(loader, config)
@@ -89,4 +103,6 @@ DOMAIN = Domain(
     summary_noun="a stacking problem",
     layout=lambda problem: {o.name: o.position[:2] for o in (*problem.blocks, *problem.obstacles)},
     simulate=_simulate,
+    scene_data=_scene_data,
+    parse_option=_parse_option,
 )

@@ -1,0 +1,119 @@
+"""Replay a saved plan on a scene or problem file and verify it (in physics by default).
+
+    python -m tamp.verify SCENE_OR_PROBLEM.yaml PLAN.json [--seed N] [--verify physics|kinematic]
+        [--json OUT.json] [--html OUT.html]
+
+PLAN.json is what `python -m tamp.solve --json` writes; SCENE.yaml what `--scene-out` writes (or any
+problem file: a sampled one draws the scene of --seed, by default the plan's own seed). Exit 0: the
+plan is verified; 1: it fails (the reason is printed); 2: bad input (a file that does not read, a
+truncated JSON, a plan whose trajectories do not fit the problem's robot).
+"""
+from __future__ import annotations
+
+import argparse
+import json
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from .cli import EXIT_BAD_INPUT, EXIT_FAILED, EXIT_OK, UserError, run_main
+from .domains import domain_of
+from .fileio import write_text_atomic
+from .geometry import pose_from_ee_vector
+from .motion import Trajectory
+from .plan import Plan, PlanStep
+from .problem import load_problem
+from .solve import VERIFY, _poses_json, verify_plan
+
+
+def _velocities(t: np.ndarray, q: np.ndarray) -> np.ndarray:
+    """Joint velocities of a saved trajectory (the JSON keeps t and q): central differences, at rest at both ends."""
+    if len(t) < 3:
+        return np.zeros_like(q)
+    qd = np.gradient(q, t, axis=0)
+    qd[0] = qd[-1] = 0.0
+    return qd
+
+
+def plan_from_json(doc: Any, problem: Any, n_joints: int, where: str = "plan") -> Plan:
+    """The Plan of a `tamp.solve --json` document; UserError naming the first thing that does not fit."""
+    domain = domain_of(problem)
+    if domain.parse_option is None:
+        raise UserError(f"{where}: the {domain.name!r} domain cannot read saved plans")
+    if not isinstance(doc, dict) or not isinstance(doc.get("plan"), list) or not doc["plan"]:
+        raise UserError(f"{where}: expected a tamp.solve plan JSON with a non-empty 'plan' list")
+    steps, options = [], []
+    for i, item in enumerate(doc["plan"]):
+        at = f"{where}: plan[{i}]"
+        try:
+            action = domain.parse_option(item["option"])
+            label = str(item["action"])
+            goal = pose_from_ee_vector([*item["goal"]["xyz"], *item["goal"]["rpy"]])
+            gripper = float(item["gripper"])
+            t = np.asarray(item["trajectory"]["t"], float)
+            q = np.asarray(item["trajectory"]["q"], float)
+        except (KeyError, TypeError, ValueError) as err:
+            raise UserError(f"{at}: missing or malformed field ({err})") from None
+        if q.ndim != 2 or q.shape[1] != n_joints:
+            raise UserError(f"{at}: trajectory q has rows of {q.shape[-1] if q.ndim else 0} values; the problem's "
+                            f"robot has {n_joints} joints")
+        if len(t) != len(q) or len(t) < 1 or np.any(np.diff(t) < 0) or not np.all(np.isfinite(q)):
+            raise UserError(f"{at}: trajectory t and q do not match (lengths {len(t)} and {len(q)}, times increasing)")
+        if len(t) == 1:
+            t, q = np.array([0.0, 0.0]), np.vstack([q, q])
+        steps.append(PlanStep(action, label, goal, gripper, q, Trajectory(t, q, _velocities(t, q))))
+        if not options or options[-1] != action:
+            options.append(action)
+    return Plan(tuple(options), tuple(steps))
+
+
+def parse_args(argv: list[str] | None) -> argparse.Namespace:
+    ap = argparse.ArgumentParser(prog="python -m tamp.verify", description="Replay a saved plan on a scene and verify it.")
+    ap.add_argument("scene", help="a scene file (tamp.solve --scene-out) or any problem file")
+    ap.add_argument("plan", type=Path, help="a plan JSON written by tamp.solve --json")
+    ap.add_argument("--seed", type=int, default=None, help="seed of a sampled problem's scene (default: the plan's)")
+    ap.add_argument("--verify", choices=VERIFY, default="physics", help="physics (default) or kinematic")
+    ap.add_argument("--json", type=Path, help="write the verification record as JSON")
+    ap.add_argument("--html", type=Path, help="write a meshcat recording of the replayed (simulated) run")
+    try:
+        return ap.parse_args(argv)
+    except SystemExit as e:
+        raise SystemExit(EXIT_BAD_INPUT if e.code else 0)
+
+
+def main(argv: list[str] | None = None) -> int:
+    args = parse_args(argv)
+    try:
+        doc = json.loads(args.plan.read_text())
+    except OSError as err:
+        raise UserError(f"{args.plan}: cannot read ({err.strerror})") from None
+    except (json.JSONDecodeError, UnicodeDecodeError) as err:
+        raise UserError(f"{args.plan}: not valid JSON (truncated?): {err}") from None
+    seed = args.seed if args.seed is not None else int(doc.get("seed", 0)) if isinstance(doc, dict) else 0
+    problem = load_problem(args.scene, seed=seed)
+    domain = domain_of(problem)
+    world = domain.make_world(problem, render=bool(args.html))
+    state = world.initial_state()
+    plan = plan_from_json(doc, problem, len(state.q), str(args.plan))
+    ok, reason, frames, record = verify_plan(problem, world, state, plan, args.verify)
+    kind = record["kind"]
+    if record.get("note"):
+        print(f"note: {record['note']}")
+    print(f"{'VERIFIED' if ok else 'FAILED'} ({kind}): {len(plan.steps)} steps, {plan.duration:.1f} s of motion"
+          + (f", {record['sim_time_s']:.1f} s simulated" if record.get("sim_time_s") else "")
+          + ("" if ok else f": {reason}"))
+    for name, pose in record["final_block_poses"].items():
+        print(f"  {name:10s} at {np.round(pose['xyz'], 3).tolist()}")
+    if args.json:
+        write_text_atomic(args.json, json.dumps({"problem": problem.name, "seed": seed, "verification": record}, indent=1))
+        print(f"wrote {args.json}")
+    if args.html and frames:
+        from . import viz
+        viz.write_html(world, frames, args.html)
+        print(f"wrote {args.html}")
+    return EXIT_OK if ok else EXIT_FAILED
+
+
+if __name__ == "__main__":
+    run_main(main)

@@ -1,0 +1,71 @@
+"""Saved scenes and plans: tamp.solve --scene-out writes the sampled scene as an explicit problem file,
+and python -m tamp.verify replays a saved plan on it (0 verified, 1 failed with the reason, 2 bad input)."""
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+import yaml
+
+from tamp.cli import UserError
+from tamp.problem import load_problem
+from tamp.verify import main as verify_main
+
+ROOT = Path(__file__).resolve().parents[2]
+DEFAULT = ROOT / "problems" / "stack_obstacle.yaml"
+
+
+@pytest.fixture(scope="module")
+def saved(tmp_path_factory):
+    d = tmp_path_factory.mktemp("saved")
+    r = subprocess.run([sys.executable, "-m", "tamp.solve", str(DEFAULT), "--sampler", "geometric", "--seed", "3",
+                        "--verify", "kinematic", "--scene-out", str(d / "scene.yaml"), "--json", str(d / "plan.json")],
+                       cwd=ROOT, capture_output=True, text=True, timeout=240)
+    assert r.returncode == 0, r.stdout + r.stderr
+    return d
+
+
+def test_the_scene_file_is_the_sampled_scene(saved):
+    sampled, scene = load_problem(DEFAULT, seed=3), load_problem(saved / "scene.yaml", seed=99)
+    assert [(b.name, b.size) for b in scene.blocks] == [(b.name, b.size) for b in sampled.blocks]
+    for a, b in zip(scene.blocks + scene.obstacles, sampled.blocks + sampled.obstacles):
+        assert np.allclose(a.position, b.position, atol=1e-9) and abs(a.yaw - b.yaw) < 1e-9
+    assert np.allclose(scene.start_q, sampled.start_q) and scene.goal == sampled.goal
+    assert np.allclose(scene.camera.target, sampled.camera.target) and abs(scene.camera.pitch - sampled.camera.pitch) < 1e-9
+
+
+def test_a_saved_plan_replays_in_physics_and_fails_when_its_support_is_moved(saved, tmp_path, capsys):
+    assert verify_main([str(saved / "scene.yaml"), str(saved / "plan.json"), "--json", str(tmp_path / "v.json")]) == 0
+    assert "VERIFIED (physics)" in capsys.readouterr().out
+    assert json.loads((tmp_path / "v.json").read_text())["verification"]["verdict"] == "verified"
+    # the scene edited by hand: the plan's support block 3 cm to the side
+    plan = json.loads((saved / "plan.json").read_text())
+    target = next(s["option"] for s in plan["plan"] if s["option"].startswith("place")).split("on=")[1].rstrip(")")
+    data = yaml.safe_load((saved / "scene.yaml").read_text())
+    block = next(b for b in data["blocks"] if b["name"] == target)
+    block["position"][0] += 0.03
+    edited = tmp_path / "edited.yaml"
+    edited.write_text(yaml.safe_dump(data))
+    assert verify_main([str(edited), str(saved / "plan.json")]) == 1
+    out = capsys.readouterr().out
+    assert "FAILED (physics)" in out and "toppled" in out, out
+    assert verify_main([str(edited), str(saved / "plan.json"), "--verify", "kinematic"]) == 1
+    assert "centre of mass" in capsys.readouterr().out
+
+
+def test_bad_plans_are_bad_input(saved, tmp_path):
+    text = (saved / "plan.json").read_text()
+    (tmp_path / "cut.json").write_text(text[: len(text) // 2])
+    with pytest.raises(UserError, match="not valid JSON"):
+        verify_main([str(saved / "scene.yaml"), str(tmp_path / "cut.json")])
+    doc = json.loads(text)
+    for step in doc["plan"]:
+        step["trajectory"]["q"] = [q[:5] for q in step["trajectory"]["q"]]  # a five-joint robot's plan
+    (tmp_path / "five.json").write_text(json.dumps(doc))
+    with pytest.raises(UserError, match="6 joints"):
+        verify_main([str(saved / "scene.yaml"), str(tmp_path / "five.json")])
+    r = subprocess.run([sys.executable, "-m", "tamp.verify", str(saved / "scene.yaml"), str(tmp_path / "cut.json")],
+                       cwd=ROOT, capture_output=True, text=True, timeout=120)
+    assert r.returncode == 2 and r.stderr.count("\n") == 1 and "Traceback" not in r.stderr
