@@ -1,5 +1,5 @@
 """Shared command-line plumbing: user errors become one line on stderr and exit code 2; the console
-scripts of pyproject.toml ([project.scripts]: tamp-solve, tamp-datagen, tamp-train, tamp-evaluate)."""
+scripts of pyproject.toml ([project.scripts]: tamp-solve, tamp-datagen, tamp-train, tamp-evaluate, tamp-verify)."""
 from __future__ import annotations
 
 import importlib
@@ -40,3 +40,4 @@ tamp_solve = console_script("tamp.solve")
 tamp_datagen = console_script("tamp.datagen.__main__")
 tamp_train = console_script("learned.train")
 tamp_evaluate = console_script("learned.evaluate")
+tamp_verify = console_script("tamp.verify")

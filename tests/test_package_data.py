@@ -92,7 +92,7 @@ def test_pyproject_ships_every_tracked_data_file():
 
 def test_every_console_script_runs_a_main_through_run_main():
     scripts = tomllib.loads((ROOT / "pyproject.toml").read_text())["project"]["scripts"]
-    assert set(scripts) == {"tamp-solve", "tamp-datagen", "tamp-train", "tamp-evaluate"}
+    assert set(scripts) == {"tamp-solve", "tamp-datagen", "tamp-train", "tamp-evaluate", "tamp-verify"}
     for target in scripts.values():
         module, _, attr = target.partition(":")
         assert callable(getattr(import_module(module), attr)), target
