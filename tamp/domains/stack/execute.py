@@ -10,6 +10,45 @@ from ...state import WorldState
 from . import contact as physics
 from .options import MAX_BLOCK_Z, goal_reached
 CLEARANCE = 0.03  # m: at the end the TCP must be this far above every block top
+HELD_OBSTACLE_GAP = 0.001  # m: the full-size held block must keep this far from every obstacle. The
+# collision checker's held box is HELD_MARGIN (2 mm) smaller per face so that a block resting in the
+# grasp is no collision; against obstacles that let a transfer graze one, which Drake's simulator
+# (sim.py) rejected (11 N, held-out world 100014), so execution checks the true box too.
+
+
+def boxes_overlap(A: np.ndarray, half_a, B: np.ndarray, half_b, gap: float = 0.0) -> bool:
+    """Whether two oriented boxes (poses A, B; half sizes) come within `gap` (separating axis test)."""
+    Ra, Rb = A[:3, :3], B[:3, :3]
+    ha, hb = np.asarray(half_a, float), np.asarray(half_b, float) + gap
+    d = B[:3, 3] - A[:3, 3]
+    axes = [Ra[:, i] for i in range(3)] + [Rb[:, i] for i in range(3)]
+    axes += [np.cross(Ra[:, i], Rb[:, j]) for i in range(3) for j in range(3)]
+    for n in axes:
+        norm = np.linalg.norm(n)
+        if norm < 1e-9:
+            continue
+        n = n / norm
+        ra = np.sum(ha * np.abs(Ra.T @ n))
+        rb = np.sum(hb * np.abs(Rb.T @ n))
+        if abs(d @ n) > ra + rb:
+            return False
+    return True
+
+
+def held_hits_obstacle(world, state: WorldState) -> str | None:
+    """The obstacle the full-size held block overlaps (within HELD_OBSTACLE_GAP), if any."""
+    if state.held is None:
+        return None
+    B = world.block_pose(state, state.held)
+    half = np.full(3, world.problem.block(state.held).size / 2)
+    for o in world.problem.obstacles:
+        c, s = np.cos(o.yaw), np.sin(o.yaw)
+        O = np.eye(4)
+        O[:3, :3] = [[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]]
+        O[:3, 3] = o.position
+        if boxes_overlap(B, half, O, np.asarray(o.size) / 2, HELD_OBSTACLE_GAP):
+            return o.name
+    return None
 
 
 def _collider(world, q, state) -> str:
@@ -34,6 +73,10 @@ def follow(world, step: PlanStep, state: WorldState, t0: float, frames: list) ->
             return False, (f"contact with {_collider(world, q, s)} at t={t0 + traj.t[i]:.2f} s "
                            f"during {step.label}"), s
         s = s.with_q(q)
+        hit = held_hits_obstacle(world, s)
+        if hit is not None:
+            return False, (f"{s.held} (held) within {1000 * HELD_OBSTACLE_GAP:.0f} mm of {hit} at "
+                           f"t={t0 + traj.t[i]:.2f} s during {step.label}"), s
         if s.held is not None and world.block_pose(s, s.held)[2, 3] > MAX_BLOCK_Z:
             return False, f"{s.held} carried above {MAX_BLOCK_Z} m during {step.label}", s
         frames.append((t0 + float(traj.t[i]), s))

@@ -19,6 +19,7 @@ from ...plan import PlanStep, Refinement, SearchStats
 from ...protocol import GoalProposal
 from ...state import WorldState
 from . import contact as physics
+from .execute import HELD_OBSTACLE_GAP, held_hits_obstacle
 from .options import MAX_BLOCK_Z, Action
 from .samplers import GRIPPER_OPEN
 
@@ -83,16 +84,22 @@ class OptionRefiner:
         self._check_height(state, path.waypoints)
         return path.waypoints
 
-    def _check_height(self, state: WorldState, waypoints: np.ndarray, step: float = 0.05) -> None:
-        """A held block may not pass above MAX_BLOCK_Z (the task's rule; execution checks it too)."""
+    def _check_height(self, state: WorldState, waypoints: np.ndarray, step: float = 0.02) -> None:
+        """A held block may not pass above MAX_BLOCK_Z (the task's rule; execution checks it too), nor
+        graze an obstacle with its full size (execute.HELD_OBSTACLE_GAP; the checker's held box is smaller)."""
         if state.held is None:
             return
         for a, b in zip(waypoints[:-1], waypoints[1:]):
             for s in np.linspace(0.0, 1.0, max(2, int(np.abs(b - a).max() / step) + 1)):
-                z = (self.world.fk(a + s * (b - a)) @ state.grasp)[2, 3]
+                q = a + s * (b - a)
+                z = (self.world.fk(q) @ state.grasp)[2, 3]
                 if z > MAX_BLOCK_Z - HEIGHT_MARGIN:
                     raise motion.MotionError(f"the path carries {state.held} above {MAX_BLOCK_Z} m "
                                              f"(less a {HEIGHT_MARGIN} m margin for the timed spline)")
+                hit = held_hits_obstacle(self.world, state.with_q(q))
+                if hit is not None:
+                    raise motion.MotionError(f"the path brings {state.held} within "
+                                             f"{1000 * HELD_OBSTACLE_GAP:.0f} mm of {hit}")
 
     def _line(self, state: WorldState, X: np.ndarray) -> np.ndarray:
         t = time.perf_counter()

@@ -123,3 +123,37 @@ def test_a_plan_that_stops_before_done_leaves_the_arm_too_close(solved):
     world, start, plan = solved
     r = execute(world, start, _truncated(plan, _index(plan, "done")))
     assert not r.success and r.reason == "goal holds but the arm is not back clear of the blocks"
+
+
+def test_boxes_overlap_is_a_separating_axis_test():
+    from tamp.domains.stack.execute import boxes_overlap
+    from tamp.geometry import pose_matrix
+    h = np.full(3, 0.025)
+    A = pose_matrix((0.0, 0.0, 0.0))
+    assert boxes_overlap(A, h, pose_matrix((0.049, 0.0, 0.0)), h)
+    assert not boxes_overlap(A, h, pose_matrix((0.051, 0.0, 0.0)), h)
+    assert boxes_overlap(A, h, pose_matrix((0.051, 0.0, 0.0)), h, gap=0.002)
+    # turned 45 deg about z, a cube's corner reaches 3.54 cm from its centre
+    assert boxes_overlap(A, h, pose_matrix((0.06, 0.0, 0.0), np.pi / 4), h)
+    assert not boxes_overlap(A, h, pose_matrix((0.061, 0.0, 0.0), np.pi / 4), h)
+
+
+def test_a_held_block_grazing_an_obstacle_fails_though_the_smaller_checker_box_clears_it(solved):
+    """The checker's held box is 2 mm smaller per face (world.HELD_MARGIN); execution checks the true
+    box against obstacles (a graze Drake's simulator rejects)."""
+    from tamp.domains.stack.world import World
+    from tamp.types import ObstacleSpec
+    world, start, plan = solved
+    i = _index(plan, "align_with_stack")
+    step = plan.steps[i]
+    q = step.trajectory.q[len(step.trajectory.q) // 2]
+    X_tcp = world.fk(q)
+    B = X_tcp @ step.start_state.grasp
+    # a 2 cm cube 0.5 mm beside the held block along the pads' width (clear of the fingers)
+    c = B[:3, 3] + X_tcp[:3, 0] * (0.025 + 0.01 + 0.0005)
+    yaw = float(np.arctan2(B[1, 0], B[0, 0]))
+    near = ObstacleSpec("post", (0.02, 0.02, 0.02), tuple(c), yaw)
+    w2 = World(replace(world.problem, obstacles=world.problem.obstacles + (near,)), render=False)
+    assert w2.collision_free(q, step.start_state.with_q(q))  # the smaller checker box passes it
+    r = execute(w2, step.start_state, Plan(plan.options, plan.steps[i:]))  # from the transfer on, holding
+    assert not r.success and "(held) within 1 mm of post" in r.reason and "align_with_stack" in r.reason, r.reason
