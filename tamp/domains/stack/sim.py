@@ -305,7 +305,6 @@ def simulate(problem, plan, start_state: WorldState | None = None, *, time_step:
 
     held_rel = {}  # block -> its pose in the TCP frame when the grasp closed
     placed = {}  # block -> target, for placements done
-    touched = set()
     frames: list = []
     max_contact = 0.0
 
@@ -385,7 +384,6 @@ def simulate(problem, plan, start_state: WorldState | None = None, *, time_step:
                 reason = f"the gripper closed beside {held} ({100*np.linalg.norm(rel[:3, 3]):.1f} cm off the TCP) at t={t:.1f} s"
                 break
             held_rel[held] = rel
-            touched.add(held)
         if sub == "open_gripper":
             held_rel.pop(step.action.block, None)
             placed[step.action.block] = step.action.target
