@@ -60,7 +60,8 @@ from .options import goal_reached
 from .world import ROBOT_URDF
 
 # ---- physical parameters (documented in the module docstring and README) ----------------------
-TIME_STEP = 0.004  # s, discrete SAP step
+TIME_STEP = 0.004  # s, discrete SAP step: 2 ms gives the same verdicts on the default plan with its support
+# moved 0, 1.5, 2 and 3 cm (stands, stands, stands, topples) at 1.8x the wall time; 8 ms topples the 2 cm one
 BLOCK_MASS_KG = 0.1  # the block template's mass (a 5 cm wooden cube weighs ~0.09 kg)
 BLOCK_FRICTION = (0.8, 0.6)  # static, dynamic (wood on wood / rubber pads)
 PAD_FRICTION = (1.2, 1.0)  # finger pads (rubber)
