@@ -2,7 +2,6 @@
 and named (a broken step, joint limits, contact, a block carried too high, the episode clock,
 grasp and release rules, a goal that does not hold, an arm not back clear)."""
 from dataclasses import replace
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -12,18 +11,11 @@ from tamp.domains.stack.options import MAX_BLOCK_Z
 from tamp.domains.stack.samplers import top_down
 from tamp.motion import Trajectory
 from tamp.plan import Plan
-from tamp.problem import load_problem
-from tamp.solve import solve
-
-ROOT = Path(__file__).resolve().parents[4]
-
 
 @pytest.fixture(scope="module")
-def solved():
+def solved(default_solve):
     """A verified geometric plan of the default scene, its world and start state."""
-    problem = load_problem(ROOT / "problems/stack_obstacle.yaml", seed=0)
-    r = solve(problem, "geometric", seed=0)
-    assert r.success, r.reason
+    _, r = default_solve
     world = r.search.world
     return world, world.initial_state(), r.plan
 

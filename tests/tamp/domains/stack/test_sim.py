@@ -2,26 +2,18 @@
 same plan fails, with the reason named, when its support block is moved 3 cm, when the gripper
 opens early, and when an obstacle stands in the held block's way."""
 from dataclasses import replace
-from pathlib import Path
 
 import numpy as np
 import pytest
 
 from tamp.domains.stack import sim
 from tamp.plan import Plan
-from tamp.problem import load_problem
-from tamp.solve import solve
 from tamp.types import ObstacleSpec
 
-ROOT = Path(__file__).resolve().parents[4]
-
-
 @pytest.fixture(scope="module")
-def solved():
+def solved(default_solve):
     """The default scene's verified geometric plan: pick(yellow), place(yellow, on=green)."""
-    problem = load_problem(ROOT / "problems/stack_obstacle.yaml", seed=0)
-    r = solve(problem, "geometric", seed=0)
-    assert r.success, r.reason
+    problem, r = default_solve
     return problem, r.plan, r.search.world
 
 
