@@ -220,7 +220,7 @@ def write_scene(problem: Any, path: Path) -> Path:
 def parse_args(argv: list[str] | None) -> argparse.Namespace:
     ap = argparse.ArgumentParser(prog="python -m tamp.solve", description="Plan and execute a problem of any domain "
                                  "(chosen by the problem file: stacking, navigation).")
-    ap.add_argument("problem", help="problem YAML file, e.g. problems/stack_obstacle.yaml")
+    ap.add_argument("problem", help="problem YAML file (e.g. problems/stack_obstacle.yaml) or a shipped problem by name (e.g. stack_obstacle)")
     ap.add_argument("--seed", type=int, default=0, help="seed of the scene and of the search (default 0)")
     ap.add_argument("--sampler", choices=SAMPLERS, default=None,
                     help=f"goal sampler (default {DEFAULT_SAMPLER}; learned = the shipped network, from pixels)")

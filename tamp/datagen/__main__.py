@@ -15,7 +15,7 @@ from .store import DatasetError, open_dataset
 def parse_args(argv):
     ap = argparse.ArgumentParser(prog="python -m tamp.datagen", description="Make demonstrations for the learned "
                                  "sampler, or summarise a dataset.")
-    ap.add_argument("problem", nargs="?", help="problem YAML file (a distribution), e.g. problems/stack_obstacle.yaml")
+    ap.add_argument("problem", nargs="?", help="problem YAML file (a distribution; e.g. problems/stack_obstacle.yaml) or a shipped problem by name")
     ap.add_argument("--trials", type=int, help="number of trials")
     ap.add_argument("--out", type=Path, help="dataset directory (resumed if it exists)")
     ap.add_argument("--seed", type=int, default=0, help="base seed (default 0)")
