@@ -17,15 +17,8 @@ import time
 from concurrent.futures import ProcessPoolExecutor
 
 import numpy as np
+from solve import parse_seeds  # benchmarks/solve.py (this script's folder is on sys.path)
 from tqdm import tqdm
-
-
-def parse_seeds(text: str) -> list[int]:
-    """'0:100' -> 0..99; '1,5,9' -> those."""
-    if ":" in text:
-        a, b = text.split(":")
-        return list(range(int(a), int(b)))
-    return [int(s) for s in text.split(",") if s]
 
 
 def one(job: tuple) -> dict:
