@@ -93,11 +93,13 @@ class MCTS:
         return self.domain.sampler_observation(self.world, state, prev_label,
                                                image=getattr(self.sampler, "needs_image", True))
 
-    def propose(self, node: "_Node", action: Action) -> list[GoalProposal]:
-        """The sampler's k proposals of `action` at `node` (baselines that need it also get the truth)."""
+    def propose(self, node: "_Node", action: Action, obs: Observation | None = None) -> list[GoalProposal]:
+        """The sampler's k proposals of `action` at `node` (baselines that need it also get the truth);
+        `obs`: the node's observation when the caller already has it (one render per node)."""
         self.stats.sampler_calls += 1
         truth = lambda: Truth(node.state, node.symbolic, self.world.problem)  # noqa: E731
-        return protocol.propose(self.sampler, self.observe(node.state, node.prev_label), action, self.cfg.k, truth)
+        obs = self.observe(node.state, node.prev_label) if obs is None else obs
+        return protocol.propose(self.sampler, obs, action, self.cfg.k, truth)
 
     def _leaf_value(self, node_state: WorldState, symbolic: SymbolicState, prev_label: str) -> float:
         self.stats.sampler_calls += 1
@@ -235,9 +237,10 @@ class GreedySearch:
                 self.stop_reason = "wall_clock"
                 return None
             h._expand(node)
+            obs = h.observe(node.state, node.prev_label)  # once per node, for every option's proposals
             ranked = []
             for edge in node.edges:
-                edge.proposals = sorted(h.propose(node, edge.action), key=lambda p: -p.score)
+                edge.proposals = sorted(h.propose(node, edge.action, obs), key=lambda p: -p.score)
                 ranked += [(edge.prior * max(p.score, 1e-6), i, edge, p) for i, p in enumerate(edge.proposals)]
             ranked.sort(key=lambda r: (-r[0], r[1]))
             chosen = None
