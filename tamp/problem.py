@@ -42,17 +42,24 @@ def problem_file(path_or_name: str | os.PathLike) -> str | os.PathLike:
     raise ProblemError(text, "-", f"no such file (shipped problems: {', '.join(shipped_problems())})")
 
 
-def problem_from_dict(data: Any, source: str = "<dict>", seed: int = 0) -> Any:
+SPLITS = ("train", "test")
+
+
+def problem_from_dict(data: Any, source: str = "<dict>", seed: int = 0, split: str | None = None) -> Any:
     """Validate parsed problem data (as from a YAML file called `source`) and sample it with `seed`.
 
     The ``domain:`` key (default "stack") chooses the schema: each domain parses its own file
-    (tamp.domains), with the helpers and the one-line errors of tamp.schema.
+    (tamp.domains), with the helpers and the one-line errors of tamp.schema. `split` asks for a
+    training ("train", what None gives) or held-out ("test") world of a file that holds some of its
+    content out of training (stack_random.yaml's held-out colours); other files ignore it.
     """
     from .domains import get_domain, known_domains  # the registry imports domains on demand
 
     root = Where(str(source))
     if not isinstance(seed, (int, np.integer)) or isinstance(seed, (bool, np.bool_)) or seed < 0:
         Where(str(source), "seed").fail(f"expected a whole number >= 0, got {describe(seed)}")
+    if split is not None and split not in SPLITS:
+        Where(str(source), "split").fail(f"unknown split {describe(split)} (choose from {', '.join(SPLITS)})")
     if data is None:
         root.fail("the file is empty; expected a mapping at the top level")
     if not isinstance(data, dict):
@@ -63,11 +70,13 @@ def problem_from_dict(data: Any, source: str = "<dict>", seed: int = 0) -> Any:
     except KeyError:
         root.at("domain").fail(f"unknown domain {name!r} (known: {', '.join(known_domains())}, "
                                "or a module path whose module defines DOMAIN)")
-    return domain.parse_problem(data, str(source), int(seed))
+    if split is None:  # a domain that knows no splits need not take the argument
+        return domain.parse_problem(data, str(source), int(seed))
+    return domain.parse_problem(data, str(source), int(seed), split=split)
 
 
-def load_problem(path: str | os.PathLike, seed: int = 0) -> Any:
+def load_problem(path: str | os.PathLike, seed: int = 0, split: str | None = None) -> Any:
     """Read, validate and sample the problem file at `path`, or the shipped problem of that name
-    (`problem_file`; same `seed`, same problem)."""
+    (`problem_file`; same `seed` and `split`, same problem)."""
     path = problem_file(path)
-    return problem_from_dict(read_yaml(path), source=os.fspath(path), seed=seed)
+    return problem_from_dict(read_yaml(path), source=os.fspath(path), seed=seed, split=split)

@@ -61,14 +61,16 @@ class Domain:
     """A task domain as plain callables (see each field); the shared code calls only these."""
 
     name: str
-    parse_problem: Callable[..., Any]  # (data: dict, source: str, seed: int) -> problem; raises ProblemError
+    # (data: dict, source: str, seed: int[, split="train"|"test"]) -> problem; raises ProblemError. split is
+    # passed only when a caller asks for one (a training or held-out world); a domain may ignore it
+    parse_problem: Callable[..., Any]
     make_world: Callable[..., Any]  # (problem, render=True) -> world with .problem, .initial_state(), .render(state)
     symbolic_state: Callable[[Any, Any], Any]  # (world, WorldState) -> symbolic state
     legal_actions: Callable[[Any], list]  # symbolic -> options (hashable, .labels(), str()) whose preconditions hold
     goal_reached: Callable[[Any, Any], bool]  # (symbolic, problem.goal)
     goal_progress: Callable[[Any, Any], float]  # (symbolic, problem.goal) -> [0, 1], a search heuristic
-    vocabulary: Callable[[Any], tuple]  # problem -> label vocabulary ("none" first)
-    object_names: Callable[[Any], tuple]  # problem -> the objects whose poses datasets store, in order
+    vocabulary: Callable[[Any], tuple]  # problem -> label vocabulary ("none" first), the same for every world of its file
+    object_names: Callable[[Any], tuple]  # problem -> the objects datasets store (every world of its file), in order
     sampler_observation: Callable[..., Any]  # (world, state, symbolic=None, prev_label="none", image=True) -> Observation
     make_refiner: Callable[..., Any]  # (world, stats, seed, motion_max_checks) -> .refine(state, action, proposal) -> Refinement
     timed: Callable[..., Any]  # (PlanStep, world) -> the step with its trajectory (a 4x4 .goal pose)

@@ -44,7 +44,8 @@ def heading_error_deg(pred: np.ndarray, true: np.ndarray) -> float:
     return abs(math.degrees(math.atan2(math.sin(a), math.cos(a))))
 
 
-def _parse(data, source, seed):
+def _parse(data, source, seed, split="train"):
+    """A navigation world; the yard holds nothing out of training, so both splits give the same world."""
     from .problem import parse_navigate
     return parse_navigate(data, source, seed)
 

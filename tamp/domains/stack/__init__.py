@@ -34,9 +34,9 @@ def blocks_of(vocab) -> tuple[str, ...]:
     return tuple(l[len("pick("):-len("):align")] for l in vocab if l.startswith("pick(") and l.endswith("):align"))
 
 
-def _parse(data, source, seed):
+def _parse(data, source, seed, split="train"):
     from .problem import parse_stack
-    return parse_stack(data, source, seed)
+    return parse_stack(data, source, seed, split)
 
 
 def _world(problem, render: bool = True):
@@ -85,8 +85,8 @@ DOMAIN = Domain(
     legal_actions=options.legal_actions,
     goal_reached=options.goal_reached,
     goal_progress=options.goal_progress,
-    vocabulary=lambda problem: options.label_vocabulary(problem.block_names),
-    object_names=lambda problem: tuple(problem.block_names),
+    vocabulary=lambda problem: options.label_vocabulary(problem.possible_blocks),
+    object_names=lambda problem: tuple(problem.possible_blocks),
     sampler_observation=samplers.sampler_observation,
     make_refiner=_refiner,
     timed=refine.timed,

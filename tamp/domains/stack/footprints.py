@@ -34,6 +34,19 @@ def footprints_overlap(a: np.ndarray, b: np.ndarray, tol: float = TOUCH_TOL) -> 
     return True
 
 
+def footprint_gap(a: np.ndarray, b: np.ndarray) -> float:
+    """The distance in the plane between two convex footprints (corner arrays); 0 when they overlap."""
+    if footprints_overlap(a, b, tol=0.0):
+        return 0.0
+    gaps = []
+    for points, corners in ((a, b), (b, a)):
+        starts, edges = corners, np.roll(corners, -1, axis=0) - corners
+        for p in points:
+            t = np.clip(np.einsum("ij,ij->i", p - starts, edges) / np.einsum("ij,ij->i", edges, edges), 0.0, 1.0)
+            gaps.append(np.linalg.norm(starts + t[:, None] * edges - p, axis=1).min())
+    return float(min(gaps))
+
+
 def z_extent(spec: BlockSpec | ObstacleSpec) -> tuple[float, float]:
     """The lowest and highest z of an object (its box is upright: only yaw turns it)."""
     height = spec.size if isinstance(spec, BlockSpec) else spec.size[2]

@@ -1,9 +1,12 @@
 """The stacking problem's schema: table, camera, robot start, blocks, obstacles and goal, sampled.
 
-Blocks and obstacles are either given explicitly or as a distribution (spots to choose from,
-jitter, yaw range); distributions are sampled with ``numpy.random.default_rng(seed)``, so the
-same file and seed always give the same `Problem`. ``problems/stack_obstacle.yaml`` is a
-commented example. Mistakes raise `tamp.schema.ProblemError` (one line, file and field).
+Blocks and obstacles are either given explicitly or as a distribution: spots to choose from
+(with jitter and a yaw range), or continuous positions in an area (rejection-sampled with a minimum
+spacing or clearance); block colours may be drawn from a palette with held-out colours, and the
+goal may be drawn too (random pairs or towers, one of several goals). Distributions are sampled
+with ``numpy.random.default_rng(seed)``, so the same file, seed and split always give the same
+`Problem`. ``problems/stack_obstacle.yaml`` and ``problems/stack_random.yaml`` are commented
+examples. Mistakes raise `tamp.schema.ProblemError` (one line, file and field).
 """
 from __future__ import annotations
 
@@ -35,7 +38,8 @@ from ...schema import (
     parse_camera,
     vec,
 )
-from .footprints import TOUCH_TOL, boxes_overlap, extents_overlap, footprint, footprint_distance, z_extent
+from .footprints import (TOUCH_TOL, boxes_overlap, extents_overlap, footprint, footprint_distance, footprint_gap,
+                         z_extent)
 from ...types import RGBA
 from .types import BlockSpec, CameraSpec, GoalSpec, ObstacleSpec, Problem, TableSpec, Vec3
 
@@ -55,11 +59,16 @@ DEFAULT_EPISODE_TIME_LIMIT_S = 30.0  # s of executed motion an episode may take 
 TOP_KEYS = ("name", "domain", "episode_time_limit_s", "table", "camera", "robot", "blocks", "obstacles", "goal")
 TABLE_KEYS = ("size", "center_xy", "top_z", "color")
 ROBOT_KEYS = ("start_q", "start_q_jitter", "start_gripper")
-BLOCK_DIST_KEYS = ("size", "colors", "spots", "jitter_xy", "yaw_range")
+BLOCK_SPOT_KEYS = ("size", "colors", "held_out_colors", "count", "spots", "jitter_xy", "yaw_range")
+BLOCK_AREA_KEYS = ("size", "colors", "held_out_colors", "count", "area", "min_spacing", "yaw_range")
 BLOCK_KEYS = ("name", "color", "size", "position", "yaw")
 OBSTACLE_KEYS = ("name", "size", "position", "yaw", "color")
 OBSTACLE_DIST_KEYS = ("name", "size", "spots", "jitter_xy", "yaw_range", "color")
-GOAL_KEYS = ("on", "tower", "any_stack")
+OBSTACLE_SET_KEYS = ("count", "name", "size_min", "size_max", "area", "clearance", "yaw_range", "color")
+AREA_KEYS = ("x", "y", "reach")
+GOAL_KEYS = ("on", "tower", "any_stack", "random_on", "random_tower", "one_of")
+SPLITS = ("train", "test")  # training worlds (no held-out colour); held-out worlds (at least one)
+MAX_TRIES = 2000  # rejection-sampling draws for one block or obstacle before the seed's world is refused
 
 
 # --------------------------------------------------------------------------------------------
@@ -155,22 +164,140 @@ def _at_most(items: Sequence[Any] | dict, limit: int, what: str, where: Where) -
         where.fail(f"too many {what}: {len(items)} (at most {limit})")
 
 
-def sample_blocks(value: Any, where: Where, table: TableSpec, rng: np.random.Generator) -> list[_Placed]:
-    """A block distribution (the mapping form of ``blocks``), sampled."""
-    data = expect_mapping(value, where, BLOCK_DIST_KEYS, required=("colors", "spots"))
+@dataclass(frozen=True)
+class _Area:
+    """A region of the table top to draw positions in: an x and a y range, cut to an annulus of
+    horizontal distances from the robot base (at the origin)."""
+
+    x: tuple[float, float]
+    y: tuple[float, float]
+    reach: tuple[float, float]
+
+    def draw(self, rng: np.random.Generator) -> tuple[float, float]:
+        """A position drawn uniformly in the x-y box (it may fall outside the annulus)."""
+        return float(rng.uniform(*self.x)), float(rng.uniform(*self.y))
+
+    def holds(self, xy: tuple[float, float]) -> bool:
+        """Whether `xy` lies within the annulus."""
+        return self.reach[0] <= math.hypot(*xy) <= self.reach[1]
+
+
+def parse_area(value: Any, where: Where, table: TableSpec, margin: float, reach: tuple[float, float]) -> _Area:
+    """An ``area``: x and y ranges whose box keeps an object of half-extent `margin` on the table, and a
+    ``reach`` range of distances from the base within `reach` (default: all of it)."""
+    data = expect_mapping(value, where, AREA_KEYS, required=("x", "y"))
+    x, y = expect_range(data["x"], where.at("x")), expect_range(data["y"], where.at("y"))
+    half = np.array(table.size[:2]) / 2
+    for key, (lo, hi), c, h in (("x", x, table.center_xy[0], half[0]), ("y", y, table.center_xy[1], half[1])):
+        if lo < c - h + margin - TOUCH_TOL or hi > c + h - margin + TOUCH_TOL:
+            where.at(key).fail(f"{lo:g}..{hi:g} reaches off the table (an object's centre must stay within "
+                               f"{c - h + margin:.4g}..{c + h - margin:.4g}: the table less {margin:.4g} m)")
+    r = get_field(data, "reach", where, expect_range, reach)
+    if r[0] < reach[0] - TOUCH_TOL or r[1] > reach[1] + TOUCH_TOL:
+        where.at("reach").fail(f"{r[0]:g}..{r[1]:g} m is not within {reach[0]:g}..{reach[1]:g} m")
+    corners = [math.hypot(cx, cy) for cx in x for cy in y]
+    nearest = math.hypot(min(max(0.0, x[0]), x[1]), min(max(0.0, y[0]), y[1]))
+    if nearest > r[1] or max(corners) < r[0]:
+        where.fail(f"the x-y box lies wholly outside the reach {r[0]:g}..{r[1]:g} m from the base")
+    return _Area(x, y, r)
+
+
+def expect_count(value: Any, where: Where, minimum: int, maximum: int) -> tuple[int, int]:
+    """A count: a whole number, or an inclusive range [lo, hi] to draw it from uniformly."""
+    if isinstance(value, (list, tuple)):
+        if len(value) != 2:
+            where.fail(f"expected a whole number or a range [lo, hi], got {describe(value)}")
+        lo = expect_int(value[0], where.at(0), minimum=minimum, maximum=maximum)
+        hi = expect_int(value[1], where.at(1), minimum=minimum, maximum=maximum)
+        if lo > hi:
+            where.fail(f"lower bound {lo} is above upper bound {hi}")
+        return lo, hi
+    n = expect_int(value, where, minimum=minimum, maximum=maximum)
+    return n, n
+
+
+def draw_count(count: tuple[int, int], rng: np.random.Generator) -> int:
+    """A number drawn uniformly from the inclusive range."""
+    return count[0] if count[0] == count[1] else int(rng.integers(count[0], count[1] + 1))
+
+
+def choose_colors(colors: list[tuple[str, RGBA]], held_out: list[tuple[str, RGBA]], count: tuple[int, int] | None,
+                  split: str, rng: np.random.Generator) -> list[tuple[str, RGBA]]:
+    """The colours of one world, in palette order: all of `colors` without a count (no draw, as in the
+    fixed-colour files); else `count` of them, training colours only in the train split, and at least
+    one held-out colour in the test split (the rest from the whole palette)."""
+    if count is None and not (split == "test" and held_out):
+        return list(colors)
+    n = len(colors) if count is None else draw_count(count, rng)
+    if split == "test" and held_out:
+        palette = colors + held_out
+        first = len(colors) + int(rng.integers(len(held_out)))
+        rest = [i for i in range(len(palette)) if i != first]
+        picks = [first] + [rest[int(i)] for i in rng.choice(len(rest), size=n - 1, replace=False)]
+        return [palette[i] for i in sorted(picks)]
+    return [colors[int(i)] for i in sorted(rng.choice(len(colors), size=n, replace=False))]
+
+
+def sample_blocks(value: Any, where: Where, table: TableSpec, rng: np.random.Generator, split: str,
+                  seed: int) -> tuple[list[_Placed], tuple[str, ...]]:
+    """A block distribution (the mapping form of ``blocks``), sampled; also the names of every colour
+    it can draw (the problem's block pool, its vocabulary)."""
+    if not isinstance(value, dict) or ("spots" in value) == ("area" in value):
+        where.fail("a block distribution needs either 'spots' (a grid or list of spots) or 'area' "
+                   "(continuous positions), not both")
+    in_area = "area" in value
+    data = expect_mapping(value, where, BLOCK_AREA_KEYS if in_area else BLOCK_SPOT_KEYS, required=("colors",))
     size = get_field(data, "size", where, number(positive=True), DEFAULT_BLOCK_SIZE)
     colors = parse_block_colors(data["colors"], where.at("colors"))
-    spread = parse_spread(data, where)
-    if len(spread.spots) < len(colors):
-        where.at("spots").fail(
-            f"{len(spread.spots)} spots for {len(colors)} blocks; need at least one spot per block"
-        )
-    chosen = rng.choice(len(spread.spots), size=len(colors), replace=False)
+    held_out = get_field(data, "held_out_colors", where, parse_block_colors, [])
+    names = [name for name, _ in colors]
+    for i, (name, _) in enumerate(held_out):
+        if name in names:
+            where.at("held_out_colors").at(i).fail(f"colour {name!r} is also a training colour ('colors')")
+    count = get_field(data, "count", where, lambda v, w: expect_count(v, w, 1, len(colors)), None)
+    if count is not None and split == "test" and held_out and count[0] < 1:
+        where.at("count").fail("a held-out world needs at least one block")
+    yaw_range = get_field(data, "yaw_range", where, expect_range, (0.0, 0.0))
+    chosen = choose_colors(colors, held_out, count, split, rng)
+    pool = tuple(names + [name for name, _ in held_out])
+    z = table.top_z + size / 2
+    if in_area:
+        diagonal = size * math.sqrt(2.0)
+        spacing = get_field(data, "min_spacing", where, number(positive=True), diagonal)
+        if spacing < diagonal - TOUCH_TOL:
+            where.at("min_spacing").fail(f"{spacing:g} m is below the block's diagonal ({diagonal:.4g} m): "
+                                         "blocks could overlap")
+        area = parse_area(data["area"], where.at("area"), table, diagonal / 2, REACH_M)
+        return scatter_blocks(chosen, size, z, area, spacing, yaw_range, rng, where, seed), pool
+    spread = _Spread(expect_spots(data["spots"], where.at("spots")),
+                     get_field(data, "jitter_xy", where, number(minimum=0.0), 0.0), yaw_range)
+    most = len(colors) if count is None else count[1]
+    if len(spread.spots) < most:
+        where.at("spots").fail(f"{len(spread.spots)} spots for {most} blocks; need at least one spot per block")
+    spots = rng.choice(len(spread.spots), size=len(chosen), replace=False)
     blocks = []
-    for (name, color), spot in zip(colors, chosen):
+    for (name, color), spot in zip(chosen, spots):
         xy, yaw = _jitter(spread, int(spot), rng)
-        position = (xy[0], xy[1], table.top_z + size / 2)
-        blocks.append(_Placed(BlockSpec(name, color, size, position, yaw), where.named(name), True))
+        blocks.append(_Placed(BlockSpec(name, color, size, (xy[0], xy[1], z), yaw), where.named(name), True))
+    return blocks, pool
+
+
+def scatter_blocks(chosen: list[tuple[str, RGBA]], size: float, z: float, area: _Area, spacing: float,
+                   yaw_range: tuple[float, float], rng: np.random.Generator, where: Where, seed: int) -> list[_Placed]:
+    """Blocks at positions drawn uniformly in `area`, each redrawn (rejection sampling) until its
+    centre is at least `spacing` from every block placed before it; yaws from the range."""
+    blocks: list[_Placed] = []
+    for name, color in chosen:
+        for _ in range(MAX_TRIES):
+            xy = area.draw(rng)
+            if area.holds(xy) and all(math.dist(xy, b.spec.position[:2]) >= spacing for b in blocks):
+                break
+        else:
+            where.at("area").fail(f"could not place block {name!r} {spacing:g} m from the {len(blocks)} placed "
+                                  f"before it in {MAX_TRIES} draws (the area is too small for {len(chosen)} "
+                                  f"blocks); sampled with seed {seed}")
+        yaw = float(rng.uniform(*yaw_range))
+        blocks.append(_Placed(BlockSpec(name, color, size, (xy[0], xy[1], z), yaw), where.named(name), True))
     return blocks
 
 
@@ -199,12 +326,15 @@ def parse_explicit_blocks(value: list[Any], where: Where, table: TableSpec) -> l
     return blocks
 
 
-def parse_blocks(value: Any, where: Where, table: TableSpec, rng: np.random.Generator) -> list[_Placed]:
-    """The ``blocks`` section, either form; block names must be unique."""
+def parse_blocks(value: Any, where: Where, table: TableSpec, rng: np.random.Generator, split: str = "train",
+                 seed: int = 0) -> tuple[list[_Placed], tuple[str, ...]]:
+    """The ``blocks`` section, either form, and the block pool (every name a world of the file may
+    have); block names must be unique."""
     if isinstance(value, (list, tuple)):
         blocks = parse_explicit_blocks(list(value), where, table)
+        pool = tuple(b.spec.name for b in blocks)
     elif isinstance(value, dict):
-        blocks = sample_blocks(value, where, table, rng)
+        blocks, pool = sample_blocks(value, where, table, rng, split, seed)
     else:
         where.fail(f"expected a list of blocks or a block distribution (a mapping), got {describe(value)}")
     seen: set[str] = set()
@@ -212,7 +342,7 @@ def parse_blocks(value: Any, where: Where, table: TableSpec, rng: np.random.Gene
         if block.spec.name in seen:
             where.at(i).at("name").fail(f"block name {block.spec.name!r} is used twice")
         seen.add(block.spec.name)
-    return blocks
+    return blocks, pool
 
 
 def parse_obstacle(item: Any, where: Where, index: int, table: TableSpec, rng: np.random.Generator) -> _Placed:
@@ -234,37 +364,101 @@ def parse_obstacle(item: Any, where: Where, index: int, table: TableSpec, rng: n
     return _Placed(ObstacleSpec(name, size, position, yaw, color), where.at("position"), False)
 
 
-def parse_obstacles(
-    value: Any, where: Where, table: TableSpec, rng: np.random.Generator, block_names: Collection[str]
-) -> list[_Placed]:
-    """The ``obstacles`` list; names unique and distinct from block names."""
-    items = expect_list(value, where, "a list of obstacles")
-    _at_most(items, MAX_OBSTACLES, "obstacles", where)
-    obstacles, seen, blocks = [], set(), set(block_names)
-    for i, item in enumerate(items):
-        obstacle = parse_obstacle(item, where.at(i), i, table, rng)
+def parse_obstacles(value: Any, where: Where, table: TableSpec, rng: np.random.Generator,
+                    blocks: Sequence[_Placed], seed: int = 0) -> list[_Placed]:
+    """The ``obstacles``: a list (each explicit or on spots) or a distribution of a number of them
+    (a mapping); names unique and distinct from block names."""
+    if isinstance(value, dict):
+        obstacles = sample_obstacle_set(value, where, table, rng, blocks, seed)
+        items = list(range(len(obstacles)))
+    else:
+        items = expect_list(value, where, "a list of obstacles, or an obstacle distribution (a mapping)")
+        _at_most(items, MAX_OBSTACLES, "obstacles", where)
+        obstacles = [parse_obstacle(item, where.at(i), i, table, rng) for i, item in enumerate(items)]
+    seen, names = set(), {b.spec.name for b in blocks}
+    for i, obstacle in enumerate(obstacles):
         name = obstacle.spec.name
-        if name in blocks:
+        if name in names:
             where.at(i).at("name").fail(f"obstacle name {name!r} is also a block name")
         if name in seen:
             where.at(i).at("name").fail(f"obstacle name {name!r} is used twice")
         seen.add(name)
-        obstacles.append(obstacle)
     return obstacles
 
 
-def parse_goal(value: Any, where: Where, block_names: Sequence[str]) -> GoalSpec:
-    """The ``goal`` section: ``on`` pairs, a ``tower`` (bottom to top), and/or ``any_stack``."""
-    data = expect_mapping(value, where, GOAL_KEYS)
+def sample_obstacle_set(value: dict, where: Where, table: TableSpec, rng: np.random.Generator,
+                        blocks: Sequence[_Placed], seed: int) -> list[_Placed]:
+    """An obstacle distribution: a drawn number of boxes, each of a size drawn between ``size_min``
+    and ``size_max``, at a position in ``area`` and a yaw from ``yaw_range``, redrawn (rejection
+    sampling) until its footprint is at least ``clearance`` from every block and earlier obstacle."""
+    data = expect_mapping(value, where, OBSTACLE_SET_KEYS, required=("count", "size_min", "size_max", "area"))
+    count = expect_count(data["count"], where.at("count"), 0, MAX_OBSTACLES)
+    lo = expect_vec(data["size_min"], where.at("size_min"), 3, positive=True)
+    hi = expect_vec(data["size_max"], where.at("size_max"), 3, positive=True)
+    for i, (a, b) in enumerate(zip(lo, hi)):
+        if a > b:
+            where.at("size_max").at(i).fail(f"{b:g} is below size_min's {a:g}")
+    area = parse_area(data["area"], where.at("area"), table, math.hypot(hi[0], hi[1]) / 2, (0.0, math.inf))
+    clearance = get_field(data, "clearance", where, number(minimum=0.0), 0.0)
+    yaw_range = get_field(data, "yaw_range", where, expect_range, (0.0, 0.0))
+    color = get_field(data, "color", where, expect_color, ObstacleSpec.color)
+    prefix = get_field(data, "name", where, expect_str, "obstacle")
+    shapes = [(b.spec, footprint(b.spec)) for b in blocks]
+    obstacles: list[_Placed] = []
+    for i in range(draw_count(count, rng)):
+        name = prefix if i == 0 else f"{prefix}_{i}"
+        size = tuple(float(v) for v in rng.uniform(lo, hi))
+        for _ in range(MAX_TRIES):
+            xy = area.draw(rng)
+            spec = ObstacleSpec(name, size, (xy[0], xy[1], table.top_z + size[2] / 2), float(rng.uniform(*yaw_range)),
+                                color)
+            corners = footprint(spec)
+            if area.holds(xy) and all(footprint_gap(corners, c) >= clearance for _, c in shapes):
+                break
+        else:
+            where.at("area").fail(f"could not place obstacle {name!r} {clearance:g} m clear of the blocks and "
+                                  f"earlier obstacles in {MAX_TRIES} draws; sampled with seed {seed}")
+        shapes.append((spec, corners))
+        obstacles.append(_Placed(spec, where.named(name), True))
+    return obstacles
+
+
+def parse_goal(value: Any, where: Where, block_names: Sequence[str], rng: np.random.Generator | None = None,
+               seed: int = 0, nested: bool = False) -> GoalSpec:
+    """The ``goal`` section: ``on`` pairs, a ``tower`` (bottom to top), and/or ``any_stack``; or drawn
+    with the seed: ``random_on`` (that many disjoint pairs of random blocks), ``random_tower`` (a tower
+    of that many random blocks), ``one_of`` (one of a list of goals, chosen uniformly)."""
+    data = expect_mapping(value, where, GOAL_KEYS if not nested else tuple(k for k in GOAL_KEYS if k != "one_of"))
     if not data:
         where.fail(f"expected one of {', '.join(GOAL_KEYS)}")
-    if "tower" in data and len(data) > 1:
-        where.at("tower").fail("'tower' cannot be combined with 'on' or 'any_stack'")
+    rng = rng if rng is not None else np.random.default_rng(seed)
+    if "one_of" in data:
+        if len(data) > 1:
+            where.at("one_of").fail("'one_of' cannot be combined with other goal keys")
+        items = expect_list(data["one_of"], where.at("one_of"), "a list of goals", 1)
+        chosen = int(rng.integers(len(items)))
+        for i, item in enumerate(items):  # every alternative is checked, whichever the seed draws
+            if i != chosen:
+                parse_goal(item, where.at("one_of").at(i), block_names, np.random.default_rng(0), seed, nested=True)
+        return parse_goal(items[chosen], where.at("one_of").at(chosen), block_names, rng, seed, nested=True)
+    for key in ("tower", "random_tower"):
+        if key in data and len(data) > 1:
+            where.at(key).fail(f"{key!r} cannot be combined with other goal keys")
+    if "on" in data and "random_on" in data:
+        where.at("random_on").fail("'random_on' cannot be combined with 'on'")
     pairs: list[tuple[tuple[str, str], Where]] = []
     if "on" in data:
         pairs = _goal_on_pairs(data["on"], where.at("on"), block_names)
     if "tower" in data:
         pairs = _goal_tower_pairs(data["tower"], where.at("tower"), block_names)
+    if "random_on" in data:
+        n = expect_int(data["random_on"], where.at("random_on"), minimum=1)
+        names = _random_blocks(2 * n, where.at("random_on"), block_names, rng, seed)
+        pairs = [((names[2 * i], names[2 * i + 1]), where.at("random_on")) for i in range(n)]
+    if "random_tower" in data:
+        h = expect_int(data["random_tower"], where.at("random_tower"), minimum=2)
+        names = _random_blocks(h, where.at("random_tower"), block_names, rng, seed)
+        pairs = [((names[i + 1], names[i]), where.at("random_tower")) for i in range(h - 1)]
     _check_goal_pairs(pairs)
     any_stack = None
     if "any_stack" in data:
@@ -274,6 +468,13 @@ def parse_goal(value: Any, where: Where, block_names: Sequence[str]) -> GoalSpec
                 f"a tower of {any_stack} needs more blocks than the {len(block_names)} there are"
             )
     return GoalSpec(on=tuple(pair for pair, _ in pairs), any_stack=any_stack)
+
+
+def _random_blocks(n: int, where: Where, block_names: Sequence[str], rng: np.random.Generator, seed: int) -> list[str]:
+    """`n` distinct blocks drawn with the seed, in draw order."""
+    if n > len(block_names):
+        where.fail(f"needs {n} blocks but the world has {len(block_names)}; sampled with seed {seed}")
+    return [block_names[int(i)] for i in rng.choice(len(block_names), size=n, replace=False)]
 
 
 def _goal_name(value: Any, where: Where, block_names: Sequence[str]) -> str:
@@ -378,9 +579,14 @@ def check_scene(blocks: list[_Placed], obstacles: list[_Placed], table: TableSpe
                      f"({other.where.field})", other)
 
 
-def parse_stack(data: dict, source: str, seed: int) -> Problem:
-    """The stacking domain's schema (a top-level mapping already checked by problem_from_dict)."""
+def parse_stack(data: dict, source: str, seed: int, split: str = "train") -> Problem:
+    """The stacking domain's schema (a top-level mapping already checked by problem_from_dict).
+
+    `split` "train" (the default) never draws a block distribution's ``held_out_colors``; "test" puts
+    at least one of them in every world. A file without held-out colours gives the same world in both."""
     root = Where(str(source))
+    if split not in SPLITS:
+        root.at("split").fail(f"unknown split {split!r} (choose from {', '.join(SPLITS)})")
     data = renamed_key(data, "time_limit_s", "episode_time_limit_s", root)
     expect_mapping(data, root, TOP_KEYS, required=("robot", "blocks", "goal"))
     default_name = "problem" if str(source).startswith("<") else Path(str(source)).stem
@@ -391,10 +597,11 @@ def parse_stack(data: dict, source: str, seed: int) -> Problem:
     camera = get_field(data, "camera", root, parse_camera, CameraSpec())
     robot = parse_robot(data["robot"], root.at("robot"))
     rng = np.random.default_rng(int(seed))
-    blocks = parse_blocks(data["blocks"], root.at("blocks"), table, rng)
+    blocks, pool = parse_blocks(data["blocks"], root.at("blocks"), table, rng, split, int(seed))
     names = [b.spec.name for b in blocks]
-    goal = parse_goal(data["goal"], root.at("goal"), names)
-    obstacles = get_field(data, "obstacles", root, lambda v, w: parse_obstacles(v, w, table, rng, names), [])
+    goal = parse_goal(data["goal"], root.at("goal"), names, rng, int(seed))
+    obstacles = get_field(data, "obstacles", root, lambda v, w: parse_obstacles(v, w, table, rng, blocks, int(seed)),
+                          [])
     check_scene(blocks, obstacles, table, int(seed))
     return Problem(
         name=name,
@@ -409,7 +616,8 @@ def parse_stack(data: dict, source: str, seed: int) -> Problem:
         start_gripper=robot.gripper,
         episode_time_limit_s=episode_limit,
         domain=domain,
-        extras={"sampled": any(p.sampled for p in blocks + obstacles) or robot.jitter > 0},
+        block_pool=pool if pool != tuple(names) else (),
+        extras={"sampled": any(p.sampled for p in blocks + obstacles) or robot.jitter > 0, "split": split},
     )
 
 

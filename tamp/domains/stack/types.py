@@ -59,6 +59,9 @@ class Problem:
     start_gripper: float = GRIPPER_MAX
     episode_time_limit_s: float = 30.0  # s of executed motion the plan may take
     domain: str = "stack"
+    # every block name a world of the problem's file may have, in palette order, when the file draws
+    # its blocks' colours (its label vocabulary and dataset objects); empty: just this world's blocks
+    block_pool: tuple[str, ...] = ()
     extras: dict = field(default_factory=dict, compare=False, hash=False)
 
     def block(self, name: str) -> BlockSpec:
@@ -71,3 +74,8 @@ class Problem:
     @property
     def block_names(self) -> tuple[str, ...]:
         return tuple(b.name for b in self.blocks)
+
+    @property
+    def possible_blocks(self) -> tuple[str, ...]:
+        """Every block name a world of this problem's file may have (`block_pool`, or this world's)."""
+        return self.block_pool or self.block_names
