@@ -1,10 +1,12 @@
 """Solve sampled worlds with each sampler and print success, plan time, motion and IK calls, memory.
 
 Run: python benchmarks/solve.py --seeds 0:100 [--samplers geometric,uniform] [--time-limit 10]
-     [--problem problems/stack_obstacle.yaml] [--workers 2] [--dataset data/stack_obstacle_7500]
+     [--problem problems/stack_obstacle.yaml] [--split train|test] [--verify kinematic|physics] [--workers 2] [--dataset data/stack_obstacle_7500]
 Each solve runs in a fresh worker process (so peak RSS is that of one solve process). With
 --dataset, the worlds that share a layout with a training world (every object on the same spot,
-tamp.datagen.layouts) are counted, and the table is repeated for the layout-disjoint worlds.
+tamp.datagen.layouts) are counted, and the table is repeated for the layout-disjoint worlds. A sampler
+that refuses a problem (the learned sampler, given objects its weights do not know) counts as failing
+on it, and its one-line reason is printed once.
 """
 from __future__ import annotations
 
@@ -25,16 +27,25 @@ def parse_seeds(text: str) -> list[int]:
     return [int(s) for s in text.split(",") if s]
 
 
-def one(job: tuple[str, str, int, float]) -> dict:
-    """Solve one seeded world in this (fresh) process; return its figures."""
-    problem_path, sampler, seed, time_limit, search = job
+def one(job: tuple[str, str, int, float, str, str | None, str]) -> dict:
+    """Solve one seeded world in this (fresh) process; return its figures (a sampler's refusal of the
+    problem, a UserError, is a failure with refused=True)."""
+    problem_path, sampler, seed, time_limit, search, split, verify = job
+    from tamp.cli import UserError
+    from tamp.plan import SearchStats
     from tamp.problem import load_problem
     from tamp.solve import solve
 
     t = time.perf_counter()
-    result = solve(load_problem(problem_path, seed=seed), sampler, seed=seed, plan_time_limit_s=time_limit, search=search)
+    try:
+        result = solve(load_problem(problem_path, seed=seed, split=split), sampler, seed=seed,
+                       plan_time_limit_s=time_limit, search=search, verify=verify)
+    except UserError as err:
+        return {"sampler": sampler, "seed": seed, "success": False, "solved": False, "reason": str(err),
+                "refused": True, "wall_s": time.perf_counter() - t, **SearchStats().as_dict(),
+                "peak_rss_mb": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024}
     return {"sampler": sampler, "seed": seed, "success": result.success, "solved": result.solved,
-            "reason": result.reason, "wall_s": time.perf_counter() - t, **result.stats.as_dict(),
+            "reason": result.reason, "refused": False, "wall_s": time.perf_counter() - t, **result.stats.as_dict(),
             "peak_rss_mb": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024}
 
 
@@ -64,8 +75,12 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--problem", default="problems/stack_obstacle.yaml")
     ap.add_argument("--seeds", default="0:100")
+    ap.add_argument("--split", choices=("train", "test"), default=None,
+                    help="training worlds (the default) or held-out ones (stack_random.yaml's held-out colours)")
     ap.add_argument("--samplers", default="geometric,uniform")
     ap.add_argument("--time-limit", type=float, default=10.0)
+    ap.add_argument("--verify", choices=("kinematic", "physics"), default="kinematic",
+                    help="how an executed plan is verified: the fast kinematic rules (default) or the physics simulator")
     ap.add_argument("--workers", type=int, default=1)
     ap.add_argument("--search", default="mcts", help="mcts or greedy")
     ap.add_argument("--dataset", help="a training dataset: report the worlds sharing a layout with it")
@@ -73,12 +88,13 @@ def main() -> None:
     seeds = parse_seeds(args.seeds)
     shared = layout_shared(args.problem, seeds, args.dataset) if args.dataset else set()
     samplers = args.samplers.split(",")
-    jobs = [(args.problem, s, seed, args.time_limit, args.search) for s in samplers for seed in seeds]
+    jobs = [(args.problem, s, seed, args.time_limit, args.search, args.split, args.verify) for s in samplers for seed in seeds]
     rows = []
     with ProcessPoolExecutor(max_workers=args.workers, max_tasks_per_child=1) as pool:
         for row in tqdm(pool.map(one, jobs), total=len(jobs), desc="solving"):
             rows.append(row)
-    print(f"\n{args.problem}, seeds {args.seeds}, {args.search} search, time limit {args.time_limit:g} s, "
+    split = f", {args.split} split" if args.split else ""
+    print(f"\n{args.problem}{split}, seeds {args.seeds}, {args.search} search, {args.verify} verification, time limit {args.time_limit:g} s, "
           f"{args.workers} worker(s)")
     print("times and calls are medians over solved worlds; infeasible = share of proposals that failed "
           "geometric verification")
@@ -115,7 +131,12 @@ def main() -> None:
                 print(f"  {s:10s} success {sum(x['success'] for x in r)}/{len(r)}, infeasible proposals per world "
                       f"{np.mean([x['infeasible_proposals'] for x in r]):.2f}, motion calls per world "
                       f"{np.mean([x['motion_calls'] for x in r]):.1f}")
-    fails = [x for x in rows if not x["success"]]
+    for s in samplers:
+        refusals = sorted({x["reason"] for x in rows if x["sampler"] == s and x["refused"]})
+        for reason in refusals:
+            n = sum(x["reason"] == reason for x in rows if x["sampler"] == s)
+            print(f"  {s} refused {n} world(s): {reason}")
+    fails = [x for x in rows if not x["success"] and not x["refused"]]
     for x in fails[:15]:
         print(f"  failed: {x['sampler']} seed {x['seed']}: {x['reason']}")
 

@@ -1,6 +1,6 @@
 """Solve a problem: build the world, search options with a goal sampler, execute and verify.
 
-    python -m tamp.solve PROBLEM.yaml [--seed N] [--sampler learned|geometric|uniform]
+    python -m tamp.solve PROBLEM.yaml [--seed N] [--split train|test] [--sampler learned|geometric|uniform]
         [--iterations N] [--time-limit S] [--verify physics|kinematic]
         [--json OUT.json] [--scene-out SCENE.yaml] [--html OUT.html] [--meshcat] [--imagine OUT.png]
 
@@ -222,6 +222,9 @@ def parse_args(argv: list[str] | None) -> argparse.Namespace:
                                  "(chosen by the problem file: stacking, navigation).")
     ap.add_argument("problem", help="problem YAML file (e.g. problems/stack_obstacle.yaml) or a shipped problem by name (e.g. stack_obstacle)")
     ap.add_argument("--seed", type=int, default=0, help="seed of the scene and of the search (default 0)")
+    ap.add_argument("--split", choices=("train", "test"), default=None,
+                    help="a training world (the default) or a held-out one (test) of a file that holds some of "
+                         "its content out of training (stack_random.yaml's held-out colours)")
     ap.add_argument("--sampler", choices=SAMPLERS, default=None,
                     help=f"goal sampler (default {DEFAULT_SAMPLER}; learned = the shipped network, from pixels)")
     ap.add_argument("--iterations", type=int, default=SearchConfig.max_iterations,
@@ -256,7 +259,7 @@ def main(argv: list[str] | None = None) -> int:
             raise UserError(f"{flag} {path}: cannot write the file: {reason}")
     if args.iterations < 1:
         raise UserError(f"--iterations: expected a whole number >= 1, got {args.iterations}")
-    problem = load_problem(args.problem, seed=args.seed)
+    problem = load_problem(args.problem, seed=args.seed, split=args.split)
     name = args.sampler or default_sampler_name()
     if args.imagine and name != "learned":
         raise UserError("--imagine: needs the learned sampler (--sampler learned)")

@@ -14,6 +14,7 @@ class Frame:
     prev_label: str
     start: int  # index into Trial.observations
     goal: int
+    objects: tuple[str, ...] = ()  # the objects the frame's option is about: (object[, target])
 
 
 @dataclass
@@ -27,3 +28,4 @@ class Trial:
     observations: list[tuple[Observation, WorldState]] = field(default_factory=list)
     frames: list[Frame] = field(default_factory=list)
     duration_s: float = 0.0
+    object_rgba: dict[str, tuple[float, ...]] = field(default_factory=dict)  # each object's colour (RGBA in [0, 1])

@@ -9,6 +9,13 @@ Layout of DIR:
 
 In a shard, observations are stored once (obs/*, with the world state that produced each one
 in state/*), and frames (one per sub-action) index their start and goal observations.
+
+Objects are indexed in the manifest's order (``objects``; the domain's `object_names`, the same for
+every world of the problem file): ``state/block_poses`` (M, n, 4, 4) holds NaN for an object absent
+from a trial's world, ``state/object_rgba`` (M, n, 4) each object's colour (NaN when absent or
+unknown), ``frames/object`` and ``frames/target`` the index of the frame's option's object and of its
+target (-1: none). Shards written before these three (``object_rgba``, ``frames/object``,
+``frames/target``) existed lack them and read as before; `object_columns` gives NaN / -1 for them.
 """
 from __future__ import annotations
 
@@ -33,6 +40,7 @@ VERSION = 1
 MANIFEST = "manifest.json"
 LOCK = ".datagen.lock"
 COMPRESSION = dict(compression="gzip", compression_opts=4, shuffle=True)
+ABSENT_POSE = np.full((4, 4), np.nan)  # state/block_poses of an object not in a trial's world
 
 
 class DatasetError(Exception):
@@ -102,7 +110,8 @@ def write_shard(path: Path, index: int, trials: list[Trial], vocab: tuple[str, .
         for k, fr in enumerate(tr.frames):
             rtg = (0.99 ** (n - 1 - k)) if tr.success else 0.0
             frame_rows.append((t_i, k, label_index[fr.label], label_index[fr.prev_label], base + fr.start,
-                               base + fr.goal, tr.success, rtg))
+                               base + fr.goal, tr.success, rtg, _index(block_names, fr.objects, 0),
+                               _index(block_names, fr.objects, 1)))
     M, F, T, nb = len(obs_rows), len(frame_rows), len(trials), len(block_names)
     buffer = io.BytesIO()  # built in memory: HDF5 never meets a full disk (its errors there are a flood)
     with h5py.File(buffer, "w") as f:
@@ -119,17 +128,21 @@ def write_shard(path: Path, index: int, trials: list[Trial], vocab: tuple[str, .
         s.create_dataset("q", data=np.array([st.q for _, _, st in obs_rows], np.float64).reshape(M, 6))
         s.create_dataset("gripper", data=np.array([st.gripper for _, _, st in obs_rows], np.float64))
         s.create_dataset("block_poses", data=np.array(
-            [[st.block_poses[b] for b in block_names] for _, _, st in obs_rows], np.float64).reshape(M, nb, 4, 4))
+            [[st.block_poses.get(b, ABSENT_POSE) for b in block_names] for _, _, st in obs_rows],
+            np.float64).reshape(M, nb, 4, 4))
+        s.create_dataset("object_rgba", data=np.array(
+            [[trials[t_i].object_rgba.get(b, (np.nan,) * 4) for b in block_names] for t_i, _, _ in obs_rows],
+            np.float32).reshape(M, nb, 4))
         s.create_dataset("held", data=np.array(
             [-1 if st.held is None else block_names.index(st.held) for _, _, st in obs_rows], np.int8))
         s.create_dataset("grasp", data=np.array(
             [np.eye(4) if st.grasp is None else st.grasp for _, _, st in obs_rows], np.float64).reshape(M, 4, 4))
         fr = f.create_group("frames")
-        cols = list(zip(*frame_rows)) if F else [[]] * 8
+        cols = list(zip(*frame_rows)) if F else [[]] * 10
         for name, dtype, col in zip(("trial", "step", "label", "prev_label", "start", "goal", "success",
-                                     "reward_to_go"),
+                                     "reward_to_go", "object", "target"),
                                     (np.int32, np.int16, np.int16, np.int16, np.int32, np.int32, np.uint8,
-                                     np.float32), cols):
+                                     np.float32, np.int16, np.int16), cols):
             fr.create_dataset(name, data=np.array(col, dtype))
         tg = f.create_group("trials")
         tg.create_dataset("seed", data=np.array([t.seed for t in trials], np.uint64))
@@ -143,6 +156,22 @@ def write_shard(path: Path, index: int, trials: list[Trial], vocab: tuple[str, .
             "n_successes": int(sum(t.success for t in trials)), "n_frames": F, "n_observations": M,
             "failures": _count([t.failure for t in trials if not t.success]),
             "bytes": path.stat().st_size, "sha256": sha256_of(path)}
+
+
+def _index(names: tuple[str, ...], objects: tuple[str, ...], i: int) -> int:
+    """The index in `names` of the i-th of a frame's objects; -1 when it has none or the name is not stored."""
+    return names.index(objects[i]) if i < len(objects) and objects[i] in names else -1
+
+
+def object_columns(f: h5py.File) -> dict[str, np.ndarray]:
+    """A shard's per-object columns, also from shards written before they existed: ``object_rgba``
+    (M, n, 4; NaN there), ``object`` and ``target`` (F,; -1 there)."""
+    M, n = f["state/block_poses"].shape[:2]
+    F = f["frames/label"].shape[0]
+    return {"object_rgba": f["state/object_rgba"][:] if "object_rgba" in f["state"] else
+            np.full((M, n, 4), np.nan, np.float32),
+            "object": f["frames/object"][:] if "object" in f["frames"] else np.full(F, -1, np.int16),
+            "target": f["frames/target"][:] if "target" in f["frames"] else np.full(F, -1, np.int16)}
 
 
 def write_bytes_atomic(path: Path, data: bytes | memoryview) -> None:

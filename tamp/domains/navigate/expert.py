@@ -70,7 +70,7 @@ class NavExpert:
         motion.seed_planning(seed)
         rng = np.random.default_rng(seed)
         sampler = GeometricNavSampler(seed=seed)
-        trial = Trial(seed=seed)
+        trial = Trial(seed=seed, object_rgba={o.name: tuple(o.color) for o in problem.objects})
         state = world.initial_state()
         trial.observations.append((world.observe(state), state))
         prev = "none"
@@ -104,7 +104,7 @@ class NavExpert:
 
         def record(s) -> None:
             trial.observations.append((world.observe(s), s))
-            trial.frames.append(Frame(label, prev, start, len(trial.observations) - 1))
+            trial.frames.append(Frame(label, prev, start, len(trial.observations) - 1, (action.target,)))
 
         goal = q_of_pose(X_goal)
         try:

@@ -73,7 +73,7 @@ class Expert:
         rng = np.random.default_rng(seed)
         sampler = GeometricGoalSampler(seed=seed)
         planner = motion.MotionPlanner(world, seed=seed)
-        trial = Trial(seed=seed)
+        trial = Trial(seed=seed, object_rgba={b.name: tuple(b.color) for b in problem.blocks})
         state = world.initial_state()
         self._observe(world, state, trial)
         prev = "none"
@@ -120,9 +120,10 @@ class Expert:
             raise _Failed("height", f"{label}: {out.held} above {MAX_BLOCK_Z} m")
         return out
 
-    def _record(self, world, trial, label, prev, start_idx, state) -> int:
+    def _record(self, world, trial, label, prev, start_idx, state, action: Action) -> int:
         goal_idx = self._observe(world, state, trial)
-        trial.frames.append(Frame(label, prev, start_idx, goal_idx))
+        objects = (action.block,) if action.target is None else (action.block, action.target)
+        trial.frames.append(Frame(label, prev, start_idx, goal_idx, objects))
         return goal_idx
 
     def _option(self, world, planner, state, action: Action, G, prev, trial, rng):
@@ -131,12 +132,12 @@ class Expert:
 
         def step(i, new_state):
             nonlocal cur, prev
-            cur = self._record(world, trial, labels[i], prev, cur, new_state)
+            cur = self._record(world, trial, labels[i], prev, cur, new_state, action)
             prev = labels[i]
             return new_state
 
         def fail_at(i, f: _Failed):
-            self._record(world, trial, labels[i], prev, cur, state)
+            self._record(world, trial, labels[i], prev, cur, state, action)
             raise f
 
         if action.kind == "pick":
