@@ -242,9 +242,10 @@ def sample_blocks(value: Any, where: Where, table: TableSpec, rng: np.random.Gen
                   seed: int) -> tuple[list[_Placed], tuple[str, ...]]:
     """A block distribution (the mapping form of ``blocks``), sampled; also the names of every colour
     it can draw (the problem's block pool, its vocabulary)."""
-    if not isinstance(value, dict) or ("spots" in value) == ("area" in value):
-        where.fail("a block distribution needs either 'spots' (a grid or list of spots) or 'area' "
-                   "(continuous positions), not both")
+    if "spots" not in value and "area" not in value:
+        where.at("spots").fail("missing required key (or 'area', for continuous positions)")
+    if "spots" in value and "area" in value:
+        where.fail("give either 'spots' (a grid or list of spots) or 'area' (continuous positions), not both")
     in_area = "area" in value
     data = expect_mapping(value, where, BLOCK_AREA_KEYS if in_area else BLOCK_SPOT_KEYS, required=("colors",))
     size = get_field(data, "size", where, number(positive=True), DEFAULT_BLOCK_SIZE)
@@ -369,6 +370,9 @@ def parse_obstacles(value: Any, where: Where, table: TableSpec, rng: np.random.G
     """The ``obstacles``: a list (each explicit or on spots) or a distribution of a number of them
     (a mapping); names unique and distinct from block names."""
     if isinstance(value, dict):
+        if "count" not in value:
+            where.fail(f"expected a list of obstacles, or an obstacle distribution (a mapping with 'count'), "
+                       f"got {describe(value)}")
         obstacles = sample_obstacle_set(value, where, table, rng, blocks, seed)
         items = list(range(len(obstacles)))
     else:
@@ -442,8 +446,10 @@ def parse_goal(value: Any, where: Where, block_names: Sequence[str], rng: np.ran
                 parse_goal(item, where.at("one_of").at(i), block_names, np.random.default_rng(0), seed, nested=True)
         return parse_goal(items[chosen], where.at("one_of").at(chosen), block_names, rng, seed, nested=True)
     for key in ("tower", "random_tower"):
-        if key in data and len(data) > 1:
-            where.at(key).fail(f"{key!r} cannot be combined with other goal keys")
+        others = [k for k in data if k != key]
+        if key in data and others:
+            with_ = ("'on' or 'any_stack'" if set(others) <= {"on", "any_stack"} else ", ".join(map(repr, others)))
+            where.at(key).fail(f"{key!r} cannot be combined with {with_}")
     if "on" in data and "random_on" in data:
         where.at("random_on").fail("'random_on' cannot be combined with 'on'")
     pairs: list[tuple[tuple[str, str], Where]] = []
@@ -617,7 +623,7 @@ def parse_stack(data: dict, source: str, seed: int, split: str = "train") -> Pro
         episode_time_limit_s=episode_limit,
         domain=domain,
         block_pool=pool if pool != tuple(names) else (),
-        extras={"sampled": any(p.sampled for p in blocks + obstacles) or robot.jitter > 0, "split": split},
+        extras={"sampled": any(p.sampled for p in blocks + obstacles) or robot.jitter > 0},
     )
 
 

@@ -325,11 +325,11 @@ BAD = [
     ("unknown camera key", explicit, set_in("camera", {"zoom": 2}), "camera.zoom", "unknown key 'zoom'"),
     ("unknown robot key", explicit, set_in("robot.q0", [0]), "robot.q0", "unknown key 'q0' (allowed: start_q, start_q_jitter, start_gripper)"),
     ("unknown block key", explicit, set_in("blocks.1.pos", [0, 0]), "blocks[1].pos", "unknown key 'pos' (allowed: name, color, size, position, yaw)"),
-    ("unknown distribution key", sampled, set_in("blocks.jiter_xy", 0.1), "blocks.jiter_xy", "unknown key 'jiter_xy' (allowed: size, colors, spots, jitter_xy, yaw_range)"),
+    ("unknown distribution key", sampled, set_in("blocks.jiter_xy", 0.1), "blocks.jiter_xy", "unknown key 'jiter_xy' (allowed: size, colors, held_out_colors, count, spots, jitter_xy, yaw_range)"),
     ("unknown spot grid key", sampled, set_in("blocks.spots.z", [0]), "blocks.spots.z", "unknown key 'z' (allowed: x, y)"),
     ("unknown obstacle key", explicit, set_in("obstacles.0.spin", 1), "obstacles[0].spin", "unknown key 'spin'"),
     ("unknown sampled obstacle key", sampled, set_in("obstacles.0.position", [0, 0]), "obstacles[0].position", "allowed: name, size, spots, jitter_xy, yaw_range, color"),
-    ("unknown goal key", explicit, set_in("goal.above", 1), "goal.above", "unknown key 'above' (allowed: on, tower, any_stack)"),
+    ("unknown goal key", explicit, set_in("goal.above", 1), "goal.above", "unknown key 'above' (allowed: on, tower, any_stack, random_on, random_tower, one_of)"),
     # missing keys
     ("missing robot", explicit, drop("robot"), "robot", "missing required key"),
     ("missing start_q", explicit, drop("robot.start_q"), "robot.start_q", "missing required key"),
@@ -346,7 +346,7 @@ BAD = [
     ("float for width", explicit, set_in("camera", {"width": 64.5}), "camera.width", "expected a whole number, got 64.5"),
     ("zero height", explicit, set_in("camera", {"height": 0}), "camera.height", "expected a whole number >= 1, got 0"),
     ("nan joint", explicit, set_in("robot.start_q.0", float("nan")), "robot.start_q[0]", "expected a finite number, got nan"),
-    ("list for obstacles", explicit, set_in("obstacles", {"a": 1}), "obstacles", "expected a list of obstacles, got a mapping"),
+    ("list for obstacles", explicit, set_in("obstacles", {"a": 1}), "obstacles", "expected a list of obstacles, or an obstacle distribution (a mapping with 'count'), got a mapping"),
     # bool is not a number
     ("bool time limit", explicit, set_in("episode_time_limit_s", True), "episode_time_limit_s", "expected a number, got true"),
     ("bool block size", explicit, set_in("blocks.0.size", False), "blocks[0].size", "expected a number, got false"),
