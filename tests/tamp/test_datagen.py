@@ -317,3 +317,46 @@ def test_a_contact_sheet_that_cannot_be_written_is_one_line(small, tmp_path):
                        capture_output=True, text=True, timeout=120)
     assert r.returncode == 2 and "Traceback" not in r.stderr, r.stderr
     assert r.stderr.startswith(f"error: {sheet}: cannot write the contact sheet") and len(r.stderr.splitlines()) == 1
+
+
+def test_records_store_each_objects_colour_pose_and_the_frames_object_by_index(tmp_path):
+    """On stack_random (a few of ten palette colours per world): the manifest's object order, NaN for the
+    objects a world lacks, each present object's palette RGBA, and each frame's object/target indices
+    agreeing with its label; a shard written before these columns existed reads as NaN / -1."""
+    from tamp.datagen.store import object_columns
+    from tamp.schema import PALETTE
+
+    problem = str(ROOT / "problems" / "stack_random.yaml")
+    m = generate(problem, tmp_path / "ds", 3, seed=1, workers=1, shard_size=3, progress=False)
+    names = m["objects"]
+    assert names == list(load_problem(problem).possible_blocks) and len(m["label_vocabulary"]) == 1 + 9 * len(names)
+    shard = next((tmp_path / "ds").glob("shard_*.h5"))
+    with h5py.File(shard, "r") as f:
+        cols = object_columns(f)
+        poses, trial_of = f["state/block_poses"][:], f["obs/trial"][:]
+        labels = [m["label_vocabulary"][i] for i in f["frames/label"][:]]
+        starts, seeds = f["frames/start"][:], f["trials/seed"][:]
+    for t, seed in enumerate(seeds):
+        world = load_problem(problem, seed=int(seed))
+        rows = trial_of == t
+        for i, name in enumerate(names):
+            if name in world.block_names:
+                assert np.allclose(cols["object_rgba"][rows, i], PALETTE[name]) and np.isfinite(poses[rows, i]).all()
+            else:
+                assert np.isnan(cols["object_rgba"][rows, i]).all() and np.isnan(poses[rows, i]).all()
+    assert labels
+    for label, obj, target, start in zip(labels, cols["object"], cols["target"], starts):
+        if label.startswith("pick("):
+            assert label.startswith(f"pick({names[obj]}):") and target == -1
+        else:
+            assert label.startswith(f"place(on={names[target]}):") and obj >= 0 and obj != target
+        assert np.isfinite(poses[start, obj]).all()
+    old = tmp_path / "old.h5"  # the same shard without the new columns, as older datagen wrote it
+    with h5py.File(shard, "r") as src, h5py.File(old, "w") as dst:
+        for group in ("obs", "state", "frames", "trials"):
+            src.copy(group, dst)
+        del dst["state/object_rgba"], dst["frames/object"], dst["frames/target"]
+    with h5py.File(old, "r") as f:
+        cols_old = object_columns(f)
+    assert np.isnan(cols_old["object_rgba"]).all() and (cols_old["object"] == -1).all()
+    assert cols_old["object_rgba"].shape == cols["object_rgba"].shape

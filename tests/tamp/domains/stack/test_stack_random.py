@@ -205,3 +205,18 @@ def test_footprint_gap_matches_known_distances_and_fcl():
         u, v = (ObstacleSpec("o", tuple(rng.uniform(0.02, 0.1, 3)), (*rng.uniform(-0.2, 0.2, 2), 0.05),
                              float(rng.uniform(-3, 3))) for _ in range(2))
         assert footprint_gap(footprint(u), footprint(v)) == pytest.approx(gap(u, v), abs=1e-9)
+
+
+def test_the_geometric_sampler_solves_a_seeded_world_verified_in_physics():
+    from tamp.solve import solve
+
+    problem = load_problem(RANDOM, seed=1)  # 4 blocks at any yaw, an obstacle; goal: any two stacked
+    assert len(problem.blocks) == 4 and problem.obstacles and problem.goal.any_stack == 2
+    result = solve(problem, "geometric", seed=1, verify="physics")
+    assert result.success, result.reason
+    assert result.verification["kind"] == "physics" and result.verification["verdict"] == "verified"
+    final = {n: np.array(v["xyz"]) for n, v in result.verification["final_block_poses"].items()}
+    stacked = [(a, b) for a in final for b in final
+               if a != b and np.linalg.norm(final[a][:2] - final[b][:2]) < 0.02
+               and abs(final[a][2] - final[b][2] - 0.05) < 0.005]
+    assert len(stacked) == 1  # the simulated blocks really stand one on another
