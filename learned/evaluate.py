@@ -15,12 +15,14 @@ generator. Per sample, the N hypotheses are one set; the metrics are
                            the loss trains); label_acc_best = its next-label accuracy
   label_acc_h0             next-label accuracy of hypothesis 0
   value_acc / value_auc    V(h) of the input state against the trial's success (threshold 0.5; ROC AUC)
+  value_ece                V(h)'s expected calibration error (10 equal-width bins; reliability.png plots them)
   prior_top1               p(a|h) top-1 = the action taken, on frames of successful trials
   coverage_2cm             share of held-out goals with some hypothesis within 2 cm
   winner_share             how often each hypothesis wins (MHP diversity)
 
-Writes DIR (default RUN_DIR)/eval.md, eval.json and imagined.png (rows: examples; columns: the input
-image, the true goal and the N imagined goals, titled with the action label).
+Writes DIR (default RUN_DIR)/eval.md, eval.json (with the reliability bins, value_reliability),
+imagined.png (rows: examples; columns: the input image, the true goal and the N imagined goals, titled
+with the action label) and reliability.png (V(h)'s reliability diagram).
 """
 from __future__ import annotations
 
@@ -44,13 +46,14 @@ from tamp.fileio import write_text_atomic
 
 from .data import FrameStream, dataset_domain, model_targets
 from .loss import hypothesis_costs
-from .metrics import hypothesis_errors, roc_auc
+from .metrics import expected_calibration_error, hypothesis_errors, reliability_bins, roc_auc
 from .checkpoint import load_model_file
 from .model import GoalPredictor
 from .train_config import resolve_device
 from .train_data import open_data, to_device
 
-__all__ = ["evaluate", "load_run", "summarize", "write_markdown", "plot_imagined", "main", "METRICS"]
+__all__ = ["evaluate", "load_run", "summarize", "write_markdown", "plot_imagined", "plot_reliability", "main",
+           "METRICS"]
 
 # name -> (description, lower is better?, (lo, hi) range)
 METRICS: dict[str, tuple[str, bool | None, tuple[float, float]]] = {
@@ -69,6 +72,7 @@ METRICS: dict[str, tuple[str, bool | None, tuple[float, float]]] = {
     "label_acc_h0": ("next-label accuracy, hypothesis 0", False, (0.0, 1.0)),
     "value_acc": ("V(h) accuracy vs trial success (threshold 0.5)", False, (0.0, 1.0)),
     "value_auc": ("V(h) ROC AUC vs trial success", False, (0.0, 1.0)),
+    "value_ece": ("V(h) expected calibration error vs trial success (10 bins)", True, (0.0, 1.0)),
     "prior_top1": ("p(a|h) top-1 accuracy, successful trials", False, (0.0, 1.0)),
     "coverage_2cm": ("share of goals with a hypothesis within 2 cm", False, (0.0, 1.0)),
     "start_pos_err_cm_median": ("option-start goals (what a planner asks for): position error, best of N, "
@@ -144,6 +148,7 @@ def summarize(acc: dict[str, np.ndarray], n_hypotheses: int, gripper_max_m: floa
         "label_acc_h0": acc["label_correct"][:, 0].mean(),
         "value_acc": ((value >= 0.5) == success).mean(),
         "value_auc": roc_auc(value, success),
+        "value_ece": expected_calibration_error(value, success),
         "prior_top1": (acc["prior_pred"][success] == acc["action"][success]).mean() if success.any() else math.nan,
         "coverage_2cm": (pos_best < 2.0).mean(),
     }
@@ -158,6 +163,7 @@ def summarize(acc: dict[str, np.ndarray], n_hypotheses: int, gripper_max_m: floa
     if anchored is not None and np.isfinite(anchored).any():
         m["anchor_err_cm_median"] = np.nanmedian(anchored)
     out: dict[str, Any] = {k: _finite(v) for k, v in m.items()}
+    out["value_reliability"] = reliability_bins(value, success)
     out["winner_share"] = (np.bincount(win, minlength=n_hypotheses) / max(len(win), 1)).round(4).tolist()
     out["n_samples"] = int(len(win))
     out["n_trials"] = int(len(np.unique(acc["trial_seed"])))
@@ -255,11 +261,14 @@ def evaluate(run_dir: str | os.PathLike, data_dir: str | os.PathLike | Dataset, 
     if write:
         out_path = Path(out_dir) if out_dir is not None else (Path(run_dir) if Path(run_dir).is_dir() else Path(run_dir).parent)
         out_path.mkdir(parents=True, exist_ok=True)
-        files = {"json": out_path / "eval.json", "md": out_path / "eval.md", "png": out_path / "imagined.png"}
+        files = {"json": out_path / "eval.json", "md": out_path / "eval.md", "png": out_path / "imagined.png",
+                 "reliability": out_path / "reliability.png"}
         result["files"] = {k: str(v) for k, v in files.items()}
         write_text_atomic(files["json"], json.dumps(result, indent=1) + "\n")
         write_text_atomic(files["md"], write_markdown(result))
         plot_imagined(shown, files["png"], cfg.n_hypotheses)
+        plot_reliability(metrics["value_reliability"], files["reliability"], metrics.get("value_ece"),
+                         metrics.get("value_auc"))
     return result
 
 
@@ -318,13 +327,47 @@ def plot_imagined(examples: Sequence[dict], path: str | os.PathLike, n_hypothese
     os.replace(tmp, path)
 
 
+def plot_reliability(bins: Sequence[dict], path: str | os.PathLike, ece: float | None = None,
+                     auc: float | None = None) -> None:
+    """Reliability diagram of V(h): observed success frequency against mean predicted value per bin (the
+    diagonal is perfect calibration), with the share of predictions per bin below."""
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, (top, bottom) = plt.subplots(2, 1, figsize=(3.6, 4.4), sharex=True, gridspec_kw={"height_ratios": (3, 1)})
+    width = bins[0]["hi"] - bins[0]["lo"] if bins else 0.1
+    full = [b for b in bins if b["count"]]
+    top.plot([0, 1], [0, 1], color="0.6", lw=0.8, ls="--", label="perfect calibration")
+    top.bar([b["lo"] for b in full], [b["frequency"] for b in full], width=width, align="edge", color="tab:blue",
+            alpha=0.35, edgecolor="tab:blue", label="observed success frequency")
+    top.plot([b["mean_prob"] for b in full], [b["frequency"] for b in full], "o-", color="tab:blue", ms=3, lw=1)
+    top.set(xlim=(0, 1), ylim=(0, 1), ylabel="success frequency")
+    stats = ", ".join(f"{k} {v:.3f}" for k, v in (("ECE", ece), ("AUC", auc)) if v is not None)
+    top.set_title(f"V(h) reliability{': ' + stats if stats else ''}", fontsize=8)
+    top.legend(fontsize=6, loc="upper left")
+    total = max(1, sum(b["count"] for b in bins))
+    bottom.bar([b["lo"] for b in bins], [b["count"] / total for b in bins], width=width, align="edge", color="0.5")
+    bottom.set(xlabel="predicted value V(h)", ylabel="share")
+    for ax in (top, bottom):
+        ax.tick_params(labelsize=6)
+        ax.xaxis.label.set_size(7)
+        ax.yaxis.label.set_size(7)
+    fig.tight_layout()
+    tmp = Path(path).with_name(f".{Path(path).stem}.tmp.png")
+    fig.savefig(tmp, dpi=110)
+    plt.close(fig)
+    os.replace(tmp, path)
+
+
 def build_parser() -> argparse.ArgumentParser:
     ap = argparse.ArgumentParser(prog="python -m learned.evaluate", description=__doc__.splitlines()[0],
                                  formatter_class=argparse.RawDescriptionHelpFormatter,
                                  epilog="\n".join(__doc__.splitlines()[4:]))
     ap.add_argument("run_dir", help="training run directory (holds model.pt), or a model file")
     ap.add_argument("data_dir", help="dataset directory; its held-out trials are evaluated")
-    ap.add_argument("--out", default=None, help="where to write eval.md/eval.json/imagined.png (default RUN_DIR)")
+    ap.add_argument("--out", default=None, help="where to write eval.md/eval.json/imagined.png/reliability.png "
+                                                "(default RUN_DIR)")
     ap.add_argument("--batches", type=int, default=None, help="at most N held-out batches (default all)")
     ap.add_argument("--batch-size", type=int, default=64)
     ap.add_argument("--holdout", type=float, default=None, help="held-out share (default: the run's)")
@@ -342,9 +385,10 @@ def main(argv: list[str] | None = None) -> int:
     print(f"{m['n_samples']} held-out frames of {m['n_trials']} trials: image MAE {format_metric(m['image_mae_best'])} (best) "
           f"{format_metric(m['image_mae_mean'])} (mean); position {format_metric(m['pos_err_cm_median'])} cm median; orientation "
           f"{format_metric(m['ori_err_deg_median'])} deg median; next label {format_metric(m['label_acc_best'])}; value acc "
-          f"{format_metric(m['value_acc'])} AUC {format_metric(m['value_auc'])}; prior {format_metric(m['prior_top1'])}; coverage@2cm "
+          f"{format_metric(m['value_acc'])} AUC {format_metric(m['value_auc'])} ECE {format_metric(m['value_ece'])}; "
+          f"prior {format_metric(m['prior_top1'])}; coverage@2cm "
           f"{format_metric(m['coverage_2cm'])}")
-    print(f"wrote {res['files']['md']}, {res['files']['json']}, {res['files']['png']}")
+    print(f"wrote {res['files']['md']}, {res['files']['json']}, {res['files']['png']}, {res['files']['reliability']}")
     return 0
 
 

@@ -1,6 +1,8 @@
 """Evaluation metrics of the goal predictor, in numpy: ROC AUC by ranks, per-hypothesis pose errors.
 
 * :func:`roc_auc` -- the Mann-Whitney statistic from average ranks (ties count one half), no sklearn.
+* :func:`reliability_bins` / :func:`expected_calibration_error` -- how well predicted probabilities
+  match observed frequencies (equal-width bins; ECE = the count-weighted mean gap per bin).
 * :func:`position_error` -- Euclidean distance of the encoded xyz (metres).
 * :func:`hypothesis_errors` -- the per-sample, per-hypothesis errors of one batch of network outputs;
   orientation errors come from the dataset domain's `LearnedHooks.orientation_error_deg` (each domain
@@ -12,7 +14,10 @@ from typing import Callable, Mapping
 
 import numpy as np
 
-__all__ = ["rankdata", "roc_auc", "position_error", "rotation_angle_deg", "hypothesis_errors"]
+__all__ = ["rankdata", "roc_auc", "reliability_bins", "expected_calibration_error", "position_error",
+           "rotation_angle_deg", "hypothesis_errors"]
+
+CALIBRATION_BINS = 10
 
 
 def rankdata(x: np.ndarray) -> np.ndarray:
@@ -42,6 +47,32 @@ def roc_auc(scores: np.ndarray, labels: np.ndarray) -> float:
         return float("nan")
     r = rankdata(scores)
     return float((r[pos].sum() - n_pos * (n_pos + 1) / 2.0) / (n_pos * n_neg))
+
+
+def reliability_bins(probs: np.ndarray, labels: np.ndarray, n_bins: int = CALIBRATION_BINS) -> list[dict]:
+    """Per equal-width bin of [0, 1] (a probability of 1 falls in the last): its bounds, the number of
+    predictions in it, their mean and the observed frequency of positives (None in an empty bin)."""
+    p = np.clip(np.asarray(probs, float).ravel(), 0.0, 1.0)
+    y = (np.asarray(labels).ravel() > 0.5).astype(float)
+    which = np.minimum((p * n_bins).astype(int), n_bins - 1)
+    out = []
+    for b in range(n_bins):
+        inside = which == b
+        n = int(inside.sum())
+        out.append({"lo": b / n_bins, "hi": (b + 1) / n_bins, "count": n,
+                    "mean_prob": float(p[inside].mean()) if n else None,
+                    "frequency": float(y[inside].mean()) if n else None})
+    return out
+
+
+def expected_calibration_error(probs: np.ndarray, labels: np.ndarray, n_bins: int = CALIBRATION_BINS) -> float:
+    """Expected calibration error: sum over bins of (share of predictions in the bin) x |mean predicted
+    probability - observed frequency| (nan without predictions)."""
+    bins = reliability_bins(probs, labels, n_bins)
+    total = sum(b["count"] for b in bins)
+    if total == 0:
+        return float("nan")
+    return float(sum(b["count"] * abs(b["mean_prob"] - b["frequency"]) for b in bins if b["count"]) / total)
 
 
 def position_error(pred: np.ndarray, true: np.ndarray) -> np.ndarray:

@@ -12,7 +12,8 @@ import pytest
 torch = pytest.importorskip("torch")
 
 from learned.evaluate import METRICS, evaluate  # noqa: E402
-from learned.metrics import rankdata, roc_auc  # noqa: E402
+from learned.evaluate import plot_reliability  # noqa: E402
+from learned.metrics import expected_calibration_error, rankdata, reliability_bins, roc_auc  # noqa: E402
 from tamp.domains.stack.encoding import decode_pose, encode_pose, orientation_error_deg  # noqa: E402
 from learned.train import TrainConfig, train  # noqa: E402
 from tamp.cli import UserError  # noqa: E402
@@ -47,7 +48,7 @@ def _cli(*args, timeout=300):
 def test_cli_end_to_end(run, dataset, tmp_path):
     proc = _cli(run, dataset, "--out", tmp_path / "ev", "--examples", 4)
     assert proc.returncode == 0, proc.stderr
-    for name in ("eval.md", "eval.json", "imagined.png"):
+    for name in ("eval.md", "eval.json", "imagined.png", "reliability.png"):
         assert (tmp_path / "ev" / name).is_file(), name
     res = json.loads((tmp_path / "ev/eval.json").read_text())
     m = res["metrics"]
@@ -60,7 +61,9 @@ def test_cli_end_to_end(run, dataset, tmp_path):
     assert m["pos_err_cm_median"] <= m["winner_pos_err_cm_median"] + 1e-9
     assert len(m["winner_share"]) == 4 and sum(m["winner_share"]) == pytest.approx(1.0, abs=1e-3)
     md = (tmp_path / "ev/eval.md").read_text()
-    assert "| metric | value |" in md and "coverage_2cm" in md and "value_auc" in md
+    assert "| metric | value |" in md and "coverage_2cm" in md and "value_auc" in md and "value_ece" in md
+    bins = m["value_reliability"]
+    assert len(bins) == 10 and sum(b["count"] for b in bins) == m["n_samples"]
     import matplotlib.image
     img = matplotlib.image.imread(tmp_path / "ev/imagined.png")
     assert img.ndim == 3 and img.shape[0] > 200 and img.shape[1] > 400  # 4 rows x (2 + 4) columns
@@ -179,3 +182,38 @@ def test_ablate_runs_with_tiny_steps(dataset, tmp_path):
     assert (cfg["baseline"]["noise_dim"], cfg["no_noise"]["noise_dim"]) == (32, 0)
     assert (cfg["baseline"]["dropout"], cfg["dropout_0.5"]["dropout"]) == (0.125, 0.5)
     assert (cfg["baseline"]["n_hypotheses"], cfg["nh_1"]["n_hypotheses"]) == (4, 1)
+
+
+# ---- value calibration ------------------------------------------------------------------------------
+
+def test_ece_of_a_small_hand_worked_case():
+    # bin [0.1, 0.2): predicted 0.1, observed 1/2 -> gap 0.4; bin [0.9, 1]: predicted 0.9, observed 1 -> 0.1
+    probs, labels = np.array([0.1, 0.1, 0.9, 0.9]), np.array([0, 1, 1, 1])
+    assert expected_calibration_error(probs, labels) == pytest.approx(0.5 * 0.4 + 0.5 * 0.1)
+    bins = reliability_bins(probs, labels)
+    assert [b["count"] for b in bins] == [0, 2, 0, 0, 0, 0, 0, 0, 0, 2]
+    assert bins[1]["frequency"] == 0.5 and bins[9]["mean_prob"] == pytest.approx(0.9) and bins[0]["frequency"] is None
+    assert reliability_bins([1.0], [1])[9]["count"] == 1  # a probability of 1 falls in the last bin
+    assert math.isnan(expected_calibration_error([], []))
+
+
+def test_ece_is_small_for_calibrated_and_large_for_overconfident_predictions():
+    rng = np.random.default_rng(0)
+    p = rng.uniform(size=20000)
+    y = rng.uniform(size=p.size) < p  # outcomes drawn with the predicted probabilities
+    assert expected_calibration_error(p, y) < 0.02
+    sharp = np.where(p > 0.5, 0.99, 0.01)  # the same outcomes, predicted near-certainly
+    assert expected_calibration_error(sharp, y) > 0.2
+    assert roc_auc(p, y) == pytest.approx(roc_auc(sharp, y), abs=0.1)  # ranking alone does not see it
+
+
+def test_reliability_plot_is_written_headless(tmp_path):
+    rng = np.random.default_rng(1)
+    p = rng.uniform(size=500)
+    y = rng.uniform(size=p.size) < p
+    path = tmp_path / "reliability.png"
+    plot_reliability(reliability_bins(p, y), path, expected_calibration_error(p, y), roc_auc(p, y))
+    import matplotlib.image
+    img = matplotlib.image.imread(path)
+    assert img.ndim == 3 and img.shape[0] > 300 and img.shape[1] > 300 and img[..., :3].std() > 0.05
+    assert not list(tmp_path.glob(".*.tmp.png"))
