@@ -28,17 +28,15 @@ def layout(problem: Any) -> dict[str, np.ndarray]:
 
 def training_layouts(ds: Dataset, *, heldout: Iterable[int] = ()) -> tuple[tuple[str, ...], np.ndarray, np.ndarray]:
     """(object names, (N, n_objects, 2) positions, (N,) trial seeds) of the dataset's training worlds,
-    rebuilt from its problem file and trial seeds; trial seeds in `heldout` are left out."""
+    rebuilt from its problem file and trial seeds; trial seeds in `heldout` are left out. The names are
+    every object any of those worlds has (sorted); a world without one of them holds NaN there."""
     source = str(dataset_problem(ds))
     data = read_yaml(source)
     skip = set(int(s) for s in heldout)
     seeds = sorted({int(s) for shard in ds.shards for s in _trial_seeds(shard)} - skip)
-    names: tuple[str, ...] = ()
-    rows = []
-    for seed in seeds:
-        lay = layout(problem_from_dict(data, source, seed))
-        names = names or tuple(sorted(lay))
-        rows.append([lay[n] for n in names])
+    layouts = [layout(problem_from_dict(data, source, seed)) for seed in seeds]
+    names = tuple(sorted({n for lay in layouts for n in lay}))
+    rows = [[lay.get(n, (np.nan, np.nan)) for n in names] for lay in layouts]
     return names, np.array(rows, float).reshape(len(rows), len(names), 2), np.array(seeds, np.int64)
 
 
@@ -56,12 +54,16 @@ def dataset_problem(ds: Dataset) -> Path:
 
 
 def shares_layout(problem: Any, names: tuple[str, ...], train: np.ndarray, tol: float = SAME_LAYOUT_M) -> bool:
-    """Whether some training world puts every object of `problem` within `tol` of where it stands."""
+    """Whether some training world has exactly the objects of `problem` and puts every one within `tol`
+    of where it stands."""
     lay = layout(problem)
-    if tuple(sorted(lay)) != names or not len(train):
+    if not set(lay) <= set(names) or not len(train):
         return False
-    xy = np.array([lay[n] for n in names])
-    return bool((np.linalg.norm(train - xy, axis=-1).max(axis=1) <= tol).any())
+    xy = np.array([lay.get(n, (np.nan, np.nan)) for n in names], float)
+    present = ~np.isnan(xy[:, 0])
+    same_objects = (~np.isnan(train[:, :, 0]) == present).all(axis=1)
+    far = np.linalg.norm(train[:, present] - xy[present], axis=-1).max(axis=1, initial=0.0)
+    return bool((same_objects & (far <= tol)).any())
 
 
 def _trial_seeds(shard: Path) -> np.ndarray:

@@ -40,3 +40,21 @@ def test_held_out_trials_are_left_out_of_the_training_layouts(dataset):
     all_seeds = training_layouts(dataset)[2]
     _, train, seeds = training_layouts(dataset, heldout=all_seeds[:1])
     assert len(train) == 2 and list(seeds) == list(all_seeds[1:])
+
+
+def test_worlds_with_different_objects_never_share_a_layout(tmp_path):
+    """stack_random: each world has its own colours; the layouts hold NaN for the objects a world lacks,
+    and a world matches only a training world of the very same objects."""
+    problem = ROOT / "problems/stack_random.yaml"
+    generate(str(problem), tmp_path / "ds", 2, seed=3, workers=1, shard_size=2, progress=False)
+    names, train, seeds = training_layouts(open_dataset(tmp_path / "ds"))
+    worlds = [load_problem(problem, seed=int(s)) for s in seeds]
+    assert set(names) == {n for w in worlds for n in layout(w)}
+    assert np.isnan(train).any()  # two worlds of 3-5 of 8 colours: some colour is missing from one
+    for w in worlds:
+        assert shares_layout(w, names, train)
+    first = worlds[0]
+    assert not shares_layout(first, names, train[1:])  # the other world: other objects, or elsewhere
+    fewer = train[:1].copy()
+    fewer[0, names.index(first.block_names[0])] = np.nan  # the same world less one object
+    assert not shares_layout(first, names, fewer)
