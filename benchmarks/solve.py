@@ -88,13 +88,15 @@ def main() -> None:
     seeds = parse_seeds(args.seeds)
     shared = layout_shared(args.problem, seeds, args.dataset) if args.dataset else set()
     samplers = args.samplers.split(",")
-    jobs = [(args.problem, s, seed, args.time_limit, args.search, args.split, args.verify) for s in samplers for seed in seeds]
+    jobs = [(args.problem, s, seed, args.time_limit, args.search, args.split, args.verify)
+            for s in samplers for seed in seeds]
     rows = []
     with ProcessPoolExecutor(max_workers=args.workers, max_tasks_per_child=1) as pool:
         for row in tqdm(pool.map(one, jobs), total=len(jobs), desc="solving"):
             rows.append(row)
     split = f", {args.split} split" if args.split else ""
-    print(f"\n{args.problem}{split}, seeds {args.seeds}, {args.search} search, {args.verify} verification, time limit {args.time_limit:g} s, "
+    print(f"\n{args.problem}{split}, seeds {args.seeds}, {args.search} search, {args.verify} verification, "
+          f"time limit {args.time_limit:g} s, "
           f"{args.workers} worker(s)")
     print("times and calls are medians over solved worlds; infeasible = share of proposals that failed "
           "geometric verification")
@@ -126,7 +128,7 @@ def main() -> None:
         print(f"\nworlds where some choices fail (the geometric sampler met an infeasible proposal): "
               f"{len(hard)}/{len(seeds)}")
         for s in samplers:
-            r = [x for x in by[s] if x["seed"] in hard]
+            r = [x for x in by[s] if x["seed"] in hard and not x["refused"]]
             if r:
                 print(f"  {s:10s} success {sum(x['success'] for x in r)}/{len(r)}, infeasible proposals per world "
                       f"{np.mean([x['infeasible_proposals'] for x in r]):.2f}, motion calls per world "
