@@ -127,3 +127,17 @@ def test_solve_refuses_such_a_problem_before_planning(tiny):
     with pytest.raises(UserError, match="not trained on object 'purple'"):
         solve(stack_problem(["red", "purple"], {"on": ["purple", "red"]}), LearnedGoalSampler.load(tiny),
               world=object())  # the world is never used: refused before the search
+
+
+def test_a_stack_random_world_with_unseen_colours_is_refused_in_one_line(tiny):
+    """stack_random's vocabulary lists its whole palette: the 4-colour weights refuse every world of the
+    file (held-out colours and training colours they never saw), naming the colours, never a traceback."""
+    from tamp.problem import load_problem
+
+    s = LearnedGoalSampler.load(tiny)
+    for split in ("train", "test"):
+        with pytest.raises(UserError) as info:
+            s.check_problem(load_problem("stack_random", seed=3, split=split))
+        text = str(info.value)
+        assert "\n" not in text and text.endswith("or --sampler geometric")
+        assert "not trained on objects 'orange', 'purple', 'white', 'black', 'cyan', 'magenta'" in text
