@@ -394,7 +394,8 @@ def sample_obstacle_set(value: dict, where: Where, table: TableSpec, rng: np.ran
                         blocks: Sequence[_Placed], seed: int) -> list[_Placed]:
     """An obstacle distribution: a drawn number of boxes, each of a size drawn between ``size_min``
     and ``size_max``, at a position in ``area`` and a yaw from ``yaw_range``, redrawn (rejection
-    sampling) until its footprint is at least ``clearance`` from every block and earlier obstacle."""
+    sampling) until its footprint is at least ``clearance`` from every block and earlier obstacle (and
+    clear of the robot's base)."""
     data = expect_mapping(value, where, OBSTACLE_SET_KEYS, required=("count", "size_min", "size_max", "area"))
     count = expect_count(data["count"], where.at("count"), 0, MAX_OBSTACLES)
     lo = expect_vec(data["size_min"], where.at("size_min"), 3, positive=True)
@@ -417,7 +418,8 @@ def sample_obstacle_set(value: dict, where: Where, table: TableSpec, rng: np.ran
             spec = ObstacleSpec(name, size, (xy[0], xy[1], table.top_z + size[2] / 2), float(rng.uniform(*yaw_range)),
                                 color)
             corners = footprint(spec)
-            if area.holds(xy) and all(footprint_gap(corners, c) >= clearance for _, c in shapes):
+            if (area.holds(xy) and footprint_distance(spec) >= BASE_RADIUS_M
+                    and all(footprint_gap(corners, c) >= clearance for _, c in shapes)):
                 break
         else:
             where.at("area").fail(f"could not place obstacle {name!r} {clearance:g} m clear of the blocks and "
