@@ -16,7 +16,7 @@ from tamp.domains import get_domain, known_domains
 from tamp.problem import ProblemError, load_problem, problem_file, shipped_problems
 
 ROOT = Path(__file__).resolve().parents[1]
-PROBLEMS = ("explicit_scene", "navigate", "stack_obstacle", "tower3")
+PROBLEMS = ("explicit_scene", "navigate", "stack_obstacle", "stack_random", "tower3")
 
 
 def test_the_drake_models_are_package_data():
