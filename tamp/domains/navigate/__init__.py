@@ -3,7 +3,8 @@
 
 It plugs into the shared search, solve, datagen and learned code through `DOMAIN` (tamp.domains):
 option investigate(object) with the label "investigate(object):drive", OMPL Reeds-Shepp motions
-with Drake collision checks, geometric and uniform baselines, a noisy expert, an execution check.
+with Drake collision checks, geometric and uniform baselines, a noisy expert, an execution check,
+execution in Drake's simulator (`sim`) and explicit scene files (`problem.scene_data`).
 """
 from __future__ import annotations
 
@@ -69,6 +70,25 @@ def _execute(world, state, plan):
     return execute(world, state, plan)
 
 
+def _simulate(problem, plan, start_state=None):
+    from .sim import simulate
+    return simulate(problem, plan, start_state)
+
+
+def _scene_data(problem):
+    from .problem import scene_data
+    return scene_data(problem)
+
+
+def _parse_option(text: str) -> task.Investigate:
+    """'investigate(barrel)' (str of an Investigate) -> the option."""
+    import re
+    m = re.fullmatch(r"investigate\(([^():=,]+)\)", text.strip())
+    if m is None:
+        raise ValueError(f"not a navigation option: {text!r}")
+    return task.Investigate(m[1])
+
+
 def _geometric(seed: int = 0):
     from .samplers import GeometricNavSampler
     return GeometricNavSampler(seed=seed)
@@ -112,4 +132,7 @@ DOMAIN = Domain(
                          weights="weights/navigate/model.pt", orientation_error_deg=heading_error_deg),
     summary_noun="a navigation problem",
     layout=lambda problem: {o.name: o.position[:2] for o in (*problem.objects, *problem.clutter)},
+    simulate=_simulate,
+    scene_data=_scene_data,
+    parse_option=_parse_option,
 )

@@ -34,7 +34,8 @@ TOP_KEYS = ("name", "domain", "episode_time_limit_s", "yard", "camera", "robot",
 YARD_KEYS = ("size", "color")
 ROBOT_KEYS = ("size", "wheel_radius", "turning_radius", "start")
 OBJECT_KEYS = ("shape", "size", "color", "position", "yaw")
-CLUTTER_KEYS = ("count", "size_min", "size_max", "color")
+CLUTTER_KEYS = ("boxes", "count", "size_min", "size_max", "color")
+BOX_KEYS = ("size", "position", "yaw")
 STANDOFF_KEYS = ("gap", "distance_tol", "facing_tol_deg")
 GOAL_KEYS = ("investigate",)
 OVERHEAD = CameraSpec(target=(0.0, 0.0, 0.0), distance=11.5, pitch=-math.pi / 2, yaw=0.0,
@@ -203,18 +204,19 @@ def _check_start(start, placed, robot: RobotSpec, where: Where) -> None:
 
 def _clutter(value: Any, where: Where, yard, placed: list[NavObject], start, robot: RobotSpec, rng,
              seed) -> list[ObstacleSpec]:
-    """`count` boxes sized uniformly in [size_min, size_max], clear of each object's close ring and of the start."""
+    """The explicit `boxes` (each size, position [x, y], yaw), then `count` boxes sized uniformly in
+    [size_min, size_max], clear of each object's close ring, of the start and of each other."""
     data = expect_mapping(value, where, CLUTTER_KEYS)
+    color = expect_color(data.get("color", [0.45, 0.30, 0.15]), where.at("color"))
+    out = _given_boxes(data.get("boxes", []), where.at("boxes"), yard, start, robot, color)
+    circles: list[tuple[tuple[float, float], float]] = [(c.position[:2], 0.5 * math.hypot(*c.size[:2])) for c in out]
     count = get_field(data, "count", where, lambda v, w: expect_int(v, w, minimum=0, maximum=50), 0)
     lo = get_field(data, "size_min", where, vec(3, positive=True), (0.3, 0.3, 0.3))
     hi = get_field(data, "size_max", where, vec(3, positive=True), (0.9, 0.9, 0.8))
     for i, (a, b) in enumerate(zip(lo, hi)):
         if a > b:
             where.at("size_min").at(i).fail(f"{a:g} is above size_max[{i}] = {b:g}")
-    color = expect_color(data.get("color", [0.45, 0.30, 0.15]), where.at("color"))
-    out: list[ObstacleSpec] = []
-    circles: list[tuple[tuple[float, float], float]] = []
-    for i in range(count):
+    for i in range(len(out), len(out) + count):
         for _ in range(TRIES):
             size = tuple(float(v) for v in rng.uniform(lo, hi))
             r = 0.5 * math.hypot(size[0], size[1])
@@ -235,3 +237,49 @@ def _clutter(value: Any, where: Where, yard, placed: list[NavObject], start, rob
             where.at("count").fail(f"could not place clutter box {i} clear of the objects in {TRIES} tries "
                                    f"(seed {seed}); ask for fewer")
     return out
+
+
+def _given_boxes(value: Any, where: Where, yard, start, robot: RobotSpec, color) -> list[ObstacleSpec]:
+    """Clutter boxes given pose by pose (an explicit scene): inside the yard and clear of the robot's start."""
+    if not isinstance(value, list):
+        where.fail(f"expected a list of boxes ({{size, position, yaw}}), got {describe(value)}")
+    out = []
+    for i, spec in enumerate(value):
+        w = where.at(i)
+        spec = expect_mapping(spec, w, BOX_KEYS, required=("size", "position"))
+        size = expect_vec(spec["size"], w.at("size"), 3, positive=True)
+        xy = expect_vec(spec["position"], w.at("position"), 2)
+        yaw = get_field(spec, "yaw", w, number(), 0.0)
+        r = 0.5 * math.hypot(size[0], size[1])
+        _inside(xy, r, yard, w.at("position"), f"clutter box {i}")
+        if math.dist(xy, start[:2]) < r + robot.radius:
+            w.at("position").fail(f"clutter box {i} covers the robot's start")
+        out.append(ObstacleSpec(f"clutter_{i}", (size[0], size[1], size[2]), (xy[0], xy[1], size[2] / 2), yaw, color))
+    return out
+
+
+def scene_data(problem: NavProblem) -> dict:
+    """The problem as an explicit problem file's data: every pose given, nothing sampled, so
+    `parse_navigate(scene_data(p), ...)` gives back the same yard (objects, clutter, start, goal)."""
+    f = lambda x: float(x)  # noqa: E731  (plain floats for YAML)
+    c, r = problem.camera, problem.robot
+    return {
+        "name": problem.name,
+        "domain": problem.domain,
+        "episode_time_limit_s": f(problem.episode_time_limit_s),
+        "yard": {"size": [f(x) for x in problem.yard], "color": [f(x) for x in problem.ground_color]},
+        "camera": {"target": [f(x) for x in c.target], "distance": f(c.distance), "pitch_deg": math.degrees(c.pitch),
+                   "yaw_deg": math.degrees(c.yaw), "fov_y_deg": math.degrees(c.fov_y), "width": int(c.width),
+                   "height": int(c.height)},
+        "robot": {"size": [f(x) for x in r.size], "wheel_radius": f(r.wheel_radius),
+                  "turning_radius": f(r.turning_radius), "start": [f(x) for x in problem.start_pose]},
+        "objects": {o.name: {"shape": o.shape, "size": [f(x) for x in o.size], "color": [f(x) for x in o.color],
+                             "position": [f(x) for x in o.position], "yaw": f(o.yaw)} for o in problem.objects},
+        "clutter": {"boxes": [{"size": [f(x) for x in b.size], "position": [f(x) for x in b.position[:2]],
+                               "yaw": f(b.yaw)} for b in problem.clutter],
+                    "count": 0,
+                    **({"color": [f(x) for x in problem.clutter[0].color]} if problem.clutter else {})},
+        "standoff": {"gap": f(problem.standoff.gap), "distance_tol": f(problem.standoff.distance_tol),
+                     "facing_tol_deg": math.degrees(problem.standoff.facing_tol)},
+        "goal": {"investigate": problem.goal.investigate},
+    }

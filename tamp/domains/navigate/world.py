@@ -60,6 +60,23 @@ def object_sdf(o) -> str:
                  sx=float(sx), sy=float(sy), sz=float(h), **_rgba(o.color))
 
 
+def add_yard(plant, problem: NavProblem):
+    """Add the problem's ground, base (not yet joined to the world), objects and clutter to `plant`;
+    returns the base's model instance. The planning world and the simulator (sim.py) share it."""
+    parser = Parser(plant)
+    parser.AddModelsFromString(fill_model("ground.sdf", sx=float(problem.yard[0] + 2.0),
+                                          sy=float(problem.yard[1] + 2.0), **_rgba(problem.ground_color)), "sdf")
+    robot = parser.AddModelsFromString(husky_sdf(problem.robot), "sdf")[0]
+    for o in problem.objects:
+        parser.AddModelsFromString(object_sdf(o), "sdf")
+    for c in problem.clutter:
+        parser.AddModelsFromString(fill_model(
+            "obstacle.sdf", name=c.name, x=float(c.position[0]), y=float(c.position[1]), z=float(c.position[2]),
+            yaw=float(c.yaw), sx=float(c.size[0]), sy=float(c.size[1]), sz=float(c.size[2]), **_rgba(c.color)),
+            "sdf")
+    return robot
+
+
 class NavWorld:
     """Evaluates WorldStates of one NavProblem: collision checks of the base, camera images."""
 
@@ -67,20 +84,10 @@ class NavWorld:
         self.problem = problem
         builder = RobotDiagramBuilder(time_step=0.0)
         plant = builder.plant()
-        parser = Parser(plant)
-        parser.AddModelsFromString(fill_model("ground.sdf", sx=float(problem.yard[0] + 2.0),
-                                         sy=float(problem.yard[1] + 2.0), **_rgba(problem.ground_color)), "sdf")
-        self.robot = parser.AddModelsFromString(husky_sdf(problem.robot), "sdf")[0]
+        self.robot = add_yard(plant, problem)
         base = plant.GetBodyByName("base_link", self.robot)
         self._joint = plant.AddJoint(PlanarJoint("base_planar", plant.world_frame(), base.body_frame(),
                                                  np.zeros(3)))
-        for o in problem.objects:
-            parser.AddModelsFromString(object_sdf(o), "sdf")
-        for c in problem.clutter:
-            parser.AddModelsFromString(fill_model(
-                "obstacle.sdf", name=c.name, x=float(c.position[0]), y=float(c.position[1]), z=float(c.position[2]),
-                yaw=float(c.yaw), sx=float(c.size[0]), sy=float(c.size[1]), sz=float(c.size[2]), **_rgba(c.color)),
-                "sdf")
         plant.Finalize()
 
         self.camera_spec = problem.camera

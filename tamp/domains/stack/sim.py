@@ -26,25 +26,13 @@ simulated poses, and the TCP is clear above the blocks.
 from __future__ import annotations
 
 import time
-from dataclasses import dataclass, field
 from types import SimpleNamespace
 
 import numpy as np
-from pydrake.geometry import (
-    AddCompliantHydroelasticProperties,
-    AddContactMaterial,
-    AddRigidHydroelasticProperties,
-    ProximityProperties,
-    RoleAssign,
-)
+from pydrake.geometry import ProximityProperties
 from pydrake.math import RigidTransform
 from pydrake.multibody.parsing import Parser
-from pydrake.multibody.plant import (
-    AddMultibodyPlant,
-    CoulombFriction,
-    MultibodyPlant,
-    MultibodyPlantConfig,
-)
+from pydrake.multibody.plant import AddMultibodyPlant, MultibodyPlant, MultibodyPlantConfig
 from pydrake.multibody.tree import MultibodyForces, PdControllerGains
 from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import DiagramBuilder
@@ -54,6 +42,8 @@ from pydrake.trajectories import PiecewisePolynomial
 from ...robots import ur5 as kinematics
 from ...robots.ur5 import GRIPPER_MAX
 from ...scene import fill_model
+from ...simulation import PhysicsResult, contact_forces, contact_properties
+from ...simulation import set_contact_properties as _set_contact
 from ...state import WorldState
 from .contact import symbolic_state
 from .options import goal_reached
@@ -89,34 +79,10 @@ CHECK_DT = 0.02  # s between monitor checks
 CLEARANCE = 0.03  # m: the TCP must end this far above every block top (as tamp/domains/stack/execute.py)
 
 
-@dataclass(eq=False)
-class PhysicsResult:
-    """What the simulated execution says: success, why not, where the blocks ended, how long it took."""
-
-    success: bool
-    reason: str
-    final_block_poses: dict
-    sim_time_s: float
-    wall_s: float
-    frames: list = field(default_factory=list)  # (t, WorldState) sampled every CHECK_DT, for viz
-    max_contact_n: float = 0.0
-
-
-def _set_contact(scene_graph, plant, body, props: ProximityProperties) -> None:
-    for gid in plant.GetCollisionGeometriesForBody(body):
-        scene_graph.AssignRole(plant.get_source_id(), gid, props, RoleAssign.kReplace)
-
-
 def _props(friction, *, compliant: float | None = None, rigid: bool = False,
            stiffness: float | None = None) -> ProximityProperties:
-    p = ProximityProperties()
-    AddContactMaterial(dissipation=HUNT_CROSSLEY, point_stiffness=stiffness or POINT_STIFFNESS,
-                       friction=CoulombFriction(*friction), properties=p)
-    if compliant is not None:
-        AddCompliantHydroelasticProperties(resolution_hint=0.01, hydroelastic_modulus=compliant, properties=p)
-    elif rigid:
-        AddRigidHydroelasticProperties(resolution_hint=0.01, properties=p)
-    return p
+    return contact_properties(friction, dissipation=HUNT_CROSSLEY, point_stiffness=stiffness or POINT_STIFFNESS,
+                              compliant_modulus=compliant, rigid=rigid)
 
 
 def _timeline(plan, start_q, start_gripper, block_sizes: dict):
@@ -224,9 +190,6 @@ class _Sim:
         self.robot_bodies = set(plant.GetBodyIndices(robot))
         self.tcp = plant.GetFrameByName("tool_tcp", robot)
 
-    def geometry_body(self, gid):
-        return self.plant.GetBodyFromFrameId(self.scene_graph.model_inspector().GetFrameId(gid)).index()
-
 
 def _control_plant():
     plant = MultibodyPlant(0.0)
@@ -321,17 +284,8 @@ def simulate(problem, plan, start_state: WorldState | None = None, *, time_step:
 
     def contacts(held: str | None, busy: set):
         """Largest force of an arm / held-block contact that is not allowed: (force, what, other)."""
-        results = plant.get_contact_results_output_port().Eval(pctx)
         worst = (0.0, "", "")
-        pairs = []
-        for i in range(results.num_point_pair_contacts()):
-            info = results.point_pair_contact_info(i)
-            pairs.append((info.bodyA_index(), info.bodyB_index(), float(np.linalg.norm(info.contact_force()))))
-        for i in range(results.num_hydroelastic_contacts()):
-            info = results.hydroelastic_contact_info(i)
-            s = info.contact_surface()
-            pairs.append((sim.geometry_body(s.id_M()), sim.geometry_body(s.id_N()),
-                          float(np.linalg.norm(info.F_Ac_W().translational()))))
+        pairs = contact_forces(plant, sim.scene_graph, pctx)
         held_body = sim.blocks[held].index() if held else None
         obstacles = {b.index(): b.name() for b in sim.obstacle_bodies}
         blocks = {b.index(): n for n, b in sim.blocks.items()}
