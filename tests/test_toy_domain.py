@@ -85,6 +85,13 @@ def test_greedy_search_finds_the_same_detour():
     assert r.success and [str(o) for o in r.plan.options] == ["reach(a)", "reach(b)"]
 
 
+def test_a_domain_without_a_simulator_is_verified_by_its_kinematic_rules_with_a_note():
+    r = solve(problem_from_dict(PROBLEM, seed=0), "geometric", seed=0, verify="physics")
+    assert r.success, r.reason
+    v = r.verification
+    assert v["kind"] == "kinematic" and v["sim_time_s"] is None and "no physics simulation" in v["note"]
+
+
 def test_an_unobstructed_goal_is_reached_in_one_move():
     r = solve(problem_from_dict({**PROBLEM, "goal": {"reach": "a"}}, seed=0), "geometric", seed=0, search="mcts")
     assert r.success and [str(o) for o in r.plan.options] == ["reach(a)"]

@@ -220,7 +220,7 @@ def test_samplers_see_only_what_a_robot_has_and_baselines_get_the_truth_by_name(
     assert all(kw == (["truth"] if needs else []) for needs, kw in seen)
 
 
-def test_verify_kinematic_skips_physics_and_a_domain_without_physics_falls_back_with_a_note(tmp_path):
+def test_verify_kinematic_skips_physics_and_navigation_verifies_in_physics_by_default(tmp_path):
     out = tmp_path / "k.json"
     r = run_cli(DEFAULT, "--sampler", "geometric", "--seed", "1", "--verify", "kinematic", "--json", out)
     assert r.returncode == 0, r.stdout + r.stderr
@@ -230,7 +230,8 @@ def test_verify_kinematic_skips_physics_and_a_domain_without_physics_falls_back_
     r = run_cli(ROOT / "problems" / "navigate.yaml", "--sampler", "geometric", "--json", nav)
     assert r.returncode == 0, r.stdout + r.stderr
     v = json.loads(nav.read_text())["verification"]
-    assert v["kind"] == "kinematic" and "no physics simulation" in v["note"] and "note:" in r.stdout
+    assert v["kind"] == "physics" and v["verdict"] == "verified" and v["sim_time_s"] > 0 and "note" not in v
+    assert "in physics" in r.stdout and "note:" not in r.stdout
 
 
 def test_the_physics_verdict_decides_and_its_reason_is_the_result_s():

@@ -8,7 +8,8 @@ and clutter, welded) and drives the base along the plan's timed path:
   PD-controlled actuators (SAP's implicit PD) track the path's timed poses and velocities, within the
   force and torque limits DRIVE_FORCE_N and DRIVE_TORQUE_NM; nothing is pushed (objects are welded);
 - every simulation step, SceneGraph's penetration query between the base and everything else names
-  any contact deeper than TOUCH_M ("base touched clutter_2 at t=2.30 s during ...").
+  the first contact deeper than TOUCH_M ("base touched clutter_2 at t=2.30 s during ... (0.4 cm deep,
+  180 N)", the force the plant reports two steps later).
 
 Success in physics: no contact, the base never more than TRACK_M off its planned path nor outside the
 yard, the plan within the problem's episode time limit, and after HOLD_S of holding the last pose the
@@ -153,8 +154,8 @@ def simulate(problem, plan, start_state: WorldState | None = None, *, time_step:
             if len(ids & sim.base_geometries) == 1 and pair.depth > TOUCH_M:
                 other = (ids - sim.base_geometries).pop()
                 name = plant.get_body(body_of_geometry(plant, sim.scene_graph, other)).name()
-                touched.append((root_context.get_time(), name, float(pair.depth)))
-                return EventStatus.ReachedTermination(diagram, f"base touched {name}")
+                if not touched:
+                    touched.append((root_context.get_time(), name, float(pair.depth)))
         return EventStatus.Succeeded()
 
     simulator.set_monitor(watch)
@@ -185,6 +186,8 @@ def simulate(problem, plan, start_state: WorldState | None = None, *, time_step:
         if record:
             frames.append((t, WorldState(q=q, gripper=0.0, block_poses=objects)))
         if touched:
+            # a discrete plant reports the contact forces of its last step: step on twice to see this contact's
+            simulator.AdvanceTo(ctx.get_time() + 2 * time_step)
             tt, name, depth = touched[0]
             f = force_on(name)
             return result(False, f"base touched {name} at t={tt:.2f} s during {label} "
