@@ -19,21 +19,45 @@ from .task import q_of_pose, standoff_error, wrap
 
 SPEED = 1.0  # m/s along the path (a Husky's top speed)
 TURN_RATE = 1.5  # rad/s
+ACCEL = 1.0  # m/s^2 along the path: from rest, to rest at the end and at every cusp (where it reverses)
+
+
+def _trapezoid_times(s: np.ndarray, vmax: float, amax: float) -> np.ndarray:
+    """Times at the arc lengths `s` (from 0, increasing) of a rest-to-rest trapezoidal speed profile."""
+    total = float(s[-1])
+    ramp = min(vmax ** 2 / (2 * amax), total / 2)  # length speeding up (and slowing down)
+    peak = max(np.sqrt(2 * amax * ramp), 1e-9)
+    t_ramp = peak / amax
+    t_end = 2 * t_ramp + (total - 2 * ramp) / peak
+    return np.where(s <= ramp, np.sqrt(2 * np.maximum(s, 0.0) / amax),
+                    np.where(s <= total - ramp, t_ramp + (s - ramp) / peak,
+                             t_end - np.sqrt(2 * np.maximum(total - s, 0.0) / amax)))
 
 
 def time_base_path(waypoints: np.ndarray) -> Trajectory:
-    """Constant-speed timing of a base path: each segment takes the longer of distance / SPEED and
-    turn / TURN_RATE; velocities by finite differences, zero at both ends."""
+    """Timing of a base path that a 50 kg base can follow: between cusps (and the ends) a trapezoidal
+    profile, at most SPEED (each segment's turn counts as turn / TURN_RATE of driving) and ACCEL, from
+    and to rest; velocities by finite differences, zero at both ends and at the cusps."""
     w = np.asarray(waypoints, float)
     if len(w) == 1:
         return Trajectory(np.array([0.0, 0.5]), np.array([w[0], w[0]]), np.zeros((2, 6)), method="hold")
-    d = np.linalg.norm(np.diff(w[:, :2], axis=0), axis=1)
+    step = np.diff(w[:, :2], axis=0)
+    d = np.linalg.norm(step, axis=1)
     turn = np.abs([wrap(b - a) for a, b in zip(w[:-1, 5], w[1:, 5])])
-    dt = np.maximum(np.maximum(d / SPEED, turn / TURN_RATE), 1e-3)
-    t = np.concatenate([[0.0], np.cumsum(dt)])
+    length = np.maximum(np.maximum(d, turn * SPEED / TURN_RATE), 1e-3 * SPEED)
+    ahead = step[:, 0] * np.cos(w[:-1, 5]) + step[:, 1] * np.sin(w[:-1, 5])  # > 0 forwards, < 0 reversing
+    sign = np.sign(np.where(d > 1e-9, ahead, 0.0))
+    for i in range(1, len(sign)):  # a pure turn keeps its neighbour's direction
+        sign[i] = sign[i] or sign[i - 1]
+    cusps = [0] + [i for i in range(1, len(sign)) if sign[i] * sign[i - 1] < 0] + [len(sign)]
+    t = np.zeros(len(w))
+    for a, b in zip(cusps[:-1], cusps[1:]):  # segments a..b-1 drive one way
+        s = np.concatenate([[0.0], np.cumsum(length[a:b])])
+        t[a:b + 1] = t[a] + _trapezoid_times(s, SPEED, ACCEL)
     qd = np.zeros_like(w)
     qd[1:-1] = (w[2:] - w[:-2]) / (t[2:] - t[:-2])[:, None]
-    return Trajectory(t, w, qd, method="constant_speed")
+    qd[cusps[1:-1]] = 0.0
+    return Trajectory(t, w, qd, method="trapezoidal")
 
 
 def timed(step: PlanStep, world=None) -> PlanStep:

@@ -68,9 +68,12 @@ def test_a_drive_through_a_clutter_box_fails_naming_it_in_physics_and_kinematica
     r = simulate(boxed, straight)
     assert not r.success and r.reason.startswith("base touched clutter_0 at t="), r.reason
     assert "during investigate(barrel):drive" in r.reason and r.max_contact_n > 10.0  # N, measured by the plant
-    # the base's front (0.495 m ahead of its centre) meets the turned box's west corner ~1.2 s into the drive
+    # when the plan brings the base's front (0.495 m ahead of its centre) to the turned box's west corner
+    corner = -0.25 * (np.cos(0.3) + np.sin(0.3))
+    tr = straight.steps[0].trajectory
+    planned = float(np.interp(corner - 0.495, np.asarray(tr.q)[:, 0], tr.t))
     t = float(r.reason.split("t=")[1].split(" s")[0])
-    assert 0.8 < t < 1.5, r.reason
+    assert abs(t - planned) < 0.03, (r.reason, planned)
     world = NavWorld(boxed, render=False)
     ok, reason, _, record = verify_plan(boxed, world, world.initial_state(), straight, "physics")
     assert not ok and "clutter_0" in reason and record["kinematic"]["verdict"] == "failed"
