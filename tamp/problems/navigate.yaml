@@ -39,7 +39,9 @@ objects:
   block:     {shape: box, size: [0.5, 0.5, 0.5], color: [0.80, 0.12, 0.12]}
 
 # Boxes in the way, each sized within [size_min, size_max], clear of the objects' close
-# surroundings and of the robot's start (they may block some standoff directions).
+# surroundings and of the robot's start (they may block some standoff directions). Boxes given
+# pose by pose go under `boxes: [{size: [sx, sy, sz], position: [x, y], yaw: 0.3}, ...]`
+# (what `python -m tamp.solve --scene-out` writes), before the `count` sampled ones.
 clutter:
   count: 4
   size_min: [0.3, 0.3, 0.3]
