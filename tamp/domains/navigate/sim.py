@@ -21,7 +21,6 @@ import math
 import time
 
 import numpy as np
-from pydrake.math import RigidTransform
 from pydrake.multibody.plant import AddMultibodyPlant, MultibodyPlantConfig
 from pydrake.multibody.tree import PdControllerGains, PrismaticJoint, RevoluteJoint, SpatialInertia
 from pydrake.systems.analysis import Simulator
@@ -102,7 +101,6 @@ class _Sim:
         self.base_geometries = set(plant.GetCollisionGeometriesForBody(base))
 
 
-
 def simulate(problem, plan, start_state: WorldState | None = None, *, time_step: float = TIME_STEP,
              record: bool = True) -> PhysicsResult:
     """Drive `plan` from `start_state` (default: the problem's start) in Drake's simulator; see the module doc."""
@@ -144,7 +142,6 @@ def simulate(problem, plan, start_state: WorldState | None = None, *, time_step:
     sim.joints[1].set_translation(pctx, float(start_q[1]))
     sim.joints[2].set_angle(pctx, float(start_yaw))
 
-    inspector = sim.scene_graph.model_inspector()
     touched: list = []  # (t, other body name, depth) of the first contact
 
     def watch(root_context) -> EventStatus:
@@ -171,17 +168,19 @@ def simulate(problem, plan, start_state: WorldState | None = None, *, time_step:
         return max([f for a, b, f in contact_forces(plant, sim.scene_graph, pctx) if {a, b} == {body, base}],
                    default=0.0)
 
+    def label_at(when: float) -> str:
+        if when > t_end:
+            return "the final hold"
+        return next(step.label for _, t1, step, _ in windows if when <= t1 + 1e-9)
+
     frames: list = [(0.0, WorldState(q=q_now(), gripper=0.0, block_poses=objects))]
-    t, w = 0.0, 0
+    t = 0.0
     (lx, ly), (hx, hy) = (-problem.yard[0] / 2, -problem.yard[1] / 2), (problem.yard[0] / 2, problem.yard[1] / 2)
     stop = t_end + HOLD_S
     while t < stop - 1e-9:
         target = min(t + CHECK_DT, stop)
         simulator.AdvanceTo(target)
         t = ctx.get_time()
-        while w + 1 < len(windows) and t > windows[w][1]:
-            w += 1
-        label = windows[w][2].label if t <= t_end else "the final hold"
         q = q_now()
         if record:
             frames.append((t, WorldState(q=q, gripper=0.0, block_poses=objects)))
@@ -190,14 +189,14 @@ def simulate(problem, plan, start_state: WorldState | None = None, *, time_step:
             simulator.AdvanceTo(ctx.get_time() + 2 * time_step)
             tt, name, depth = touched[0]
             f = force_on(name)
-            return result(False, f"base touched {name} at t={tt:.2f} s during {label} "
+            return result(False, f"base touched {name} at t={tt:.2f} s during {label_at(tt)} "
                           f"({100 * depth:.1f} cm deep, {f:.0f} N)", tt, frames, f)
         off = float(np.linalg.norm(path.value(t).ravel()[:2] - q[:2]))
         if off > TRACK_M:
-            return result(False, f"the base fell {100 * off:.0f} cm off its path at t={t:.2f} s during {label}",
+            return result(False, f"the base fell {100 * off:.0f} cm off its path at t={t:.2f} s during {label_at(t)}",
                           t, frames)
         if not (lx <= q[0] <= hx and ly <= q[1] <= hy):
-            return result(False, f"the base left the yard at t={t:.2f} s during {label}", t, frames)
+            return result(False, f"the base left the yard at t={t:.2f} s during {label_at(t)}", t, frames)
     if t_end > problem.episode_time_limit_s:
         return result(False, f"time out: {t_end:.1f} s > {problem.episode_time_limit_s:.0f} s", t, frames)
     q = q_now()
