@@ -4,7 +4,7 @@
 SceneGraph from the planning world's own models (`world.add_yard`: the Husky-sized base, the objects
 and clutter, welded) and drives the base along the plan's timed path:
 
-- the base (BASE_MASS_KG, the model's inertia) rides on an x / y slider and a yaw hinge whose three
+- the base (husky.sdf's 50 kg and inertia) rides on an x / y slider and a yaw hinge whose three
   PD-controlled actuators (SAP's implicit PD) track the path's timed poses and velocities, within the
   force and torque limits DRIVE_FORCE_N and DRIVE_TORQUE_NM; nothing is pushed (objects are welded);
 - every simulation step, SceneGraph's penetration query between the base and everything else names
@@ -36,8 +36,7 @@ from .world import add_yard
 
 # ---- physical parameters (documented in the module docstring and README) ----------------------
 TIME_STEP = 0.004  # s, discrete SAP step (4 mm of travel at the base's 1 m/s)
-BASE_MASS_KG = 50.0  # the husky.sdf base (a Husky A200 weighs 50 kg)
-CARRIAGE_KG = 1.0  # each of the two massless-in-spirit sliders that carry the base's x and y
+CARRIAGE_KG = 1.0  # each of the two light sliders (no geometry) that carry the base's x and y
 DRIVE_FORCE_N = 600.0  # per planar axis (12 m/s^2 on 50 kg: the path's own accelerations need far less)
 DRIVE_TORQUE_NM = 300.0  # about the vertical axis
 DRIVE_KP, DRIVE_KD = 2.0e4, 2.0e3  # N/m, N s/m (and N m/rad, N m s/rad for yaw)
@@ -47,8 +46,8 @@ DISSIPATION = 5.0  # s/m, Hunt-Crossley
 
 # ---- verdict thresholds ----------------------------------------------------------------------
 TOUCH_M = 5e-4  # a penetration deeper than this between the base and anything is a collision
-TRACK_M = 0.25  # the base further than this from its planned position could not follow it (it lags up to
-# ~8 cm where the constant-speed timing reverses or turns sharply at once: the drive limits its acceleration)
+TRACK_M = 0.25  # the base further than this from its planned position could not follow it (on the domain's
+# timing it lags < 1 cm, measured on 8 held-out yards; ~7 cm where a constant-speed timing reversed at once)
 BROKEN_M = 0.01  # a step starting further than this from where the base is: a broken plan
 HOLD_S = 0.5  # s holding the last pose after the plan, before reading the final state
 CHECK_DT = 0.02  # s between recorded frames and tracking checks
