@@ -268,7 +268,30 @@ class GreedySearch:
                     tuple(h.domain.timed(s, self.world) for _, c in path for s in c.refinement.steps))
 
 
-SEARCHES = {"mcts": MCTS, "greedy": GreedySearch}
+def _pddl_search(*args, **kwargs):
+    """PDDL skeletons refined with the sampler (`tamp.pddl.focused.FocusedSearch`); unified-planning
+    is imported only here, when this search is asked for."""
+    from .pddl import require_planners
+
+    require_planners()
+    from .pddl.focused import FocusedSearch
+
+    return FocusedSearch(*args, **kwargs)
+
+
+SEARCHES = {"mcts": MCTS, "greedy": GreedySearch, "pddl": _pddl_search}
+
+
+def check_search(name: str) -> None:
+    """A one-line UserError for an unknown search, or for --search pddl without its optional extra."""
+    from .cli import UserError
+
+    if name not in SEARCHES:
+        raise UserError(f"--search: unknown search {name!r} (choose from {', '.join(SEARCHES)})")
+    if name == "pddl":
+        from .pddl import require_planners
+
+        require_planners()
 
 
 def imagined_rows(search, max_alternatives: int = 3) -> list[dict]:

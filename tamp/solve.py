@@ -1,7 +1,7 @@
 """Solve a problem: build the world, search options with a goal sampler, execute and verify.
 
     python -m tamp.solve PROBLEM.yaml [--seed N] [--sampler learned|geometric|uniform]
-        [--iterations N] [--time-limit S] [--verify physics|kinematic]
+        [--search mcts|greedy|pddl] [--iterations N] [--time-limit S] [--verify physics|kinematic]
         [--json OUT.json] [--scene-out SCENE.yaml] [--html OUT.html] [--meshcat] [--imagine OUT.png]
 
 Exit 0: plan found and its execution verified (by default in the domain's physics simulator,
@@ -27,7 +27,7 @@ from .plan import SearchStats, SolveResult
 from .problem import load_problem
 from .geometry import ee_pose_vector
 from .protocol import GoalSampler
-from .search import SEARCHES, SearchConfig
+from .search import SEARCHES, SearchConfig, check_search
 
 SAMPLERS = ("learned", "geometric", "uniform")
 VERIFY = ("physics", "kinematic")
@@ -90,6 +90,7 @@ def solve(problem: Any, sampler: GoalSampler | str | None = None, seed: int = 0,
     """
     if verify not in VERIFY:
         raise UserError(f"--verify: unknown verification {verify!r} (choose from {', '.join(VERIFY)})")
+    check_search(search)  # before the world is built (--search pddl without its extra: one line)
     domain = domain_of(problem)
     name = sampler if isinstance(sampler, str) else (default_sampler_name() if sampler is None else
                                                      type(sampler).__name__)
@@ -102,8 +103,6 @@ def solve(problem: Any, sampler: GoalSampler | str | None = None, seed: int = 0,
     cfg = config or SearchConfig(plan_time_limit_s=plan_time_limit_s,
                                  **({} if max_iterations is None else {"max_iterations": max_iterations}))
     refiner = domain.make_refiner(world, stats, seed, cfg.motion_max_checks)
-    if search not in SEARCHES:
-        raise UserError(f"--search: unknown search {search!r} (choose from {', '.join(SEARCHES)})")
     searcher = SEARCHES[search](world, sampler, refiner, cfg, stats, np.random.default_rng(seed))
     state = world.initial_state()
     t = time.perf_counter()
@@ -119,6 +118,8 @@ def solve(problem: Any, sampler: GoalSampler | str | None = None, seed: int = 0,
                       f"{cfg.max_iterations} iterations, before a plan was found ({infeasible})")
         else:
             reason = f"no plan within {cfg.max_iterations} iterations ({infeasible})"
+        if getattr(searcher, "stop_detail", ""):
+            reason += f"; {searcher.stop_detail}"
         return SolveResult(problem.name, seed, name, False, False, None, stats, reason, search=searcher)
     success, reason, frames, verification = verify_plan(problem, world, state, plan, verify)
     return SolveResult(problem.name, seed, name, True, success, plan, stats, reason, frames,
@@ -229,7 +230,8 @@ def parse_args(argv: list[str] | None) -> argparse.Namespace:
     ap.add_argument("--time-limit", type=float, default=30.0,
                     help="wall-clock safety cap in seconds (default 30): it only stops a search, and says so")
     ap.add_argument("--search", choices=sorted(SEARCHES), default="mcts",
-                    help="mcts (PUCT over options, default) or greedy (the papers' greedy search)")
+                    help="mcts (PUCT over options, default), greedy (the papers' greedy search) or pddl "
+                         "(Fast Downward skeletons refined with the sampler; pip install -e '.[pddl]')")
     ap.add_argument("--verify", choices=VERIFY, default=DEFAULT_VERIFY,
                     help="physics (default: run the plan in the domain's Drake simulator) or kinematic "
                          "(the fast quasi-static rules)")
@@ -260,6 +262,9 @@ def main(argv: list[str] | None = None) -> int:
     name = args.sampler or default_sampler_name()
     if args.imagine and name != "learned":
         raise UserError("--imagine: needs the learned sampler (--sampler learned)")
+    if args.imagine and args.search == "pddl":
+        raise UserError("--imagine: draws the MCTS or greedy search tree (--search mcts|greedy), not --search pddl")
+    check_search(args.search)
     if args.scene_out:
         write_scene(problem, args.scene_out)
         print(f"wrote {args.scene_out}")

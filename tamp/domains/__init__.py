@@ -85,6 +85,9 @@ class Domain:
     simulate: Callable[..., Any] | None = None
     scene_data: Callable[[Any], dict] | None = None  # problem -> an explicit problem file's data (every pose given)
     parse_option: Callable[[str], Any] | None = None  # str(option) -> the option (to read a saved plan back)
+    # problem -> tamp.pddl.model.PddlModel: the task model as a unified-planning problem, for --search pddl
+    # (the only caller; it imports unified-planning, the optional extra); None: no PDDL search
+    pddl_model: Callable[[Any], Any] | None = None
 
 
 def known_domains() -> tuple[str, ...]:

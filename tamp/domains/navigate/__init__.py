@@ -79,6 +79,11 @@ def _uniform(seed: int = 0):
     return UniformNavSampler(seed=seed)
 
 
+def _pddl_model(problem):
+    from .pddl import pddl_model  # unified-planning: only for --search pddl
+    return pddl_model(problem)
+
+
 def _expert(loader, config):
     from .expert import NavExpert
     return NavExpert(loader, config)
@@ -112,4 +117,5 @@ DOMAIN = Domain(
                          weights="weights/navigate/model.pt", orientation_error_deg=heading_error_deg),
     summary_noun="a navigation problem",
     layout=lambda problem: {o.name: o.position[:2] for o in (*problem.objects, *problem.clutter)},
+    pddl_model=_pddl_model,
 )

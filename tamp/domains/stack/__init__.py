@@ -67,6 +67,11 @@ def _parse_option(text: str) -> options.Action:
     return options.Action("pick", m[1]) if m[1] else options.Action("place", m[2], m[3])
 
 
+def _pddl_model(problem):
+    from .pddl import pddl_model  # unified-planning: only for --search pddl
+    return pddl_model(problem)
+
+
 def _expert(loader, config):
     from .expert import Expert
     return Expert(loader, config)
@@ -105,4 +110,5 @@ DOMAIN = Domain(
     simulate=_simulate,
     scene_data=_scene_data,
     parse_option=_parse_option,
+    pddl_model=_pddl_model,
 )

@@ -1,0 +1,34 @@
+"""Task planning through PDDL: a domain's task model as a unified-planning problem, skeletons from
+Fast Downward (pyperplan where it is missing), refined with any GoalSampler in the manner of
+PDDLStream's focused algorithm (`focused.FocusedSearch`, ``python -m tamp.solve --search pddl``).
+
+The planners are an optional extra (``pip install -e '.[pddl]'``); importing this package imports
+none of them: `model` holds the value object, `planner` and `focused` import unified-planning.
+"""
+from __future__ import annotations
+
+import importlib
+
+INSTALL_HINT = "pip install -e '.[pddl]' (unified-planning, up-fast-downward, up-pyperplan)"
+REQUIRED = ("unified_planning", "up_fast_downward", "up_pyperplan")
+
+
+def missing_planners() -> list[str]:
+    """The PDDL packages that cannot be imported (empty when the extra is installed)."""
+    missing = []
+    for name in REQUIRED:
+        try:
+            importlib.import_module(name)
+        except ImportError:
+            missing.append(name)
+    return missing
+
+
+def require_planners() -> None:
+    """Raise a one-line UserError saying what to install when unified-planning is missing; Fast
+    Downward alone may be missing (pyperplan then plans)."""
+    from ..cli import UserError
+
+    missing = missing_planners()
+    if "unified_planning" in missing or ("up_fast_downward" in missing and "up_pyperplan" in missing):
+        raise UserError(f"--search pddl needs the PDDL planners ({', '.join(missing)} not installed): {INSTALL_HINT}")

@@ -1,0 +1,137 @@
+"""Skeletons from a PDDL planner (unified-planning's Fast Downward, else pyperplan): the domain's
+model from a start state, each failed binding as an effect that makes its state a dead end, and
+the sampler's prior as action costs (so the planner returns the likeliest skeleton first)."""
+from __future__ import annotations
+
+import itertools
+from dataclasses import dataclass
+
+import unified_planning.shortcuts as up
+from unified_planning.engines import CompilationKind, PlanGenerationResultStatus
+
+from .model import PddlModel
+
+up.get_environment().credits_stream = None  # the planners' credits banner on every call
+
+# Optimal for the action costs (the prior's order), and it supports the conditional effects the
+# failed bindings add; our task models ground to a few hundred states.
+FD_SEARCH = "astar(hmax())"
+FAILED = "binding_failed"  # the dead-end fluent the failed bindings set
+SOLVED = (PlanGenerationResultStatus.SOLVED_SATISFICING, PlanGenerationResultStatus.SOLVED_OPTIMALLY)
+PYPERPLAN_COMPILATIONS = (CompilationKind.QUANTIFIERS_REMOVING, CompilationKind.GROUNDING,
+                          CompilationKind.CONDITIONAL_EFFECTS_REMOVING,
+                          CompilationKind.DISJUNCTIVE_CONDITIONS_REMOVING,
+                          CompilationKind.NEGATIVE_CONDITIONS_REMOVING)
+
+
+@dataclass(frozen=True)
+class Binding:
+    """An option that could not be refined in a symbolic state: that state's true facts and the
+    plan action (schema name, object names). Re-planning treats the pair as a dead end."""
+
+    state: frozenset
+    action: str
+    args: tuple[str, ...]
+
+
+@dataclass(frozen=True, eq=False)
+class SkeletonStep:
+    """One action of a skeleton: the schema and objects, the domain's option, the facts before and after."""
+
+    action: str
+    args: tuple[str, ...]
+    option: object
+    before: frozenset
+    after: frozenset
+
+
+def default_engine() -> str:
+    """'fast-downward' when up-fast-downward is installed, else 'pyperplan'."""
+    try:
+        import up_fast_downward  # noqa: F401
+    except ImportError:
+        return "pyperplan"
+    return "fast-downward"
+
+
+class SkeletonPlanner:
+    """Plans skeletons of a `PddlModel` from a start state; `plan(blocked)` avoids the failed bindings."""
+
+    def __init__(self, model: PddlModel, start_facts: frozenset, costs: dict | None = None,
+                 engine: str | None = None) -> None:
+        self.model, self.engine = model, engine or default_engine()
+        self.base = model.problem.clone()
+        self.atoms = [f(*args) for f in model.state_fluents
+                      for args in itertools.product(*(self.base.objects(p.type) for p in f.signature))]
+        for atom in self.atoms:
+            self.base.set_initial_value(atom, atom in start_facts)
+        self.start = frozenset(start_facts)
+        self.costs = costs or {}
+        self.calls = 0
+
+    def _problem(self, blocked: list[Binding]):
+        p = self.base.clone()
+        failed = up.Fluent(FAILED, up.BoolType())
+        p.add_fluent(failed, default_initial_value=False)
+        for a in p.actions:
+            a.add_precondition(up.Not(failed))
+        p.add_goal(up.Not(failed))
+        for b in blocked:
+            a = p.action(b.action)
+            same = [up.Equals(par, p.object(o)) for par, o in zip(a.parameters, b.args)]
+            state = [atom if atom in b.state else up.Not(atom) for atom in self.atoms]
+            a.add_effect(failed, True, up.And(*same, *state))
+        if self.costs and self.engine != "pyperplan":  # pyperplan plans by length only
+            self._add_costs(p)
+        return p
+
+    def _add_costs(self, p) -> None:
+        metric = {}
+        for a in p.actions:
+            f = up.Fluent(f"cost_{a.name}", up.IntType(0, 1_000_000), **{par.name: par.type for par in a.parameters})
+            p.add_fluent(f, default_initial_value=1)
+            for objs in itertools.product(*(p.objects(par.type) for par in a.parameters)):
+                cost = self.costs.get(self.model.option_of(a.name, tuple(o.name for o in objs)))
+                if cost is not None:
+                    p.set_initial_value(f(*objs), int(cost))
+            metric[a] = f(*a.parameters)
+        p.add_quality_metric(up.MinimizeActionCosts(metric))
+
+    def plan(self, blocked: list[Binding]) -> list[SkeletonStep] | None:
+        """The planner's skeleton avoiding every blocked binding (None: there is none)."""
+        self.calls += 1
+        p = self._problem(blocked)
+        if self.engine == "pyperplan":
+            compiled, map_backs = p, []
+            for kind in PYPERPLAN_COMPILATIONS:  # one at a time: unified-planning 1.3's pipeline mis-derives kinds
+                with up.Compiler(problem_kind=compiled.kind, compilation_kind=kind) as c:
+                    res = c.compile(compiled, kind)
+                compiled = res.problem
+                map_backs.append(res.map_back_action_instance)
+            with up.OneshotPlanner(name="pyperplan") as planner:
+                result = planner.solve(compiled)
+            plan = result.plan
+            for back in reversed(map_backs):
+                plan = None if plan is None else plan.replace_action_instances(back)
+        else:
+            with up.OneshotPlanner(name="fast-downward", params={"fast_downward_search_config": FD_SEARCH}) as planner:
+                result = planner.solve(p)
+            plan = result.plan
+        if result.status not in SOLVED or plan is None:
+            return None
+        return self._steps([(ai.action.name, tuple(x.object().name for x in ai.actual_parameters))
+                            for ai in plan.actions])
+
+    def _steps(self, actions: list[tuple[str, tuple[str, ...]]]) -> list[SkeletonStep]:
+        """The skeleton's steps with the facts each starts and ends in (unified-planning's simulator)."""
+        steps = []
+        with up.SequentialSimulator(self.base) as sim:
+            state = sim.get_initial_state()
+            before = self.start
+            for name, args in actions:
+                action = self.base.action(name)
+                state = sim.apply(state, action, [self.base.object(o) for o in args])
+                after = frozenset(a for a in self.atoms if state.get_value(a).bool_constant_value())
+                steps.append(SkeletonStep(name, args, self.model.option_of(name, args), before, after))
+                before = after
+        return steps
