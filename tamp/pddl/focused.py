@@ -1,6 +1,6 @@
 """PDDLStream-style focused planning with any GoalSampler: plan an optimistic skeleton with a PDDL
 planner (every option assumed refinable), refine its options in order with the sampler's proposals
-and the domain's refiner, and on a failure record the failed binding (that option in that symbolic
+and the domain's refiner, check the timed plan with the domain's execution rules, and on a failure record the failed binding (that option in that symbolic
 state becomes a dead end) and re-plan, until a verified plan or the budget.
 
 When no skeleton avoids the recorded bindings, they are forgotten and every option gets one more
@@ -65,6 +65,7 @@ class FocusedSearch:
         self.root = self.best = None
         self.skeletons: list[SkeletonRecord] = []
         self.bindings: list[Binding] = []  # every failed binding recorded (across levels)
+        self.execution_failures = 0  # skeletons refined in full whose timed plan the execution check rejected
         self.stop_reason, self.stop_detail = "budget", ""
         self._cache: dict[tuple, tuple[Refinement, str]] = {}  # option prefix -> its accepted refinement, label
 
@@ -99,20 +100,38 @@ class FocusedSearch:
                 self._cache.clear()
                 continue
             failed_at, refinements = self._refine(skeleton, root_state, rounds, start)
-            self.skeletons.append(SkeletonRecord(tuple(s.option for s in skeleton), failed_at))
+            plan = None
             if failed_at is None:
+                plan, failed_at = self._executed(skeleton, refinements, root_state)
+            self.skeletons.append(SkeletonRecord(tuple(s.option for s in skeleton), failed_at))
+            if plan is not None:
                 self.best = refinements
-                options = tuple(s.option for s in skeleton)
-                steps = tuple(self.domain.timed(st, self.world) for r in refinements for st in r.steps)
-                return Plan(options, steps)
+                return plan
             if failed_at < 0:  # out of budget inside the refinement
                 continue
             step = skeleton[failed_at]
             blocked.append(Binding(step.before, step.action, step.args))
             self.bindings.append(blocked[-1])
         self.stop_detail = (f"{len(self.skeletons)} skeletons from {self.engine}, {len(self.bindings)} failed "
-                            f"bindings, up to {rounds} proposal round(s) per option")
+                            f"bindings ({self.execution_failures} from the execution check), up to {rounds} "
+                            "proposal round(s) per option")
         return None
+
+    def _executed(self, skeleton: list[SkeletonStep], refinements: list[Refinement], root_state: WorldState
+                  ) -> tuple[Plan | None, int | None]:
+        """The timed plan if the domain's execution check accepts it (None, the index of the option whose
+        step failed, otherwise; that option's cached refinements are dropped)."""
+        plan = Plan(tuple(s.option for s in skeleton),
+                    tuple(self.domain.timed(st, self.world) for r in refinements for st in r.steps))
+        run = self.domain.execute(self.world, root_state, plan)
+        if run.success:
+            return plan, None
+        self.execution_failures += 1
+        ends = np.cumsum([len(r.steps) for r in refinements])
+        i = int(min(np.searchsorted(ends, run.steps_done, side="right"), len(skeleton) - 1))
+        prefix = tuple(s.option for s in skeleton[: i + 1])
+        self._cache = {k: v for k, v in self._cache.items() if k[: len(prefix)] != prefix}
+        return None, i
 
     def _refine(self, skeleton: list[SkeletonStep], state: WorldState, rounds: int, start: float
                 ) -> tuple[int | None, list[Refinement]]:

@@ -88,7 +88,7 @@ class SkeletonPlanner:
     def _add_costs(self, p) -> None:
         metric = {}
         for a in p.actions:
-            f = up.Fluent(f"cost_{a.name}", up.IntType(0, 1_000_000), **{par.name: par.type for par in a.parameters})
+            f = up.Fluent(f"cost_{a.name}", up.IntType(), **{par.name: par.type for par in a.parameters})
             p.add_fluent(f, default_initial_value=1)
             for objs in itertools.product(*(p.objects(par.type) for par in a.parameters)):
                 cost = self.costs.get(self.model.option_of(a.name, tuple(o.name for o in objs)))

@@ -1,0 +1,55 @@
+"""Skeleton planning: failed bindings re-route the skeleton, the prior's costs order it, and pyperplan
+(the fallback without Fast Downward) returns skeletons as valid as Fast Downward's."""
+import math
+
+import pytest
+
+pytest.importorskip("unified_planning", reason="the PDDL extra is not installed (pip install -e '.[pddl]')")
+
+from tamp.domains.stack import options  # noqa: E402
+from tamp.domains.stack.options import Action, SymbolicState  # noqa: E402
+from tamp.domains.stack.pddl import pddl_model  # noqa: E402
+from tamp.pddl.focused import prior_costs  # noqa: E402
+from tamp.pddl.planner import Binding, SkeletonPlanner  # noqa: E402
+from tests.conftest import make_problem  # noqa: E402
+
+START = SymbolicState(("red", "blue", "yellow", "green"), frozenset())
+
+
+@pytest.fixture(scope="module")
+def model():
+    return pddl_model(make_problem())  # goal: any stack of 2
+
+
+def reaches_goal(skeleton) -> bool:
+    s = START
+    for step in skeleton:
+        s = options.apply(s, step.option)
+    return options.goal_reached(s, make_problem().goal)
+
+
+@pytest.mark.parametrize("engine", ["fast-downward", "pyperplan"])
+def test_a_failed_binding_makes_the_planner_choose_another_skeleton(model, engine):
+    planner = SkeletonPlanner(model, model.facts(START), engine=engine)
+    first = planner.plan([])
+    assert reaches_goal(first)
+    failed = Binding(first[1].before, first[1].action, first[1].args)
+    second = planner.plan([failed])
+    assert reaches_goal(second)
+    # the failed option is never taken again in the state it failed in
+    assert not any(s.before == failed.state and (s.action, s.args) == (failed.action, failed.args) for s in second)
+    assert [s.option for s in second] != [s.option for s in first]
+
+
+def test_the_prior_orders_the_skeletons_through_action_costs(model):
+    prior = {a: 0.01 for a in options.all_actions(START.blocks)}
+    prior[Action("pick", "yellow")] = 0.5
+    prior[Action("place", "yellow", "red")] = 0.4
+    skeleton = SkeletonPlanner(model, model.facts(START), prior_costs(prior), engine="fast-downward").plan([])
+    assert [s.option for s in skeleton] == [Action("pick", "yellow"), Action("place", "yellow", "red")]
+
+
+def test_prior_costs_are_one_for_the_likeliest_option_and_grow_with_its_log_odds():
+    costs = prior_costs({"a": 0.5, "b": 0.5 / math.e, "c": 0.0})
+    assert costs["a"] == 1 and costs["b"] == 3 and costs["c"] == 21
+    assert prior_costs({}) == {}
