@@ -1,6 +1,7 @@
 """The PDDL-focused search end to end: a seeded stacking solve through Fast Downward verifies, a
 skeleton whose option cannot be refined is re-planned around, the missing extra is one line (exit 2),
 and nothing of unified-planning is imported unless --search pddl asks for it."""
+import json
 import subprocess
 import sys
 from pathlib import Path
@@ -93,3 +94,19 @@ def test_nothing_of_unified_planning_is_imported_unless_the_pddl_search_is_asked
     r = subprocess.run([sys.executable, "-c", code], cwd=ROOT, capture_output=True, text=True, timeout=120)
     assert r.returncode == 0, r.stderr
     assert r.stdout.strip() == "[]"
+
+
+@needs_pddl
+def test_the_cli_solves_through_pddl_with_the_same_json_verification_and_exit_codes(tmp_path, capsys):
+    from tamp.solve import main
+    from tests.tamp.test_solve import check_contract
+
+    out = tmp_path / "plan.json"
+    assert main(["problems/navigate.yaml", "--search", "pddl", "--sampler", "geometric", "--seed", "3",
+                 "--json", str(out)]) == 0
+    doc = json.loads(out.read_text())
+    check_contract(doc)
+    assert doc["success"] and doc["verification"]["verdict"] == "verified" and "no physics" in doc["verification"]["note"]
+    assert main(["problems/stack_obstacle.yaml", "--search", "pddl", "--sampler", "geometric", "--iterations", "1"]) == 1
+    printed = capsys.readouterr().out
+    assert "no plan within 1 iterations" in printed and "skeletons from fast-downward" in printed
