@@ -1,6 +1,7 @@
 """Skeleton planning: failed bindings re-route the skeleton, the prior's costs order it, and pyperplan
 (the fallback without Fast Downward) returns skeletons as valid as Fast Downward's."""
 import math
+import sys
 
 import pytest
 
@@ -53,3 +54,14 @@ def test_prior_costs_are_one_for_the_likeliest_option_and_grow_with_its_log_odds
     costs = prior_costs({"a": 0.5, "b": 0.5 / math.e, "c": 0.0})
     assert costs["a"] == 1 and costs["b"] == 3 and costs["c"] == 21
     assert prior_costs({}) == {}
+
+
+def test_without_fast_downward_the_planner_falls_back_to_pyperplan(model, monkeypatch):
+    from tamp.pddl import require_planners
+    from tamp.pddl.planner import default_engine
+
+    monkeypatch.setitem(sys.modules, "up_fast_downward", None)  # import up_fast_downward now fails
+    require_planners()  # unified-planning and pyperplan are enough
+    assert default_engine() == "pyperplan"
+    planner = SkeletonPlanner(model, model.facts(START))
+    assert planner.engine == "pyperplan" and reaches_goal(planner.plan([]))
