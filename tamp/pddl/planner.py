@@ -67,7 +67,6 @@ class SkeletonPlanner:
             self.base.set_initial_value(atom, atom in start_facts)
         self.start = frozenset(start_facts)
         self.costs = costs or {}
-        self.calls = 0
 
     def _problem(self, blocked: list[Binding]):
         p = self.base.clone()
@@ -99,7 +98,6 @@ class SkeletonPlanner:
 
     def plan(self, blocked: list[Binding]) -> list[SkeletonStep] | None:
         """The planner's skeleton avoiding every blocked binding (None: there is none)."""
-        self.calls += 1
         p = self._problem(blocked)
         if self.engine == "pyperplan":
             compiled, map_backs = p, []

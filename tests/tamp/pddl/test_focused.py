@@ -110,3 +110,13 @@ def test_the_cli_solves_through_pddl_with_the_same_json_verification_and_exit_co
     assert main(["problems/stack_obstacle.yaml", "--search", "pddl", "--sampler", "geometric", "--iterations", "1"]) == 1
     printed = capsys.readouterr().out
     assert "no plan within 1 iterations" in printed and "skeletons from fast-downward" in printed
+
+
+@needs_pddl
+def test_a_domain_without_a_pddl_model_refuses_the_pddl_search_in_one_line():
+    from tamp.cli import UserError
+    from tamp.problem import problem_from_dict
+    from tests.test_toy_domain import PROBLEM
+
+    with pytest.raises(UserError, match=r"^--search pddl: the 'tests.toy_domain' domain has no PDDL model"):
+        solve(problem_from_dict(PROBLEM, seed=0), "geometric", seed=0, search="pddl")
