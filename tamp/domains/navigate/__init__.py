@@ -100,6 +100,11 @@ def _uniform(seed: int = 0):
     return UniformNavSampler(seed=seed)
 
 
+def _pddl_model(problem):
+    from .pddl import pddl_model  # unified-planning: only for --search pddl
+    return pddl_model(problem)
+
+
 def _expert(loader, config):
     from .expert import NavExpert
     return NavExpert(loader, config)
@@ -136,4 +141,5 @@ DOMAIN = Domain(
     simulate=_simulate,
     scene_data=_scene_data,
     parse_option=_parse_option,
+    pddl_model=_pddl_model,
 )
