@@ -106,7 +106,7 @@ def test_the_cli_solves_through_pddl_with_the_same_json_verification_and_exit_co
                  "--json", str(out)]) == 0
     doc = json.loads(out.read_text())
     check_contract(doc)
-    assert doc["success"] and doc["verification"]["verdict"] == "verified" and "no physics" in doc["verification"]["note"]
+    assert doc["success"] and doc["verification"]["verdict"] == "verified" and doc["verification"]["kind"] == "physics"
     assert main(["problems/stack_obstacle.yaml", "--search", "pddl", "--sampler", "geometric", "--iterations", "1"]) == 1
     printed = capsys.readouterr().out
     assert "no plan within 1 iterations" in printed and "skeletons from fast-downward" in printed
