@@ -81,6 +81,7 @@ ARM_TORQUE_LIMIT = np.array([150.0, 150.0, 150.0, 28.0, 28.0, 28.0])  # N m (UR5
 # ---- verdict thresholds ----------------------------------------------------------------------
 CONTACT_LIMIT_N = 2.0  # arm or held block on an obstacle, the table or an untouched block
 SLIP_M = 0.01  # held block moved this far in the tool frame: it slipped
+GRASP_OFF_M = 0.02  # a block whose centre is farther than this from the closed TCP is not in the grasp
 TOPPLE_DEG = 10.0  # a block tilted more than this has toppled
 SETTLE_S = 1.0  # at most this long holding still after the plan
 SETTLE_MIN_S = 0.2
@@ -265,62 +266,79 @@ def _tilt_deg(R: np.ndarray) -> float:
     return float(np.degrees(np.arccos(np.clip(np.abs(R[2, :]).max(), -1.0, 1.0))))
 
 
-def simulate(problem, plan, start_state: WorldState | None = None, *, time_step: float = TIME_STEP,
-             settle_s: float = SETTLE_S, record: bool = True) -> PhysicsResult:
-    """Run `plan` from `start_state` (default: the problem's start) in Drake's simulator; see the module doc."""
-    wall0 = time.perf_counter()
-    start_q = np.asarray(start_state.q if start_state is not None else problem.start_q, float)
-    start_gripper = float(start_state.gripper if start_state is not None else problem.start_gripper)
-    block_poses = (dict(start_state.block_poses) if start_state is not None else
-                   {b.name: _pose(b.position, b.yaw) for b in problem.blocks})
-    sizes = {b.name: b.size for b in problem.blocks}
-    sim = _Sim(problem, time_step)
-    plant, builder = sim.plant, sim.builder
-    arm, (g_t, g_v), windows, t_end = _timeline(plan, start_q, start_gripper, sizes)
-    # desired state [q_arm, q_fingers, v_arm, v_fingers] sampled every 10 ms
-    T = max(t_end, arm.end_time()) + settle_s + 0.5
-    grid = np.arange(0.0, T + 0.01, 0.01)
-    ta = np.clip(grid, arm.start_time(), arm.end_time())
-    qa = np.stack([arm.value(t).ravel() for t in ta])
-    va = np.stack([arm.derivative(1).value(t).ravel() for t in ta])
-    va[grid > arm.end_time()] = 0.0
-    gf = np.interp(grid, g_t, g_v)
-    xd = np.hstack([qa, gf[:, None], gf[:, None], va, np.zeros((len(grid), 2))])
-    ff = np.hstack([_feedforward(arm, ta), np.zeros((len(grid), 2))])
-    ff[grid > arm.end_time(), :6] = _feedforward(arm, [arm.end_time()])[0]
-    src_x = builder.AddSystem(TrajectorySource(PiecewisePolynomial.FirstOrderHold(grid, xd.T)))
-    src_u = builder.AddSystem(TrajectorySource(PiecewisePolynomial.FirstOrderHold(grid, ff.T)))
-    builder.Connect(src_x.get_output_port(), plant.get_desired_state_input_port(sim.robot))
-    builder.Connect(src_u.get_output_port(), plant.get_actuation_input_port(sim.robot))
-    diagram = builder.Build()
-    simulator = Simulator(diagram)
-    ctx = simulator.get_mutable_context()
-    pctx = plant.GetMyMutableContextFromRoot(ctx)
-    for j, q in zip(sim.joints, start_q):
-        j.set_angle(pctx, float(q))
-    for j in sim.fingers:
-        j.set_translation(pctx, start_gripper / 2)
-    for name, body in sim.blocks.items():
-        plant.SetFreeBodyPose(pctx, body, RigidTransform(np.asarray(block_poses[name])))
-    simulator.Initialize()
+class _Run:
+    """A plan's steps running in a fresh simulator from a start state, with the monitors the verdict uses
+    (contacts, slip, the grasp check); `simulate` and `simulate_option` both drive one."""
 
-    held_rel = {}  # block -> its pose in the TCP frame when the grasp closed
-    placed = {}  # block -> target, for placements done
-    frames: list = []
-    max_contact = 0.0
+    def __init__(self, problem, plan, start_state: WorldState | None, time_step: float, settle_s: float,
+                 record: bool) -> None:
+        self.problem, self.plan, self.record = problem, plan, record
+        start_q = np.asarray(start_state.q if start_state is not None else problem.start_q, float)
+        start_gripper = float(start_state.gripper if start_state is not None else problem.start_gripper)
+        self.start_poses = ({n: np.asarray(P) for n, P in start_state.block_poses.items()} if start_state is not None
+                            else {b.name: _pose(b.position, b.yaw) for b in problem.blocks})
+        sizes = {b.name: b.size for b in problem.blocks}
+        sim = self.sim = _Sim(problem, time_step)
+        plant, builder = sim.plant, sim.builder
+        arm, (g_t, g_v), self.windows, t_end = _timeline(plan, start_q, start_gripper, sizes)
+        # desired state [q_arm, q_fingers, v_arm, v_fingers] sampled every 10 ms
+        T = max(t_end, arm.end_time()) + settle_s + 0.5
+        grid = np.arange(0.0, T + 0.01, 0.01)
+        ta = np.clip(grid, arm.start_time(), arm.end_time())
+        qa = np.stack([arm.value(t).ravel() for t in ta])
+        va = np.stack([arm.derivative(1).value(t).ravel() for t in ta])
+        va[grid > arm.end_time()] = 0.0
+        gf = np.interp(grid, g_t, g_v)
+        self.grid, self.finger_target = grid, gf
+        xd = np.hstack([qa, gf[:, None], gf[:, None], va, np.zeros((len(grid), 2))])
+        ff = np.hstack([_feedforward(arm, ta), np.zeros((len(grid), 2))])
+        ff[grid > arm.end_time(), :6] = _feedforward(arm, [arm.end_time()])[0]
+        self.src_x = builder.AddSystem(TrajectorySource(PiecewisePolynomial.FirstOrderHold(grid, xd.T)))
+        self.src_u = builder.AddSystem(TrajectorySource(PiecewisePolynomial.FirstOrderHold(grid, ff.T)))
+        builder.Connect(self.src_x.get_output_port(), plant.get_desired_state_input_port(sim.robot))
+        builder.Connect(self.src_u.get_output_port(), plant.get_actuation_input_port(sim.robot))
+        diagram = builder.Build()
+        self.simulator = Simulator(diagram)
+        ctx = self.simulator.get_mutable_context()
+        self.pctx = pctx = plant.GetMyMutableContextFromRoot(ctx)
+        for j, q in zip(sim.joints, start_q):
+            j.set_angle(pctx, float(q))
+        for j in sim.fingers:
+            j.set_translation(pctx, start_gripper / 2)
+        if start_state is not None and start_state.held is not None:  # the held block sits in the grasp
+            X_tcp = plant.CalcRelativeTransform(pctx, plant.world_frame(), sim.tcp).GetAsMatrix4()
+            self.start_poses[start_state.held] = X_tcp @ np.asarray(start_state.grasp)
+        for name, body in sim.blocks.items():
+            plant.SetFreeBodyPose(pctx, body, RigidTransform(np.asarray(self.start_poses[name])))
+        self.simulator.Initialize()
+        self.held_rel = {}  # block -> its pose in the TCP frame when the grasp closed
+        if start_state is not None and start_state.held is not None:  # an option that starts holding a block
+            X_tcp, poses = self.read()
+            self.held_rel[start_state.held] = np.linalg.inv(X_tcp) @ poses[start_state.held]
+        self.placed = {}  # block -> target, for placements done
+        self.frames: list = []
+        self.max_contact = 0.0
+        self.t = 0.0
+        self.sim_t = 0.0
 
-    def read():
-        X_tcp = plant.CalcRelativeTransform(pctx, plant.world_frame(), sim.tcp).GetAsMatrix4()
-        poses = {n: plant.EvalBodyPoseInWorld(pctx, b).GetAsMatrix4() for n, b in sim.blocks.items()}
+    def read(self):
+        plant, pctx = self.sim.plant, self.pctx
+        X_tcp = plant.CalcRelativeTransform(pctx, plant.world_frame(), self.sim.tcp).GetAsMatrix4()
+        poses = {n: plant.EvalBodyPoseInWorld(pctx, b).GetAsMatrix4() for n, b in self.sim.blocks.items()}
         return X_tcp, poses
 
-    def state_now(poses):
-        q = np.array([j.get_angle(pctx) for j in sim.joints])
-        g = 2 * float(np.mean([j.get_translation(pctx) for j in sim.fingers]))
+    def joint_state(self) -> tuple[np.ndarray, float]:
+        """The arm's joint angles and the gripper opening now."""
+        q = np.array([j.get_angle(self.pctx) for j in self.sim.joints])
+        return q, 2 * float(np.mean([j.get_translation(self.pctx) for j in self.sim.fingers]))
+
+    def state_now(self, poses) -> WorldState:
+        q, g = self.joint_state()
         return WorldState(q=q, gripper=g, block_poses=poses)
 
-    def contacts(held: str | None, busy: set):
+    def contacts(self, held: str | None, busy: set):
         """Largest force of an arm / held-block contact that is not allowed: (force, what, other)."""
+        sim, plant, pctx = self.sim, self.sim.plant, self.pctx
         results = plant.get_contact_results_output_port().Eval(pctx)
         worst = (0.0, "", "")
         pairs = []
@@ -353,60 +371,139 @@ def simulate(problem, plan, start_state: WorldState | None = None, *, time_step:
                     worst = (f, what, name)
         return worst
 
-    t = 0.0
-    reason = ""
-    for (a, b, step) in windows:
-        held = _step_holds(step)
-        sub = step.label.split(":")[-1]
-        busy = {step.action.block} | ({step.action.target} if getattr(step.action, "target", None) else set())
-        while t < b - 1e-9:
-            t = min(t + CHECK_DT, b)
-            simulator.AdvanceTo(t)
-            X_tcp, poses = read()
-            f, what, other = contacts(held, busy)
-            max_contact = max(max_contact, f)
-            if f > CONTACT_LIMIT_N:
-                who = "arm" if what == "arm" else f"{what} (held)"
-                reason = f"{who} touched {other} ({f:.0f} N) at t={t:.2f} s during {step.label}"
-                break
-            if held is not None and sub != "close_gripper" and held in held_rel:
-                rel = np.linalg.inv(X_tcp) @ poses[held]
-                if np.linalg.norm(rel[:3, 3] - held_rel[held][:3, 3]) > SLIP_M:
-                    reason = f"block {held} slipped from the gripper at t={t:.1f} s during {step.label}"
+    def run_steps(self) -> str:
+        """Run every step, checking as it goes; the first failure's reason, or ""."""
+        reason = ""
+        for (a, b, step) in self.windows:
+            held = _step_holds(step)
+            sub = step.label.split(":")[-1]
+            busy = {step.action.block} | ({step.action.target} if getattr(step.action, "target", None) else set())
+            while self.t < b - 1e-9:
+                self.t = min(self.t + CHECK_DT, b)
+                self.simulator.AdvanceTo(self.t)
+                X_tcp, poses = self.read()
+                f, what, other = self.contacts(held, busy)
+                self.max_contact = max(self.max_contact, f)
+                if f > CONTACT_LIMIT_N:
+                    who = "arm" if what == "arm" else f"{what} (held)"
+                    reason = f"{who} touched {other} ({f:.0f} N) at t={self.t:.2f} s during {step.label}"
                     break
-            if record:
-                frames.append((t, state_now(poses)))
-        if reason:
-            break
-        if sub == "close_gripper" and held is not None:
-            X_tcp, poses = read()
-            rel = np.linalg.inv(X_tcp) @ poses[held]
-            if np.linalg.norm(rel[:3, 3]) > 0.02:
-                reason = f"the gripper closed beside {held} ({100*np.linalg.norm(rel[:3, 3]):.1f} cm off the TCP) at t={t:.1f} s"
+                if held is not None and sub != "close_gripper" and held in self.held_rel:
+                    rel = np.linalg.inv(X_tcp) @ poses[held]
+                    if np.linalg.norm(rel[:3, 3] - self.held_rel[held][:3, 3]) > SLIP_M:
+                        reason = f"block {held} slipped from the gripper at t={self.t:.1f} s during {step.label}"
+                        break
+                if self.record:
+                    self.frames.append((self.t, self.state_now(poses)))
+            if reason:
                 break
-            held_rel[held] = rel
-        if sub == "open_gripper":
-            held_rel.pop(step.action.block, None)
-            placed[step.action.block] = step.action.target
-    sim_t = t
-    X_tcp, poses = read()
+            if sub == "close_gripper" and held is not None:
+                X_tcp, poses = self.read()
+                rel = np.linalg.inv(X_tcp) @ poses[held]
+                if np.linalg.norm(rel[:3, 3]) > GRASP_OFF_M:
+                    reason = (f"the gripper closed beside {held} ({100*np.linalg.norm(rel[:3, 3]):.1f} cm off the TCP) "
+                              f"at t={self.t:.1f} s")
+                    break
+                self.held_rel[held] = rel
+            if sub == "open_gripper":
+                self.held_rel.pop(step.action.block, None)
+                self.placed[step.action.block] = step.action.target
+        self.sim_t = self.t
+        return reason
+
+    def hold_still(self) -> None:
+        """A protective stop: from now on the arm is commanded to stay where it is (the fingers keep
+        their command), with the feed-forward of holding it there."""
+        q, _ = self.joint_state()
+        g = float(np.interp(self.t, self.grid, self.finger_target))
+        x = np.concatenate([q, [g, g], np.zeros(8)])
+        self.src_x.UpdateTrajectory(PiecewisePolynomial.ZeroOrderHold([0.0, self.grid[-1] + 10.0],
+                                                                      np.stack([x, x]).T))
+        hold = PiecewisePolynomial.CubicHermite([0.0, 1.0], np.stack([q, q]).T, np.zeros((6, 2)))
+        u = np.concatenate([_feedforward(hold, [0.0])[0], [0.0, 0.0]])
+        self.src_u.UpdateTrajectory(PiecewisePolynomial.ZeroOrderHold([0.0, self.grid[-1] + 10.0],
+                                                                      np.stack([u, u]).T))
+
+    def settle(self, settle_s: float) -> None:
+        """Hold the last command until every block is at rest (at most settle_s)."""
+        plant = self.sim.plant
+        t0, t_stop = self.t, self.t + settle_s
+        while self.t < t_stop - 1e-9:
+            self.t = min(self.t + 0.05, t_stop)
+            self.simulator.AdvanceTo(self.t)
+            speeds = [plant.EvalBodySpatialVelocityInWorld(self.pctx, body) for body in self.sim.blocks.values()]
+            if self.t - t0 >= SETTLE_MIN_S and all(np.linalg.norm(v.translational()) < SETTLE_SPEED and
+                                                   np.linalg.norm(v.rotational()) < 10 * SETTLE_SPEED for v in speeds):
+                break
+        self.sim_t = self.t
+        if self.record:
+            self.frames.append((self.t, self.state_now(self.read()[1])))
+
+
+def simulate(problem, plan, start_state: WorldState | None = None, *, time_step: float = TIME_STEP,
+             settle_s: float = SETTLE_S, record: bool = True) -> PhysicsResult:
+    """Run `plan` from `start_state` (default: the problem's start) in Drake's simulator; see the module doc."""
+    wall0 = time.perf_counter()
+    run = _Run(problem, plan, start_state, time_step, settle_s, record)
+    reason = run.run_steps()
     if not reason:
-        # settle: hold the last command until every block is at rest
-        t_stop = t + settle_s
-        while t < t_stop - 1e-9:
-            t = min(t + 0.05, t_stop)
-            simulator.AdvanceTo(t)
-            speeds = [plant.EvalBodySpatialVelocityInWorld(pctx, body) for body in sim.blocks.values()]
-            if t - sim_t >= SETTLE_MIN_S and all(np.linalg.norm(v.translational()) < SETTLE_SPEED and
-                                                 np.linalg.norm(v.rotational()) < 10 * SETTLE_SPEED for v in speeds):
-                break
-        sim_t = t
-        X_tcp, poses = read()
-        if record:
-            frames.append((t, state_now(poses)))
-        reason = _verdict(problem, plan, poses, X_tcp, placed, block_poses)
+        run.settle(settle_s)
+        X_tcp, poses = run.read()
+        reason = _verdict(problem, plan, poses, X_tcp, run.placed, run.start_poses)
+    _, poses = run.read()
     final = {n: np.round(P, 6) for n, P in poses.items()}
-    return PhysicsResult(not reason, reason, final, sim_t, time.perf_counter() - wall0, frames, max_contact)
+    return PhysicsResult(not reason, reason, final, run.sim_t, time.perf_counter() - wall0, run.frames,
+                         run.max_contact)
+
+
+@dataclass(eq=False)
+class OptionRun:
+    """One option run in the simulator: why it stopped early (or ""), the settled state it left, its frames."""
+
+    reason: str
+    state: WorldState
+    sim_time_s: float
+    wall_s: float
+    frames: list = field(default_factory=list)
+    max_contact_n: float = 0.0
+
+
+def simulate_option(problem, plan, start_state: WorldState, *, time_step: float = TIME_STEP,
+                    settle_s: float = SETTLE_S, record: bool = True) -> OptionRun:
+    """Run one option's steps (`plan`) from `start_state` (a held block included) and let the scene settle;
+    a failed check stops the arm where it is (a protective stop). The state left is read off the simulation:
+    the arm, the gripper, every block's pose, and the held block with its measured grasp."""
+    wall0 = time.perf_counter()
+    run = _Run(problem, plan, start_state, time_step, settle_s, record)
+    reason = run.run_steps()
+    if reason:
+        run.hold_still()
+    run.settle(settle_s)
+    X_tcp, poses = run.read()
+    q, g = run.joint_state()
+    held = None
+    candidates = ({start_state.held} | {s.action.block for s in plan.steps}) - set(run.placed) - {None}
+    for name in sorted(candidates):  # a block still between closed fingers is held, with its measured grasp
+        if np.linalg.norm((np.linalg.inv(X_tcp) @ poses[name])[:3, 3]) <= GRASP_OFF_M and g < GRIPPER_MAX - 1e-3:
+            held = name
+    resting = {n: (P if n == held else upright(P)) for n, P in poses.items()}
+    grasp = np.linalg.inv(X_tcp) @ poses[held] if held is not None else None
+    state = WorldState(q=q, gripper=g, block_poses=resting, held=held, grasp=grasp)
+    return OptionRun(reason, state, run.sim_t, time.perf_counter() - wall0, run.frames, run.max_contact)
+
+
+def upright(P: np.ndarray) -> np.ndarray:
+    """A cube's pose re-expressed with the body axis nearest world z as its z axis (a cube has no
+    preferred up face), so a toppled block reads as a block standing on its new face."""
+    R = np.asarray(P)[:3, :3]
+    k = int(np.argmax(np.abs(R[2, :])))
+    z = R[:, k] * np.sign(R[2, k])
+    x = R[:, (k + 1) % 3]
+    x = x - (x @ z) * z
+    x /= np.linalg.norm(x)
+    out = np.array(P, float)
+    out[:3, :3] = np.column_stack([x, np.cross(z, x), z])
+    return out
 
 
 def _verdict(problem, plan, poses, X_tcp, placed, start_poses) -> str:
