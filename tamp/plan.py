@@ -93,3 +93,37 @@ class ExecutionResult:
     frames: list = field(default_factory=list)  # (t, WorldState)
     duration_s: float = 0.0
     steps_done: int = 0
+
+
+@dataclass(frozen=True)
+class ExecutionNoise:
+    """Execution error of one option's key motion (a stacking descent's end, a drive's end pose): a uniform
+    draw in +-xy (m) and +-yaw (rad), plus fixed offsets injected at chosen executed options (a
+    deterministic fault: `faults` holds (executed option index, dx, dy, dyaw))."""
+
+    xy: float = 0.0
+    yaw: float = 0.0
+    faults: tuple[tuple[int, float, float, float], ...] = ()
+
+    def scaled(self, k: float) -> "ExecutionNoise":
+        """The same noise k times as large (faults unchanged)."""
+        return ExecutionNoise(self.xy * k, self.yaw * k, self.faults)
+
+    def draw(self, index: int, rng: np.random.Generator) -> np.ndarray:
+        """The (dx, dy, dyaw) of the `index`-th executed option (always three draws, so a fault changes no other)."""
+        u = rng.uniform(-1.0, 1.0, 3) * np.array([self.xy, self.xy, self.yaw])
+        for i, dx, dy, dyaw in self.faults:
+            if i == index:
+                u = u + np.array([dx, dy, dyaw])
+        return u
+
+
+@dataclass(eq=False)
+class OptionOutcome:
+    """One option executed with noise: the state observed after it, why it stopped early ("" if it ran
+    through), its frames (t from 0, WorldState) and its executed time."""
+
+    state: WorldState
+    reason: str = ""
+    frames: list = field(default_factory=list)
+    duration_s: float = 0.0

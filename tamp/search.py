@@ -127,9 +127,10 @@ class MCTS:
         return _Node(state, sym, depth, terminal=False, value=value, prev_label=prev_label)
 
     # -- the search ------------------------------------------------------------------------------
-    def search(self, root_state: WorldState) -> Plan | None:
+    def search(self, root_state: WorldState, prev_label: str = "none") -> Plan | None:
+        """The plan from `root_state`; `prev_label`: the sub-action that led there (a re-plan mid-task)."""
         start = time.perf_counter()
-        root = self.root = self._make_node(root_state, 0)
+        root = self.root = self._make_node(root_state, 0, prev_label)
         if root.terminal:
             return Plan((), ()) if root.value > 0 else None
         it = 0
@@ -226,10 +227,10 @@ class GreedySearch:
         self.root: _Node | None = None
         self.best: list | None = None
 
-    def search(self, root_state: WorldState) -> Plan | None:
+    def search(self, root_state: WorldState, prev_label: str = "none") -> Plan | None:
         start = time.perf_counter()
         h = self.helper
-        node = self.root = h._make_node(root_state, 0)
+        node = self.root = h._make_node(root_state, 0, prev_label)
         path: list[tuple[_Edge, _Child]] = []
         self.stop_reason = "exhausted"
         while not node.terminal:

@@ -3,6 +3,7 @@
     python -m tamp.solve PROBLEM.yaml [--seed N] [--sampler learned|geometric|uniform]
         [--iterations N] [--time-limit S] [--verify physics|kinematic]
         [--json OUT.json] [--scene-out SCENE.yaml] [--html OUT.html] [--meshcat] [--imagine OUT.png]
+        [--execute closed-loop|open-loop [--noise XY,YAW] [--max-replans N]]   (tamp/closed_loop.py)
 
 Exit 0: plan found and its execution verified (by default in the domain's physics simulator,
 `Domain.simulate`; a domain without one falls back to its kinematic check and says so); 1: no plan
@@ -19,7 +20,7 @@ from typing import Any
 
 import numpy as np
 
-from . import motion
+from . import closed_loop, motion
 from .cli import EXIT_BAD_INPUT, EXIT_FAILED, EXIT_OK, UserError, run_main
 from .domains import domain_of, get_domain
 from .fileio import unwritable_reason, write_text_atomic
@@ -240,6 +241,7 @@ def parse_args(argv: list[str] | None) -> argparse.Namespace:
                     "(with --verify physics, the blocks move as simulated)")
     ap.add_argument("--meshcat", action="store_true", help="serve the animated plan on localhost and wait")
     ap.add_argument("--imagine", type=Path, help="write a grid of imagined goal images (learned sampler)")
+    closed_loop.add_arguments(ap)
     try:
         return ap.parse_args(argv)
     except SystemExit as e:  # argparse already printed one line of usage error
@@ -264,6 +266,10 @@ def main(argv: list[str] | None = None) -> int:
         write_scene(problem, args.scene_out)
         print(f"wrote {args.scene_out}")
     world = domain_of(problem).make_world(problem)
+    if args.execute:  # option by option with execution noise (tamp/closed_loop.py)
+        sampler = make_sampler(name, args.seed, problem.domain)
+        check_sampler(sampler, problem)
+        return closed_loop.run_cli(args, problem, world, sampler, name)
     result = solve(problem, name, seed=args.seed, plan_time_limit_s=args.time_limit, max_iterations=args.iterations,
                    world=world, search=args.search, verify=args.verify)
     print(summary(result))

@@ -30,6 +30,19 @@ _served: list[Meshcat] = []  # live servers started by `serve`; kept alive for t
 
 
 @dataclass(frozen=True)
+class Marker:
+    """An event to show in a playback: at time `t` (s) a red sphere appears at the robot's tool for
+    MARKER_S, and `text` is listed in the recording's caption (e.g. a re-plan and why)."""
+
+    t: float
+    text: str
+
+
+MARKER_S = 1.5  # s a marker's sphere stays visible
+MARKER_RGBA = (0.9, 0.1, 0.1, 0.8)
+
+
+@dataclass(frozen=True)
 class _BodyGeometry:
     path: str  # Meshcat folder of the body; its transform is the body's world pose
     body: object  # pydrake RigidBody
@@ -128,7 +141,8 @@ def resample(frames: list[Frame], fps: float = 30.0) -> list[int]:
     return idx.tolist()
 
 
-def animate(meshcat: Meshcat, world, frames: list[Frame], fps: float = 30, *, loop: bool = True) -> None:
+def animate(meshcat: Meshcat, world, frames: list[Frame], fps: float = 30, *, loop: bool = True,
+            markers: list[Marker] = ()) -> None:
     """Draw the world and set a Meshcat animation of the playback, resampled at fps holding the latest frame.
 
     It plays on load; with `loop` it repeats, otherwise it plays once and stays on the last frame.
@@ -155,6 +169,7 @@ def animate(meshcat: Meshcat, world, frames: list[Frame], fps: float = 30, *, lo
         last = poses
     for b, X in zip(bodies, last):  # every track ends on the final tick, so loops restart together
         animation.SetTransform(len(ticks) - 1, b.path, X)
+    _add_markers(meshcat, animation, world, frames, ticks, fps, markers)
     animation.set_autoplay(True)
     animation.set_clamp_when_finished(True)
     if loop:
@@ -165,13 +180,51 @@ def animate(meshcat: Meshcat, world, frames: list[Frame], fps: float = 30, *, lo
     meshcat.SetAnimation(animation)
 
 
+def _add_markers(meshcat: Meshcat, animation: MeshcatAnimation, world, frames: list[Frame], ticks: list[int],
+                 fps: float, markers: list[Marker]) -> None:
+    """Each marker as a red sphere at the tool (world.fk of the frame's q, when the world has fk), visible
+    from its tick for MARKER_S."""
+    from pydrake.geometry import Sphere
+
+    times = np.array([float(t) for t, _ in frames])
+    for i, m in enumerate(markers):
+        path = f"{ROOT}/markers/marker_{i}"
+        k = int(np.clip(np.searchsorted(times, m.t, side="right") - 1, 0, len(frames) - 1))
+        state = frames[k][1]
+        X = world.fk(state.q) if hasattr(world, "fk") else np.eye(4)
+        meshcat.SetObject(path, Sphere(0.03), Rgba(*MARKER_RGBA))
+        meshcat.SetTransform(path, RigidTransform(np.asarray(X)[:3, 3] + [0.0, 0.0, 0.05]))
+        start = int(round((m.t - times[0]) * fps))
+        end = min(len(ticks) - 1, start + int(MARKER_S * fps))
+        animation.SetProperty(0, path, "visible", False)
+        if start > 0:
+            animation.SetProperty(start - 1, path, "visible", False)
+        animation.SetProperty(start, path, "visible", True)
+        animation.SetProperty(end, path, "visible", end == start)
+
+
+def _caption(markers: list[Marker]) -> str:
+    """An HTML overlay listing the markers (escaped)."""
+    import html
+
+    items = "".join(f"<li>{html.escape(m.text)}</li>" for m in markers)
+    return ('<div id="tamp-caption" style="position:fixed;left:8px;bottom:8px;max-width:60%;padding:6px 10px;'
+            'background:rgba(255,255,255,0.85);font:13px sans-serif;z-index:10">'
+            f'<b>Executed run</b> (a red sphere marks each re-plan)<ol style="margin:4px 0 0 16px;padding:0">{items}'
+            '</ol></div>')
+
+
 def write_html(world, frames: list[Frame], path: str | os.PathLike, fps: float = 30, *,
-               loop: bool = True) -> Path:
-    """Write a self-contained HTML file that plays the playback offline (atomically); returns its path."""
+               loop: bool = True, markers: list[Marker] = ()) -> Path:
+    """Write a self-contained HTML file that plays the playback offline (atomically); returns its path.
+    `markers`: events (e.g. re-plans) shown as red spheres and listed in a caption."""
     path = Path(path)
     meshcat = make_meshcat()
-    animate(meshcat, world, frames, fps, loop=loop)
-    return write_text_atomic(path, meshcat.StaticHtml())
+    animate(meshcat, world, frames, fps, loop=loop, markers=markers)
+    page = meshcat.StaticHtml()
+    if markers:
+        page = page.replace("<body>", "<body>" + _caption(markers), 1)
+    return write_text_atomic(path, page)
 
 
 def serve(world, frames: list[Frame], *, port: int | None = None, fps: float = 30,

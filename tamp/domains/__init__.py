@@ -85,6 +85,14 @@ class Domain:
     simulate: Callable[..., Any] | None = None
     scene_data: Callable[[Any], dict] | None = None  # problem -> an explicit problem file's data (every pose given)
     parse_option: Callable[[str], Any] | None = None  # str(option) -> the option (to read a saved plan back)
+    # (world, WorldState, the option's timed steps, offset (dx, dy, dyaw)) -> tamp.plan.OptionOutcome: run ONE
+    # option with that execution error (physics where the domain has it) and return the state observed after
+    # it; None: the domain cannot execute option by option (`python -m tamp.solve --execute` refuses it)
+    execute_option: Callable[..., Any] | None = None
+    # (world, predicted WorldState, observed WorldState) -> "" or what drifted beyond what the rest of the
+    # plan tolerates (a block off where the plan put it); the closed loop re-plans on it
+    state_drift: Callable[..., str] | None = None
+    execution_noise: tuple[float, float] = (0.0, 0.0)  # the expert's (xy m, yaw rad): the --noise default
 
 
 def known_domains() -> tuple[str, ...]:

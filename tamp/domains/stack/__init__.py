@@ -3,7 +3,7 @@
 Its modules: `types` and `problem` (the problem and its YAML schema), `world` (the Drake model),
 `options` (pick/place options, labels, symbolic state, goal), `contact` (quasi-static grasp and
 release rules), `refine` (an option and key goal -> verified motions), `execute` (the execution
-check), `sim` (execution in Drake's simulator), `samplers` (geometric and uniform baselines), `expert` (demonstrations), `encoding` (the
+check), `sim` (execution in Drake's simulator), `run_option` (one option in the simulator with execution error), `samplers` (geometric and uniform baselines), `expert` (demonstrations), `encoding` (the
 learned model's tool-pose encoding). This module registers them as the `DOMAIN` record.
 """
 from __future__ import annotations
@@ -51,6 +51,16 @@ def _refiner(world, stats, seed: int = 0, max_checks: int = motion.DEFAULT_MAX_C
 def _simulate(problem, plan, start_state=None):
     from .sim import simulate
     return simulate(problem, plan, start_state)
+
+
+def _execute_option(world, state, steps, offset):
+    from .run_option import execute_option
+    return execute_option(world, state, steps, offset)
+
+
+def _state_drift(world, predicted, observed):
+    from .run_option import state_drift
+    return state_drift(world, predicted, observed)
 
 
 def _scene_data(problem):
@@ -105,4 +115,7 @@ DOMAIN = Domain(
     simulate=_simulate,
     scene_data=_scene_data,
     parse_option=_parse_option,
+    execute_option=_execute_option,
+    state_drift=_state_drift,
+    execution_noise=(0.018, 0.18),  # the expert's (expert.ExpertConfig)
 )
