@@ -69,6 +69,11 @@ def _execute(world, state, plan):
     return execute(world, state, plan)
 
 
+def _execute_option(world, state, steps, offset):
+    from .run_option import execute_option
+    return execute_option(world, state, steps, offset)
+
+
 def _geometric(seed: int = 0):
     from .samplers import GeometricNavSampler
     return GeometricNavSampler(seed=seed)
@@ -112,4 +117,6 @@ DOMAIN = Domain(
                          weights="weights/navigate/model.pt", orientation_error_deg=heading_error_deg),
     summary_noun="a navigation problem",
     layout=lambda problem: {o.name: o.position[:2] for o in (*problem.objects, *problem.clutter)},
+    execute_option=_execute_option,  # kinematic, with the expert's end-pose error (no physics in this domain)
+    execution_noise=(0.15, 0.15),  # the expert's (expert.NavExpertConfig)
 )
