@@ -35,15 +35,15 @@ def one(job: tuple) -> list[dict]:
     domain = domain_of(problem)
     noise = ExecutionNoise(*domain.execution_noise).scaled(scale)
     world = domain.make_world(problem)
-    sampler = make_sampler(sampler_name, seed, domain.name)
     rows = []
     for mode in MODES:
+        sampler = make_sampler(sampler_name, seed, domain.name)  # a fresh one: both modes start from the same plan
         ep = run_episode(problem, sampler, sampler_name, seed, mode=mode, noise=noise, max_replans=max_replans,
                          config=SearchConfig(plan_time_limit_s=time_limit), world=world)
         rows.append({"sampler": sampler_name, "seed": seed, "scale": scale, "mode": mode, "success": ep.success,
                      "reason": ep.reason, "replans": len(ep.replans), "options": len(ep.executed),
                      "wall_s": ep.wall_s, "plan_time_s": ep.stats.plan_time_s,
-                     "verdicts": [e.verdict for e in ep.executed]})
+                     "first_plan": list(ep.first_plan), "verdicts": [e.verdict for e in ep.executed]})
     return rows
 
 

@@ -257,6 +257,9 @@ def add_arguments(ap) -> None:
 
 def run_cli(args, problem: Any, world, sampler: GoalSampler, sampler_name: str) -> int:
     """`python -m tamp.solve --execute ...`: run the episode, print it, write --json / --html; the exit code."""
+    for flag, value in (("--imagine", args.imagine), ("--meshcat", args.meshcat)):
+        if value:
+            raise UserError(f"{flag}: not available with --execute (use --html for the executed run)")
     if args.max_replans < 0:
         raise UserError(f"--max-replans: expected a whole number >= 0, got {args.max_replans}")
     noise = ExecutionNoise(*parse_noise(args.noise)) if args.noise is not None else None
