@@ -1,7 +1,7 @@
 """Open-loop vs closed-loop execution under execution noise: success, re-plans, wall time per episode.
 
 Run: python benchmarks/closed_loop.py [--problem problems/stack_obstacle.yaml] [--seeds 100000:100030]
-     [--samplers learned,geometric] [--scales 1,2] [--max-replans 3] [--workers 1] [--out rows.jsonl]
+     [--samplers learned,geometric] [--scales 1,2] [--max-replans 3] [--time-limit 60] [--workers 1] [--out rows.jsonl]
 Each (sampler, seed, noise scale) runs two episodes from the same first plan and the same noise draws
 (tamp.closed_loop.run_episode): open-loop (the plan executed blind) and closed-loop (observe after each
 option, re-plan when it failed or drifted). The noise is the domain's expert noise times each scale
@@ -70,7 +70,8 @@ def main() -> None:
     ap.add_argument("--samplers", default="learned,geometric")
     ap.add_argument("--scales", default="1,2", help="noise scales of the domain's expert noise")
     ap.add_argument("--max-replans", type=int, default=3)
-    ap.add_argument("--time-limit", type=float, default=10.0, help="wall-clock cap of each search (s)")
+    ap.add_argument("--time-limit", type=float, default=60.0, help="wall-clock safety cap of each search (s; the "
+                    "counted budget decides, a loaded machine needs room)")
     ap.add_argument("--workers", type=int, default=1)
     ap.add_argument("--out", help="also write the rows as JSON lines")
     args = ap.parse_args()
