@@ -22,6 +22,10 @@ CONTACT_LIMIT_N; after the plan the arm holds still while the scene settles (at 
 until every block is slower than SETTLE_SPEED); then no block is tilted beyond TOPPLE_DEG, every
 placed block stands on its target, the domain's goal holds in the symbolic state read from the
 simulated poses, and the TCP is clear above the blocks.
+
+`simulate_option(problem, plan, start_state)` runs one option's steps the same way (the same `_Sim` plant,
+the same `_Run` monitors) from any state, a held block included, lets the scene settle and returns the
+state it leaves (the closed loop, run_option.py); a failed check there is a protective stop.
 """
 from __future__ import annotations
 
