@@ -90,6 +90,14 @@ class Domain:
     # problem -> tamp.pddl.model.PddlModel: the task model as a unified-planning problem, for --search pddl
     # (the only caller; it imports unified-planning, the optional extra); None: no PDDL search
     pddl_model: Callable[[Any], Any] | None = None
+    # (world, WorldState, the option's timed steps, offset (dx, dy, dyaw)) -> tamp.plan.OptionOutcome: run ONE
+    # option with that execution error (physics where the domain has it) and return the state observed after
+    # it; None: the domain cannot execute option by option (`python -m tamp.solve --execute` refuses it)
+    execute_option: Callable[..., Any] | None = None
+    # (world, predicted WorldState, observed WorldState) -> "" or what drifted beyond what the rest of the
+    # plan tolerates (a block off where the plan put it); the closed loop re-plans on it
+    state_drift: Callable[..., str] | None = None
+    execution_noise: tuple[float, float] = (0.0, 0.0)  # the expert's (xy m, yaw rad): the --noise default
 
 
 def known_domains() -> tuple[str, ...]:

@@ -88,6 +88,9 @@ def _parse_option(text: str) -> task.Investigate:
     if m is None:
         raise ValueError(f"not a navigation option: {text!r}")
     return task.Investigate(m[1])
+def _execute_option(world, state, steps, offset):
+    from .run_option import execute_option
+    return execute_option(world, state, steps, offset)
 
 
 def _geometric(seed: int = 0):
@@ -142,4 +145,6 @@ DOMAIN = Domain(
     scene_data=_scene_data,
     parse_option=_parse_option,
     pddl_model=_pddl_model,
+    execute_option=_execute_option,  # kinematic, with the expert's end-pose error (the simulator replays whole plans only)
+    execution_noise=(0.15, 0.15),  # the expert's (expert.NavExpertConfig)
 )
