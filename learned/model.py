@@ -222,6 +222,10 @@ class Decoder(nn.Module):
         self.label = nn.Linear(cfg.head_dim, cfg.num_labels)
 
     def forward(self, h_next: Tensor, skips: list[Tensor], target: Tensor | None = None) -> dict[str, Tensor]:
+        return {"image": self.images(h_next, skips), **self.heads(h_next, target)}
+
+    def images(self, h_next: Tensor, skips: list[Tensor]) -> Tensor:
+        """The goal images (B,N,3,S,S) of h' (B,N,h_dim): the costly convolutional half of the decoder."""
         b, n, d = h_next.shape
         z = h_next.reshape(b * n, d)
         x = self.pre(self.dense(z).view(b * n, self.filters, 4, 4))
@@ -233,6 +237,12 @@ class Decoder(nn.Module):
         if self.skip_rgb is not None:
             rgb = (rgb.unflatten(0, (b, n)) + self.skip_rgb(skips[2]).unsqueeze(1)).flatten(0, 1)
         image = torch.sigmoid(rgb)
+        return image.view(b, n, *image.shape[1:])
+
+    def heads(self, h_next: Tensor, target: Tensor | None = None) -> dict[str, Tensor]:
+        """Arm, gripper and next-label logits of h' (B,N,h_dim), without the image (cheap: dense layers)."""
+        b, n, d = h_next.shape
+        z = h_next.reshape(b * n, d)
         head_in, arm_extra = z, 0.0
         if self.arm_from_target is not None:
             if target is None:
@@ -240,8 +250,7 @@ class Decoder(nn.Module):
             tgt = target[:, None, :].expand(b, n, -1).reshape(b * n, -1)
             head_in, arm_extra = torch.cat([z, tgt], dim=-1), self.arm_from_target(tgt)
         t = self.trunk(head_in)
-        return {"image": image.view(b, n, *image.shape[1:]),
-                "arm": (self.arm(t) + arm_extra).view(b, n, -1),
+        return {"arm": (self.arm(t) + arm_extra).view(b, n, -1),
                 "gripper": torch.sigmoid(self.gripper(t)).view(b, n, -1),
                 "label_logits": self.label(t).view(b, n, -1)}
 
@@ -378,20 +387,27 @@ class GoalPredictor(nn.Module):
     # ---- the whole network ------------------------------------------------------------------------
     def forward(self, image: Tensor, ee: Tensor, gripper: Tensor, prev_label: Tensor, action: Tensor,
                 noise: Tensor | None = None) -> dict[str, Any]:
-        b = image.shape[0]
         h, skips = self.encode(image, ee, gripper, prev_label)
+        out = self.imagine(h, skips, ee, action, noise, images=True)
+        v_logit = self.value_logits(h)
+        out.update(value=torch.sigmoid(v_logit), value_logits=v_logit, prior_logits=self.prior_logits(h), h=h)
+        return out
+
+    def imagine(self, h: Tensor, skips: list[Tensor], ee: Tensor, action: Tensor, noise: Tensor | None = None,
+                images: bool = True) -> dict[str, Any]:
+        """The goals of `action` imagined from an encoded state (`encode`'s h and skips, B rows, and the
+        encoded tool pose ee): forward's outputs but value, value_logits, prior_logits and h; without
+        "image" when images=False (a planner that needs only the poses skips the decoder's convolutions)."""
         if noise is None:
-            noise = self.sample_noise(b, h.device)
+            noise = self.sample_noise(h.shape[0], h.device)
         target, locate_logp = self.locate(skips[2], action)
         h_next = self.transform(h, action, noise, target=target)
-        out: dict[str, Any] = self.decode(h_next, skips, target)
+        out: dict[str, Any] = self.decode(h_next, skips, target) if images else self.decoder.heads(h_next, target)
         anchor = self.anchor(target) if self.anchor is not None else None
         if self.cfg.frame_fit:  # goal = the label's fitted frame (tool pose, object position) + residual
             out["arm"] = out["arm"] + self.frame(action, ee, anchor)[:, None, :]
-        v_logit = self.value_logits(h)
         vn_logit = self.value_logits(h_next)
-        out.update(value=torch.sigmoid(v_logit), value_logits=v_logit, prior_logits=self.prior_logits(h),
-                   h=h, h_next=h_next, value_next=torch.sigmoid(vn_logit), value_next_logits=vn_logit,
+        out.update(h_next=h_next, value_next=torch.sigmoid(vn_logit), value_next_logits=vn_logit,
                    noise=noise, target=target, locate_logp=locate_logp, anchor=anchor,
                    confidence_logits=self.confidence_logits(h, action))
         return out

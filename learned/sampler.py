@@ -13,11 +13,11 @@ never reads the true world state: only `obs.image`, `obs.ee_pose`, `obs.gripper`
 from __future__ import annotations
 
 import re
+from collections import OrderedDict
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
-import torch
 
 from tamp.cli import UserError
 from tamp.domains import domain_of, get_domain, known_domains
@@ -25,13 +25,17 @@ from tamp.protocol import GoalProposal
 from tamp.resources import package_path
 from tamp.state import Observation
 
-from .model import GoalPredictor, load_checkpoint
 from .pose import encoding_for
+
+if TYPE_CHECKING:
+    from .model import GoalPredictor
+    from .runtime import Encoding
 
 PACKAGE = package_path(__package__)  # importlib.resources: the installed learned/ (weights/ is package data)
 WEIGHTS = PACKAGE / "weights" / "model.pt"  # the stacking domain's shipped weights
 
 Action = object  # an option of the sampler's domain
+CACHED_ENCODINGS = 64  # encodings kept (a search revisits a node's observation while it expands the node)
 
 
 def weights_for(domain: str = "stack") -> Path:
@@ -75,18 +79,33 @@ def weights_available(path: str | Path | None = None, domain: str = "stack") -> 
     return Path(path or weights_for(domain)).is_file()
 
 
+def _remember(cache: OrderedDict, key: Any, item: Any) -> None:
+    """Put `item` in a least-recently-used cache of CACHED_ENCODINGS entries."""
+    cache[key] = item
+    cache.move_to_end(key)
+    if len(cache) > CACHED_ENCODINGS:
+        cache.popitem(last=False)
+
+
 class LearnedGoalSampler:
     """Goal proposals, action prior and value from the trained GoalPredictor."""
 
     needs_image = True
 
     def __init__(self, model: GoalPredictor, vocabulary: tuple[str, ...], device: str | None = None,
-                 seed: int = 0, domain: str = "stack", source: str | Path | None = None) -> None:
+                 seed: int = 0, domain: str = "stack", source: str | Path | None = None, *,
+                 images: bool = False, threads: int | None = None) -> None:
+        """`images`: also decode each proposal's imagined goal image (off for planning: the poses
+        alone skip the decoder's convolutions). `threads`: torch's intra-op threads, set when the
+        sampler is built (default 1, or $TAMP_TORCH_THREADS; 0 keeps torch's setting: learned.runtime)."""
         if len(vocabulary) != model.cfg.num_labels:
             raise UserError(f"weights: the model has {model.cfg.num_labels} labels but the vocabulary has "
                             f"{len(vocabulary)}")
-        self.device = torch.device(device or ("cuda" if torch.cuda.is_available() else "cpu"))
-        self.model = model.to(self.device).eval()
+        from .runtime import TorchRuntime  # imports torch: only once a learned sampler is built
+
+        self.runtime = TorchRuntime(model, device, threads)
+        self.device, self.model = self.runtime.device, self.runtime.model
+        self.images = images  # decode the imagined goal images (--imagine, evaluation); poses alone otherwise
         self.vocab = tuple(vocabulary)
         self.source = str(source) if source is not None else "the given model"  # names the weights in errors
         self.index = {l: i for i, l in enumerate(self.vocab)}
@@ -94,12 +113,13 @@ class LearnedGoalSampler:
         self.hooks = get_domain(domain).learned
         self.encode_ee, self.decode_pose, self.gripper_max = encoding_for(domain)
         self.actions = list(self.hooks.actions(self.vocab))
-        self.generator = torch.Generator(device="cpu").manual_seed(seed)
-        self._cache: dict = {}
+        self.rng = np.random.default_rng(seed)  # the transforms' noise z, drawn per call
+        self._by_id: OrderedDict = OrderedDict()  # id(obs) -> (obs, Encoding)
+        self._by_content: OrderedDict = OrderedDict()  # the observation's content -> Encoding
 
     @classmethod
     def load(cls, path: str | Path | None = None, device: str | None = None, seed: int = 0,
-             domain: str = "stack") -> "LearnedGoalSampler":
+             domain: str = "stack", *, images: bool = False, threads: int | None = None) -> "LearnedGoalSampler":
         """The domain's shipped weights (stacking: learned/weights/model.pt) unless a path is given.
 
         Weights of another domain are refused here (by the domain the file stores, or, in files
@@ -110,6 +130,8 @@ class LearnedGoalSampler:
         path = Path(path) if path is not None else weights_for(domain)
         if not path.is_file():
             raise UserError(f"{path}: weights file not found (train one: see learned/weights/MODEL_CARD.md)")
+        from .model import load_checkpoint  # imports torch
+
         try:
             model, ckpt = load_checkpoint(path)
         except Exception as err:  # noqa: BLE001 - a truncated, corrupt or foreign file
@@ -128,7 +150,7 @@ class LearnedGoalSampler:
             whose = f"of the {other!r} domain" if other else "of no known domain"
             raise UserError(f"{path}: weights {whose} (by their label vocabulary), not of the {domain!r} domain; "
                             "use that domain's weights")
-        return cls(model, vocab, device=device, seed=seed, domain=domain, source=path)
+        return cls(model, vocab, device=device, seed=seed, domain=domain, source=path, images=images, threads=threads)
 
     def check_problem(self, problem: Any) -> None:
         """Refuse, before any planning, a problem with options these weights cannot imagine.
@@ -156,73 +178,66 @@ class LearnedGoalSampler:
                         "or --sampler geometric")
 
     # -- the network on one observation --------------------------------------------------------
-    def _inputs(self, obs: Observation, n: int):
+    def encode(self, obs: Observation) -> Encoding:
+        """The observation through the encoder, once: cached by the observation object (a search hands
+        the same one to a node's prior, value and every option's proposals), then by its content."""
+        hit = self._by_id.get(id(obs))
+        if hit is not None and hit[0] is obs:
+            return hit[1]
         if obs.image is None:
             raise ValueError("LearnedGoalSampler needs obs.image")
-        img = torch.from_numpy(np.ascontiguousarray(obs.image)).permute(2, 0, 1).float().div(255.0)
-        ee = torch.from_numpy(self.encode_ee(obs.ee_pose)).float()
-        grip = torch.tensor([obs.gripper / self.gripper_max], dtype=torch.float32)
-        prev = torch.tensor(self.index.get(getattr(obs, "prev_label", None) or "none", 0))
-        rep = lambda t: t.unsqueeze(0).expand(n, *t.shape).to(self.device)
-        return rep(img), rep(ee), rep(grip), rep(prev)
-
-    @torch.no_grad()
-    def _run(self, obs: Observation, label: str, repeats: int = 1) -> dict:
-        image, ee, grip, prev = self._inputs(obs, repeats)
-        action = torch.full((repeats,), self.index[label], dtype=torch.long, device=self.device)
-        cfg = self.model.cfg
-        noise = None
-        if cfg.noise_dim:
-            noise = torch.rand((repeats, cfg.n_hypotheses, cfg.noise_dim), generator=self.generator).to(self.device)
-        return self.model(image, ee, grip, prev, action, noise=noise)
-
-    @torch.no_grad()
-    def _encode(self, obs: Observation) -> torch.Tensor:
-        key = (obs.image.tobytes(), tuple(np.round(obs.ee_pose, 6)), round(obs.gripper, 6),
-               getattr(obs, "prev_label", None))
-        if key not in self._cache:
-            image, ee, grip, prev = self._inputs(obs, 1)
-            h, _ = self.model.encode(image, ee, grip, prev)
-            if len(self._cache) > 256:
-                self._cache.clear()
-            self._cache[key] = h
-        return self._cache[key]
+        prev = getattr(obs, "prev_label", None) or "none"
+        key = (obs.image.tobytes(), tuple(np.round(obs.ee_pose, 6)), round(float(obs.gripper), 6), prev)
+        enc = self._by_content.get(key)
+        if enc is None:
+            enc = self.runtime.encode(obs.image, self.encode_ee(obs.ee_pose), obs.gripper / self.gripper_max,
+                                      self.index.get(prev, 0))
+        _remember(self._by_content, key, enc)
+        _remember(self._by_id, id(obs), (obs, enc))  # holding obs keeps its id from being reused
+        return enc
 
     # -- the protocol ------------------------------------------------------------------------
     def propose(self, obs: Observation, action: Action, k: int) -> list[GoalProposal]:
         """k imagined key goals of `action`, best imagined value first."""
+        return self.propose_many(obs, [action], k)[action]
+
+    def propose_many(self, obs: Observation, actions: list[Action], k: int) -> dict[Action, list[GoalProposal]]:
+        """`propose` for several options of one observation in one batched pass of the network (the
+        observation encoded once); the same proposals as asking one by one with the same noise."""
+        actions = list(dict.fromkeys(actions))
+        if not actions:
+            return {}
         n_h = self.model.cfg.n_hypotheses
         variants = len(self.hooks.goal_variants(np.eye(4)))
         repeats = max(1, -(-k // (n_h * variants)))
-        label = self.hooks.key_label(action)
-        if label not in self.index:
-            raise ValueError(f"{action}: label {label!r} is not in this model's vocabulary")
-        out = self._run(obs, label, repeats)
-        arm = out["arm"].reshape(-1, out["arm"].shape[-1]).cpu().numpy()
-        value = out["value_next"]
-        if out.get("confidence_logits") is not None:  # the imagined value, weighted by how likely this
-            value = value * torch.softmax(out["confidence_logits"], dim=-1)  # hypothesis is the right one
-        value = value.reshape(-1).cpu().numpy()
-        images = out["image"].reshape(-1, *out["image"].shape[2:]).cpu().numpy()
-        props = []
-        for i in range(len(arm)):
-            X, gripper = self.hooks.key_goal(action, self.decode_pose(arm[i]))
-            img = (np.clip(images[i].transpose(1, 2, 0), 0, 1) * 255).astype(np.uint8)
-            for Xv in self.hooks.goal_variants(X):  # e.g. both grasps of a cube
-                props.append(GoalProposal(pose=Xv, gripper=gripper, score=float(value[i]), image=img))
-        props.sort(key=lambda p: -p.score)  # stable: the variants of a hypothesis stay side by side
-        return props[:k]
+        labels = [self.hooks.key_label(a) for a in actions]
+        for a, label in zip(actions, labels):
+            if label not in self.index:
+                raise ValueError(f"{a}: label {label!r} is not in this model's vocabulary")
+        rows = np.repeat([self.index[label] for label in labels], repeats)
+        cfg = self.model.cfg
+        noise = self.rng.random((len(rows), n_h, cfg.noise_dim), dtype=np.float32) if cfg.noise_dim else None
+        out = self.runtime.imagine(self.encode(obs), rows, noise, images=self.images)
+        per = repeats * n_h
+        arm, score = out["arm"].reshape(len(actions), per, -1), out["score"].reshape(len(actions), per)
+        images = None if out["image"] is None else out["image"].reshape(len(actions), per, *out["image"].shape[2:])
+        result = {}
+        for j, action in enumerate(actions):
+            props = []
+            for i in range(per):
+                X, gripper = self.hooks.key_goal(action, self.decode_pose(arm[j, i]))
+                img = None if images is None else (np.clip(images[j, i].transpose(1, 2, 0), 0, 1) * 255).astype(np.uint8)
+                for Xv in self.hooks.goal_variants(X):  # e.g. both grasps of a cube
+                    props.append(GoalProposal(pose=Xv, gripper=gripper, score=float(score[j, i]), image=img))
+            props.sort(key=lambda p: -p.score)  # stable: the variants of a hypothesis stay side by side
+            result[action] = props[:k]
+        return result
 
     def prior(self, obs: Observation) -> dict[Action, float]:
         """p(a|h) over every option the vocabulary expresses (the planner keeps the legal ones)."""
-        with torch.no_grad():
-            p = torch.softmax(self.model.prior_logits(self._encode(obs)), dim=-1)[0].cpu().numpy()
-        out = {}
-        for a in self.actions:
-            out[a] = float(p[self.index[self.hooks.key_label(a)]])
-        return out
+        p = self.encode(obs).prior
+        return {a: float(p[self.index[self.hooks.key_label(a)]]) for a in self.actions}
 
     def value(self, obs: Observation) -> float:
         """V(h): the predicted chance that the task succeeds from this observation."""
-        with torch.no_grad():
-            return float(self.model.value(self._encode(obs)).reshape(-1)[0])
+        return self.encode(obs).value

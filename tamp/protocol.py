@@ -10,7 +10,13 @@ cannot serve (raising `tamp.cli.UserError`).
 An `Observation` holds only what a robot has (image, robot state, previous label). A baseline
 that reads the true scene declares ``needs_truth = True``; the planner then also passes it the
 `Truth` of the state, as the named argument ``propose(obs, action, k, truth=...)``. A learned
-sampler never declares it, so it cannot read the scene by accident.
+sampler never declares it, so it cannot read the scene by accident. A baseline whose `prior` and
+`value` read the scene too (a heuristic from the task model) declares ``ranks_with_truth = True`` and
+gets ``prior(obs, truth=...)``, ``value(obs, truth=...)``.
+
+A sampler may also have ``propose_many(obs, actions, k) -> {action: [GoalProposal, ...]}``, the
+proposals of several options of one observation at once (the learned sampler: one batched pass);
+`propose_all` uses it where it exists and asks option by option otherwise.
 """
 from __future__ import annotations
 
@@ -49,8 +55,38 @@ def propose(sampler: "GoalSampler", obs: Observation, action: Action, k: int,
     """`sampler.propose(obs, action, k)`, with `truth=` for samplers that declare `needs_truth`
     (`truth` may be a callable, evaluated only for them)."""
     if getattr(sampler, "needs_truth", False):
-        return sampler.propose(obs, action, k, truth=truth() if callable(truth) else truth)
+        return sampler.propose(obs, action, k, truth=_truth(truth))
     return sampler.propose(obs, action, k)
+
+
+def _truth(truth: "Truth | Callable[[], Truth]") -> Truth:
+    return truth() if callable(truth) else truth
+
+
+def propose_all(sampler: "GoalSampler", obs: Observation, actions: list[Action], k: int,
+                truth: "Truth | Callable[[], Truth]") -> dict[Action, list[GoalProposal]]:
+    """The proposals of every action in `actions`: one `sampler.propose_many` call where the sampler
+    has it, else `propose` per action (in order)."""
+    many = getattr(sampler, "propose_many", None)
+    if callable(many):
+        if getattr(sampler, "needs_truth", False):
+            return many(obs, list(actions), k, truth=_truth(truth))
+        return many(obs, list(actions), k)
+    return {a: propose(sampler, obs, a, k, truth) for a in actions}
+
+
+def prior(sampler: "GoalSampler", obs: Observation, truth: "Truth | Callable[[], Truth]") -> dict[Action, float]:
+    """`sampler.prior(obs)`, with `truth=` for samplers that declare `ranks_with_truth`."""
+    if getattr(sampler, "ranks_with_truth", False):
+        return sampler.prior(obs, truth=_truth(truth))
+    return sampler.prior(obs)
+
+
+def value(sampler: "GoalSampler", obs: Observation, truth: "Truth | Callable[[], Truth]") -> float:
+    """`sampler.value(obs)`, with `truth=` for samplers that declare `ranks_with_truth`."""
+    if getattr(sampler, "ranks_with_truth", False):
+        return float(sampler.value(obs, truth=_truth(truth)))
+    return float(sampler.value(obs))
 
 
 @runtime_checkable

@@ -36,6 +36,7 @@ class SearchConfig:
     stop_at_first: bool = True  # return the first verified plan (anytime search otherwise)
     motion_max_checks: int = DEFAULT_MAX_CHECKS  # validity checks one motion query may spend (counted)
     progress_weight: float = 0.5  # leaf value = (1 - w) * sampler value + w * the task model's goal progress
+    batch_proposals: bool = True  # a sampler with propose_many: a node's options' first proposals in one call
 
 
 @dataclass(eq=False)
@@ -74,6 +75,8 @@ class _Node:
     visits: int = 0
     dead: bool = False
     prev_label: str = "none"
+    obs: Observation | None = None  # the sampler's view, made once: its prior, value and proposals reuse it
+    batch: dict | None = None  # first-round proposals fetched for all options at once, awaiting their edge
 
 
 class MCTS:
@@ -93,22 +96,33 @@ class MCTS:
         return self.domain.sampler_observation(self.world, state, prev_label,
                                                image=getattr(self.sampler, "needs_image", True))
 
-    def propose(self, node: "_Node", action: Action, obs: Observation | None = None) -> list[GoalProposal]:
-        """The sampler's k proposals of `action` at `node` (baselines that need it also get the truth);
-        `obs`: the node's observation when the caller already has it (one render per node)."""
-        self.stats.sampler_calls += 1
-        truth = lambda: Truth(node.state, node.symbolic, self.world.problem)  # noqa: E731
-        obs = self.observe(node.state, node.prev_label) if obs is None else obs
-        return protocol.propose(self.sampler, obs, action, self.cfg.k, truth)
+    def node_obs(self, node: "_Node") -> Observation:
+        """The node's observation, rendered once and handed to every sampler call at the node (so a
+        sampler can encode it once for the prior, the value and all options' proposals)."""
+        if node.obs is None:
+            node.obs = self.observe(node.state, node.prev_label)
+        return node.obs
 
-    def _leaf_value(self, node_state: WorldState, symbolic: SymbolicState, prev_label: str) -> float:
+    def _truth(self, node: "_Node"):
+        return lambda: Truth(node.state, node.symbolic, self.world.problem)
+
+    def propose(self, node: "_Node", action: Action) -> list[GoalProposal]:
+        """The sampler's k proposals of `action` at `node` (baselines that need it also get the truth).
+        A sampler with `propose_many` is asked, the first time, for every option of the node at once."""
+        if node.batch and action in node.batch:
+            return node.batch.pop(action)
         self.stats.sampler_calls += 1
-        return float(self.sampler.value(self.observe(node_state, prev_label)))
+        many = self.cfg.batch_proposals and callable(getattr(self.sampler, "propose_many", None))
+        if many and node.batch is None and node.edges:
+            pending = [e.action for e in node.edges if e.proposals is None]
+            node.batch = protocol.propose_all(self.sampler, self.node_obs(node), pending, self.cfg.k, self._truth(node))
+            return node.batch.pop(action)
+        return protocol.propose(self.sampler, self.node_obs(node), action, self.cfg.k, self._truth(node))
 
     def _expand(self, node: _Node) -> None:
         acts = self.domain.legal_actions(node.symbolic)
         self.stats.sampler_calls += 1
-        prior = self.sampler.prior(self.observe(node.state, node.prev_label)) if acts else {}
+        prior = protocol.prior(self.sampler, self.node_obs(node), self._truth(node)) if acts else {}
         total = sum(max(prior.get(a, 0.0), 0.0) for a in acts)
         node.edges = [_Edge(a, (prior.get(a, 0.0) / total) if total > 0 else 1.0 / len(acts)) for a in acts]
         # Ties broken by a seeded shuffle so equal priors do not always favour the first block.
@@ -122,9 +136,12 @@ class MCTS:
             return _Node(state, sym, depth, terminal=True, value=1.0, prev_label=prev_label)
         if depth >= self.cfg.max_depth or not d.legal_actions(sym):
             return _Node(state, sym, depth, terminal=True, value=0.0, dead=True, prev_label=prev_label)
+        node = _Node(state, sym, depth, terminal=False, value=0.0, prev_label=prev_label)
+        self.stats.sampler_calls += 1
         w = self.cfg.progress_weight
-        value = (1 - w) * self._leaf_value(state, sym, prev_label) + w * d.goal_progress(sym, goal)
-        return _Node(state, sym, depth, terminal=False, value=value, prev_label=prev_label)
+        sampled = protocol.value(self.sampler, self.node_obs(node), self._truth(node))
+        node.value = (1 - w) * sampled + w * d.goal_progress(sym, goal)
+        return node
 
     # -- the search ------------------------------------------------------------------------------
     def search(self, root_state: WorldState) -> Plan | None:
@@ -237,10 +254,12 @@ class GreedySearch:
                 self.stop_reason = "wall_clock"
                 return None
             h._expand(node)
-            obs = h.observe(node.state, node.prev_label)  # once per node, for every option's proposals
+            self.stats.sampler_calls += 1
+            proposals = protocol.propose_all(self.sampler, h.node_obs(node), [e.action for e in node.edges], self.cfg.k,
+                                             h._truth(node))  # one call for every option (one render, one encoding)
             ranked = []
             for edge in node.edges:
-                edge.proposals = sorted(h.propose(node, edge.action, obs), key=lambda p: -p.score)
+                edge.proposals = sorted(proposals[edge.action], key=lambda p: -p.score)
                 ranked += [(edge.prior * max(p.score, 1e-6), i, edge, p) for i, p in enumerate(edge.proposals)]
             ranked.sort(key=lambda r: (-r[0], r[1]))
             chosen = None

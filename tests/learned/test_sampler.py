@@ -30,7 +30,7 @@ def observation():
 
 
 def test_learned_sampler_follows_the_protocol_without_the_true_state(tiny):
-    s = LearnedGoalSampler.load(tiny)
+    s = LearnedGoalSampler.load(tiny, images=True)
     assert isinstance(s, GoalSampler)
     obs = observation()  # obs.state is None: the sampler must not need it
     props = s.propose(obs, Action("pick", "red"), k=6)
@@ -50,6 +50,55 @@ def test_same_seed_same_proposals(tiny):
     a = LearnedGoalSampler.load(tiny, seed=3).propose(observation(), Action("place", "red", "blue"), 4)
     b = LearnedGoalSampler.load(tiny, seed=3).propose(observation(), Action("place", "red", "blue"), 4)
     assert all(np.allclose(x.pose, y.pose) for x, y in zip(a, b))
+
+
+def test_images_are_decoded_only_when_asked_and_change_no_pose_or_score(tiny):
+    plain = LearnedGoalSampler.load(tiny, seed=5).propose(observation(), Action("pick", "blue"), 8)
+    imaged = LearnedGoalSampler.load(tiny, seed=5, images=True).propose(observation(), Action("pick", "blue"), 8)
+    assert all(p.image is None for p in plain) and all(p.image.shape == (64, 64, 3) for p in imaged)
+    assert all(np.allclose(a.pose, b.pose, atol=1e-6) and abs(a.score - b.score) < 1e-6 for a, b in zip(plain, imaged))
+
+
+def test_proposals_of_many_options_in_one_pass_equal_asking_one_by_one(tiny):
+    actions = [Action("pick", "red"), Action("pick", "green"), Action("pick", "yellow")]
+    together = LearnedGoalSampler.load(tiny, seed=2).propose_many(observation(), actions, 8)
+    one_by_one = LearnedGoalSampler.load(tiny, seed=2)
+    for a in actions:
+        single = one_by_one.propose(observation(), a, 8)
+        assert len(together[a]) == len(single) == 8
+        assert all(np.allclose(x.pose, y.pose, atol=1e-5) and abs(x.score - y.score) < 1e-5
+                   for x, y in zip(together[a], single)), a
+
+
+def test_an_observation_is_encoded_once_for_its_prior_value_and_every_proposal(tiny, monkeypatch):
+    s = LearnedGoalSampler.load(tiny)
+    calls = []
+    encode = s.runtime.encode
+    monkeypatch.setattr(s.runtime, "encode", lambda *a: calls.append(1) or encode(*a))
+    obs = observation()
+    s.prior(obs), s.value(obs), s.propose(obs, Action("pick", "red"), 4)
+    s.propose_many(obs, [Action("pick", "blue"), Action("pick", "green")], 4)
+    assert len(calls) == 1
+    s.value(observation())  # another object with the same content: found by content
+    assert len(calls) == 1
+    other = observation()
+    other.image[0, 0] ^= 1
+    s.value(other)
+    assert len(calls) == 2
+
+
+def test_the_thread_policy_is_set_when_the_sampler_is_built_and_can_be_overridden(tiny, monkeypatch):
+    from learned.runtime import planning_threads
+
+    LearnedGoalSampler.load(tiny, threads=2)
+    assert torch.get_num_threads() == 2
+    LearnedGoalSampler.load(tiny)
+    assert torch.get_num_threads() == 1  # the default for small planning batches
+    monkeypatch.setenv("TAMP_TORCH_THREADS", "0")
+    assert planning_threads() is None  # 0: leave torch alone
+    monkeypatch.setenv("TAMP_TORCH_THREADS", "many")
+    with pytest.raises(UserError, match="TAMP_TORCH_THREADS"):
+        planning_threads()
 
 
 def test_missing_or_corrupt_weights_are_one_line_errors(tmp_path):
