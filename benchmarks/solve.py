@@ -2,9 +2,14 @@
 
 Run: python benchmarks/solve.py --seeds 0:100 [--samplers geometric,uniform] [--time-limit 10]
      [--problem problems/stack_obstacle.yaml] [--workers 2] [--dataset data/stack_obstacle_7500]
+     [--load N] [--ablate] [--set FIELD=VALUE ...]
 Each solve runs in a fresh worker process (so peak RSS is that of one solve process). With
 --dataset, the worlds that share a layout with a training world (every object on the same spot,
 tamp.datagen.layouts) are counted, and the table is repeated for the layout-disjoint worlds.
+A sampler is a name (learned, geometric, heuristic, uniform) or PROPOSALS/SCORES, the proposals of one
+and the prior and value of another (tamp.composite): `--ablate` runs the swaps of the learned and the
+true-pose parts. `--load N` runs N busy-loop processes beside the solves (benchmarks/load.py);
+`--set` overrides a SearchConfig field (e.g. --set k=4).
 """
 from __future__ import annotations
 
@@ -16,6 +21,8 @@ from concurrent.futures import ProcessPoolExecutor
 import numpy as np
 from tqdm import tqdm
 
+from load import busy_load
+
 
 def parse_seeds(text: str) -> list[int]:
     """'0:100' -> 0..99; '1,5,9' -> those."""
@@ -25,14 +32,34 @@ def parse_seeds(text: str) -> list[int]:
     return [int(s) for s in text.split(",") if s]
 
 
-def one(job: tuple[str, str, int, float]) -> dict:
+ABLATION = ("geometric", "learned", "geometric/learned", "learned/geometric", "heuristic", "learned/heuristic")
+
+
+def build_sampler(spec: str, seed: int, domain: str):
+    """A sampler by name, or "PROPOSALS/SCORES": a CompositeSampler of the two named samplers."""
+    from tamp.solve import make_sampler
+
+    if "/" not in spec:
+        return make_sampler(spec, seed, domain)
+    from tamp.composite import CompositeSampler
+
+    proposals, scores = spec.split("/")
+    return CompositeSampler(make_sampler(proposals, seed, domain), make_sampler(scores, seed, domain))
+
+
+def one(job: tuple) -> dict:
     """Solve one seeded world in this (fresh) process; return its figures."""
-    problem_path, sampler, seed, time_limit, search = job
+    problem_path, sampler, seed, time_limit, search, settings = job
+    from tamp.domains import domain_of
     from tamp.problem import load_problem
+    from tamp.search import SearchConfig
     from tamp.solve import solve
 
     t = time.perf_counter()
-    result = solve(load_problem(problem_path, seed=seed), sampler, seed=seed, plan_time_limit_s=time_limit, search=search)
+    problem = load_problem(problem_path, seed=seed)
+    config = SearchConfig(plan_time_limit_s=time_limit, **settings)
+    result = solve(problem, build_sampler(sampler, seed, domain_of(problem).name), seed=seed, config=config,
+                   search=search)
     return {"sampler": sampler, "seed": seed, "success": result.success, "solved": result.solved,
             "reason": result.reason, "wall_s": time.perf_counter() - t, **result.stats.as_dict(),
             "peak_rss_mb": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024}
@@ -56,7 +83,7 @@ def report(rows: list[dict], sampler: str) -> str:
     ik = np.median([x["ik_calls"] for x in ok]) if ok else float("nan")
     infeas = sum(x["infeasible_proposals"] for x in r) / max(1, sum(x["proposals_checked"] for x in r))
     rss = max(x["peak_rss_mb"] for x in r)
-    return (f"{sampler:10s} {len(ok):4d}/{len(r):<4d} {len(ok) / len(r):6.1%}  {np.median(pt):8.2f} "
+    return (f"{sampler:18s} {len(ok):4d}/{len(r):<4d} {len(ok) / len(r):6.1%}  {np.median(pt):8.2f} "
             f"{np.percentile(pt, 95):8.2f}  {mc:8.1f} {ik:8.1f}  {infeas:7.1%}  {rss:8.0f}")
 
 
@@ -69,20 +96,27 @@ def main() -> None:
     ap.add_argument("--workers", type=int, default=1)
     ap.add_argument("--search", default="mcts", help="mcts or greedy")
     ap.add_argument("--dataset", help="a training dataset: report the worlds sharing a layout with it")
+    ap.add_argument("--load", type=int, default=0, help="busy-loop processes to run beside the solves")
+    ap.add_argument("--ablate", action="store_true", help="proposals x prior/value from each source: "
+                    + ", ".join(ABLATION))
+    ap.add_argument("--set", action="append", default=[], metavar="FIELD=VALUE", help="a SearchConfig override")
     args = ap.parse_args()
     seeds = parse_seeds(args.seeds)
     shared = layout_shared(args.problem, seeds, args.dataset) if args.dataset else set()
-    samplers = args.samplers.split(",")
-    jobs = [(args.problem, s, seed, args.time_limit, args.search) for s in samplers for seed in seeds]
+    samplers = list(ABLATION) if args.ablate else args.samplers.split(",")
+    settings = {k: float(v) if "." in v else int(v) for k, v in (kv.split("=", 1) for kv in args.set)}
+    # interleaved by world, so that a change of the machine's load falls on every sampler alike
+    jobs = [(args.problem, s, seed, args.time_limit, args.search, settings) for seed in seeds for s in samplers]
     rows = []
-    with ProcessPoolExecutor(max_workers=args.workers, max_tasks_per_child=1) as pool:
+    with busy_load(args.load), ProcessPoolExecutor(max_workers=args.workers, max_tasks_per_child=1) as pool:
         for row in tqdm(pool.map(one, jobs), total=len(jobs), desc="solving"):
             rows.append(row)
     print(f"\n{args.problem}, seeds {args.seeds}, {args.search} search, time limit {args.time_limit:g} s, "
-          f"{args.workers} worker(s)")
+          f"{args.workers} worker(s), {args.load} busy-loop process(es) beside"
+          + (f", search settings {settings}" if settings else ""))
     print("times and calls are medians over solved worlds; infeasible = share of proposals that failed "
           "geometric verification")
-    print(f"{'sampler':10s} {'success':>9s} {'rate':>6s}  {'plan_s':>8s} {'p95_s':>8s}  {'motion':>8s} "
+    print(f"{'sampler':18s} {'success':>9s} {'rate':>6s}  {'plan_s':>8s} {'p95_s':>8s}  {'motion':>8s} "
           f"{'ik':>8s}  {'infeas':>7s}  {'peak_MB':>8s}")
     for s in samplers:
         print(report(rows, s))
@@ -94,15 +128,17 @@ def main() -> None:
             if any(x["sampler"] == s for x in disjoint):
                 print(report(disjoint, s))
     by = {s: [x for x in rows if x["sampler"] == s] for s in samplers}
-    if "learned" in by and "geometric" in by:
-        def med(s, key):
-            ok = [x[key] for x in by[s] if x["success"]]
-            return float(np.median(ok)) if ok else float("nan")
-        rate = lambda s: np.mean([x["success"] for x in by[s]])
-        print(f"learned/geometric: success {rate('learned') / max(rate('geometric'), 1e-9):.2f}x, "
-              f"plan time {med('learned', 'plan_time_s') / med('geometric', 'plan_time_s'):.2f}x, "
-              f"motion calls {med('learned', 'motion_calls') / med('geometric', 'motion_calls'):.2f}x, "
-              f"IK calls {med('learned', 'ik_calls') / med('geometric', 'ik_calls'):.2f}x")
+    def med(s, key):
+        ok = [x[key] for x in by[s] if x["success"]]
+        return float(np.median(ok)) if ok else float("nan")
+
+    rate = lambda s: np.mean([x["success"] for x in by[s]])  # noqa: E731
+    for base in ("geometric", "heuristic"):
+        if "learned" in by and base in by:
+            print(f"learned vs {base}: success {rate('learned') / max(rate(base), 1e-9):.2f}x, "
+                  f"plan time {med('learned', 'plan_time_s') / med(base, 'plan_time_s'):.2f}x, "
+                  f"motion calls {med('learned', 'motion_calls') / med(base, 'motion_calls'):.2f}x, "
+                  f"IK calls {med('learned', 'ik_calls') / med(base, 'ik_calls'):.2f}x")
     if "geometric" in by and len(by) > 1:
         # Worlds where some choices fail: the geometric sampler (true poses) met at least one proposal
         # that failed verification there (a grasp or place blocked by the obstacle, the arm or reach).

@@ -1,7 +1,9 @@
-"""The learned goal sampler (Paxton et al.): network, training, evaluation. Imports torch.
+"""The learned goal sampler (Paxton et al.): network, training, evaluation.
 
     from learned import LearnedGoalSampler
-    sampler = LearnedGoalSampler.load()            # shipped weights, CPU unless CUDA is present
+    sampler = LearnedGoalSampler.load()            # shipped weights, on ONNX Runtime (their export)
+
+Importing the package imports no torch; the training, evaluation and torch-run sampler modules do.
 """
 from .sampler import WEIGHTS, LearnedGoalSampler, weights_available
 

@@ -132,13 +132,19 @@ class TargetLocator(nn.Module):
         self.soft_argmax = SpatialSoftArgmax()
 
     def heatmaps(self, f_full: Tensor, action: Tensor) -> Tensor:
+        """(B, K, H, W) for features (B, C, H, W), or (1, C, H, W) shared by B actions (one observation)."""
         w = self.weights(action.long()).view(-1, self.k, self.f)
-        return torch.einsum("bchw,bkc->bkhw", f_full, w) + self.bias(action.long())[:, :, None, None]
+        if f_full.shape[0] == 1 and w.shape[0] > 1:  # one matrix product instead of B copies of the features
+            heat = torch.einsum("chw,bkc->bkhw", f_full[0], w)
+        else:
+            heat = torch.einsum("bchw,bkc->bkhw", f_full, w)
+        return heat + self.bias(action.long())[:, :, None, None]
 
-    def forward(self, f_full: Tensor, action: Tensor) -> tuple[Tensor, Tensor]:
-        """(2K coordinates, log-probabilities over pixels of the first heatmap (B, H*W))."""
+    def forward(self, f_full: Tensor, action: Tensor, logp: bool = True) -> tuple[Tensor, Tensor | None]:
+        """(2K coordinates, log-probabilities over pixels of the first heatmap (B, H*W); None with
+        logp=False, as inference needs only the coordinates)."""
         heat = self.heatmaps(f_full, action)
-        return self.soft_argmax(heat), self.soft_argmax.logits(heat[:, :1])[:, 0]
+        return self.soft_argmax(heat), (self.soft_argmax.logits(heat[:, :1])[:, 0] if logp else None)
 
 
 class Transform(nn.Module):
@@ -329,14 +335,14 @@ class GoalPredictor(nn.Module):
             raise ValueError(f"noise shape {tuple(noise.shape)} not broadcastable to {(b, n, d)}")
         return noise
 
-    def locate(self, f_full: Tensor | None, action: Tensor) -> tuple[Tensor | None, Tensor | None]:
+    def locate(self, f_full: Tensor | None, action: Tensor, logp: bool = True) -> tuple[Tensor | None, Tensor | None]:
         """Where the action's object is: (2K target coordinates, first heatmap's log-probabilities
-        (B, H*W)), or (None, None) for a model without target keypoints."""
+        (B, H*W), None with logp=False), or (None, None) for a model without target keypoints."""
         if self.locator is None:
             return None, None
         if f_full is None:
             raise ValueError("this model locates the action's object: pass f_full (encode()'s last skip map)")
-        return self.locator(f_full, action)
+        return self.locator(f_full, action, logp)
 
     def transform(self, h: Tensor, action: Tensor, noise: Tensor | None = None,
                   f_full: Tensor | None = None, target: Tensor | None = None) -> Tensor:
@@ -394,13 +400,16 @@ class GoalPredictor(nn.Module):
         return out
 
     def imagine(self, h: Tensor, skips: list[Tensor], ee: Tensor, action: Tensor, noise: Tensor | None = None,
-                images: bool = True) -> dict[str, Any]:
-        """The goals of `action` imagined from an encoded state (`encode`'s h and skips, B rows, and the
-        encoded tool pose ee): forward's outputs but value, value_logits, prior_logits and h; without
-        "image" when images=False (a planner that needs only the poses skips the decoder's convolutions)."""
+                images: bool = True, heatmap_logp: bool = True) -> dict[str, Any]:
+        """The goals of `action` (B,) imagined from an encoded state (`encode`'s h and skips and the encoded
+        tool pose ee, B rows, or one row shared by all B actions): forward's outputs but value,
+        value_logits, prior_logits and h; without "image" when images=False (a planner that needs only
+        the poses skips the decoder's convolutions), locate_logp None with heatmap_logp=False."""
+        b = action.shape[0]
         if noise is None:
-            noise = self.sample_noise(h.shape[0], h.device)
-        target, locate_logp = self.locate(skips[2], action)
+            noise = self.sample_noise(b, h.device)
+        target, locate_logp = self.locate(skips[2], action, heatmap_logp)
+        h, ee = h.expand(b, -1), ee.expand(b, -1)  # one observation's encoding serves every row
         h_next = self.transform(h, action, noise, target=target)
         out: dict[str, Any] = self.decode(h_next, skips, target) if images else self.decoder.heads(h_next, target)
         anchor = self.anchor(target) if self.anchor is not None else None

@@ -1,40 +1,19 @@
 """The GoalPredictor as the planner runs it: encode an observation once, imagine many actions' goals from it.
 
-`TorchRuntime` wraps a `GoalPredictor` for inference: `torch.inference_mode`, a thread policy that
-does not oversubscribe a busy machine, the goal images decoded only when asked. It speaks numpy to
+`TorchRuntime` wraps a `GoalPredictor` for inference: `torch.inference_mode`, the thread policy of
+`learned.threads` (one thread: no oversubscription on a busy machine), the goal images decoded only when asked. It speaks numpy to
 the sampler (`learned.sampler`), so the sampler does not depend on which runtime runs the network.
 """
 from __future__ import annotations
 
-import os
 from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
 import torch
 
-from tamp.cli import UserError
-
 from .model import GoalPredictor
-
-# Planning batches are small (one observation; a few actions x 4 hypotheses): a second intra-op
-# thread saves little when idle and costs a lot when the cores are busy (they fight the planner's and
-# the other processes' threads). TAMP_TORCH_THREADS overrides it; 0 keeps torch's own setting.
-DEFAULT_THREADS = 1
-THREADS_ENV = "TAMP_TORCH_THREADS"
-
-
-def planning_threads(threads: int | None = None) -> int | None:
-    """The intra-op thread count for planning: `threads` if given, else $TAMP_TORCH_THREADS, else
-    DEFAULT_THREADS; None (or 0) means leave torch's setting alone."""
-    if threads is None:
-        text = os.environ.get(THREADS_ENV, "").strip()
-        try:
-            threads = int(text) if text else DEFAULT_THREADS
-        except ValueError:
-            raise UserError(f"${THREADS_ENV}: expected a whole number of threads, got {text!r}") from None
-    return threads if threads and threads > 0 else None
-
+from .threads import planning_threads
 
 @dataclass(frozen=True, eq=False)
 class Encoding:
@@ -77,12 +56,9 @@ class TorchRuntime:
         """For rows of label indices (R,) with noise (R, N_H, noise_dim): the imagined key poses
         "arm" (R, N_H, 6), their scores "score" (R, N_H) = V(h') x p(hypothesis) (V(h') alone without a
         confidence head) and, with images=True, the goal images "image" (R, N_H, 3, S, S) in [0, 1]."""
-        r = len(actions)
-        expand = lambda t: t.expand(r, *t.shape[1:])  # noqa: E731 - one encoding, R rows, no copies
         action = torch.from_numpy(np.asarray(actions, np.int64)).to(self.device)
         z = None if noise is None else torch.from_numpy(np.asarray(noise, np.float32)).to(self.device)
-        out = self.model.imagine(expand(enc.h), [expand(s) for s in enc.skips], expand(enc.ee), action, z,
-                                 images=images)
+        out = self.model.imagine(enc.h, enc.skips, enc.ee, action, z, images=images, heatmap_logp=False)
         score = out["value_next"]
         if out.get("confidence_logits") is not None:  # the imagined value, weighted by how likely this
             score = score * torch.softmax(out["confidence_logits"], dim=-1)  # hypothesis is the right one

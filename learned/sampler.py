@@ -35,6 +35,7 @@ PACKAGE = package_path(__package__)  # importlib.resources: the installed learne
 WEIGHTS = PACKAGE / "weights" / "model.pt"  # the stacking domain's shipped weights
 
 Action = object  # an option of the sampler's domain
+RUNTIMES = ("auto", "onnx", "torch")
 CACHED_ENCODINGS = 64  # encodings kept (a search revisits a node's observation while it expands the node)
 
 
@@ -79,6 +80,18 @@ def weights_available(path: str | Path | None = None, domain: str = "stack") -> 
     return Path(path or weights_for(domain)).is_file()
 
 
+def _check_weights(path: Path, vocab: tuple[str, ...], stored: str | None, domain: str) -> None:
+    """Refuse weights of another domain than `domain`: by the domain the file stores, else by its vocabulary."""
+    if stored is not None and stored != domain:
+        raise UserError(f"{path}: weights of the {stored!r} domain (as the file says), not of the {domain!r} "
+                        f"domain; use that domain's weights")
+    if not expresses(domain, vocab):
+        other = vocabulary_domain(vocab)
+        whose = f"of the {other!r} domain" if other else "of no known domain"
+        raise UserError(f"{path}: weights {whose} (by their label vocabulary), not of the {domain!r} domain; "
+                        "use that domain's weights")
+
+
 def _remember(cache: OrderedDict, key: Any, item: Any) -> None:
     """Put `item` in a least-recently-used cache of CACHED_ENCODINGS entries."""
     cache[key] = item
@@ -94,17 +107,19 @@ class LearnedGoalSampler:
 
     def __init__(self, model: GoalPredictor, vocabulary: tuple[str, ...], device: str | None = None,
                  seed: int = 0, domain: str = "stack", source: str | Path | None = None, *,
-                 images: bool = False, threads: int | None = None) -> None:
+                 images: bool = False, threads: int | None = None, runtime: Any = None) -> None:
         """`images`: also decode each proposal's imagined goal image (off for planning: the poses
         alone skip the decoder's convolutions). `threads`: torch's intra-op threads, set when the
-        sampler is built (default 1, or $TAMP_TORCH_THREADS; 0 keeps torch's setting: learned.runtime)."""
-        if len(vocabulary) != model.cfg.num_labels:
-            raise UserError(f"weights: the model has {model.cfg.num_labels} labels but the vocabulary has "
-                            f"{len(vocabulary)}")
-        from .runtime import TorchRuntime  # imports torch: only once a learned sampler is built
+        sampler is built (default 1, or $TAMP_TORCH_THREADS; 0 keeps torch's setting: learned.threads).
+        `runtime`: what runs the network (`learned.onnx_runtime.OnnxRuntime`); default a TorchRuntime of `model`."""
+        if runtime is None:
+            from .runtime import TorchRuntime  # imports torch: only once a torch-run sampler is built
 
-        self.runtime = TorchRuntime(model, device, threads)
-        self.device, self.model = self.runtime.device, self.runtime.model
+            runtime = TorchRuntime(model, device, threads)
+        self.runtime, self.model, self.cfg, self.device = runtime, model, runtime.cfg, runtime.device
+        if len(vocabulary) != self.cfg.num_labels:
+            raise UserError(f"weights: the model has {self.cfg.num_labels} labels but the vocabulary has "
+                            f"{len(vocabulary)}")
         self.images = images  # decode the imagined goal images (--imagine, evaluation); poses alone otherwise
         self.vocab = tuple(vocabulary)
         self.source = str(source) if source is not None else "the given model"  # names the weights in errors
@@ -119,17 +134,34 @@ class LearnedGoalSampler:
 
     @classmethod
     def load(cls, path: str | Path | None = None, device: str | None = None, seed: int = 0,
-             domain: str = "stack", *, images: bool = False, threads: int | None = None) -> "LearnedGoalSampler":
+             domain: str = "stack", *, images: bool = False, threads: int | None = None,
+             runtime: str = "auto") -> "LearnedGoalSampler":
         """The domain's shipped weights (stacking: learned/weights/model.pt) unless a path is given.
 
-        Weights of another domain are refused here (by the domain the file stores, or, in files
-        that store none, by which domain its label vocabulary is); so is an unreadable file. Each
-        is a one-line UserError naming the file."""
+        `runtime`: "onnx" runs the weights' ONNX export (`python -m learned.export`) on ONNX Runtime,
+        without importing torch; "torch" the GoalPredictor itself; "auto" (default) the export when
+        it exists, was made from exactly this file, onnxruntime is installed and neither images nor
+        a device were asked for, else torch. Weights of another domain are refused here (by the
+        domain the file stores, or, in files that store none, by which domain its label vocabulary
+        is); so is an unreadable file. Each is a one-line UserError naming the file."""
         if get_domain(domain).learned is None:
             raise UserError(f"the {domain!r} domain has no learned sampler")
+        if runtime not in RUNTIMES:
+            raise UserError(f"runtime: unknown runtime {runtime!r} (choose from {', '.join(RUNTIMES)})")
         path = Path(path) if path is not None else weights_for(domain)
         if not path.is_file():
             raise UserError(f"{path}: weights file not found (train one: see learned/weights/MODEL_CARD.md)")
+        kw = dict(seed=seed, domain=domain, source=path, images=images, threads=threads)
+        if runtime != "torch" and not images and device in (None, "cpu"):
+            from . import onnx_runtime
+
+            onnx = onnx_runtime.OnnxRuntime.open(onnx_runtime.graph_paths(path), onnx_runtime.sha256_of(path), threads)
+            if onnx is not None:
+                _check_weights(path, onnx.vocabulary, onnx.domain, domain)
+                return cls(None, onnx.vocabulary, runtime=onnx, **kw)
+        if runtime == "onnx":
+            raise UserError(f"{path}: no usable ONNX export of these weights (onnxruntime installed, "
+                            f"images off, and python -m learned.export {path})")
         from .model import load_checkpoint  # imports torch
 
         try:
@@ -140,17 +172,8 @@ class LearnedGoalSampler:
         vocab = ckpt.get("vocabulary")
         if not vocab:
             raise UserError(f"{path}: checkpoint has no label vocabulary")
-        vocab = tuple(vocab)
-        stored = ckpt.get("domain")
-        if stored is not None and stored != domain:
-            raise UserError(f"{path}: weights of the {stored!r} domain (as the file says), not of the {domain!r} "
-                            f"domain; use that domain's weights")
-        if not expresses(domain, vocab):
-            other = vocabulary_domain(vocab)
-            whose = f"of the {other!r} domain" if other else "of no known domain"
-            raise UserError(f"{path}: weights {whose} (by their label vocabulary), not of the {domain!r} domain; "
-                            "use that domain's weights")
-        return cls(model, vocab, device=device, seed=seed, domain=domain, source=path, images=images, threads=threads)
+        _check_weights(path, tuple(vocab), ckpt.get("domain"), domain)
+        return cls(model, tuple(vocab), device=device, **kw)
 
     def check_problem(self, problem: Any) -> None:
         """Refuse, before any planning, a problem with options these weights cannot imagine.
@@ -196,6 +219,11 @@ class LearnedGoalSampler:
         _remember(self._by_id, id(obs), (obs, enc))  # holding obs keeps its id from being reused
         return enc
 
+    def forget(self) -> None:
+        """Drop the cached encodings (a benchmark timing the encoder; memory)."""
+        self._by_id.clear()
+        self._by_content.clear()
+
     # -- the protocol ------------------------------------------------------------------------
     def propose(self, obs: Observation, action: Action, k: int) -> list[GoalProposal]:
         """k imagined key goals of `action`, best imagined value first."""
@@ -207,7 +235,7 @@ class LearnedGoalSampler:
         actions = list(dict.fromkeys(actions))
         if not actions:
             return {}
-        n_h = self.model.cfg.n_hypotheses
+        n_h = self.cfg.n_hypotheses
         variants = len(self.hooks.goal_variants(np.eye(4)))
         repeats = max(1, -(-k // (n_h * variants)))
         labels = [self.hooks.key_label(a) for a in actions]
@@ -215,8 +243,8 @@ class LearnedGoalSampler:
             if label not in self.index:
                 raise ValueError(f"{a}: label {label!r} is not in this model's vocabulary")
         rows = np.repeat([self.index[label] for label in labels], repeats)
-        cfg = self.model.cfg
-        noise = self.rng.random((len(rows), n_h, cfg.noise_dim), dtype=np.float32) if cfg.noise_dim else None
+        d = self.cfg.noise_dim
+        noise = self.rng.random((len(rows), n_h, d), dtype=np.float32) if d else None
         out = self.runtime.imagine(self.encode(obs), rows, noise, images=self.images)
         per = repeats * n_h
         arm, score = out["arm"].reshape(len(actions), per, -1), out["score"].reshape(len(actions), per)

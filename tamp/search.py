@@ -36,6 +36,7 @@ class SearchConfig:
     stop_at_first: bool = True  # return the first verified plan (anytime search otherwise)
     motion_max_checks: int = DEFAULT_MAX_CHECKS  # validity checks one motion query may spend (counted)
     progress_weight: float = 0.5  # leaf value = (1 - w) * sampler value + w * the task model's goal progress
+    fpu_reduction: float = 0.0  # first-play urgency: an unvisited option is valued at its node's value minus this
     batch_proposals: bool = True  # a sampler with propose_many: a node's options' first proposals in one call
 
 
@@ -201,7 +202,7 @@ class MCTS:
             node = nxt
 
     def _puct(self, node: _Node, e: _Edge) -> float:
-        q = e.value_sum / e.visits if e.visits else node.value
+        q = e.value_sum / e.visits if e.visits else node.value - self.cfg.fpu_reduction
         return q + self.cfg.c_puct * e.prior * math.sqrt(node.visits + 1) / (1 + e.visits)
 
     def _widen_or_follow(self, node: _Node, edge: _Edge) -> _Child | None:

@@ -29,14 +29,14 @@ from .geometry import ee_pose_vector
 from .protocol import GoalSampler
 from .search import SEARCHES, SearchConfig
 
-SAMPLERS = ("learned", "geometric", "uniform")
+SAMPLERS = ("learned", "geometric", "heuristic", "uniform")
 VERIFY = ("physics", "kinematic")
 DEFAULT_VERIFY = "physics"  # the CLI's default; solve() defaults to the fast kinematic check
 
 
-def make_sampler(name: str, seed: int = 0, domain: str = "stack") -> GoalSampler:
-    """A sampler by name for a domain: its baselines ("geometric", "uniform"), or "learned", which
-    loads the domain's shipped weights (learned.LearnedGoalSampler)."""
+def make_sampler(name: str, seed: int = 0, domain: str = "stack", images: bool = False) -> GoalSampler:
+    """A sampler by name for a domain: its baselines ("geometric", "heuristic", "uniform"), or "learned", which
+    loads the domain's shipped weights (learned.LearnedGoalSampler; `images`: also imagine goal images)."""
     d = get_domain(domain)
     if name in d.samplers:
         return d.samplers[name](seed)
@@ -48,7 +48,7 @@ def make_sampler(name: str, seed: int = 0, domain: str = "stack") -> GoalSampler
             from learned import LearnedGoalSampler  # imports torch; tamp itself never does
         except ImportError as err:
             raise UserError(f"--sampler learned: the learned sampler is not available ({err})") from None
-        return LearnedGoalSampler.load(domain=d.name)  # noise seed 0, as before domains existed
+        return LearnedGoalSampler.load(domain=d.name, images=images)  # noise seed 0, as before domains existed
     raise UserError(f"--sampler: unknown sampler {name!r} (choose from {', '.join(SAMPLERS)})")
 
 
@@ -74,7 +74,7 @@ def default_sampler_name() -> str:
 def solve(problem: Any, sampler: GoalSampler | str | None = None, seed: int = 0, *,
           plan_time_limit_s: float = 30.0, max_iterations: int | None = None,
           config: SearchConfig | None = None, world=None, search: str = "mcts",
-          verify: str = "kinematic") -> SolveResult:
+          verify: str = "kinematic", images: bool = False) -> SolveResult:
     """Plan with MCTS over options (or the papers' greedy search), then execute and verify.
 
     Results are decided by counted budgets (`max_iterations` search iterations, each motion query
@@ -87,6 +87,7 @@ def solve(problem: Any, sampler: GoalSampler | str | None = None, seed: int = 0,
     `verify`: "kinematic" (the domain's fast execution rules, `Domain.execute`; the default here, for
     search-heavy callers) or "physics" (then the plan also runs in `Domain.simulate` and its verdict
     decides `success`; the CLI's default). `result.verification` records which ran and what it found.
+    `images`: a sampler built here by name also imagines goal images (--imagine).
     """
     if verify not in VERIFY:
         raise UserError(f"--verify: unknown verification {verify!r} (choose from {', '.join(VERIFY)})")
@@ -94,7 +95,7 @@ def solve(problem: Any, sampler: GoalSampler | str | None = None, seed: int = 0,
     name = sampler if isinstance(sampler, str) else (default_sampler_name() if sampler is None else
                                                      type(sampler).__name__)
     if sampler is None or isinstance(sampler, str):
-        sampler = make_sampler(name, seed, domain.name)
+        sampler = make_sampler(name, seed, domain.name, images=images)
     check_sampler(sampler, problem)
     motion.seed_planning(seed)
     world = world or domain.make_world(problem)
@@ -265,7 +266,7 @@ def main(argv: list[str] | None = None) -> int:
         print(f"wrote {args.scene_out}")
     world = domain_of(problem).make_world(problem)
     result = solve(problem, name, seed=args.seed, plan_time_limit_s=args.time_limit, max_iterations=args.iterations,
-                   world=world, search=args.search, verify=args.verify)
+                   world=world, search=args.search, verify=args.verify, images=bool(args.imagine))
     print(summary(result))
     if args.imagine:
         from .imagine import imagination_grid

@@ -85,6 +85,7 @@ class Domain:
     simulate: Callable[..., Any] | None = None
     scene_data: Callable[[Any], dict] | None = None  # problem -> an explicit problem file's data (every pose given)
     parse_option: Callable[[str], Any] | None = None  # str(option) -> the option (to read a saved plan back)
+    apply_option: Callable[[Any, Any], Any] | None = None  # (symbolic, option) -> the symbolic state after it (heuristics)
 
 
 def known_domains() -> tuple[str, ...]:

@@ -176,3 +176,55 @@ def test_solve_refuses_such_a_problem_before_planning(tiny):
     with pytest.raises(UserError, match="not trained on object 'purple'"):
         solve(stack_problem(["red", "purple"], {"on": ["purple", "red"]}), LearnedGoalSampler.load(tiny),
               world=object())  # the world is never used: refused before the search
+
+
+# ---- the ONNX Runtime export ---------------------------------------------------------------------
+
+def test_the_onnx_export_proposes_what_torch_proposes(tiny, tmp_path):
+    pytest.importorskip("onnx")
+    import shutil
+
+    from learned.export import export
+
+    weights = tmp_path / "model.pt"
+    shutil.copy(tiny, weights)
+    export(weights)
+    onnx_run = LearnedGoalSampler.load(weights, seed=4)
+    torch_run = LearnedGoalSampler.load(weights, seed=4, runtime="torch")
+    assert type(onnx_run.runtime).__name__ == "OnnxRuntime" and type(torch_run.runtime).__name__ == "TorchRuntime"
+    actions = [Action("pick", "red"), Action("place", "red", "blue")]
+    a, b = onnx_run.propose_many(observation(), actions, 8), torch_run.propose_many(observation(), actions, 8)
+    for act in actions:
+        assert all(np.allclose(x.pose, y.pose, atol=1e-5) and abs(x.score - y.score) < 1e-5 for x, y in zip(a[act], b[act]))
+    assert abs(onnx_run.value(observation()) - torch_run.value(observation())) < 1e-5
+    pa, pb = onnx_run.prior(observation()), torch_run.prior(observation())
+    assert max(abs(pa[k] - pb[k]) for k in pa) < 1e-5
+    # images need torch: asking for them picks the torch runtime
+    assert type(LearnedGoalSampler.load(weights, images=True).runtime).__name__ == "TorchRuntime"
+
+
+def test_a_stale_export_is_not_used_and_a_missing_one_is_a_one_line_error(tiny, tmp_path):
+    pytest.importorskip("onnx")
+    import shutil
+
+    from learned.export import export
+
+    weights = tmp_path / "model.pt"
+    shutil.copy(tiny, weights)
+    export(weights)
+    save_tiny(weights, VOCAB, note="retrained")  # new weights, the old export beside them
+    assert type(LearnedGoalSampler.load(weights).runtime).__name__ == "TorchRuntime"
+    with pytest.raises(UserError, match=r"model.pt: no usable ONNX export of these weights"):
+        LearnedGoalSampler.load(weights, runtime="onnx")
+    with pytest.raises(UserError, match="unknown runtime 'jax'"):
+        LearnedGoalSampler.load(weights, runtime="jax")
+
+
+def test_the_shipped_weights_plan_on_onnx_runtime_without_importing_torch():
+    import subprocess
+    import sys
+
+    code = ("import sys; from learned import LearnedGoalSampler; s = LearnedGoalSampler.load(); "
+            "print(type(s.runtime).__name__, 'torch' in sys.modules)")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout.split()
+    assert out == ["OnnxRuntime", "False"]

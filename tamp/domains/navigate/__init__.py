@@ -74,6 +74,13 @@ def _geometric(seed: int = 0):
     return GeometricNavSampler(seed=seed)
 
 
+def _heuristic(seed: int = 0):
+    """Geometric proposals with the task model's goal-progress prior and value (tamp.heuristic)."""
+    from ...composite import CompositeSampler
+    from ...heuristic import HeuristicScorer
+    return CompositeSampler(_geometric(seed), HeuristicScorer())
+
+
 def _uniform(seed: int = 0):
     from .samplers import UniformNavSampler
     return UniformNavSampler(seed=seed)
@@ -103,7 +110,7 @@ DOMAIN = Domain(
     make_refiner=_refiner,
     timed=_timed,
     execute=_execute,
-    samplers={"geometric": _geometric, "uniform": _uniform},
+    samplers={"geometric": _geometric, "uniform": _uniform, "heuristic": _heuristic},
     make_expert=_expert,
     expert_config=_expert_config,
     learned=LearnedHooks(key_label=lambda a: a.labels()[0], key_goal=lambda a, X: (np.array(X), 0.0),
@@ -112,4 +119,5 @@ DOMAIN = Domain(
                          weights="weights/navigate/model.pt", orientation_error_deg=heading_error_deg),
     summary_noun="a navigation problem",
     layout=lambda problem: {o.name: o.position[:2] for o in (*problem.objects, *problem.clutter)},
+    apply_option=lambda s, a: task.NavSymbolic(s.objects, a.target),
 )

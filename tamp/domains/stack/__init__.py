@@ -11,6 +11,8 @@ from __future__ import annotations
 import numpy as np
 
 from ... import motion
+from ...composite import CompositeSampler
+from ...heuristic import HeuristicScorer
 from .. import Domain, LearnedHooks
 from . import contact, options, refine, samplers
 from . import execute as _execute
@@ -92,7 +94,8 @@ DOMAIN = Domain(
     timed=refine.timed,
     execute=_execute.execute,
     samplers={"geometric": lambda seed=0: samplers.GeometricGoalSampler(seed=seed),
-              "uniform": lambda seed=0: samplers.UniformGoalSampler(seed=seed)},
+              "uniform": lambda seed=0: samplers.UniformGoalSampler(seed=seed),
+              "heuristic": lambda seed=0: CompositeSampler(samplers.GeometricGoalSampler(seed=seed), HeuristicScorer())},
     make_expert=_expert,
     expert_config=_expert_config,
     learned=LearnedHooks(key_label=_key_label, key_goal=_key_goal,
@@ -105,4 +108,5 @@ DOMAIN = Domain(
     simulate=_simulate,
     scene_data=_scene_data,
     parse_option=_parse_option,
+    apply_option=options.apply,
 )

@@ -1,0 +1,106 @@
+"""Export a weights file's planning half to ONNX, for ONNX Runtime (`learned.onnx_runtime`).
+
+    python -m learned.export [WEIGHTS.pt ...]   # default: every domain's shipped weights
+
+Writes two graphs beside each weights file: `<stem>.encoder.onnx` (observation -> h, the
+full-resolution features, V(h), p(label|h)) and `<stem>.imagine.onnx` (one encoding and R rows of
+(action, noise) -> imagined key poses and their scores, no images). Each stores the source file's
+sha256, label vocabulary, domain and model config, so a stale export is never used for newer
+weights (the sampler falls back to torch). Needs the `onnx` package (`pip install -e '.[export]'`);
+running the exported graphs needs only `onnxruntime`, not torch.
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import warnings
+from pathlib import Path
+
+import torch
+from torch import nn
+
+from tamp.cli import UserError, run_main
+
+from .model import GoalPredictor, load_checkpoint
+from .onnx_runtime import graph_paths, sha256_of
+
+OPSET = 17
+
+
+class _Encoder(nn.Module):
+    def __init__(self, model: GoalPredictor) -> None:
+        super().__init__()
+        self.model = model
+
+    def forward(self, image, ee, gripper, prev):
+        h, skips = self.model.encode(image, ee, gripper, prev)
+        return h, skips[2], self.model.value(h).reshape(-1), torch.softmax(self.model.prior_logits(h), dim=-1)
+
+
+class _Imagine(nn.Module):
+    def __init__(self, model: GoalPredictor) -> None:
+        super().__init__()
+        self.model = model
+
+    def forward(self, h, f_full, ee, action, noise=None):
+        out = self.model.imagine(h, [None, None, f_full], ee, action, noise, images=False, heatmap_logp=False)
+        score = out["value_next"]
+        if out.get("confidence_logits") is not None:
+            score = score * torch.softmax(out["confidence_logits"], dim=-1)
+        return out["arm"], score
+
+
+def export(weights: str | Path) -> dict[str, Path]:
+    """Write the two ONNX graphs of a GoalPredictor weights file; returns their paths."""
+    weights = Path(weights)
+    model, ckpt = load_checkpoint(weights)
+    cfg = model.cfg
+    meta = {"source_sha256": sha256_of(weights), "vocabulary": json.dumps(list(ckpt.get("vocabulary") or [])),
+            "domain": json.dumps(ckpt.get("domain")), "config": json.dumps(cfg.to_dict())}
+    s = cfg.image_size
+    image, ee, grip, prev = torch.rand(1, 3, s, s), torch.rand(1, 6), torch.rand(1, 1), torch.zeros(1, dtype=torch.long)
+    paths = graph_paths(weights)
+    with torch.no_grad(), warnings.catch_warnings():
+        warnings.simplefilter("ignore")  # the TorchScript-based exporter's deprecation and tracer notes
+        torch.onnx.export(_Encoder(model), (image, ee, grip, prev), str(paths["encoder"]), dynamo=False,
+                          opset_version=OPSET, input_names=["image", "ee", "gripper", "prev"],
+                          output_names=["h", "f_full", "value", "prior"])
+        h, skips = model.encode(image, ee, grip, prev)
+        action = torch.zeros(2, dtype=torch.long)
+        inputs, names, axes = (h, skips[2], ee, action), ["h", "f_full", "ee", "action"], {"action": {0: "rows"}}
+        if cfg.noise_dim:
+            inputs += (torch.rand(2, cfg.n_hypotheses, cfg.noise_dim),)
+            names.append("noise")
+            axes["noise"] = {0: "rows"}
+        torch.onnx.export(_Imagine(model), inputs, str(paths["imagine"]), dynamo=False, opset_version=OPSET,
+                          input_names=names, output_names=["arm", "score"],
+                          dynamic_axes={**axes, "arm": {0: "rows"}, "score": {0: "rows"}})
+    import onnx
+
+    for path in paths.values():
+        proto = onnx.load(str(path))
+        for key, value in meta.items():
+            proto.metadata_props.add(key=key, value=value)
+        onnx.save(proto, str(path))
+    return paths
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(prog="python -m learned.export", description=__doc__.splitlines()[0])
+    ap.add_argument("weights", nargs="*", type=Path, help="GoalPredictor weights files (default: the shipped ones)")
+    args = ap.parse_args(argv)
+    from tamp.domains import get_domain, known_domains
+
+    from .sampler import weights_for
+
+    files = args.weights or [weights_for(d) for d in known_domains() if get_domain(d).learned is not None]
+    for f in files:
+        if not f.is_file():
+            raise UserError(f"{f}: weights file not found")
+        for path in export(f).values():
+            print(f"wrote {path}")
+    return 0
+
+
+if __name__ == "__main__":
+    run_main(main)

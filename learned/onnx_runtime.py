@@ -1,0 +1,105 @@
+"""The exported GoalPredictor (`learned.export`) on ONNX Runtime: the planner's poses without importing torch.
+
+Same interface as `learned.runtime.TorchRuntime` for poses (`encode`, `imagine(images=False)`); goal
+images need the torch runtime. Starting it costs ~0.1 s and ~45 MB where torch costs ~1.2 s and
+~190 MB, which is most of a CLI solve's start-up and memory.
+"""
+from __future__ import annotations
+
+import hashlib
+import json
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from .config import ModelConfig
+from .threads import planning_threads
+
+try:
+    import onnxruntime as ort
+except ImportError:  # an optional runtime: the torch one serves without it
+    ort = None
+
+
+GRAPHS = ("encoder", "imagine")
+
+
+def graph_paths(weights: str | Path) -> dict[str, Path]:
+    """The exported graphs' files of a weights file: {"encoder": <stem>.encoder.onnx, "imagine": ...} beside it."""
+    weights = Path(weights)
+    return {g: weights.with_name(f"{weights.stem}.{g}.onnx") for g in GRAPHS}
+
+
+def sha256_of(path: str | Path) -> str:
+    return hashlib.sha256(Path(path).read_bytes()).hexdigest()
+
+
+def available() -> bool:
+    """Whether onnxruntime is installed."""
+    return ort is not None
+
+
+@dataclass(frozen=True, eq=False)
+class OnnxEncoding:
+    """One observation through the exported encoder."""
+
+    h: np.ndarray
+    f_full: np.ndarray
+    ee: np.ndarray
+    value: float
+    prior: np.ndarray
+
+
+class OnnxRuntime:
+    """The two exported graphs in ONNX Runtime sessions on the CPU, with the planning thread policy."""
+
+    device = "cpu (onnxruntime)"
+
+    def __init__(self, encoder: "ort.InferenceSession", imaginer: "ort.InferenceSession", cfg: ModelConfig,
+                 vocabulary: tuple[str, ...], domain: str | None) -> None:
+        self.encoder, self.imaginer, self.cfg = encoder, imaginer, cfg
+        self.vocabulary, self.domain = vocabulary, domain  # as the export stores them
+
+    @classmethod
+    def open(cls, paths: dict[str, Path], source_sha256: str, threads: int | None = None) -> "OnnxRuntime | None":
+        """The export of a weights file (`learned.export.graph_paths`) if onnxruntime is installed and both
+        graphs exist, load and were made from exactly that file (its sha256); None otherwise (torch serves)."""
+        if ort is None or not all(Path(p).is_file() for p in paths.values()):
+            return None
+        opts = ort.SessionOptions()
+        opts.intra_op_num_threads = planning_threads(threads) or 0  # 0: onnxruntime's own choice
+        opts.inter_op_num_threads = 1
+        opts.execution_mode = ort.ExecutionMode.ORT_SEQUENTIAL
+        opts.add_session_config_entry("session.intra_op.allow_spinning", "0")  # no busy-waiting on a busy machine
+        try:
+            encoder, imaginer = (ort.InferenceSession(str(paths[g]), opts, providers=["CPUExecutionProvider"])
+                                 for g in GRAPHS)
+            metas = [s.get_modelmeta().custom_metadata_map for s in (encoder, imaginer)]
+            if any(m.get("source_sha256") != source_sha256 for m in metas):
+                return None  # exported from other weights: stale
+            m = metas[0]
+            return cls(encoder, imaginer, ModelConfig.from_dict(json.loads(m["config"])),
+                       tuple(json.loads(m["vocabulary"])), json.loads(m["domain"]))
+        except Exception:  # noqa: BLE001 - an unreadable export is no export: torch serves
+            return None
+
+    def encode(self, image: np.ndarray, ee: np.ndarray, gripper: float, prev: int) -> OnnxEncoding:
+        img = (np.ascontiguousarray(image).transpose(2, 0, 1)[None].astype(np.float32)) / np.float32(255.0)
+        ee_a = np.asarray(ee, np.float32)[None]
+        h, f_full, value, prior = self.encoder.run(None, {"image": img, "ee": ee_a,
+                                                         "gripper": np.array([[gripper]], np.float32),
+                                                         "prev": np.array([prev], np.int64)})
+        # the TorchScript-based exporter types the soft-argmax (and so h, V, p) as double: back to float32
+        return OnnxEncoding(h.astype(np.float32), f_full, ee_a, float(value[0]), prior[0].astype(np.float32))
+
+    def imagine(self, enc: OnnxEncoding, actions: np.ndarray, noise: np.ndarray | None,
+                images: bool = False) -> dict[str, Any]:
+        if images:
+            raise ValueError("the ONNX runtime imagines poses only; goal images need the torch runtime")
+        feed = {"h": enc.h, "f_full": enc.f_full, "ee": enc.ee, "action": np.asarray(actions, np.int64)}
+        if self.cfg.noise_dim:
+            feed["noise"] = np.asarray(noise, np.float32)
+        arm, score = self.imaginer.run(None, feed)
+        return {"arm": arm, "score": score, "image": None}
