@@ -47,6 +47,48 @@ def build_sampler(spec: str, seed: int, domain: str):
     return CompositeSampler(make_sampler(proposals, seed, domain), make_sampler(scores, seed, domain))
 
 
+def count_motion_per_refinement(domain_name: str) -> dict:
+    """Make this process's domain record its refiner's motion calls per refined proposal: {id(proposal): calls}
+    (a benchmark's instrument, so that `where_motion_goes` can split them over the search tree)."""
+    import dataclasses
+
+    from tamp import domains
+
+    spent: dict = {}
+    d = domains.get_domain(domain_name)
+
+    def make_refiner(world, stats, *args, **kw):
+        inner = d.make_refiner(world, stats, *args, **kw)
+
+        class Counted:
+            def refine(self, state, action, proposal):
+                before = stats.motion_calls
+                out = inner.refine(state, action, proposal)
+                spent[id(proposal)] = stats.motion_calls - before
+                return out
+
+        return Counted()
+
+    domains._loaded[domain_name] = dataclasses.replace(d, make_refiner=make_refiner)
+    return spent
+
+
+def where_motion_goes(search, spent: dict) -> dict:
+    """Motion calls split by what their refinement became: the plan's options, feasible options off the
+    plan (explored, not used), and proposals that failed verification."""
+    chosen = {id(c) for _, c in (search.best or []) if c is not None}
+    out = {"motion_plan": 0, "motion_explored": 0, "motion_failed": 0}
+    stack = [search.root]
+    while stack:
+        node = stack.pop()
+        for edge in (node.edges or []) if node is not None else []:
+            for c in edge.children:
+                key = ("motion_plan" if id(c) in chosen else "motion_explored") if c.refinement.ok else "motion_failed"
+                out[key] += spent.get(id(c.proposal), 0)
+                stack.append(c.node)
+    return out
+
+
 def one(job: tuple) -> dict:
     """Solve one seeded world in this (fresh) process; return its figures."""
     problem_path, sampler, seed, time_limit, search, settings = job
@@ -57,11 +99,13 @@ def one(job: tuple) -> dict:
 
     t = time.perf_counter()
     problem = load_problem(problem_path, seed=seed)
+    spent = count_motion_per_refinement(domain_of(problem).name)
     config = SearchConfig(plan_time_limit_s=time_limit, **settings)
     result = solve(problem, build_sampler(sampler, seed, domain_of(problem).name), seed=seed, config=config,
                    search=search)
+    split = where_motion_goes(result.search, spent)
     return {"sampler": sampler, "seed": seed, "success": result.success, "solved": result.solved,
-            "reason": result.reason, "wall_s": time.perf_counter() - t, **result.stats.as_dict(),
+            "reason": result.reason, "wall_s": time.perf_counter() - t, **result.stats.as_dict(), **split,
             "peak_rss_mb": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024}
 
 
@@ -151,6 +195,12 @@ def main() -> None:
                 print(f"  {s:10s} success {sum(x['success'] for x in r)}/{len(r)}, infeasible proposals per world "
                       f"{np.mean([x['infeasible_proposals'] for x in r]):.2f}, motion calls per world "
                       f"{np.mean([x['motion_calls'] for x in r]):.1f}")
+    print("\nwhere the motion calls go (mean per world: the plan's options / feasible options explored off the "
+          "plan / proposals that failed verification):")
+    for s in samplers:
+        r = by[s]
+        print(f"  {s:18s} " + " / ".join(f"{np.mean([x[k] for x in r]):5.1f}"
+                                         for k in ("motion_plan", "motion_explored", "motion_failed")))
     fails = [x for x in rows if not x["success"]]
     for x in fails[:15]:
         print(f"  failed: {x['sampler']} seed {x['seed']}: {x['reason']}")

@@ -36,7 +36,7 @@ class SearchConfig:
     stop_at_first: bool = True  # return the first verified plan (anytime search otherwise)
     motion_max_checks: int = DEFAULT_MAX_CHECKS  # validity checks one motion query may spend (counted)
     progress_weight: float = 0.5  # leaf value = (1 - w) * sampler value + w * the task model's goal progress
-    fpu_reduction: float = 0.0  # first-play urgency: an unvisited option is valued at its node's value minus this
+    fpu_reduction: float = 0.3  # first-play urgency: an untried option counts as its node's value minus this
     batch_proposals: bool = True  # a sampler with propose_many: a node's options' first proposals in one call
 
 

@@ -53,3 +53,16 @@ def test_a_sampler_with_propose_many_gets_each_nodes_options_in_one_call():
     assert batches and all(len(actions) >= 2 for _, actions in batches)  # every legal option of the node at once
     assert len({id(o) for o, _ in batches}) == len(batches)  # one batch per node
     assert not spy.calls["propose"]  # no option asked alone (every first round came in a batch)
+
+
+def test_an_untried_option_counts_as_its_nodes_value_less_the_first_play_reduction():
+    from tamp.search import MCTS, SearchConfig, _Edge, _Node
+
+    search = MCTS.__new__(MCTS)  # only _puct is exercised: it reads the config alone
+    node = _Node(state=None, symbolic=None, depth=0, terminal=False, value=0.6, visits=3)
+    tried, untried = _Edge("a", prior=0.5, visits=1, value_sum=0.5), _Edge("b", prior=0.5)
+    bonus = lambda e: 1.5 * 0.5 * 2.0 / (1 + e.visits)  # noqa: E731 - c_puct * prior * sqrt(N + 1) / (1 + n)
+    for fpu in (0.0, 0.3):
+        search.cfg = SearchConfig(fpu_reduction=fpu, c_puct=1.5)
+        assert abs(search._puct(node, untried) - (0.6 - fpu + bonus(untried))) < 1e-12
+        assert abs(search._puct(node, tried) - (0.5 + bonus(tried))) < 1e-12
