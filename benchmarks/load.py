@@ -7,6 +7,8 @@ from __future__ import annotations
 
 import atexit
 import multiprocessing as mp
+import signal
+import sys
 from contextlib import contextmanager
 from typing import Iterator
 
@@ -34,8 +36,10 @@ def busy_load(n: int) -> Iterator[list]:
             p.join(timeout=5)
 
     atexit.register(stop)
+    previous = signal.signal(signal.SIGTERM, lambda *_: sys.exit(143))  # a killed benchmark still cleans up
     try:
         yield procs
     finally:
         stop()
         atexit.unregister(stop)
+        signal.signal(signal.SIGTERM, previous)

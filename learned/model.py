@@ -134,8 +134,9 @@ class TargetLocator(nn.Module):
     def heatmaps(self, f_full: Tensor, action: Tensor) -> Tensor:
         """(B, K, H, W) for features (B, C, H, W), or (1, C, H, W) shared by B actions (one observation)."""
         w = self.weights(action.long()).view(-1, self.k, self.f)
-        if f_full.shape[0] == 1 and w.shape[0] > 1:  # one matrix product instead of B copies of the features
-            heat = torch.einsum("chw,bkc->bkhw", f_full[0], w)
+        if f_full.shape[0] == 1:  # one observation: one (B*K, C) x (C, H*W) product, no copies of the features
+            _, c, hh, ww = f_full.shape
+            heat = (w.reshape(-1, c) @ f_full.reshape(c, hh * ww)).view(-1, self.k, hh, ww)
         else:
             heat = torch.einsum("bchw,bkc->bkhw", f_full, w)
         return heat + self.bias(action.long())[:, :, None, None]
