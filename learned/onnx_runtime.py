@@ -60,6 +60,8 @@ class OnnxRuntime:
     def __init__(self, encoder: "ort.InferenceSession", imaginer: "ort.InferenceSession", cfg: ModelConfig,
                  vocabulary: tuple[str, ...], domain: str | None) -> None:
         self.encoder, self.imaginer, self.cfg = encoder, imaginer, cfg
+        self.imagine_inputs = {i.name for i in imaginer.get_inputs()}  # the exporter drops unused ones (ee
+        # without a fitted frame)
         self.vocabulary, self.domain = vocabulary, domain  # as the export stores them
 
     @classmethod
@@ -101,5 +103,5 @@ class OnnxRuntime:
         feed = {"h": enc.h, "f_full": enc.f_full, "ee": enc.ee, "action": np.asarray(actions, np.int64)}
         if self.cfg.noise_dim:
             feed["noise"] = np.asarray(noise, np.float32)
-        arm, score = self.imaginer.run(None, feed)
+        arm, score = self.imaginer.run(None, {k: v for k, v in feed.items() if k in self.imagine_inputs})
         return {"arm": arm, "score": score, "image": None}

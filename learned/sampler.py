@@ -116,7 +116,7 @@ class LearnedGoalSampler:
             from .runtime import TorchRuntime  # imports torch: only once a torch-run sampler is built
 
             runtime = TorchRuntime(model, device, threads)
-        self.runtime, self.model, self.cfg, self.device = runtime, model, runtime.cfg, runtime.device
+        self.runtime, self._model, self.cfg, self.device = runtime, model, runtime.cfg, runtime.device
         if len(vocabulary) != self.cfg.num_labels:
             raise UserError(f"weights: the model has {self.cfg.num_labels} labels but the vocabulary has "
                             f"{len(vocabulary)}")
@@ -174,6 +174,16 @@ class LearnedGoalSampler:
             raise UserError(f"{path}: checkpoint has no label vocabulary")
         _check_weights(path, tuple(vocab), ckpt.get("domain"), domain)
         return cls(model, tuple(vocab), device=device, **kw)
+
+    @property
+    def model(self) -> "GoalPredictor":
+        """The GoalPredictor behind the sampler (read from the weights file, importing torch, when the
+        sampler runs their ONNX export)."""
+        if self._model is None:
+            from .model import load_checkpoint
+
+            self._model = load_checkpoint(self.source)[0]
+        return self._model
 
     def check_problem(self, problem: Any) -> None:
         """Refuse, before any planning, a problem with options these weights cannot imagine.

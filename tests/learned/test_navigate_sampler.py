@@ -53,7 +53,7 @@ def test_the_shipped_navigation_weights_are_small_and_chosen_by_domain():
 
 
 def test_the_shipped_sampler_proposes_prior_and_value_from_the_image_and_pose(obs):
-    s = LearnedGoalSampler.load(domain="navigate", seed=0)
+    s = LearnedGoalSampler.load(domain="navigate", seed=0, images=True)
     props = s.propose(obs, Investigate("barrel"), k=4)
     assert len(props) == 4 and [p.score for p in props] == sorted([p.score for p in props], reverse=True)
     for p in props:
@@ -63,7 +63,7 @@ def test_the_shipped_sampler_proposes_prior_and_value_from_the_image_and_pose(ob
     assert set(prior) == {Investigate(o) for o in ("barrel", "barricade", "pylon", "block")}
     assert 0.0 < sum(prior.values()) <= 1.0 + 1e-6 and 0.0 <= s.value(obs) <= 1.0
     again = LearnedGoalSampler.load(domain="navigate", seed=0).propose(obs, Investigate("barrel"), k=4)
-    assert all(np.allclose(a.pose, b.pose) for a, b in zip(props, again))  # seeded
+    assert all(np.allclose(a.pose, b.pose, atol=1e-5) for a, b in zip(props, again))  # seeded, on either runtime
 
 
 def test_an_untrained_model_plugs_into_the_shared_solve_and_its_proposals_are_verified(tmp_path, problem):
