@@ -106,3 +106,16 @@ def test_the_default_solve_uses_the_learned_sampler_and_succeeds(tmp_path):
     result = json.loads(out.read_text())
     assert result["sampler"] == "learned"
     assert result["success"] is True
+
+
+def test_a_solve_asked_for_images_imagines_them_and_one_not_asked_does_not():
+    from tamp.search import imagined_rows
+    from tamp.solve import solve
+
+    problem = load_problem(PROBLEM, seed=SEEDS[0])
+    for images in (True, False):
+        r = solve(problem, "learned", seed=SEEDS[0], images=images)
+        entries = [e for row in imagined_rows(r.search) for e in row["entries"]]
+        assert r.success and entries, r.reason
+        assert all((e["image"] is not None) == images for e in entries)
+        assert all(e["image"].shape == (64, 64, 3) for e in entries if images)
