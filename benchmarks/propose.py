@@ -1,6 +1,6 @@
 """The latency of one learned `propose` call (poses only, as the planner asks), idle or beside busy processes.
 
-Run: python benchmarks/propose.py [--seeds 100000:100010] [--load N] [--threads T] [--repeat 20]
+Run: python benchmarks/propose.py [--seeds 100000:100010] [--load N] [--threads T] [--runtime torch] [--repeat 20]
 For each unseen world it renders the start observation and times, per pick option: a propose on a
 fresh observation (the encoder runs: the first call at a search node), a propose on an encoded one
 (the cache hit: every further option at that node), and one batched `propose_many` of all the node's
@@ -22,7 +22,8 @@ def main() -> None:
     ap.add_argument("--problem", default="stack_obstacle")
     ap.add_argument("--seeds", default="100000:100010")
     ap.add_argument("--load", type=int, default=0, help="busy-loop processes to run beside the timing")
-    ap.add_argument("--threads", type=int, default=None, help="torch intra-op threads (default: the sampler's policy)")
+    ap.add_argument("--threads", type=int, default=None, help="intra-op threads (default: the sampler's policy, 1)")
+    ap.add_argument("--runtime", default="auto", help="auto (the ONNX export where usable), onnx or torch")
     ap.add_argument("--repeat", type=int, default=20)
     ap.add_argument("--k", type=int, default=8)
     args = ap.parse_args()
@@ -31,8 +32,10 @@ def main() -> None:
     from tamp.problem import load_problem
     from solve import parse_seeds
 
-    sampler = LearnedGoalSampler.load(threads=args.threads)
-    import torch
+    from learned.threads import planning_threads
+
+    sampler = LearnedGoalSampler.load(threads=args.threads, runtime=args.runtime)
+    threads = planning_threads(args.threads) or "the runtime's default"
 
     worlds = []
     for seed in parse_seeds(args.seeds):
@@ -61,7 +64,7 @@ def main() -> None:
                 batched.append(time.perf_counter() - t)
     ms = lambda xs: f"median {np.median(xs) * 1e3:6.2f} ms  p90 {np.percentile(xs, 90) * 1e3:6.2f} ms"  # noqa: E731
     print(f"\n{len(worlds)} worlds x {args.repeat}, k={args.k}, load {args.load} busy process(es), "
-          f"torch {torch.get_num_threads()} thread(s)")
+          f"{type(sampler.runtime).__name__}, {threads} intra-op thread(s)")
     print(f"  propose, fresh observation (encode + imagine): {ms(fresh)}  (n={len(fresh)})")
     print(f"  propose, encoded observation (imagine only):   {ms(cached)}")
     print(f"  propose_many, all {len(worlds[0][3])} options, fresh observation: {ms(batched)}")
