@@ -1,12 +1,16 @@
 """Solve sampled worlds with each sampler and print success, plan time, motion and IK calls, memory.
 
 Run: python benchmarks/solve.py --seeds 0:100 [--samplers geometric,uniform] [--time-limit 10]
-     [--problem problems/stack_obstacle.yaml] [--split train|test] [--verify kinematic|physics] [--workers 2] [--dataset data/stack_obstacle_7500]
+     [--problem problems/stack_obstacle.yaml] [--split train|test] [--verify kinematic|physics] [--workers 2]
+     [--dataset data/stack_obstacle_7500] [--load N] [--ablate] [--set FIELD=VALUE ...]
 Each solve runs in a fresh worker process (so peak RSS is that of one solve process). With
 --dataset, the worlds that share a layout with a training world (every object on the same spot,
 tamp.datagen.layouts) are counted, and the table is repeated for the layout-disjoint worlds. A sampler
 that refuses a problem (the learned sampler, given objects its weights do not know) counts as failing
-on it, and its one-line reason is printed once.
+on it, and its one-line reason is printed once. A sampler is a name (learned, geometric, heuristic, uniform) or PROPOSALS/SCORES, the proposals of one
+and the prior and value of another (tamp.composite): `--ablate` runs the swaps of the learned and the
+true-pose parts. `--load N` runs N busy-loop processes beside the solves (benchmarks/load.py);
+`--set` overrides a SearchConfig field (e.g. --set k=4).
 """
 from __future__ import annotations
 
@@ -18,6 +22,8 @@ from concurrent.futures import ProcessPoolExecutor
 import numpy as np
 from tqdm import tqdm
 
+from load import busy_load
+
 
 def parse_seeds(text: str) -> list[int]:
     """'0:100' -> 0..99; '1,5,9' -> those."""
@@ -27,25 +33,91 @@ def parse_seeds(text: str) -> list[int]:
     return [int(s) for s in text.split(",") if s]
 
 
-def one(job: tuple[str, str, int, float, str, str | None, str]) -> dict:
+ABLATION = ("geometric", "learned", "geometric/learned", "learned/geometric", "heuristic", "learned/heuristic")
+
+
+def build_sampler(spec: str, seed: int, domain: str):
+    """A sampler by name, or "PROPOSALS/SCORES": a CompositeSampler of the two named samplers."""
+    from tamp.solve import make_sampler
+
+    if "/" not in spec:
+        return make_sampler(spec, seed, domain)
+    from tamp.composite import CompositeSampler
+
+    proposals, scores = spec.split("/")
+    return CompositeSampler(make_sampler(proposals, seed, domain), make_sampler(scores, seed, domain))
+
+
+def count_motion_per_refinement(domain_name: str) -> dict:
+    """Make this process's domain record its refiner's motion calls per refined proposal: {id(proposal): calls}
+    (a benchmark's instrument, so that `where_motion_goes` can split them over the search tree)."""
+    import dataclasses
+
+    from tamp import domains
+
+    spent: dict = {}
+    d = domains.get_domain(domain_name)
+
+    def make_refiner(world, stats, *args, **kw):
+        inner = d.make_refiner(world, stats, *args, **kw)
+
+        class Counted:
+            def refine(self, state, action, proposal):
+                before = stats.motion_calls
+                out = inner.refine(state, action, proposal)
+                spent[id(proposal)] = stats.motion_calls - before
+                return out
+
+        return Counted()
+
+    domains._loaded[domain_name] = dataclasses.replace(d, make_refiner=make_refiner)
+    return spent
+
+
+def where_motion_goes(search, spent: dict) -> dict:
+    """Motion calls split by what their refinement became: the plan's options, feasible options off the
+    plan (explored, not used), and proposals that failed verification."""
+    chosen = {id(c) for _, c in (search.best or []) if c is not None}
+    out = {"motion_plan": 0, "motion_explored": 0, "motion_failed": 0}
+    if getattr(search, "root", None) is None:  # refused, or a search without an MCTS tree (pddl)
+        return out
+    stack = [search.root]
+    while stack:
+        node = stack.pop()
+        for edge in (node.edges or []) if node is not None else []:
+            for c in edge.children:
+                key = ("motion_plan" if id(c) in chosen else "motion_explored") if c.refinement.ok else "motion_failed"
+                out[key] += spent.get(id(c.proposal), 0)
+                stack.append(c.node)
+    return out
+
+
+def one(job: tuple) -> dict:
     """Solve one seeded world in this (fresh) process; return its figures (a sampler's refusal of the
     problem, a UserError, is a failure with refused=True)."""
-    problem_path, sampler, seed, time_limit, search, split, verify = job
+    problem_path, sampler, seed, time_limit, search, settings, split, verify = job
     from tamp.cli import UserError
+    from tamp.domains import domain_of
     from tamp.plan import SearchStats
     from tamp.problem import load_problem
+    from tamp.search import SearchConfig
     from tamp.solve import solve
 
     t = time.perf_counter()
+    problem = load_problem(problem_path, seed=seed, split=split)
+    spent = count_motion_per_refinement(domain_of(problem).name)
+    config = SearchConfig(plan_time_limit_s=time_limit, **settings)
     try:
-        result = solve(load_problem(problem_path, seed=seed, split=split), sampler, seed=seed,
-                       plan_time_limit_s=time_limit, search=search, verify=verify)
+        result = solve(problem, build_sampler(sampler, seed, domain_of(problem).name), seed=seed, config=config,
+                       search=search, verify=verify)
     except UserError as err:
         return {"sampler": sampler, "seed": seed, "success": False, "solved": False, "reason": str(err),
                 "refused": True, "wall_s": time.perf_counter() - t, **SearchStats().as_dict(),
-                "peak_rss_mb": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024}
+                **where_motion_goes(None, spent), "peak_rss_mb": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024}
+    motion = where_motion_goes(result.search, spent)
     return {"sampler": sampler, "seed": seed, "success": result.success, "solved": result.solved,
             "reason": result.reason, "refused": False, "wall_s": time.perf_counter() - t, **result.stats.as_dict(),
+            **motion,
             "peak_rss_mb": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024}
 
 
@@ -67,7 +139,7 @@ def report(rows: list[dict], sampler: str) -> str:
     ik = np.median([x["ik_calls"] for x in ok]) if ok else float("nan")
     infeas = sum(x["infeasible_proposals"] for x in r) / max(1, sum(x["proposals_checked"] for x in r))
     rss = max(x["peak_rss_mb"] for x in r)
-    return (f"{sampler:10s} {len(ok):4d}/{len(r):<4d} {len(ok) / len(r):6.1%}  {np.median(pt):8.2f} "
+    return (f"{sampler:18s} {len(ok):4d}/{len(r):<4d} {len(ok) / len(r):6.1%}  {np.median(pt):8.2f} "
             f"{np.percentile(pt, 95):8.2f}  {mc:8.1f} {ik:8.1f}  {infeas:7.1%}  {rss:8.0f}")
 
 
@@ -84,23 +156,30 @@ def main() -> None:
     ap.add_argument("--workers", type=int, default=1)
     ap.add_argument("--search", default="mcts", help="mcts or greedy")
     ap.add_argument("--dataset", help="a training dataset: report the worlds sharing a layout with it")
+    ap.add_argument("--load", type=int, default=0, help="busy-loop processes to run beside the solves")
+    ap.add_argument("--ablate", action="store_true", help="proposals x prior/value from each source: "
+                    + ", ".join(ABLATION))
+    ap.add_argument("--set", action="append", default=[], metavar="FIELD=VALUE", help="a SearchConfig override")
     args = ap.parse_args()
     seeds = parse_seeds(args.seeds)
     shared = layout_shared(args.problem, seeds, args.dataset) if args.dataset else set()
-    samplers = args.samplers.split(",")
-    jobs = [(args.problem, s, seed, args.time_limit, args.search, args.split, args.verify)
-            for s in samplers for seed in seeds]
+    samplers = list(ABLATION) if args.ablate else args.samplers.split(",")
+    settings = {k: float(v) if "." in v else int(v) for k, v in (kv.split("=", 1) for kv in args.set)}
+    # interleaved by world, so that a change of the machine's load falls on every sampler alike
+    jobs = [(args.problem, s, seed, args.time_limit, args.search, settings, args.split, args.verify)
+            for seed in seeds for s in samplers]
     rows = []
-    with ProcessPoolExecutor(max_workers=args.workers, max_tasks_per_child=1) as pool:
+    with busy_load(args.load), ProcessPoolExecutor(max_workers=args.workers, max_tasks_per_child=1) as pool:
         for row in tqdm(pool.map(one, jobs), total=len(jobs), desc="solving"):
             rows.append(row)
     split = f", {args.split} split" if args.split else ""
     print(f"\n{args.problem}{split}, seeds {args.seeds}, {args.search} search, {args.verify} verification, "
           f"time limit {args.time_limit:g} s, "
-          f"{args.workers} worker(s)")
+          f"{args.workers} worker(s), {args.load} busy-loop process(es) beside"
+          + (f", search settings {settings}" if settings else ""))
     print("times and calls are medians over solved worlds; infeasible = share of proposals that failed "
           "geometric verification")
-    print(f"{'sampler':10s} {'success':>9s} {'rate':>6s}  {'plan_s':>8s} {'p95_s':>8s}  {'motion':>8s} "
+    print(f"{'sampler':18s} {'success':>9s} {'rate':>6s}  {'plan_s':>8s} {'p95_s':>8s}  {'motion':>8s} "
           f"{'ik':>8s}  {'infeas':>7s}  {'peak_MB':>8s}")
     for s in samplers:
         print(report(rows, s))
@@ -112,15 +191,17 @@ def main() -> None:
             if any(x["sampler"] == s for x in disjoint):
                 print(report(disjoint, s))
     by = {s: [x for x in rows if x["sampler"] == s] for s in samplers}
-    if "learned" in by and "geometric" in by:
-        def med(s, key):
-            ok = [x[key] for x in by[s] if x["success"]]
-            return float(np.median(ok)) if ok else float("nan")
-        rate = lambda s: np.mean([x["success"] for x in by[s]])
-        print(f"learned/geometric: success {rate('learned') / max(rate('geometric'), 1e-9):.2f}x, "
-              f"plan time {med('learned', 'plan_time_s') / med('geometric', 'plan_time_s'):.2f}x, "
-              f"motion calls {med('learned', 'motion_calls') / med('geometric', 'motion_calls'):.2f}x, "
-              f"IK calls {med('learned', 'ik_calls') / med('geometric', 'ik_calls'):.2f}x")
+    def med(s, key):
+        ok = [x[key] for x in by[s] if x["success"]]
+        return float(np.median(ok)) if ok else float("nan")
+
+    rate = lambda s: np.mean([x["success"] for x in by[s]])  # noqa: E731
+    for base in ("geometric", "heuristic"):
+        if "learned" in by and base in by:
+            print(f"learned vs {base}: success {rate('learned') / max(rate(base), 1e-9):.2f}x, "
+                  f"plan time {med('learned', 'plan_time_s') / med(base, 'plan_time_s'):.2f}x, "
+                  f"motion calls {med('learned', 'motion_calls') / med(base, 'motion_calls'):.2f}x, "
+                  f"IK calls {med('learned', 'ik_calls') / med(base, 'ik_calls'):.2f}x")
     if "geometric" in by and len(by) > 1:
         # Worlds where some choices fail: the geometric sampler (true poses) met at least one proposal
         # that failed verification there (a grasp or place blocked by the obstacle, the arm or reach).
@@ -133,6 +214,12 @@ def main() -> None:
                 print(f"  {s:10s} success {sum(x['success'] for x in r)}/{len(r)}, infeasible proposals per world "
                       f"{np.mean([x['infeasible_proposals'] for x in r]):.2f}, motion calls per world "
                       f"{np.mean([x['motion_calls'] for x in r]):.1f}")
+    print("\nwhere the motion calls go (mean per world: the plan's options / feasible options explored off the "
+          "plan / proposals that failed verification):")
+    for s in samplers:
+        r = by[s]
+        print(f"  {s:18s} " + " / ".join(f"{np.mean([x[k] for x in r]):5.1f}"
+                                         for k in ("motion_plan", "motion_explored", "motion_failed")))
     for s in samplers:
         refusals = sorted({x["reason"] for x in rows if x["sampler"] == s and x["refused"]})
         for reason in refusals:

@@ -98,6 +98,7 @@ class Domain:
     # plan tolerates (a block off where the plan put it); the closed loop re-plans on it
     state_drift: Callable[..., str] | None = None
     execution_noise: tuple[float, float] = (0.0, 0.0)  # the expert's (xy m, yaw rad): the --noise default
+    apply_option: Callable[[Any, Any], Any] | None = None  # (symbolic, option) -> the symbolic state after it (heuristics)
 
 
 def known_domains() -> tuple[str, ...]:

@@ -98,6 +98,13 @@ def _geometric(seed: int = 0):
     return GeometricNavSampler(seed=seed)
 
 
+def _heuristic(seed: int = 0):
+    """Geometric proposals with the task model's goal-progress prior and value (tamp.heuristic)."""
+    from ...composite import CompositeSampler
+    from ...heuristic import HeuristicScorer
+    return CompositeSampler(_geometric(seed), HeuristicScorer())
+
+
 def _uniform(seed: int = 0):
     from .samplers import UniformNavSampler
     return UniformNavSampler(seed=seed)
@@ -132,7 +139,7 @@ DOMAIN = Domain(
     make_refiner=_refiner,
     timed=_timed,
     execute=_execute,
-    samplers={"geometric": _geometric, "uniform": _uniform},
+    samplers={"geometric": _geometric, "uniform": _uniform, "heuristic": _heuristic},
     make_expert=_expert,
     expert_config=_expert_config,
     learned=LearnedHooks(key_label=lambda a: a.labels()[0], key_goal=lambda a, X: (np.array(X), 0.0),
@@ -147,4 +154,5 @@ DOMAIN = Domain(
     pddl_model=_pddl_model,
     execute_option=_execute_option,  # kinematic, with the expert's end-pose error (the simulator replays whole plans only)
     execution_noise=(0.15, 0.15),  # the expert's (expert.NavExpertConfig)
+    apply_option=lambda s, a: task.NavSymbolic(s.objects, a.target),
 )

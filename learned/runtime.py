@@ -1,0 +1,66 @@
+"""The GoalPredictor as the planner runs it: encode an observation once, imagine many actions' goals from it.
+
+`TorchRuntime` wraps a `GoalPredictor` for inference: `torch.inference_mode`, the thread policy of
+`learned.threads` (one thread: no oversubscription on a busy machine), the goal images decoded only when asked. It speaks numpy to
+the sampler (`learned.sampler`), so the sampler does not depend on which runtime runs the network.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+import torch
+
+from .model import GoalPredictor
+from .threads import planning_threads
+
+@dataclass(frozen=True, eq=False)
+class Encoding:
+    """One observation through the encoder: what every action's proposals, the prior and the value reuse."""
+
+    h: Any  # (1, h_dim) tensor
+    skips: list  # the encoder's skip maps (1, ...) each
+    ee: Any  # (1, 6) the encoded tool pose
+    value: float  # V(h)
+    prior: np.ndarray  # p(label | h) over the vocabulary, (L,)
+
+
+class TorchRuntime:
+    """A GoalPredictor in eval and inference mode on one device, with numpy in and out."""
+
+    def __init__(self, model: GoalPredictor, device: str | torch.device | None = None,
+                 threads: int | None = None) -> None:
+        n = planning_threads(threads)
+        if n is not None:
+            torch.set_num_threads(n)  # process-wide: torch has no per-module setting
+        self.device = torch.device(device or ("cuda" if torch.cuda.is_available() else "cpu"))
+        self.model = model.to(self.device).eval()
+        self.cfg = model.cfg
+
+    @torch.inference_mode()
+    def encode(self, image: np.ndarray, ee: np.ndarray, gripper: float, prev: int) -> Encoding:
+        """Encode an observation (image (S,S,3) uint8, encoded tool pose (6,), gripper in [0,1], label index)."""
+        img = torch.from_numpy(np.ascontiguousarray(image)).permute(2, 0, 1).float().div(255.0)[None].to(self.device)
+        ee_t = torch.from_numpy(np.asarray(ee, np.float32))[None].to(self.device)
+        grip = torch.tensor([[gripper]], dtype=torch.float32, device=self.device)
+        prev_t = torch.tensor([prev], device=self.device)
+        h, skips = self.model.encode(img, ee_t, grip, prev_t)
+        value = float(self.model.value(h).reshape(-1)[0])
+        prior = torch.softmax(self.model.prior_logits(h), dim=-1)[0].cpu().numpy()
+        return Encoding(h, skips, ee_t, value, prior)
+
+    @torch.inference_mode()
+    def imagine(self, enc: Encoding, actions: np.ndarray, noise: np.ndarray | None,
+                images: bool = False) -> dict[str, np.ndarray | None]:
+        """For rows of label indices (R,) with noise (R, N_H, noise_dim): the imagined key poses
+        "arm" (R, N_H, 6), their scores "score" (R, N_H) = V(h') x p(hypothesis) (V(h') alone without a
+        confidence head) and, with images=True, the goal images "image" (R, N_H, 3, S, S) in [0, 1]."""
+        action = torch.from_numpy(np.asarray(actions, np.int64)).to(self.device)
+        z = None if noise is None else torch.from_numpy(np.asarray(noise, np.float32)).to(self.device)
+        out = self.model.imagine(enc.h, enc.skips, enc.ee, action, z, images=images, heatmap_logp=False)
+        score = out["value_next"]
+        if out.get("confidence_logits") is not None:  # the imagined value, weighted by how likely this
+            score = score * torch.softmax(out["confidence_logits"], dim=-1)  # hypothesis is the right one
+        return {"arm": out["arm"].cpu().numpy(), "score": score.cpu().numpy(),
+                "image": out["image"].cpu().numpy() if images else None}
