@@ -89,5 +89,9 @@ class DriveRefiner:
         finally:
             self.stats.motion_time_s += time.perf_counter() - t
         label = action.labels()[0]
+        drive = time_base_path(waypoints)
+        if drive.duration > problem.episode_time_limit_s:  # no plan with this drive can end in time
+            return Refinement(False, f"{action}: the drive takes {drive.duration:.1f} s, over the episode's "
+                                     f"{problem.episode_time_limit_s:g} s")
         step = PlanStep(action, label, np.array(proposal.pose), 0.0, waypoints, start_state=state)
         return Refinement(True, steps=(step,), end_state=state.with_q(waypoints[-1]))
