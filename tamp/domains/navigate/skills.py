@@ -72,6 +72,9 @@ class DriveRefiner:
 
     def __init__(self, world, stats: SearchStats, seed: int = 0, max_checks: int | None = None) -> None:
         self.world, self.stats, self.max_checks = world, stats, max_checks or MAX_CHECKS
+        # id(end state) -> (that state, drive time from the search's start to it): a plan's drives add up
+        # against the episode's time limit (the state is kept so that its id stays its own)
+        self._elapsed: dict[int, tuple[WorldState, float]] = {}
 
     def refine(self, state: WorldState, action, proposal: GoalProposal) -> Refinement:
         problem = self.world.problem
@@ -89,9 +92,11 @@ class DriveRefiner:
         finally:
             self.stats.motion_time_s += time.perf_counter() - t
         label = action.labels()[0]
-        drive = time_base_path(waypoints)
-        if drive.duration > problem.episode_time_limit_s:  # no plan with this drive can end in time
-            return Refinement(False, f"{action}: the drive takes {drive.duration:.1f} s, over the episode's "
+        elapsed = self._elapsed.get(id(state), (None, 0.0))[1] + time_base_path(waypoints).duration
+        if elapsed > problem.episode_time_limit_s:  # no plan through this drive ends in time
+            return Refinement(False, f"{action}: the drive ends at t={elapsed:.1f} s, past the episode's "
                                      f"{problem.episode_time_limit_s:g} s")
         step = PlanStep(action, label, np.array(proposal.pose), 0.0, waypoints, start_state=state)
-        return Refinement(True, steps=(step,), end_state=state.with_q(waypoints[-1]))
+        end = state.with_q(waypoints[-1])
+        self._elapsed[id(end)] = (end, elapsed)
+        return Refinement(True, steps=(step,), end_state=end)
