@@ -24,7 +24,7 @@ from .cli import EXIT_FAILED, EXIT_OK, UserError
 from .domains import domain_of
 from .plan import ExecutionNoise, Plan, SearchStats
 from .protocol import GoalSampler
-from .search import SEARCHES, SearchConfig
+from .search import SEARCHES, SearchConfig, check_search
 
 MODES = ("closed-loop", "open-loop")
 DEFAULT_MAX_REPLANS = 3
@@ -81,8 +81,7 @@ class _Planner:
 
     def __init__(self, world, sampler: GoalSampler, seed: int, config: SearchConfig, search: str,
                  stats: SearchStats) -> None:
-        if search not in SEARCHES:
-            raise UserError(f"--search: unknown search {search!r} (choose from {', '.join(SEARCHES)})")
+        check_search(search)
         self.world, self.sampler, self.seed, self.cfg, self.search, self.stats = world, sampler, seed, config, search, stats
         self.domain = domain_of(world)
         motion.seed_planning(seed)
