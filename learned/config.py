@@ -29,6 +29,14 @@ class ModelConfig:
     arm_dim: int = 6              # ee pose: xyz and rpy/pi
     gripper_dim: int = 1          # opening / the domain's gripper_max, in [0, 1]
     num_labels: int = 37          # size of the action-label vocabulary (prev label, action, next label)
+    prompt_dim: int = 0           # > 0: labels are object-free roles ("pick:align") and each action comes with
+                                  # a prompt vector naming its objects by appearance (stacking: the RGB of the
+                                  # block and of its target), so any colour and any number of blocks can be
+                                  # asked for; the prior then scores each concrete option (h, role, prompt,
+                                  # option_goal_dim goal features) instead of one logit per label. 0: the
+                                  # paper's fixed vocabulary of labels that name their objects
+    goal_dim: int = 0             # > 0: V(h, goal) reads a fixed-size code of the task's goal (drawn goals)
+    option_goal_dim: int = 0      # per-option goal features the prompted prior reads ("this pair is a goal pair")
     # ---- the knobs the paper varied ---------------------------------------------------------------
     target_keypoints: int = 8     # K action-selected keypoints: the action's embedding weights the
                                   # full-resolution features into K heatmaps whose soft-argmax tells the
@@ -44,6 +52,11 @@ class ModelConfig:
                                   # keypoints (supervised, w_anchor); with frame_fit the fitted frame adds it
                                   # to the pose: "go to the object" is then an identity, not a pixel-to-metre
                                   # regression each head must learn (needs target_keypoints)
+    object_yaw: bool = False      # a head reads the yaw of the action's object (modulo yaw_symmetry) off a crop
+                                  # of the full-resolution features at its located pixel, as (cos, sin) of
+                                  # yaw_symmetry x yaw (supervised, w_yaw); the transforms and pose heads read
+                                  # it, so a grasp can turn with the block (needs target_keypoints)
+    yaw_symmetry: int = 4         # the object's yaw symmetry: 4 for a cube (quarter turns look the same)
     hypothesis_confidence: bool = True  # a head p(i | h, a) predicting which hypothesis the MHP loss picks
                                   # for this state and action (multiple-choice learning's scoring head), so
                                   # a planner can try the likely-right hypotheses first (not in the paper)
@@ -79,6 +92,10 @@ class ModelConfig:
     w_locate: float = 1.0         # CE of the first target heatmap against the action's reference object's
                                   # pixel (target "ref_px"/"ref_valid", from the dataset's world states)
     w_anchor: float = 1.0         # L1 (m) of the object anchor against the reference object's centre ("ref_xyz")
+    w_yaw: float = 1.0            # L1 of the object-yaw head's (cos, sin) against the reference object's ("ref_yaw")
+    w_image_change: float = 0.0   # an extra per-hypothesis MAE over the pixels that change from start to goal
+                                  # (the arm, the carried block): without it the U-Net skips copy the input,
+                                  # which is right on all but those few pixels
     w_confidence: float = 0.1     # CE of the confidence head against the MHP winner
     w_latent: float = 0.0         # optional per-hypothesis MAE(h'_i, enc(goal)) when target has "h_goal"
 
@@ -100,8 +117,20 @@ class ModelConfig:
             raise ValueError(f"norm must be one of {NORMS}, got {self.norm!r}")
         if self.num_labels < 1:
             raise ValueError("num_labels must be >= 1")
-        if (self.object_anchor or self.target_to_heads) and not self.target_keypoints:
-            raise ValueError("object_anchor and target_to_heads need target_keypoints > 0")
+        if min(self.prompt_dim, self.goal_dim, self.option_goal_dim) < 0:
+            raise ValueError("prompt_dim, goal_dim and option_goal_dim must be >= 0")
+        if self.option_goal_dim and not self.prompt_dim:
+            raise ValueError("option_goal_dim needs prompt_dim > 0 (the prompted prior reads it)")
+        if (self.object_anchor or self.target_to_heads or self.object_yaw) and not self.target_keypoints:
+            raise ValueError("object_anchor, object_yaw and target_to_heads need target_keypoints > 0")
+        if self.yaw_symmetry < 1:
+            raise ValueError("yaw_symmetry must be >= 1")
+
+    @property
+    def target_dim(self) -> int:
+        """What the transforms (and, with target_to_heads, the pose heads) read of the action's object:
+        its 2K target coordinates, and the object-yaw head's (cos, sin) when there is one."""
+        return 2 * self.target_keypoints + (2 if self.object_yaw else 0)
 
     @property
     def keypoints(self) -> int:

@@ -9,15 +9,16 @@ from __future__ import annotations
 
 import os
 import re
+from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Callable
+from typing import Any, Callable
 
 import h5py
 import numpy as np
 import torch
 from torch.utils.data import IterableDataset, get_worker_info
 
-from tamp.datagen.store import Dataset, open_dataset
+from tamp.datagen.store import Dataset, object_columns, open_dataset
 from tamp.scene import project_to_image
 from tamp.types import CameraSpec
 
@@ -85,13 +86,26 @@ def reference_pixels(block_poses: np.ndarray, labels: np.ndarray, vocab: tuple[s
     return norm.astype(np.float32), valid.astype(np.float32), centres.astype(np.float32)
 
 
+def reference_yaws(block_poses: np.ndarray, labels: np.ndarray, vocab: tuple[str, ...]) -> np.ndarray:
+    """The world yaw (rad) of each label's reference object, (N,) (0 where it has none); block_poses
+    (N, n_objects, 4, 4), labels (N,) indices into vocab, as in reference_pixels."""
+    names = object_names(vocab)
+    ref = np.array([names.index(r) if (r := reference_object(l)) in names else -1 for l in vocab])[labels]
+    R = block_poses[np.arange(len(labels)), np.maximum(ref, 0), :2, :2]
+    return np.nan_to_num(np.arctan2(R[:, 1, 0], R[:, 0, 0])).astype(np.float32)
+
+
 def load_shard(path: Path, split: str, holdout: float, vocab: tuple[str, ...] | None = None,
                camera: CameraSpec | None = None, *, encode: Callable[[np.ndarray], np.ndarray],
-               gripper_max: float) -> dict[str, np.ndarray]:
+               gripper_max: float, prompts: Any = None, objects: tuple[str, ...] | None = None,
+               default_goal: str = "") -> dict[str, np.ndarray]:
     """All frames of one shard in `split` ("train", "test" or "all") as arrays; with the vocabulary
     and camera also each frame's reference object's pixel and world position (ref_px, ref_valid,
     ref_xyz; see reference_pixels). `encode` turns a stored pose vector into the network's and
-    `gripper_max` is the opening that encodes as 1 (the dataset domain's, learned.pose.encoding_for)."""
+    `gripper_max` is the opening that encodes as 1 (the dataset domain's, learned.pose.encoding_for).
+    With `prompts` (the domain's PromptHooks) and the dataset's `objects`, labels become roles and the
+    frames gain what a prompted model reads (`prompted_columns`); `default_goal` stands for the goal
+    of trials that stored none (a problem file whose goal is fixed)."""
     with h5py.File(path, "r") as f:
         seeds = f["trials/seed"][:]
         fr = {k: f[f"frames/{k}"][:] for k in ("trial", "step", "label", "prev_label", "start", "goal", "success")}
@@ -108,19 +122,72 @@ def load_shard(path: Path, split: str, holdout: float, vocab: tuple[str, ...] | 
         ee = f["obs/ee_pose"][:].astype(float)
         grip = f["obs/gripper"][:]
         poses = f["state/block_poses"][:] if camera is not None and vocab is not None else None
+        cols = object_columns(f) if prompts is not None else None
     enc = np.stack([encode(e) for e in ee]) if len(ee) else np.zeros((0, 6), np.float32)
     s, g = fr["start"][idx], fr["goal"][idx]
     extra = {}
     if poses is not None:
         px, valid, xyz = reference_pixels(poses[s], fr["label"][idx].astype(np.int64), vocab, camera)
-        extra = {"ref_px": px, "ref_valid": valid, "ref_xyz": xyz}
-    return {
+        extra = {"ref_px": px, "ref_valid": valid, "ref_xyz": xyz,
+                 "ref_yaw": reference_yaws(poses[s], fr["label"][idx].astype(np.int64), vocab)}
+    out = {
         "image": images[s], "ee": enc[s], "gripper": grip[s, None] / gripper_max,
         "prev_label": fr["prev_label"][idx].astype(np.int64), "action": fr["label"][idx].astype(np.int64),
         "goal_image": images[g], "goal_arm": enc[g], "goal_gripper": grip[g, None] / gripper_max,
         "next_label": nxt[idx].astype(np.int64), "success": fr["success"][idx].astype(np.float32),
         "trial_seed": seeds[fr["trial"][idx]].astype(np.int64), **extra,
     }
+    if prompts is not None:
+        out.update(prompted_columns(prompts, vocab, objects, cols, fr, nxt, idx, default_goal))
+    return out
+
+
+MAX_OPTIONS = 12  # the prompted prior's candidate options per frame, padded (a frame's block count bounds them)
+
+
+def prompted_columns(prompts: Any, vocab: tuple[str, ...], objects: tuple[str, ...], cols: dict, fr: dict,
+                     nxt: np.ndarray, idx: np.ndarray, default_goal: str) -> dict[str, np.ndarray]:
+    """A prompted model's view of frames `idx`: role indices for action / prev_label / next_label, the
+    action's prompt, the trial's goal code, and for the prior the candidate options of each option-start
+    frame (the taken one first; options_mask marks real ones, prior_valid the frames that have them)."""
+    roles = {r: i for i, r in enumerate(prompts.roles)}
+    role_of = np.array([roles[prompts.role(label)] for label in vocab], np.int64)
+    key_roles = {roles[r] for r in prompts.key_roles}
+    n = len(idx)
+    out = {"action": role_of[fr["label"][idx]], "prev_label": role_of[fr["prev_label"][idx]],
+           "next_label": role_of[nxt[idx]],
+           "prompt": np.zeros((n, prompts.prompt_dim), np.float32),
+           "goal_code": np.zeros((n, prompts.goal_dim), np.float32),
+           "options_label": np.zeros((n, MAX_OPTIONS), np.int64),
+           "options_prompt": np.zeros((n, MAX_OPTIONS, prompts.prompt_dim), np.float32),
+           "options_goal": np.zeros((n, MAX_OPTIONS, prompts.option_goal_dim), np.float32),
+           "options_mask": np.zeros((n, MAX_OPTIONS), bool), "prior_valid": np.zeros(n, np.float32)}
+    goals = {}
+    for row, i in enumerate(idx):
+        rgba = cols["object_rgba"][fr["start"][i]]
+        rgb = {name: tuple(rgba[j, :3]) for j, name in enumerate(objects) if not np.isnan(rgba[j, 0])}
+        o, t = int(cols["object"][i]), int(cols["target"][i])
+        label = vocab[fr["label"][i]]
+        if o < 0 or objects[o] not in rgb:
+            continue  # a frame without its object (an old shard): no prompt, no prior
+        opt = prompts.option(label, objects[o], objects[t] if t >= 0 else None)
+        out["prompt"][row] = prompts.prompt(opt, rgb)
+        trial = int(fr["trial"][i])
+        if trial not in goals:
+            text = str(cols["goal"][trial]) or default_goal
+            goals[trial] = prompts.parse_goal(text) if text else None
+        goal = goals[trial]
+        if goal is not None:
+            out["goal_code"][row] = prompts.goal_code(goal, rgb)
+        if out["action"][row] in key_roles and goal is not None:
+            cands = [opt] + [a for a in prompts.alternatives(opt, list(rgb)) if a != opt]
+            for c, a in enumerate(cands[:MAX_OPTIONS]):
+                out["options_label"][row, c] = out["action"][row]
+                out["options_prompt"][row, c] = prompts.prompt(a, rgb)
+                out["options_goal"][row, c] = prompts.option_goal(goal, a)
+                out["options_mask"][row, c] = True
+            out["prior_valid"][row] = 1.0
+    return out
 
 
 def to_tensors(batch: dict[str, np.ndarray]) -> dict[str, torch.Tensor]:
@@ -128,10 +195,44 @@ def to_tensors(batch: dict[str, np.ndarray]) -> dict[str, torch.Tensor]:
     out = {k: torch.from_numpy(np.ascontiguousarray(v)) for k, v in batch.items()}
     for k in ("image", "goal_image"):
         out[k] = out[k].permute(0, 3, 1, 2).float().div_(255.0)
-    for k in ("ee", "gripper", "goal_arm", "goal_gripper", "success", "ref_px", "ref_valid", "ref_xyz"):
+    for k in ("ee", "gripper", "goal_arm", "goal_gripper", "success", "ref_px", "ref_valid", "ref_xyz", "ref_yaw", "prompt",
+              "goal_code", "options_prompt", "options_goal", "prior_valid"):
         if k in out:
             out[k] = out[k].float()
     return out
+
+
+@dataclass
+class PromptedDataset(Dataset):
+    """One or more datasets of a domain read for a prompted model: labels as the domain's roles (its
+    `PromptHooks.roles` is the vocabulary), each shard with its own dataset's objects and camera."""
+
+    parts: list = field(default_factory=list)
+
+    def part_of(self, shard: Path) -> Dataset:
+        return next(p for p in self.parts if shard in p.shards)
+
+
+def prompted(datasets: list[Dataset]) -> PromptedDataset:
+    """Datasets of one domain with prompt hooks as one PromptedDataset (ValueError naming the one that
+    does not fit: another domain, or a domain without prompts)."""
+    from tamp.domains import get_domain
+
+    domains = {dataset_domain(d) for d in datasets}
+    if len(domains) != 1:
+        raise ValueError(f"{', '.join(str(d.root) for d in datasets)}: datasets of different domains "
+                         f"({', '.join(sorted(domains))}) cannot train one model")
+    domain = domains.pop()
+    hooks = get_domain(domain).learned
+    if hooks is None or hooks.prompt is None:
+        raise ValueError(f"{datasets[0].root}: the {domain!r} domain has no prompted (object-free) labels")
+    counts = [d.manifest.get("counts", {}) for d in datasets]
+    manifest = {"label_vocabulary": list(hooks.prompt.roles), "domain": domain,
+                "parts": [str(d.root) for d in datasets],
+                "shards": [dict(e, file=f"{d.root.name}/{e['file']}") for d in datasets for e in d.manifest["shards"]],
+                "counts": {k: sum(c.get(k, 0) for c in counts) for k in ("trials", "successes", "frames")},
+                "problem": datasets[0].manifest.get("problem", ""), "camera": datasets[0].manifest.get("camera")}
+    return PromptedDataset(datasets[0].root, manifest, [s for d in datasets for s in d.shards], list(datasets))
 
 
 class FrameStream(IterableDataset):
@@ -145,8 +246,21 @@ class FrameStream(IterableDataset):
         self.split, self.batch_size, self.holdout = split, batch_size, holdout
         self.shuffle, self.seed, self.buffer_shards, self.epochs = shuffle, seed, buffer_shards, epochs
         self.drop_last = shuffle if drop_last is None else drop_last  # shuffled: full batches only (default)
-        self.camera = dataset_camera(self.ds)
         self.encode, _, self.gripper_max = encoding_for(dataset_domain(self.ds))  # the domain's pose encoding
+        parts = self.ds.parts if isinstance(self.ds, PromptedDataset) else [self.ds]
+        self._cameras = {id(p): dataset_camera(p) for p in parts}
+        self.camera = self._cameras[id(parts[0])]
+        self.prompts = None
+        if isinstance(self.ds, PromptedDataset):
+            from tamp.domains import get_domain
+            self.prompts = get_domain(dataset_domain(self.ds)).learned.prompt
+
+    def load(self, shard: Path) -> dict[str, np.ndarray]:
+        """One shard's frames of this stream's split, read the way its own dataset says."""
+        part = self.ds.part_of(shard) if isinstance(self.ds, PromptedDataset) else self.ds
+        return load_shard(shard, self.split, self.holdout, part.vocabulary, self._cameras[id(part)],
+                          encode=self.encode, gripper_max=self.gripper_max, prompts=self.prompts,
+                          objects=tuple(part.manifest.get("objects") or object_names(part.vocabulary)))
 
     def __iter__(self):
         info = get_worker_info()
@@ -158,8 +272,7 @@ class FrameStream(IterableDataset):
             if self.shuffle:
                 rng.shuffle(shards)
             for i in range(0, len(shards), self.buffer_shards):
-                parts = [load_shard(p, self.split, self.holdout, self.ds.vocabulary, self.camera,
-                                    encode=self.encode, gripper_max=self.gripper_max) for p in shards[i:i + self.buffer_shards]]
+                parts = [self.load(p) for p in shards[i:i + self.buffer_shards]]
                 buf = {k: np.concatenate([p[k] for p in parts]) for k in parts[0]}
                 n = len(buf["action"])
                 order = rng.permutation(n) if self.shuffle else np.arange(n)
@@ -176,4 +289,19 @@ def model_targets(batch: dict[str, torch.Tensor]) -> dict[str, torch.Tensor]:
          "label": batch["next_label"], "success": batch["success"], "action_label": batch["action"]}
     if "ref_px" in batch:
         t.update(ref_px=batch["ref_px"], ref_valid=batch["ref_valid"], ref_xyz=batch["ref_xyz"])
+    if "ref_yaw" in batch:
+        t["ref_yaw"] = batch["ref_yaw"]
+    t["start_image"] = batch["image"]  # for the changed-pixel image term (cfg.w_image_change)
+    if "options_mask" in batch:  # a prompted model: the prior's taken option is candidate 0 where it has candidates
+        t.update(action_label=torch.zeros_like(batch["action"]), prior_valid=batch["prior_valid"])
     return t
+
+
+def model_inputs(batch: dict[str, torch.Tensor]) -> dict[str, Any]:
+    """The keyword inputs of GoalPredictor.forward beyond the five positional ones: a prompted model's
+    prompts, goal codes and candidate options (empty for a fixed-vocabulary batch)."""
+    if "prompt" not in batch:
+        return {}
+    return {"prompt": batch["prompt"], "goal": batch["goal_code"],
+            "options": {"label": batch["options_label"], "prompt": batch["options_prompt"],
+                        "option_goal": batch["options_goal"], "mask": batch["options_mask"]}}

@@ -32,9 +32,12 @@ class _Encoder(nn.Module):
         super().__init__()
         self.model = model
 
-    def forward(self, image, ee, gripper, prev):
+    def forward(self, image, ee, gripper, prev, goal=None):
         h, skips = self.model.encode(image, ee, gripper, prev)
-        return h, skips[2], self.model.value(h).reshape(-1), torch.softmax(self.model.prior_logits(h), dim=-1)
+        value = self.model.value(h, goal).reshape(-1)
+        if self.model.cfg.prompt_dim:  # a prompted model's prior scores options: the "prior" graph
+            return h, skips[2], value, value.new_zeros(1, 1)
+        return h, skips[2], value, torch.softmax(self.model.prior_logits(h), dim=-1)
 
 
 class _Imagine(nn.Module):
@@ -42,16 +45,29 @@ class _Imagine(nn.Module):
         super().__init__()
         self.model = model
 
-    def forward(self, h, f_full, ee, action, noise=None):
-        out = self.model.imagine(h, [None, None, f_full], ee, action, noise, images=False, heatmap_logp=False)
+    def forward(self, h, f_full, ee, action, noise=None, prompt=None, goal=None):
+        out = self.model.imagine(h, [None, None, f_full], ee, action, noise, images=False, heatmap_logp=False,
+                                 prompt=prompt, goal=goal)
         score = out["value_next"]
         if out.get("confidence_logits") is not None:
             score = score * torch.softmax(out["confidence_logits"], dim=-1)
         return out["arm"], score
 
 
+class _Prior(nn.Module):
+    """A prompted model's p(option | h): C options' key labels, prompts and goal relations -> softmax (C,)."""
+
+    def __init__(self, model: GoalPredictor) -> None:
+        super().__init__()
+        self.model = model
+
+    def forward(self, h, goal, label, prompt, option_goal):
+        options = {"label": label[None], "prompt": prompt[None], "option_goal": option_goal[None]}
+        return torch.softmax(self.model.prior_logits(h, goal, options), dim=-1)[0]
+
+
 def export(weights: str | Path) -> dict[str, Path]:
-    """Write the two ONNX graphs of a GoalPredictor weights file; returns their paths."""
+    """Write the ONNX graphs of a GoalPredictor weights file (two; three for a prompted model); returns their paths."""
     weights = Path(weights)
     model, ckpt = load_checkpoint(weights)
     cfg = model.cfg
@@ -60,11 +76,17 @@ def export(weights: str | Path) -> dict[str, Path]:
     s = cfg.image_size
     image, ee, grip, prev = torch.rand(1, 3, s, s), torch.rand(1, 6), torch.rand(1, 1), torch.zeros(1, dtype=torch.long)
     paths = graph_paths(weights)
+    if not cfg.prompt_dim:
+        paths["prior"].unlink(missing_ok=True)  # no prior graph for a fixed vocabulary (an older export's)
+        del paths["prior"]
+    goal = torch.rand(1, cfg.goal_dim) if cfg.goal_dim else None
     with torch.no_grad(), warnings.catch_warnings():
         warnings.simplefilter("ignore")  # the TorchScript-based exporter's deprecation and tracer notes
-        torch.onnx.export(_Encoder(model), (image, ee, grip, prev), str(paths["encoder"]), dynamo=False,
-                          opset_version=OPSET, input_names=["image", "ee", "gripper", "prev"],
-                          output_names=["h", "f_full", "value", "prior"])
+        enc_in, enc_names = (image, ee, grip, prev), ["image", "ee", "gripper", "prev"]
+        if goal is not None:
+            enc_in, enc_names = enc_in + (goal,), enc_names + ["goal"]
+        torch.onnx.export(_Encoder(model), enc_in, str(paths["encoder"]), dynamo=False,
+                          opset_version=OPSET, input_names=enc_names, output_names=["h", "f_full", "value", "prior"])
         h, skips = model.encode(image, ee, grip, prev)
         action = torch.zeros(2, dtype=torch.long)
         inputs, names, axes = (h, skips[2], ee, action), ["h", "f_full", "ee", "action"], {"action": {0: "rows"}}
@@ -72,9 +94,23 @@ def export(weights: str | Path) -> dict[str, Path]:
             inputs += (torch.rand(2, cfg.n_hypotheses, cfg.noise_dim),)
             names.append("noise")
             axes["noise"] = {0: "rows"}
+        if cfg.prompt_dim:
+            inputs += (torch.rand(2, cfg.prompt_dim),)
+            names.append("prompt")
+            axes["prompt"] = {0: "rows"}
+        if goal is not None:
+            inputs += (goal,)
+            names.append("goal")
         torch.onnx.export(_Imagine(model), inputs, str(paths["imagine"]), dynamo=False, opset_version=OPSET,
                           input_names=names, output_names=["arm", "score"],
                           dynamic_axes={**axes, "arm": {0: "rows"}, "score": {0: "rows"}})
+        if cfg.prompt_dim:
+            c = 3
+            prior_in = (h, goal if goal is not None else torch.zeros(1, 0), torch.zeros(c, dtype=torch.long),
+                        torch.rand(c, cfg.prompt_dim), torch.rand(c, cfg.option_goal_dim))
+            torch.onnx.export(_Prior(model), prior_in, str(paths["prior"]), dynamo=False, opset_version=OPSET,
+                              input_names=["h", "goal", "label", "prompt", "option_goal"], output_names=["p"],
+                              dynamic_axes={k: {0: "options"} for k in ("label", "prompt", "option_goal", "p")})
     import onnx
 
     for path in paths.values():

@@ -3,11 +3,13 @@
 Per hypothesis i (per sample):
     c_i = w_image * MAE(image_i) + w_arm * MAE(arm_i) + w_gripper * MAE(gripper_i) + w_label * CE(label_i)
           [+ w_latent * MAE(h'_i, h_goal)   when cfg.w_latent > 0 and target has "h_goal"]
+          [+ w_image_change * MAE(image_i) over the pixels that change from start to goal (target "start_image")]
     mhp  = mean_batch( w_min * min_i c_i + w_mean * mean_i c_i )        (0.95 / 0.05: lambda = 0.05)
     value = BCE(V(h), success)                                          on all samples
     prior = CE(p(a|h), action_label)                                    on successful samples only
     locate = CE(first target heatmap, Gaussian at the reference object's pixel)  where ref_valid
     anchor = MAE(object anchor, reference object's centre (m))                  where ref_valid
+    yaw = MAE(object yaw head, (cos, sin) of yaw_symmetry x the reference object's yaw)  where ref_valid
     confidence = CE(p(i | h, a), MHP winner)
     total = mhp + w_value * value + w_prior * prior + w_locate * locate + w_anchor * anchor
             + w_confidence * confidence
@@ -47,6 +49,14 @@ def locate_loss(logp: Tensor, ref_px: Tensor, valid: Tensor) -> Tensor:
     return (ce * valid).sum() / valid.sum().clamp(min=1.0)
 
 
+CHANGE_THRESHOLD = 0.1  # a pixel "changes" from start to goal when some channel moves by more than this
+
+
+def changed_pixels(start: Tensor, goal: Tensor) -> Tensor:
+    """(B, H, W) float mask of the pixels that differ between two image batches (B, 3, H, W) in [0, 1]."""
+    return ((goal - start).abs().amax(1) > CHANGE_THRESHOLD).to(goal.dtype)
+
+
 def hypothesis_costs(out: Mapping[str, Any], target: Mapping[str, Tensor], cfg: ModelConfig) -> dict[str, Tensor]:
     """Unweighted per-hypothesis terms, each (B,N), and the weighted cost "total" (B,N)."""
     img = out["image"]                       # (B,N,3,H,W)
@@ -60,6 +70,11 @@ def hypothesis_costs(out: Mapping[str, Any], target: Mapping[str, Tensor], cfg: 
     }
     total = (cfg.w_image * terms["image"] + cfg.w_arm * terms["arm"]
              + cfg.w_gripper * terms["gripper"] + cfg.w_label * terms["label"])
+    if cfg.w_image_change > 0 and target.get("start_image") is not None:
+        changed = changed_pixels(target["start_image"], target["image"]).unsqueeze(1)   # (B,1,H,W)
+        err = (img - target["image"].unsqueeze(1)).abs().mean(2)                        # (B,N,H,W)
+        terms["image_change"] = (err * changed).flatten(2).sum(-1) / changed.flatten(2).sum(-1).clamp(min=1.0)
+        total = total + cfg.w_image_change * terms["image_change"]
     if cfg.w_latent > 0 and target.get("h_goal") is not None:
         terms["latent"] = (out["h_next"] - target["h_goal"].detach().unsqueeze(1)).abs().mean(-1)
         total = total + cfg.w_latent * terms["latent"]
@@ -83,6 +98,8 @@ def mhp_loss(out: Mapping[str, Any], target: Mapping[str, Tensor], cfg: ModelCon
         value = F.binary_cross_entropy(out["value"].reshape(-1).clamp(1e-7, 1 - 1e-7), success)
 
     mask = (success > 0.5).to(costs.dtype)
+    if target.get("prior_valid") is not None:  # a prompted prior: only option starts have candidates
+        mask = mask * target["prior_valid"].to(costs.dtype)
     ce = F.cross_entropy(out["prior_logits"], target["action_label"].long(), reduction="none")
     prior = (ce * mask).sum() / mask.sum().clamp(min=1.0)
 
@@ -97,6 +114,13 @@ def mhp_loss(out: Mapping[str, Any], target: Mapping[str, Tensor], cfg: ModelCon
         err = (out["anchor"] - target["ref_xyz"]).abs().mean(-1)
         anchor = (err * valid).sum() / valid.sum().clamp(min=1.0)
         total = total + cfg.w_anchor * anchor
+    yaw = None
+    if cfg.w_yaw > 0 and out.get("yaw") is not None and target.get("ref_yaw") is not None:
+        k = cfg.yaw_symmetry * target["ref_yaw"].to(costs.dtype)
+        err = (out["yaw"] - torch.stack([torch.cos(k), torch.sin(k)], dim=-1)).abs().mean(-1)
+        valid = target["ref_valid"].to(costs.dtype)
+        yaw = (err * valid).sum() / valid.sum().clamp(min=1.0)
+        total = total + cfg.w_yaw * yaw
     confidence = None
     if cfg.w_confidence > 0 and out.get("confidence_logits") is not None:
         confidence = F.cross_entropy(out["confidence_logits"], winner.detach())
@@ -111,4 +135,6 @@ def mhp_loss(out: Mapping[str, Any], target: Mapping[str, Tensor], cfg: ModelCon
         parts["anchor"] = anchor.detach()
     if confidence is not None:
         parts["confidence"] = confidence.detach()
+    if yaw is not None:
+        parts["yaw"] = yaw.detach()
     return total, parts

@@ -129,22 +129,33 @@ class TargetLocator(nn.Module):
         self.bias = nn.Embedding(cfg.num_labels, self.k)
         nn.init.normal_(self.weights.weight, std=1.0 / math.sqrt(self.f))
         nn.init.zeros_(self.bias.weight)
+        # a prompted model: the prompt (e.g. the object's colour) adds to the role's weights, a bilinear
+        # match between what is asked for and each pixel's features
+        self.prompt_weights = nn.Linear(cfg.prompt_dim, self.k * self.f, bias=False) if cfg.prompt_dim else None
+        self.prompt_bias = nn.Linear(cfg.prompt_dim, self.k, bias=False) if cfg.prompt_dim else None
         self.soft_argmax = SpatialSoftArgmax()
 
-    def heatmaps(self, f_full: Tensor, action: Tensor) -> Tensor:
+    def heatmaps(self, f_full: Tensor, action: Tensor, prompt: Tensor | None = None) -> Tensor:
         """(B, K, H, W) for features (B, C, H, W), or (1, C, H, W) shared by B actions (one observation)."""
-        w = self.weights(action.long()).view(-1, self.k, self.f)
+        w = self.weights(action.long())
+        bias = self.bias(action.long())
+        if self.prompt_weights is not None:
+            if prompt is None:
+                raise ValueError("this model is prompted: pass the actions' prompts")
+            w, bias = w + self.prompt_weights(prompt), bias + self.prompt_bias(prompt)
+        w = w.view(-1, self.k, self.f)
         if f_full.shape[0] == 1:  # one observation: one (B*K, C) x (C, H*W) product, no copies of the features
             _, c, hh, ww = f_full.shape
             heat = (w.reshape(-1, c) @ f_full.reshape(c, hh * ww)).view(-1, self.k, hh, ww)
         else:
             heat = torch.einsum("bchw,bkc->bkhw", f_full, w)
-        return heat + self.bias(action.long())[:, :, None, None]
+        return heat + bias[:, :, None, None]
 
-    def forward(self, f_full: Tensor, action: Tensor, logp: bool = True) -> tuple[Tensor, Tensor | None]:
+    def forward(self, f_full: Tensor, action: Tensor, logp: bool = True,
+                prompt: Tensor | None = None) -> tuple[Tensor, Tensor | None]:
         """(2K coordinates, log-probabilities over pixels of the first heatmap (B, H*W); None with
         logp=False, as inference needs only the coordinates)."""
-        heat = self.heatmaps(f_full, action)
+        heat = self.heatmaps(f_full, action, prompt)
         return self.soft_argmax(heat), (self.soft_argmax.logits(heat[:, :1])[:, 0] if logp else None)
 
 
@@ -154,7 +165,7 @@ class Transform(nn.Module):
 
     def __init__(self, cfg: ModelConfig):
         super().__init__()
-        d_in = cfg.h_dim + cfg.noise_dim + cfg.num_labels + 2 * cfg.target_keypoints
+        d_in = cfg.h_dim + cfg.noise_dim + cfg.num_labels + cfg.prompt_dim + cfg.target_dim
         layers: list[nn.Module] = []
         for i in range(cfg.transform_layers):
             layers += [nn.Linear(d_in if i == 0 else cfg.transform_dim, cfg.transform_dim),
@@ -169,6 +180,31 @@ class Transform(nn.Module):
             parts.append(target)
         delta = self.out(self.mlp(torch.cat(parts, dim=-1)))
         return h + delta if self.residual else delta
+
+
+class ObjectYaw(nn.Module):
+    """The yaw of the action's object from a 9 x 9 pixel crop of the full-resolution features centred on
+    where the locator found it: (cos, sin) of yaw_symmetry x yaw, which is continuous for a symmetric
+    object (a cube's quarter turns are one value)."""
+
+    CROP = 9
+
+    def __init__(self, cfg: ModelConfig):
+        super().__init__()
+        f = cfg.filters
+        self.step = 2.0 / (cfg.image_size - 1)  # one pixel in the soft-argmax's [-1, 1] coordinates
+        self.conv = nn.Sequential(nn.Conv2d(f, 16, 3, padding=1), nn.ReLU(inplace=True),
+                                  nn.Conv2d(16, 16, 3, stride=2, padding=1), nn.ReLU(inplace=True))
+        self.out = _head(16 * 5 * 5, cfg.head_dim, 2)
+
+    def forward(self, f_full: Tensor, where: Tensor) -> Tensor:
+        """(B, 2) for features (B or 1, C, S, S) and object pixels where (B, 2) (x, y in [-1, 1])."""
+        b = where.shape[0]
+        offs = (torch.arange(self.CROP, device=where.device, dtype=where.dtype) - self.CROP // 2) * self.step
+        gy, gx = torch.meshgrid(offs, offs, indexing="ij")
+        grid = torch.stack([gx, gy], dim=-1)[None] + where.detach()[:, None, None, :]  # (B, 9, 9, 2)
+        crop = F.grid_sample(f_full.expand(b, -1, -1, -1), grid, align_corners=True)
+        return self.out(self.conv(crop).flatten(1))
 
 
 class _SkipFuse(nn.Module):
@@ -221,7 +257,7 @@ class Decoder(nn.Module):
             self.up = nn.ModuleList([ConvBlock(f, f, cfg, transpose=True) for _ in range(2)])  # -> S/2 -> S
             self.to_rgb = nn.Conv2d(f, 3, k, padding=k // 2)
             self.skip_rgb = None
-        d_target = 2 * cfg.target_keypoints if cfg.target_to_heads else 0
+        d_target = cfg.target_dim if cfg.target_to_heads else 0
         self.trunk = nn.Sequential(nn.Linear(cfg.h_dim + d_target, cfg.head_dim), nn.ReLU(inplace=True))
         self.arm = nn.Linear(cfg.head_dim, cfg.arm_dim)
         self.arm_from_target = nn.Linear(d_target, cfg.arm_dim, bias=False) if d_target else None
@@ -293,19 +329,44 @@ class GoalPredictor(nn.Module):
         self.locator = TargetLocator(cfg) if cfg.target_keypoints else None
         # world position of the action's object, read off its target keypoints
         self.anchor = _head(2 * cfg.target_keypoints, cfg.head_dim, ANCHOR_DIM) if cfg.object_anchor else None
+        self.object_yaw = ObjectYaw(cfg) if cfg.object_yaw else None
         self.decoder = Decoder(cfg)
-        self.value_head = _head(cfg.h_dim, cfg.head_dim, 1)
-        self.prior_head = _head(cfg.h_dim, cfg.head_dim, cfg.num_labels)
+        self.value_head = _head(cfg.h_dim + cfg.goal_dim, cfg.head_dim, 1)
+        if cfg.prompt_dim:  # one logit per concrete option: (h, goal, role, prompt, the option's goal features)
+            self.prior_head = _head(cfg.h_dim + cfg.goal_dim + cfg.num_labels + cfg.prompt_dim + cfg.option_goal_dim,
+                                    cfg.head_dim, 1)
+        else:
+            self.prior_head = _head(cfg.h_dim, cfg.head_dim, cfg.num_labels)
         if cfg.frame_fit:  # per label: goal = w_tool * tool pose + w_object * object position + bias
             self.register_buffer("frame_tool", torch.zeros(cfg.num_labels, cfg.arm_dim))
             self.register_buffer("frame_object", torch.zeros(cfg.num_labels, ANCHOR_DIM))
             self.register_buffer("frame_bias", torch.zeros(cfg.num_labels, cfg.arm_dim))
-        self.confidence_head = (_head(cfg.h_dim + cfg.num_labels, cfg.head_dim, cfg.n_hypotheses)
+        self.confidence_head = (_head(cfg.h_dim + cfg.num_labels + cfg.prompt_dim, cfg.head_dim, cfg.n_hypotheses)
                                 if cfg.hypothesis_confidence else None)
 
     # ---- pieces, usable separately by a planner -------------------------------------------------
     def one_hot(self, labels: Tensor) -> Tensor:
         return F.one_hot(labels.long(), self.cfg.num_labels).to(self.decoder.to_rgb.weight.dtype)
+
+    def action_code(self, action: Tensor, prompt: Tensor | None = None) -> Tensor:
+        """What the transforms and heads read of an action: one-hot(label), and its prompt in a prompted model."""
+        a = self.one_hot(action)
+        if not self.cfg.prompt_dim:
+            return a
+        if prompt is None:
+            raise ValueError("this model is prompted: pass the actions' prompts (B, prompt_dim)")
+        return torch.cat([a, prompt.to(a.dtype).expand(a.shape[0], -1)], dim=-1)
+
+    def _with_goal(self, h: Tensor, goal: Tensor | None) -> Tensor:
+        """h (..., h_dim) with the goal code (B, goal_dim) appended, for a goal-conditioned model."""
+        if not self.cfg.goal_dim:
+            return h
+        if goal is None:
+            raise ValueError("this model's value reads the goal: pass its goal code (B, goal_dim)")
+        g = goal.to(h.dtype)
+        while g.dim() < h.dim():
+            g = g.unsqueeze(1)
+        return torch.cat([h, g.expand(*h.shape[:-1], g.shape[-1])], dim=-1)
 
     def encode(self, image: Tensor, ee: Tensor, gripper: Tensor, prev_label: Tensor) -> tuple[Tensor, list[Tensor]]:
         """h (B,h_dim) and the skip maps [f_S/4, f_S/2, f_S]."""
@@ -336,24 +397,25 @@ class GoalPredictor(nn.Module):
             raise ValueError(f"noise shape {tuple(noise.shape)} not broadcastable to {(b, n, d)}")
         return noise
 
-    def locate(self, f_full: Tensor | None, action: Tensor, logp: bool = True) -> tuple[Tensor | None, Tensor | None]:
+    def locate(self, f_full: Tensor | None, action: Tensor, logp: bool = True,
+               prompt: Tensor | None = None) -> tuple[Tensor | None, Tensor | None]:
         """Where the action's object is: (2K target coordinates, first heatmap's log-probabilities
         (B, H*W), None with logp=False), or (None, None) for a model without target keypoints."""
         if self.locator is None:
             return None, None
         if f_full is None:
             raise ValueError("this model locates the action's object: pass f_full (encode()'s last skip map)")
-        return self.locator(f_full, action, logp)
+        return self.locator(f_full, action, logp, prompt)
 
     def transform(self, h: Tensor, action: Tensor, noise: Tensor | None = None,
-                  f_full: Tensor | None = None, target: Tensor | None = None) -> Tensor:
+                  f_full: Tensor | None = None, target: Tensor | None = None, prompt: Tensor | None = None) -> Tensor:
         """h' (B,N,h_dim) for all N_H transforms, conditioned on the action to imagine (and, with
         target keypoints, on where its object is: `target` from :meth:`locate`, else located in the
         full-resolution features f_full)."""
-        a = self.one_hot(action)
+        a = self.action_code(action, prompt)
         z = self._noise_per_hypothesis(noise, h.shape[0], h.device)
         if target is None:
-            target, _ = self.locate(f_full, action)
+            target, _ = self.locate(f_full, action, prompt=prompt)
         return torch.stack([t(h, None if z is None else z[:, i], a, target) for i, t in enumerate(self.transforms)],
                            dim=1)
 
@@ -362,25 +424,40 @@ class GoalPredictor(nn.Module):
         (and the target keypoints, for a model with cfg.target_to_heads)."""
         return self.decoder(h_next, skips, target)
 
-    def value_logits(self, h: Tensor) -> Tensor:
-        """Logit of V for any (..., h_dim) state, encoded or imagined -> (...)."""
-        return self.value_head(h).squeeze(-1)
+    def value_logits(self, h: Tensor, goal: Tensor | None = None) -> Tensor:
+        """Logit of V for any (..., h_dim) state, encoded or imagined -> (...) (and the goal's code (B, goal_dim)
+        for a goal-conditioned model)."""
+        return self.value_head(self._with_goal(h, goal)).squeeze(-1)
 
-    def value(self, h: Tensor) -> Tensor:
-        return torch.sigmoid(self.value_logits(h))
+    def value(self, h: Tensor, goal: Tensor | None = None) -> Tensor:
+        return torch.sigmoid(self.value_logits(h, goal))
 
-    def value_of_transformed(self, h_i: Tensor) -> Tensor:
+    def value_of_transformed(self, h_i: Tensor, goal: Tensor | None = None) -> Tensor:
         """V(h'_i) of imagined goal states, h_i (..., h_dim) e.g. out["h_next"] -> (...) in (0,1)."""
-        return self.value(h_i)
+        return self.value(h_i, goal)
 
-    def prior_logits(self, h: Tensor) -> Tensor:
-        return self.prior_head(h)
+    def prior_logits(self, h: Tensor, goal: Tensor | None = None, options: dict[str, Tensor] | None = None) -> Tensor:
+        """p(a|h) logits: (B, num_labels) over the vocabulary, or, in a prompted model, (B, C) over C candidate
+        options given as `options` = {"label": (B, C) key labels, "prompt": (B, C, prompt_dim), "option_goal":
+        (B, C, option_goal_dim), "mask": (B, C) bool, False on padding (its logit is -1e9)}."""
+        if not self.cfg.prompt_dim:
+            return self.prior_head(h)
+        if options is None:
+            raise ValueError("this model's prior scores concrete options: pass options={label, prompt, ...}")
+        c = options["label"].shape[1]
+        parts = [self._with_goal(h, goal)[:, None, :].expand(-1, c, -1), self.one_hot(options["label"]),
+                 options["prompt"].to(h.dtype)]
+        if self.cfg.option_goal_dim:
+            parts.append(options["option_goal"].to(h.dtype))
+        logits = self.prior_head(torch.cat(parts, dim=-1)).squeeze(-1)
+        mask = options.get("mask")
+        return logits if mask is None else logits.masked_fill(~mask.bool(), -1e9)
 
-    def confidence_logits(self, h: Tensor, action: Tensor) -> Tensor | None:
+    def confidence_logits(self, h: Tensor, action: Tensor, prompt: Tensor | None = None) -> Tensor | None:
         """Logits (B,N) of which hypothesis is right for this state and action (None without the head)."""
         if self.confidence_head is None:
             return None
-        return self.confidence_head(torch.cat([h, self.one_hot(action)], dim=-1))
+        return self.confidence_head(torch.cat([h.expand(action.shape[0], -1), self.action_code(action, prompt)], dim=-1))
 
     def frame(self, action: Tensor, ee: Tensor, anchor: Tensor | None) -> Tensor:
         """The fitted per-label part of the pose, (B, arm_dim): w_tool * ee + w_object * object + bias."""
@@ -393,15 +470,20 @@ class GoalPredictor(nn.Module):
 
     # ---- the whole network ------------------------------------------------------------------------
     def forward(self, image: Tensor, ee: Tensor, gripper: Tensor, prev_label: Tensor, action: Tensor,
-                noise: Tensor | None = None) -> dict[str, Any]:
+                noise: Tensor | None = None, prompt: Tensor | None = None, goal: Tensor | None = None,
+                options: dict[str, Tensor] | None = None) -> dict[str, Any]:
+        """The whole network on a batch (see the class docstring); a prompted model also takes the actions'
+        prompts and the prior's candidate options (`prior_logits`), a goal-conditioned one the goal codes."""
         h, skips = self.encode(image, ee, gripper, prev_label)
-        out = self.imagine(h, skips, ee, action, noise, images=True)
-        v_logit = self.value_logits(h)
-        out.update(value=torch.sigmoid(v_logit), value_logits=v_logit, prior_logits=self.prior_logits(h), h=h)
+        out = self.imagine(h, skips, ee, action, noise, images=True, prompt=prompt, goal=goal)
+        v_logit = self.value_logits(h, goal)
+        prior = self.prior_logits(h, goal, options) if (options is not None or not self.cfg.prompt_dim) else None
+        out.update(value=torch.sigmoid(v_logit), value_logits=v_logit, prior_logits=prior, h=h)
         return out
 
     def imagine(self, h: Tensor, skips: list[Tensor], ee: Tensor, action: Tensor, noise: Tensor | None = None,
-                images: bool = True, heatmap_logp: bool = True) -> dict[str, Any]:
+                images: bool = True, heatmap_logp: bool = True, prompt: Tensor | None = None,
+                goal: Tensor | None = None) -> dict[str, Any]:
         """The goals of `action` (B,) imagined from an encoded state (`encode`'s h and skips and the encoded
         tool pose ee, B rows, or one row shared by all B actions): forward's outputs but value,
         value_logits, prior_logits and h; without "image" when images=False (a planner that needs only
@@ -409,17 +491,24 @@ class GoalPredictor(nn.Module):
         b = action.shape[0]
         if noise is None:
             noise = self.sample_noise(b, h.device)
-        target, locate_logp = self.locate(skips[2], action, heatmap_logp)
-        h, ee = h.expand(b, -1), ee.expand(b, -1)  # one observation's encoding serves every row
-        h_next = self.transform(h, action, noise, target=target)
-        out: dict[str, Any] = self.decode(h_next, skips, target) if images else self.decoder.heads(h_next, target)
+        target, locate_logp = self.locate(skips[2], action, heatmap_logp, prompt)
         anchor = self.anchor(target) if self.anchor is not None else None
+        if self.object_yaw is not None:  # the object's yaw, read where it was located, joins what the rest reads
+            yaw = self.object_yaw(skips[2], target[:, :2])
+            target = torch.cat([target, yaw], dim=-1)
+        else:
+            yaw = None
+        h, ee = h.expand(b, -1), ee.expand(b, -1)  # one observation's encoding serves every row
+        if goal is not None:
+            goal = goal.expand(b, -1)
+        h_next = self.transform(h, action, noise, target=target, prompt=prompt)
+        out: dict[str, Any] = self.decode(h_next, skips, target) if images else self.decoder.heads(h_next, target)
         if self.cfg.frame_fit:  # goal = the label's fitted frame (tool pose, object position) + residual
             out["arm"] = out["arm"] + self.frame(action, ee, anchor)[:, None, :]
-        vn_logit = self.value_logits(h_next)
+        vn_logit = self.value_logits(h_next, goal)
         out.update(h_next=h_next, value_next=torch.sigmoid(vn_logit), value_next_logits=vn_logit,
-                   noise=noise, target=target, locate_logp=locate_logp, anchor=anchor,
-                   confidence_logits=self.confidence_logits(h, action))
+                   noise=noise, target=target, locate_logp=locate_logp, anchor=anchor, yaw=yaw,
+                   confidence_logits=self.confidence_logits(h, action, prompt))
         return out
 
 

@@ -23,13 +23,15 @@ except ImportError:  # an optional runtime: the torch one serves without it
     ort = None
 
 
-GRAPHS = ("encoder", "imagine")
+GRAPHS = ("encoder", "imagine")  # every export's; a prompted model's also has "prior"
+PROMPTED_GRAPHS = GRAPHS + ("prior",)
 
 
 def graph_paths(weights: str | Path) -> dict[str, Path]:
-    """The exported graphs' files of a weights file: {"encoder": <stem>.encoder.onnx, "imagine": ...} beside it."""
+    """The exported graphs' files of a weights file: {"encoder": <stem>.encoder.onnx, "imagine": ..., "prior": ...}
+    beside it (the prior graph exists only for a prompted model)."""
     weights = Path(weights)
-    return {g: weights.with_name(f"{weights.stem}.{g}.onnx") for g in GRAPHS}
+    return {g: weights.with_name(f"{weights.stem}.{g}.onnx") for g in PROMPTED_GRAPHS}
 
 
 def sha256_of(path: str | Path) -> str:
@@ -49,7 +51,8 @@ class OnnxEncoding:
     f_full: np.ndarray
     ee: np.ndarray
     value: float
-    prior: np.ndarray
+    prior: np.ndarray | None
+    goal: np.ndarray | None = None
 
 
 class OnnxRuntime:
@@ -58,8 +61,8 @@ class OnnxRuntime:
     device = "cpu (onnxruntime)"
 
     def __init__(self, encoder: "ort.InferenceSession", imaginer: "ort.InferenceSession", cfg: ModelConfig,
-                 vocabulary: tuple[str, ...], domain: str | None) -> None:
-        self.encoder, self.imaginer, self.cfg = encoder, imaginer, cfg
+                 vocabulary: tuple[str, ...], domain: str | None, prior: "ort.InferenceSession | None" = None) -> None:
+        self.encoder, self.imaginer, self.prior, self.cfg = encoder, imaginer, prior, cfg
         self.imagine_inputs = {i.name for i in imaginer.get_inputs()}  # the exporter drops unused ones (ee
         # without a fitted frame)
         self.vocabulary, self.domain = vocabulary, domain  # as the export stores them
@@ -68,7 +71,7 @@ class OnnxRuntime:
     def open(cls, paths: dict[str, Path], source_sha256: str, threads: int | None = None) -> "OnnxRuntime | None":
         """The export of a weights file (`learned.export.graph_paths`) if onnxruntime is installed and both
         graphs exist, load and were made from exactly that file (its sha256); None otherwise (torch serves)."""
-        if ort is None or not all(Path(p).is_file() for p in paths.values()):
+        if ort is None or not all(Path(paths[g]).is_file() for g in GRAPHS):
             return None
         opts = ort.SessionOptions()
         opts.intra_op_num_threads = planning_threads(threads) or 0  # 0: onnxruntime's own choice
@@ -78,30 +81,53 @@ class OnnxRuntime:
         try:
             encoder, imaginer = (ort.InferenceSession(str(paths[g]), opts, providers=["CPUExecutionProvider"])
                                  for g in GRAPHS)
-            metas = [s.get_modelmeta().custom_metadata_map for s in (encoder, imaginer)]
+            cfg = ModelConfig.from_dict(json.loads(encoder.get_modelmeta().custom_metadata_map["config"]))
+            prior = None
+            if cfg.prompt_dim:
+                if not Path(paths["prior"]).is_file():
+                    return None
+                prior = ort.InferenceSession(str(paths["prior"]), opts, providers=["CPUExecutionProvider"])
+            metas = [s.get_modelmeta().custom_metadata_map for s in (encoder, imaginer, prior) if s is not None]
             if any(m.get("source_sha256") != source_sha256 for m in metas):
                 return None  # exported from other weights: stale
             m = metas[0]
-            return cls(encoder, imaginer, ModelConfig.from_dict(json.loads(m["config"])),
-                       tuple(json.loads(m["vocabulary"])), json.loads(m["domain"]))
+            return cls(encoder, imaginer, cfg, tuple(json.loads(m["vocabulary"])), json.loads(m["domain"]), prior)
         except Exception:  # noqa: BLE001 - an unreadable export is no export: torch serves
             return None
 
-    def encode(self, image: np.ndarray, ee: np.ndarray, gripper: float, prev: int) -> OnnxEncoding:
+    def encode(self, image: np.ndarray, ee: np.ndarray, gripper: float, prev: int,
+               goal: np.ndarray | None = None) -> OnnxEncoding:
         img = (np.ascontiguousarray(image).transpose(2, 0, 1)[None].astype(np.float32)) / np.float32(255.0)
         ee_a = np.asarray(ee, np.float32)[None]
-        h, f_full, value, prior = self.encoder.run(None, {"image": img, "ee": ee_a,
-                                                         "gripper": np.array([[gripper]], np.float32),
-                                                         "prev": np.array([prev], np.int64)})
+        feed = {"image": img, "ee": ee_a, "gripper": np.array([[gripper]], np.float32),
+                "prev": np.array([prev], np.int64)}
+        goal_a = None if goal is None else np.asarray(goal, np.float32)[None]
+        if self.cfg.goal_dim:
+            feed["goal"] = goal_a
+        h, f_full, value, prior = self.encoder.run(None, feed)
         # the TorchScript-based exporter types the soft-argmax (and so h, V, p) as double: back to float32
-        return OnnxEncoding(h.astype(np.float32), f_full, ee_a, float(value[0]), prior[0].astype(np.float32))
+        return OnnxEncoding(h.astype(np.float32), f_full, ee_a, float(value[0]),
+                            None if self.cfg.prompt_dim else prior[0].astype(np.float32), goal_a)
+
+    def option_prior(self, enc: OnnxEncoding, labels: np.ndarray, prompts: np.ndarray,
+                     option_goal: np.ndarray) -> np.ndarray:
+        """A prompted model's p(option | h) over C options (as `TorchRuntime.option_prior`)."""
+        goal = enc.goal if enc.goal is not None else np.zeros((1, 0), np.float32)
+        feed = {"h": enc.h, "goal": goal, "label": np.asarray(labels, np.int64),
+                "prompt": np.asarray(prompts, np.float32), "option_goal": np.asarray(option_goal, np.float32)}
+        names = {i.name for i in self.prior.get_inputs()}
+        return self.prior.run(None, {k: v for k, v in feed.items() if k in names})[0].astype(np.float32)
 
     def imagine(self, enc: OnnxEncoding, actions: np.ndarray, noise: np.ndarray | None,
-                images: bool = False) -> dict[str, Any]:
+                images: bool = False, prompts: np.ndarray | None = None) -> dict[str, Any]:
         if images:
             raise ValueError("the ONNX runtime imagines poses only; goal images need the torch runtime")
         feed = {"h": enc.h, "f_full": enc.f_full, "ee": enc.ee, "action": np.asarray(actions, np.int64)}
         if self.cfg.noise_dim:
             feed["noise"] = np.asarray(noise, np.float32)
+        if self.cfg.prompt_dim:
+            feed["prompt"] = np.asarray(prompts, np.float32)
+        if self.cfg.goal_dim:
+            feed["goal"] = enc.goal
         arm, score = self.imaginer.run(None, {k: v for k, v in feed.items() if k in self.imagine_inputs})
         return {"arm": arm, "score": score, "image": None}

@@ -23,7 +23,8 @@ class Encoding:
     skips: list  # the encoder's skip maps (1, ...) each
     ee: Any  # (1, 6) the encoded tool pose
     value: float  # V(h)
-    prior: np.ndarray  # p(label | h) over the vocabulary, (L,)
+    prior: np.ndarray | None  # p(label | h) over the vocabulary, (L,); None for a prompted model (option_prior)
+    goal: Any = None  # (1, goal_dim) the goal code the value read (goal-conditioned models)
 
 
 class TorchRuntime:
@@ -39,26 +40,40 @@ class TorchRuntime:
         self.cfg = model.cfg
 
     @torch.inference_mode()
-    def encode(self, image: np.ndarray, ee: np.ndarray, gripper: float, prev: int) -> Encoding:
-        """Encode an observation (image (S,S,3) uint8, encoded tool pose (6,), gripper in [0,1], label index)."""
+    def encode(self, image: np.ndarray, ee: np.ndarray, gripper: float, prev: int,
+               goal: np.ndarray | None = None) -> Encoding:
+        """Encode an observation (image (S,S,3) uint8, encoded tool pose (6,), gripper in [0,1], label index;
+        the goal's code for a goal-conditioned model)."""
         img = torch.from_numpy(np.ascontiguousarray(image)).permute(2, 0, 1).float().div(255.0)[None].to(self.device)
         ee_t = torch.from_numpy(np.asarray(ee, np.float32))[None].to(self.device)
         grip = torch.tensor([[gripper]], dtype=torch.float32, device=self.device)
         prev_t = torch.tensor([prev], device=self.device)
         h, skips = self.model.encode(img, ee_t, grip, prev_t)
-        value = float(self.model.value(h).reshape(-1)[0])
-        prior = torch.softmax(self.model.prior_logits(h), dim=-1)[0].cpu().numpy()
-        return Encoding(h, skips, ee_t, value, prior)
+        goal_t = None if goal is None else torch.from_numpy(np.asarray(goal, np.float32))[None].to(self.device)
+        value = float(self.model.value(h, goal_t).reshape(-1)[0])
+        prior = None if self.cfg.prompt_dim else torch.softmax(self.model.prior_logits(h), dim=-1)[0].cpu().numpy()
+        return Encoding(h, skips, ee_t, value, prior, goal_t)
+
+    @torch.inference_mode()
+    def option_prior(self, enc: Encoding, labels: np.ndarray, prompts: np.ndarray, option_goal: np.ndarray) -> np.ndarray:
+        """A prompted model's p(option | h) over C options (key-label indices (C,), prompts (C, P), goal
+        relations (C, G)): a softmax of their scores, (C,)."""
+        t = lambda a, dt=torch.float32: torch.from_numpy(np.asarray(a)).to(self.device, dt)[None]  # noqa: E731
+        logits = self.model.prior_logits(enc.h, enc.goal, {"label": t(labels, torch.long), "prompt": t(prompts),
+                                                           "option_goal": t(option_goal)})
+        return torch.softmax(logits, dim=-1)[0].cpu().numpy()
 
     @torch.inference_mode()
     def imagine(self, enc: Encoding, actions: np.ndarray, noise: np.ndarray | None,
-                images: bool = False) -> dict[str, np.ndarray | None]:
+                images: bool = False, prompts: np.ndarray | None = None) -> dict[str, np.ndarray | None]:
         """For rows of label indices (R,) with noise (R, N_H, noise_dim): the imagined key poses
         "arm" (R, N_H, 6), their scores "score" (R, N_H) = V(h') x p(hypothesis) (V(h') alone without a
         confidence head) and, with images=True, the goal images "image" (R, N_H, 3, S, S) in [0, 1]."""
         action = torch.from_numpy(np.asarray(actions, np.int64)).to(self.device)
         z = None if noise is None else torch.from_numpy(np.asarray(noise, np.float32)).to(self.device)
-        out = self.model.imagine(enc.h, enc.skips, enc.ee, action, z, images=images, heatmap_logp=False)
+        p = None if prompts is None else torch.from_numpy(np.asarray(prompts, np.float32)).to(self.device)
+        out = self.model.imagine(enc.h, enc.skips, enc.ee, action, z, images=images, heatmap_logp=False,
+                                 prompt=p, goal=enc.goal)
         score = out["value_next"]
         if out.get("confidence_logits") is not None:  # the imagined value, weighted by how likely this
             score = score * torch.softmax(out["confidence_logits"], dim=-1)  # hypothesis is the right one

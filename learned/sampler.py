@@ -56,6 +56,8 @@ def expresses(domain: str, vocabulary: tuple[str, ...] | list[str]) -> bool:
     hooks = get_domain(domain).learned
     if hooks is None:
         return False
+    if hooks.prompt is not None and tuple(vocabulary) == tuple(hooks.prompt.roles):
+        return True  # a prompted model's object-free roles
     try:
         actions = list(hooks.actions(tuple(vocabulary)))
         return bool(actions) and all(hooks.key_label(a) in vocabulary for a in actions)
@@ -127,7 +129,14 @@ class LearnedGoalSampler:
         self.domain = domain
         self.hooks = get_domain(domain).learned
         self.encode_ee, self.decode_pose, self.gripper_max = encoding_for(domain)
-        self.actions = list(self.hooks.actions(self.vocab))
+        # a prompted model names objects by appearance: it learns the problem's objects and goal from
+        # `use_problem` (check_problem calls it), and its options are the problem's
+        self.prompts = self.hooks.prompt if self.cfg.prompt_dim else None
+        if self.cfg.prompt_dim and self.prompts is None:
+            raise UserError(f"{self.source}: a prompted model, but the {domain!r} domain has no prompt hooks")
+        self.actions = [] if self.prompts else list(self.hooks.actions(self.vocab))
+        self.colours: dict | None = None  # {object: appearance} of the problem in use (prompted models)
+        self._goal_code: np.ndarray | None = None
         self.rng = np.random.default_rng(seed)  # the transforms' noise z, drawn per call
         self._by_id: OrderedDict = OrderedDict()  # id(obs) -> (obs, Encoding)
         self._by_content: OrderedDict = OrderedDict()  # the observation's content -> Encoding
@@ -198,6 +207,9 @@ class LearnedGoalSampler:
         if d.name != self.domain:
             raise UserError(f"{source}: a problem of the {d.name!r} domain, but the learned sampler's weights "
                             f"({self.source}) are of the {self.domain!r} domain")
+        if self.prompts is not None:  # any object the domain can describe: nothing to refuse
+            self.use_problem(problem)
+            return
         missing = [label for label in d.vocabulary(problem) if label not in self.index]
         if not missing:
             return
@@ -209,6 +221,35 @@ class LearnedGoalSampler:
         raise UserError(f"{source}: the learned sampler's weights ({self.source}) were not trained on {what} "
                         f"(they know {', '.join(known) or 'no objects'}); use a problem of those objects, "
                         "or --sampler geometric")
+
+    def use_problem(self, problem: Any) -> None:
+        """Tell a prompted model the problem it plans for: its objects' appearance (the prompts), its goal
+        (the value and prior read it) and its options. A fixed-vocabulary model needs none of it."""
+        if self.prompts is None:
+            return
+        d = domain_of(problem)
+        self.colours = self.prompts.colours(problem)
+        self.goal = problem.goal
+        self._goal_code = np.asarray(self.prompts.goal_code(problem.goal, self.colours), np.float32)
+        self.actions = [a for a in self.hooks.actions(d.vocabulary(problem)) if self._describable(a)]
+        self.forget()  # V(h) depends on the goal
+
+    def _describable(self, action: Action) -> bool:
+        try:
+            self.prompts.prompt(action, self.colours)
+            return True
+        except KeyError:  # an object absent from this world
+            return False
+
+    def _label_index(self, label: str) -> int:
+        """The network's index of a label (a prompted model's: of the label's role); 0 ("none") if unknown."""
+        return self.index.get(self.prompts.role(label) if self.prompts is not None else label, 0)
+
+    def _prompts_of(self, actions: list) -> np.ndarray:
+        if self.colours is None:
+            raise UserError(f"{self.source}: a prompted model must be told the problem first: "
+                            "sampler.use_problem(problem) (tamp.solve does it through check_problem)")
+        return np.stack([self.prompts.prompt(a, self.colours) for a in actions]).astype(np.float32)
 
     # -- the network on one observation --------------------------------------------------------
     def encode(self, obs: Observation) -> Encoding:
@@ -223,8 +264,10 @@ class LearnedGoalSampler:
         key = (obs.image.tobytes(), tuple(np.round(obs.ee_pose, 6)), round(float(obs.gripper), 6), prev)
         enc = self._by_content.get(key)
         if enc is None:
+            if self.prompts is not None and self._goal_code is None:
+                self._prompts_of([])  # the one-line error: no problem told
             enc = self.runtime.encode(obs.image, self.encode_ee(obs.ee_pose), obs.gripper / self.gripper_max,
-                                      self.index.get(prev, 0))
+                                      self._label_index(prev), goal=self._goal_code)
         _remember(self._by_content, key, enc)
         _remember(self._by_id, id(obs), (obs, enc))  # holding obs keeps its id from being reused
         return enc
@@ -249,13 +292,17 @@ class LearnedGoalSampler:
         variants = len(self.hooks.goal_variants(np.eye(4)))
         repeats = max(1, -(-k // (n_h * variants)))
         labels = [self.hooks.key_label(a) for a in actions]
+        if self.prompts is not None:
+            labels = [self.prompts.role(label) for label in labels]
         for a, label in zip(actions, labels):
             if label not in self.index:
                 raise ValueError(f"{a}: label {label!r} is not in this model's vocabulary")
         rows = np.repeat([self.index[label] for label in labels], repeats)
         d = self.cfg.noise_dim
         noise = self.rng.random((len(rows), n_h, d), dtype=np.float32) if d else None
-        out = self.runtime.imagine(self.encode(obs), rows, noise, images=self.images)
+        enc = self.encode(obs)
+        prompts = None if self.prompts is None else np.repeat(self._prompts_of(actions), repeats, axis=0)
+        out = self.runtime.imagine(enc, rows, noise, images=self.images, prompts=prompts)
         per = repeats * n_h
         arm, score = out["arm"].reshape(len(actions), per, -1), out["score"].reshape(len(actions), per)
         images = None if out["image"] is None else out["image"].reshape(len(actions), per, *out["image"].shape[2:])
@@ -272,9 +319,21 @@ class LearnedGoalSampler:
         return result
 
     def prior(self, obs: Observation) -> dict[Action, float]:
-        """p(a|h) over every option the vocabulary expresses (the planner keeps the legal ones)."""
+        """p(a|h) over every option the vocabulary expresses (the planner keeps the legal ones); a prompted
+        model scores each option of the problem from its role, prompt and relation to the goal."""
+        if self.prompts is not None:
+            return self._option_prior(obs)
         p = self.encode(obs).prior
         return {a: float(p[self.index[self.hooks.key_label(a)]]) for a in self.actions}
+
+    def _option_prior(self, obs: Observation) -> dict[Action, float]:
+        if not self.actions:
+            return {}
+        enc = self.encode(obs)
+        labels = np.array([self.index[self.prompts.role(self.hooks.key_label(a))] for a in self.actions])
+        goal_rel = np.stack([self.prompts.option_goal(self.goal, a) for a in self.actions]).astype(np.float32)
+        p = self.runtime.option_prior(enc, labels, self._prompts_of(self.actions), goal_rel)
+        return {a: float(pa) for a, pa in zip(self.actions, p)}
 
     def value(self, obs: Observation) -> float:
         """V(h): the predicted chance that the task succeeds from this observation."""

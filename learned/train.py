@@ -36,11 +36,12 @@ import torch
 
 from tamp.cli import UserError, run_main
 from tamp.datagen.store import Dataset
+from tamp.domains import get_domain
 from tamp.fileio import write_text_atomic
 
 from .checkpoint import CHECKPOINT, CONFIG, MODEL, RunPosition, find_resumable, restore, save_run, warm_start
 from .config import PRESETS, ModelConfig
-from .data import FrameStream, dataset_domain, model_targets
+from .data import FrameStream, PromptedDataset, dataset_domain, model_inputs, model_targets, prompted
 from .frames import MIN_FRAMES, fit_frames
 from .loss import mhp_loss
 from .model import GoalPredictor, count_parameters
@@ -82,7 +83,7 @@ def heldout_loss(model: GoalPredictor, batches: list[dict], device: torch.device
         noise = None
         if model.cfg.noise_dim:
             noise = torch.rand(bs, model.cfg.noise_dim, generator=g).to(device)
-        out = model(b["image"], b["ee"], b["gripper"], b["prev_label"], b["action"], noise=noise)
+        out = model(b["image"], b["ee"], b["gripper"], b["prev_label"], b["action"], noise=noise, **model_inputs(b))
         total, parts = mhp_loss(out, targets(model, b), model.cfg)
         vals = {"total": total, **{p: parts.get(p, 0.0) for p in PARTS if p != "total"}}
         for p in PARTS:
@@ -115,20 +116,35 @@ class _Run:
 def _open_run(data_dir: str | os.PathLike | Dataset, out_dir: str | os.PathLike, tc: TrainConfig,
               model_config: str | ModelConfig | Mapping[str, Any],
               overrides: Mapping[str, Any] | Sequence[str] | None) -> _Run:
-    ds = open_data(data_dir)
+    ds = open_training_data(data_dir)
     vocab = list(ds.vocabulary)
     fingerprint = dataset_fingerprint(ds)
     cfg = build_config(model_config, len(vocab), overrides)
+    if isinstance(ds, PromptedDataset):  # the domain sets the prompt's and the goal codes' sizes
+        p = get_domain(dataset_domain(ds)).learned.prompt
+        cfg = cfg.replace(prompt_dim=p.prompt_dim, goal_dim=p.goal_dim, option_goal_dim=p.option_goal_dim)
     run_dir = Path(out_dir)
     run_dir.mkdir(parents=True, exist_ok=True)
     dev = resolve_device(tc.device)
     if tc.threads:
         torch.set_num_threads(int(tc.threads))
-    dataset_info = {"root": str(ds.root), "fingerprint": fingerprint, "vocabulary": vocab,
+    dataset_info = {"root": str(ds.root), "parts": ds.manifest.get("parts", [str(ds.root)]),
+                    "fingerprint": fingerprint, "vocabulary": vocab,
                     "domain": dataset_domain(ds), "n_shards": len(ds.shards),
                     "trials": ds.manifest.get("counts", {}).get("trials")}
     return _Run(tc, ds, cfg, model_config if isinstance(model_config, str) else None, run_dir, dev, fingerprint,
                 tc.settings(), dataset_info)
+
+
+def open_training_data(data_dir: str | os.PathLike | Dataset | Sequence) -> Dataset:
+    """One dataset (a path or Dataset) as it is, or a list of them as one PromptedDataset (UserError naming
+    what does not fit)."""
+    if isinstance(data_dir, (list, tuple)):
+        try:
+            return prompted([open_data(d) for d in data_dir])
+        except ValueError as err:
+            raise UserError(str(err)) from None
+    return open_data(data_dir)
 
 
 def _fit_frames(run: _Run, model: GoalPredictor) -> Any:
@@ -238,7 +254,7 @@ class _Loop:
 
     def _optimize(self, b: Mapping[str, torch.Tensor]) -> None:
         model, cfg = self.model, self.run.cfg
-        out = model(b["image"], b["ee"], b["gripper"], b["prev_label"], b["action"])
+        out = model(b["image"], b["ee"], b["gripper"], b["prev_label"], b["action"], **model_inputs(b))
         loss, parts = mhp_loss(out, targets(model, b), cfg)
         self.opt.zero_grad(set_to_none=True)
         loss.backward()
@@ -325,7 +341,9 @@ def build_parser() -> argparse.ArgumentParser:
     ap = argparse.ArgumentParser(prog="python -m learned.train", description=__doc__.splitlines()[0],
                                  formatter_class=argparse.RawDescriptionHelpFormatter,
                                  epilog="\n".join(__doc__.splitlines()[6:]))
-    ap.add_argument("data_dir", help="dataset directory (python -m tamp.datagen)")
+    ap.add_argument("data_dir", nargs="+", help="dataset directory (python -m tamp.datagen); several train one "
+                    "prompted model (labels without objects, objects named by colour)")
+    ap.add_argument("--prompted", action="store_true", help="a prompted model from one dataset too")
     ap.add_argument("--out", required=True, help="run directory (created; resumed when it holds a checkpoint)")
     ap.add_argument("--config", default="fast", help=f"model preset: {', '.join(sorted(PRESETS))} (default fast)")
     ap.add_argument("--steps", type=int, default=_D.steps, help=f"total training steps (default {_D.steps})")
@@ -366,7 +384,8 @@ def config_from_args(args: argparse.Namespace) -> TrainConfig:
 
 def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
-    res = train(args.data_dir, args.out, config_from_args(args), model_config=args.config, overrides=args.overrides)
+    data = args.data_dir if (args.prompted or len(args.data_dir) > 1) else args.data_dir[0]
+    res = train(data, args.out, config_from_args(args), model_config=args.config, overrides=args.overrides)
     tr, te = res["train"], res["test"]
     how = f"resumed at step {res['start_step']}" if res["resumed"] else "fresh run"
     line = (f"{res['run_dir']}: step {res['step']} ({how}) on {res['device']}, {res['parameters']} parameters, "

@@ -1,4 +1,4 @@
-"""python -m tamp.datagen PROBLEM.yaml --trials N --out DIR [--seed S] [--workers W] [--ray [ADDRESS]]
+"""python -m tamp.datagen PROBLEM.yaml --trials N --out DIR [--seed S] [--workers W] [--ray [ADDRESS]] [--expert KEY=VALUE ...]
 python -m tamp.datagen --stats DIR [--sheet OUT.png]
 
 Makes (or resumes) a dataset of expert demonstrations; --stats summarises one.
@@ -23,12 +23,41 @@ def parse_args(argv):
     ap.add_argument("--shard-size", type=int, default=25, help="trials per shard (default 25)")
     ap.add_argument("--ray", nargs="?", const="", default=None, metavar="ADDRESS",
                     help="run trials as Ray tasks (local instance without ADDRESS)")
+    ap.add_argument("--expert", action="append", default=[], metavar="KEY=VALUE",
+                    help="an expert setting of the problem's domain, e.g. goal_bias=0.7 (repeatable)")
     ap.add_argument("--stats", type=Path, metavar="DIR", help="summarise the dataset in DIR")
     ap.add_argument("--sheet", type=Path, help="with --stats: contact sheet PNG (default DIR/contact_sheet.png)")
     try:
         return ap.parse_args(argv)
     except SystemExit as e:
         raise SystemExit(EXIT_BAD_INPUT if e.code else 0)
+
+
+def expert_settings(problem_path: str, pairs: list[str]):
+    """The problem's domain's expert settings with --expert KEY=VALUE overrides (None: its defaults);
+    a one-line UserError names an unknown key or a value of the wrong type."""
+    if not pairs:
+        return None
+    import dataclasses
+
+    from ..domains import domain_of
+    from ..problem import load_problem
+
+    domain = domain_of(load_problem(problem_path, seed=0))
+    if domain.expert_config is None:
+        raise UserError(f"{problem_path}: the {domain.name!r} domain has no demonstrating expert")
+    fields = {f.name: f for f in dataclasses.fields(domain.expert_config())}
+    overrides = {}
+    for pair in pairs:
+        key, eq, text = pair.partition("=")
+        if not eq or key not in fields:
+            raise UserError(f"--expert {pair}: give KEY=VALUE with KEY one of {', '.join(sorted(fields))}")
+        default = getattr(domain.expert_config(), key)
+        try:
+            overrides[key] = None if text == "none" else type(default if default is not None else 0.0)(text)
+        except ValueError:
+            raise UserError(f"--expert {pair}: {text!r} is not a {type(default).__name__}") from None
+    return domain.expert_config(**overrides)
 
 
 def main(argv=None) -> int:
@@ -54,8 +83,9 @@ def main(argv=None) -> int:
         from .run import generate
 
         ray = False if args.ray is None else (args.ray or None)
-        m = generate(str(problem_file(args.problem)), args.out, args.trials, seed=args.seed, workers=args.workers,
-                     shard_size=args.shard_size, ray_address=ray)
+        path = str(problem_file(args.problem))
+        m = generate(path, args.out, args.trials, seed=args.seed, workers=args.workers,
+                     shard_size=args.shard_size, ray_address=ray, expert=expert_settings(path, args.expert))
         c = m["counts"]
         print(f"{args.out}: {c['trials']} trials, {c['successes']} successes "
               f"({c['successes'] / max(1, c['trials']):.1%}), {c['frames']} frames")

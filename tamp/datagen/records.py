@@ -29,3 +29,4 @@ class Trial:
     frames: list[Frame] = field(default_factory=list)
     duration_s: float = 0.0
     object_rgba: dict[str, tuple[float, ...]] = field(default_factory=dict)  # each object's colour (RGBA in [0, 1])
+    goal: str = ""  # the trial's goal, as the domain writes it (stacking: JSON of its on pairs and any_stack)

@@ -14,8 +14,10 @@ Objects are indexed in the manifest's order (``objects``; the domain's `object_n
 every world of the problem file): ``state/block_poses`` (M, n, 4, 4) holds NaN for an object absent
 from a trial's world, ``state/object_rgba`` (M, n, 4) each object's colour (NaN when absent or
 unknown), ``frames/object`` and ``frames/target`` the index of the frame's option's object and of its
-target (-1: none). Shards written before these three (``object_rgba``, ``frames/object``,
-``frames/target``) existed lack them and read as before; `object_columns` gives NaN / -1 for them.
+target (-1: none), ``trials/goal`` each trial's goal as the domain writes it ("" when unknown). Shards
+written before these four (``object_rgba``, ``frames/object``,
+``frames/target``, ``trials/goal``) existed lack them and read as before; `object_columns` gives NaN / -1 / ""
+for them.
 """
 from __future__ import annotations
 
@@ -150,6 +152,7 @@ def write_shard(path: Path, index: int, trials: list[Trial], vocab: tuple[str, .
         tg.create_dataset("failure", data=np.array([t.failure for t in trials], dtype=h5py.string_dtype()))
         tg.create_dataset("reason", data=np.array([t.reason for t in trials], dtype=h5py.string_dtype()))
         tg.create_dataset("duration_s", data=np.array([t.duration_s for t in trials], np.float32))
+        tg.create_dataset("goal", data=np.array([t.goal for t in trials], dtype=h5py.string_dtype()))
         f.attrs["complete"] = True
     write_bytes_atomic(path, buffer.getbuffer())
     return {"file": path.name, "index": index, "trials": list(trial_range), "n_trials": T,
@@ -165,13 +168,15 @@ def _index(names: tuple[str, ...], objects: tuple[str, ...], i: int) -> int:
 
 def object_columns(f: h5py.File) -> dict[str, np.ndarray]:
     """A shard's per-object columns, also from shards written before they existed: ``object_rgba``
-    (M, n, 4; NaN there), ``object`` and ``target`` (F,; -1 there)."""
+    (M, n, 4; NaN there), ``object`` and ``target`` (F,; -1 there), ``goal`` (per trial; "" there)."""
     M, n = f["state/block_poses"].shape[:2]
     F = f["frames/label"].shape[0]
     return {"object_rgba": f["state/object_rgba"][:] if "object_rgba" in f["state"] else
             np.full((M, n, 4), np.nan, np.float32),
             "object": f["frames/object"][:] if "object" in f["frames"] else np.full(F, -1, np.int16),
-            "target": f["frames/target"][:] if "target" in f["frames"] else np.full(F, -1, np.int16)}
+            "target": f["frames/target"][:] if "target" in f["frames"] else np.full(F, -1, np.int16),
+            "goal": (np.array([g.decode() if isinstance(g, bytes) else str(g) for g in f["trials/goal"][:]])
+                     if "goal" in f["trials"] else np.full(f["trials/seed"].shape[0], "", dtype=object))}
 
 
 def write_bytes_atomic(path: Path, data: bytes | memoryview) -> None:

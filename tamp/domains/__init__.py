@@ -20,13 +20,43 @@ import importlib
 from dataclasses import dataclass, field
 from typing import Any, Callable
 
-__all__ = ["Domain", "LearnedHooks", "REGISTRY", "get_domain", "domain_of", "known_domains"]
+__all__ = ["Domain", "LearnedHooks", "PromptHooks", "REGISTRY", "get_domain", "domain_of", "known_domains"]
 
 # name -> module that defines DOMAIN (imported on first use, so loading one domain stays cheap)
 REGISTRY: dict[str, str] = {
     "stack": "tamp.domains.stack",
     "navigate": "tamp.domains.navigate",
 }
+
+
+@dataclass(frozen=True)
+class PromptHooks:
+    """How a prompted model (labels without objects, objects named by appearance) reads a domain.
+
+    roles: the object-free label vocabulary ("none" first); key_roles: the roles that start an option
+    (whose goal the network imagines, and where the prior chooses the option); role(label): a label's role
+    ("pick(red):align" -> "pick:align"); option(label, object, target): the option a frame's label and
+    objects (names or None) belong to; alternatives(option, present): the options of the same kind over
+    the present objects (the prior's candidates, the option itself included); colours(problem): each
+    object's appearance {name: (r, g, b)}; prompt(option, colours) -> (prompt_dim,) what the network is
+    told of the option's objects; goal_code(goal, colours) -> (goal_dim,) the goal for the value;
+    option_goal(goal, option) -> (option_goal_dim,) how the option relates to the goal, for the prior;
+    parse_goal(text): a goal as datasets store it (the expert's Trial.goal).
+    """
+
+    roles: tuple[str, ...]
+    key_roles: tuple[str, ...]
+    role: Callable[[str], str]
+    option: Callable[[str, Any, Any], Any]
+    alternatives: Callable[[Any, list], list]
+    colours: Callable[[Any], dict]
+    prompt: Callable[[Any, dict], Any]
+    goal_code: Callable[[Any, dict], Any]
+    option_goal: Callable[[Any, Any], Any]
+    parse_goal: Callable[[str], Any]
+    prompt_dim: int
+    goal_dim: int
+    option_goal_dim: int
 
 
 @dataclass(frozen=True)
@@ -42,7 +72,8 @@ class LearnedHooks:
     goal_variants(X) -> [X, ...]: the equivalent goals one imagined goal stands for (a symmetry the
     pose encoding folds away, e.g. a cube's quarter-turn grasps); default: itself;
     orientation_error_deg(v_pred, v_true): the angle (deg) between two encoded poses' orientations,
-    modulo what the domain counts as the same goal (evaluation metrics).
+    modulo what the domain counts as the same goal (evaluation metrics);
+    prompt: `PromptHooks`, for models whose labels do not name objects (any object, any count).
     """
 
     key_label: Callable[[Any], str]
@@ -54,6 +85,7 @@ class LearnedHooks:
     weights: str
     goal_variants: Callable[[Any], list] = lambda X: [X]
     orientation_error_deg: Callable[[Any, Any], float] | None = None
+    prompt: PromptHooks | None = None  # a prompted (colour-agnostic) model's hooks; None: fixed-vocabulary models only
 
 
 @dataclass(frozen=True)

@@ -13,8 +13,8 @@ import numpy as np
 from ... import motion
 from ...composite import CompositeSampler
 from ...heuristic import HeuristicScorer
-from .. import Domain, LearnedHooks
-from . import contact, options, refine, samplers
+from .. import Domain, LearnedHooks, PromptHooks
+from . import contact, options, prompts, refine, samplers
 from . import execute as _execute
 from .encoding import GRIPPER_MAX, decode_pose, encode_pose, goal_variants, orientation_error_deg
 
@@ -117,7 +117,13 @@ DOMAIN = Domain(
                          actions=lambda vocab: list(options.all_actions(blocks_of(vocab))),
                          encode_pose=encode_pose, decode_pose=decode_pose, gripper_max=GRIPPER_MAX,
                          weights="weights/model.pt", goal_variants=goal_variants,
-                         orientation_error_deg=orientation_error_deg),
+                         orientation_error_deg=orientation_error_deg,
+                         prompt=PromptHooks(roles=prompts.ROLES, key_roles=prompts.KEY_ROLES, role=prompts.role, option=prompts.option,
+                                            alternatives=prompts.alternatives, colours=prompts.colours,
+                                            prompt=prompts.prompt, goal_code=prompts.goal_code,
+                                            option_goal=prompts.option_goal, parse_goal=prompts.parse_goal,
+                                            prompt_dim=prompts.PROMPT_DIM, goal_dim=prompts.GOAL_DIM,
+                                            option_goal_dim=prompts.OPTION_GOAL_DIM)),
     summary_noun="a stacking problem",
     layout=lambda problem: {o.name: o.position[:2] for o in (*problem.blocks, *problem.obstacles)},
     simulate=_simulate,

@@ -1,5 +1,6 @@
-"""The demonstrating expert: a uniformly random legal path through the option graph, goals from
-the geometric sampler, motions from the planner, executed blind with execution noise.
+"""The demonstrating expert: a random legal path through the option graph (uniform, or biased
+towards the options that make goal progress), goals from the geometric sampler, motions from the
+planner, executed blind with execution noise.
 
 Failures arise from the world, never by fiat: the noisy descent puts a finger on a neighbouring
 block or the obstacle (contact), the pads miss the block (grasp), a block released off its
@@ -16,11 +17,13 @@ from ...datagen.records import Frame, Trial
 from ...protocol import Truth
 from ...state import Observation, WorldState
 from . import contact as physics
-from .options import MAX_BLOCK_Z, Action, goal_reached, label_vocabulary, legal_actions
+from ...heuristic import HeuristicScorer
+from .options import MAX_BLOCK_Z, Action, apply, goal_reached, goal_text, label_vocabulary, legal_actions
 from .refine import GRIPPER_TIME_S, PICK_ALIGN_UP, PICK_LIFT_UP, PLACE_ALIGN_UP, PLACE_DONE_UP, raised
 from .samplers import GRIPPER_OPEN, GeometricGoalSampler, sampler_observation
 from .world import World
 
+_SCORER = HeuristicScorer()
 NOMINAL_SPEED = 0.8  # rad/s: joint-space speed used to clock the trial (time-out rule)
 
 
@@ -34,6 +37,15 @@ class ExpertConfig:
     proposals: int = 4  # geometric proposals drawn per option; one is picked at random
     max_options: int = 8
     trial_time_limit_s: float = 30.0  # s of executed motion a trial may take (the papers' time-out)
+    goal_bias: float = 0.0  # chance per option of choosing among the options with the best goal progress
+                            # within two options (else uniformly among the legal ones): a uniform walk
+                            # almost never builds a drawn `on` pair or tower, so their demonstrations need it
+
+
+def _stack_domain():
+    """This domain's record (imported when first needed: the record imports this module lazily)."""
+    from . import DOMAIN
+    return DOMAIN
 
 
 class _Failed(Exception):
@@ -73,7 +85,8 @@ class Expert:
         rng = np.random.default_rng(seed)
         sampler = GeometricGoalSampler(seed=seed)
         planner = motion.MotionPlanner(world, seed=seed)
-        trial = Trial(seed=seed, object_rgba={b.name: tuple(b.color) for b in problem.blocks})
+        trial = Trial(seed=seed, object_rgba={b.name: tuple(b.color) for b in problem.blocks},
+                      goal=goal_text(problem.goal))
         state = world.initial_state()
         self._observe(world, state, trial)
         prev = "none"
@@ -83,8 +96,7 @@ class Expert:
                 if goal_reached(sym, problem.goal):
                     trial.success = True
                     break
-                acts = legal_actions(sym)
-                action = acts[rng.integers(len(acts))]
+                action = self._choose(sym, problem.goal, rng)
                 obs = sampler_observation(world, state, image=False)
                 props = sampler.propose(obs, action, self.cfg.proposals, truth=Truth(state, sym, world.problem))
                 goal = props[rng.integers(len(props))].pose
@@ -96,6 +108,17 @@ class Expert:
         return trial
 
     # -- helpers -------------------------------------------------------------------------------
+    def _choose(self, sym, goal, rng: np.random.Generator) -> Action:
+        """The next option: with chance `goal_bias` one of those leading to the best goal progress
+        within two options, else any legal one (one uniform draw each, so the walk stays seeded)."""
+        acts = legal_actions(sym)
+        biased = rng.random() < self.cfg.goal_bias
+        if biased:
+            score = {a: _SCORER.score(_stack_domain(), apply(sym, a), goal, 1) for a in acts}
+            top = max(score.values())
+            acts = [a for a in acts if score[a] >= top - 1e-9]
+        return acts[rng.integers(len(acts))]
+
     def _observe(self, world: World, state: WorldState, trial: Trial) -> int:
         trial.observations.append((world.observe(state), state))
         return len(trial.observations) - 1

@@ -145,6 +145,12 @@ def goal_progress(s: SymbolicState, goal: GoalSpec) -> float:
     return float(np.mean(parts)) if parts else 0.0
 
 
+def goal_text(goal: GoalSpec) -> str:
+    """The goal as one JSON line (datasets store it per trial): {"on": [[top, bottom], ...], "any_stack": n}."""
+    import json
+    return json.dumps({"on": [list(p) for p in goal.on], "any_stack": goal.any_stack})
+
+
 def option_graph(blocks: tuple[str, ...] | list[str]) -> nx.DiGraph:
     """The labels as a graph: edges follow sub-actions within an option and the legal
     transitions between options (lift -> any place of that block; done -> any pick)."""
