@@ -44,7 +44,8 @@ from tamp.schema import read_yaml
 from tamp.datagen.store import Dataset
 from tamp.fileio import write_text_atomic
 
-from .data import FrameStream, dataset_domain, model_targets
+from .data import FrameStream, dataset_domain, model_inputs, model_targets, prompted
+from .loss import changed_pixels
 from .loss import hypothesis_costs
 from .metrics import expected_calibration_error, hypothesis_errors, reliability_bins, roc_auc
 from .checkpoint import load_model_file
@@ -54,6 +55,8 @@ from .train_data import open_data, to_device
 
 __all__ = ["evaluate", "load_run", "summarize", "write_markdown", "plot_imagined", "plot_reliability", "main",
            "METRICS"]
+
+HEAD_METRICS = {"object_yaw_err_deg_median"}  # reported only for a model with that head (cfg.object_yaw)
 
 # name -> (description, lower is better?, (lo, hi) range)
 METRICS: dict[str, tuple[str, bool | None, tuple[float, float]]] = {
@@ -82,6 +85,13 @@ METRICS: dict[str, tuple[str, bool | None, tuple[float, float]]] = {
                              (0.0, math.inf)),
     "anchor_err_cm_median": ("action's object's world position read off the image (anchor): error, median (cm)",
                              True, (0.0, math.inf)),
+    "object_yaw_err_deg_median": ("action's object's yaw read off the image (object-yaw head): error modulo its "
+                                  "symmetry, median (deg)", True, (0.0, 180.0)),
+    "image_change_mae_best": ("image MAE on the pixels that change from start to goal, best hypothesis", True,
+                              (0.0, 1.0)),
+    "image_change_mae_copy": ("the same for a copy of the start image (the baseline)", True, (0.0, 1.0)),
+    "image_change_ratio": ("changed-pixel MAE, best hypothesis / copy of the start image (< 1: imagines the change)",
+                           True, (0.0, math.inf)),
     "heldout_trials_sharing_a_layout": ("held-out trials whose world shares its layout (every object on the same "
                                         "spot, within 3 cm) with a training world", None, (0.0, math.inf)),
     "layout_disjoint_pos_err_cm_median": ("ee position error, best of N, median, on the layout-disjoint held-out "
@@ -118,6 +128,17 @@ def option_start_labels(vocab: Sequence[str]) -> set[int]:
     return out
 
 
+def _yaw_errors(out: dict, b: dict, cfg) -> np.ndarray:
+    """The object-yaw head's error (deg, modulo the object's symmetry) per frame; NaN without the head."""
+    bs = b["image"].shape[0]
+    if out.get("yaw") is None or "ref_yaw" not in b:
+        return np.full(bs, np.nan)
+    c, s = out["yaw"].float().cpu().numpy().T
+    k = cfg.yaw_symmetry
+    d = (np.arctan2(s, c) - k * b["ref_yaw"].numpy() + np.pi) % (2 * np.pi) - np.pi
+    return np.where(b["ref_valid"].numpy() > 0.5, np.degrees(np.abs(d)) / k, np.nan)
+
+
 def load_run(run_dir: str | os.PathLike, map_location: str | torch.device = "cpu") -> tuple[GoalPredictor, dict]:
     """(model, checkpoint dict) of RUN_DIR/model.pt (or a model file given directly); UserError if unusable."""
     return load_model_file(run_dir, map_location=map_location)
@@ -149,7 +170,7 @@ def summarize(acc: dict[str, np.ndarray], n_hypotheses: int, gripper_max_m: floa
         "value_acc": ((value >= 0.5) == success).mean(),
         "value_auc": roc_auc(value, success),
         "value_ece": expected_calibration_error(value, success),
-        "prior_top1": (acc["prior_pred"][success] == acc["action"][success]).mean() if success.any() else math.nan,
+        "prior_top1": np.nanmean(acc["prior_correct"]) if np.isfinite(acc["prior_correct"]).any() else math.nan,
         "coverage_2cm": (pos_best < 2.0).mean(),
     }
     start = acc.get("option_start")
@@ -159,6 +180,14 @@ def summarize(acc: dict[str, np.ndarray], n_hypotheses: int, gripper_max_m: floa
     located = acc.get("locate_err_px")
     if located is not None and np.isfinite(located).any():
         m["locate_err_px_median"] = np.nanmedian(located)
+    yaw = acc.get("yaw_err_deg")
+    if yaw is not None and np.isfinite(yaw).any():
+        m["object_yaw_err_deg_median"] = np.nanmedian(yaw)
+    change, copy = acc.get("change_mae"), acc.get("change_mae_copy")
+    if change is not None and copy is not None:
+        m["image_change_mae_best"] = np.nanmean(change.min(1))
+        m["image_change_mae_copy"] = np.nanmean(copy)
+        m["image_change_ratio"] = m["image_change_mae_best"] / max(m["image_change_mae_copy"], 1e-9)
     anchored = acc.get("anchor_err_cm")
     if anchored is not None and np.isfinite(anchored).any():
         m["anchor_err_cm_median"] = np.nanmedian(anchored)
@@ -184,6 +213,8 @@ def evaluate(run_dir: str | os.PathLike, data_dir: str | os.PathLike | Dataset, 
     model.to(dev).eval()
     cfg = model.cfg
     ds = open_data(data_dir)
+    if cfg.prompt_dim:  # a prompted model reads the dataset's labels as roles, its objects as prompts
+        ds = prompted([ds])
     hooks = get_domain(dataset_domain(ds)).learned
     vocab = list(ckpt.get("vocabulary") or [])
     if vocab and vocab != list(ds.vocabulary):
@@ -197,8 +228,9 @@ def evaluate(run_dir: str | os.PathLike, data_dir: str | os.PathLike | Dataset, 
     stream = FrameStream(ds, split="test", batch_size=batch_size, holdout=holdout, shuffle=False, epochs=1)
     g = torch.Generator().manual_seed(int(seed) + 104729)
     keys = ("image_mae", "pos_err_m", "ori_err_deg", "gripper_err", "label_correct")
-    acc: dict[str, list] = {k: [] for k in keys + ("winner", "value", "success", "prior_pred", "action", "trial_seed",
-                                                  "option_start", "locate_err_px", "anchor_err_cm")}
+    acc: dict[str, list] = {k: [] for k in keys + ("winner", "value", "success", "prior_correct", "trial_seed",
+                                                  "option_start", "locate_err_px", "anchor_err_cm", "yaw_err_deg",
+                                                  "change_mae", "change_mae_copy")}
     starts = np.array(sorted(option_start_labels(vocab)), dtype=np.int64)
     shown: list[dict] = []
     spare: list[dict] = []
@@ -208,7 +240,8 @@ def evaluate(run_dir: str | os.PathLike, data_dir: str | os.PathLike | Dataset, 
         bd = to_device(b, dev)
         bs = b["image"].shape[0]
         noise = torch.rand(bs, cfg.noise_dim, generator=g).to(dev) if cfg.noise_dim else None
-        out = model(bd["image"], bd["ee"], bd["gripper"], bd["prev_label"], bd["action"], noise=noise)
+        out = model(bd["image"], bd["ee"], bd["gripper"], bd["prev_label"], bd["action"], noise=noise,
+                    **model_inputs(bd))
         winner = hypothesis_costs(out, model_targets(bd), cfg)["total"].argmin(1)
         o = {k: out[k].float().cpu().numpy() for k in ("image", "arm", "gripper", "label_logits")}
         t = {k: b[k].numpy() for k in ("goal_image", "goal_arm", "goal_gripper", "next_label")}
@@ -218,8 +251,20 @@ def evaluate(run_dir: str | os.PathLike, data_dir: str | os.PathLike | Dataset, 
         acc["winner"].append(winner.cpu().numpy())
         acc["value"].append(out["value"].float().cpu().numpy())
         acc["success"].append(b["success"].numpy())
-        acc["prior_pred"].append(out["prior_logits"].argmax(-1).cpu().numpy())
-        acc["action"].append(b["action"].numpy())
+        pred = out["prior_logits"].argmax(-1).cpu().numpy()
+        success = b["success"].numpy() > 0.5
+        if cfg.prompt_dim:  # the taken option is candidate 0, on option-start frames
+            acc["prior_correct"].append(np.where(success & (b["prior_valid"].numpy() > 0.5), pred == 0, np.nan))
+        else:
+            acc["prior_correct"].append(np.where(success, pred == b["action"].numpy(), np.nan))
+        acc["yaw_err_deg"].append(_yaw_errors(out, b, cfg))
+        changed = changed_pixels(b["image"], b["goal_image"]).numpy()[:, None]            # (B,1,H,W)
+        err = np.abs(o["image"] - b["goal_image"].numpy()[:, None]).mean(2)               # (B,N,H,W)
+        n_changed = np.maximum(changed.reshape(bs, -1).sum(-1), 1.0)
+        acc["change_mae"].append(np.where(n_changed[:, None] > 0, (err * changed).reshape(bs, cfg.n_hypotheses, -1)
+                                          .sum(-1) / n_changed[:, None], np.nan))
+        copy = np.abs(b["image"].numpy() - b["goal_image"].numpy()).mean(1)[:, None]
+        acc["change_mae_copy"].append((copy * changed).reshape(bs, -1).sum(-1) / n_changed)
         acc["trial_seed"].append(b["trial_seed"].numpy())
         acc["option_start"].append(np.isin(b["action"].numpy(), starts))
         err_px = np.full(bs, np.nan)
