@@ -266,8 +266,9 @@ class LearnedGoalSampler:
         if enc is None:
             if self.prompts is not None and self._goal_code is None:
                 self._prompts_of([])  # the one-line error: no problem told
+            goal = {} if self._goal_code is None else {"goal": self._goal_code}  # goal-conditioned models only
             enc = self.runtime.encode(obs.image, self.encode_ee(obs.ee_pose), obs.gripper / self.gripper_max,
-                                      self._label_index(prev), goal=self._goal_code)
+                                      self._label_index(prev), **goal)
         _remember(self._by_content, key, enc)
         _remember(self._by_id, id(obs), (obs, enc))  # holding obs keeps its id from being reused
         return enc
@@ -302,7 +303,8 @@ class LearnedGoalSampler:
         noise = self.rng.random((len(rows), n_h, d), dtype=np.float32) if d else None
         enc = self.encode(obs)
         prompts = None if self.prompts is None else np.repeat(self._prompts_of(actions), repeats, axis=0)
-        out = self.runtime.imagine(enc, rows, noise, images=self.images, prompts=prompts)
+        extra = {} if prompts is None else {"prompts": prompts}
+        out = self.runtime.imagine(enc, rows, noise, images=self.images, **extra)
         per = repeats * n_h
         arm, score = out["arm"].reshape(len(actions), per, -1), out["score"].reshape(len(actions), per)
         images = None if out["image"] is None else out["image"].reshape(len(actions), per, *out["image"].shape[2:])
