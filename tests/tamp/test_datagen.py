@@ -360,3 +360,28 @@ def test_records_store_each_objects_colour_pose_and_the_frames_object_by_index(t
         cols_old = object_columns(f)
     assert np.isnan(cols_old["object_rgba"]).all() and (cols_old["object"] == -1).all()
     assert cols_old["object_rgba"].shape == cols["object_rgba"].shape
+
+
+def test_each_trial_stores_its_goal_and_the_expert_settings_are_in_the_manifest(tmp_path):
+    from tamp.datagen.store import object_columns
+    from tamp.domains.stack.prompts import parse_goal
+
+    out = tmp_path / "random"
+    m = generate(str(ROOT / "problems" / "stack_random.yaml"), out, 2, seed=3, workers=1, shard_size=2,
+                 expert=ExpertConfig(goal_bias=0.7), progress=False)
+    assert m["expert"]["goal_bias"] == 0.7
+    with h5py.File(out / "shard_00000.h5", "r") as f:
+        goals = object_columns(f)["goal"]
+        seeds = f["trials/seed"][:]
+    for text, seed in zip(goals, seeds):
+        assert parse_goal(text) == load_problem(ROOT / "problems" / "stack_random.yaml", seed=int(seed)).goal
+
+
+def test_cli_expert_settings_are_checked_in_one_line(tmp_path):
+    for flag, words in (("bogus=1", "goal_bias"), ("goal_bias=high", "not a float"), ("goal_bias", "KEY=VALUE")):
+        proc = subprocess.run([sys.executable, "-m", "tamp.datagen", PROBLEM, "--trials", "1", "--out",
+                               str(tmp_path / "x"), "--expert", flag], capture_output=True, text=True, timeout=120)
+        assert proc.returncode == 2 and "Traceback" not in proc.stderr, proc.stderr
+        lines = proc.stderr.strip().splitlines()
+        assert len(lines) == 1 and words in lines[0], proc.stderr
+    assert not (tmp_path / "x").exists()
