@@ -286,6 +286,26 @@ class LearnedGoalSampler:
     def propose_many(self, obs: Observation, actions: list[Action], k: int) -> dict[Action, list[GoalProposal]]:
         """`propose` for several options of one observation in one batched pass of the network (the
         observation encoded once); the same proposals as asking one by one with the same noise."""
+        return self._imagined(obs, actions, k, self.images)
+
+    def imagine(self, obs: Observation, action: Action, k: int) -> list[GoalProposal]:
+        """k imagined key goals of `action`, each with its imagined goal image (the scene as the network
+        pictures it there: the arm at the goal, a held block carried), best imagined value first. The
+        same poses and scores as `propose` with the same noise; images need the torch runtime, which is
+        loaded here when the sampler runs the ONNX export."""
+        return self._imagined(obs, [action], k, True)[action]
+
+    def _image_runtime(self) -> Any:
+        if getattr(self.runtime, "draws_images", True):
+            return self.runtime
+        if getattr(self, "_torch_runtime", None) is None:
+            from .runtime import TorchRuntime
+
+            self._torch_runtime = TorchRuntime(self.model, None, 0)
+        return self._torch_runtime
+
+    def _imagined(self, obs: Observation, actions: list[Action], k: int,
+                  images: bool) -> dict[Action, list[GoalProposal]]:
         actions = list(dict.fromkeys(actions))
         if not actions:
             return {}
@@ -301,10 +321,16 @@ class LearnedGoalSampler:
         rows = np.repeat([self.index[label] for label in labels], repeats)
         d = self.cfg.noise_dim
         noise = self.rng.random((len(rows), n_h, d), dtype=np.float32) if d else None
-        enc = self.encode(obs)
         prompts = None if self.prompts is None else np.repeat(self._prompts_of(actions), repeats, axis=0)
         extra = {} if prompts is None else {"prompts": prompts}
-        out = self.runtime.imagine(enc, rows, noise, images=self.images, **extra)
+        runtime = self._image_runtime() if images else self.runtime
+        if runtime is self.runtime:
+            enc = self.encode(obs)
+        else:  # the torch runtime's own encoding of the observation (not cached: imagining is rare)
+            goal = {} if self._goal_code is None else {"goal": self._goal_code}
+            enc = runtime.encode(obs.image, self.encode_ee(obs.ee_pose), obs.gripper / self.gripper_max,
+                                 self._label_index(getattr(obs, "prev_label", None) or "none"), **goal)
+        out = runtime.imagine(enc, rows, noise, images=images, **extra)
         per = repeats * n_h
         arm, score = out["arm"].reshape(len(actions), per, -1), out["score"].reshape(len(actions), per)
         images = None if out["image"] is None else out["image"].reshape(len(actions), per, *out["image"].shape[2:])

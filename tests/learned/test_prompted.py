@@ -125,3 +125,22 @@ def test_the_onnx_export_of_a_prompted_model_matches_torch(run, tmp_path):
     legal = d.legal_actions(d.symbolic_state(world, state))
     a, b = t.propose_many(obs, legal, 4), o.propose_many(obs, legal, 4)
     assert max(np.abs(x.pose - y.pose).max() for k in a for x, y in zip(a[k], b[k])) < 1e-4
+
+
+def test_imagine_returns_goal_images_with_the_proposals_poses(run, tmp_path):
+    pytest.importorskip("onnx")
+    out, _ = run
+    weights = tmp_path / "model.pt"
+    weights.write_bytes((out / "model.pt").read_bytes())
+    subprocess.run([sys.executable, "-m", "learned.export", str(weights)], check=True, capture_output=True, timeout=300)
+    problem, d, world, state, obs = _scene(7)
+    action = d.legal_actions(d.symbolic_state(world, state))[0]
+    s = LearnedGoalSampler.load(weights, seed=4)  # the ONNX runtime: imagine loads torch for the images
+    s.check_problem(problem)
+    imagined = s.imagine(obs, action, 4)
+    assert all(p.image.shape == (64, 64, 3) and p.image.dtype == np.uint8 for p in imagined)
+    again = LearnedGoalSampler.load(weights, seed=4)
+    again.check_problem(problem)
+    plain = again.propose(obs, action, 4)
+    assert all(p.image is None for p in plain)
+    assert all(np.allclose(a.pose, b.pose, atol=1e-4) for a, b in zip(imagined, plain))
