@@ -59,6 +59,7 @@ class OnnxRuntime:
     """The two exported graphs in ONNX Runtime sessions on the CPU, with the planning thread policy."""
 
     device = "cpu (onnxruntime)"
+    draws_images = False  # poses only: goal images need the torch runtime
 
     def __init__(self, encoder: "ort.InferenceSession", imaginer: "ort.InferenceSession", cfg: ModelConfig,
                  vocabulary: tuple[str, ...], domain: str | None, prior: "ort.InferenceSession | None" = None) -> None:

@@ -30,6 +30,8 @@ class Encoding:
 class TorchRuntime:
     """A GoalPredictor in eval and inference mode on one device, with numpy in and out."""
 
+    draws_images = True
+
     def __init__(self, model: GoalPredictor, device: str | torch.device | None = None,
                  threads: int | None = None) -> None:
         n = planning_threads(threads)
