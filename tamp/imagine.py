@@ -10,7 +10,8 @@ COLORS = {"chosen": "tab:green", "feasible": "tab:blue", "infeasible": "tab:red"
 
 
 def imagination_grid(world, rows: list[dict], path: str | Path, per_row: int = 8) -> Path:
-    """Write a PNG: one row per plan step, current image then up to `per_row` imagined goals."""
+    """Write a PNG: one row per plan step, the current image, the actual image where the chosen option's
+    first sub-action ended (when the row has one), then up to `per_row` imagined goals."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -18,16 +19,19 @@ def imagination_grid(world, rows: list[dict], path: str | Path, per_row: int = 8
 
     if not rows:
         raise ValueError("nothing to draw: the search made no proposals")
-    cols = 1 + per_row
+    cols = 2 + per_row
     fig, axes = plt.subplots(len(rows), cols, figsize=(cols * 1.35, len(rows) * 1.6), squeeze=False)
     for r, row in enumerate(rows):
         for ax in axes[r]:
             ax.axis("off")
         axes[r, 0].imshow(world.render(row["state"]))
         axes[r, 0].set_title(f"step {r}: now", fontsize=6)
+        if row.get("actual") is not None:  # what the chosen goal really looked like, beside what was imagined
+            axes[r, 1].imshow(world.render(row["actual"]))
+            axes[r, 1].set_title("actual at the goal", fontsize=6, color=COLORS["chosen"])
         entries = sorted(row["entries"], key=lambda e: (e["status"] != "chosen", e["status"] == "untried",
                                                         -e["score"]))[:per_row]
-        for c, e in enumerate(entries, start=1):
+        for c, e in enumerate(entries, start=2):
             ax = axes[r, c]
             img = e["image"] if e["image"] is not None else np.full((64, 64, 3), 200, np.uint8)
             ax.imshow(img)

@@ -316,8 +316,10 @@ def check_search(name: str) -> None:
 
 
 def imagined_rows(search, max_alternatives: int = 3) -> list[dict]:
-    """For each node along the chosen plan (or the root alone): the state and the proposals the
-    search looked at, each with its action, score and status (chosen, infeasible, feasible, untried)."""
+    """For each node along the chosen plan (or the root alone): the state, the proposals the search
+    looked at, each with its action, score and status (chosen, infeasible, feasible, untried), and
+    "actual": the world state where the chosen option's first sub-action really ended (the moment
+    its imagined goal image pictures), None where nothing was chosen."""
     chosen = [c for _, c in (search.best or [])]
     rows, node = [], search.root
     for depth in range(len(chosen) + 1):
@@ -333,6 +335,11 @@ def imagined_rows(search, max_alternatives: int = 3) -> list[dict]:
                                                       ("feasible" if c.refinement.ok else "infeasible"))
                 entries.append({"action": str(edge.action), "score": p.score, "status": status, "image": p.image,
                                 "reason": c.refinement.reason if c is not None else ""})
-        rows.append({"state": node.state, "entries": entries})
+        actual = None
+        if pick is not None and pick.refinement.steps:
+            first = pick.refinement.steps[0]
+            if first.start_state is not None and len(first.waypoints):
+                actual = first.start_state.with_q(first.waypoints[-1])
+        rows.append({"state": node.state, "entries": entries, "actual": actual})
         node = pick.node if pick is not None else None
     return rows

@@ -119,3 +119,23 @@ def test_a_solve_asked_for_images_imagines_them_and_one_not_asked_does_not():
         assert r.success and entries, r.reason
         assert all((e["image"] is not None) == images for e in entries)
         assert all(e["image"].shape == (64, 64, 3) for e in entries if images)
+
+
+def test_the_imagination_grid_shows_the_actual_goal_beside_the_imagined_ones(tmp_path):
+    from tamp.imagine import imagination_grid
+    from tamp.search import imagined_rows
+    from tamp.solve import solve
+
+    problem = load_problem(PROBLEM, seed=SEEDS[0])
+    r = solve(problem, "learned", seed=SEEDS[0], images=True)
+    rows = imagined_rows(r.search)
+    n = len(r.plan.options)
+    assert r.success and n <= len(rows) <= n + 1  # (the goal node has no row when it was never expanded)
+    assert all(row["actual"] is not None for row in rows[:n]) and all(row["actual"] is None for row in rows[n:])
+    first = r.plan.steps[0]
+    np.testing.assert_allclose(rows[0]["actual"].q, first.waypoints[-1])  # where the first sub-action ended
+    import matplotlib.image
+
+    path = imagination_grid(get_domain("stack").make_world(problem), rows, tmp_path / "grid.png")
+    img = matplotlib.image.imread(path)
+    assert img.ndim == 3 and img.shape[1] > img.shape[0]
