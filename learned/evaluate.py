@@ -85,6 +85,9 @@ METRICS: dict[str, tuple[str, bool | None, tuple[float, float]]] = {
                              (0.0, math.inf)),
     "anchor_err_cm_median": ("action's object's world position read off the image (anchor): error, median (cm)",
                              True, (0.0, math.inf)),
+    "hypothesis_spread_cm_median": ("largest distance between two hypotheses' tool positions, median (cm)", None,
+                                    (0.0, math.inf)),
+    "start_hypothesis_spread_cm_median": ("the same on option-start goals (cm)", None, (0.0, math.inf)),
     "object_yaw_err_deg_median": ("action's object's yaw read off the image (object-yaw head): error modulo its "
                                   "symmetry, median (deg)", True, (0.0, 180.0)),
     "image_change_mae_best": ("image MAE on the pixels that change from start to goal, best hypothesis", True,
@@ -180,6 +183,11 @@ def summarize(acc: dict[str, np.ndarray], n_hypotheses: int, gripper_max_m: floa
     located = acc.get("locate_err_px")
     if located is not None and np.isfinite(located).any():
         m["locate_err_px_median"] = np.nanmedian(located)
+    spread = acc.get("spread_cm")
+    if spread is not None:
+        m["hypothesis_spread_cm_median"] = np.median(spread)
+        if start is not None and start.any():
+            m["start_hypothesis_spread_cm_median"] = np.median(spread[start])
     yaw = acc.get("yaw_err_deg")
     if yaw is not None and np.isfinite(yaw).any():
         m["object_yaw_err_deg_median"] = np.nanmedian(yaw)
@@ -230,7 +238,7 @@ def evaluate(run_dir: str | os.PathLike, data_dir: str | os.PathLike | Dataset, 
     keys = ("image_mae", "pos_err_m", "ori_err_deg", "gripper_err", "label_correct")
     acc: dict[str, list] = {k: [] for k in keys + ("winner", "value", "success", "prior_correct", "trial_seed",
                                                   "option_start", "locate_err_px", "anchor_err_cm", "yaw_err_deg",
-                                                  "change_mae", "change_mae_copy")}
+                                                  "change_mae", "change_mae_copy", "spread_cm")}
     starts = np.array(sorted(option_start_labels(vocab)), dtype=np.int64)
     shown: list[dict] = []
     spare: list[dict] = []
@@ -258,6 +266,8 @@ def evaluate(run_dir: str | os.PathLike, data_dir: str | os.PathLike | Dataset, 
         else:
             acc["prior_correct"].append(np.where(success, pred == b["action"].numpy(), np.nan))
         acc["yaw_err_deg"].append(_yaw_errors(out, b, cfg))
+        xyz = o["arm"][..., :3]  # how far apart the hypotheses are: the largest pairwise distance (cm)
+        acc["spread_cm"].append(100.0 * np.linalg.norm(xyz[:, :, None] - xyz[:, None], axis=-1).max((1, 2)))
         changed = changed_pixels(b["image"], b["goal_image"]).numpy()[:, None]            # (B,1,H,W)
         err = np.abs(o["image"] - b["goal_image"].numpy()[:, None]).mean(2)               # (B,N,H,W)
         n_changed = np.maximum(changed.reshape(bs, -1).sum(-1), 1.0)
