@@ -43,11 +43,12 @@ def main() -> None:
         d = domain_of(problem)
         world = d.make_world(problem)
         state = world.initial_state()
-        worlds.append((d, world, state, d.legal_actions(d.symbolic_state(world, state))))
+        worlds.append((d, world, state, d.legal_actions(d.symbolic_state(world, state)), problem))
     fresh, cached, batched = [], [], []
     with busy_load(args.load):
         time.sleep(0.5 if args.load else 0.0)
-        for d, world, state, actions in tqdm(worlds, desc="worlds"):
+        for d, world, state, actions, problem in tqdm(worlds, desc="worlds"):
+            sampler.check_problem(problem)  # a prompted model learns the world's colours and goal here
             for _ in range(args.repeat):
                 for a in actions:
                     obs = d.sampler_observation(world, state)
