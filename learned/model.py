@@ -197,14 +197,18 @@ class ObjectYaw(nn.Module):
                                   nn.Conv2d(16, 16, 3, stride=2, padding=1), nn.ReLU(inplace=True))
         self.out = _head(16 * 5 * 5, cfg.head_dim, 2)
 
-    def forward(self, f_full: Tensor, where: Tensor) -> Tensor:
-        """(B, 2) for features (B or 1, C, S, S) and object pixels where (B, 2) (x, y in [-1, 1])."""
+    def crop(self, f_full: Tensor, where: Tensor) -> Tensor:
+        """(B, C, 9, 9): the features around each pixel `where` (B, 2) (x, y in the soft-argmax's [-1, 1],
+        pixel centres at -1 + 2 i / (S - 1)), bilinearly sampled; zeros outside the image."""
         b = where.shape[0]
         offs = (torch.arange(self.CROP, device=where.device, dtype=where.dtype) - self.CROP // 2) * self.step
         gy, gx = torch.meshgrid(offs, offs, indexing="ij")
         grid = torch.stack([gx, gy], dim=-1)[None] + where.detach()[:, None, None, :]  # (B, 9, 9, 2)
-        crop = F.grid_sample(f_full.expand(b, -1, -1, -1), grid, align_corners=True)
-        return self.out(self.conv(crop).flatten(1))
+        return F.grid_sample(f_full.expand(b, -1, -1, -1), grid, align_corners=True)
+
+    def forward(self, f_full: Tensor, where: Tensor) -> Tensor:
+        """(B, 2) for features (B or 1, C, S, S) and object pixels where (B, 2) (x, y in [-1, 1])."""
+        return self.out(self.conv(self.crop(f_full, where)).flatten(1))
 
 
 class _SkipFuse(nn.Module):

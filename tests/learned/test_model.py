@@ -214,3 +214,20 @@ def test_save_load_round_trip(tmp_path):
             for k in ("image", "arm", "gripper", "label_logits", "value", "prior_logits", "h", "h_next",
                       "value_next"):
                 assert torch.equal(out[k], ref[k]), k
+
+
+def test_the_object_yaw_head_crops_the_features_around_the_located_pixel():
+    from learned.model import ObjectYaw
+
+    cfg = get_config("tiny", object_yaw=True)
+    head = ObjectYaw(cfg)
+    s = cfg.image_size
+    f = torch.zeros(1, cfg.filters, s, s)
+    f[0, 0, 20, 41] = 1.0  # row (y) 20, column (x) 41
+    where = torch.tensor([[-1 + 2 * 41 / (s - 1), -1 + 2 * 20 / (s - 1)], [-1 + 2 * 43 / (s - 1), -1 + 2 * 20 / (s - 1)]])
+    crop = head.crop(f, where)
+    c = ObjectYaw.CROP // 2
+    assert crop.shape == (2, cfg.filters, ObjectYaw.CROP, ObjectYaw.CROP)
+    assert crop[0, 0, c, c] == pytest.approx(1.0, abs=1e-4) and crop[0, 0].sum() == pytest.approx(1.0, abs=1e-4)
+    assert crop[1, 0, c, c - 2] == pytest.approx(1.0, abs=1e-4)  # the crop moved 2 px right: the hot pixel sits 2 px left
+    assert head(f, where).shape == (2, 2)
