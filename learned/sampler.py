@@ -106,6 +106,7 @@ class LearnedGoalSampler:
     """Goal proposals, action prior and value from the trained GoalPredictor."""
 
     needs_image = True
+    name = "learned"  # how a solve's result names it
 
     def __init__(self, model: GoalPredictor, vocabulary: tuple[str, ...], device: str | None = None,
                  seed: int = 0, domain: str = "stack", source: str | Path | None = None, *,

@@ -35,9 +35,11 @@ VERIFY = ("physics", "kinematic")
 DEFAULT_VERIFY = "physics"  # the CLI's default; solve() defaults to the fast kinematic check
 
 
-def make_sampler(name: str, seed: int = 0, domain: str = "stack", images: bool = False) -> GoalSampler:
+def make_sampler(name: str, seed: int = 0, domain: str = "stack", images: bool = False,
+                 weights: str | Path | None = None) -> GoalSampler:
     """A sampler by name for a domain: its baselines ("geometric", "heuristic", "uniform"), or "learned", which
-    loads the domain's shipped weights (learned.LearnedGoalSampler; `images`: also imagine goal images)."""
+    loads the domain's shipped weights, or the `weights` file given (learned.LearnedGoalSampler; `images`: also
+    imagine goal images)."""
     d = get_domain(domain)
     if name in d.samplers:
         return d.samplers[name](seed)
@@ -49,7 +51,9 @@ def make_sampler(name: str, seed: int = 0, domain: str = "stack", images: bool =
             from learned import LearnedGoalSampler  # imports torch; tamp itself never does
         except ImportError as err:
             raise UserError(f"--sampler learned: the learned sampler is not available ({err})") from None
-        return LearnedGoalSampler.load(domain=d.name, images=images)  # noise seed 0, as before domains existed
+        return LearnedGoalSampler.load(weights, domain=d.name, images=images)  # noise seed 0, as before domains existed
+    if weights is not None:
+        raise UserError(f"--weights: only the learned sampler reads weights, not --sampler {name}")
     raise UserError(f"--sampler: unknown sampler {name!r} (choose from {', '.join(SAMPLERS)})")
 
 
@@ -95,7 +99,7 @@ def solve(problem: Any, sampler: GoalSampler | str | None = None, seed: int = 0,
     check_search(search)  # before the world is built (--search pddl without its extra: one line)
     domain = domain_of(problem)
     name = sampler if isinstance(sampler, str) else (default_sampler_name() if sampler is None else
-                                                     type(sampler).__name__)
+                                                     getattr(sampler, "name", type(sampler).__name__))
     if sampler is None or isinstance(sampler, str):
         sampler = make_sampler(name, seed, domain.name, images=images)
     check_sampler(sampler, problem)
@@ -230,6 +234,9 @@ def parse_args(argv: list[str] | None) -> argparse.Namespace:
                          "its content out of training (stack_random.yaml's held-out colours)")
     ap.add_argument("--sampler", choices=SAMPLERS, default=None,
                     help=f"goal sampler (default {DEFAULT_SAMPLER}; learned = the shipped network, from pixels)")
+    ap.add_argument("--weights", type=Path, default=None,
+                    help="the learned sampler's weights file (default: the domain's shipped ones, e.g. "
+                         "learned/weights/stack_prompted/model.pt for any block colours)")
     ap.add_argument("--iterations", type=int, default=SearchConfig.max_iterations,
                     help=f"search budget in iterations: decides the result (default {SearchConfig.max_iterations})")
     ap.add_argument("--time-limit", type=float, default=30.0,
@@ -275,11 +282,15 @@ def main(argv: list[str] | None = None) -> int:
         write_scene(problem, args.scene_out)
         print(f"wrote {args.scene_out}")
     world = domain_of(problem).make_world(problem)
+    if args.weights is not None and name != "learned":
+        raise UserError(f"--weights: only the learned sampler reads weights, not --sampler {name}")
     if args.execute:  # option by option with execution noise (tamp/closed_loop.py)
-        sampler = make_sampler(name, args.seed, problem.domain)
+        sampler = make_sampler(name, args.seed, problem.domain, weights=args.weights)
         check_sampler(sampler, problem)
         return closed_loop.run_cli(args, problem, world, sampler, name)
-    result = solve(problem, name, seed=args.seed, plan_time_limit_s=args.time_limit, max_iterations=args.iterations,
+    chosen = name if args.weights is None else make_sampler(name, args.seed, problem.domain, bool(args.imagine),
+                                                              args.weights)
+    result = solve(problem, chosen, seed=args.seed, plan_time_limit_s=args.time_limit, max_iterations=args.iterations,
                    world=world, search=args.search, verify=args.verify, images=bool(args.imagine))
     print(summary(result))
     if args.imagine:
