@@ -2,7 +2,7 @@
 
 Run: python benchmarks/solve.py --seeds 0:100 [--samplers geometric,uniform] [--time-limit 10]
      [--problem problems/stack_obstacle.yaml] [--split train|test] [--verify kinematic|physics] [--workers 2]
-     [--dataset data/stack_obstacle_7500] [--load N] [--ablate] [--set FIELD=VALUE ...]
+     [--dataset data/stack_obstacle_7500] [--load N] [--ablate] [--set FIELD=VALUE ...] [--weights W.pt]
 Each solve runs in a fresh worker process (so peak RSS is that of one solve process). With
 --dataset, the worlds that share a layout with a training world (every object on the same spot,
 tamp.datagen.layouts) are counted, and the table is repeated for the layout-disjoint worlds. A sampler
@@ -36,16 +36,20 @@ def parse_seeds(text: str) -> list[int]:
 ABLATION = ("geometric", "learned", "geometric/learned", "learned/geometric", "heuristic", "learned/heuristic")
 
 
-def build_sampler(spec: str, seed: int, domain: str):
-    """A sampler by name, or "PROPOSALS/SCORES": a CompositeSampler of the two named samplers."""
+def build_sampler(spec: str, seed: int, domain: str, weights: str | None = None):
+    """A sampler by name, or "PROPOSALS/SCORES": a CompositeSampler of the two named samplers (the learned
+    one from `weights` when given, else the domain's shipped weights)."""
     from tamp.solve import make_sampler
 
+    def named(name: str):
+        return make_sampler(name, seed, domain, weights=weights if name == "learned" else None)
+
     if "/" not in spec:
-        return make_sampler(spec, seed, domain)
+        return named(spec)
     from tamp.composite import CompositeSampler
 
     proposals, scores = spec.split("/")
-    return CompositeSampler(make_sampler(proposals, seed, domain), make_sampler(scores, seed, domain))
+    return CompositeSampler(named(proposals), named(scores))
 
 
 def count_motion_per_refinement(domain_name: str) -> dict:
@@ -95,7 +99,7 @@ def where_motion_goes(search, spent: dict) -> dict:
 def one(job: tuple) -> dict:
     """Solve one seeded world in this (fresh) process; return its figures (a sampler's refusal of the
     problem, a UserError, is a failure with refused=True)."""
-    problem_path, sampler, seed, time_limit, search, settings, split, verify = job
+    problem_path, sampler, seed, time_limit, search, settings, split, verify, weights = job
     from tamp.cli import UserError
     from tamp.domains import domain_of
     from tamp.plan import SearchStats
@@ -108,7 +112,7 @@ def one(job: tuple) -> dict:
     spent = count_motion_per_refinement(domain_of(problem).name)
     config = SearchConfig(plan_time_limit_s=time_limit, **settings)
     try:
-        result = solve(problem, build_sampler(sampler, seed, domain_of(problem).name), seed=seed, config=config,
+        result = solve(problem, build_sampler(sampler, seed, domain_of(problem).name, weights), seed=seed, config=config,
                        search=search, verify=verify)
     except UserError as err:
         return {"sampler": sampler, "seed": seed, "success": False, "solved": False, "reason": str(err),
@@ -150,6 +154,7 @@ def main() -> None:
     ap.add_argument("--split", choices=("train", "test"), default=None,
                     help="training worlds (the default) or held-out ones (stack_random.yaml's held-out colours)")
     ap.add_argument("--samplers", default="geometric,uniform")
+    ap.add_argument("--weights", default=None, help="the learned sampler's weights (default: the shipped ones)")
     ap.add_argument("--time-limit", type=float, default=10.0)
     ap.add_argument("--verify", choices=("kinematic", "physics"), default="kinematic",
                     help="how an executed plan is verified: the fast kinematic rules (default) or the physics simulator")
@@ -166,7 +171,7 @@ def main() -> None:
     samplers = list(ABLATION) if args.ablate else args.samplers.split(",")
     settings = {k: float(v) if "." in v else int(v) for k, v in (kv.split("=", 1) for kv in args.set)}
     # interleaved by world, so that a change of the machine's load falls on every sampler alike
-    jobs = [(args.problem, s, seed, args.time_limit, args.search, settings, args.split, args.verify)
+    jobs = [(args.problem, s, seed, args.time_limit, args.search, settings, args.split, args.verify, args.weights)
             for seed in seeds for s in samplers]
     rows = []
     with busy_load(args.load), ProcessPoolExecutor(max_workers=args.workers, max_tasks_per_child=1) as pool:

@@ -38,6 +38,9 @@ def test_the_weights_and_model_cards_are_package_data():
     for folder in (weights, weights / "navigate"):
         for name in ("model.pt", "config.json", "MODEL_CARD.md", "eval.json", "eval.md"):
             assert (folder / name).is_file(), folder / name
+    for name in ("model.pt", "config.json", "MODEL_CARD.md", "eval_random.json", "eval_obstacle.json",
+                 "model.encoder.onnx", "model.imagine.onnx", "model.prior.onnx"):
+        assert (weights / "stack_prompted" / name).is_file(), name  # the colour-agnostic stacking model
     for name in known_domains():
         path = weights_for(name)
         assert path.is_file() and path == files("learned") / get_domain(name).learned.weights

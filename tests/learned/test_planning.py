@@ -139,3 +139,20 @@ def test_the_imagination_grid_shows_the_actual_goal_beside_the_imagined_ones(tmp
     path = imagination_grid(get_domain("stack").make_world(problem), rows, tmp_path / "grid.png")
     img = matplotlib.image.imread(path)
     assert img.ndim == 3 and img.shape[1] > img.shape[0]
+
+
+PROMPTED = ROOT / "learned" / "weights" / "stack_prompted" / "model.pt"
+
+
+def test_the_prompted_weights_plan_a_world_with_colours_they_never_saw(tmp_path):
+    """learned/weights/stack_prompted names blocks by colour: a held-out stack_random world (cyan and magenta
+    never appeared in training) is planned, executed and verified in physics from the CLI."""
+    out = tmp_path / "plan.json"
+    proc = subprocess.run([sys.executable, "-m", "tamp.solve", "problems/stack_random.yaml", "--split", "test",
+                           "--seed", "100001", "--weights", str(PROMPTED), "--json", str(out)], cwd=ROOT,
+                          capture_output=True, text=True, timeout=300)
+    assert proc.returncode == 0, proc.stdout + proc.stderr
+    result = json.loads(out.read_text())
+    assert result["sampler"] == "learned" and result["success"] is True
+    problem = load_problem(ROOT / "problems/stack_random.yaml", seed=100001, split="test")
+    assert {"cyan", "magenta"} & {b.name for b in problem.blocks}

@@ -252,3 +252,11 @@ def test_the_physics_verdict_decides_and_its_reason_is_the_result_s():
     assert not ok and reason.startswith("in physics:") and "toppled" in reason, reason
     assert record["verdict"] == "failed" and record["kinematic"]["verdict"] == "failed"
     assert len(frames) > 10  # the simulated run, for the recording
+
+
+def test_weights_are_for_the_learned_sampler_only(tmp_path):
+    for args, words in ((["--sampler", "geometric", "--weights", "x.pt"], "only the learned sampler"),
+                        (["--weights", str(tmp_path / "none.pt")], "weights file not found")):
+        r = subprocess.run([sys.executable, "-m", "tamp.solve", "problems/stack_obstacle.yaml", *args], cwd=ROOT,
+                           capture_output=True, text=True, timeout=120)
+        assert r.returncode == 2 and words in r.stderr and "Traceback" not in r.stderr, r.stderr
