@@ -137,6 +137,7 @@ class LearnedGoalSampler:
             raise UserError(f"{self.source}: a prompted model, but the {domain!r} domain has no prompt hooks")
         self.actions = [] if self.prompts else list(self.hooks.actions(self.vocab))
         self.colours: dict | None = None  # {object: appearance} of the problem in use (prompted models)
+        self.goal: Any = None  # that problem's goal
         self._goal_code: np.ndarray | None = None
         self.rng = np.random.default_rng(seed)  # the transforms' noise z, drawn per call
         self._by_id: OrderedDict = OrderedDict()  # id(obs) -> (obs, Encoding)
