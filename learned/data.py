@@ -67,6 +67,14 @@ def dataset_camera(ds: Dataset) -> CameraSpec | None:
     return load_problem(path, seed=0).camera
 
 
+def reference_index(labels: np.ndarray, vocab: tuple[str, ...]) -> np.ndarray:
+    """Each label's reference object as an index into the vocabulary's objects (`object_names`, the
+    order of state/block_poses), -1 where the label has none; labels (N,) indices into vocab."""
+    names = object_names(vocab)
+    return np.array([names.index(r) if (r := reference_object(l)) in names else -1 for l in vocab],
+                    np.int64)[labels]
+
+
 def reference_pixels(block_poses: np.ndarray, labels: np.ndarray, vocab: tuple[str, ...],
                      camera: CameraSpec) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Where each label's reference object is in its start image, in the soft-argmax's [-1, 1]
@@ -75,8 +83,7 @@ def reference_pixels(block_poses: np.ndarray, labels: np.ndarray, vocab: tuple[s
 
     block_poses (N, n_objects, 4, 4) world poses; labels (N,) indices into vocab.
     """
-    names = object_names(vocab)
-    ref = np.array([names.index(r) if (r := reference_object(l)) in names else -1 for l in vocab])[labels]
+    ref = reference_index(labels, vocab)
     valid = ref >= 0
     centres = block_poses[np.arange(len(labels)), np.maximum(ref, 0), :3, 3]
     uv = project_to_image(camera, centres) - 0.5 if len(labels) else np.zeros((0, 2))
@@ -89,23 +96,21 @@ def reference_pixels(block_poses: np.ndarray, labels: np.ndarray, vocab: tuple[s
 def reference_yaws(block_poses: np.ndarray, labels: np.ndarray, vocab: tuple[str, ...]) -> np.ndarray:
     """The world yaw (rad) of each label's reference object, (N,) (0 where it has none); block_poses
     (N, n_objects, 4, 4), labels (N,) indices into vocab, as in reference_pixels."""
-    names = object_names(vocab)
-    ref = np.array([names.index(r) if (r := reference_object(l)) in names else -1 for l in vocab])[labels]
+    ref = reference_index(labels, vocab)
     R = block_poses[np.arange(len(labels)), np.maximum(ref, 0), :2, :2]
     return np.nan_to_num(np.arctan2(R[:, 1, 0], R[:, 0, 0])).astype(np.float32)
 
 
 def load_shard(path: Path, split: str, holdout: float, vocab: tuple[str, ...] | None = None,
                camera: CameraSpec | None = None, *, encode: Callable[[np.ndarray], np.ndarray],
-               gripper_max: float, prompts: Any = None, objects: tuple[str, ...] | None = None,
-               default_goal: str = "") -> dict[str, np.ndarray]:
+               gripper_max: float, prompts: Any = None,
+               objects: tuple[str, ...] | None = None) -> dict[str, np.ndarray]:
     """All frames of one shard in `split` ("train", "test" or "all") as arrays; with the vocabulary
     and camera also each frame's reference object's pixel and world position (ref_px, ref_valid,
     ref_xyz; see reference_pixels). `encode` turns a stored pose vector into the network's and
     `gripper_max` is the opening that encodes as 1 (the dataset domain's, learned.pose.encoding_for).
     With `prompts` (the domain's PromptHooks) and the dataset's `objects`, labels become roles and the
-    frames gain what a prompted model reads (`prompted_columns`); `default_goal` stands for the goal
-    of trials that stored none (a problem file whose goal is fixed)."""
+    frames gain what a prompted model reads (`prompted_columns`)."""
     with h5py.File(path, "r") as f:
         seeds = f["trials/seed"][:]
         fr = {k: f[f"frames/{k}"][:] for k in ("trial", "step", "label", "prev_label", "start", "goal", "success")}
@@ -138,7 +143,7 @@ def load_shard(path: Path, split: str, holdout: float, vocab: tuple[str, ...] | 
         "trial_seed": seeds[fr["trial"][idx]].astype(np.int64), **extra,
     }
     if prompts is not None:
-        out.update(prompted_columns(prompts, vocab, objects, cols, fr, nxt, idx, default_goal))
+        out.update(prompted_columns(prompts, vocab, objects, cols, fr, nxt, idx))
     return out
 
 
@@ -146,7 +151,7 @@ MAX_OPTIONS = 12  # the prompted prior's candidate options per frame, padded (a 
 
 
 def prompted_columns(prompts: Any, vocab: tuple[str, ...], objects: tuple[str, ...], cols: dict, fr: dict,
-                     nxt: np.ndarray, idx: np.ndarray, default_goal: str) -> dict[str, np.ndarray]:
+                     nxt: np.ndarray, idx: np.ndarray) -> dict[str, np.ndarray]:
     """A prompted model's view of frames `idx`: role indices for action / prev_label / next_label, the
     action's prompt, the trial's goal code, and for the prior the candidate options of each option-start
     frame (the taken one first; options_mask marks real ones, prior_valid the frames that have them)."""
@@ -174,7 +179,7 @@ def prompted_columns(prompts: Any, vocab: tuple[str, ...], objects: tuple[str, .
         out["prompt"][row] = prompts.prompt(opt, rgb)
         trial = int(fr["trial"][i])
         if trial not in goals:
-            text = str(cols["goal"][trial]) or default_goal
+            text = str(cols["goal"][trial])  # "" in shards written before goals were stored
             goals[trial] = prompts.parse_goal(text) if text else None
         goal = goals[trial]
         if goal is not None:
