@@ -353,13 +353,14 @@ class GoalPredictor(nn.Module):
         return F.one_hot(labels.long(), self.cfg.num_labels).to(self.decoder.to_rgb.weight.dtype)
 
     def action_code(self, action: Tensor, prompt: Tensor | None = None) -> Tensor:
-        """What the transforms and heads read of an action: one-hot(label), and its prompt in a prompted model."""
+        """What the transforms and heads read of actions (any shape, e.g. (B,) or (B, C)): one-hot(label),
+        and in a prompted model its prompt (the same shape plus prompt_dim, or one row shared by all)."""
         a = self.one_hot(action)
         if not self.cfg.prompt_dim:
             return a
         if prompt is None:
             raise ValueError("this model is prompted: pass the actions' prompts (B, prompt_dim)")
-        return torch.cat([a, prompt.to(a.dtype).expand(a.shape[0], -1)], dim=-1)
+        return torch.cat([a, prompt.to(a.dtype).expand(*a.shape[:-1], -1)], dim=-1)
 
     def _with_goal(self, h: Tensor, goal: Tensor | None) -> Tensor:
         """h (..., h_dim) with the goal code (B, goal_dim) appended, for a goal-conditioned model."""
@@ -449,8 +450,8 @@ class GoalPredictor(nn.Module):
         if options is None:
             raise ValueError("this model's prior scores concrete options: pass options={label, prompt, ...}")
         c = options["label"].shape[1]
-        parts = [self._with_goal(h, goal)[:, None, :].expand(-1, c, -1), self.one_hot(options["label"]),
-                 options["prompt"].to(h.dtype)]
+        parts = [self._with_goal(h, goal)[:, None, :].expand(-1, c, -1),
+                 self.action_code(options["label"], options["prompt"])]
         if self.cfg.option_goal_dim:
             parts.append(options["option_goal"].to(h.dtype))
         logits = self.prior_head(torch.cat(parts, dim=-1)).squeeze(-1)
