@@ -139,6 +139,7 @@ class LearnedGoalSampler:
         self.colours: dict | None = None  # {object: appearance} of the problem in use (prompted models)
         self.goal: Any = None  # that problem's goal
         self._goal_code: np.ndarray | None = None
+        self._prior_inputs: tuple | None = None  # the problem's options as the prompted prior reads them
         self.rng = np.random.default_rng(seed)  # the transforms' noise z, drawn per call
         self._by_id: OrderedDict = OrderedDict()  # id(obs) -> (obs, Encoding)
         self._by_content: OrderedDict = OrderedDict()  # the observation's content -> Encoding
@@ -234,6 +235,10 @@ class LearnedGoalSampler:
         self.goal = problem.goal
         self._goal_code = np.asarray(self.prompts.goal_code(problem.goal, self.colours), np.float32)
         self.actions = [a for a in self.hooks.actions(d.vocabulary(problem)) if self._describable(a)]
+        self._prior_inputs = None if not self.actions else (  # fixed for the problem: made once, not per node
+            np.array([self.index[self.prompts.role(self.hooks.key_label(a))] for a in self.actions]),
+            self._prompts_of(self.actions),
+            np.stack([self.prompts.option_goal(self.goal, a) for a in self.actions]).astype(np.float32))
         self.forget()  # V(h) depends on the goal
 
     def _describable(self, action: Action) -> bool:
@@ -247,11 +252,23 @@ class LearnedGoalSampler:
         """The network's index of a label (a prompted model's: of the label's role); 0 ("none") if unknown."""
         return self.index.get(self.prompts.role(label) if self.prompts is not None else label, 0)
 
-    def _prompts_of(self, actions: list) -> np.ndarray:
-        if self.colours is None:
+    def _require_problem(self) -> None:
+        """A prompted model cannot run before `use_problem`: a one-line UserError saying so."""
+        if self.prompts is not None and self.colours is None:
             raise UserError(f"{self.source}: a prompted model must be told the problem first: "
                             "sampler.use_problem(problem) (tamp.solve does it through check_problem)")
+
+    def _prompts_of(self, actions: list) -> np.ndarray:
+        self._require_problem()
         return np.stack([self.prompts.prompt(a, self.colours) for a in actions]).astype(np.float32)
+
+    def _encode_with(self, runtime: Any, obs: Observation) -> Any:
+        """`obs` through `runtime`'s encoder (with the goal's code for a goal-conditioned model)."""
+        self._require_problem()
+        goal = {} if self._goal_code is None else {"goal": self._goal_code}
+        prev = getattr(obs, "prev_label", None) or "none"
+        return runtime.encode(obs.image, self.encode_ee(obs.ee_pose), obs.gripper / self.gripper_max,
+                              self._label_index(prev), **goal)
 
     # -- the network on one observation --------------------------------------------------------
     def encode(self, obs: Observation) -> Encoding:
@@ -266,11 +283,7 @@ class LearnedGoalSampler:
         key = (obs.image.tobytes(), tuple(np.round(obs.ee_pose, 6)), round(float(obs.gripper), 6), prev)
         enc = self._by_content.get(key)
         if enc is None:
-            if self.prompts is not None and self._goal_code is None:
-                self._prompts_of([])  # the one-line error: no problem told
-            goal = {} if self._goal_code is None else {"goal": self._goal_code}  # goal-conditioned models only
-            enc = self.runtime.encode(obs.image, self.encode_ee(obs.ee_pose), obs.gripper / self.gripper_max,
-                                      self._label_index(prev), **goal)
+            enc = self._encode_with(self.runtime, obs)
         _remember(self._by_content, key, enc)
         _remember(self._by_id, id(obs), (obs, enc))  # holding obs keeps its id from being reused
         return enc
@@ -326,12 +339,8 @@ class LearnedGoalSampler:
         prompts = None if self.prompts is None else np.repeat(self._prompts_of(actions), repeats, axis=0)
         extra = {} if prompts is None else {"prompts": prompts}
         runtime = self._image_runtime() if images else self.runtime
-        if runtime is self.runtime:
-            enc = self.encode(obs)
-        else:  # the torch runtime's own encoding of the observation (not cached: imagining is rare)
-            goal = {} if self._goal_code is None else {"goal": self._goal_code}
-            enc = runtime.encode(obs.image, self.encode_ee(obs.ee_pose), obs.gripper / self.gripper_max,
-                                 self._label_index(getattr(obs, "prev_label", None) or "none"), **goal)
+        # the torch runtime's own encoding when it draws images for an ONNX sampler (not cached: imagining is rare)
+        enc = self.encode(obs) if runtime is self.runtime else self._encode_with(runtime, obs)
         out = runtime.imagine(enc, rows, noise, images=images, **extra)
         per = repeats * n_h
         arm, score = out["arm"].reshape(len(actions), per, -1), out["score"].reshape(len(actions), per)
@@ -357,12 +366,9 @@ class LearnedGoalSampler:
         return {a: float(p[self.index[self.hooks.key_label(a)]]) for a in self.actions}
 
     def _option_prior(self, obs: Observation) -> dict[Action, float]:
-        if not self.actions:
+        if self._prior_inputs is None:  # no problem told yet, or one without options
             return {}
-        enc = self.encode(obs)
-        labels = np.array([self.index[self.prompts.role(self.hooks.key_label(a))] for a in self.actions])
-        goal_rel = np.stack([self.prompts.option_goal(self.goal, a) for a in self.actions]).astype(np.float32)
-        p = self.runtime.option_prior(enc, labels, self._prompts_of(self.actions), goal_rel)
+        p = self.runtime.option_prior(self.encode(obs), *self._prior_inputs)
         return {a: float(pa) for a, pa in zip(self.actions, p)}
 
     def value(self, obs: Observation) -> float:
