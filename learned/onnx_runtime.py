@@ -66,6 +66,7 @@ class OnnxRuntime:
         self.encoder, self.imaginer, self.prior, self.cfg = encoder, imaginer, prior, cfg
         self.imagine_inputs = {i.name for i in imaginer.get_inputs()}  # the exporter drops unused ones (ee
         # without a fitted frame)
+        self.prior_inputs = set() if prior is None else {i.name for i in prior.get_inputs()}
         self.vocabulary, self.domain = vocabulary, domain  # as the export stores them
 
     @classmethod
@@ -116,8 +117,7 @@ class OnnxRuntime:
         goal = enc.goal if enc.goal is not None else np.zeros((1, 0), np.float32)
         feed = {"h": enc.h, "goal": goal, "label": np.asarray(labels, np.int64),
                 "prompt": np.asarray(prompts, np.float32), "option_goal": np.asarray(option_goal, np.float32)}
-        names = {i.name for i in self.prior.get_inputs()}
-        return self.prior.run(None, {k: v for k, v in feed.items() if k in names})[0].astype(np.float32)
+        return self.prior.run(None, {k: v for k, v in feed.items() if k in self.prior_inputs})[0].astype(np.float32)
 
     def imagine(self, enc: OnnxEncoding, actions: np.ndarray, noise: np.ndarray | None,
                 images: bool = False, prompts: np.ndarray | None = None) -> dict[str, Any]:
