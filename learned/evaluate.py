@@ -44,14 +44,13 @@ from tamp.schema import read_yaml
 from tamp.datagen.store import Dataset
 from tamp.fileio import write_text_atomic
 
-from .data import FrameStream, dataset_domain, model_inputs, model_targets, prompted
-from .loss import changed_pixels
-from .loss import hypothesis_costs
+from .data import FrameStream, dataset_domain, model_inputs, model_targets
+from .loss import changed_pixels, hypothesis_costs
 from .metrics import expected_calibration_error, hypothesis_errors, reliability_bins, roc_auc
 from .checkpoint import load_model_file
 from .model import GoalPredictor
 from .train_config import resolve_device
-from .train_data import open_data, to_device
+from .train_data import open_training_data, to_device
 
 __all__ = ["evaluate", "load_run", "summarize", "write_markdown", "plot_imagined", "plot_reliability", "main",
            "METRICS"]
@@ -220,9 +219,8 @@ def evaluate(run_dir: str | os.PathLike, data_dir: str | os.PathLike | Dataset, 
     model, ckpt = load_run(run_dir, map_location="cpu")
     model.to(dev).eval()
     cfg = model.cfg
-    ds = open_data(data_dir)
-    if cfg.prompt_dim:  # a prompted model reads the dataset's labels as roles, its objects as prompts
-        ds = prompted([ds])
+    # a prompted model reads the dataset's labels as roles and its objects as prompts
+    ds = open_training_data([data_dir] if cfg.prompt_dim else data_dir)
     hooks = get_domain(dataset_domain(ds)).learned
     vocab = list(ckpt.get("vocabulary") or [])
     if vocab and vocab != list(ds.vocabulary):
@@ -271,8 +269,7 @@ def evaluate(run_dir: str | os.PathLike, data_dir: str | os.PathLike | Dataset, 
         changed = changed_pixels(b["image"], b["goal_image"]).numpy()[:, None]            # (B,1,H,W)
         err = np.abs(o["image"] - b["goal_image"].numpy()[:, None]).mean(2)               # (B,N,H,W)
         n_changed = np.maximum(changed.reshape(bs, -1).sum(-1), 1.0)
-        acc["change_mae"].append(np.where(n_changed[:, None] > 0, (err * changed).reshape(bs, cfg.n_hypotheses, -1)
-                                          .sum(-1) / n_changed[:, None], np.nan))
+        acc["change_mae"].append((err * changed).reshape(bs, cfg.n_hypotheses, -1).sum(-1) / n_changed[:, None])
         copy = np.abs(b["image"].numpy() - b["goal_image"].numpy()).mean(1)[:, None]
         acc["change_mae_copy"].append((copy * changed).reshape(bs, -1).sum(-1) / n_changed)
         acc["trial_seed"].append(b["trial_seed"].numpy())

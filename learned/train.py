@@ -41,12 +41,13 @@ from tamp.fileio import write_text_atomic
 
 from .checkpoint import CHECKPOINT, CONFIG, MODEL, RunPosition, find_resumable, restore, save_run, warm_start
 from .config import PRESETS, ModelConfig
-from .data import FrameStream, PromptedDataset, dataset_domain, model_inputs, model_targets, prompted
+from .data import FrameStream, PromptedDataset, dataset_domain, model_inputs, model_targets
 from .frames import MIN_FRAMES, fit_frames
 from .loss import mhp_loss
 from .model import GoalPredictor, count_parameters
 from .train_config import DEFAULT_STEPS, TrainConfig, build_config, parse_overrides, resolve_device
-from .train_data import TrainBatches, dataset_fingerprint, epoch_seed, heldout_batches, open_data, to_device
+from .train_data import (TrainBatches, dataset_fingerprint, epoch_seed, heldout_batches, open_data,
+                         open_training_data, to_device)
 from .train_log import LOG, PARTS, LossMeter, RunLog, open_progress, progress_postfix
 
 __all__ = ["train", "main", "TrainConfig", "DEFAULT_STEPS", "build_parser", "config_from_args", "targets",
@@ -134,17 +135,6 @@ def _open_run(data_dir: str | os.PathLike | Dataset, out_dir: str | os.PathLike,
                     "trials": ds.manifest.get("counts", {}).get("trials")}
     return _Run(tc, ds, cfg, model_config if isinstance(model_config, str) else None, run_dir, dev, fingerprint,
                 tc.settings(), dataset_info)
-
-
-def open_training_data(data_dir: str | os.PathLike | Dataset | Sequence) -> Dataset:
-    """One dataset (a path or Dataset) as it is, or a list of them as one PromptedDataset (UserError naming
-    what does not fit)."""
-    if isinstance(data_dir, (list, tuple)):
-        try:
-            return prompted([open_data(d) for d in data_dir])
-        except ValueError as err:
-            raise UserError(str(err)) from None
-    return open_data(data_dir)
 
 
 def _fit_frames(run: _Run, model: GoalPredictor) -> Any:

@@ -10,7 +10,7 @@ import json
 import os
 import queue
 import threading
-from typing import Mapping
+from typing import Mapping, Sequence
 
 import numpy as np
 import torch
@@ -18,9 +18,9 @@ import torch
 from tamp.cli import UserError
 from tamp.datagen.store import Dataset, DatasetError, open_dataset
 
-from .data import FrameStream
+from .data import FrameStream, prompted
 
-__all__ = ["open_data", "dataset_fingerprint", "epoch_seed", "to_device", "TrainBatches", "heldout_batches"]
+__all__ = ["open_data", "open_training_data", "dataset_fingerprint", "epoch_seed", "to_device", "TrainBatches", "heldout_batches"]
 
 
 def open_data(data_dir: str | os.PathLike | Dataset) -> Dataset:
@@ -31,6 +31,17 @@ def open_data(data_dir: str | os.PathLike | Dataset) -> Dataset:
         return open_dataset(data_dir)
     except DatasetError as err:
         raise UserError(str(err)) from None
+
+
+def open_training_data(data_dir: str | os.PathLike | Dataset | Sequence) -> Dataset:
+    """One dataset (a path or Dataset) as it is, or a list of them as one PromptedDataset (UserError naming
+    what does not fit)."""
+    if isinstance(data_dir, (list, tuple)):
+        try:
+            return prompted([open_data(d) for d in data_dir])
+        except ValueError as err:
+            raise UserError(str(err)) from None
+    return open_data(data_dir)
 
 
 def dataset_fingerprint(ds: Dataset) -> str:
