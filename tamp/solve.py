@@ -40,6 +40,7 @@ def make_sampler(name: str, seed: int = 0, domain: str = "stack", images: bool =
     """A sampler by name for a domain: its baselines ("geometric", "heuristic", "uniform"), or "learned", which
     loads the domain's shipped weights, or the `weights` file given (learned.LearnedGoalSampler; `images`: also
     imagine goal images)."""
+    check_weights_sampler(name, weights)
     d = get_domain(domain)
     if name in d.samplers:
         return d.samplers[name](seed)
@@ -52,9 +53,13 @@ def make_sampler(name: str, seed: int = 0, domain: str = "stack", images: bool =
         except ImportError as err:
             raise UserError(f"--sampler learned: the learned sampler is not available ({err})") from None
         return LearnedGoalSampler.load(weights, domain=d.name, images=images)  # noise seed 0, as before domains existed
-    if weights is not None:
-        raise UserError(f"--weights: only the learned sampler reads weights, not --sampler {name}")
     raise UserError(f"--sampler: unknown sampler {name!r} (choose from {', '.join(SAMPLERS)})")
+
+
+def check_weights_sampler(name: str, weights: str | Path | None) -> None:
+    """Only the learned sampler reads a weights file: a UserError (one line) for --weights with another."""
+    if weights is not None and name != "learned":
+        raise UserError(f"--weights: only the learned sampler reads weights, not --sampler {name}")
 
 
 def check_sampler(sampler: GoalSampler, problem: Any) -> None:
@@ -282,8 +287,7 @@ def main(argv: list[str] | None = None) -> int:
         write_scene(problem, args.scene_out)
         print(f"wrote {args.scene_out}")
     world = domain_of(problem).make_world(problem)
-    if args.weights is not None and name != "learned":
-        raise UserError(f"--weights: only the learned sampler reads weights, not --sampler {name}")
+    check_weights_sampler(name, args.weights)  # before anything is written
     if args.execute:  # option by option with execution noise (tamp/closed_loop.py)
         sampler = make_sampler(name, args.seed, problem.domain, weights=args.weights)
         check_sampler(sampler, problem)
