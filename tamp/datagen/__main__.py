@@ -46,13 +46,14 @@ def expert_settings(problem_path: str, pairs: list[str]):
     domain = domain_of(load_problem(problem_path, seed=0))
     if domain.expert_config is None:
         raise UserError(f"{problem_path}: the {domain.name!r} domain has no demonstrating expert")
-    fields = {f.name: f for f in dataclasses.fields(domain.expert_config())}
+    defaults = domain.expert_config()
+    names = sorted(f.name for f in dataclasses.fields(defaults))
     overrides = {}
     for pair in pairs:
         key, eq, text = pair.partition("=")
-        if not eq or key not in fields:
-            raise UserError(f"--expert {pair}: give KEY=VALUE with KEY one of {', '.join(sorted(fields))}")
-        default = getattr(domain.expert_config(), key)
+        if not eq or key not in names:
+            raise UserError(f"--expert {pair}: give KEY=VALUE with KEY one of {', '.join(names)}")
+        default = getattr(defaults, key)
         try:
             overrides[key] = None if text == "none" else type(default if default is not None else 0.0)(text)
         except ValueError:
