@@ -11,12 +11,9 @@ Seeds from 100000 up are not training worlds of the shipped datasets.
 from __future__ import annotations
 
 import argparse
-import json
-from concurrent.futures import ProcessPoolExecutor
 
 import numpy as np
-from solve import parse_seeds  # benchmarks/solve.py (this script's folder is on sys.path)
-from tqdm import tqdm
+from solve import parse_seeds, run_fresh, write_json_lines  # benchmarks/solve.py (this script's folder is on sys.path)
 
 MODES = ("open-loop", "closed-loop")
 
@@ -80,13 +77,9 @@ def main() -> None:
     scales = [float(s) for s in args.scales.split(",")]
     jobs = [(args.problem, s, seed, k, args.max_replans, args.time_limit)
             for s in samplers for k in scales for seed in seeds]
-    rows = []
-    with ProcessPoolExecutor(max_workers=args.workers, max_tasks_per_child=1) as pool:
-        for pair in tqdm(pool.map(one, jobs), total=len(jobs), desc="episodes (open + closed loop)"):
-            rows += pair
+    rows = [r for pair in run_fresh(one, jobs, args.workers, "episodes (open + closed loop)") for r in pair]
     if args.out:
-        with open(args.out, "w") as f:
-            f.writelines(json.dumps(r) + "\n" for r in rows)
+        write_json_lines(args.out, rows)
     print(f"\n{args.problem}, seeds {args.seeds}, max re-plans {args.max_replans}, {args.workers} worker(s)")
     print("success = the goal holds in the executed (simulated) world; re-plans mean and max per episode; "
           "wall s = episode wall time (planning + execution) median, p95")

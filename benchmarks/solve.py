@@ -15,6 +15,7 @@ true-pose parts. `--load N` runs N busy-loop processes beside the solves (benchm
 from __future__ import annotations
 
 import argparse
+import json
 import resource
 import time
 from concurrent.futures import ProcessPoolExecutor
@@ -34,6 +35,19 @@ def parse_seeds(text: str) -> list[int]:
 
 
 ABLATION = ("geometric", "learned", "geometric/learned", "learned/geometric", "heuristic", "learned/heuristic")
+
+
+def run_fresh(fn, jobs: list, workers: int, desc: str) -> list:
+    """fn(job) for every job, in order, each in a fresh worker process (so a job's peak RSS is its own and
+    no state leaks between jobs), with a progress bar."""
+    with ProcessPoolExecutor(max_workers=workers, max_tasks_per_child=1) as pool:
+        return list(tqdm(pool.map(fn, jobs), total=len(jobs), desc=desc))
+
+
+def write_json_lines(path: str, rows: list[dict]) -> None:
+    """The rows as JSON lines (one object per line), for --out."""
+    with open(path, "w") as f:
+        f.writelines(json.dumps(r) + "\n" for r in rows)
 
 
 def build_sampler(spec: str, seed: int, domain: str, weights: str | None = None):
@@ -173,10 +187,8 @@ def main() -> None:
     # interleaved by world, so that a change of the machine's load falls on every sampler alike
     jobs = [(args.problem, s, seed, args.time_limit, args.search, settings, args.split, args.verify, args.weights)
             for seed in seeds for s in samplers]
-    rows = []
-    with busy_load(args.load), ProcessPoolExecutor(max_workers=args.workers, max_tasks_per_child=1) as pool:
-        for row in tqdm(pool.map(one, jobs), total=len(jobs), desc="solving"):
-            rows.append(row)
+    with busy_load(args.load):
+        rows = run_fresh(one, jobs, args.workers, "solving")
     split = f", {args.split} split" if args.split else ""
     print(f"\n{args.problem}{split}, seeds {args.seeds}, {args.search} search, {args.verify} verification, "
           f"time limit {args.time_limit:g} s, "

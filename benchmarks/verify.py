@@ -15,13 +15,10 @@ Seeds from 100000 up are not training worlds of the shipped datasets (README, sa
 from __future__ import annotations
 
 import argparse
-import json
 import time
-from concurrent.futures import ProcessPoolExecutor
 
 import numpy as np
-from solve import parse_seeds  # benchmarks/solve.py (this script's folder is on sys.path)
-from tqdm import tqdm
+from solve import parse_seeds, run_fresh, write_json_lines  # benchmarks/solve.py (this script's folder is on sys.path)
 
 
 def one(job: tuple) -> dict:
@@ -94,13 +91,9 @@ def main() -> None:
     samplers = args.samplers.split(",")
     problems = args.problem.split(",")
     jobs = [(p, s, seed, args.time_limit) for p in problems for s in samplers_of(p, samplers) for seed in seeds]
-    rows = []
-    with ProcessPoolExecutor(max_workers=args.workers, max_tasks_per_child=1) as pool:
-        for row in tqdm(pool.map(one, jobs), total=len(jobs), desc="solve + simulate"):
-            rows.append(row)
+    rows = run_fresh(one, jobs, args.workers, "solve + simulate")
     if args.out:
-        with open(args.out, "w") as f:
-            f.writelines(json.dumps(r) + "\n" for r in rows)
+        write_json_lines(args.out, rows)
     print(f"\nseeds {args.seeds}, time limit {args.time_limit:g} s, {args.workers} worker(s)")
     print("kin = kinematic check succeeded, phys = physics succeeded; agree over the plans simulated; motion_s = "
           "the plan's motion time, sim_s = simulation wall time per plan, ratio = sim_s / motion_s (medians, p95)")
