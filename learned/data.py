@@ -167,21 +167,21 @@ def prompted_columns(prompts: Any, vocab: tuple[str, ...], objects: tuple[str, .
            "options_prompt": np.zeros((n, MAX_OPTIONS, prompts.prompt_dim), np.float32),
            "options_goal": np.zeros((n, MAX_OPTIONS, prompts.option_goal_dim), np.float32),
            "options_mask": np.zeros((n, MAX_OPTIONS), bool), "prior_valid": np.zeros(n, np.float32)}
-    goals = {}
+    per_trial = {}  # trial -> (each object's colour, the goal): a trial's colours and goal do not change
     for row, i in enumerate(idx):
-        rgba = cols["object_rgba"][fr["start"][i]]
-        rgb = {name: tuple(rgba[j, :3]) for j, name in enumerate(objects) if not np.isnan(rgba[j, 0])}
+        trial = int(fr["trial"][i])
+        if trial not in per_trial:
+            rgba = cols["object_rgba"][fr["start"][i]]
+            text = str(cols["goal"][trial])  # "" in shards written before goals were stored
+            per_trial[trial] = ({name: tuple(rgba[j, :3]) for j, name in enumerate(objects) if not np.isnan(rgba[j, 0])},
+                                prompts.parse_goal(text) if text else None)
+        rgb, goal = per_trial[trial]
         o, t = int(cols["object"][i]), int(cols["target"][i])
         label = vocab[fr["label"][i]]
         if o < 0 or objects[o] not in rgb:
             continue  # a frame without its object (an old shard): no prompt, no prior
         opt = prompts.option(label, objects[o], objects[t] if t >= 0 else None)
         out["prompt"][row] = prompts.prompt(opt, rgb)
-        trial = int(fr["trial"][i])
-        if trial not in goals:
-            text = str(cols["goal"][trial])  # "" in shards written before goals were stored
-            goals[trial] = prompts.parse_goal(text) if text else None
-        goal = goals[trial]
         if goal is not None:
             out["goal_code"][row] = prompts.goal_code(goal, rgb)
         if out["action"][row] in key_roles and goal is not None:
