@@ -57,6 +57,11 @@ class ModelConfig:
                                   # yaw_symmetry x yaw (supervised, w_yaw); the transforms and pose heads read
                                   # it, so a grasp can turn with the block (needs target_keypoints)
     yaw_symmetry: int = 4         # the object's yaw symmetry: 4 for a cube (quarter turns look the same)
+    arm_yaw_period: float = 0.0   # the period of the pose encoding's last dimension when it is a folded yaw
+                                  # (0.5 for the stacking domain's yaw / pi folded by quarter turns; 0: not
+                                  # periodic): its error is taken modulo the period, so a goal at the fold's
+                                  # edge is not a 90 deg miss, and with object_yaw and frame_fit a label's fitted
+                                  # frame may set the yaw to the object's (learned.frames)
     hypothesis_confidence: bool = True  # a head p(i | h, a) predicting which hypothesis the MHP loss picks
                                   # for this state and action (multiple-choice learning's scoring head), so
                                   # a planner can try the likely-right hypotheses first (not in the paper)
@@ -93,6 +98,9 @@ class ModelConfig:
                                   # pixel (target "ref_px"/"ref_valid", from the dataset's world states)
     w_anchor: float = 1.0         # L1 (m) of the object anchor against the reference object's centre ("ref_xyz")
     w_yaw: float = 1.0            # L1 of the object-yaw head's (cos, sin) against the reference object's ("ref_yaw")
+    w_block_yaw: float = 0.0      # the same L1 for every visible, uncovered block of the frame, cropped at its true
+                                  # pixel ("blocks_px"): the head must read yaw off the image, for blocks the
+                                  # gripper is not already aligned with
     w_image_change: float = 0.0   # an extra per-hypothesis MAE over the pixels that change from start to goal
                                   # (the arm, the carried block): without it the U-Net skips copy the input,
                                   # which is right on all but those few pixels
@@ -125,6 +133,8 @@ class ModelConfig:
             raise ValueError("object_anchor, object_yaw and target_to_heads need target_keypoints > 0")
         if self.yaw_symmetry < 1:
             raise ValueError("yaw_symmetry must be >= 1")
+        if self.arm_yaw_period < 0:
+            raise ValueError("arm_yaw_period must be >= 0")
 
     @property
     def target_dim(self) -> int:
@@ -145,12 +155,14 @@ class ModelConfig:
 
     @classmethod
     def from_dict(cls, d: Mapping[str, Any]) -> "ModelConfig":
-        """The config of a saved dict, which must name every field: a checkpoint written by an older
-        version of the network fails here, naming what it lacks (retrain it with today's code)."""
+        """The config of a saved dict, which must name every field but those of FILLED_IN: a checkpoint
+        written by an older version of the network fails here, naming what it lacks (retrain it with
+        today's code)."""
         known = {f.name for f in dataclasses.fields(cls)}
         unknown = set(d) - known
         if unknown:
             raise ValueError(f"unknown ModelConfig fields: {sorted(unknown)}")
+        d = {**FILLED_IN, **d}
         missing = sorted(known - set(d))
         if missing:
             raise ValueError(f"the model config lacks the field(s) {', '.join(missing)}: written by an older "
@@ -164,6 +176,10 @@ class ModelConfig:
     def from_json(cls, s: str) -> "ModelConfig":
         return cls.from_dict(json.loads(s))
 
+
+# Fields added after checkpoints were shipped, with the value that does what a checkpoint saved without
+# them did (the feature off): such a checkpoint loads unchanged.
+FILLED_IN: dict[str, Any] = {"arm_yaw_period": 0.0, "w_block_yaw": 0.0}
 
 PRESETS: dict[str, ModelConfig] = {
     # The paper's sizes: 5x5 convs with 64 filters, an extra stride-1 conv per level, 64 keypoint

@@ -101,6 +101,38 @@ def reference_yaws(block_poses: np.ndarray, labels: np.ndarray, vocab: tuple[str
     return np.nan_to_num(np.arctan2(R[:, 1, 0], R[:, 0, 0])).astype(np.float32)
 
 
+MAX_BLOCKS = 12       # blocks per frame the all-blocks yaw columns hold (padded; invalid beyond a world's count)
+COVER_XY = 0.035      # m: a block with another one's centre this close in xy ...
+COVER_Z = 0.02        # ... and this much higher is covered: its own top face is not seen
+
+
+def block_views(block_poses: np.ndarray, camera: CameraSpec) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Every block of each frame as the yaw head sees it: its pixel ([-1, 1] soft-argmax coordinates,
+    (N, MAX_BLOCKS, 2)), its world yaw (N, MAX_BLOCKS) and whether it is there, in view and not covered
+    by another block (N, MAX_BLOCKS); block_poses (N, n_objects, 4, 4), NaN for an absent block."""
+    n, m = block_poses.shape[:2]
+    px = np.zeros((n, MAX_BLOCKS, 2), np.float32)
+    yaw = np.zeros((n, MAX_BLOCKS), np.float32)
+    valid = np.zeros((n, MAX_BLOCKS), np.float32)
+    m = min(m, MAX_BLOCKS)
+    if n == 0 or m == 0:
+        return px, yaw, valid
+    centres = block_poses[:, :m, :3, 3]
+    present = np.all(np.isfinite(centres), axis=-1)
+    c = np.where(present[..., None], centres, 0.0)
+    uv = project_to_image(camera, c.reshape(-1, 3)).reshape(n, m, 2) - 0.5
+    size = np.array([camera.width, camera.height], float)
+    norm = -1.0 + 2.0 * uv / (size - 1.0)
+    gap = np.linalg.norm(c[:, :, None, :2] - c[:, None, :, :2], axis=-1)          # (N, m, m): i to j
+    above = (c[:, None, :, 2] - c[:, :, None, 2]) > COVER_Z                       # j higher than i
+    covered = np.any((gap < COVER_XY) & above & present[:, None, :], axis=2)
+    R = np.nan_to_num(block_poses[:, :m, :2, :2])
+    px[:, :m] = norm
+    yaw[:, :m] = np.arctan2(R[..., 1, 0], R[..., 0, 0])
+    valid[:, :m] = present & ~covered & np.all(np.abs(norm) <= 1.0, axis=-1)
+    return px, yaw, valid
+
+
 def load_shard(path: Path, split: str, holdout: float, vocab: tuple[str, ...] | None = None,
                camera: CameraSpec | None = None, *, encode: Callable[[np.ndarray], np.ndarray],
                gripper_max: float, prompts: Any = None,
@@ -133,8 +165,10 @@ def load_shard(path: Path, split: str, holdout: float, vocab: tuple[str, ...] | 
     extra = {}
     if poses is not None:
         px, valid, xyz = reference_pixels(poses[s], fr["label"][idx].astype(np.int64), vocab, camera)
+        bpx, byaw, bvalid = block_views(poses[s], camera)
         extra = {"ref_px": px, "ref_valid": valid, "ref_xyz": xyz,
-                 "ref_yaw": reference_yaws(poses[s], fr["label"][idx].astype(np.int64), vocab)}
+                 "ref_yaw": reference_yaws(poses[s], fr["label"][idx].astype(np.int64), vocab),
+                 "blocks_px": bpx, "blocks_yaw": byaw, "blocks_valid": bvalid}
     out = {
         "image": images[s], "ee": enc[s], "gripper": grip[s, None] / gripper_max,
         "prev_label": fr["prev_label"][idx].astype(np.int64), "action": fr["label"][idx].astype(np.int64),
@@ -296,6 +330,8 @@ def model_targets(batch: dict[str, torch.Tensor]) -> dict[str, torch.Tensor]:
         t.update(ref_px=batch["ref_px"], ref_valid=batch["ref_valid"], ref_xyz=batch["ref_xyz"])
     if "ref_yaw" in batch:
         t["ref_yaw"] = batch["ref_yaw"]
+    if "blocks_yaw" in batch:
+        t.update(blocks_yaw=batch["blocks_yaw"], blocks_valid=batch["blocks_valid"])
     t["start_image"] = batch["image"]  # for the changed-pixel image term (cfg.w_image_change)
     if "options_mask" in batch:  # a prompted model: the prior's taken option is candidate 0 where it has candidates
         t.update(action_label=torch.zeros_like(batch["action"]), prior_valid=batch["prior_valid"])
@@ -304,9 +340,11 @@ def model_targets(batch: dict[str, torch.Tensor]) -> dict[str, torch.Tensor]:
 
 def model_inputs(batch: dict[str, torch.Tensor]) -> dict[str, Any]:
     """The keyword inputs of GoalPredictor.forward beyond the five positional ones: a prompted model's
-    prompts, goal codes and candidate options (empty for a fixed-vocabulary batch)."""
+    prompts, goal codes and candidate options (empty for a fixed-vocabulary batch), and every block's
+    pixel for the yaw head's all-blocks term where the batch has them."""
+    extra = {"blocks_px": batch["blocks_px"]} if "blocks_px" in batch else {}
     if "prompt" not in batch:
-        return {}
+        return extra
     return {"prompt": batch["prompt"], "goal": batch["goal_code"],
             "options": {"label": batch["options_label"], "prompt": batch["options_prompt"],
-                        "option_goal": batch["options_goal"], "mask": batch["options_mask"]}}
+                        "option_goal": batch["options_goal"], "mask": batch["options_mask"]}, **extra}

@@ -55,7 +55,7 @@ from .train_data import open_training_data, to_device
 __all__ = ["evaluate", "load_run", "summarize", "write_markdown", "plot_imagined", "plot_reliability", "main",
            "METRICS"]
 
-HEAD_METRICS = {"object_yaw_err_deg_median"}  # reported only for a model with that head (cfg.object_yaw)
+HEAD_METRICS = {"object_yaw_err_deg_median", "start_object_yaw_err_deg_median"}  # reported only for a model with that head (cfg.object_yaw)
 
 # name -> (description, lower is better?, (lo, hi) range)
 METRICS: dict[str, tuple[str, bool | None, tuple[float, float]]] = {
@@ -89,6 +89,8 @@ METRICS: dict[str, tuple[str, bool | None, tuple[float, float]]] = {
     "start_hypothesis_spread_cm_median": ("the same on option-start goals (cm)", None, (0.0, math.inf)),
     "object_yaw_err_deg_median": ("action's object's yaw read off the image (object-yaw head): error modulo its "
                                   "symmetry, median (deg)", True, (0.0, 180.0)),
+    "start_object_yaw_err_deg_median": ("the same on option-start frames (the block alone on the table: no "
+                                        "aligned gripper to read it off) (deg)", True, (0.0, 180.0)),
     "image_change_mae_best": ("image MAE on the pixels that change from start to goal, best hypothesis", True,
                               (0.0, 1.0)),
     "image_change_mae_copy": ("the same for a copy of the start image (the baseline)", True, (0.0, 1.0)),
@@ -190,6 +192,8 @@ def summarize(acc: dict[str, np.ndarray], n_hypotheses: int, gripper_max_m: floa
     yaw = acc.get("yaw_err_deg")
     if yaw is not None and np.isfinite(yaw).any():
         m["object_yaw_err_deg_median"] = np.nanmedian(yaw)
+        if start is not None and np.isfinite(yaw[start]).any():
+            m["start_object_yaw_err_deg_median"] = np.nanmedian(yaw[start])
     change, copy = acc.get("change_mae"), acc.get("change_mae_copy")
     if change is not None and copy is not None:
         m["image_change_mae_best"] = np.nanmean(change.min(1))

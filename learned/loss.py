@@ -10,9 +10,11 @@ Per hypothesis i (per sample):
     locate = CE(first target heatmap, Gaussian at the reference object's pixel)  where ref_valid
     anchor = MAE(object anchor, reference object's centre (m))                  where ref_valid
     yaw = MAE(object yaw head, (cos, sin) of yaw_symmetry x the reference object's yaw)  where ref_valid
+    block_yaw = the same at every visible, uncovered block's true pixel                where blocks_valid
     confidence = CE(p(i | h, a), MHP winner)
     total = mhp + w_value * value + w_prior * prior + w_locate * locate + w_anchor * anchor
-            + w_confidence * confidence
+            + w_confidence * confidence + w_yaw * yaw + w_block_yaw * block_yaw
+With cfg.arm_yaw_period the arm term's last dimension (a folded yaw) is compared modulo that period.
 
 Targets: image (B,3,H,W), arm (B,6), gripper (B,1), label (B,) int (next label), success (B,) float,
 action_label (B,) int (the action taken from this state, for the prior); optional h_goal (B,h_dim),
@@ -57,13 +59,34 @@ def changed_pixels(start: Tensor, goal: Tensor) -> Tensor:
     return ((goal - start).abs().amax(1) > CHANGE_THRESHOLD).to(goal.dtype)
 
 
+def arm_error(pred: Tensor, target: Tensor, yaw_period: float = 0.0) -> Tensor:
+    """|pred - target| per pose dimension (..., D); with yaw_period > 0 the last dimension's difference is
+    wrapped into [-period/2, period/2) first (a folded yaw: both edges of the fold are one grasp)."""
+    diff = pred - target
+    if yaw_period > 0:
+        last = torch.remainder(diff[..., -1:] + 0.5 * yaw_period, yaw_period) - 0.5 * yaw_period
+        diff = torch.cat([diff[..., :-1], last], dim=-1)
+    return diff.abs()
+
+
+def yaw_error(pred: Tensor, yaw: Tensor, symmetry: int) -> Tensor:
+    """Mean |(cos, sin) - pred| (...) of yaw-head outputs pred (..., 2) against world yaws (...) (rad)."""
+    k = symmetry * yaw.to(pred.dtype)
+    return (pred - torch.stack([torch.cos(k), torch.sin(k)], dim=-1)).abs().mean(-1)
+
+
+def _masked_mean(x: Tensor, mask: Tensor) -> Tensor:
+    mask = mask.to(x.dtype)
+    return (x * mask).sum() / mask.sum().clamp(min=1.0)
+
+
 def hypothesis_costs(out: Mapping[str, Any], target: Mapping[str, Tensor], cfg: ModelConfig) -> dict[str, Tensor]:
     """Unweighted per-hypothesis terms, each (B,N), and the weighted cost "total" (B,N)."""
     img = out["image"]                       # (B,N,3,H,W)
     b, n = img.shape[:2]
     terms = {
         "image": (img - target["image"].unsqueeze(1)).abs().flatten(2).mean(-1),
-        "arm": (out["arm"] - target["arm"].unsqueeze(1)).abs().mean(-1),
+        "arm": arm_error(out["arm"], target["arm"].unsqueeze(1), cfg.arm_yaw_period).mean(-1),
         "gripper": (out["gripper"] - target["gripper"].reshape(b, 1, -1)).abs().mean(-1),
         "label": F.cross_entropy(out["label_logits"].reshape(b * n, -1),
                                  target["label"].long().repeat_interleave(n), reduction="none").view(b, n),
@@ -116,11 +139,13 @@ def mhp_loss(out: Mapping[str, Any], target: Mapping[str, Tensor], cfg: ModelCon
         total = total + cfg.w_anchor * anchor
     yaw = None
     if cfg.w_yaw > 0 and out.get("yaw") is not None and target.get("ref_yaw") is not None:
-        k = cfg.yaw_symmetry * target["ref_yaw"].to(costs.dtype)
-        err = (out["yaw"] - torch.stack([torch.cos(k), torch.sin(k)], dim=-1)).abs().mean(-1)
-        valid = target["ref_valid"].to(costs.dtype)
-        yaw = (err * valid).sum() / valid.sum().clamp(min=1.0)
+        yaw = _masked_mean(yaw_error(out["yaw"], target["ref_yaw"], cfg.yaw_symmetry), target["ref_valid"])
         total = total + cfg.w_yaw * yaw
+    block_yaw = None
+    if cfg.w_block_yaw > 0 and out.get("blocks_yaw") is not None and target.get("blocks_yaw") is not None:
+        block_yaw = _masked_mean(yaw_error(out["blocks_yaw"], target["blocks_yaw"], cfg.yaw_symmetry),
+                                 target["blocks_valid"])
+        total = total + cfg.w_block_yaw * block_yaw
     confidence = None
     if cfg.w_confidence > 0 and out.get("confidence_logits") is not None:
         confidence = F.cross_entropy(out["confidence_logits"], winner.detach())
@@ -137,4 +162,6 @@ def mhp_loss(out: Mapping[str, Any], target: Mapping[str, Tensor], cfg: ModelCon
         parts["confidence"] = confidence.detach()
     if yaw is not None:
         parts["yaw"] = yaw.detach()
+    if block_yaw is not None:
+        parts["block_yaw"] = block_yaw.detach()
     return total, parts

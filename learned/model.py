@@ -200,15 +200,26 @@ class ObjectYaw(nn.Module):
     def crop(self, f_full: Tensor, where: Tensor) -> Tensor:
         """(B, C, 9, 9): the features around each pixel `where` (B, 2) (x, y in the soft-argmax's [-1, 1],
         pixel centres at -1 + 2 i / (S - 1)), bilinearly sampled; zeros outside the image."""
-        b = where.shape[0]
+        return F.grid_sample(f_full.expand(where.shape[0], -1, -1, -1), self._grid(where), align_corners=True)
+
+    def _grid(self, where: Tensor) -> Tensor:
+        """(B, 9, 9, 2) sampling points of the crops around pixels where (B, 2)."""
         offs = (torch.arange(self.CROP, device=where.device, dtype=where.dtype) - self.CROP // 2) * self.step
         gy, gx = torch.meshgrid(offs, offs, indexing="ij")
-        grid = torch.stack([gx, gy], dim=-1)[None] + where.detach()[:, None, None, :]  # (B, 9, 9, 2)
-        return F.grid_sample(f_full.expand(b, -1, -1, -1), grid, align_corners=True)
+        return torch.stack([gx, gy], dim=-1)[None] + where.detach()[:, None, None, :]
 
     def forward(self, f_full: Tensor, where: Tensor) -> Tensor:
         """(B, 2) for features (B or 1, C, S, S) and object pixels where (B, 2) (x, y in [-1, 1])."""
         return self.out(self.conv(self.crop(f_full, where)).flatten(1))
+
+    def at_many(self, f_full: Tensor, where: Tensor) -> Tensor:
+        """(B, M, 2): the head at M pixels per image, where (B, M, 2), features (B, C, S, S); one crop of
+        each image's features holds all M windows (stacked along the crop's height)."""
+        b, m = where.shape[:2]
+        grid = self._grid(where.reshape(b * m, 2)).view(b, m * self.CROP, self.CROP, 2)
+        crops = F.grid_sample(f_full, grid, align_corners=True)                   # (B, C, M*9, 9)
+        crops = crops.unflatten(2, (m, self.CROP)).permute(0, 2, 1, 3, 4)           # (B, M, C, 9, 9)
+        return self.out(self.conv(crops.flatten(0, 1)).flatten(1)).view(b, m, 2)
 
 
 class _SkipFuse(nn.Module):
@@ -345,6 +356,8 @@ class GoalPredictor(nn.Module):
             self.register_buffer("frame_tool", torch.zeros(cfg.num_labels, cfg.arm_dim))
             self.register_buffer("frame_object", torch.zeros(cfg.num_labels, ANCHOR_DIM))
             self.register_buffer("frame_bias", torch.zeros(cfg.num_labels, cfg.arm_dim))
+            if cfg.object_yaw and cfg.arm_yaw_period > 0:  # per label: the object's yaw's weight on the pose's yaw
+                self.register_buffer("frame_yaw", torch.zeros(cfg.num_labels))
         self.confidence_head = (_head(cfg.h_dim + cfg.num_labels + cfg.prompt_dim, cfg.head_dim, cfg.n_hypotheses)
                                 if cfg.hypothesis_confidence else None)
 
@@ -464,23 +477,37 @@ class GoalPredictor(nn.Module):
             return None
         return self.confidence_head(torch.cat([h.expand(action.shape[0], -1), self.action_code(action, prompt)], dim=-1))
 
-    def frame(self, action: Tensor, ee: Tensor, anchor: Tensor | None) -> Tensor:
-        """The fitted per-label part of the pose, (B, arm_dim): w_tool * ee + w_object * object + bias."""
+    def frame(self, action: Tensor, ee: Tensor, anchor: Tensor | None, yaw: Tensor | None = None) -> Tensor:
+        """The fitted per-label part of the pose, (B, arm_dim): w_tool * ee + w_object * object + bias, and
+        with a yaw frame w_yaw * the object's yaw (the yaw head's, folded by its symmetry) on the last dimension."""
         a = action.long()
         out = self.frame_tool[a] * ee + self.frame_bias[a]
         if anchor is not None:
             out = out + torch.cat([self.frame_object[a] * anchor, out.new_zeros(out.shape[0], out.shape[1] - ANCHOR_DIM)],
                                   dim=-1)
+        if yaw is not None and hasattr(self, "frame_yaw"):
+            folded = self.folded_yaw(yaw)
+            out = out + torch.cat([out.new_zeros(out.shape[0], out.shape[1] - 1), (self.frame_yaw[a] * folded)[:, None]],
+                                  dim=-1)
         return out
+
+    def folded_yaw(self, yaw: Tensor) -> Tensor:
+        """The object's yaw (B,) in the pose encoding's units (rad / pi), folded by its symmetry, from the yaw
+        head's (cos, sin) of yaw_symmetry x yaw (B, 2)."""
+        return torch.atan2(yaw[:, 1], yaw[:, 0]) / (self.cfg.yaw_symmetry * math.pi)
 
     # ---- the whole network ------------------------------------------------------------------------
     def forward(self, image: Tensor, ee: Tensor, gripper: Tensor, prev_label: Tensor, action: Tensor,
                 noise: Tensor | None = None, prompt: Tensor | None = None, goal: Tensor | None = None,
-                options: dict[str, Tensor] | None = None) -> dict[str, Any]:
+                options: dict[str, Tensor] | None = None, blocks_px: Tensor | None = None) -> dict[str, Any]:
         """The whole network on a batch (see the class docstring); a prompted model also takes the actions'
-        prompts and the prior's candidate options (`prior_logits`), a goal-conditioned one the goal codes."""
+        prompts and the prior's candidate options (`prior_logits`), a goal-conditioned one the goal codes.
+        With blocks_px (B, M, 2), the pixels of every block of each image, and cfg.w_block_yaw, the yaw head
+        also reads each of them ("blocks_yaw" (B, M, 2), for its training)."""
         h, skips = self.encode(image, ee, gripper, prev_label)
         out = self.imagine(h, skips, ee, action, noise, images=True, prompt=prompt, goal=goal)
+        if blocks_px is not None and self.object_yaw is not None and self.cfg.w_block_yaw > 0:
+            out["blocks_yaw"] = self.object_yaw.at_many(skips[2], blocks_px)
         v_logit = self.value_logits(h, goal)
         prior = self.prior_logits(h, goal, options) if (options is not None or not self.cfg.prompt_dim) else None
         out.update(value=torch.sigmoid(v_logit), value_logits=v_logit, prior_logits=prior, h=h)
@@ -509,7 +536,7 @@ class GoalPredictor(nn.Module):
         h_next = self.transform(h, action, noise, target=target, prompt=prompt)
         out: dict[str, Any] = self.decode(h_next, skips, target) if images else self.decoder.heads(h_next, target)
         if self.cfg.frame_fit:  # goal = the label's fitted frame (tool pose, object position) + residual
-            out["arm"] = out["arm"] + self.frame(action, ee, anchor)[:, None, :]
+            out["arm"] = out["arm"] + self.frame(action, ee, anchor, yaw)[:, None, :]
         vn_logit = self.value_logits(h_next, goal)
         out.update(h_next=h_next, value_next=torch.sigmoid(vn_logit), value_next_logits=vn_logit,
                    noise=noise, target=target, locate_logp=locate_logp, anchor=anchor, yaw=yaw,

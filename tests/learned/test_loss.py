@@ -176,3 +176,28 @@ def test_optional_latent_term():
     exp = (cfg.w_min * costs.min(1).values + cfg.w_mean * costs.mean(1)).mean()
     assert parts["mhp"].item() == pytest.approx(exp.item(), rel=1e-5)
     assert total.item() > base.item()
+
+
+def test_a_periodic_arm_yaw_is_compared_modulo_its_period():
+    from learned.loss import arm_error
+
+    pred = torch.tensor([[0.1, 0.2, 0.3, 0.0, 0.0, 0.24]])
+    target = torch.tensor([[0.1, 0.2, 0.3, 0.0, 0.0, -0.24]])   # both edges of the fold: 0.02 apart, not 0.48
+    assert arm_error(pred, target)[0, -1] == pytest.approx(0.48)
+    assert arm_error(pred, target, 0.5)[0, -1] == pytest.approx(0.02, abs=1e-6)
+    assert torch.equal(arm_error(pred, target, 0.5)[0, :-1], arm_error(pred, target)[0, :-1])
+
+
+def test_the_all_blocks_yaw_term_reads_only_the_valid_blocks():
+    cfg = _cfg(object_yaw=True, w_block_yaw=2.0)
+    out, target = _batch()
+    quarter = math.pi / 8  # a quarter turn's symmetry: 4 x yaw = pi / 2, (cos, sin) = (0, 1)
+    out["blocks_yaw"] = torch.tensor([[[0.0, 1.0], [5.0, 5.0]], [[1.0, 0.0], [0.0, 1.0]]])
+    target.update(blocks_yaw=torch.tensor([[quarter, 0.0], [0.0, 0.0]]),
+                  blocks_valid=torch.tensor([[1.0, 0.0], [1.0, 1.0]]))
+    _, parts = mhp_loss(out, target, cfg)
+    # exact on three valid blocks but the last, which is off by (1, 1): mean |.| over (cos, sin) = 1
+    assert parts["block_yaw"].item() == pytest.approx(1.0 / 3.0, abs=1e-6)
+    total_off, _ = mhp_loss(out, target, _cfg(object_yaw=True, w_block_yaw=0.0))
+    total_on, _ = mhp_loss(out, target, cfg)
+    assert (total_on - total_off).item() == pytest.approx(2.0 / 3.0, abs=1e-5)

@@ -1,5 +1,6 @@
 """GoalPredictor: shapes over the paper's knobs, dropout/eval determinism, skips, overfitting, save/load."""
 import json
+import math
 
 import pytest
 
@@ -38,6 +39,10 @@ def test_presets_and_json_round_trip():
     older = {k: v for k, v in cfg.to_dict().items() if k not in ("frame_fit", "w_anchor")}
     with pytest.raises(ValueError, match="lacks the field[(]s[)] frame_fit, w_anchor: written by an older version"):
         ModelConfig.from_dict(older)
+    # a field added with the value that keeps an older checkpoint's behaviour is filled in
+    from learned.config import FILLED_IN
+    before = {k: v for k, v in cfg.to_dict().items() if k not in FILLED_IN}
+    assert ModelConfig.from_dict(before) == cfg.replace(**FILLED_IN)
     with pytest.raises(ValueError):
         get_config("tiny", image_size=48)
     with pytest.raises(KeyError):
@@ -231,3 +236,30 @@ def test_the_object_yaw_head_crops_the_features_around_the_located_pixel():
     assert crop[0, 0, c, c] == pytest.approx(1.0, abs=1e-4) and crop[0, 0].sum() == pytest.approx(1.0, abs=1e-4)
     assert crop[1, 0, c, c - 2] == pytest.approx(1.0, abs=1e-4)  # the crop moved 2 px right: the hot pixel sits 2 px left
     assert head(f, where).shape == (2, 2)
+
+
+def test_the_yaw_head_at_many_pixels_matches_one_crop_per_pixel():
+    cfg = get_config("tiny", object_yaw=True, w_block_yaw=1.0)
+    model = GoalPredictor(cfg).eval()
+    b, m = 2, 3
+    f = torch.rand(b, cfg.filters, cfg.image_size, cfg.image_size)
+    where = torch.rand(b, m, 2) * 1.6 - 0.8
+    many = model.object_yaw.at_many(f, where)
+    one = torch.stack([torch.stack([model.object_yaw(f[i:i + 1], where[i, j:j + 1])[0] for j in range(m)])
+                       for i in range(b)])
+    assert many.shape == (b, m, 2) and torch.allclose(many, one, atol=1e-5)
+    out = model(**_inputs(cfg, b), noise=_fixed_noise(cfg, b), blocks_px=where)
+    assert out["blocks_yaw"].shape == (b, m, 2)
+
+
+def test_a_yaw_frame_adds_the_folded_object_yaw_to_the_last_pose_dimension():
+    cfg = get_config("tiny", object_yaw=True, arm_yaw_period=0.5)
+    model = GoalPredictor(cfg).eval()
+    assert not hasattr(GoalPredictor(get_config("tiny", object_yaw=True)), "frame_yaw")  # old configs: no new buffer
+    model.frame_yaw[1] = -1.0
+    yaw = 0.3  # rad: the head's (cos, sin) of 4 x yaw
+    head = torch.tensor([[math.cos(4 * yaw), math.sin(4 * yaw)]] * 2)
+    ee = torch.zeros(2, cfg.arm_dim)
+    frame = model.frame(torch.tensor([1, 2]), ee, None, head)
+    assert frame[0, -1].item() == pytest.approx(-yaw / math.pi, abs=1e-6) and frame[1, -1].item() == 0.0
+    assert torch.equal(frame[:, :-1], torch.zeros(2, cfg.arm_dim - 1))

@@ -1,0 +1,33 @@
+"""learned.data: what the yaw head's all-blocks term sees of a frame's blocks."""
+import numpy as np
+import pytest
+
+from learned.data import MAX_BLOCKS, block_views
+from tamp.problem import load_problem
+from tamp.scene import project_to_image
+
+
+def _pose(x, y, z, yaw):
+    c, s = np.cos(yaw), np.sin(yaw)
+    X = np.eye(4)
+    X[:3, :3] = [[c, -s, 0], [s, c, 0], [0, 0, 1]]
+    X[:3, 3] = x, y, z
+    return X
+
+
+def test_block_views_give_pixels_and_yaws_of_the_seen_blocks_only():
+    camera = load_problem("problems/stack_obstacle.yaml", seed=0).camera
+    nan = np.full((4, 4), np.nan)
+    poses = np.stack([
+        _pose(-0.45, 0.00, 0.025, 0.3),    # seen
+        _pose(-0.45, 0.00, 0.075, -0.2),   # on top of block 0: block 0 is covered, this one seen
+        nan,                               # absent from this world
+        _pose(-0.35, 0.15, 0.025, 1.0),    # seen
+        _pose(3.00, 3.00, 0.025, 0.0),     # out of the image
+    ])[None]
+    px, yaw, valid = block_views(poses, camera)
+    assert px.shape == (1, MAX_BLOCKS, 2) and yaw.shape == valid.shape == (1, MAX_BLOCKS)
+    assert valid[0].tolist() == [0, 1, 0, 1, 0] + [0] * (MAX_BLOCKS - 5)
+    assert yaw[0, [1, 3]] == pytest.approx([-0.2, 1.0], abs=1e-6)
+    uv = project_to_image(camera, np.array([[-0.35, 0.15, 0.025]]))[0] - 0.5
+    assert px[0, 3] == pytest.approx(-1 + 2 * uv / (np.array([camera.width, camera.height]) - 1), abs=1e-5)
