@@ -97,6 +97,9 @@ class ModelConfig:
     w_locate: float = 1.0         # CE of the first target heatmap against the action's reference object's
                                   # pixel (target "ref_px"/"ref_valid", from the dataset's world states)
     w_anchor: float = 1.0         # L1 (m) of the object anchor against the reference object's centre ("ref_xyz")
+    w_foot: float = 0.0           # CE of the second target heatmap against the pixel of the foot of the object's
+                                  # column ("ref_foot_px": the lowest block beneath it; itself on the table): with
+                                  # the first heatmap's pixel it tells the anchor how high the object stands
     w_yaw: float = 1.0            # L1 of the object-yaw head's (cos, sin) against the reference object's ("ref_yaw")
     w_block_yaw: float = 0.0      # the same L1 for every visible, uncovered block of the frame, cropped at its true
                                   # pixel ("blocks_px"): the head must read yaw off the image, for blocks the
@@ -179,7 +182,7 @@ class ModelConfig:
 
 # Fields added after checkpoints were shipped, with the value that does what a checkpoint saved without
 # them did (the feature off): such a checkpoint loads unchanged.
-FILLED_IN: dict[str, Any] = {"arm_yaw_period": 0.0, "w_block_yaw": 0.0}
+FILLED_IN: dict[str, Any] = {"arm_yaw_period": 0.0, "w_block_yaw": 0.0, "w_foot": 0.0}
 
 PRESETS: dict[str, ModelConfig] = {
     # The paper's sizes: 5x5 convs with 64 filters, an extra stride-1 conv per level, 64 keypoint

@@ -86,11 +86,16 @@ def reference_pixels(block_poses: np.ndarray, labels: np.ndarray, vocab: tuple[s
     ref = reference_index(labels, vocab)
     valid = ref >= 0
     centres = block_poses[np.arange(len(labels)), np.maximum(ref, 0), :3, 3]
-    uv = project_to_image(camera, centres) - 0.5 if len(labels) else np.zeros((0, 2))
-    size = np.array([camera.width, camera.height], float)
-    norm = -1.0 + 2.0 * uv / (size - 1.0)
+    norm = _to_pixels(camera, centres)
     valid &= np.all(np.abs(norm) <= 1.0, axis=1)
     return norm.astype(np.float32), valid.astype(np.float32), centres.astype(np.float32)
+
+
+def _to_pixels(camera: CameraSpec, points: np.ndarray) -> np.ndarray:
+    """World points (N, 3) in the image, in the soft-argmax's [-1, 1] coordinates (pixel centres at -1 + 2 i / (S - 1))."""
+    uv = project_to_image(camera, points) - 0.5 if len(points) else np.zeros((0, 2))
+    size = np.array([camera.width, camera.height], float)
+    return -1.0 + 2.0 * uv / (size - 1.0)
 
 
 def reference_yaws(block_poses: np.ndarray, labels: np.ndarray, vocab: tuple[str, ...]) -> np.ndarray:
@@ -104,6 +109,21 @@ def reference_yaws(block_poses: np.ndarray, labels: np.ndarray, vocab: tuple[str
 MAX_BLOCKS = 12       # blocks per frame the all-blocks yaw columns hold (padded; invalid beyond a world's count)
 COVER_XY = 0.035      # m: a block with another one's centre this close in xy ...
 COVER_Z = 0.02        # ... and this much higher is covered: its own top face is not seen
+
+
+def column_feet(block_poses: np.ndarray, ref: np.ndarray) -> np.ndarray:
+    """The centre (N, 3) of the lowest block in each reference object's column (within COVER_XY in xy, not
+    higher than it): the object itself when it stands on the table. Seen together with the object's own
+    pixel, it tells how high the object stands, which one pixel cannot. block_poses (N, n_objects, 4, 4),
+    ref (N,) object indices (negative: none; its row is the first object's)."""
+    n = len(ref)
+    rows = np.arange(n)
+    own = block_poses[rows, np.maximum(ref, 0), :3, 3]
+    c = block_poses[:, :, :3, 3]
+    below = (np.linalg.norm(c[:, :, :2] - own[:, None, :2], axis=-1) < COVER_XY) & (c[:, :, 2] <= own[:, None, 2] + 1e-6)
+    z = np.where(below, c[:, :, 2], np.inf)          # NaN (absent) compares False: never below
+    lowest = np.argmin(z, axis=1)
+    return np.where(np.isfinite(z[rows, lowest])[:, None], c[rows, lowest], own)
 
 
 def block_views(block_poses: np.ndarray, camera: CameraSpec) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -120,9 +140,7 @@ def block_views(block_poses: np.ndarray, camera: CameraSpec) -> tuple[np.ndarray
     centres = block_poses[:, :m, :3, 3]
     present = np.all(np.isfinite(centres), axis=-1)
     c = np.where(present[..., None], centres, 0.0)
-    uv = project_to_image(camera, c.reshape(-1, 3)).reshape(n, m, 2) - 0.5
-    size = np.array([camera.width, camera.height], float)
-    norm = -1.0 + 2.0 * uv / (size - 1.0)
+    norm = _to_pixels(camera, c.reshape(-1, 3)).reshape(n, m, 2)
     gap = np.linalg.norm(c[:, :, None, :2] - c[:, None, :, :2], axis=-1)          # (N, m, m): i to j
     above = (c[:, None, :, 2] - c[:, :, None, 2]) > COVER_Z                       # j higher than i
     covered = np.any((gap < COVER_XY) & above & present[:, None, :], axis=2)
@@ -166,7 +184,8 @@ def load_shard(path: Path, split: str, holdout: float, vocab: tuple[str, ...] | 
     if poses is not None:
         px, valid, xyz = reference_pixels(poses[s], fr["label"][idx].astype(np.int64), vocab, camera)
         bpx, byaw, bvalid = block_views(poses[s], camera)
-        extra = {"ref_px": px, "ref_valid": valid, "ref_xyz": xyz,
+        foot = _to_pixels(camera, column_feet(poses[s], reference_index(fr["label"][idx].astype(np.int64), vocab)))
+        extra = {"ref_px": px, "ref_valid": valid, "ref_xyz": xyz, "ref_foot_px": foot.astype(np.float32),
                  "ref_yaw": reference_yaws(poses[s], fr["label"][idx].astype(np.int64), vocab),
                  "blocks_px": bpx, "blocks_yaw": byaw, "blocks_valid": bvalid}
     out = {
@@ -328,6 +347,8 @@ def model_targets(batch: dict[str, torch.Tensor]) -> dict[str, torch.Tensor]:
          "label": batch["next_label"], "success": batch["success"], "action_label": batch["action"]}
     if "ref_px" in batch:
         t.update(ref_px=batch["ref_px"], ref_valid=batch["ref_valid"], ref_xyz=batch["ref_xyz"])
+    if "ref_foot_px" in batch:
+        t["ref_foot_px"] = batch["ref_foot_px"]
     if "ref_yaw" in batch:
         t["ref_yaw"] = batch["ref_yaw"]
     if "blocks_yaw" in batch:

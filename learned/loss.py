@@ -8,12 +8,13 @@ Per hypothesis i (per sample):
     value = BCE(V(h), success)                                          on all samples
     prior = CE(p(a|h), action_label)                                    on successful samples only
     locate = CE(first target heatmap, Gaussian at the reference object's pixel)  where ref_valid
+    foot = CE(second target heatmap, Gaussian at the pixel of its column's foot)     where ref_valid
     anchor = MAE(object anchor, reference object's centre (m))                  where ref_valid
     yaw = MAE(object yaw head, (cos, sin) of yaw_symmetry x the reference object's yaw)  where ref_valid
     block_yaw = the same at every visible, uncovered block's true pixel                where blocks_valid
     confidence = CE(p(i | h, a), MHP winner)
     total = mhp + w_value * value + w_prior * prior + w_locate * locate + w_anchor * anchor
-            + w_confidence * confidence + w_yaw * yaw + w_block_yaw * block_yaw
+            + w_confidence * confidence + w_yaw * yaw + w_block_yaw * block_yaw + w_foot * foot
 With cfg.arm_yaw_period the arm term's last dimension (a folded yaw) is compared modulo that period.
 
 Targets: image (B,3,H,W), arm (B,6), gripper (B,1), label (B,) int (next label), success (B,) float,
@@ -131,6 +132,10 @@ def mhp_loss(out: Mapping[str, Any], target: Mapping[str, Tensor], cfg: ModelCon
     if cfg.w_locate > 0 and out.get("locate_logp") is not None and target.get("ref_px") is not None:
         locate = locate_loss(out["locate_logp"], target["ref_px"], target["ref_valid"])
         total = total + cfg.w_locate * locate
+    foot = None
+    if cfg.w_foot > 0 and out.get("foot_logp") is not None and target.get("ref_foot_px") is not None:
+        foot = locate_loss(out["foot_logp"], target["ref_foot_px"], target["ref_valid"])
+        total = total + cfg.w_foot * foot
     anchor = None
     if cfg.w_anchor > 0 and out.get("anchor") is not None and target.get("ref_xyz") is not None:
         valid = target["ref_valid"].to(costs.dtype)
@@ -164,4 +169,6 @@ def mhp_loss(out: Mapping[str, Any], target: Mapping[str, Tensor], cfg: ModelCon
         parts["yaw"] = yaw.detach()
     if block_yaw is not None:
         parts["block_yaw"] = block_yaw.detach()
+    if foot is not None:
+        parts["foot"] = foot.detach()
     return total, parts

@@ -153,10 +153,10 @@ class TargetLocator(nn.Module):
 
     def forward(self, f_full: Tensor, action: Tensor, logp: bool = True,
                 prompt: Tensor | None = None) -> tuple[Tensor, Tensor | None]:
-        """(2K coordinates, log-probabilities over pixels of the first heatmap (B, H*W); None with
-        logp=False, as inference needs only the coordinates)."""
+        """(2K coordinates, log-probabilities over pixels of the first two heatmaps (B, min(K, 2), H*W); None
+        with logp=False, as inference needs only the coordinates)."""
         heat = self.heatmaps(f_full, action, prompt)
-        return self.soft_argmax(heat), (self.soft_argmax.logits(heat[:, :1])[:, 0] if logp else None)
+        return self.soft_argmax(heat), (self.soft_argmax.logits(heat[:, :2]) if logp else None)
 
 
 class Transform(nn.Module):
@@ -417,8 +417,8 @@ class GoalPredictor(nn.Module):
 
     def locate(self, f_full: Tensor | None, action: Tensor, logp: bool = True,
                prompt: Tensor | None = None) -> tuple[Tensor | None, Tensor | None]:
-        """Where the action's object is: (2K target coordinates, first heatmap's log-probabilities
-        (B, H*W), None with logp=False), or (None, None) for a model without target keypoints."""
+        """Where the action's object is: (2K target coordinates, the first two heatmaps' log-probabilities
+        (B, min(K, 2), H*W), None with logp=False), or (None, None) for a model without target keypoints."""
         if self.locator is None:
             return None, None
         if f_full is None:
@@ -523,7 +523,9 @@ class GoalPredictor(nn.Module):
         b = action.shape[0]
         if noise is None:
             noise = self.sample_noise(b, h.device)
-        target, locate_logp = self.locate(skips[2], action, heatmap_logp, prompt)
+        target, heat_logp = self.locate(skips[2], action, heatmap_logp, prompt)
+        locate_logp = None if heat_logp is None else heat_logp[:, 0]
+        foot_logp = None if heat_logp is None or heat_logp.shape[1] < 2 else heat_logp[:, 1]
         anchor = self.anchor(target) if self.anchor is not None else None
         if self.object_yaw is not None:  # the object's yaw, read where it was located, joins what the rest reads
             yaw = self.object_yaw(skips[2], target[:, :2])
@@ -539,7 +541,7 @@ class GoalPredictor(nn.Module):
             out["arm"] = out["arm"] + self.frame(action, ee, anchor, yaw)[:, None, :]
         vn_logit = self.value_logits(h_next, goal)
         out.update(h_next=h_next, value_next=torch.sigmoid(vn_logit), value_next_logits=vn_logit,
-                   noise=noise, target=target, locate_logp=locate_logp, anchor=anchor, yaw=yaw,
+                   noise=noise, target=target, locate_logp=locate_logp, foot_logp=foot_logp, anchor=anchor, yaw=yaw,
                    confidence_logits=self.confidence_logits(h, action, prompt))
         return out
 

@@ -31,3 +31,20 @@ def test_block_views_give_pixels_and_yaws_of_the_seen_blocks_only():
     assert yaw[0, [1, 3]] == pytest.approx([-0.2, 1.0], abs=1e-6)
     uv = project_to_image(camera, np.array([[-0.35, 0.15, 0.025]]))[0] - 0.5
     assert px[0, 3] == pytest.approx(-1 + 2 * uv / (np.array([camera.width, camera.height]) - 1), abs=1e-5)
+
+
+def test_the_foot_of_a_column_is_its_lowest_block_and_a_block_on_the_table_is_its_own():
+    from learned.data import column_feet
+
+    nan = np.full((4, 4), np.nan)
+    poses = np.stack([
+        _pose(-0.45, 0.00, 0.025, 0.0),    # bottom of a three-block tower
+        _pose(-0.45, 0.01, 0.075, 0.0),    # middle (1 cm off: stacks are not exact)
+        _pose(-0.44, 0.00, 0.125, 0.0),    # top
+        nan,
+        _pose(-0.35, 0.15, 0.025, 0.0),    # alone on the table
+    ])
+    feet = column_feet(np.repeat(poses[None], 5, axis=0), np.array([2, 1, 0, 4, -1]))
+    assert feet[:3] == pytest.approx(np.repeat(poses[None, 0, :3, 3], 3, axis=0))
+    assert feet[3] == pytest.approx(poses[4, :3, 3])
+    assert feet[4] == pytest.approx(poses[0, :3, 3])  # no reference object: the first object's row, as elsewhere

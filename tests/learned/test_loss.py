@@ -201,3 +201,18 @@ def test_the_all_blocks_yaw_term_reads_only_the_valid_blocks():
     total_off, _ = mhp_loss(out, target, _cfg(object_yaw=True, w_block_yaw=0.0))
     total_on, _ = mhp_loss(out, target, cfg)
     assert (total_on - total_off).item() == pytest.approx(2.0 / 3.0, abs=1e-5)
+
+
+def test_the_foot_term_supervises_the_second_heatmap_where_the_object_is_known():
+    from learned.loss import locate_loss
+
+    s = 8
+    out, target = _batch()
+    logp = torch.log_softmax(torch.randn(B, s * s, generator=torch.Generator().manual_seed(3)), dim=-1)
+    out["foot_logp"] = logp
+    target.update(ref_foot_px=torch.tensor([[0.0, 0.5], [-0.5, 0.0]]), ref_valid=torch.tensor([1.0, 0.0]))
+    total_on, parts = mhp_loss(out, target, _cfg(w_foot=2.0))
+    total_off, _ = mhp_loss(out, target, _cfg(w_foot=0.0))
+    expected = locate_loss(logp[:1], target["ref_foot_px"][:1], torch.ones(1))
+    assert parts["foot"].item() == pytest.approx(expected.item(), rel=1e-6)
+    assert (total_on - total_off).item() == pytest.approx(2.0 * expected.item(), rel=1e-5)
