@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import os
 import re
+import zlib
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Callable
@@ -106,7 +107,8 @@ def reference_yaws(block_poses: np.ndarray, labels: np.ndarray, vocab: tuple[str
     return np.nan_to_num(np.arctan2(R[:, 1, 0], R[:, 0, 0])).astype(np.float32)
 
 
-MAX_BLOCKS = 12       # blocks per frame the all-blocks yaw columns hold (padded; invalid beyond a world's count)
+MAX_BLOCKS = 12       # blocks per frame block_views returns (padded; invalid beyond a world's count)
+YAW_BLOCKS = 4        # of which a training frame keeps this many valid ones (drawn per frame), for the yaw head
 COVER_XY = 0.035      # m: a block with another one's centre this close in xy ...
 COVER_Z = 0.02        # ... and this much higher is covered: its own top face is not seen
 
@@ -151,6 +153,16 @@ def block_views(block_poses: np.ndarray, camera: CameraSpec) -> tuple[np.ndarray
     return px, yaw, valid
 
 
+def keep_some(px: np.ndarray, yaw: np.ndarray, valid: np.ndarray, count: int, seed: int
+              ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """block_views' columns cut to `count` slots per frame, valid blocks first, drawn at random (seeded)
+    when a frame has more: the yaw head's term then costs `count` crops a frame, not MAX_BLOCKS."""
+    keys = np.random.default_rng(seed).random(valid.shape)
+    order = np.argsort(np.where(valid > 0, keys, 2.0), axis=1, kind="stable")[:, :count]
+    take = lambda a: np.take_along_axis(a, order if a.ndim == 2 else order[..., None], axis=1)
+    return take(px), take(yaw), take(valid)
+
+
 def load_shard(path: Path, split: str, holdout: float, vocab: tuple[str, ...] | None = None,
                camera: CameraSpec | None = None, *, encode: Callable[[np.ndarray], np.ndarray],
                gripper_max: float, prompts: Any = None,
@@ -183,7 +195,8 @@ def load_shard(path: Path, split: str, holdout: float, vocab: tuple[str, ...] | 
     extra = {}
     if poses is not None:
         px, valid, xyz = reference_pixels(poses[s], fr["label"][idx].astype(np.int64), vocab, camera)
-        bpx, byaw, bvalid = block_views(poses[s], camera)
+        bpx, byaw, bvalid = keep_some(*block_views(poses[s], camera), YAW_BLOCKS,
+                                      zlib.crc32("/".join(Path(path).parts[-2:]).encode()))
         foot = _to_pixels(camera, column_feet(poses[s], reference_index(fr["label"][idx].astype(np.int64), vocab)))
         extra = {"ref_px": px, "ref_valid": valid, "ref_xyz": xyz, "ref_foot_px": foot.astype(np.float32),
                  "ref_yaw": reference_yaws(poses[s], fr["label"][idx].astype(np.int64), vocab),

@@ -48,3 +48,15 @@ def test_the_foot_of_a_column_is_its_lowest_block_and_a_block_on_the_table_is_it
     assert feet[:3] == pytest.approx(np.repeat(poses[None, 0, :3, 3], 3, axis=0))
     assert feet[3] == pytest.approx(poses[4, :3, 3])
     assert feet[4] == pytest.approx(poses[0, :3, 3])  # no reference object: the first object's row, as elsewhere
+
+
+def test_keep_some_keeps_valid_blocks_first_and_is_seeded():
+    from learned.data import keep_some
+
+    valid = np.array([[0, 1, 0, 1, 1, 1, 0], [0, 0, 0, 0, 0, 1, 0]], np.float32)
+    yaw = np.tile(np.arange(7, dtype=np.float32), (2, 1))
+    px = np.stack([yaw, -yaw], axis=-1)
+    p, y, v = keep_some(px, yaw, valid, 3, seed=5)
+    assert v.tolist() == [[1, 1, 1], [1, 0, 0]]
+    assert set(y[0].tolist()) <= {1, 3, 4, 5} and y[1, 0] == 5 and np.array_equal(p[..., 0], y)
+    assert all(np.array_equal(a, b) for a, b in zip((p, y, v), keep_some(px, yaw, valid, 3, seed=5)))
