@@ -486,7 +486,9 @@ class GoalPredictor(nn.Module):
             out = out + torch.cat([self.frame_object[a] * anchor, out.new_zeros(out.shape[0], out.shape[1] - ANCHOR_DIM)],
                                   dim=-1)
         if yaw is not None and hasattr(self, "frame_yaw"):
-            folded = self.folded_yaw(yaw)
+            # detached: atan2's gradient grows as 1 / |(cos, sin)|^2, and the pose error pushed through it made
+            # the yaw head's training swing (its own terms train it)
+            folded = self.folded_yaw(yaw.detach())
             out = out + torch.cat([out.new_zeros(out.shape[0], out.shape[1] - 1), (self.frame_yaw[a] * folded)[:, None]],
                                   dim=-1)
         return out
