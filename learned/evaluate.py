@@ -55,6 +55,9 @@ from .train_data import open_training_data, to_device
 __all__ = ["evaluate", "load_run", "summarize", "write_markdown", "plot_imagined", "plot_reliability", "main",
            "METRICS"]
 
+RAISED_PX = 1.5  # an object whose pixel is this far from its column's foot stands on another one
+RAISED_METRICS = {"raised_frames", "raised_pos_err_cm_median", "raised_anchor_err_cm_median"}  # only where there are such frames
+
 HEAD_METRICS = {"object_yaw_err_deg_median", "start_object_yaw_err_deg_median"}  # reported only for a model with that head (cfg.object_yaw)
 
 # name -> (description, lower is better?, (lo, hi) range)
@@ -89,6 +92,10 @@ METRICS: dict[str, tuple[str, bool | None, tuple[float, float]]] = {
     "start_hypothesis_spread_cm_median": ("the same on option-start goals (cm)", None, (0.0, math.inf)),
     "object_yaw_err_deg_median": ("action's object's yaw read off the image (object-yaw head): error modulo its "
                                   "symmetry, median (deg)", True, (0.0, 180.0)),
+    "raised_frames": ("held-out frames whose object stands on another one (its pixel off its column's foot)", None,
+                      (0.0, math.inf)),
+    "raised_pos_err_cm_median": ("ee position error, best of N, median, on those frames (cm)", True, (0.0, math.inf)),
+    "raised_anchor_err_cm_median": ("the anchor's error on those frames, median (cm)", True, (0.0, math.inf)),
     "start_object_yaw_err_deg_median": ("the same on option-start frames (the block alone on the table: no "
                                         "aligned gripper to read it off) (deg)", True, (0.0, 180.0)),
     "image_change_mae_best": ("image MAE on the pixels that change from start to goal, best hypothesis", True,
@@ -202,6 +209,12 @@ def summarize(acc: dict[str, np.ndarray], n_hypotheses: int, gripper_max_m: floa
     anchored = acc.get("anchor_err_cm")
     if anchored is not None and np.isfinite(anchored).any():
         m["anchor_err_cm_median"] = np.nanmedian(anchored)
+    raised = acc.get("raised")
+    if raised is not None and raised.any():
+        m["raised_frames"] = int(raised.sum())
+        m["raised_pos_err_cm_median"] = np.median(pos_best[raised])
+        if anchored is not None and np.isfinite(anchored[raised]).any():
+            m["raised_anchor_err_cm_median"] = np.nanmedian(anchored[raised])
     out: dict[str, Any] = {k: _finite(v) for k, v in m.items()}
     out["value_reliability"] = reliability_bins(value, success)
     out["winner_share"] = (np.bincount(win, minlength=n_hypotheses) / max(len(win), 1)).round(4).tolist()
@@ -240,7 +253,7 @@ def evaluate(run_dir: str | os.PathLike, data_dir: str | os.PathLike | Dataset, 
     keys = ("image_mae", "pos_err_m", "ori_err_deg", "gripper_err", "label_correct")
     acc: dict[str, list] = {k: [] for k in keys + ("winner", "value", "success", "prior_correct", "trial_seed",
                                                   "option_start", "locate_err_px", "anchor_err_cm", "yaw_err_deg",
-                                                  "change_mae", "change_mae_copy", "spread_cm")}
+                                                  "change_mae", "change_mae_copy", "spread_cm", "raised")}
     starts = np.array(sorted(option_start_labels(vocab)), dtype=np.int64)
     shown: list[dict] = []
     spare: list[dict] = []
@@ -288,6 +301,11 @@ def evaluate(run_dir: str | os.PathLike, data_dir: str | os.PathLike | Dataset, 
             d = out["anchor"].float().cpu().numpy() - b["ref_xyz"].numpy()
             err_cm = np.where(b["ref_valid"].numpy() > 0.5, 100.0 * np.linalg.norm(d, axis=1), np.nan)
         acc["anchor_err_cm"].append(err_cm)
+        raised = np.zeros(bs, bool)  # the object stands on another one: its pixel is off its column's foot
+        if "ref_foot_px" in b:
+            off = (b["ref_px"].numpy() - b["ref_foot_px"].numpy()) * 0.5 * (cfg.image_size - 1)
+            raised = (np.linalg.norm(off, axis=1) > RAISED_PX) & (b["ref_valid"].numpy() > 0.5)
+        acc["raised"].append(raised)
         if len(shown) < examples:  # distinct actions, at most 2 per trial, first; in held-out order
             have = {s["action"] for s in shown}
             per_trial: dict[int, int] = {}

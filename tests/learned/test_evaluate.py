@@ -11,7 +11,7 @@ import pytest
 
 torch = pytest.importorskip("torch")
 
-from learned.evaluate import HEAD_METRICS, METRICS, evaluate  # noqa: E402
+from learned.evaluate import HEAD_METRICS, METRICS, RAISED_METRICS, evaluate  # noqa: E402
 from learned.evaluate import plot_reliability  # noqa: E402
 from learned.metrics import expected_calibration_error, rankdata, reliability_bins, roc_auc  # noqa: E402
 from tamp.domains.stack.encoding import decode_pose, encode_pose, orientation_error_deg  # noqa: E402
@@ -56,6 +56,9 @@ def test_cli_end_to_end(run, dataset, tmp_path):
     assert m["n_trials"] == 4 and m["n_samples"] > 0 and 0 < m["n_success_samples"] < m["n_samples"]
     for key, (_, _, (lo, hi)) in METRICS.items():
         if key in HEAD_METRICS:  # the object-yaw head's: this model has none
+            assert key not in m, key
+            continue
+        if key in RAISED_METRICS and m.get("raised_frames") is None:  # no held-out object stands on another
             assert key not in m, key
             continue
         v = m[key]
