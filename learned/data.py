@@ -194,12 +194,13 @@ def load_shard(path: Path, split: str, holdout: float, vocab: tuple[str, ...] | 
     s, g = fr["start"][idx], fr["goal"][idx]
     extra = {}
     if poses is not None:
-        px, valid, xyz = reference_pixels(poses[s], fr["label"][idx].astype(np.int64), vocab, camera)
+        labels = fr["label"][idx].astype(np.int64)
+        px, valid, xyz = reference_pixels(poses[s], labels, vocab, camera)
         bpx, byaw, bvalid = keep_some(*block_views(poses[s], camera), YAW_BLOCKS,
                                       zlib.crc32("/".join(Path(path).parts[-2:]).encode()))
-        foot = _to_pixels(camera, column_feet(poses[s], reference_index(fr["label"][idx].astype(np.int64), vocab)))
+        foot = _to_pixels(camera, column_feet(poses[s], reference_index(labels, vocab)))
         extra = {"ref_px": px, "ref_valid": valid, "ref_xyz": xyz, "ref_foot_px": foot.astype(np.float32),
-                 "ref_yaw": reference_yaws(poses[s], fr["label"][idx].astype(np.int64), vocab),
+                 "ref_yaw": reference_yaws(poses[s], labels, vocab),
                  "blocks_px": bpx, "blocks_yaw": byaw, "blocks_valid": bvalid}
     out = {
         "image": images[s], "ee": enc[s], "gripper": grip[s, None] / gripper_max,

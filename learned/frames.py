@@ -65,9 +65,10 @@ def fit_frames(model: GoalPredictor, batches: Iterable[Mapping[str, torch.Tensor
     if not n:
         return {"frames": 0, "labels_fitted": 0}
     ee, goal, action, obj, valid = (np.concatenate(cols[k]) for k in ("ee", "goal_arm", "action", "ref_xyz", "ref_valid"))
-    s = model.cfg.yaw_symmetry  # the object's yaw in the encoding's units (rad / pi), folded as the yaw head reads it
-    obj_yaw = (np.arctan2(np.sin(s * (y := np.concatenate(cols["ref_yaw"]))), np.cos(s * y)) / (s * np.pi)
-               if yaw_frame else None)
+    obj_yaw = None  # the object's yaw in the encoding's units (rad / pi), folded as the yaw head reads it
+    if yaw_frame:
+        s, yaw = model.cfg.yaw_symmetry, np.concatenate(cols["ref_yaw"])
+        obj_yaw = np.arctan2(np.sin(s * yaw), np.cos(s * yaw)) / (s * np.pi)
     L, D = model.cfg.num_labels, model.cfg.arm_dim
     tool, objw, bias = np.zeros((L, D)), np.zeros((L, ANCHOR_DIM)), np.zeros((L, D))
     yaww = np.zeros(L)

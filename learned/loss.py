@@ -125,7 +125,7 @@ def mhp_loss(out: Mapping[str, Any], target: Mapping[str, Tensor], cfg: ModelCon
     if target.get("prior_valid") is not None:  # a prompted prior: only option starts have candidates
         mask = mask * target["prior_valid"].to(costs.dtype)
     ce = F.cross_entropy(out["prior_logits"], target["action_label"].long(), reduction="none")
-    prior = (ce * mask).sum() / mask.sum().clamp(min=1.0)
+    prior = _masked_mean(ce, mask)
 
     total = mhp + cfg.w_value * value + cfg.w_prior * prior
     locate = None
@@ -138,9 +138,7 @@ def mhp_loss(out: Mapping[str, Any], target: Mapping[str, Tensor], cfg: ModelCon
         total = total + cfg.w_foot * foot
     anchor = None
     if cfg.w_anchor > 0 and out.get("anchor") is not None and target.get("ref_xyz") is not None:
-        valid = target["ref_valid"].to(costs.dtype)
-        err = (out["anchor"] - target["ref_xyz"]).abs().mean(-1)
-        anchor = (err * valid).sum() / valid.sum().clamp(min=1.0)
+        anchor = _masked_mean((out["anchor"] - target["ref_xyz"]).abs().mean(-1), target["ref_valid"])
         total = total + cfg.w_anchor * anchor
     yaw = None
     if cfg.w_yaw > 0 and out.get("yaw") is not None and target.get("ref_yaw") is not None:
