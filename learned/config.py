@@ -56,6 +56,11 @@ class ModelConfig:
                                   # of the full-resolution features at its located pixel, as (cos, sin) of
                                   # yaw_symmetry x yaw (supervised, w_yaw); the transforms and pose heads read
                                   # it, so a grasp can turn with the block (needs target_keypoints)
+    object_height: bool = False   # a head reads each block's height (its centre's z, m) off the same kind of crop,
+                                  # and the anchor reads the action's object's position from its pixel and that
+                                  # height (one pixel is a ray: the height says where on it); trained on every
+                                  # visible block of a frame (w_height), not only on the action's, so stacked
+                                  # blocks are seen often (needs object_anchor)
     yaw_symmetry: int = 4         # the object's yaw symmetry: 4 for a cube (quarter turns look the same)
     arm_yaw_period: float = 0.0   # the period of the pose encoding's last dimension when it is a folded yaw
                                   # (0.5 for the stacking domain's yaw / pi folded by quarter turns; 0: not
@@ -100,6 +105,8 @@ class ModelConfig:
     w_foot: float = 0.0           # CE of the second target heatmap against the pixel of the foot of the object's
                                   # column ("ref_foot_px": the lowest block beneath it; itself on the table): with
                                   # the first heatmap's pixel it tells the anchor how high the object stands
+    w_height: float = 1.0         # with object_height: L1 (m) of the height head and of the anchor at every visible,
+                                  # uncovered block's true pixel ("blocks_xyz")
     w_yaw: float = 1.0            # L1 of the object-yaw head's (cos, sin) against the reference object's ("ref_yaw")
     w_block_yaw: float = 0.0      # the same L1 for every visible, uncovered block of the frame, cropped at its true
                                   # pixel ("blocks_px"): the head must read yaw off the image, for blocks the
@@ -134,6 +141,8 @@ class ModelConfig:
             raise ValueError("option_goal_dim needs prompt_dim > 0 (the prompted prior reads it)")
         if (self.object_anchor or self.target_to_heads or self.object_yaw) and not self.target_keypoints:
             raise ValueError("object_anchor, object_yaw and target_to_heads need target_keypoints > 0")
+        if self.object_height and not self.object_anchor:
+            raise ValueError("object_height needs object_anchor (the anchor reads the height)")
         if self.yaw_symmetry < 1:
             raise ValueError("yaw_symmetry must be >= 1")
         if self.arm_yaw_period < 0:
@@ -182,7 +191,8 @@ class ModelConfig:
 
 # Fields added after checkpoints were shipped, with the value that does what a checkpoint saved without
 # them did (the feature off): such a checkpoint loads unchanged.
-FILLED_IN: dict[str, Any] = {"arm_yaw_period": 0.0, "w_block_yaw": 0.0, "w_foot": 0.0}
+FILLED_IN: dict[str, Any] = {"arm_yaw_period": 0.0, "w_block_yaw": 0.0, "w_foot": 0.0, "object_height": False,
+                             "w_height": 0.0}
 
 PRESETS: dict[str, ModelConfig] = {
     # The paper's sizes: 5x5 convs with 64 filters, an extra stride-1 conv per level, 64 keypoint

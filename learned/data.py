@@ -128,17 +128,20 @@ def column_feet(block_poses: np.ndarray, ref: np.ndarray) -> np.ndarray:
     return np.where(np.isfinite(z[rows, lowest])[:, None], c[rows, lowest], own)
 
 
-def block_views(block_poses: np.ndarray, camera: CameraSpec) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Every block of each frame as the yaw head sees it: its pixel ([-1, 1] soft-argmax coordinates,
-    (N, MAX_BLOCKS, 2)), its world yaw (N, MAX_BLOCKS) and whether it is there, in view and not covered
-    by another block (N, MAX_BLOCKS); block_poses (N, n_objects, 4, 4), NaN for an absent block."""
+def block_views(block_poses: np.ndarray, camera: CameraSpec
+                ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """Every block of each frame as the yaw and height heads see it: its pixel ([-1, 1] soft-argmax
+    coordinates, (N, MAX_BLOCKS, 2)), its world yaw (N, MAX_BLOCKS), whether it is there, in view and not
+    covered by another block (N, MAX_BLOCKS), and its centre (N, MAX_BLOCKS, 3); block_poses
+    (N, n_objects, 4, 4), NaN for an absent block."""
     n, m = block_poses.shape[:2]
     px = np.zeros((n, MAX_BLOCKS, 2), np.float32)
     yaw = np.zeros((n, MAX_BLOCKS), np.float32)
     valid = np.zeros((n, MAX_BLOCKS), np.float32)
+    xyz = np.zeros((n, MAX_BLOCKS, 3), np.float32)
     m = min(m, MAX_BLOCKS)
     if n == 0 or m == 0:
-        return px, yaw, valid
+        return px, yaw, valid, xyz
     centres = block_poses[:, :m, :3, 3]
     present = np.all(np.isfinite(centres), axis=-1)
     c = np.where(present[..., None], centres, 0.0)
@@ -150,17 +153,19 @@ def block_views(block_poses: np.ndarray, camera: CameraSpec) -> tuple[np.ndarray
     px[:, :m] = norm
     yaw[:, :m] = np.arctan2(R[..., 1, 0], R[..., 0, 0])
     valid[:, :m] = present & ~covered & np.all(np.abs(norm) <= 1.0, axis=-1)
-    return px, yaw, valid
+    xyz[:, :m] = c
+    return px, yaw, valid, xyz
 
 
-def keep_some(px: np.ndarray, yaw: np.ndarray, valid: np.ndarray, count: int, seed: int
-              ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """block_views' columns cut to `count` slots per frame, valid blocks first, drawn at random (seeded)
-    when a frame has more: the yaw head's term then costs `count` crops a frame, not MAX_BLOCKS."""
+def keep_some(px: np.ndarray, yaw: np.ndarray, valid: np.ndarray, count: int, seed: int, *more: np.ndarray
+              ) -> tuple[np.ndarray, ...]:
+    """block_views' columns (px, yaw, valid, then any more, e.g. the centres) cut to `count` slots per
+    frame, valid blocks first, drawn at random (seeded) when a frame has more: the per-block terms then
+    cost `count` crops a frame, not MAX_BLOCKS."""
     keys = np.random.default_rng(seed).random(valid.shape)
     order = np.argsort(np.where(valid > 0, keys, 2.0), axis=1, kind="stable")[:, :count]
     take = lambda a: np.take_along_axis(a, order if a.ndim == 2 else order[..., None], axis=1)
-    return take(px), take(yaw), take(valid)
+    return tuple(take(a) for a in (px, yaw, valid, *more))
 
 
 def load_shard(path: Path, split: str, holdout: float, vocab: tuple[str, ...] | None = None,
@@ -196,12 +201,13 @@ def load_shard(path: Path, split: str, holdout: float, vocab: tuple[str, ...] | 
     if poses is not None:
         labels = fr["label"][idx].astype(np.int64)
         px, valid, xyz = reference_pixels(poses[s], labels, vocab, camera)
-        bpx, byaw, bvalid = keep_some(*block_views(poses[s], camera), YAW_BLOCKS,
-                                      zlib.crc32("/".join(Path(path).parts[-2:]).encode()))
+        bpx, byaw, bvalid, bxyz = block_views(poses[s], camera)
+        bpx, byaw, bvalid, bxyz = keep_some(bpx, byaw, bvalid, YAW_BLOCKS,
+                                            zlib.crc32("/".join(Path(path).parts[-2:]).encode()), bxyz)
         foot = _to_pixels(camera, column_feet(poses[s], reference_index(labels, vocab)))
         extra = {"ref_px": px, "ref_valid": valid, "ref_xyz": xyz, "ref_foot_px": foot.astype(np.float32),
                  "ref_yaw": reference_yaws(poses[s], labels, vocab),
-                 "blocks_px": bpx, "blocks_yaw": byaw, "blocks_valid": bvalid}
+                 "blocks_px": bpx, "blocks_yaw": byaw, "blocks_valid": bvalid, "blocks_xyz": bxyz}
     out = {
         "image": images[s], "ee": enc[s], "gripper": grip[s, None] / gripper_max,
         "prev_label": fr["prev_label"][idx].astype(np.int64), "action": fr["label"][idx].astype(np.int64),
@@ -307,9 +313,23 @@ def prompted(datasets: list[Dataset]) -> PromptedDataset:
     return PromptedDataset(datasets[0].root, manifest, [s for d in datasets for s in d.shards], list(datasets))
 
 
+def interleave(shards: list[Path], group: Callable[[Path], Any]) -> list[Path]:
+    """The shards reordered so that each group (e.g. each dataset of a multi-dataset run) is spread evenly
+    through the list, keeping each group's own order: a buffer of a few consecutive shards then holds
+    every group in proportion, not a run of one."""
+    groups: dict[Any, list[Path]] = {}
+    for s in shards:
+        groups.setdefault(group(s), []).append(s)
+    if len(groups) < 2:
+        return list(shards)
+    keyed = [((i + 0.5) / len(g), k, s) for k, g in enumerate(groups.values()) for i, s in enumerate(g)]
+    return [s for _, _, s in sorted(keyed, key=lambda t: t[:2])]
+
+
 class FrameStream(IterableDataset):
     """Batches of frames streamed shard by shard, shuffled within a buffer of a few shards (a shuffled
-    stream drops each buffer's last, partial batch unless drop_last=False)."""
+    stream drops each buffer's last, partial batch unless drop_last=False). The shards of a multi-dataset
+    stream are interleaved by dataset, so every buffer mixes them."""
 
     def __init__(self, root: str | os.PathLike | Dataset, split: str = "train", batch_size: int = 32,
                  holdout: float = 0.1, shuffle: bool = True, seed: int = 0, buffer_shards: int = 8,
@@ -343,6 +363,8 @@ class FrameStream(IterableDataset):
             shards = list(self.ds.shards)[wid::nw]
             if self.shuffle:
                 rng.shuffle(shards)
+            if isinstance(self.ds, PromptedDataset):
+                shards = interleave(shards, lambda s: id(self.ds.part_of(s)))
             for i in range(0, len(shards), self.buffer_shards):
                 parts = [self.load(p) for p in shards[i:i + self.buffer_shards]]
                 buf = {k: np.concatenate([p[k] for p in parts]) for k in parts[0]}
@@ -367,6 +389,8 @@ def model_targets(batch: dict[str, torch.Tensor]) -> dict[str, torch.Tensor]:
         t["ref_yaw"] = batch["ref_yaw"]
     if "blocks_yaw" in batch:
         t.update(blocks_yaw=batch["blocks_yaw"], blocks_valid=batch["blocks_valid"])
+    if "blocks_xyz" in batch:
+        t["blocks_xyz"] = batch["blocks_xyz"]
     t["start_image"] = batch["image"]  # for the changed-pixel image term (cfg.w_image_change)
     if "options_mask" in batch:  # a prompted model: the prior's taken option is candidate 0 where it has candidates
         t.update(action_label=torch.zeros_like(batch["action"]), prior_valid=batch["prior_valid"])

@@ -12,9 +12,11 @@ Per hypothesis i (per sample):
     anchor = MAE(object anchor, reference object's centre (m))                  where ref_valid
     yaw = MAE(object yaw head, (cos, sin) of yaw_symmetry x the reference object's yaw)  where ref_valid
     block_yaw = the same at every visible, uncovered block's true pixel                where blocks_valid
+    block_height, block_anchor = MAE (m) of the height head and of the anchor at those pixels (object_height)
     confidence = CE(p(i | h, a), MHP winner)
     total = mhp + w_value * value + w_prior * prior + w_locate * locate + w_anchor * anchor
             + w_confidence * confidence + w_yaw * yaw + w_block_yaw * block_yaw + w_foot * foot
+            + w_height * (block_height + block_anchor)
 With cfg.arm_yaw_period the arm term's last dimension (a folded yaw) is compared modulo that period.
 
 Targets: image (B,3,H,W), arm (B,6), gripper (B,1), label (B,) int (next label), success (B,) float,
@@ -149,6 +151,12 @@ def mhp_loss(out: Mapping[str, Any], target: Mapping[str, Tensor], cfg: ModelCon
         block_yaw = _masked_mean(yaw_error(out["blocks_yaw"], target["blocks_yaw"], cfg.yaw_symmetry),
                                  target["blocks_valid"])
         total = total + cfg.w_block_yaw * block_yaw
+    block_height = block_anchor = None
+    if cfg.w_height > 0 and out.get("blocks_height") is not None and target.get("blocks_xyz") is not None:
+        xyz, valid = target["blocks_xyz"], target["blocks_valid"]
+        block_height = _masked_mean((out["blocks_height"] - xyz[..., 2]).abs(), valid)
+        block_anchor = _masked_mean((out["blocks_anchor"] - xyz).abs().mean(-1), valid)
+        total = total + cfg.w_height * (block_height + block_anchor)
     confidence = None
     if cfg.w_confidence > 0 and out.get("confidence_logits") is not None:
         confidence = F.cross_entropy(out["confidence_logits"], winner.detach())
@@ -169,4 +177,6 @@ def mhp_loss(out: Mapping[str, Any], target: Mapping[str, Tensor], cfg: ModelCon
         parts["block_yaw"] = block_yaw.detach()
     if foot is not None:
         parts["foot"] = foot.detach()
+    if block_height is not None:
+        parts.update(block_height=block_height.detach(), block_anchor=block_anchor.detach())
     return total, parts

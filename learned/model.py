@@ -213,13 +213,22 @@ class ObjectYaw(nn.Module):
         return self.out(self.conv(self.crop(f_full, where)).flatten(1))
 
     def at_many(self, f_full: Tensor, where: Tensor) -> Tensor:
-        """(B, M, 2): the head at M pixels per image, where (B, M, 2), features (B, C, S, S); one crop of
+        """(B, M, outputs): the head at M pixels per image, where (B, M, 2), features (B, C, S, S); one crop of
         each image's features holds all M windows (stacked along the crop's height)."""
         b, m = where.shape[:2]
         grid = self._grid(where.reshape(b * m, 2)).view(b, m * self.CROP, self.CROP, 2)
         crops = F.grid_sample(f_full, grid, align_corners=True)                   # (B, C, M*9, 9)
         crops = crops.unflatten(2, (m, self.CROP)).permute(0, 2, 1, 3, 4)           # (B, M, C, 9, 9)
-        return self.out(self.conv(crops.flatten(0, 1)).flatten(1)).view(b, m, 2)
+        return self.out(self.conv(crops.flatten(0, 1)).flatten(1)).view(b, m, -1)
+
+
+class ObjectHeight(ObjectYaw):
+    """The height of the object at a pixel (its centre's world z, m), from the same kind of crop as
+    ObjectYaw: one pixel is a ray through the scene, and the height says where on it the object is."""
+
+    def __init__(self, cfg: ModelConfig):
+        super().__init__(cfg)
+        self.out = _head(16 * 5 * 5, cfg.head_dim, 1)
 
 
 class _SkipFuse(nn.Module):
@@ -343,8 +352,11 @@ class GoalPredictor(nn.Module):
         self.transforms = nn.ModuleList([Transform(cfg) for _ in range(cfg.n_hypotheses)])
         self.locator = TargetLocator(cfg) if cfg.target_keypoints else None
         # world position of the action's object, read off its target keypoints
-        self.anchor = _head(2 * cfg.target_keypoints, cfg.head_dim, ANCHOR_DIM) if cfg.object_anchor else None
+        # (with object_height: read off the first keypoint's pixel and the object's height there)
+        anchor_in = 3 if cfg.object_height else 2 * cfg.target_keypoints
+        self.anchor = _head(anchor_in, cfg.head_dim, ANCHOR_DIM) if cfg.object_anchor else None
         self.object_yaw = ObjectYaw(cfg) if cfg.object_yaw else None
+        self.object_height = ObjectHeight(cfg) if cfg.object_height else None
         self.decoder = Decoder(cfg)
         self.value_head = _head(cfg.h_dim + cfg.goal_dim, cfg.head_dim, 1)
         if cfg.prompt_dim:  # one logit per concrete option: (h, goal, role, prompt, the option's goal features)
@@ -505,11 +517,16 @@ class GoalPredictor(nn.Module):
         """The whole network on a batch (see the class docstring); a prompted model also takes the actions'
         prompts and the prior's candidate options (`prior_logits`), a goal-conditioned one the goal codes.
         With blocks_px (B, M, 2), the pixels of every block of each image, and cfg.w_block_yaw, the yaw head
-        also reads each of them ("blocks_yaw" (B, M, 2), for its training)."""
+        also reads each of them ("blocks_yaw" (B, M, 2), for its training); with cfg.object_height so do the
+        height head and the anchor ("blocks_height" (B, M), "blocks_anchor" (B, M, 3))."""
         h, skips = self.encode(image, ee, gripper, prev_label)
         out = self.imagine(h, skips, ee, action, noise, images=True, prompt=prompt, goal=goal)
         if blocks_px is not None and self.object_yaw is not None and self.cfg.w_block_yaw > 0:
             out["blocks_yaw"] = self.object_yaw.at_many(skips[2], blocks_px)
+        if blocks_px is not None and self.object_height is not None:
+            height = self.object_height.at_many(skips[2], blocks_px)                  # (B, M, 1)
+            out["blocks_height"] = height[..., 0]
+            out["blocks_anchor"] = self.anchor(torch.cat([blocks_px, height.detach()], dim=-1))
         v_logit = self.value_logits(h, goal)
         prior = self.prior_logits(h, goal, options) if (options is not None or not self.cfg.prompt_dim) else None
         out.update(value=torch.sigmoid(v_logit), value_logits=v_logit, prior_logits=prior, h=h)
@@ -528,7 +545,11 @@ class GoalPredictor(nn.Module):
         target, heat_logp = self.locate(skips[2], action, heatmap_logp, prompt)
         locate_logp = None if heat_logp is None else heat_logp[:, 0]
         foot_logp = None if heat_logp is None or heat_logp.shape[1] < 2 else heat_logp[:, 1]
-        anchor = self.anchor(target) if self.anchor is not None else None
+        if self.object_height is not None:  # the pixel's ray and the height read there (detached: its own term trains it)
+            height = self.object_height(skips[2], target[:, :2])
+            anchor = self.anchor(torch.cat([target[:, :2], height.detach()], dim=-1))
+        else:
+            anchor = self.anchor(target) if self.anchor is not None else None
         if self.object_yaw is not None:  # the object's yaw, read where it was located, joins what the rest reads
             yaw = self.object_yaw(skips[2], target[:, :2])
             target = torch.cat([target, yaw], dim=-1)

@@ -14,7 +14,7 @@ import torch
 __all__ = ["PARTS", "LOG", "LOG_COLUMNS", "RunLog", "LossMeter", "open_progress", "progress_postfix"]
 
 PARTS = ("total", "mhp", "image", "arm", "gripper", "label", "value", "prior", "locate", "anchor", "confidence", "yaw",
-         "image_change", "block_yaw", "foot")
+         "image_change", "block_yaw", "foot", "block_height", "block_anchor")
 LOG = "log.csv"
 LOG_COLUMNS = (["step", "epoch", "time_s", "samples_per_s"] + [f"train_{p}" for p in PARTS]
                + [f"test_{p}" for p in PARTS])

@@ -15,7 +15,7 @@ def _pose(x, y, z, yaw):
     return X
 
 
-def test_block_views_give_pixels_and_yaws_of_the_seen_blocks_only():
+def test_block_views_give_pixels_yaws_and_centres_of_the_seen_blocks_only():
     camera = load_problem("problems/stack_obstacle.yaml", seed=0).camera
     nan = np.full((4, 4), np.nan)
     poses = np.stack([
@@ -25,8 +25,9 @@ def test_block_views_give_pixels_and_yaws_of_the_seen_blocks_only():
         _pose(-0.35, 0.15, 0.025, 1.0),    # seen
         _pose(3.00, 3.00, 0.025, 0.0),     # out of the image
     ])[None]
-    px, yaw, valid = block_views(poses, camera)
+    px, yaw, valid, xyz = block_views(poses, camera)
     assert px.shape == (1, MAX_BLOCKS, 2) and yaw.shape == valid.shape == (1, MAX_BLOCKS)
+    assert xyz.shape == (1, MAX_BLOCKS, 3) and xyz[0, 1] == pytest.approx([-0.45, 0.0, 0.075])
     assert valid[0].tolist() == [0, 1, 0, 1, 0] + [0] * (MAX_BLOCKS - 5)
     assert yaw[0, [1, 3]] == pytest.approx([-0.2, 1.0], abs=1e-6)
     uv = project_to_image(camera, np.array([[-0.35, 0.15, 0.025]]))[0] - 0.5
@@ -56,7 +57,20 @@ def test_keep_some_keeps_valid_blocks_first_and_is_seeded():
     valid = np.array([[0, 1, 0, 1, 1, 1, 0], [0, 0, 0, 0, 0, 1, 0]], np.float32)
     yaw = np.tile(np.arange(7, dtype=np.float32), (2, 1))
     px = np.stack([yaw, -yaw], axis=-1)
-    p, y, v = keep_some(px, yaw, valid, 3, seed=5)
-    assert v.tolist() == [[1, 1, 1], [1, 0, 0]]
+    p, y, v, c = keep_some(px, yaw, valid, 3, 5, 10 * px)
+    assert v.tolist() == [[1, 1, 1], [1, 0, 0]] and np.array_equal(c, 10 * p)
     assert set(y[0].tolist()) <= {1, 3, 4, 5} and y[1, 0] == 5 and np.array_equal(p[..., 0], y)
     assert all(np.array_equal(a, b) for a, b in zip((p, y, v), keep_some(px, yaw, valid, 3, seed=5)))
+
+
+def test_interleave_spreads_each_dataset_evenly_and_keeps_its_order():
+    from pathlib import Path
+
+    from learned.data import interleave
+
+    shards = [Path(f"a/{i}") for i in range(6)] + [Path(f"b/{i}") for i in range(3)]
+    out = interleave(shards, lambda s: s.parts[0])
+    assert sorted(out) == sorted(shards)
+    assert [s for s in out if s.parts[0] == "a"] == shards[:6]           # each dataset's own (shuffled) order kept
+    assert all({s.parts[0] for s in out[i:i + 3]} == {"a", "b"} for i in range(0, 9, 3))  # every 3 hold both
+    assert interleave(shards[:6], lambda s: s.parts[0]) == shards[:6]   # one dataset: unchanged

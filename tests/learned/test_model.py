@@ -252,6 +252,23 @@ def test_the_yaw_head_at_many_pixels_matches_one_crop_per_pixel():
     assert out["blocks_yaw"].shape == (b, m, 2)
 
 
+def test_a_height_head_feeds_the_anchor_and_reads_every_block_it_is_given():
+    cfg = get_config("tiny", object_height=True)
+    model = GoalPredictor(cfg).eval()
+    assert model.anchor[0].in_features == 3  # the first keypoint's pixel and the height there
+    assert GoalPredictor(get_config("tiny")).object_height is None  # off by default: older checkpoints load
+    b, m = 2, 3
+    where = torch.rand(b, m, 2) * 1.6 - 0.8
+    out = model(**_inputs(cfg, b), noise=_fixed_noise(cfg, b), blocks_px=where)
+    assert out["anchor"].shape == (b, 3)
+    assert out["blocks_height"].shape == (b, m) and out["blocks_anchor"].shape == (b, m, 3)
+    # the anchor at a block is the anchor head on (its pixel, the height read there)
+    h = out["blocks_height"][0, 1].reshape(1, 1)
+    assert torch.allclose(out["blocks_anchor"][0, 1], model.anchor(torch.cat([where[0, 1:2], h], dim=-1))[0], atol=1e-6)
+    with pytest.raises(ValueError, match="object_anchor"):
+        get_config("tiny", object_height=True, object_anchor=False)
+
+
 def test_a_yaw_frame_adds_the_folded_object_yaw_to_the_last_pose_dimension():
     cfg = get_config("tiny", object_yaw=True, arm_yaw_period=0.5)
     model = GoalPredictor(cfg).eval()
