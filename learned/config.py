@@ -61,6 +61,9 @@ class ModelConfig:
                                   # height (one pixel is a ray: the height says where on it); trained on every
                                   # visible block of a frame (w_height), not only on the action's, so stacked
                                   # blocks are seen often (needs object_anchor)
+    height_unit: float = 0.05     # m: the height head reads z in this unit (a stacking block's size), so a block's
+                                  # rise is a unit change in what the anchor's xy reads (in metres it was too small
+                                  # a change for the anchor to learn from: it read every target at table height)
     yaw_symmetry: int = 4         # the object's yaw symmetry: 4 for a cube (quarter turns look the same)
     arm_yaw_period: float = 0.0   # the period of the pose encoding's last dimension when it is a folded yaw
                                   # (0.5 for the stacking domain's yaw / pi folded by quarter turns; 0: not
@@ -143,6 +146,8 @@ class ModelConfig:
             raise ValueError("object_anchor, object_yaw and target_to_heads need target_keypoints > 0")
         if self.object_height and not self.object_anchor:
             raise ValueError("object_height needs object_anchor (the anchor reads the height)")
+        if self.height_unit <= 0:
+            raise ValueError("height_unit must be > 0")
         if self.yaw_symmetry < 1:
             raise ValueError("yaw_symmetry must be >= 1")
         if self.arm_yaw_period < 0:
@@ -192,7 +197,7 @@ class ModelConfig:
 # Fields added after checkpoints were shipped, with the value that does what a checkpoint saved without
 # them did (the feature off): such a checkpoint loads unchanged.
 FILLED_IN: dict[str, Any] = {"arm_yaw_period": 0.0, "w_block_yaw": 0.0, "w_foot": 0.0, "object_height": False,
-                             "w_height": 0.0}
+                             "w_height": 0.0, "height_unit": 0.05}
 
 PRESETS: dict[str, ModelConfig] = {
     # The paper's sizes: 5x5 convs with 64 filters, an extra stride-1 conv per level, 64 keypoint

@@ -352,9 +352,10 @@ class GoalPredictor(nn.Module):
         self.transforms = nn.ModuleList([Transform(cfg) for _ in range(cfg.n_hypotheses)])
         self.locator = TargetLocator(cfg) if cfg.target_keypoints else None
         # world position of the action's object, read off its target keypoints
-        # (with object_height: read off the first keypoint's pixel and the object's height there)
-        anchor_in = 3 if cfg.object_height else 2 * cfg.target_keypoints
-        self.anchor = _head(anchor_in, cfg.head_dim, ANCHOR_DIM) if cfg.object_anchor else None
+        # (with object_height: its x, y read off the first keypoint's pixel and the object's height there, its z
+        # that height)
+        anchor_in, anchor_out = (3, 2) if cfg.object_height else (2 * cfg.target_keypoints, ANCHOR_DIM)
+        self.anchor = _head(anchor_in, cfg.head_dim, anchor_out) if cfg.object_anchor else None
         self.object_yaw = ObjectYaw(cfg) if cfg.object_yaw else None
         self.object_height = ObjectHeight(cfg) if cfg.object_height else None
         self.decoder = Decoder(cfg)
@@ -505,6 +506,13 @@ class GoalPredictor(nn.Module):
                                   dim=-1)
         return out
 
+    def anchored(self, px: Tensor, height: Tensor) -> Tensor:
+        """World positions (..., 3) of objects at pixels px (..., 2) with the height head's readings (..., 1), in
+        height units: z is the height, x and y the anchor head's reading of the pixel's ray at that height (which
+        reads it detached: the height's own terms train it)."""
+        xy = self.anchor(torch.cat([px, height.detach()], dim=-1))
+        return torch.cat([xy, height * self.cfg.height_unit], dim=-1)
+
     def folded_yaw(self, yaw: Tensor) -> Tensor:
         """The object's yaw (B,) in the pose encoding's units (rad / pi), folded by its symmetry, from the yaw
         head's (cos, sin) of yaw_symmetry x yaw (B, 2)."""
@@ -524,9 +532,9 @@ class GoalPredictor(nn.Module):
         if blocks_px is not None and self.object_yaw is not None and self.cfg.w_block_yaw > 0:
             out["blocks_yaw"] = self.object_yaw.at_many(skips[2], blocks_px)
         if blocks_px is not None and self.object_height is not None:
-            height = self.object_height.at_many(skips[2], blocks_px)                  # (B, M, 1)
-            out["blocks_height"] = height[..., 0]
-            out["blocks_anchor"] = self.anchor(torch.cat([blocks_px, height.detach()], dim=-1))
+            height = self.object_height.at_many(skips[2], blocks_px)                  # (B, M, 1) in height units
+            out["blocks_height"] = height[..., 0] * self.cfg.height_unit
+            out["blocks_anchor"] = self.anchored(blocks_px, height)
         v_logit = self.value_logits(h, goal)
         prior = self.prior_logits(h, goal, options) if (options is not None or not self.cfg.prompt_dim) else None
         out.update(value=torch.sigmoid(v_logit), value_logits=v_logit, prior_logits=prior, h=h)
@@ -545,9 +553,8 @@ class GoalPredictor(nn.Module):
         target, heat_logp = self.locate(skips[2], action, heatmap_logp, prompt)
         locate_logp = None if heat_logp is None else heat_logp[:, 0]
         foot_logp = None if heat_logp is None or heat_logp.shape[1] < 2 else heat_logp[:, 1]
-        if self.object_height is not None:  # the pixel's ray and the height read there (detached: its own term trains it)
-            height = self.object_height(skips[2], target[:, :2])
-            anchor = self.anchor(torch.cat([target[:, :2], height.detach()], dim=-1))
+        if self.object_height is not None:  # the pixel's ray and the height read there
+            anchor = self.anchored(target[:, :2], self.object_height(skips[2], target[:, :2]))
         else:
             anchor = self.anchor(target) if self.anchor is not None else None
         if self.object_yaw is not None:  # the object's yaw, read where it was located, joins what the rest reads

@@ -262,9 +262,11 @@ def test_a_height_head_feeds_the_anchor_and_reads_every_block_it_is_given():
     out = model(**_inputs(cfg, b), noise=_fixed_noise(cfg, b), blocks_px=where)
     assert out["anchor"].shape == (b, 3)
     assert out["blocks_height"].shape == (b, m) and out["blocks_anchor"].shape == (b, m, 3)
-    # the anchor at a block is the anchor head on (its pixel, the height read there)
+    # the anchor at a block: z is the height read there, x and y the anchor head on (its pixel, that height in units)
     h = out["blocks_height"][0, 1].reshape(1, 1)
-    assert torch.allclose(out["blocks_anchor"][0, 1], model.anchor(torch.cat([where[0, 1:2], h], dim=-1))[0], atol=1e-6)
+    assert out["blocks_anchor"][0, 1, 2].item() == pytest.approx(h.item(), abs=1e-6)
+    xy = model.anchor(torch.cat([where[0, 1:2], h / cfg.height_unit], dim=-1))[0]
+    assert torch.allclose(out["blocks_anchor"][0, 1, :2], xy, atol=1e-5)
     with pytest.raises(ValueError, match="object_anchor"):
         get_config("tiny", object_height=True, object_anchor=False)
 
