@@ -64,6 +64,10 @@ class ModelConfig:
     height_unit: float = 0.05     # m: the height head reads z in this unit (a stacking block's size), so a block's
                                   # rise is a unit change in what the anchor's xy reads (in metres it was too small
                                   # a change for the anchor to learn from: it read every target at table height)
+    camera_anchor: bool = False   # with object_height: the anchor is the camera ray through the object's pixel cut
+                                  # at the height read there (learned.camera_ray: exact geometry, no learned head);
+                                  # needs `camera`, which training sets from the dataset's camera
+    camera: dict | None = None    # the CameraSpec fields of the camera the training images came from
     yaw_symmetry: int = 4         # the object's yaw symmetry: 4 for a cube (quarter turns look the same)
     arm_yaw_period: float = 0.0   # the period of the pose encoding's last dimension when it is a folded yaw
                                   # (0.5 for the stacking domain's yaw / pi folded by quarter turns; 0: not
@@ -146,6 +150,8 @@ class ModelConfig:
             raise ValueError("object_anchor, object_yaw and target_to_heads need target_keypoints > 0")
         if self.object_height and not self.object_anchor:
             raise ValueError("object_height needs object_anchor (the anchor reads the height)")
+        if self.camera_anchor and not self.object_height:
+            raise ValueError("camera_anchor needs object_height (the ray is cut at the height read)")
         if self.height_unit <= 0:
             raise ValueError("height_unit must be > 0")
         if self.yaw_symmetry < 1:
@@ -197,7 +203,8 @@ class ModelConfig:
 # Fields added after checkpoints were shipped, with the value that does what a checkpoint saved without
 # them did (the feature off): such a checkpoint loads unchanged.
 FILLED_IN: dict[str, Any] = {"arm_yaw_period": 0.0, "w_block_yaw": 0.0, "w_foot": 0.0, "object_height": False,
-                             "w_height": 0.0, "height_unit": 0.05}
+                             "w_height": 0.0, "height_unit": 0.05,
+                             "camera_anchor": False, "camera": None}
 
 PRESETS: dict[str, ModelConfig] = {
     # The paper's sizes: 5x5 convs with 64 filters, an extra stride-1 conv per level, 64 keypoint

@@ -23,6 +23,7 @@ import torch
 import torch.nn.functional as F
 from torch import Tensor, nn
 
+from .camera_ray import CameraRay, camera_spec
 from .config import ModelConfig, get_config
 
 ANCHOR_DIM = 3  # the object anchor is a position: the first three pose dimensions (x, y, z)
@@ -354,8 +355,13 @@ class GoalPredictor(nn.Module):
         # world position of the action's object, read off its target keypoints
         # (with object_height: its x, y read off the first keypoint's pixel and the object's height there, its z
         # that height)
+        # (with camera_anchor: the camera's ray through that pixel at that height; no head)
+        if cfg.camera_anchor and not cfg.camera:
+            raise ValueError("camera_anchor needs the config's camera (training sets it from the dataset's)")
+        self.camera_ray = CameraRay(camera_spec(cfg.camera)) if cfg.camera_anchor else None
         anchor_in, anchor_out = (3, 2) if cfg.object_height else (2 * cfg.target_keypoints, ANCHOR_DIM)
-        self.anchor = _head(anchor_in, cfg.head_dim, anchor_out) if cfg.object_anchor else None
+        self.anchor = (_head(anchor_in, cfg.head_dim, anchor_out) if cfg.object_anchor and not cfg.camera_anchor
+                       else None)
         self.object_yaw = ObjectYaw(cfg) if cfg.object_yaw else None
         self.object_height = ObjectHeight(cfg) if cfg.object_height else None
         self.decoder = Decoder(cfg)
@@ -509,7 +515,10 @@ class GoalPredictor(nn.Module):
     def anchored(self, px: Tensor, height: Tensor) -> Tensor:
         """World positions (..., 3) of objects at pixels px (..., 2) with the height head's readings (..., 1), in
         height units: z is the height, x and y the anchor head's reading of the pixel's ray at that height (which
-        reads it detached: the height's own terms train it)."""
+        reads it detached: the height's own terms train it); with camera_anchor the camera's ray through the pixel
+        at that height."""
+        if self.camera_ray is not None:
+            return self.camera_ray(px, height * self.cfg.height_unit)
         xy = self.anchor(torch.cat([px, height.detach()], dim=-1))
         return torch.cat([xy, height * self.cfg.height_unit], dim=-1)
 

@@ -23,6 +23,7 @@ result is bitwise that of an uninterrupted run. --steps is the total, not the nu
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import json
 import math
 import os
@@ -41,7 +42,7 @@ from tamp.fileio import write_text_atomic
 
 from .checkpoint import CHECKPOINT, CONFIG, MODEL, RunPosition, find_resumable, restore, save_run, warm_start
 from .config import PRESETS, ModelConfig
-from .data import FrameStream, PromptedDataset, dataset_domain, model_inputs, model_targets
+from .data import FrameStream, PromptedDataset, dataset_camera, dataset_domain, model_inputs, model_targets
 from .frames import MIN_FRAMES, fit_frames
 from .loss import mhp_loss
 from .model import GoalPredictor, count_parameters
@@ -121,6 +122,8 @@ def _open_run(data_dir: str | os.PathLike | Dataset, out_dir: str | os.PathLike,
     vocab = list(ds.vocabulary)
     fingerprint = dataset_fingerprint(ds)
     cfg = build_config(model_config, len(vocab), overrides)
+    if cfg.camera_anchor and not cfg.camera:  # the anchor's ray is the camera the training images came from
+        cfg = cfg.replace(camera=_training_camera(ds))
     if isinstance(ds, PromptedDataset):  # the domain sets the prompt's and the goal codes' sizes
         p = get_domain(dataset_domain(ds)).learned.prompt
         cfg = cfg.replace(prompt_dim=p.prompt_dim, goal_dim=p.goal_dim, option_goal_dim=p.option_goal_dim)
@@ -135,6 +138,19 @@ def _open_run(data_dir: str | os.PathLike | Dataset, out_dir: str | os.PathLike,
                     "trials": ds.manifest.get("counts", {}).get("trials")}
     return _Run(tc, ds, cfg, model_config if isinstance(model_config, str) else None, run_dir, dev, fingerprint,
                 tc.settings(), dataset_info)
+
+
+def _training_camera(ds: Dataset) -> dict:
+    """The one camera of the training data, as a config stores it (UserError when a dataset has none, or
+    datasets disagree: one ray model cannot serve two cameras)."""
+    parts = ds.parts if isinstance(ds, PromptedDataset) else [ds]
+    cameras = [dataset_camera(p) for p in parts]
+    if any(c is None for c in cameras):
+        raise UserError(f"{ds.root}: camera_anchor needs the dataset's camera (in its manifest, or its problem file)")
+    if any(c != cameras[0] for c in cameras[1:]):
+        raise UserError(f"{', '.join(str(p.root) for p in parts)}: the datasets were taken with different cameras; "
+                        "camera_anchor needs one")
+    return dataclasses.asdict(cameras[0])
 
 
 def _fit_frames(run: _Run, model: GoalPredictor) -> Any:

@@ -1,4 +1,5 @@
 """GoalPredictor: shapes over the paper's knobs, dropout/eval determinism, skips, overfitting, save/load."""
+import dataclasses
 import json
 import math
 
@@ -9,6 +10,7 @@ torch = pytest.importorskip("torch")
 from learned.config import PRESETS, ModelConfig, get_config  # noqa: E402
 from learned.loss import mhp_loss  # noqa: E402
 from learned.model import GoalPredictor, count_parameters, load_checkpoint, save_checkpoint  # noqa: E402
+from tamp.types import CameraSpec  # noqa: E402
 
 
 def _inputs(cfg, b=2, seed=0):
@@ -269,6 +271,26 @@ def test_a_height_head_feeds_the_anchor_and_reads_every_block_it_is_given():
     assert torch.allclose(out["blocks_anchor"][0, 1, :2], xy, atol=1e-5)
     with pytest.raises(ValueError, match="object_anchor"):
         get_config("tiny", object_height=True, object_anchor=False)
+
+
+def test_a_camera_anchor_is_the_ray_through_the_located_pixel_at_the_height_read_there():
+    camera = dataclasses.asdict(CameraSpec())
+    cfg = get_config("tiny", object_height=True, camera_anchor=True, camera=camera)
+    model = GoalPredictor(cfg).eval()
+    assert model.anchor is None  # no learned head
+    b, m = 2, 3
+    where = torch.rand(b, m, 2) * 1.6 - 0.8
+    out = model(**_inputs(cfg, b), noise=_fixed_noise(cfg, b), blocks_px=where)
+    expected = model.camera_ray(where, out["blocks_height"][..., None])
+    assert torch.allclose(out["blocks_anchor"], expected, atol=1e-6)
+    assert torch.allclose(out["blocks_anchor"][..., 2], out["blocks_height"], atol=1e-6)
+    target = out["target"][:, :2]
+    assert torch.allclose(out["anchor"], model.camera_ray(target, out["anchor"][:, 2:]), atol=1e-5)  # on its pixel's ray
+    assert "camera_ray.origin" not in model.state_dict()  # rebuilt from the config: checkpoints unchanged
+    with pytest.raises(ValueError, match="object_height"):
+        get_config("tiny", camera_anchor=True, camera=camera)
+    with pytest.raises(ValueError, match="camera"):
+        GoalPredictor(get_config("tiny", object_height=True, camera_anchor=True))
 
 
 def test_a_yaw_frame_adds_the_folded_object_yaw_to_the_last_pose_dimension():

@@ -44,7 +44,8 @@ def run(datasets, tmp_path_factory):
     res = train([str(d) for d in datasets], out, TrainConfig(steps=4, batch_size=8, eval_every=2, checkpoint_every=100,
                                                              progress=False, tensorboard=False, holdout=0.25),
                 model_config="tiny", overrides=["object_yaw=true", "w_image_change=0.3", "arm_yaw_period=0.5",
-                                                "w_block_yaw=1.0", "w_foot=1.0", "object_height=true"])
+                                                "w_block_yaw=1.0", "w_foot=1.0", "object_height=true",
+                                                "camera_anchor=true"])
     return out, res
 
 
@@ -76,6 +77,7 @@ def test_a_run_on_two_datasets_trains_a_prompted_model(run):
     assert cfg["prompt_dim"] == 6 and cfg["goal_dim"] == 9 and cfg["option_goal_dim"] == 6 and cfg["object_yaw"]
     assert res["step"] == 4 and np.isfinite(res["train"]["total"]) and res["train"]["yaw"] > 0
     assert cfg["object_height"] and res["train"]["block_height"] > 0 and res["train"]["block_anchor"] > 0
+    assert cfg["camera_anchor"] and cfg["camera"]["width"] == 64  # the datasets' camera, stored for the ray
 
 
 def _scene(seed, split="test"):
