@@ -8,18 +8,11 @@ height). The inverse of `tamp.scene.project_to_image` with the soft-argmax's pix
 """
 from __future__ import annotations
 
-from typing import Any, Mapping
-
 import torch
 from torch import Tensor, nn
 
 from tamp.scene import camera_pose
 from tamp.types import CameraSpec
-
-
-def camera_spec(fields: Mapping[str, Any]) -> CameraSpec:
-    """A CameraSpec of its fields as a model config stores them (JSON: the target a list)."""
-    return CameraSpec(**{k: tuple(v) if isinstance(v, (list, tuple)) else v for k, v in fields.items()})
 
 
 class CameraRay(nn.Module):

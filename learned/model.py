@@ -23,7 +23,9 @@ import torch
 import torch.nn.functional as F
 from torch import Tensor, nn
 
-from .camera_ray import CameraRay, camera_spec
+from tamp.types import CameraSpec
+
+from .camera_ray import CameraRay
 from .config import ModelConfig, get_config
 
 ANCHOR_DIM = 3  # the object anchor is a position: the first three pose dimensions (x, y, z)
@@ -358,7 +360,7 @@ class GoalPredictor(nn.Module):
         # (with camera_anchor: the camera's ray through that pixel at that height; no head)
         if cfg.camera_anchor and not cfg.camera:
             raise ValueError("camera_anchor needs the config's camera (training sets it from the dataset's)")
-        self.camera_ray = CameraRay(camera_spec(cfg.camera)) if cfg.camera_anchor else None
+        self.camera_ray = CameraRay(CameraSpec.from_fields(cfg.camera)) if cfg.camera_anchor else None
         anchor_in, anchor_out = (3, 2) if cfg.object_height else (2 * cfg.target_keypoints, ANCHOR_DIM)
         self.anchor = (_head(anchor_in, cfg.head_dim, anchor_out) if cfg.object_anchor and not cfg.camera_anchor
                        else None)

@@ -13,6 +13,7 @@ never reads the true world state: only `obs.image`, `obs.ee_pose`, `obs.gripper`
 from __future__ import annotations
 
 import re
+import sys
 from collections import OrderedDict
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
@@ -24,6 +25,7 @@ from tamp.domains import domain_of, get_domain, known_domains
 from tamp.protocol import GoalProposal
 from tamp.resources import package_path
 from tamp.state import Observation
+from tamp.types import CameraSpec
 
 from .pose import encoding_for
 
@@ -228,6 +230,7 @@ class LearnedGoalSampler:
     def use_problem(self, problem: Any) -> None:
         """Tell a prompted model the problem it plans for: its objects' appearance (the prompts), its goal
         (the value and prior read it) and its options. A fixed-vocabulary model needs none of it."""
+        self._check_camera(problem)
         if self.prompts is None:
             return
         d = domain_of(problem)
@@ -240,6 +243,14 @@ class LearnedGoalSampler:
             self._prompts_of(self.actions),
             np.stack([self.prompts.option_goal(self.goal, a) for a in self.actions]).astype(np.float32))
         self.forget()  # V(h) depends on the goal
+
+    def _check_camera(self, problem: Any) -> None:
+        """A warning when the problem's camera is not the one a camera-anchored model was trained with: its
+        images then look different and its ray geometry is another camera's."""
+        trained, camera = self.cfg.camera, getattr(problem, "camera", None)
+        if trained and camera is not None and CameraSpec.from_fields(trained) != camera:
+            print(f"warning: {self.source}: the problem's camera differs from the one the model was trained with; "
+                  "its goals may be off (retrain on data from this camera)", file=sys.stderr)
 
     def _describable(self, action: Action) -> bool:
         try:

@@ -7,6 +7,7 @@ A domain's own problem type (tamp.domains.<name>.types) is built from these.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Any, Mapping
 
 Vec3 = tuple[float, float, float]
 RGBA = tuple[float, float, float, float]
@@ -34,3 +35,8 @@ class CameraSpec:
     fov_y: float = 0.6981317007977318
     width: int = 64
     height: int = 64
+
+    @classmethod
+    def from_fields(cls, fields: Mapping[str, Any]) -> "CameraSpec":
+        """A camera of its fields as JSON stores them (the target a list), e.g. a model config's."""
+        return cls(**{k: tuple(v) if isinstance(v, (list, tuple)) else v for k, v in fields.items()})

@@ -4,7 +4,7 @@ import dataclasses
 import numpy as np
 import torch
 
-from learned.camera_ray import CameraRay, camera_spec
+from learned.camera_ray import CameraRay
 from learned.data import _to_pixels
 from tamp.types import CameraSpec
 
@@ -32,4 +32,4 @@ def test_one_pixel_at_two_heights_gives_two_points_on_one_line_through_the_camer
 def test_a_config_stores_the_camera_as_json_fields():
     spec = CameraSpec(target=(0.1, 0.2, 0.3))
     fields = {k: (list(v) if isinstance(v, tuple) else v) for k, v in dataclasses.asdict(spec).items()}
-    assert camera_spec(fields) == spec
+    assert CameraSpec.from_fields(fields) == spec

@@ -2,6 +2,7 @@
 value and a per-option prior; trained on two datasets at once, planned with on colours it never saw."""
 from __future__ import annotations
 
+import dataclasses
 import subprocess
 import sys
 from pathlib import Path
@@ -107,6 +108,17 @@ def test_the_prompted_sampler_plans_with_colours_it_never_saw(run):
     object.__setattr__(other, "goal", GoalSpec(any_stack=5))
     s.use_problem(other)
     assert s.value(obs) != pytest.approx(v, abs=1e-7)  # the value reads the goal
+
+
+def test_a_camera_anchored_model_warns_of_a_problem_seen_by_another_camera(run, capsys):
+    out, _ = run
+    s = LearnedGoalSampler.load(out / "model.pt", runtime="torch")
+    problem = load_problem(RANDOM, seed=3, split="test")
+    s.use_problem(problem)
+    assert "camera" not in capsys.readouterr().err
+    moved = dataclasses.replace(problem, camera=dataclasses.replace(problem.camera, distance=problem.camera.distance + 0.2))
+    s.use_problem(moved)
+    assert "the problem's camera differs" in capsys.readouterr().err
 
 
 def test_the_onnx_export_of_a_prompted_model_matches_torch(run, tmp_path):
