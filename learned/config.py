@@ -112,8 +112,8 @@ class ModelConfig:
     w_foot: float = 0.0           # CE of the second target heatmap against the pixel of the foot of the object's
                                   # column ("ref_foot_px": the lowest block beneath it; itself on the table): with
                                   # the first heatmap's pixel it tells the anchor how high the object stands
-    w_height: float = 1.0         # with object_height: L1 (m) of the height head and of the anchor at every visible,
-                                  # uncovered block's true pixel ("blocks_xyz")
+    w_height: float = 1.0         # with object_height: squared error (height units) of the height head and L1 (m) of
+                                  # the anchor at every visible, uncovered block's true pixel ("blocks_xyz")
     w_yaw: float = 1.0            # L1 of the object-yaw head's (cos, sin) against the reference object's ("ref_yaw")
     w_block_yaw: float = 0.0      # the same L1 for every visible, uncovered block of the frame, cropped at its true
                                   # pixel ("blocks_px"): the head must read yaw off the image, for blocks the

@@ -12,7 +12,8 @@ Per hypothesis i (per sample):
     anchor = MAE(object anchor, reference object's centre (m))                  where ref_valid
     yaw = MAE(object yaw head, (cos, sin) of yaw_symmetry x the reference object's yaw)  where ref_valid
     block_yaw = the same at every visible, uncovered block's true pixel                where blocks_valid
-    block_height, block_anchor = MAE (m) of the height head and of the anchor at those pixels (object_height)
+    block_height = mean squared error of the height head at those pixels, in height units (object_height)
+    block_anchor = MAE (m) of the anchor at those pixels (object_height)
     confidence = CE(p(i | h, a), MHP winner)
     total = mhp + w_value * value + w_prior * prior + w_locate * locate + w_anchor * anchor
             + w_confidence * confidence + w_yaw * yaw + w_block_yaw * block_yaw + w_foot * foot
@@ -154,7 +155,9 @@ def mhp_loss(out: Mapping[str, Any], target: Mapping[str, Tensor], cfg: ModelCon
     block_height = block_anchor = None
     if cfg.w_height > 0 and out.get("blocks_height") is not None and target.get("blocks_xyz") is not None:
         xyz, valid = target["blocks_xyz"], target["blocks_valid"]
-        block_height = _masked_mean((out["blocks_height"] - xyz[..., 2]).abs(), valid)
+        # squared, in height units: an L1 term let the few raised blocks be outvoted by the many on the table
+        # (the head read every block at table height, the constant that minimises it)
+        block_height = _masked_mean(((out["blocks_height"] - xyz[..., 2]) / cfg.height_unit) ** 2, valid)
         block_anchor = _masked_mean((out["blocks_anchor"] - xyz).abs().mean(-1), valid)
         total = total + cfg.w_height * (block_height + block_anchor)
     confidence = None

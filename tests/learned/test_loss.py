@@ -211,11 +211,11 @@ def test_the_height_terms_compare_every_valid_block_with_its_centre():
     target.update(blocks_xyz=torch.tensor([[[0.1, 0.2, 0.025], [0.0, 0.0, 0.0]], [[0.0, 0.0, 0.025], [0.0, 0.0, 0.125]]]),
                   blocks_valid=torch.tensor([[1.0, 0.0], [1.0, 1.0]]))
     _, parts = mhp_loss(out, target, cfg)
-    assert parts["block_height"].item() == pytest.approx(0.05 / 3, abs=1e-6)    # one valid block 5 cm high
+    assert parts["block_height"].item() == pytest.approx(1.0 / 3, abs=1e-5)  # one valid block a unit (5 cm) high, squared
     assert parts["block_anchor"].item() == pytest.approx((0.05 + 0.3) / 3 / 3, abs=1e-6)
     total_off, _ = mhp_loss(out, target, _cfg(object_height=True, w_height=0.0))
     total_on, _ = mhp_loss(out, target, cfg)
-    assert (total_on - total_off).item() == pytest.approx(3.0 * (0.05 / 3 + 0.35 / 9), abs=1e-5)
+    assert (total_on - total_off).item() == pytest.approx(3.0 * (1.0 / 3 + 0.35 / 9), abs=1e-5)
 
 
 def test_the_foot_term_supervises_the_second_heatmap_where_the_object_is_known():
