@@ -60,7 +60,7 @@ def dataset_camera(ds: Dataset) -> CameraSpec | None:
     (None when neither is at hand; training then skips the object-location loss)."""
     cam = ds.manifest.get("camera")
     if cam:
-        return CameraSpec(**{k: tuple(v) if isinstance(v, list) else v for k, v in cam.items()})
+        return CameraSpec.from_fields(cam)
     path = Path(ds.manifest.get("problem", ""))
     if not path.is_file():
         return None
