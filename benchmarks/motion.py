@@ -20,7 +20,8 @@ import numpy as np
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 
-from tamp.motion import DEFAULT_MAX_CHECKS, MotionError, MotionPlanner, certify_path  # noqa: E402
+from tamp.motion import DEFAULT_MAX_CHECKS, MotionError  # noqa: E402
+from tamp.arm import MotionPlanner, certify_path  # noqa: E402
 from tamp.domains.stack.world import World  # noqa: E402
 
 ELBOW_UP = np.array([0.30, -1.33, -1.80, -0.27, 1.50, 1.60])

@@ -14,7 +14,7 @@ the same queries in that interpreter (mplib is not a dependency of this project:
 separate venv, `python3 -m venv /tmp/mplib-venv && /tmp/mplib-venv/bin/pip install mplib==0.2.1
 numpy`). It gets our URDF (primitive geometry), the table, obstacle and blocks as FCL boxes and
 the held block as a box attached at the TCP; its returned polylines are checked with our own
-certifier (tamp.motion.certify_path), and the paired ratios ours / mplib are printed for all
+certifier (tamp.arm.certify_path), and the paired ratios ours / mplib are printed for all
 queries both solved and for those where mplib's path is itself collision-free.
 """
 from __future__ import annotations
@@ -37,11 +37,12 @@ sys.path.insert(0, str(ROOT / "benchmarks"))
 from motion import load_scene, make_queries, sample_config  # noqa: E402
 
 from tamp.domains.stack.world import HELD_MARGIN, World  # noqa: E402
-from tamp.motion import DEFAULT_MAX_CHECKS, MotionError, MotionPlanner, certify_path, path_length  # noqa: E402
+from tamp.motion import DEFAULT_MAX_CHECKS, MotionError, path_length  # noqa: E402
+from tamp.arm import MotionPlanner, certify_path  # noqa: E402
 from tamp.motion.ompl_planner import SHORTCUT_CHECKS  # noqa: E402
-from tamp.motion.planner import BOUNDS_MARGIN, search_bounds  # noqa: E402
+from tamp.arm.planner import BOUNDS_MARGIN, search_bounds  # noqa: E402
 from tamp.resources import MODELS  # noqa: E402
-from tamp.robots import ur5 as kinematics  # noqa: E402
+from tamp.arm import ur5 as kinematics  # noqa: E402
 
 
 def plan_ours(world, state, q0, q1, *, shortcut_checks: int, max_checks: int, seed: int) -> dict:
@@ -138,7 +139,7 @@ def scene_boxes(world: World, state) -> list:
         boxes.append((list(map(float, o.size)), X.tolist()))
     for b in p.blocks:
         if b.name != state.held:
-            boxes.append(([float(b.size)] * 3, np.asarray(state.block_poses[b.name], float).tolist()))
+            boxes.append(([float(b.size)] * 3, np.asarray(state.object_poses[b.name], float).tolist()))
     return boxes
 
 

@@ -40,7 +40,7 @@ def face_yaw_error_deg(tcp_yaw: float, block_yaw: float) -> float:
 
 def level_of(state, block: str, size: float, table_z: float) -> int:
     """How many blocks stand under `block` in `state` (0: on the table)."""
-    return int(round((state.block_poses[block][2, 3] - table_z - size / 2) / size))
+    return int(round((state.object_poses[block][2, 3] - table_z - size / 2) / size))
 
 
 def held_out_colours(source: str) -> set[str]:
@@ -162,7 +162,7 @@ def main(argv: list[str] | None = None) -> int:
         held_out = held_out_colours(problem.source)
         obs = sampler_observation(world, state)
         for block in problem.block_names:
-            X = state.block_poses[block]
+            X = state.object_poses[block]
             props = sampler.propose(obs, Action("pick", block), args.k)
             xy = [100 * np.linalg.norm(p.pose[:2, 3] - X[:2, 3]) for p in props]
             yaw = [face_yaw_error_deg(yaw_of(p.pose), yaw_of(X)) for p in props]

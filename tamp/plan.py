@@ -82,7 +82,7 @@ class SolveResult:
     reason: str = ""
     frames: list = field(default_factory=list)  # (t, WorldState) of the executed plan, for viz
     search: object = field(default=None, repr=False)  # the search object (its tree), for --imagine
-    verification: dict | None = None  # {"kind", "verdict", "reason", "final_block_poses", "sim_time_s"}
+    verification: dict | None = None  # {"kind", "verdict", "reason", "final_<noun>_poses", "sim_time_s"}
     diagnosis: object = field(default=None, repr=False)  # tamp.diagnosis.Diagnosis: each option's proposals, why rejected
 
 

@@ -131,8 +131,9 @@ class Domain:
     learned: LearnedHooks | None = None  # None: the domain has no learned sampler (baselines only)
     layout: Callable[[Any], dict] | None = None  # problem -> {object name: (x, y)}, to compare worlds by content
     summary_noun: str = "problem"  # how the CLI describes the task ("a stacking problem")
+    object_noun: str = "object"  # what the task calls its objects, in its JSON records ("final_block_poses")
     # (problem, plan, start WorldState) -> a physics verdict with .success, .reason, .sim_time_s,
-    # .wall_s, .final_block_poses ({name: 4x4}) and .frames ([(t, WorldState)]); None: the domain has no
+    # .wall_s, .final_poses ({name: 4x4}) and .frames ([(t, WorldState)]); None: the domain has no
     # physics and solve falls back to the kinematic check (`execute`)
     simulate: Callable[..., Any] | None = None
     scene_data: Callable[[Any], dict] | None = None  # problem -> an explicit problem file's data (every pose given)

@@ -1,5 +1,5 @@
 """--trajectory-out (tamp.solve, tamp.verify): the chosen plan for a robot driver, one timed joint trajectory per
-arm motion and the gripper commands (`tamp.joint_trajectory`), checked against the UR5's joint limits and written
+arm motion and the gripper commands (`tamp.arm.joint_trajectory`), checked against the UR5's joint limits and written
 as ROS 2 JointTrajectory-shaped YAML and/or CSV (`tamp.trajectory_files`); docs/robot_export.md shows how to send
 it with ur_rtde or a ROS 2 joint-trajectory controller."""
 from __future__ import annotations
@@ -9,7 +9,7 @@ from typing import Any
 
 from .cli import UserError
 from .fileio import write_text_atomic
-from .joint_trajectory import UR5, JointLimits, LimitCheck, RobotTrajectory, check_limits, from_plan
+from .arm.joint_trajectory import UR5, JointLimits, LimitCheck, RobotTrajectory, check_limits, from_plan
 from .trajectory_files import to_csv, to_yaml
 
 SUFFIXES = {".yaml": "yaml", ".yml": "yaml", ".csv": "csv"}

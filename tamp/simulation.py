@@ -23,7 +23,7 @@ class PhysicsResult:
 
     success: bool
     reason: str
-    final_block_poses: dict  # object name -> 4x4 pose at the end of the run
+    final_poses: dict  # object name -> 4x4 pose at the end of the run
     sim_time_s: float
     wall_s: float
     frames: list = field(default_factory=list)  # (t, WorldState) sampled along the run, for viz

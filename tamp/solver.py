@@ -199,19 +199,26 @@ def _poses_json(poses: dict) -> dict:
     return out
 
 
+def final_poses_key(domain) -> str:
+    """The verification record's key for the objects' final poses, in the domain's words
+    ("final_block_poses" for stacking, "final_object_poses" for a domain of objects)."""
+    return f"final_{domain.object_noun}_poses"
+
+
 def verify_plan(problem: Any, world, state, plan, verify: str = DEFAULT_VERIFY) -> tuple[bool, str, list, dict]:
     """Check a plan: the domain's kinematic rules, then (verify="physics") its simulator.
 
     Returns (success, reason, frames, verification) where verification is the JSON record
-    {"kind", "verdict", "reason", "final_block_poses", "sim_time_s"} (+ "kinematic" and "note"
+    {"kind", "verdict", "reason", "final_<noun>_poses", "sim_time_s"} (+ "kinematic" and "note"
     where they apply). Physics decides when it runs; a domain without `simulate` falls back to
     the kinematic check with a note.
     """
     domain = domain_of(problem)
+    poses_key = final_poses_key(domain)
     kin = domain.execute(world, state, plan)
-    final = getattr(kin.final_state, "block_poses", {}) if kin.final_state is not None else {}
+    final = getattr(kin.final_state, "object_poses", {}) if kin.final_state is not None else {}
     record = {"kind": "kinematic", "verdict": "verified" if kin.success else "failed", "reason": kin.reason,
-              "final_block_poses": _poses_json(final), "sim_time_s": None}
+              poses_key: _poses_json(final), "sim_time_s": None}
     if verify != "physics":
         return kin.success, kin.reason, kin.frames, record
     if domain.simulate is None:
@@ -220,7 +227,7 @@ def verify_plan(problem: Any, world, state, plan, verify: str = DEFAULT_VERIFY) 
         return kin.success, kin.reason, kin.frames, record
     phys = domain.simulate(problem, plan, state)
     physics = {"kind": "physics", "verdict": "verified" if phys.success else "failed", "reason": phys.reason,
-               "final_block_poses": _poses_json(phys.final_block_poses), "sim_time_s": round(float(phys.sim_time_s), 4),
+               poses_key: _poses_json(phys.final_poses), "sim_time_s": round(float(phys.sim_time_s), 4),
                "kinematic": {"verdict": record["verdict"], "reason": kin.reason}}
     reason = phys.reason if not phys.success else ""
     if phys.success and not kin.success:

@@ -19,48 +19,60 @@ def _frozen_array(a, shape) -> np.ndarray:
 
 @dataclass(frozen=True, eq=False)
 class WorldState:
-    """Arm joints `q` (6,), gripper opening (m), resting block poses, and the held block.
+    """A robot configuration, the resting pose of every object by name, and what the robot holds.
 
-    `block_poses[name]` is the block's pose where it rests. The held block (if any) moves with
-    the tool: its pose is fk(q) @ `grasp`, where `grasp` is the block pose in the TCP frame.
+    `q` is the robot's configuration, of any length (`joints` names its entries when the domain gives
+    them). `object_poses[name]` is where the object rests. The held object (if any) is attached to the
+    robot's `held_by` link and moves with it: its pose is X_world_link(q) @ `grasp`, where `grasp` is
+    the object's pose in that link's frame. `gripper` is the gripper's opening (m) for a robot that has
+    one, None for one that has none.
     """
 
     q: np.ndarray
-    gripper: float
-    block_poses: Mapping[str, np.ndarray]
+    object_poses: Mapping[str, np.ndarray]
+    gripper: float | None = None
     held: str | None = None
     grasp: np.ndarray | None = None
+    held_by: str = "tool"
+    joints: tuple[str, ...] = ()
     _cache: dict = field(default_factory=dict, repr=False, compare=False)
 
     def __post_init__(self) -> None:
-        object.__setattr__(self, "q", _frozen_array(self.q, (6,)))
-        object.__setattr__(self, "gripper", float(self.gripper))
-        poses = {k: _frozen_array(v, (4, 4)) for k, v in self.block_poses.items()}
-        object.__setattr__(self, "block_poses", poses)
+        q = np.array(self.q, dtype=float).ravel()
+        q.flags.writeable = False
+        object.__setattr__(self, "q", q)
+        if self.joints and len(self.joints) != len(q):
+            raise ValueError(f"{len(self.joints)} joint names for a configuration of {len(q)}")
+        object.__setattr__(self, "joints", tuple(self.joints))
+        if self.gripper is not None:
+            object.__setattr__(self, "gripper", float(self.gripper))
+        poses = {k: _frozen_array(v, (4, 4)) for k, v in self.object_poses.items()}
+        object.__setattr__(self, "object_poses", poses)
         if self.held is not None:
             if self.held not in poses:
-                raise ValueError(f"held block {self.held!r} is not in block_poses")
+                raise ValueError(f"held object {self.held!r} is not in object_poses")
             if self.grasp is None:
-                raise ValueError("a held block needs its grasp transform")
+                raise ValueError("a held object needs its grasp transform")
             object.__setattr__(self, "grasp", _frozen_array(self.grasp, (4, 4)))
         elif self.grasp is not None:
-            raise ValueError("a grasp transform without a held block")
+            raise ValueError("a grasp transform without a held object")
 
     def with_q(self, q: np.ndarray, gripper: float | None = None) -> "WorldState":
-        """The same scene with the arm (and optionally the gripper) moved."""
+        """The same scene with the robot (and optionally the gripper) moved."""
         return replace(self, q=q, gripper=self.gripper if gripper is None else gripper, _cache={})
 
-    def grasped(self, name: str, grasp: np.ndarray, gripper: float) -> "WorldState":
-        """The block `name` is now held, at `grasp` (block pose in the TCP frame)."""
-        return replace(self, held=name, grasp=grasp, gripper=gripper, _cache={})
+    def grasped(self, name: str, grasp: np.ndarray, gripper: float | None = None) -> "WorldState":
+        """The object `name` is now held, at `grasp` (its pose in the holding link's frame)."""
+        return replace(self, held=name, grasp=grasp, gripper=self.gripper if gripper is None else gripper, _cache={})
 
-    def released(self, pose: np.ndarray, gripper: float) -> "WorldState":
-        """The held block is let go and rests at `pose`."""
+    def released(self, pose: np.ndarray, gripper: float | None = None) -> "WorldState":
+        """The held object is let go and rests at `pose`."""
         if self.held is None:
             raise ValueError("nothing is held")
-        poses = dict(self.block_poses)
+        poses = dict(self.object_poses)
         poses[self.held] = pose
-        return replace(self, block_poses=poses, held=None, grasp=None, gripper=gripper, _cache={})
+        return replace(self, object_poses=poses, held=None, grasp=None,
+                       gripper=self.gripper if gripper is None else gripper, _cache={})
 
 ROOT_LABEL = "none"  # the previous label at the start of a task (every domain's label vocabulary begins with it)
 

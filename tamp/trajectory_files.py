@@ -1,4 +1,4 @@
-"""Joint trajectories (`tamp.joint_trajectory`) as files a robot driver reads: YAML whose segments are ROS 2
+"""Joint trajectories (`tamp.arm.joint_trajectory`) as files a robot driver reads: YAML whose segments are ROS 2
 trajectory_msgs/JointTrajectory messages' fields, and CSV; both written and read back without ROS."""
 from __future__ import annotations
 
@@ -10,7 +10,7 @@ from typing import Any
 import numpy as np
 
 from .cli import UserError
-from .joint_trajectory import UR5, GripperCommand, JointLimits, LimitCheck, RobotTrajectory, Segment
+from .arm.joint_trajectory import UR5, GripperCommand, JointLimits, LimitCheck, RobotTrajectory, Segment
 
 FORMAT = "tamp-imagine joint trajectories 1"  # the YAML's `format`, checked when it is read back
 

@@ -27,7 +27,7 @@ from .motion import Trajectory
 from .plan import Plan, PlanStep
 from .problem import load_problem
 from .scene_id import OVERRIDE_FLAG, check_plan_scene
-from .solver import VERIFY, _poses_json, verify_plan
+from .solver import VERIFY, _poses_json, final_poses_key, verify_plan
 
 
 def _velocities(t: np.ndarray, q: np.ndarray) -> np.ndarray:
@@ -118,7 +118,7 @@ def main(argv: list[str] | None = None) -> int:
     print(f"{'VERIFIED' if ok else 'FAILED'} ({kind}): {len(plan.steps)} steps, {plan.duration:.1f} s of motion"
           + (f", {record['sim_time_s']:.1f} s simulated" if record.get("sim_time_s") else "")
           + ("" if ok else f": {reason}"))
-    for name, pose in record["final_block_poses"].items():
+    for name, pose in record[final_poses_key(domain)].items():
         print(f"  {name:10s} at {np.round(pose['xyz'], 3).tolist()}")
     if args.json:
         write_text_atomic(args.json, json.dumps({"problem": problem.name, "seed": seed, "verification": record}, indent=1))

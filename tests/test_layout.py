@@ -56,7 +56,7 @@ SHARED = [p for p in python_files() if not is_domain_module(module_name(p)) and 
 
 def test_the_shared_code_list_covers_the_core_and_learned():
     names = {module_name(p) for p in SHARED}
-    assert {"tamp.search", "tamp.solve", "tamp.motion.planner", "tamp.datagen.run", "tamp.viz",
+    assert {"tamp.search", "tamp.solve", "tamp.arm.planner", "tamp.datagen.run", "tamp.viz",
             "learned.sampler", "learned.data", "learned.metrics", "learned.train"} <= names
 
 

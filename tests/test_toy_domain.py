@@ -90,6 +90,18 @@ def test_a_domain_without_a_simulator_is_verified_by_its_kinematic_rules_with_a_
     assert r.success, r.reason
     v = r.verification
     assert v["kind"] == "kinematic" and v["sim_time_s"] is None and "no physics simulation" in v["note"]
+    assert set(v["final_object_poses"]) == {"a", "b"}  # the record in the domain's words, not a block's
+
+
+def test_the_toy_state_is_a_two_joint_robot_with_no_gripper_and_named_marks(toy):
+    """The shared state fits a robot of any length: nothing of the stacking task is stored."""
+    world = toy.make_world(problem_from_dict(PROBLEM, seed=0))
+    state = world.initial_state()
+    assert state.q.shape == (2,) and state.joints == ("x", "y") and state.gripper is None
+    assert set(state.object_poses) == {"a", "b"} and state.held is None
+    r = solve(problem_from_dict(PROBLEM, seed=0), "geometric", seed=0)
+    assert r.success and all(s.trajectory.q.shape[1] == 2 for s in r.plan.steps)
+    assert r.frames[-1][1].q.shape == (2,)
 
 
 def test_an_unobstructed_goal_is_reached_in_one_move():
@@ -112,7 +124,7 @@ def test_a_known_plan_that_crosses_the_obstacle_fails_execution(toy):
     world = toy.make_world(problem)
     state = world.initial_state()
     from tests.toy_domain import Reach, segment
-    straight = PlanStep(Reach("b"), "reach(b):move", np.eye(4), 0.0, segment(state.q, [*problem.mark("b"), 0, 0, 0, 0]))
+    straight = PlanStep(Reach("b"), "reach(b):move", np.eye(4), 0.0, segment(state.q, problem.mark("b")))
     result = toy.execute(world, state, Plan((Reach("b"),), (toy.timed(straight, world),)))
     assert not result.success and "contact with the obstacle" in result.reason
     assert result.final_state.q[0] < -0.5  # stopped before the disc

@@ -129,10 +129,12 @@ def write_shard(path: Path, index: int, trials: list[Trial], vocab: tuple[str, .
         g.create_dataset("q", data=np.array([o.q for _, o, _ in obs_rows], np.float32).reshape(M, 6))
         g.create_dataset("trial", data=np.array([r[0] for r in obs_rows], np.int32))
         s = f.create_group("state")
-        s.create_dataset("q", data=np.array([st.q for _, _, st in obs_rows], np.float64).reshape(M, 6))
-        s.create_dataset("gripper", data=np.array([st.gripper for _, _, st in obs_rows], np.float64))
-        s.create_dataset("block_poses", data=np.array(
-            [[st.block_poses.get(b, ABSENT_POSE) for b in block_names] for _, _, st in obs_rows],
+        dof = len(obs_rows[0][2].q) if M else 0  # the robot configuration's length (any robot)
+        s.create_dataset("q", data=np.array([st.q for _, _, st in obs_rows], np.float64).reshape(M, dof))
+        s.create_dataset("gripper", data=np.array([0.0 if st.gripper is None else st.gripper  # 0: no gripper
+                                                   for _, _, st in obs_rows], np.float64))
+        s.create_dataset("block_poses", data=np.array(  # WorldState.object_poses (the key predates the name)
+            [[st.object_poses.get(b, ABSENT_POSE) for b in block_names] for _, _, st in obs_rows],
             np.float64).reshape(M, nb, 4, 4))
         s.create_dataset("object_rgba", data=np.array(
             [[trials[t_i].object_rgba.get(b, (np.nan,) * 4) for b in block_names] for t_i, _, _ in obs_rows],

@@ -1,14 +1,12 @@
-"""Motion: OMPL joint-space planning with Drake collision checking, certified and time-parameterized.
+"""Motion for any robot: typed failures, joint paths, timed trajectories, and OMPL planning over plain callables.
 
-    planner = MotionPlanner(world, seed=0)
-    path = planner.plan(q_start, X_goal_or_q, state)      # JointPath, certified
-    down = cartesian_path(world, path.goal, X_grasp, state) # straight tool line
-    traj = time_parameterize(path.waypoints)              # Trajectory(t, q, qd)
+    path = plan_joint_path(start, goals, state_free=free, edge_free=edge)   # JointPath
+    traj: Trajectory                                                          # t, q, qd
 
-`plan_joint_path` is the World-free core (plain callables for state and edge validity).
+No robot model lives here: the UR5 arm's planner (goals as TCP poses, Drake collision checks,
+certification, Cartesian moves, timing at its limits) is `tamp.arm`; navigation plans its base with
+the same OMPL seeding in its own domain package.
 """
-from .cartesian import cartesian_path
-from .certify import certify_edge, certify_path
 from .core import (
     DEFAULT_MAX_CHECKS,
     CartesianPathError,
@@ -20,14 +18,11 @@ from .core import (
     StartInCollision,
     path_length,
 )
-from .edges import edge_free_bisect
 from .ompl_planner import PLANNERS, PlannerOptions, plan_joint_path, seed_planning
-from .planner import MotionPlanner
-from .timing import DEFAULT_AMAX, Trajectory, time_parameterize
+from .trajectory import Trajectory
 
 __all__ = [
-    "MotionPlanner", "plan_joint_path", "PlannerOptions", "seed_planning", "PLANNERS", "JointPath", "path_length",
-    "cartesian_path", "certify_path", "certify_edge", "edge_free_bisect", "time_parameterize", "Trajectory", "DEFAULT_AMAX",
+    "plan_joint_path", "PlannerOptions", "seed_planning", "PLANNERS", "JointPath", "path_length", "Trajectory",
     "MotionError", "DEFAULT_MAX_CHECKS", "StartInCollision", "GoalInCollision", "NoIKSolution", "PlanningTimeout",
     "CartesianPathError",
 ]

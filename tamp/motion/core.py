@@ -1,31 +1,9 @@
-"""Value objects and typed failures of motion planning: `JointPath`, `MotionError` and its kinds,
-and `ArmWorld`, what the arm planner needs of a domain's world."""
+"""Value objects and typed failures of motion planning, for any robot: `JointPath`, `MotionError` and its kinds."""
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from typing import Any, Protocol
 
 import numpy as np
-
-
-class ArmWorld(Protocol):
-    """A Drake scene with a 6-joint arm (e.g. the stacking domain's World): what the joint-space
-    planner, edge checks, certification and Cartesian paths read of it."""
-
-    plant: Any  # MultibodyPlant
-    diagram: Any  # the RobotDiagram holding plant and scene graph
-    checker: Any  # SceneGraphCollisionChecker
-    edge_step: float  # rad between checked configurations of an edge
-
-    def fk(self, q: np.ndarray) -> np.ndarray: ...
-
-    def ik(self, X_world_tcp: np.ndarray, q_near: np.ndarray | None = None) -> list[np.ndarray]: ...
-
-    def positions(self, q: np.ndarray, state: Any) -> np.ndarray: ...
-
-    def collision_free(self, q: np.ndarray, state: Any) -> bool: ...
-
-    def edge_collision_free(self, q1: np.ndarray, q2: np.ndarray, state: Any) -> bool: ...
 
 
 # The work one motion query may spend, counted in validity checks (configurations + edges), not in
@@ -85,7 +63,7 @@ def path_length(waypoints: np.ndarray) -> float:
 @dataclass(frozen=True, eq=False)
 class JointPath:
     """A joint-space polyline (N, 6) and how it was obtained; `certified` means every edge
-    passed the independent continuous re-check of `tamp.motion.certify`."""
+    passed the independent continuous re-check of `tamp.arm.certify`."""
 
     waypoints: np.ndarray
     planner: str

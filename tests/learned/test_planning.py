@@ -44,7 +44,7 @@ def test_pick_proposals_land_within_grasp_tolerance_of_the_true_block(sampler, s
     world, state, obs = scene
     for block in world.problem.block_names:
         props = sampler.propose(obs, Action("pick", block), k=4)
-        centre = state.block_poses[block][:3, 3]
+        centre = state.object_poses[block][:3, 3]
         best = min(np.linalg.norm(p.pose[:2, 3] - centre[:2]) for p in props)
         assert best <= physics.GRASP_TOL_X, (block, best)
         assert abs(props[0].pose[2, 3] - centre[2]) <= physics.GRASP_TOL_Z + 0.01, (block, props[0].pose[2, 3])
@@ -80,9 +80,9 @@ def test_place_proposals_put_the_held_block_within_the_release_rule_of_the_targe
                 continue  # no feasible grasp: the planner never holds it here
             obs = sampler_observation(world, s, prev_label=f"pick({held}):lift")
             for target in (n for n in names if n != held):
-                top = s.block_poses[target][:3, 3] + [0.0, 0.0, world.problem.block(target).size / 2]
+                top = s.object_poses[target][:3, 3] + [0.0, 0.0, world.problem.block(target).size / 2]
                 best = None
-                T, size = s.block_poses[target], world.problem.block(target).size
+                T, size = s.object_poses[target], world.problem.block(target).size
                 for p in sampler.propose(obs, Action("place", held, target), k=4):
                     B = p.pose @ s.grasp  # where the held block would be at the release pose
                     e = (float(np.linalg.norm(B[:2, 3] - top[:2])), B[2, 3] - world.problem.block(held).size / 2 - top[2],

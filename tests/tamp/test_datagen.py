@@ -97,7 +97,7 @@ def test_goal_frame_is_the_observation_at_the_end_of_its_subaction(small):
             world = World(load_problem(PROBLEM, seed=int(seeds[t])))
             held = int(f["state/held"][g])
             state = WorldState(q=f["state/q"][g], gripper=float(f["state/gripper"][g]),
-                               block_poses={n: f["state/block_poses"][g][i] for i, n in enumerate(names)},
+                               object_poses={n: f["state/block_poses"][g][i] for i, n in enumerate(names)},
                                held=None if held < 0 else names[held], grasp=None if held < 0 else f["state/grasp"][g])
             image = world.render(state)
             assert np.abs(image.astype(int) - f["obs/image"][g].astype(int)).mean() < 0.5

@@ -10,7 +10,7 @@ from tamp import robot_export as rx
 from tamp import trajectory_files as tf
 from tamp.cli import UserError
 
-from .test_joint_trajectory import UR5_NAMES, too_fast_plan
+from .arm.test_joint_trajectory import UR5_NAMES, too_fast_plan
 
 ROOT = Path(__file__).resolve().parents[2]
 

@@ -3,7 +3,7 @@ as written, without ROS."""
 import numpy as np
 import pytest
 
-from tamp import joint_trajectory as jt
+from tamp.arm import joint_trajectory as jt
 from tamp import trajectory_files as tf
 from tamp.problem import load_problem
 from tamp.solve import solve

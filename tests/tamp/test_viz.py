@@ -42,7 +42,7 @@ def playback(stack_world):
     """Arm lifts off, reaches down to the red block, grasps it and lifts it: 3 states over 1 s."""
     w = stack_world
     s = w.initial_state()
-    red = s.block_poses["red"]
+    red = s.object_poses["red"]
     q_high = arm_at(w, (-0.40, 0.0, 0.35))
     q_grasp = arm_at(w, red[:3, 3], q_near=q_high)
     grasp = np.linalg.inv(w.fk(q_grasp)) @ red

@@ -3,7 +3,8 @@ a plane drives along straight segments, around a disc obstacle, to one of two ma
 
 One option per mark, reach(mark), with the single label "reach(mark):move". No Drake world: the
 world is plain numpy (straight-segment collision checks against the disc, a 64x64 overhead image).
-Robot configurations are WorldState q vectors (x, y, 0, 0, 0, 0); the marks are its `block_poses`.
+Robot configurations are WorldState q vectors (x, y) with joints ("x", "y") and no gripper; the marks are its
+`object_poses`. What the learned network reads pads the position to its six-number pose (`pose6`).
 It is not in the registry: problem files name it by its module path, ``domain: tests.toy_domain``.
 """
 from __future__ import annotations
@@ -89,8 +90,16 @@ def parse_problem(data: dict, source: str, seed: int) -> ToyProblem:
 
 # -- world -----------------------------------------------------------------------------------------
 
+JOINTS = ("x", "y")
+
+
 def q_of(xy) -> np.ndarray:
-    return np.array([xy[0], xy[1], 0.0, 0.0, 0.0, 0.0])
+    return np.array([xy[0], xy[1]], dtype=float)
+
+
+def pose6(q) -> np.ndarray:
+    """The robot's position as the network's six numbers (x, y, z, roll, pitch, yaw)."""
+    return np.array([q[0], q[1], 0.0, 0.0, 0.0, 0.0])
 
 
 class ToyWorld:
@@ -101,8 +110,8 @@ class ToyWorld:
 
     def initial_state(self) -> WorldState:
         p = self.problem
-        return WorldState(q=q_of(p.start), gripper=0.0,
-                          block_poses={m: pose_matrix((*p.mark(m), 0.0)) for m in MARKS})
+        return WorldState(q=q_of(p.start), joints=JOINTS,
+                          object_poses={m: pose_matrix((*p.mark(m), 0.0)) for m in MARKS})
 
     def segment_free(self, q1, q2) -> bool:
         """Whether the straight segment q1 -> q2 stays on the plane and clear of the disc."""
@@ -125,13 +134,13 @@ class ToyWorld:
         img[:] = (40, 90, 40)
         (cx, cy), r = self.problem.obstacle
         img[(px - cx) ** 2 + (py - cy) ** 2 <= r * r] = (128, 128, 128)
-        marks = [(state.block_poses[m][:2, 3], c) for m, c in zip(MARKS, ((220, 30, 30), (40, 80, 220)))]
+        marks = [(state.object_poses[m][:2, 3], c) for m, c in zip(MARKS, ((220, 30, 30), (40, 80, 220)))]
         for xy, color in marks + [(state.q[:2], (255, 255, 255))]:
             img[(np.abs(px - xy[0]) <= 1.5 / scale) & (np.abs(py - xy[1]) <= 1.5 / scale)] = color
         return img
 
     def observe(self, state: WorldState) -> Observation:
-        return Observation(image=self.render(state), ee_pose=np.array(state.q), gripper=0.0, q=np.array(state.q))
+        return Observation(image=self.render(state), ee_pose=pose6(state.q), gripper=0.0, q=pose6(state.q))
 
 
 # -- task model ------------------------------------------------------------------------------------
@@ -168,7 +177,7 @@ def legal_actions(s: ToySymbolic) -> list[Reach]:
 
 def sampler_observation(world: ToyWorld, state: WorldState, prev_label: str = "none",
                         image: bool = True) -> Observation:
-    return Observation(world.render(state) if image else None, np.array(state.q), 0.0, np.array(state.q),
+    return Observation(world.render(state) if image else None, pose6(state.q), 0.0, pose6(state.q),
                        prev_label=prev_label)
 
 
@@ -244,7 +253,7 @@ class GeometricSampler:
         self.rng = np.random.default_rng(seed)
 
     def propose(self, obs: Observation, action: Reach, k: int, *, truth: Truth) -> list[GoalProposal]:
-        centre = truth.state.block_poses[action.mark][:2, 3]
+        centre = truth.state.object_poses[action.mark][:2, 3]
         r = 0.5 * truth.problem.tolerance
         pts = [centre] + [centre + r * np.array([math.cos(a), math.sin(a)])
                           for a in self.rng.uniform(0, 2 * math.pi, k - 1)]

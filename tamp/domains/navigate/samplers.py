@@ -29,7 +29,7 @@ class GeometricNavSampler:
         self.rng = np.random.default_rng(seed)
 
     def propose(self, obs: Observation, action, k: int, *, truth: Truth) -> list[GoalProposal]:
-        O = truth.state.block_poses[action.target]
+        O = truth.state.object_poses[action.target]
         q = obs.q
         direct = math.atan2(q[1] - O[1, 3], q[0] - O[0, 3])
         out = []

@@ -31,7 +31,7 @@ from pydrake.trajectories import PiecewisePolynomial
 from ...geometry import pose_matrix
 from ...simulation import PhysicsResult, body_of_geometry, contact_forces, contact_properties, set_contact_properties
 from ...state import WorldState
-from .task import at_object, standoff_error, wrap
+from .task import BASE_JOINTS, at_object, standoff_error, wrap
 from .world import add_yard
 
 # ---- physical parameters (documented in the module docstring and README) ----------------------
@@ -172,7 +172,7 @@ def simulate(problem, plan, start_state: WorldState | None = None, *, time_step:
             return "the final hold"
         return next(step.label for _, t1, step, _ in windows if when <= t1 + 1e-9)
 
-    frames: list = [(0.0, WorldState(q=q_now(), gripper=0.0, block_poses=objects))]
+    frames: list = [(0.0, WorldState(q=q_now(), object_poses=objects, joints=BASE_JOINTS))]
     t = 0.0
     (lx, ly), (hx, hy) = (-problem.yard[0] / 2, -problem.yard[1] / 2), (problem.yard[0] / 2, problem.yard[1] / 2)
     stop = t_end + HOLD_S
@@ -182,7 +182,7 @@ def simulate(problem, plan, start_state: WorldState | None = None, *, time_step:
         t = ctx.get_time()
         q = q_now()
         if record:
-            frames.append((t, WorldState(q=q, gripper=0.0, block_poses=objects)))
+            frames.append((t, WorldState(q=q, object_poses=objects, joints=BASE_JOINTS)))
         if touched:
             # a discrete plant reports the contact forces of its last step: step on twice to see this contact's
             simulator.AdvanceTo(ctx.get_time() + 2 * time_step)

@@ -14,6 +14,7 @@ from ...state import ROOT_LABEL
 from .types import NavGoal, NavProblem
 
 SUBACTIONS = ("drive",)
+BASE_JOINTS = ("x", "y", "z", "roll", "pitch", "yaw")  # the base pose as WorldState.q (z, roll, pitch stay 0)
 
 
 @dataclass(frozen=True, order=True)

@@ -17,7 +17,7 @@ from pydrake.planning import RobotDiagramBuilder, SceneGraphCollisionChecker
 from ...state import Observation, WorldState
 from ...geometry import pose_matrix
 from ...scene import add_camera, camera_pose, fill_model, render_rgb
-from .task import pose_of_q
+from .task import BASE_JOINTS, pose_of_q
 from .types import NavProblem
 
 logging.getLogger("drake").setLevel(logging.WARNING)
@@ -111,10 +111,11 @@ class NavWorld:
 
     # ----- states -----------------------------------------------------------------------------
     def initial_state(self) -> WorldState:
-        """The robot at its start pose; the objects (as `block_poses`, the shared name) where the problem puts them."""
+        """The robot at its start pose (q: the base's pose, `BASE_JOINTS`; no gripper); the objects where the
+        problem puts them."""
         x, y, yaw = self.problem.start_pose
-        return WorldState(q=np.array([x, y, 0.0, 0.0, 0.0, yaw]), gripper=0.0,
-                          block_poses={o.name: pose_matrix((o.position[0], o.position[1], 0.0), o.yaw)
+        return WorldState(q=np.array([x, y, 0.0, 0.0, 0.0, yaw]), joints=BASE_JOINTS,
+                          object_poses={o.name: pose_matrix((o.position[0], o.position[1], 0.0), o.yaw)
                                        for o in self.problem.objects})
 
     def fk(self, q: np.ndarray) -> np.ndarray:

@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ... import motion
+from ... import arm, motion
 from ...composite import CompositeSampler
 from ...heuristic import HeuristicScorer
 from ...registry import Domain, LearnedHooks, PromptHooks
@@ -47,7 +47,7 @@ def _world(problem, render: bool = True):
 
 
 def _refiner(world, stats, seed: int = 0, max_checks: int = motion.DEFAULT_MAX_CHECKS):
-    return refine.OptionRefiner(world, motion.MotionPlanner(world, seed=seed, max_checks=max_checks), stats)
+    return refine.OptionRefiner(world, arm.MotionPlanner(world, seed=seed, max_checks=max_checks), stats)
 
 
 def _simulate(problem, plan, start_state=None):
@@ -134,6 +134,7 @@ DOMAIN = Domain(
                                             option_goal_dim=prompts.OPTION_GOAL_DIM,
                                             prompt_rgb=prompts.PROMPT_RGB, goal_rgb=prompts.GOAL_RGB)),
     summary_noun="a stacking problem",
+    object_noun="block",
     layout=lambda problem: {o.name: o.position[:2] for o in (*problem.blocks, *problem.obstacles)},
     simulate=_simulate,
     scene_data=_scene_data,

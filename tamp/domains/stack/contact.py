@@ -15,7 +15,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ...robots.ur5 import GRIPPER_MAX
+from ...arm.ur5 import GRIPPER_MAX
 from ...state import WorldState
 from .footprints import footprints_overlap
 from .options import SymbolicState
@@ -54,7 +54,7 @@ def grasp(world, state: WorldState, block: str, closed: float | None = None) -> 
     if state.held is not None:
         return Outcome(False, f"already holding {state.held}", kind="already_holding")
     X_tcp = world.fk(state.q)
-    B = state.block_poses[block]
+    B = state.object_poses[block]
     size = world.problem.block(block).size
     rel = np.linalg.inv(X_tcp) @ B
     x, y, z = rel[:3, 3]
@@ -69,11 +69,11 @@ def grasp(world, state: WorldState, block: str, closed: float | None = None) -> 
         return Outcome(False, f"pads met {block} at {np.degrees(yaw_err):.0f} deg off its faces", kind="grasp_yaw")
     # Sweep the fingers closed with the target block out of the way: any contact is another block.
     closed = size if closed is None else closed
-    parked = dict(state.block_poses)
+    parked = dict(state.object_poses)
     far = np.eye(4)
     far[:3, 3] = [0.0, 0.0, -5.0]
     parked[block] = far
-    probe = WorldState(q=state.q, gripper=state.gripper, block_poses=parked)
+    probe = WorldState(q=state.q, gripper=state.gripper, object_poses=parked)
     for g in np.linspace(state.gripper, closed, 6):
         if not world.collision_free(state.q, probe.with_q(state.q, gripper=g)):
             hit = _nearest_other_block(world, state, block)
@@ -88,8 +88,8 @@ def grasp(world, state: WorldState, block: str, closed: float | None = None) -> 
 
 def _nearest_other_block(world, state: WorldState, block: str) -> str:
     p = world.fk(state.q)[:3, 3]
-    others = [n for n in state.block_poses if n != block]
-    return min(others, key=lambda n: np.linalg.norm(state.block_poses[n][:3, 3] - p)) if others else "another"
+    others = [n for n in state.object_poses if n != block]
+    return min(others, key=lambda n: np.linalg.norm(state.object_poses[n][:3, 3] - p)) if others else "another"
 
 
 def release(world, state: WorldState, opened: float = GRIPPER_MAX) -> Outcome:
@@ -105,13 +105,13 @@ def release(world, state: WorldState, opened: float = GRIPPER_MAX) -> Outcome:
     bottom = B[2, 3] - size / 2
     support_top, support = world.problem.table.top_z, "table"
     mine = _footprint(B, size)
-    for other, T in state.block_poses.items():  # the highest block under the released block's footprint
+    for other, T in state.object_poses.items():  # the highest block under the released block's footprint
         top = T[2, 3] + world.problem.block(other).size / 2
         if other != name and top > support_top and footprints_overlap(
                 mine, _footprint(T, world.problem.block(other).size)):
             support_top, support = top, other
     if support != "table":
-        T = state.block_poses[support]
+        T = state.object_poses[support]
         if not com_over(B, T, world.problem.block(support).size):
             d = float(np.linalg.norm(B[:2, 3] - T[:2, 3]))
             return Outcome(False, f"{name} released {100*d:.1f} cm off {support}'s centre: its centre of mass "
@@ -150,11 +150,11 @@ def symbolic_state(world, state: WorldState) -> SymbolicState:
     for a in names:
         if a == state.held:
             continue
-        A = state.block_poses[a]
+        A = state.object_poses[a]
         for b in names:
             if b == a or b == state.held:
                 continue
-            Bp = state.block_poses[b]
+            Bp = state.object_poses[b]
             dz = A[2, 3] - Bp[2, 3]
             expect = (world.problem.block(a).size + world.problem.block(b).size) / 2
             if abs(dz - expect) < 0.01 and np.linalg.norm(A[:2, 3] - Bp[:2, 3]) <= STACK_TOLERANCE:

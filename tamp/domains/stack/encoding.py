@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 from pydrake.math import RollPitchYaw, RotationMatrix
 
-from ...robots.ur5 import GRIPPER_MAX  # noqa: F401  (the opening that encodes as 1)
+from ...arm.ur5 import GRIPPER_MAX  # noqa: F401  (the opening that encodes as 1)
 
 FLIP = np.diag([1.0, -1.0, -1.0])
 YAW_PERIOD = 0.5 * np.pi

@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 
 from ...plan import ExecutionResult, Plan, PlanStep
-from ...robots import ur5 as kinematics
+from ...arm import ur5 as kinematics
 from ...state import WorldState
 from . import contact as physics
 from .options import MAX_BLOCK_Z, goal_reached

@@ -13,7 +13,7 @@ from types import SimpleNamespace
 
 import numpy as np
 
-from ... import motion
+from ... import arm, motion
 from ...datagen.records import Frame, Trial
 from ...protocol import Truth
 from ...state import Observation, WorldState
@@ -86,7 +86,7 @@ class Expert:
         motion.seed_planning(seed)
         rng = np.random.default_rng(seed)
         sampler = GeometricGoalSampler(seed=seed)
-        planner = motion.MotionPlanner(world, seed=seed)
+        planner = arm.MotionPlanner(world, seed=seed)
         trial = Trial(seed=seed, object_rgba={b.name: tuple(b.color) for b in problem.blocks},
                       goal=goal_text(problem.goal))
         state = world.initial_state()
@@ -136,7 +136,7 @@ class Expert:
             if free:
                 path = planner.plan(state.q, X, state)
             else:
-                path = motion.cartesian_path(world, state.q, X, state, certify=False)
+                path = arm.cartesian_path(world, state.q, X, state, certify=False)
         except motion.MotionError as err:
             raise _Failed(_classify(err), f"{label}: {err}") from None
         self._clock(trial, path.waypoints)

@@ -18,7 +18,7 @@ from typing import Any, NamedTuple, NoReturn
 
 import numpy as np
 
-from ...robots.ur5 import GRIPPER_MAX
+from ...arm.ur5 import GRIPPER_MAX
 from ...schema import SPLITS
 from ...schema import (
     PALETTE,

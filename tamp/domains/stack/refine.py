@@ -14,7 +14,7 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
-from ... import motion
+from ... import arm, motion
 from ...plan import PlanStep, Refinement, SearchStats
 from ...protocol import GoalProposal
 from ...state import WorldState
@@ -46,8 +46,8 @@ def timed(step: PlanStep, world=None) -> PlanStep:
         return replace(step, trajectory=hold(step.waypoints[0]))
     check = None
     if world is not None and step.start_state is not None:
-        check = lambda q: motion.certify_path(world, q, step.start_state)  # noqa: E731
-    return replace(step, trajectory=motion.time_parameterize(step.waypoints, check=check))
+        check = lambda q: arm.certify_path(world, q, step.start_state)  # noqa: E731
+    return replace(step, trajectory=arm.time_parameterize(step.waypoints, check=check))
 
 
 def raised(X: np.ndarray, dz: float) -> np.ndarray:
@@ -60,7 +60,7 @@ def raised(X: np.ndarray, dz: float) -> np.ndarray:
 class OptionRefiner:
     """Turns (state, action, proposal) into motions with a motion planner; counts the work."""
 
-    def __init__(self, world, planner: "motion.MotionPlanner", stats: SearchStats) -> None:
+    def __init__(self, world, planner: "arm.MotionPlanner", stats: SearchStats) -> None:
         self.world, self.planner, self.stats = world, planner, stats
 
     def refine(self, state: WorldState, action: Action, proposal: GoalProposal) -> Refinement:
@@ -111,7 +111,7 @@ class OptionRefiner:
         self.stats.ik_calls += 1
         self.stats.motion_calls += 1
         try:
-            path = motion.cartesian_path(self.world, state.q, X, state)
+            path = arm.cartesian_path(self.world, state.q, X, state)
         finally:
             self.stats.motion_time_s += time.perf_counter() - t
         return path.waypoints

@@ -13,7 +13,7 @@ from dataclasses import replace
 
 import numpy as np
 
-from ... import motion
+from ... import arm, motion
 from ...plan import OptionOutcome, Plan, PlanStep
 from ...state import WorldState
 from .refine import hold
@@ -63,7 +63,7 @@ def noisy_steps(world, state: WorldState, steps: tuple[PlanStep, ...], offset: n
         if sub in DESCENTS or past:
             wp = _shifted_path(world, wp, offset, ramp=sub in DESCENTS)
         wp[0] = q_now
-        out.append(replace(step, waypoints=wp, trajectory=motion.time_parameterize(wp)))
+        out.append(replace(step, waypoints=wp, trajectory=arm.time_parameterize(wp)))
         q_now = wp[-1]
         past = past or sub in DESCENTS
     return tuple(out)
@@ -86,7 +86,7 @@ def back_off_step(world, state: WorldState, action) -> PlanStep:
     labels = action.labels()
     label = labels[0] if action.kind == "place" else labels[-1]  # a sub-action that holds the option's block
     gripper = state.gripper if state.held is not None else GRIPPER_OPEN
-    return PlanStep(action, label, world.fk(wp[-1]), gripper, wp, trajectory=motion.time_parameterize(wp)
+    return PlanStep(action, label, world.fk(wp[-1]), gripper, wp, trajectory=arm.time_parameterize(wp)
                     if len(path) > 1 else hold(q))
 
 
@@ -123,10 +123,10 @@ def state_drift(world, predicted: WorldState, observed: WorldState) -> str:
         turn = _yaw_gap(observed.grasp, predicted.grasp)
         if d > DRIFT_M or turn > DRIFT_YAW:
             return (f"{observed.held} is held {100 * d:.1f} cm and {np.degrees(turn):.0f} deg off the planned grasp")
-    for name, P in observed.block_poses.items():
+    for name, P in observed.object_poses.items():
         if name in (observed.held, predicted.held):
             continue
-        Q = predicted.block_poses[name]
+        Q = predicted.object_poses[name]
         d = float(np.linalg.norm(P[:2, 3] - Q[:2, 3]))
         if d > DRIFT_M or _yaw_gap(P, Q) > DRIFT_YAW:
             return f"{name} rests {100 * d:.1f} cm and {np.degrees(_yaw_gap(P, Q)):.0f} deg from where the plan put it"

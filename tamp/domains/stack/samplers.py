@@ -12,7 +12,7 @@ import numpy as np
 
 from ...geometry import ee_pose_vector, pose_from_ee_vector
 from ...protocol import GoalProposal, GoalSampler, Truth  # noqa: F401  (GoalSampler: for the domain's users)
-from ...robots.ur5 import GRIPPER_MAX
+from ...arm.ur5 import GRIPPER_MAX
 from ...state import Observation, WorldState
 from . import contact as physics
 from .options import Action
@@ -66,11 +66,11 @@ class GeometricGoalSampler:
     def propose(self, obs: Observation, action: Action, k: int, *, truth: Truth) -> list[GoalProposal]:
         state = truth.state
         if action.kind == "pick":
-            B = state.block_poses[action.block]
+            B = state.object_poses[action.block]
             base_yaw, centre, gripper = yaw_of(B), B[:3, 3], 0.05
             X_of = lambda yaw, c: top_down(c, yaw)
         else:
-            T = state.block_poses[action.target]
+            T = state.object_poses[action.target]
             grasp = state.grasp
             base_yaw, centre, gripper = yaw_of(T), T[:3, 3] + [0.0, 0.0, STACK_OFFSET], GRIPPER_OPEN
             # TCP pose that puts the held block at the desired pose: X_tcp = X_block @ inv(grasp).

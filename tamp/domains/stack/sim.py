@@ -49,8 +49,8 @@ from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import TrajectorySource
 from pydrake.trajectories import PiecewisePolynomial
 
-from ...robots import ur5 as kinematics
-from ...robots.ur5 import GRIPPER_MAX
+from ...arm import ur5 as kinematics
+from ...arm.ur5 import GRIPPER_MAX
 from ...scene import fill_model
 from ...simulation import PhysicsResult, contact_forces, contact_properties
 from .execute import CLEARANCE  # the TCP must end this far above every block top, as the kinematic check says
@@ -252,7 +252,7 @@ class _Run:
         self.problem, self.plan, self.record = problem, plan, record
         start_q = np.asarray(start_state.q if start_state is not None else problem.start_q, float)
         start_gripper = float(start_state.gripper if start_state is not None else problem.start_gripper)
-        self.start_poses = ({n: np.asarray(P) for n, P in start_state.block_poses.items()} if start_state is not None
+        self.start_poses = ({n: np.asarray(P) for n, P in start_state.object_poses.items()} if start_state is not None
                             else {b.name: _pose(b.position, b.yaw) for b in problem.blocks})
         sizes = {b.name: b.size for b in problem.blocks}
         sim = self.sim = _Sim(problem, time_step)
@@ -320,7 +320,7 @@ class _Run:
 
     def state_now(self, poses) -> WorldState:
         q, g = self.joint_state()
-        return WorldState(q=q, gripper=g, block_poses=poses)
+        return WorldState(q=q, gripper=g, object_poses=poses)
 
     def contacts(self, held: str | None, busy: set, held_may_touch: frozenset = frozenset()):
         """Largest force of an arm / held-block contact that is not allowed: (force, what, other). The arm
@@ -356,7 +356,7 @@ class _Run:
         """What `block` stands on now, read off the simulated poses: a block's name, or "table"."""
         _, poses = self.read()
         sym = symbolic_state(SimpleNamespace(problem=self.problem),
-                             WorldState(q=np.zeros(6), gripper=GRIPPER_MAX, block_poses=poses))
+                             WorldState(q=np.zeros(6), gripper=GRIPPER_MAX, object_poses=poses))
         return sym.below(block) or "table"
 
     def _next_tick(self) -> float:
@@ -502,7 +502,7 @@ def simulate_option(problem, plan, start_state: WorldState, *, time_step: float 
             held = name
     resting = {n: (P if n == held else upright(P)) for n, P in poses.items()}
     grasp = np.linalg.inv(X_tcp) @ poses[held] if held is not None else None
-    state = WorldState(q=q, gripper=g, block_poses=resting, held=held, grasp=grasp)
+    state = WorldState(q=q, gripper=g, object_poses=resting, held=held, grasp=grasp)
     return OptionRun(reason, state, run.sim_t, time.perf_counter() - wall0, run.frames, run.max_contact)
 
 
@@ -522,7 +522,7 @@ def upright(P: np.ndarray) -> np.ndarray:
 
 def _verdict(problem, plan, poses, X_tcp, placed, start_poses) -> str:
     world = SimpleNamespace(problem=problem)
-    sym = symbolic_state(world, WorldState(q=np.zeros(6), gripper=GRIPPER_MAX, block_poses=poses))
+    sym = symbolic_state(world, WorldState(q=np.zeros(6), gripper=GRIPPER_MAX, object_poses=poses))
     for name, P in poses.items():
         tilt = _tilt_deg(P[:3, :3])
         if tilt > TOPPLE_DEG:

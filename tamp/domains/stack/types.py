@@ -7,7 +7,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 
-from ...robots.ur5 import GRIPPER_MAX
+from ...arm.ur5 import GRIPPER_MAX
 from ...types import RGBA, CameraSpec, ObstacleSpec, Vec3
 
 __all__ = ["BlockSpec", "CameraSpec", "GoalSpec", "ObstacleSpec", "Problem", "TableSpec"]

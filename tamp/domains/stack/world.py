@@ -13,8 +13,8 @@ from pydrake.planning import RobotDiagramBuilder, SceneGraphCollisionChecker
 
 from ...geometry import ee_pose_vector, pose_matrix
 from ...resources import MODELS
-from ...robots import ur5 as kinematics
-from ...robots.ur5 import GRIPPER_MAX
+from ...arm import ur5 as kinematics
+from ...arm.ur5 import GRIPPER_MAX
 from ...scene import add_camera, camera_pose, fill_model, render_rgb
 from ...state import Observation, WorldState
 from .types import Problem
@@ -87,13 +87,13 @@ class World:
         """The problem's start: arm at start_q, gripper open, blocks where the problem puts them."""
         p = self.problem
         return WorldState(q=np.array(p.start_q), gripper=p.start_gripper,
-                          block_poses={b.name: pose_matrix(b.position, b.yaw) for b in p.blocks})
+                          object_poses={b.name: pose_matrix(b.position, b.yaw) for b in p.blocks})
 
     def block_pose(self, state: WorldState, name: str) -> np.ndarray:
         """Current world pose of a block (the held one follows the tool)."""
         if name == state.held:
             return self.fk(state.q) @ state.grasp
-        return np.array(state.block_poses[name])
+        return np.array(state.object_poses[name])
 
     # ----- kinematics -------------------------------------------------------------------------
     def fk(self, q: np.ndarray) -> np.ndarray:
@@ -130,7 +130,7 @@ class World:
                 if name == state.held:
                     X = pose_matrix((0.0, 0.0, PARK_Z)) if park_held else self.fk(state.q) @ state.grasp
                 else:
-                    X = state.block_poses[name]
+                    X = state.object_poses[name]
                 quat = RotationMatrix(np.array(X[:3, :3])).ToQuaternion()
                 base[start:start + 4] = quat.wxyz()
                 base[start + 4:start + 7] = X[:3, 3]

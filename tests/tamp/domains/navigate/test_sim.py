@@ -50,7 +50,7 @@ def test_a_straight_drive_to_the_standoff_passes_in_physics(nav_problem, straigh
     r = simulate(nav_problem, straight)
     assert r.success and r.reason == "", r.reason
     assert r.sim_time_s >= straight.duration and len(r.frames) > 20
-    assert set(r.final_block_poses) == set(nav_problem.object_names)
+    assert set(r.final_poses) == set(nav_problem.object_names)
     end = r.frames[-1][1].q
     assert abs(end[0] - straight.steps[0].trajectory.q[-1][0]) < 0.01 and abs(end[1]) < 0.01
 

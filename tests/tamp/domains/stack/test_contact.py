@@ -15,7 +15,7 @@ def arm_at(world, X, q_near):
 
 def grasp_state(world, block, dx=0.0, dyaw=0.0, z=None):
     s = world.initial_state()
-    B = s.block_poses[block]
+    B = s.object_poses[block]
     pos = B[:3, 3] + [dx, 0.0, 0.0]
     if z is not None:
         pos[2] = z
@@ -38,7 +38,7 @@ def test_neighbouring_block_in_the_fingers_sweep_spoils_the_grasp():
     world = World(make_problem(spots=((-0.50, 0.10), (-0.50, 0.165), (-0.38, -0.2), (-0.62, -0.2)),
                                obstacle_xy=None), render=False)
     s = world.initial_state()
-    B = s.block_poses["red"]
+    B = s.object_poses["red"]
     yaw = yaw_of(B)  # fingers closing along world y, towards blue
     q = arm_at(world, top_down(B[:3, 3], yaw), s.q)
     out = physics.grasp(world, s.with_q(q, gripper=0.085), "red")
@@ -52,7 +52,7 @@ def test_neighbouring_block_in_the_fingers_sweep_spoils_the_grasp():
 def test_release_on_target_top_makes_a_stack_and_off_edge_falls(stack_world):
     w = stack_world
     s = physics.grasp(w, grasp_state(w, "red"), "red").state
-    T = s.block_poses["yellow"]
+    T = s.object_poses["yellow"]
     # the rule's edge: red's centre of mass over yellow's top, COM_MARGIN inside its edge (1.5 cm of the
     # centre along yellow's axes); physics (sim.py) keeps 2.0 cm and topples 2.25 cm, so the 1.5-3.5 cm
     # band the old 3.5 cm tolerance accepted (2.5-3.5 cm: the centre of mass off the support) is rejected

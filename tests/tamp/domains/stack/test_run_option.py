@@ -31,10 +31,10 @@ def test_a_block_moved_from_where_the_plan_put_it_is_drift(default_solve):
     world = r.search.world
     state = world.initial_state()
     assert run_option.state_drift(world, state, state) == ""
-    name = next(iter(state.block_poses))
-    poses = dict(state.block_poses)
+    name = next(iter(state.object_poses))
+    poses = dict(state.object_poses)
     P = np.array(poses[name])
     P[0, 3] += 0.01
     poses[name] = P
-    moved = type(state)(q=state.q, gripper=state.gripper, block_poses=poses)
+    moved = type(state)(q=state.q, gripper=state.gripper, object_poses=poses)
     assert run_option.state_drift(world, state, moved).startswith(f"{name} rests 1.0 cm")

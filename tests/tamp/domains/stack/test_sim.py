@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from tamp.domains.stack import sim
-from tamp.motion import time_parameterize
+from tamp.arm import time_parameterize
 from tamp.plan import Plan
 from tamp.types import ObstacleSpec
 
@@ -34,11 +34,11 @@ def test_a_good_plan_stacks_in_physics(solved):
     res = sim.simulate(problem, plan, record=False)
     assert res.success, res.reason
     top, bottom = _support(plan)
-    P, Q = res.final_block_poses[top], res.final_block_poses[bottom]
+    P, Q = res.final_poses[top], res.final_poses[bottom]
     assert np.linalg.norm(P[:2, 3] - Q[:2, 3]) < 0.01
     assert abs(P[2, 3] - Q[2, 3] - 0.05) < 0.005  # resting on it (a compliant contact: ~1 mm)
     assert plan.duration <= res.sim_time_s <= plan.duration + sim.SETTLE_S + 1e-6
-    assert set(res.final_block_poses) == set(problem.block_names)
+    assert set(res.final_poses) == set(problem.block_names)
 
 
 def test_support_moved_3cm_under_the_plan_topples(solved):

@@ -58,7 +58,7 @@ def test_held_block_pushed_into_obstacle_is_a_collision(stack_world):
 def test_open_fingers_straddle_a_block_but_closed_fingers_collide_with_it(stack_world):
     w = stack_world
     s = w.initial_state()
-    X_block = s.block_poses["green"]
+    X_block = s.object_poses["green"]
     yaw = np.arctan2(X_block[1, 0], X_block[0, 0])
     q = arm_at(w, tcp_down(X_block[0, 3], X_block[1, 3], 0.04, yaw))  # fingertips 2 cm down the block's sides
     assert w.collision_free(q, s.with_q(q, gripper=0.085))
@@ -124,10 +124,10 @@ def test_observe_matches_fk(stack_world):
 
 
 def test_world_state_is_a_read_only_value():
-    s = WorldState(q=np.zeros(6), gripper=0.085, block_poses={"red": np.eye(4)})
+    s = WorldState(q=np.zeros(6), gripper=0.085, object_poses={"red": np.eye(4)})
     with pytest.raises(ValueError):
         s.q[0] = 1.0
     with pytest.raises(ValueError):
-        WorldState(q=np.zeros(6), gripper=0.0, block_poses={}, held="red", grasp=np.eye(4))
+        WorldState(q=np.zeros(6), gripper=0.0, object_poses={}, held="red", grasp=np.eye(4))
     moved = s.with_q(np.ones(6))
     assert s.q[0] == 0.0 and moved.q[0] == 1.0

@@ -9,7 +9,6 @@ is run rest-to-rest exactly along the polyline.
 from __future__ import annotations
 
 import functools
-from dataclasses import dataclass
 from typing import Callable
 
 import numpy as np
@@ -18,26 +17,12 @@ from pydrake.multibody.plant import MultibodyPlant
 from pydrake.multibody.tree import RevoluteJoint, SpatialInertia
 from pydrake.trajectories import PathParameterizedTrajectory, PiecewisePolynomial
 
-from ..robots import ur5 as kinematics
-from .core import MotionError
+from ..motion.core import MotionError
+from ..motion.trajectory import Trajectory
+from . import ur5 as kinematics
 
 DEFAULT_AMAX = 3.0  # rad/s^2, every joint
 LIMIT_TOL = 1e-3  # relative slack allowed on sampled velocities/accelerations
-
-
-@dataclass(frozen=True, eq=False)
-class Trajectory:
-    """Joint positions `q` (M, 6) and velocities `qd` at times `t` (M,), from rest to rest."""
-
-    t: np.ndarray
-    q: np.ndarray
-    qd: np.ndarray
-    deviation: float = 0.0  # rad: largest distance of a sample from the input polyline
-    method: str = "spline"
-
-    @property
-    def duration(self) -> float:
-        return float(self.t[-1])
 
 
 @functools.lru_cache(maxsize=1)

@@ -1,10 +1,10 @@
-"""tamp.joint_trajectory: a plan becomes one timed joint trajectory per arm motion (absolute times, the UR5's joint
+"""tamp.arm.joint_trajectory: a plan becomes one timed joint trajectory per arm motion (absolute times, the UR5's joint
 names) with gripper commands; every point is checked against the UR5's joint limits, and a trajectory over a limit
 is reported with the joint and the time."""
 import numpy as np
 import pytest
 
-from tamp import joint_trajectory as jt
+from tamp.arm import joint_trajectory as jt
 from tamp.motion import Trajectory
 from tamp.plan import Plan, PlanStep
 from tamp.problem import load_problem

@@ -8,11 +8,11 @@ import numpy as np
 from pydrake.math import RotationMatrix
 
 from .certify import certify_edge
-from .core import CartesianPathError, JointPath, StartInCollision, path_length
+from ..motion.core import CartesianPathError, JointPath, StartInCollision, path_length
 
 if TYPE_CHECKING:
     from ..state import WorldState
-    from .core import ArmWorld
+    from .world import ArmWorld
 
 MAX_JOINT_STEP = 0.2  # rad per 5 mm of tool travel: more is an IK branch jump
 ROT_STEP_PER_M = 10.0  # rad of tool rotation that counts like 1 m of travel (0.05 rad ~ 5 mm)

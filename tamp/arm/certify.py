@@ -16,11 +16,11 @@ import numpy as np
 from pydrake.geometry import Box, Capsule, Cylinder, Ellipsoid, Role, Sphere
 from pydrake.multibody.tree import BodyIndex, PrismaticJoint
 
-from ..robots import ur5 as kinematics
+from . import ur5 as kinematics
 
 if TYPE_CHECKING:
     from ..state import WorldState
-    from .core import ArmWorld
+    from .world import ArmWorld
 
 INFLUENCE = 0.05  # m: pairs farther apart than this are bounded together (cheaper clearance query)
 MIN_CLEARANCE = 1e-5  # m: closer than this counts as contact (signed-distance tolerance)

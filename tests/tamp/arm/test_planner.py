@@ -2,21 +2,9 @@
 import numpy as np
 import pytest
 
-from tamp.robots import ur5 as kinematics
-from tamp.motion import (
-    CartesianPathError,
-    GoalInCollision,
-    MotionPlanner,
-    NoIKSolution,
-    PlanningTimeout,
-    StartInCollision,
-    cartesian_path,
-    certify_path,
-    edge_free_bisect,
-    plan_joint_path,
-    seed_planning,
-    time_parameterize,
-)
+from tamp.arm import ur5 as kinematics
+from tamp.motion import CartesianPathError, GoalInCollision, NoIKSolution, PlanningTimeout, StartInCollision, plan_joint_path, seed_planning
+from tamp.arm import MotionPlanner, cartesian_path, certify_path, edge_free_bisect, time_parameterize
 from tests.tamp.domains.stack.test_world import arm_at, tcp_down
 
 FINE = 0.002  # rad: the independent re-check's step
@@ -186,7 +174,7 @@ def test_certify_path_rejects_a_sweep_through_the_obstacle(open_world, around):
 
 
 def test_bisection_edge_check_agrees_with_drakes_edge_check(open_world, around, rng):
-    from tamp.motion.edges import bisection_levels
+    from tamp.arm.edges import bisection_levels
 
     for n in (1, 2, 7, 64, 100):
         assert sorted(np.concatenate(bisection_levels(n) or (np.zeros(0, int),)).tolist()) == list(range(1, n))
@@ -203,7 +191,7 @@ def test_bisection_edge_check_agrees_with_drakes_edge_check(open_world, around, 
 def test_cartesian_descend_and_lift(stack_world):
     w = stack_world
     s = w.initial_state()
-    X_block = s.block_poses["green"]
+    X_block = s.object_poses["green"]
     yaw = np.arctan2(X_block[1, 0], X_block[0, 0])
     x, y = X_block[0, 3], X_block[1, 3]
     above = arm_at(w, tcp_down(x, y, 0.15, yaw))

@@ -2,7 +2,7 @@
 import numpy as np
 import pytest
 
-from tamp.robots import ur5 as kinematics
+from tamp.arm import ur5 as kinematics
 
 
 @pytest.fixture(scope="module")

@@ -7,8 +7,8 @@ from typing import Any
 
 import numpy as np
 
-from .motion.timing import DEFAULT_AMAX, LIMIT_TOL
-from .robots import ur5
+from . import ur5
+from .timing import DEFAULT_AMAX, LIMIT_TOL
 
 STILL = 1e-9  # rad: a step whose joints move less than this is no arm motion (a gripper hold)
 
@@ -25,7 +25,7 @@ class JointLimits:
     acceleration: np.ndarray
 
 
-# The UR5 (CB3) datasheet: +-360 deg every joint (the elbow +-180 deg in this project, robots/ur5.py), 180 deg/s;
+# The UR5 (CB3) datasheet: +-360 deg every joint (the elbow +-180 deg in this project, arm/ur5.py), 180 deg/s;
 # the acceleration limit is the one the plans are time-parameterized with (motion/timing.py).
 UR5 = JointLimits("UR5", ur5.JOINT_NAMES, ur5.JOINT_LOWER.copy(), ur5.JOINT_UPPER.copy(),
                   np.full(6, ur5.MAX_JOINT_SPEED), np.full(6, DEFAULT_AMAX))

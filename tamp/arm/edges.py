@@ -10,11 +10,11 @@ from typing import TYPE_CHECKING
 import numpy as np
 from pydrake.common import Parallelism
 
-from ..robots import ur5 as kinematics
+from . import ur5 as kinematics
 
 if TYPE_CHECKING:
     from ..state import WorldState
-    from .core import ArmWorld
+    from .world import ArmWorld
 
 _SERIAL = Parallelism(False)
 FIRST_SINGLES = 6  # bisection levels checked one call each; the rest go in one batch

@@ -5,16 +5,17 @@ from typing import TYPE_CHECKING, Sequence
 
 import numpy as np
 
-from ..robots import ur5 as kinematics
+from ..motion.core import DEFAULT_MAX_CHECKS, GoalInCollision, JointPath, NoIKSolution
+from ..motion.ompl_planner import DEFAULT_RANGE, PLANNERS, SHORTCUT_CHECKS, PlannerOptions, plan_joint_path
+from ..motion.trajectory import Trajectory
+from . import ur5 as kinematics
 from .certify import certify_edge, certify_path
-from .core import DEFAULT_MAX_CHECKS, GoalInCollision, JointPath, NoIKSolution
 from .edges import edge_free_bisect
-from .ompl_planner import DEFAULT_RANGE, PLANNERS, SHORTCUT_CHECKS, PlannerOptions, plan_joint_path
-from .timing import DEFAULT_AMAX, Trajectory, time_parameterize
+from .timing import DEFAULT_AMAX, time_parameterize
 
 if TYPE_CHECKING:
     from ..state import WorldState
-    from .core import ArmWorld
+    from .world import ArmWorld
 
 
 SHORTCUT_PADDING = 0.003  # m: the shortcut's edges keep this clearance from the environment (at their samples),
