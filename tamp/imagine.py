@@ -18,7 +18,7 @@ HEADER_PX = 36  # the figure's title band
 
 
 def upscale(image: np.ndarray, size: int = TILE_PX) -> np.ndarray:
-    """The image resized to size x size by nearest neighbour (every camera pixel stays a sharp block)."""
+    """The image resized to size x size by nearest neighbour (every camera pixel stays a sharp square)."""
     image = np.asarray(image)
     rows = np.arange(size) * image.shape[0] // size
     cols = np.arange(size) * image.shape[1] // size

@@ -24,7 +24,7 @@ class PlanStep:
     gripper: float
     waypoints: np.ndarray
     trajectory: Trajectory | None = None
-    start_state: WorldState | None = None  # the world state the step starts from (held block, gripper)
+    start_state: WorldState | None = None  # the world state the step starts from (what is held, the gripper)
 
 
 @dataclass(frozen=True, eq=False)

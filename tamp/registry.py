@@ -146,7 +146,7 @@ class Domain:
     # it; None: the domain cannot execute option by option (`python -m tamp.solve --execute` refuses it)
     execute_option: Callable[..., Any] | None = None
     # (world, predicted WorldState, observed WorldState) -> "" or what drifted beyond what the rest of the
-    # plan tolerates (a block off where the plan put it); the closed loop re-plans on it
+    # plan tolerates (an object off where the plan put it); the closed loop re-plans on it
     state_drift: Callable[..., str] | None = None
     execution_noise: tuple[float, float] = (0.0, 0.0)  # the expert's (xy m, yaw rad): the --noise default
     apply_option: Callable[[Any, Any], Any] | None = None  # (symbolic, option) -> the symbolic state after it (heuristics)
@@ -186,4 +186,7 @@ def get_domain(name: str) -> Domain:
 def domain_of(world_or_problem: Any) -> Domain:
     """The domain of a world (by its problem) or of a problem."""
     problem = getattr(world_or_problem, "problem", world_or_problem)
-    return get_domain(getattr(problem, "domain", "stack"))
+    name = getattr(problem, "domain", None)
+    if not isinstance(name, str):
+        raise TypeError(f"{type(problem).__name__} names no domain (a problem carries its domain's name in .domain)")
+    return get_domain(name)

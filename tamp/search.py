@@ -131,7 +131,7 @@ class MCTS:
         prior = protocol.prior(self.sampler, self.node_obs(node), self._truth(node)) if acts else {}
         total = sum(max(prior.get(a, 0.0), 0.0) for a in acts)
         node.edges = [_Edge(a, (prior.get(a, 0.0) / total) if total > 0 else 1.0 / len(acts)) for a in acts]
-        # Ties broken by a seeded shuffle so equal priors do not always favour the first block.
+        # Ties broken by a seeded shuffle so equal priors do not always favour the first option.
         order = self.rng.permutation(len(node.edges))
         node.edges = [node.edges[i] for i in order]
 

@@ -75,7 +75,7 @@ def sampler_for_problem(name: str, problem: Any, seed: int = 0, images: bool = F
         sampler = LearnedGoalSampler.load(broad, domain=problem.domain, images=images)
         check_sampler(sampler, problem)
         print(f"note: the default learned weights were not trained on {what}: planning with the shipped model "
-              f"{broad.parent.name} (--weights {broad.parent.name}), which reads any block colour", file=sys.stderr)
+              f"{broad.parent.name} (--weights {broad.parent.name}), which reads objects of any colour", file=sys.stderr)
         return sampler
 
 

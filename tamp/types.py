@@ -15,7 +15,7 @@ RGBA = tuple[float, float, float, float]
 
 @dataclass(frozen=True)
 class ObstacleSpec:
-    """A static box the robot and held blocks must not touch; `position` is its centre."""
+    """A static box the robot and what it holds must not touch; `position` is its centre."""
 
     name: str
     size: Vec3

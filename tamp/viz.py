@@ -22,8 +22,8 @@ from .state import WorldState
 Frame = tuple[float, WorldState]  # (time in seconds, state); a playback is a list with increasing times
 
 ROOT = "/tamp"  # every object this module draws lives under this Meshcat path
-CAMERA_TARGET = (-0.45, 0.0, 0.1)  # the blocks region
-CAMERA_POSITION = (0.0, -0.9, 0.7)  # in front of the blocks, right of the arm, looking down
+CAMERA_TARGET = (0.0, 0.0, 0.0)  # where the viewer looks when the world names no `viewer_camera`
+CAMERA_POSITION = (1.2, -1.2, 1.0)  # from the front right, above
 DEFAULT_RGBA = (0.8, 0.8, 0.8, 1.0)
 
 _served: list[Meshcat] = []  # live servers started by `serve`; kept alive for the process lifetime
@@ -63,7 +63,7 @@ def make_meshcat(port: int | None = None) -> Meshcat:
 
 def set_default_camera(meshcat: Meshcat, world=None) -> None:
     """Aim the viewer's camera (the world's `viewer_camera` (position, target) when it has one, else at
-    the blocks region), and hide the ground grid (it z-fights the table top)."""
+    the origin from the front right), and hide the ground grid (it z-fights a table top)."""
     position, target = getattr(world, "viewer_camera", None) or (CAMERA_POSITION, CAMERA_TARGET)
     meshcat.SetCameraPose(np.array(position, dtype=float), np.array(target, dtype=float))
     meshcat.SetProperty("/Grid", "visible", False)

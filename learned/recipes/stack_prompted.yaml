@@ -17,3 +17,12 @@ set:
   object_height: true
   camera_anchor: true
   w_height: 5
+# The datasets (python -m learned.build stack_prompted makes them, trains and exports, resuming each stage):
+data:
+  - problem: problems/stack_obstacle.yaml
+    trials: 6000
+    seed: 0
+  - problem: problems/stack_random.yaml
+    trials: 6000
+    seed: 0
+    expert: {goal_bias: 0.8}

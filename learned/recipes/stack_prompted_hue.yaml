@@ -17,3 +17,12 @@ set:
   camera_anchor: true
   w_height: 5
   hue_augment: 0.75
+# The datasets (python -m learned.build stack_prompted_hue makes them, trains and exports, resuming each stage):
+data:
+  - problem: problems/stack_obstacle.yaml
+    trials: 6000
+    seed: 0
+  - problem: problems/stack_random.yaml
+    trials: 6000
+    seed: 0
+    expert: {goal_bias: 0.8}

@@ -113,7 +113,7 @@ class _ReachModel:
         key = None if state.held is None else (state.held, state.grasp.tobytes())
         if key == self._held_key and self._coef is not None:
             return self._coef
-        world.collision_free(state.q, state)  # attaches the held block's shape in the checker
+        world.collision_free(state.q, state)  # attaches the held object's shape in the checker
         plant = self._plant
         reach = dict(self._geometry_reach)
         for descs in world.checker.GetAllAddedCollisionShapes().values():
@@ -151,7 +151,7 @@ def certify_edge(world: "ArmWorld", q1: np.ndarray, q2: np.ndarray, state: "Worl
     model = _model(world)
     coef = model.coefficients(world, state)
     q1, q2 = np.asarray(q1, float), np.asarray(q2, float)
-    if not world.collision_free(q1, state):  # also attaches this state's held block in the checker
+    if not world.collision_free(q1, state):  # also attaches this state's held object in the checker
         _count(stats, 1)
         return False
     rates = coef @ np.abs(q2 - q1)  # (nb, nb): bound on each pair's approach over the whole edge

@@ -54,7 +54,7 @@ def edge_free_bisect(world: "ArmWorld", q1: np.ndarray, q2: np.ndarray, state: "
     q1 itself is taken as checked (planners only extend from valid states), as OMPL does.
     """
     q1, q2 = np.asarray(q1, float), np.asarray(q2, float)
-    if not world.collision_free(q2, state):  # also attaches the held block in the checker
+    if not world.collision_free(q2, state):  # also attaches the held object in the checker
         return False
     d = q2 - q1
     n = max(1, int(np.ceil(float(np.linalg.norm(d)) / (step or world.edge_step))))

@@ -59,7 +59,7 @@ def is_disk_full(err: BaseException) -> bool:
 
 @contextmanager
 def writer_lock(root: Path) -> Iterator[Path]:
-    """Hold the dataset's writer lock (ROOT/.datagen.lock, flock) for the block; DatasetError naming
+    """Hold the dataset's writer lock (ROOT/.datagen.lock, flock) for the duration of the `with`; DatasetError naming
     the lock file (and the pid of its holder) when another process holds it. The kernel drops the
     lock when its holder exits, however it exits, so a lock file left by a dead run blocks nothing."""
     try:
@@ -101,7 +101,7 @@ def write_json_atomic(path: Path, data: dict) -> None:
     write_text_atomic(path, json.dumps(data, indent=1))
 
 
-def write_shard(path: Path, index: int, trials: list[Trial], vocab: tuple[str, ...], block_names: tuple[str, ...],
+def write_shard(path: Path, index: int, trials: list[Trial], vocab: tuple[str, ...], object_names: tuple[str, ...],
                 trial_range: tuple[int, int]) -> dict:
     """Write trials to `path` atomically; returns the shard's manifest entry."""
     label_index = {l: i for i, l in enumerate(vocab)}
@@ -114,9 +114,9 @@ def write_shard(path: Path, index: int, trials: list[Trial], vocab: tuple[str, .
         for k, fr in enumerate(tr.frames):
             rtg = (0.99 ** (n - 1 - k)) if tr.success else 0.0
             frame_rows.append((t_i, k, label_index[fr.label], label_index[fr.prev_label], base + fr.start,
-                               base + fr.goal, tr.success, rtg, _index(block_names, fr.objects, 0),
-                               _index(block_names, fr.objects, 1)))
-    M, F, T, nb = len(obs_rows), len(frame_rows), len(trials), len(block_names)
+                               base + fr.goal, tr.success, rtg, _index(object_names, fr.objects, 0),
+                               _index(object_names, fr.objects, 1)))
+    M, F, T, nb = len(obs_rows), len(frame_rows), len(trials), len(object_names)
     buffer = io.BytesIO()  # built in memory: HDF5 never meets a full disk (its errors there are a flood)
     with h5py.File(buffer, "w") as f:
         f.attrs.update(format=FORMAT, version=VERSION, index=index, trial_lo=trial_range[0], trial_hi=trial_range[1],
@@ -134,13 +134,13 @@ def write_shard(path: Path, index: int, trials: list[Trial], vocab: tuple[str, .
         s.create_dataset("gripper", data=np.array([0.0 if st.gripper is None else st.gripper  # 0: no gripper
                                                    for _, _, st in obs_rows], np.float64))
         s.create_dataset("block_poses", data=np.array(  # WorldState.object_poses (the key predates the name)
-            [[st.object_poses.get(b, ABSENT_POSE) for b in block_names] for _, _, st in obs_rows],
+            [[st.object_poses.get(b, ABSENT_POSE) for b in object_names] for _, _, st in obs_rows],
             np.float64).reshape(M, nb, 4, 4))
         s.create_dataset("object_rgba", data=np.array(
-            [[trials[t_i].object_rgba.get(b, (np.nan,) * 4) for b in block_names] for t_i, _, _ in obs_rows],
+            [[trials[t_i].object_rgba.get(b, (np.nan,) * 4) for b in object_names] for t_i, _, _ in obs_rows],
             np.float32).reshape(M, nb, 4))
         s.create_dataset("held", data=np.array(
-            [-1 if st.held is None else block_names.index(st.held) for _, _, st in obs_rows], np.int8))
+            [-1 if st.held is None else object_names.index(st.held) for _, _, st in obs_rows], np.int8))
         s.create_dataset("grasp", data=np.array(
             [np.eye(4) if st.grasp is None else st.grasp for _, _, st in obs_rows], np.float64).reshape(M, 4, 4))
         fr = f.create_group("frames")

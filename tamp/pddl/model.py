@@ -16,7 +16,7 @@ class PddlModel:
     state_fluents: the fluents a symbolic state decides (every ground instance not in `facts` is false).
     facts(symbolic): the ground `state_fluents` expressions that hold in a symbolic state.
     option_of(action_name, object_names): the domain's option for one action of a plan (several
-    schemas may map to one option, e.g. pick from the table and pick from a block).
+    schemas may map to one option, e.g. one schema per kind of support an object is taken from).
     """
 
     problem: Any

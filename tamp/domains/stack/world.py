@@ -33,6 +33,7 @@ class World:
     def __init__(self, problem: Problem, *, edge_step: float = 0.02, render: bool = True) -> None:
         self.problem = problem
         self.X_world_base = np.eye(4)
+        self.viewer_camera = ((0.0, -0.9, 0.7), (-0.45, 0.0, 0.1))  # (position, target): the table, from the arm's right
         builder = RobotDiagramBuilder(time_step=0.0)
         plant = builder.plant()
         parser = Parser(plant)
