@@ -4,6 +4,8 @@ domain's schema validate and sample it (same file and seed, same problem).
 Every mistake in a file raises `ProblemError` (tamp.schema), whose text is one line
 ``"<path>: <field>: <message>"``. A shipped problem (tamp/problems/NAME.yaml, package data) can be
 named instead of given by path: ``load_problem("stack_obstacle")``; a file that exists wins over a name.
+A file of another project's format (tamp.registry.IMPORTERS: drake-tamp's blocks worlds) is recognised
+and converted first (``format="auto"``, the default), or named (``format="drake-tamp"``, or ``"ours"``).
 """
 from __future__ import annotations
 
@@ -15,7 +17,7 @@ import numpy as np
 from .resources import package_path
 from .schema import SPLITS, ProblemError, Where, describe, expect_str, get_field, read_yaml
 
-__all__ = ["ProblemError", "load_problem", "problem_file", "problem_from_dict", "shipped_problems"]
+__all__ = ["ProblemError", "import_notes", "load_problem", "problem_file", "problem_from_dict", "shipped_problems"]
 
 PROBLEMS = package_path(__package__, "problems")  # the shipped problem files, NAME.yaml
 
@@ -73,8 +75,31 @@ def problem_from_dict(data: Any, source: str = "<dict>", seed: int = 0, split: s
     return domain.parse_problem(data, str(source), int(seed), split=split)
 
 
-def load_problem(path: str | os.PathLike, seed: int = 0, split: str | None = None) -> Any:
+def load_problem(path: str | os.PathLike, seed: int = 0, split: str | None = None, format: str = "auto") -> Any:
     """Read, validate and sample the problem file at `path`, or the shipped problem of that name
-    (`problem_file`; same `seed` and `split`, same problem)."""
+    (`problem_file`; same `seed` and `split`, same problem). `format` (tamp.registry.FORMATS): "auto"
+    recognises another project's file and converts it, "ours" reads the file as ours, a format's name
+    converts from it; what a conversion notes (objects our robot cannot reach) is `import_notes(problem)`."""
+    from .registry import FORMATS, IMPORTERS, get_importer
+
+    if format not in FORMATS:
+        raise ValueError(f"unknown problem format {format!r} (choose from {', '.join(FORMATS)})")
     path = problem_file(path)
-    return problem_from_dict(read_yaml(path), source=os.fspath(path), seed=seed, split=split)
+    source = os.fspath(path)
+    data, notes = read_yaml(path), []
+    if format == "auto":
+        names = [name for name in IMPORTERS if get_importer(name).detect(data)]
+    else:
+        names = [format] if format in IMPORTERS else []
+    if names:
+        data, notes = get_importer(names[0]).load(data, source)
+    problem = problem_from_dict(data, source=source, seed=seed, split=split)
+    if names and isinstance(getattr(problem, "extras", None), dict):
+        problem.extras.update(format=names[0], import_notes=tuple(notes))
+    return problem
+
+
+def import_notes(problem: Any) -> tuple[str, ...]:
+    """The notes of a problem converted from another format (one line each; none for our own files)."""
+    extras = getattr(problem, "extras", None)
+    return tuple(extras.get("import_notes", ())) if isinstance(extras, dict) else ()

@@ -20,8 +20,8 @@ import importlib
 from dataclasses import dataclass, field
 from typing import Any, Callable
 
-__all__ = ["Domain", "LearnedHooks", "PromptHooks", "REGISTRY", "DEFAULT_DOMAIN", "get_domain", "domain_of",
-           "known_domains"]
+__all__ = ["Domain", "LearnedHooks", "PromptHooks", "REGISTRY", "DEFAULT_DOMAIN", "FORMATS", "IMPORTERS", "get_domain",
+           "domain_of", "get_importer", "known_domains"]
 
 # The domain of a problem file or dataset that names none (files written before there were domains): the one
 # place the shared code falls back to a domain by name.
@@ -32,6 +32,13 @@ REGISTRY: dict[str, str] = {
     "stack": "tamp.domains.stack",
     "navigate": "tamp.domains.navigate",
 }
+
+# Problem files of other projects that tamp.problem reads as they are: format name -> module defining IMPORTER,
+# with .detect(parsed YAML) -> bool and .load(parsed YAML, source) -> (a problem dict of ours, [note, ...]).
+IMPORTERS: dict[str, str] = {
+    "drake-tamp": "tamp.domains.stack.drake_tamp",  # rvl-lab-utoronto/drake-tamp's blocks worlds
+}
+FORMATS = ("auto", "ours", *IMPORTERS)  # what load_problem(format=...) and `tamp.solve --format` take
 
 
 @dataclass(frozen=True)
@@ -186,3 +193,8 @@ def domain_of(world_or_problem: Any) -> Domain:
     """The domain of a world (by its problem) or of a problem."""
     problem = getattr(world_or_problem, "problem", world_or_problem)
     return get_domain(getattr(problem, "domain", "stack"))
+
+
+def get_importer(name: str) -> Any:
+    """The IMPORTER of the foreign problem format `name` (a key of IMPORTERS; KeyError otherwise)."""
+    return importlib.import_module(IMPORTERS[name]).IMPORTER

@@ -1,6 +1,7 @@
 """Solve a problem: build the world, search options with a goal sampler, execute and verify.
 
-    python -m tamp.solve PROBLEM.yaml [--seed N] [--split train|test] [--sampler learned|geometric|uniform]
+    python -m tamp.solve PROBLEM.yaml [--format auto|ours|drake-tamp] [--seed N] [--split train|test]
+        [--sampler learned|geometric|uniform]
         [--search mcts|greedy|pddl] [--iterations N] [--time-limit S] [--verify physics|kinematic]
         [--json OUT.json] [--scene-out SCENE.yaml] [--html OUT.html] [--meshcat] [--imagine OUT.png]
         [--execute closed-loop|open-loop [--noise XY,YAW] [--max-replans N]]   (tamp/closed_loop.py)
@@ -21,8 +22,8 @@ from pathlib import Path
 from . import closed_loop, robot_export
 from .cli import EXIT_BAD_INPUT, EXIT_FAILED, EXIT_OK, UserError, command_parser, run_main
 from .fileio import unwritable_reason, write_text_atomic
-from .problem import load_problem
-from .registry import domain_of
+from .problem import import_notes, load_problem
+from .registry import FORMATS, domain_of
 from .search import SEARCHES, SearchConfig, check_search
 # The library call and its helpers (tamp/solver.py), importable from here as before.
 from .solver import (DEFAULT_SAMPLER, DEFAULT_VERIFY, SAMPLERS, VERIFY, check_sampler, check_weights_sampler,  # noqa: F401
@@ -42,6 +43,9 @@ def parse_args(argv: list[str] | None) -> argparse.Namespace:
     ap = command_parser("python -m tamp.solve", description="Plan and execute a problem of any domain "
                                  "(chosen by the problem file: stacking, navigation).")
     ap.add_argument("problem", help="problem YAML file (e.g. problems/stack_obstacle.yaml) or a shipped problem by name (e.g. stack_obstacle)")
+    ap.add_argument("--format", choices=FORMATS, default="auto",
+                    help="the problem file's format: auto (default: recognise it), ours, or drake-tamp "
+                         "(rvl-lab-utoronto/drake-tamp's blocks worlds, converted; docs/blocksworld.md)")
     ap.add_argument("--seed", type=int, default=0, help="seed of the scene and of the search (default 0)")
     ap.add_argument("--split", choices=("train", "test"), default=None,
                     help="a training world (the default) or a held-out one (test) of a file that holds some of "
@@ -91,7 +95,9 @@ def main(argv: list[str] | None = None) -> int:
             raise UserError(f"{flag} {path}: cannot write the file: {reason}")
     if args.iterations < 1:
         raise UserError(f"--iterations: expected a whole number >= 1, got {args.iterations}")
-    problem = load_problem(args.problem, seed=args.seed, split=args.split)
+    problem = load_problem(args.problem, seed=args.seed, split=args.split, format=args.format)
+    for note in import_notes(problem):
+        print(f"note: {note}", file=sys.stderr)
     name = args.sampler or default_sampler_name()
     if args.imagine and name != "learned":
         raise UserError("--imagine: needs the learned sampler (--sampler learned)")
