@@ -3,6 +3,13 @@ planner (every option assumed refinable), refine its options in order with the s
 and the domain's refiner, check the timed plan with the domain's execution rules, and on a failure record the failed binding (that option in that symbolic
 state becomes a dead end) and re-plan, until a verified plan or the budget.
 
+Refinement backtracks: when no proposal of a later option refines, the search goes back to the option
+before it and tries that option's next proposal (a different geometric history: a block put elsewhere),
+depth first, up to `MAX_BACKTRACKS` per skeleton (each proposal refined counts on `max_iterations` too), before it gives up on the skeleton and blames
+the deepest option that failed. What an option's proposals refined to is kept per option prefix AND the
+exact continuous state it starts from (`state_key`: every pose, the arm, the grip), so two histories with
+the same symbols never share a refinement.
+
 When no skeleton avoids the recorded bindings, they are forgotten and every option gets one more
 round of proposals (PDDLStream's adaptive levels), up to `SearchConfig.proposal_rounds` rounds.
 Budgets are counted: refined proposals (`max_iterations`, reported as `mcts_iterations`, as the
@@ -25,6 +32,7 @@ from ..state import WorldState
 from .planner import Binding, SkeletonPlanner, SkeletonStep
 
 MAX_SKELETONS = 200  # skeletons one search may ask the planner for
+MAX_BACKTRACKS = 3  # times one skeleton's refinement may go back to an earlier option's next proposal
 COST_SCALE = 2.0  # action cost = 1 + COST_SCALE * ln(p_max / p(option)) under the sampler's prior at the start
 MAX_EXTRA_COST = 20
 
@@ -39,6 +47,28 @@ def prior_costs(prior: dict) -> dict:
         return {}
     return {a: 1 + min(MAX_EXTRA_COST, round(COST_SCALE * math.log(p_max / max(p, p_max * 1e-9))))
             for a, p in prior.items()}
+
+
+def state_key(state: WorldState) -> bytes:
+    """The continuous state an option starts from, as a key (poses to 1e-6: a history that put a block
+    elsewhere is another key, whatever the symbols say)."""
+    parts = [np.round(np.asarray(state.q, float), 6).tobytes(), np.round(float(state.gripper), 6).tobytes(),
+             repr(state.held).encode()]
+    for name in sorted(state.block_poses):
+        parts += [name.encode(), np.round(np.asarray(state.block_poses[name], float), 6).tobytes()]
+    if state.grasp is not None:
+        parts.append(np.round(np.asarray(state.grasp, float), 6).tobytes())
+    return b"|".join(parts)
+
+
+@dataclass(eq=False)
+class _Choices:
+    """One option's proposals from one continuous state, refined lazily: `results[j]` is proposal j's
+    accepted Refinement or None (it failed); proposals come in batches of k, one per round."""
+
+    proposals: list
+    results: list
+    batches: int = 0
 
 
 @dataclass(frozen=True, eq=False)
@@ -68,7 +98,9 @@ class FocusedSearch:
         self.execution_failures = 0  # skeletons refined in full whose timed plan the execution check rejected
         self.progress = None  # optional callable(iteration, budget, best_value, stats), e.g. tamp.progress
         self.stop_reason, self.stop_detail = "budget", ""
-        self._cache: dict[tuple, tuple[Refinement, str]] = {}  # option prefix -> its accepted refinement, label
+        # (option prefix, state_key of the state it starts from) -> its proposals and what each refined to
+        self._cache: dict[tuple, _Choices] = {}
+        self.backtracks = 0  # times a step went back to an earlier option's next proposal (all skeletons)
 
     def _observe(self, state: WorldState, prev_label: str):
         return self.domain.sampler_observation(self.world, state, prev_label,
@@ -114,8 +146,8 @@ class FocusedSearch:
             blocked.append(Binding(step.before, step.action, step.args))
             self.bindings.append(blocked[-1])
         self.stop_detail = (f"{len(self.skeletons)} skeletons from {self.engine}, {len(self.bindings)} failed "
-                            f"bindings ({self.execution_failures} from the execution check), up to {rounds} "
-                            "proposal round(s) per option")
+                            f"bindings ({self.execution_failures} from the execution check), {self.backtracks} backtracks, "
+                            f"up to {rounds} proposal round(s) per option")
         return None
 
     def _executed(self, skeleton: list[SkeletonStep], refinements: list[Refinement], root_state: WorldState
@@ -131,49 +163,84 @@ class FocusedSearch:
         ends = np.cumsum([len(r.steps) for r in refinements])
         i = int(min(np.searchsorted(ends, run.steps_done, side="right"), len(skeleton) - 1))
         prefix = tuple(s.option for s in skeleton[: i + 1])
-        self._cache = {k: v for k, v in self._cache.items() if k[: len(prefix)] != prefix}
+        self._cache = {k: v for k, v in self._cache.items() if k[0][: len(prefix)] != prefix}
         return None, i
 
     def _refine(self, skeleton: list[SkeletonStep], state: WorldState, rounds: int, start: float
                 ) -> tuple[int | None, list[Refinement]]:
-        """Refine the skeleton's options in order; (None, refinements) when all are, else (index of
-        the option no proposal refined, ...) or (-1, ...) when a budget ran out first."""
-        refinements, label = [], "none"
-        for i, step in enumerate(skeleton):
-            key = tuple(s.option for s in skeleton[: i + 1])
-            if key not in self._cache:
-                found = self._refine_option(step, state, label, rounds, start)
-                if found is None:
-                    return (-1 if self._out_of_budget(start) else i), refinements
-                self._cache[key] = (found, step.option.labels()[-1])
-            ref, label = self._cache[key]
+        """Refine the skeleton's options in order, backtracking: when no proposal of option i refines
+        from where the earlier ones left the world, option i - 1 takes its next proposal (depth first, at
+        most `MAX_BACKTRACKS` per skeleton). (None, refinements) when all are refined, else
+        (index of the deepest option no proposal refined, ...) or (-1, ...) when a budget ran out first."""
+        n = len(skeleton)
+        states, labels = [state], ["none"]
+        chosen: list[int] = []  # the proposal index each refined option took
+        refinements: list[Refinement] = []
+        first_try, deepest, backtracks = 0, -1, 0
+        while len(refinements) < n:
+            i = len(refinements)
+            found = self._next_refinement(skeleton, i, states[i], labels[i], rounds, first_try, start)
+            if found is None:
+                if self._out_of_budget(start):
+                    return -1, refinements
+                deepest = max(deepest, i)
+                if i == 0 or backtracks >= MAX_BACKTRACKS:
+                    return deepest, refinements
+                backtracks += 1
+                self.backtracks += 1
+                first_try = chosen.pop() + 1  # option i - 1's next proposal
+                refinements.pop()
+                states.pop()
+                labels.pop()
+                continue
+            j, ref = found
+            chosen.append(j)
             refinements.append(ref)
-            state = ref.end_state
+            states.append(ref.end_state)
+            labels.append(skeleton[i].option.labels()[-1])
+            first_try = 0
         return None, refinements
 
-    def _out_of_budget(self, start: float) -> bool:
-        return (self.stats.mcts_iterations >= self.cfg.max_iterations
-                or time.perf_counter() - start >= self.cfg.plan_time_limit_s)
-
-    def _refine_option(self, step: SkeletonStep, state: WorldState, label: str, rounds: int, start: float
-                       ) -> Refinement | None:
-        """The first of the sampler's proposals (best score first, `rounds` batches of k) that the
-        refiner verifies and that ends in the symbolic state the skeleton expects."""
-        sym = self.domain.symbolic_state(self.world, state)
-        truth = lambda: Truth(state, sym, self.world.problem)  # noqa: E731
-        obs = self._observe(state, label)
-        for _ in range(rounds):
-            self.stats.sampler_calls += 1
-            proposals = sorted(protocol.propose(self.sampler, obs, step.option, self.cfg.k, truth), key=lambda p: -p.score)
-            for prop in proposals:
+    def _next_refinement(self, skeleton: list[SkeletonStep], i: int, state: WorldState, label: str, rounds: int,
+                         first: int, start: float) -> tuple[int, Refinement] | None:
+        """(j, refinement) of option i's first proposal from index `first` on (best score first, `rounds`
+        batches of k) that the refiner verifies from `state` and that ends in the symbolic state the skeleton
+        expects; None when none does (or a budget ran out). Proposals already refined from this very state
+        after this very prefix are not refined again."""
+        step = skeleton[i]
+        key = (tuple(s.option for s in skeleton[: i + 1]), state_key(state))
+        choices = self._cache.setdefault(key, _Choices([], []))
+        sym = obs = None
+        j = first
+        while True:
+            while j >= len(choices.proposals):
+                if choices.batches >= rounds:
+                    return None
+                if obs is None:
+                    sym = self.domain.symbolic_state(self.world, state)
+                    obs = self._observe(state, label)
+                truth = lambda: Truth(state, sym, self.world.problem)  # noqa: E731
+                self.stats.sampler_calls += 1
+                batch = sorted(protocol.propose(self.sampler, obs, step.option, self.cfg.k, truth),
+                               key=lambda p: -p.score)
+                choices.batches += 1
+                choices.proposals += batch
+            if j >= len(choices.results):  # not refined yet
                 if self._out_of_budget(start):
                     return None
                 self.stats.mcts_iterations += 1
                 self.stats.proposals_checked += 1
                 if self.progress is not None:
                     self.progress(self.stats.mcts_iterations, self.cfg.max_iterations, 0.0, self.stats)
-                ref = self.refiner.refine(state, step.option, prop)
-                if ref.ok and self.model.facts(self.domain.symbolic_state(self.world, ref.end_state)) == step.after:
-                    return ref
-                self.stats.infeasible_proposals += 1
-        return None
+                ref = self.refiner.refine(state, step.option, choices.proposals[j])
+                good = ref.ok and self.model.facts(self.domain.symbolic_state(self.world, ref.end_state)) == step.after
+                if not good:
+                    self.stats.infeasible_proposals += 1
+                choices.results.append(ref if good else None)
+            if choices.results[j] is not None:
+                return j, choices.results[j]
+            j += 1
+
+    def _out_of_budget(self, start: float) -> bool:
+        return (self.stats.mcts_iterations >= self.cfg.max_iterations
+                or time.perf_counter() - start >= self.cfg.plan_time_limit_s)
