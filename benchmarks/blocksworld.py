@@ -1,0 +1,206 @@
+"""Solve drake-tamp's blocks worlds (rvl-lab-utoronto/drake-tamp, RA-L 2023) and print our table beside theirs.
+
+Run: python benchmarks/blocksworld.py --problems DIR [--samplers geometric,learned] [--search mcts,pddl]
+     [--time-limit 90] [--limit N] [--split test] [--seed 0] [--json OUT.json]
+
+DIR is their ``experiments/blocks_world/data_generation`` folder (every set in it: each SET/SPLIT/*.yaml,
+``--split`` choosing the split, test by default) or one folder of problem files (``stacking/test``: the set
+is named after it). Each file is read by tamp.problem.load_problem (the drake-tamp importer,
+tamp/domains/stack/drake_tamp.py), planned with each sampler and search under the time limit (our search's
+iteration budget is lifted so that the clock decides, as it did for them), and every plan found is executed
+and verified in physics (tamp.solver.solve with verify="physics"): solved means verified. Per set, sampler
+and search: solved of N, mean and median planning time of the solved, median motion calls of the solved,
+solved per goal-stack height; problems with an object our UR5 cannot take from above (the importer's
+`unreachable`; their scene is for a Panda) are counted apart, named, and not in N. A file that fails to
+load is counted apart too, with its one-line reason.
+
+Their numbers (the paper's table, 100 test problems per set, 90 s) ran on other hardware with another
+arm: compare counts within the time limit, and times only as an order of magnitude.
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import statistics
+import sys
+from pathlib import Path
+
+# The paper's results, 100 test problems per set, 90 s: set -> planner -> (solved, mean time of the solved, s).
+PUBLISHED: dict[str, dict[str, tuple[int, float]]] = {
+    "stacking": {"ADAPTIVE": (47, 16.95), "INFORMED": (54, 7.94), "PLOI": (47, 9.20)},
+    "clutter": {"ADAPTIVE": (54, 30.99), "INFORMED": (54, 12.15), "PLOI": (49, 16.11)},
+    "non_monotonic": {"ADAPTIVE": (27, 31.45), "INFORMED": (58, 33.88), "PLOI": (25, 29.71)},
+    "distractors": {"ADAPTIVE": (77, 47.82), "INFORMED": (100, 9.65), "PLOI": (100, 6.62)},
+}
+PUBLISHED_N = 100
+SPLIT_NAMES = ("train", "test")
+
+
+class BenchmarkError(Exception):
+    """Bad input (a folder): printed as one line, exit 2."""
+
+
+def problem_sets(folder: str | Path, split: str = "test") -> dict[str, list[Path]]:
+    """{set name: its problem files, sorted} under `folder`: the .yaml files directly in it (one set, named
+    after the folder, or after its parent when the folder is a split, ``stacking/test``), else each
+    SET/SPLIT/*.yaml (the `split` of every set of their data_generation folder) or SET/*.yaml."""
+    root = Path(folder)
+    if not root.exists():
+        raise BenchmarkError(f"--problems {folder}: no such folder")
+    if not root.is_dir():
+        raise BenchmarkError(f"--problems {folder}: not a folder (give the folder of the problem files)")
+    direct = sorted(p for p in root.glob("*.yaml") if p.is_file())
+    if direct:
+        name = root.resolve().parent.name if root.resolve().name in SPLIT_NAMES else root.resolve().name
+        return {name: direct}
+    sets = {}
+    for sub in sorted(p for p in root.iterdir() if p.is_dir()):
+        files = sorted(p for p in (sub / split).glob("*.yaml") if p.is_file()) or \
+            sorted(p for p in sub.glob("*.yaml") if p.is_file())
+        if files:
+            sets[sub.name] = files
+    if not sets:
+        raise BenchmarkError(f"--problems {folder}: no problem files (*.yaml in it, in SET/{split}/ or in SET/)")
+    return sets
+
+
+def summarize(rows: list[dict]) -> list[dict]:
+    """One summary per (set, sampler, search) of the per-problem rows (`run_one`'s), in first-seen order."""
+    groups: dict[tuple, list[dict]] = {}
+    for r in rows:
+        groups.setdefault((r["set"], r["sampler"], r["search"]), []).append(r)
+    out = []
+    for (name, sampler, search), rs in groups.items():
+        unreachable = [r for r in rs if r.get("unreachable")]
+        failed_load = [r for r in rs if r.get("error") and not r.get("unreachable")]
+        counted = [r for r in rs if not r.get("unreachable") and not r.get("error")]
+        solved = [r for r in counted if r["solved"]]
+        times = [r["time_s"] for r in solved]
+        heights: dict[int, list[int]] = {}
+        for r in counted:
+            h = heights.setdefault(int(r["goal_stack"]), [0, 0])
+            h[0] += bool(r["solved"])
+            h[1] += 1
+        out.append({
+            "set": name, "sampler": sampler, "search": search, "n": len(counted), "solved": len(solved),
+            "mean_time_s": statistics.fmean(times) if times else None,
+            "median_time_s": statistics.median(times) if times else None,
+            "median_motion_calls": statistics.median([r["motion_calls"] for r in solved]) if solved else None,
+            "by_goal_stack": {h: tuple(v) for h, v in sorted(heights.items())},
+            "unreachable": [r["file"] for r in unreachable],
+            "unreachable_solved": sum(bool(r["solved"]) for r in unreachable),
+            "not_loaded": [(r["file"], r["error"]) for r in failed_load],
+        })
+    return out
+
+
+def _num(value, fmt: str = ".2f") -> str:
+    return "-" if value is None else format(value, fmt)
+
+
+def format_table(summaries: list[dict], time_limit: float) -> str:
+    """Our rows (markdown) beside the published ones of the same set, then what was counted apart."""
+    lines = [f"| set | planner | solved | mean s | median s | median motion calls | solved by goal-stack height |",
+             "|---|---|---|---|---|---|---|"]
+    sets = list(dict.fromkeys(s["set"] for s in summaries))
+    for name in sets:
+        for s in (s for s in summaries if s["set"] == name):
+            heights = ", ".join(f"{h}: {a}/{b}" for h, (a, b) in s["by_goal_stack"].items()) or "-"
+            lines.append(f"| {name} | ours: {s['sampler']} + {s['search']} | {s['solved']}/{s['n']} | "
+                         f"{_num(s['mean_time_s'])} | {_num(s['median_time_s'])} | "
+                         f"{_num(s['median_motion_calls'], 'g')} | {heights} |")
+        for planner, (solved, mean) in PUBLISHED.get(name, {}).items():
+            lines.append(f"| {name} | theirs: {planner} | {solved}/{PUBLISHED_N} | {mean:.2f} | - | - | - |")
+    lines.append("")
+    lines.append(f"Ours: {time_limit:g} s per problem, verified in physics, this machine. Theirs: the paper's "
+                 f"table ({PUBLISHED_N} test problems per set, 90 s, a Panda, other hardware): compare the counts "
+                 "within the time limit, and the times only as an order of magnitude.")
+    for s in summaries:
+        who = f"{s['set']} ({s['sampler']} + {s['search']})"
+        if s["unreachable"]:
+            lines.append(f"{who}: {len(s['unreachable'])} with an object the UR5 cannot reach, not counted "
+                         f"(solved anyway: {s['unreachable_solved']}): {', '.join(s['unreachable'])}")
+        for file, error in s["not_loaded"]:
+            lines.append(f"{who}: not loaded: {file}: {error}")
+    return "\n".join(lines)
+
+
+def run_one(path: Path, set_name: str, sampler: str, search: str, time_limit: float, seed: int) -> dict:
+    """Load, plan and verify one problem file: its row."""
+    from tamp.problem import ProblemError, load_problem
+    from tamp.schema import read_yaml
+    from tamp.domains.stack.drake_tamp import import_data, is_drake_tamp
+    from tamp.cli import UserError
+    from tamp.solver import solve
+
+    row = {"set": set_name, "sampler": sampler, "search": search, "file": path.name, "solved": False,
+           "time_s": None, "motion_calls": None, "goal_stack": 0, "unreachable": [], "error": ""}
+    try:
+        data = read_yaml(path)
+        if is_drake_tamp(data):
+            imported = import_data(data, path)
+            row["goal_stack"], row["unreachable"] = imported.goal_stack, [list(u) for u in imported.unreachable]
+        problem = load_problem(path, seed=seed)
+    except ProblemError as err:
+        row["error"] = " ".join(str(err).split())
+        return row
+    try:  # a sampler by name, as the CLI's (the learned one falls back to the prompted model where it can)
+        result = solve(problem, sampler, seed=seed, plan_time_limit_s=time_limit, max_iterations=10**9,
+                       search=search, verify="physics")
+    except UserError as err:  # the sampler refused the problem: it counts as failing on it
+        row["reason"] = " ".join(str(err).split())
+        return row
+    row.update(solved=bool(result.success), time_s=result.stats.plan_time_s, motion_calls=result.stats.motion_calls,
+               reason=result.reason)
+    return row
+
+
+def parse_args(argv: list[str] | None) -> argparse.Namespace:
+    ap = argparse.ArgumentParser(prog="python benchmarks/blocksworld.py", description=__doc__.split("\n\n")[0])
+    ap.add_argument("--problems", required=True, metavar="DIR",
+                    help="their data_generation folder, or one folder of problem files (e.g. stacking/test)")
+    ap.add_argument("--samplers", default="geometric", help="comma-separated samplers (default geometric)")
+    ap.add_argument("--search", default="mcts", help="comma-separated searches: mcts, greedy, pddl (default mcts)")
+    ap.add_argument("--time-limit", type=float, default=90.0, help="seconds per problem (default 90, as theirs)")
+    ap.add_argument("--limit", type=int, default=None, metavar="N", help="the first N problems of each set")
+    ap.add_argument("--split", choices=SPLIT_NAMES, default="test", help="which split of each set (default test)")
+    ap.add_argument("--seed", type=int, default=0, help="seed of every search (default 0)")
+    ap.add_argument("--json", type=Path, metavar="OUT", help="write the rows and the summaries as JSON")
+    return ap.parse_args(argv)
+
+
+def main(argv: list[str] | None = None) -> int:
+    from tqdm import tqdm
+
+    args = parse_args(argv)
+    sets = problem_sets(args.problems, args.split)
+    if args.limit is not None:
+        if args.limit < 1:
+            raise BenchmarkError(f"--limit: expected a whole number >= 1, got {args.limit}")
+        sets = {k: v[: args.limit] for k, v in sets.items()}
+    if not args.time_limit > 0:
+        raise BenchmarkError(f"--time-limit: expected a positive number of seconds, got {args.time_limit}")
+    samplers = [s for s in args.samplers.split(",") if s]
+    searches = [s for s in args.search.split(",") if s]
+    jobs = [(name, f, sampler, search) for name, files in sets.items() for sampler in samplers
+            for search in searches for f in files]
+    rows = []
+    bar = tqdm(jobs, desc="blocksworld", unit="problem")
+    for name, f, sampler, search in bar:
+        bar.set_postfix_str(f"{name}/{f.name} {sampler}+{search}")
+        rows.append(run_one(f, name, sampler, search, args.time_limit, args.seed))
+    summaries = summarize(rows)
+    print(format_table(summaries, args.time_limit))
+    if args.json:
+        args.json.write_text(json.dumps({"rows": rows, "summaries": summaries, "published": PUBLISHED,
+                                         "time_limit_s": args.time_limit}, indent=1, default=str))
+        print(f"wrote {args.json}")
+    return 0
+
+
+if __name__ == "__main__":
+    try:
+        sys.exit(main())
+    except BenchmarkError as err:
+        print(f"error: {err}", file=sys.stderr)
+        sys.exit(2)

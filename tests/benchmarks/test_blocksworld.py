@@ -1,0 +1,91 @@
+"""benchmarks/blocksworld.py's pure parts: walking the user's folder (their data_generation tree, one set's
+folder, a missing or empty one: one line) and building the table beside the published one."""
+import importlib.util
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[2]
+SCRIPT = ROOT / "benchmarks" / "blocksworld.py"
+spec = importlib.util.spec_from_file_location("blocksworld_benchmark", SCRIPT)
+bw = importlib.util.module_from_spec(spec)
+spec.loader.exec_module(bw)
+
+
+def touch(path: Path) -> Path:
+    path.parent.mkdir(parents=True, exist_ok=True)
+    path.write_text("objects: {}\n")
+    return path
+
+
+def test_walks_their_tree_one_split_per_set(tmp_path):
+    for name in ("stacking", "clutter"):
+        for split in ("train", "test"):
+            for i in (2, 1):
+                touch(tmp_path / name / split / f"{split}_{i}.yaml")
+    (tmp_path / "generate_problems.py").write_text("")
+    (tmp_path / "empty_set").mkdir()
+    sets = bw.problem_sets(tmp_path)
+    assert list(sets) == ["clutter", "stacking"]
+    assert [p.name for p in sets["stacking"]] == ["test_1.yaml", "test_2.yaml"]
+    assert [p.name for p in bw.problem_sets(tmp_path, "train")["clutter"]] == ["train_1.yaml", "train_2.yaml"]
+
+
+def test_one_sets_folder_is_named_after_the_set(tmp_path):
+    touch(tmp_path / "non_monotonic" / "test" / "a.yaml")
+    touch(tmp_path / "mine" / "b.yaml")
+    assert list(bw.problem_sets(tmp_path / "non_monotonic" / "test")) == ["non_monotonic"]
+    assert list(bw.problem_sets(tmp_path / "mine")) == ["mine"]
+    assert list(bw.problem_sets(tmp_path / "non_monotonic")) == ["test"]  # a set folder itself: its splits are its sets
+
+
+@pytest.mark.parametrize("make, words", [
+    (lambda p: p / "nowhere", "no such folder"),
+    (lambda p: (p / "empty").mkdir() or p / "empty", "no problem files"),
+    (lambda p: touch(p / "file.yaml"), "not a folder"),
+])
+def test_a_missing_or_empty_folder_is_one_clear_line(tmp_path, make, words):
+    folder = make(tmp_path)
+    with pytest.raises(bw.BenchmarkError, match=words):
+        bw.problem_sets(folder)
+    r = subprocess.run([sys.executable, str(SCRIPT), "--problems", str(folder)], capture_output=True, text=True,
+                       timeout=120, cwd=ROOT)
+    assert r.returncode == 2 and r.stderr.strip().count("\n") == 0 and words in r.stderr
+    assert r.stderr.startswith(f"error: --problems {folder}: ") and "Traceback" not in r.stderr
+
+
+def row(file, solved, time_s=None, calls=None, height=2, unreachable=(), error="", name="stacking"):
+    return {"set": name, "sampler": "geometric", "search": "mcts", "file": file, "solved": solved, "time_s": time_s,
+            "motion_calls": calls, "goal_stack": height, "unreachable": list(unreachable), "error": error}
+
+
+def test_summaries_count_unreachable_and_unloaded_apart():
+    rows = [row("a", True, 2.0, 10, 1), row("b", True, 4.0, 30, 2), row("c", False, 90.0, 200, 2),
+            row("d", True, 1.0, 5, 3, unreachable=[("block5", "too far")]),
+            row("e", False, error="e.yaml: blocks: bad"),
+            row("f", False, name="clutter")]
+    s, c = bw.summarize(rows)
+    assert (s["set"], s["n"], s["solved"]) == ("stacking", 3, 2)
+    assert s["mean_time_s"] == pytest.approx(3.0) and s["median_time_s"] == pytest.approx(3.0)
+    assert s["median_motion_calls"] == 20
+    assert s["by_goal_stack"] == {1: (1, 1), 2: (1, 2)}
+    assert s["unreachable"] == ["d"] and s["unreachable_solved"] == 1
+    assert s["not_loaded"] == [("e", "e.yaml: blocks: bad")]
+    assert (c["set"], c["n"], c["solved"], c["mean_time_s"], c["median_motion_calls"]) == ("clutter", 1, 0, None, None)
+
+
+def test_the_table_sits_beside_the_published_one():
+    rows = [row("a", True, 2.0, 10, 1), row("d", False, unreachable=[("block5", "too far")]),
+            row("x", True, 5.0, 7, 1, name="sorting")]
+    text = bw.format_table(bw.summarize(rows), 90)
+    lines = text.splitlines()
+    ours = lines.index("| stacking | ours: geometric + mcts | 1/1 | 2.00 | 2.00 | 10 | 1: 1/1 |")
+    assert lines[ours + 1:ours + 4] == ["| stacking | theirs: ADAPTIVE | 47/100 | 16.95 | - | - | - |",
+                                        "| stacking | theirs: INFORMED | 54/100 | 7.94 | - | - | - |",
+                                        "| stacking | theirs: PLOI | 47/100 | 9.20 | - | - | - |"]
+    assert not any("sorting | theirs" in line for line in lines)  # they published no sorting row
+    assert "other hardware" in text and "order of magnitude" in text
+    assert "stacking (geometric + mcts): 1 with an object the UR5 cannot reach, not counted (solved anyway: 0): d" in text
+    assert bw.PUBLISHED["distractors"]["PLOI"] == (100, 6.62) and bw.PUBLISHED["non_monotonic"]["INFORMED"] == (58, 33.88)
