@@ -7,6 +7,7 @@ nav:
   - Installing: installing.md
   - Usage: usage.md
   - Problem files: problem-files.md
+  - drake-tamp blocks worlds: blocksworld.md
   - Physics verification: physics.md
   - PDDL planning: pddl.md
   - Closed-loop execution: closed-loop.md

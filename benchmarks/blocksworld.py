@@ -25,6 +25,8 @@ import statistics
 import sys
 from pathlib import Path
 
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))  # this checkout's tamp, not another installed one
+
 # The paper's results, 100 test problems per set, 90 s: set -> planner -> (solved, mean time of the solved, s).
 PUBLISHED: dict[str, dict[str, tuple[int, float]]] = {
     "stacking": {"ADAPTIVE": (47, 16.95), "INFORMED": (54, 7.94), "PLOI": (47, 9.20)},
@@ -41,24 +43,28 @@ class BenchmarkError(Exception):
 
 
 def problem_sets(folder: str | Path, split: str = "test") -> dict[str, list[Path]]:
-    """{set name: its problem files, sorted} under `folder`: the .yaml files directly in it (one set, named
-    after the folder, or after its parent when the folder is a split, ``stacking/test``), else each
-    SET/SPLIT/*.yaml (the `split` of every set of their data_generation folder) or SET/*.yaml."""
+    """{set name: its problem files, sorted} under `folder`: one set's folder (``stacking``: its `split`
+    folder's files), or a folder of sets (their data_generation: each SET/`split`/*.yaml, or SET/*.yaml; the
+    loose files beside the sets are left out), or one folder of files (``stacking/test``, named after the set
+    when the folder is a split)."""
     root = Path(folder)
     if not root.exists():
         raise BenchmarkError(f"--problems {folder}: no such folder")
     if not root.is_dir():
         raise BenchmarkError(f"--problems {folder}: not a folder (give the folder of the problem files)")
-    direct = sorted(p for p in root.glob("*.yaml") if p.is_file())
-    if direct:
-        name = root.resolve().parent.name if root.resolve().name in SPLIT_NAMES else root.resolve().name
-        return {name: direct}
+    def files(d: Path) -> list[Path]:
+        return sorted(p for p in d.glob("*.yaml") if p.is_file())
+
+    if files(root / split):
+        return {root.resolve().name: files(root / split)}
     sets = {}
     for sub in sorted(p for p in root.iterdir() if p.is_dir()):
-        files = sorted(p for p in (sub / split).glob("*.yaml") if p.is_file()) or \
-            sorted(p for p in sub.glob("*.yaml") if p.is_file())
-        if files:
-            sets[sub.name] = files
+        found = files(sub / split) or files(sub)
+        if found:
+            sets[sub.name] = found
+    if not sets and files(root):
+        name = root.resolve().parent.name if root.resolve().name in SPLIT_NAMES else root.resolve().name
+        return {name: files(root)}
     if not sets:
         raise BenchmarkError(f"--problems {folder}: no problem files (*.yaml in it, in SET/{split}/ or in SET/)")
     return sets

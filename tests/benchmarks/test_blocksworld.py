@@ -26,6 +26,7 @@ def test_walks_their_tree_one_split_per_set(tmp_path):
             for i in (2, 1):
                 touch(tmp_path / name / split / f"{split}_{i}.yaml")
     (tmp_path / "generate_problems.py").write_text("")
+    touch(tmp_path / "test_problem.yaml")  # a loose file beside the sets (theirs has one)
     (tmp_path / "empty_set").mkdir()
     sets = bw.problem_sets(tmp_path)
     assert list(sets) == ["clutter", "stacking"]
@@ -38,7 +39,7 @@ def test_one_sets_folder_is_named_after_the_set(tmp_path):
     touch(tmp_path / "mine" / "b.yaml")
     assert list(bw.problem_sets(tmp_path / "non_monotonic" / "test")) == ["non_monotonic"]
     assert list(bw.problem_sets(tmp_path / "mine")) == ["mine"]
-    assert list(bw.problem_sets(tmp_path / "non_monotonic")) == ["test"]  # a set folder itself: its splits are its sets
+    assert list(bw.problem_sets(tmp_path / "non_monotonic")) == ["non_monotonic"]  # a set's folder: its split
 
 
 @pytest.mark.parametrize("make, words", [
