@@ -2,6 +2,8 @@
 takes its next proposal within the same skeleton (instead of the skeleton being given up), and what a step's
 proposals refined to is kept per continuous state, so the new history is not confused with the failed one
 (same symbols). Same seed, same plan."""
+from dataclasses import replace
+
 import numpy as np
 
 from tamp.plan import Refinement
@@ -42,8 +44,8 @@ def test_states_with_the_same_symbols_but_other_poses_are_other_keys(stack_world
     moved = {**state.object_poses, name: state.object_poses[name] @ np.diag([1.0, 1.0, 1.0, 1.0])}
     moved[name] = moved[name].copy()
     moved[name][0, 3] += 0.01  # one centimetre along x: the same symbolic state
-    other = type(state)(state.q, state.gripper, moved, state.held, state.grasp)
-    assert state_key(state) == state_key(type(state)(state.q, state.gripper, dict(state.object_poses)))
+    other = replace(state, object_poses=moved)
+    assert state_key(state) == state_key(replace(state, object_poses=dict(state.object_poses)))
     assert state_key(other) != state_key(state)
 
 
