@@ -61,7 +61,8 @@ class ModelConfig:
                                   # height (one pixel is a ray: the height says where on it); trained on every
                                   # visible block of a frame (w_height), not only on the action's, so stacked
                                   # blocks are seen often (needs object_anchor)
-    height_unit: float = 0.05     # m: the height head reads z in this unit (a stacking block's size), so a block's
+    height_unit: float = 0.05     # m: the height head reads z in this unit (about an object's height; training takes
+                                  # the domain's LearnedHooks.height_unit unless --set gives one), so an object's
                                   # rise is a unit change in what the anchor's xy reads (in metres it was too small
                                   # a change for the anchor to learn from: it read every target at table height)
     camera_anchor: bool = False   # with object_height: the anchor is the camera ray through the object's pixel cut

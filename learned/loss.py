@@ -23,7 +23,7 @@ With cfg.arm_yaw_period the arm term's last dimension (a folded yaw) is compared
 Targets: image (B,3,H,W), arm (B,6), gripper (B,1), label (B,) int (next label), success (B,) float,
 action_label (B,) int (the action taken from this state, for the prior); optional h_goal (B,h_dim),
 ref_px (B,2) in the soft-argmax's [-1, 1] coordinates, ref_valid (B,) and ref_xyz (B,3)
-(learned.data.reference_pixels).
+(learned.views.reference_pixels).
 """
 from __future__ import annotations
 

@@ -16,6 +16,8 @@ from tamp.cli import UserError
 from tamp.registry import DEFAULT_DOMAIN, get_domain
 from tamp.resources import package_path
 
+from .migrate import recorded_domain
+
 WEIGHTS_DIR = package_path("learned", "weights")
 DEFAULT = "default"  # the domain's own shipped weights (Domain.learned.weights)
 TOP_LEVEL = "stack"  # the name of learned/weights/model.pt
@@ -71,6 +73,6 @@ def prompted_for(domain: str) -> tuple[str, ...]:
     names = []
     for name, path in shipped_weights().items():
         cfg = weights_config(path)
-        if (cfg.get("model") or {}).get("prompt_dim") and (cfg.get("dataset") or {}).get("domain", DEFAULT_DOMAIN) == domain:
+        if (cfg.get("model") or {}).get("prompt_dim") and recorded_domain(cfg.get("dataset")) == domain:
             names.append(name)
     return tuple(names)

@@ -126,6 +126,10 @@ def _open_run(data_dir: str | os.PathLike | Dataset, out_dir: str | os.PathLike,
     cfg = build_config(model_config, len(vocab), overrides)
     if cfg.camera_anchor and not cfg.camera:  # the anchor's ray is the camera the training images came from
         cfg = cfg.replace(camera=_training_camera(ds))
+    hooks = get_domain(dataset_domain(ds)).learned
+    if (hooks is not None and hooks.height_unit is not None and isinstance(model_config, str)
+            and "height_unit" not in parse_overrides(overrides)):  # the domain's unit, unless the run names one
+        cfg = cfg.replace(height_unit=hooks.height_unit)
     if isinstance(ds, PromptedDataset):  # the domain sets the prompt's and the goal codes' sizes
         p = get_domain(dataset_domain(ds)).learned.prompt
         cfg = cfg.replace(prompt_dim=p.prompt_dim, goal_dim=p.goal_dim, option_goal_dim=p.option_goal_dim)

@@ -104,6 +104,18 @@ class LearnedHooks:
     # (training problem files or shipped names, problem) -> phrases naming how the problem lies outside the
     # worlds those files draw (a failed learned solve prints them); None: the domain cannot tell
     scene_differences: Callable[[list, Any], list] | None = None
+    # What the per-object heads (object yaw / height, learned.views) see of a frame's objects:
+    # object_slots: how many of a frame's objects (the first, in the dataset's order) they are shown, padded;
+    # visible_objects(poses (N, m, 4, 4), NaN where absent) -> (centres (N, m, 3), 0 where absent; world yaws
+    # (N, m); seen (N, m) bool: present and not hidden by another object); None: every present object is seen;
+    # column_foot(poses (N, n, 4, 4), ref (N,) object indices, negative: none) -> (N, 3) the centre of what
+    # the object stands on at the bottom (e.g. a stack's lowest block); None: the object itself (objects do
+    # not stand on each other);
+    # height_unit: m, the unit a height head reads z in (about an object's height); None: the model config's
+    object_slots: int = 12
+    visible_objects: Callable[[Any], tuple] | None = None
+    column_foot: Callable[[Any, Any], Any] | None = None
+    height_unit: float | None = None
 
 
 @dataclass(frozen=True)

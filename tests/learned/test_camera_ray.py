@@ -5,7 +5,7 @@ import numpy as np
 import torch
 
 from learned.camera_ray import CameraRay
-from learned.data import _to_pixels
+from learned.views import _to_pixels
 from tamp.types import CameraSpec
 
 

@@ -4,7 +4,7 @@ Its modules: `types` and `problem` (the problem and its YAML schema), `world` (t
 `options` (pick/place options, labels, symbolic state, goal), `contact` (quasi-static grasp and
 release rules), `refine` (an option and key goal -> verified motions), `execute` (the execution
 check), `sim` (execution in Drake's simulator), `run_option` (one option in the simulator with execution error), `samplers` (geometric and uniform baselines), `expert` (demonstrations), `encoding` (the
-learned model's tool-pose encoding). This module registers them as the `DOMAIN` record.
+learned model's tool-pose encoding), `views` (what its per-block heads see of stacked blocks). This module registers them as the `DOMAIN` record.
 """
 from __future__ import annotations
 
@@ -14,7 +14,7 @@ from ... import motion
 from ...composite import CompositeSampler
 from ...heuristic import HeuristicScorer
 from ...registry import Domain, LearnedHooks, PromptHooks
-from . import contact, options, prompts, refine, samplers
+from . import contact, options, prompts, refine, samplers, views
 from . import execute as _execute
 from .encoding import GRIPPER_MAX, decode_pose, encode_pose, goal_variants, orientation_error_deg
 
@@ -126,6 +126,8 @@ DOMAIN = Domain(
                          scene_differences=_scene_differences, can_follow=options.can_follow,
                          goal_variants=goal_variants,
                          orientation_error_deg=orientation_error_deg,
+                         object_slots=views.OBJECT_SLOTS, visible_objects=views.visible_objects,
+                         column_foot=views.column_foot, height_unit=views.HEIGHT_UNIT,
                          prompt=PromptHooks(roles=prompts.ROLES, key_roles=prompts.KEY_ROLES, role=prompts.role, option=prompts.option,
                                             alternatives=prompts.alternatives, colours=prompts.colours,
                                             prompt=prompts.prompt, goal_code=prompts.goal_code,
