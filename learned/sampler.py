@@ -12,7 +12,6 @@ never reads the true world state: only `obs.image`, `obs.ee_pose`, `obs.gripper`
 """
 from __future__ import annotations
 
-import re
 import sys
 from collections import OrderedDict
 from pathlib import Path
@@ -21,7 +20,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from tamp.cli import UserError
-from tamp.registry import DEFAULT_DOMAIN, domain_of, get_domain, known_domains
+from tamp.registry import DEFAULT_DOMAIN, domain_of, get_domain
 from tamp.protocol import GoalProposal
 from tamp.resources import package_path
 from tamp.state import Observation
@@ -30,13 +29,14 @@ from tamp.types import CameraSpec
 from . import shipped
 from .calibrate import apply_platt
 from .pose import encoding_for
+from .weights_domain import _first_line, check_weights as _check_weights, expresses, label_objects, vocabulary_domain  # noqa: F401
 
 if TYPE_CHECKING:
     from .model import GoalPredictor
     from .runtime import Encoding
 
 PACKAGE = package_path(__package__)  # importlib.resources: the installed learned/ (weights/ is package data)
-WEIGHTS = PACKAGE / "weights" / "model.pt"  # the stacking domain's shipped weights
+WEIGHTS = PACKAGE / "weights" / "model.pt"  # learned/weights/model.pt (shipped.TOP_LEVEL; each domain's own: weights_for)
 
 Action = object  # an option of the sampler's domain
 RUNTIMES = ("auto", "onnx", "torch")
@@ -48,54 +48,9 @@ def weights_for(domain: str = DEFAULT_DOMAIN) -> Path:
     return shipped.domain_weights(domain)
 
 
-def label_objects(label: str) -> list[str]:
-    """The objects a label names: its arguments, as in 'pick(red):align', 'place(on=red):release',
-    'investigate(barrel):drive'."""
-    return re.findall(r"[(,=]([^(),=:]+)(?=[),])", label.partition(":")[0])
-
-
-def expresses(domain: str, vocabulary: tuple[str, ...] | list[str]) -> bool:
-    """Whether `vocabulary` is a label vocabulary of `domain`: the domain reads options from it,
-    and the key label of every one of them is in it."""
-    hooks = get_domain(domain).learned
-    if hooks is None:
-        return False
-    if hooks.prompt is not None and tuple(vocabulary) == tuple(hooks.prompt.roles):
-        return True  # a prompted model's object-free roles
-    try:
-        actions = list(hooks.actions(tuple(vocabulary)))
-        return bool(actions) and all(hooks.key_label(a) in vocabulary for a in actions)
-    except Exception:  # noqa: BLE001 - a vocabulary the domain cannot read at all
-        return False
-
-
-def vocabulary_domain(vocabulary: tuple[str, ...] | list[str], first: str | None = None) -> str | None:
-    """The registered domain whose vocabulary this is (trying `first` first), or None."""
-    names = ([first] if first else []) + [d for d in known_domains() if d != first]
-    return next((d for d in names if expresses(d, vocabulary)), None)
-
-
-def _first_line(err: BaseException, limit: int = 160) -> str:
-    """The first line of an error's text, without terminal colour codes, at most `limit` characters."""
-    text = re.sub(r"\x1b\[[0-9;]*[A-Za-z]", "", str(err)).strip()
-    return text.splitlines()[0][:limit].rstrip() if text else ""
-
-
 def weights_available(path: str | Path | None = None, domain: str = DEFAULT_DOMAIN) -> bool:
     """Whether the given weights file (or the domain's shipped one) exists."""
     return Path(path or weights_for(domain)).is_file()
-
-
-def _check_weights(path: Path, vocab: tuple[str, ...], stored: str | None, domain: str) -> None:
-    """Refuse weights of another domain than `domain`: by the domain the file stores, else by its vocabulary."""
-    if stored is not None and stored != domain:
-        raise UserError(f"{path}: weights of the {stored!r} domain (as the file says), not of the {domain!r} "
-                        f"domain; use that domain's weights")
-    if not expresses(domain, vocab):
-        other = vocabulary_domain(vocab)
-        whose = f"of the {other!r} domain" if other else "of no known domain"
-        raise UserError(f"{path}: weights {whose} (by their label vocabulary), not of the {domain!r} domain; "
-                        "use that domain's weights")
 
 
 def _remember(cache: OrderedDict, key: Any, item: Any) -> None:
@@ -254,8 +209,8 @@ class LearnedGoalSampler:
             return
         known = list(dict.fromkeys(o for label in self.vocab for o in label_objects(label)))
         names = shipped.prompted_for(self.domain)
-        prompted = (f", --weights {' or '.join(names)} (shipped models that name blocks by colour)" if len(names) > 1
-                    else "".join(f", --weights {n} (a shipped model that names blocks by colour)" for n in names))
+        prompted = (f", --weights {' or '.join(names)} (shipped models that name objects by colour)" if len(names) > 1
+                    else "".join(f", --weights {n} (a shipped model that names objects by colour)" for n in names))
         raise UserError(f"{source}: the learned sampler's weights ({self.source}) were not trained on {what} "
                         f"(they know {', '.join(known) or 'no objects'}); use a problem of those objects{prompted}, "
                         "or --sampler geometric")

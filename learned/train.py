@@ -25,11 +25,10 @@ from __future__ import annotations
 import argparse
 import dataclasses
 import json
-import math
 import os
 import sys
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Mapping, Sequence
 
@@ -40,61 +39,21 @@ from tamp.datagen.store import Dataset
 from tamp.registry import get_domain
 from tamp.fileio import write_text_atomic
 
-from .augment import hue_augment
 from .checkpoint import CHECKPOINT, CONFIG, MODEL, RunPosition, find_resumable, restore, save_run, warm_start
 from .config import PRESETS, ModelConfig
-from .data import FrameStream, PromptedDataset, dataset_camera, dataset_domain, model_inputs, model_targets
+from .data import FrameStream, PromptedDataset, dataset_camera, dataset_domain
 from .frames import MIN_FRAMES, fit_frames
-from .loss import mhp_loss
 from .model import GoalPredictor, count_parameters
 from .recipes import load_recipe
 from .train_config import DEFAULT_STEPS, TrainConfig, build_config, parse_overrides, resolve_device
 from .train_data import (TrainBatches, dataset_fingerprint, epoch_seed, heldout_batches, open_data,
-                         open_training_data, to_device)
-from .train_log import LOG, PARTS, LossMeter, RunLog, open_progress, progress_postfix
+                         open_training_data)
+from .train_loop import TrainLoop, heldout_loss, targets  # noqa: F401 - re-exported
+from .train_log import LOG, PARTS, RunLog, open_progress
 
 __all__ = ["train", "main", "TrainConfig", "DEFAULT_STEPS", "build_parser", "config_from_args", "targets",
            "heldout_loss", "parse_overrides", "dataset_fingerprint", "resolve_device", "build_config", "open_data",
            "PARTS", "CHECKPOINT", "MODEL", "CONFIG", "LOG"]
-
-
-# ---- loss on a batch --------------------------------------------------------------------------------
-
-def targets(model: GoalPredictor, b: Mapping[str, torch.Tensor]) -> dict[str, torch.Tensor]:
-    """The loss targets; with cfg.w_latent > 0 also h_goal, the encoding of the real goal
-    observation (whose previous label is the action), so that V(h'_i) of an imagined future is
-    the value of a state the encoder knows (as in "Visual Robot Task Planning")."""
-    t = model_targets(b)
-    if model.cfg.w_latent > 0:
-        with torch.no_grad():
-            t["h_goal"] = model.encode(b["goal_image"], b["goal_arm"], b["goal_gripper"], b["action"])[0]
-    return t
-
-
-@torch.no_grad()
-def heldout_loss(model: GoalPredictor, batches: list[dict], device: torch.device, seed: int = 0) -> dict[str, float]:
-    """Mean loss parts over the batches in eval mode, with noise from a fixed generator (no global RNG)."""
-    if not batches:
-        return {}
-    was_training = model.training
-    model.eval()
-    g = torch.Generator().manual_seed(int(seed) + 7919)
-    sums = {p: 0.0 for p in PARTS}
-    count = 0
-    for b in batches:
-        b = to_device(b, device)
-        bs = b["image"].shape[0]
-        noise = None
-        if model.cfg.noise_dim:
-            noise = torch.rand(bs, model.cfg.noise_dim, generator=g).to(device)
-        out = model(b["image"], b["ee"], b["gripper"], b["prev_label"], b["action"], noise=noise, **model_inputs(b))
-        total, parts = mhp_loss(out, targets(model, b), model.cfg)
-        vals = {"total": total, **{p: parts.get(p, 0.0) for p in PARTS if p != "total"}}
-        for p in PARTS:
-            sums[p] += float(vals[p]) * bs
-        count += bs
-    model.train(was_training)
-    return {p: sums[p] / count for p in PARTS}
 
 
 # ---- setting a run up -------------------------------------------------------------------------------
@@ -224,92 +183,7 @@ def _test_batches(run: _Run) -> list[dict]:
     return out
 
 
-# ---- the training loop ------------------------------------------------------------------------------
-
-@dataclass
-class _Loop:
-    """The steps of one train() call, with their logging, evaluation and periodic checkpoints."""
-    run: _Run
-    model: GoalPredictor
-    opt: torch.optim.Optimizer
-    batches: TrainBatches | None
-    test_batches: list[dict]
-    log: RunLog
-    bar: Any
-    start: RunPosition
-    step: int = 0
-    train_time: float = 0.0      # seconds spent in training steps (no eval / checkpoint)
-    trained_samples: int = 0
-    last_train: dict[str, float] = field(default_factory=dict)
-    last_test: dict[str, float] = field(default_factory=dict)
-    t_call: float = field(default_factory=time.perf_counter)
-    meter: LossMeter = field(init=False)
-
-    def __post_init__(self) -> None:
-        self.step = self.start.step
-        self.meter = LossMeter(self.run.dev)
-
-    def elapsed(self) -> float:
-        """Seconds of the whole run (earlier calls included)."""
-        return self.start.elapsed_s + time.perf_counter() - self.t_call
-
-    def position(self) -> RunPosition:
-        b = self.batches
-        epoch, index = (b.epoch, b.index) if b is not None else (self.start.epoch, self.start.batch_in_epoch)
-        return RunPosition(self.step, epoch, index, self.elapsed())
-
-    def run_steps(self) -> None:
-        tc, dev = self.run.tc, self.run.dev
-        while self.step < tc.steps:
-            t0 = time.perf_counter()
-            b = to_device(next(self.batches), dev)
-            self._optimize(b)
-            self.step += 1
-            if dev.type == "cuda" and (self.step % tc.log_every == 0 or self.step == tc.steps):
-                torch.cuda.synchronize()
-            dt = time.perf_counter() - t0
-            bs = b["image"].shape[0]
-            self.meter.add_time(bs, dt)
-            self.train_time += dt
-            self.trained_samples += bs
-            self.bar.update(1)
-            is_eval = self.step % tc.eval_every == 0 or self.step == tc.steps
-            if self.step % tc.log_every == 0 or is_eval:
-                self._log_interval(is_eval)
-            if self.step % tc.checkpoint_every == 0 and self.step < tc.steps:
-                self.run.save(self.model, self.opt, self.position())
-
-    def _optimize(self, b: Mapping[str, torch.Tensor]) -> None:
-        model, cfg = self.model, self.run.cfg
-        if cfg.hue_augment > 0:  # seeded by the run's seed and the step: a resumed run turns the same batches
-            hooks = get_domain(dataset_domain(self.run.ds)).learned.prompt
-            g = torch.Generator().manual_seed(self.run.tc.seed * 1_000_003 + self.step)
-            b = hue_augment(b, cfg.hue_augment, g, hooks.prompt_rgb, hooks.goal_rgb)
-        out = model(b["image"], b["ee"], b["gripper"], b["prev_label"], b["action"], **model_inputs(b))
-        loss, parts = mhp_loss(out, targets(model, b), cfg)
-        self.opt.zero_grad(set_to_none=True)
-        loss.backward()
-        if self.run.tc.grad_clip:
-            torch.nn.utils.clip_grad_norm_(model.parameters(), self.run.tc.grad_clip)
-        self.opt.step()
-        self.meter.add_loss(loss, parts)
-
-    def _log_interval(self, is_eval: bool) -> None:
-        self.last_train = self.meter.means()
-        if not all(math.isfinite(v) for v in self.last_train.values()):
-            raise RuntimeError(f"loss became non-finite at step {self.step}: {self.last_train}")
-        row: dict[str, Any] = {"step": self.step, "epoch": self.batches.epoch, "time_s": self.elapsed(),
-                               "samples_per_s": self.meter.samples_per_s(),
-                               **{f"train_{p}": v for p, v in self.last_train.items()}}
-        if is_eval and self.test_batches:
-            self.last_test = heldout_loss(self.model, self.test_batches, self.run.dev, self.run.tc.seed)
-            row.update({f"test_{p}": v for p, v in self.last_test.items()})
-        self.log.write(row)
-        self.bar.set_postfix(progress_postfix(self.last_train, self.last_test), refresh=False)
-        self.meter.reset()
-
-
-def _summary(run: _Run, loop: _Loop, resumed: bool) -> dict[str, Any]:
+def _summary(run: _Run, loop: TrainLoop, resumed: bool) -> dict[str, Any]:
     return {"run_dir": str(run.run_dir), "step": loop.step, "start_step": loop.start.step, "resumed": resumed,
             "device": str(run.dev), "parameters": count_parameters(loop.model),
             "time_s": time.perf_counter() - loop.t_call,
@@ -347,7 +221,7 @@ def train(data_dir: str | os.PathLike | Dataset, out_dir: str | os.PathLike, con
                            start.batch_in_epoch, prefetch=config.prefetch,
                            pin=run.dev.type == "cuda") if config.steps > start.step else None
     bar = open_progress(config.steps, start.step, config.progress)
-    loop = _Loop(run, model, opt, batches, test_batches, log, bar, start)
+    loop = TrainLoop(run, model, opt, batches, test_batches, log, bar, start)
     try:
         loop.run_steps()
     finally:
