@@ -56,11 +56,11 @@ class ModelConfig:
                                   # of the full-resolution features at its located pixel, as (cos, sin) of
                                   # yaw_symmetry x yaw (supervised, w_yaw); the transforms and pose heads read
                                   # it, so a grasp can turn with the block (needs target_keypoints)
-    object_height: bool = False   # a head reads each block's height (its centre's z, m) off the same kind of crop,
+    object_height: bool = False   # a head reads each object's height (its centre's z, m) off the same kind of crop,
                                   # and the anchor reads the action's object's position from its pixel and that
                                   # height (one pixel is a ray: the height says where on it); trained on every
-                                  # visible block of a frame (w_height), not only on the action's, so stacked
-                                  # blocks are seen often (needs object_anchor)
+                                  # seen object of a frame (w_height), not only on the action's, so raised
+                                  # objects are seen often (needs object_anchor)
     height_unit: float = 0.05     # m: the height head reads z in this unit (about an object's height; training takes
                                   # the domain's LearnedHooks.height_unit unless --set gives one), so an object's
                                   # rise is a unit change in what the anchor's xy reads (in metres it was too small
@@ -111,16 +111,16 @@ class ModelConfig:
                                   # pixel (target "ref_px"/"ref_valid", from the dataset's world states)
     w_anchor: float = 1.0         # L1 (m) of the object anchor against the reference object's centre ("ref_xyz")
     w_foot: float = 0.0           # CE of the second target heatmap against the pixel of the foot of the object's
-                                  # column ("ref_foot_px": the lowest block beneath it; itself on the table): with
+                                  # column ("ref_foot_px": what it stands on at the bottom, the domain's column_foot): with
                                   # the first heatmap's pixel it tells the anchor how high the object stands
     w_height: float = 1.0         # with object_height: squared error (height units) of the height head and L1 (m) of
-                                  # the anchor at every visible, uncovered block's true pixel ("blocks_xyz")
+                                  # the anchor at every seen object's true pixel ("blocks_xyz")
     w_yaw: float = 1.0            # L1 of the object-yaw head's (cos, sin) against the reference object's ("ref_yaw")
-    w_block_yaw: float = 0.0      # the same L1 for every visible, uncovered block of the frame, cropped at its true
-                                  # pixel ("blocks_px"): the head must read yaw off the image, for blocks the
+    w_block_yaw: float = 0.0      # the same L1 for every seen object of the frame, cropped at its true
+                                  # pixel ("blocks_px"): the head must read yaw off the image, for objects the
                                   # gripper is not already aligned with
     w_image_change: float = 0.0   # an extra per-hypothesis MAE over the pixels that change from start to goal
-                                  # (the arm, the carried block): without it the U-Net skips copy the input,
+                                  # (the arm, the carried object): without it the U-Net skips copy the input,
                                   # which is right on all but those few pixels
     w_confidence: float = 0.1     # CE of the confidence head against the MHP winner
     w_latent: float = 0.0         # optional per-hypothesis MAE(h'_i, enc(goal)) when target has "h_goal"

@@ -11,7 +11,7 @@ Per hypothesis i (per sample):
     foot = CE(second target heatmap, Gaussian at the pixel of its column's foot)     where ref_valid
     anchor = MAE(object anchor, reference object's centre (m))                  where ref_valid
     yaw = MAE(object yaw head, (cos, sin) of yaw_symmetry x the reference object's yaw)  where ref_valid
-    block_yaw = the same at every visible, uncovered block's true pixel                where blocks_valid
+    block_yaw = the same at every seen object's true pixel (learned.views)                where blocks_valid
     block_height = mean squared error of the height head at those pixels, in height units (object_height)
     block_anchor = MAE (m) of the anchor at those pixels (object_height)
     confidence = CE(p(i | h, a), MHP winner)

@@ -243,7 +243,7 @@ class GoalPredictor(nn.Module):
                 options: dict[str, Tensor] | None = None, blocks_px: Tensor | None = None) -> dict[str, Any]:
         """The whole network on a batch (see the class docstring); a prompted model also takes the actions'
         prompts and the prior's candidate options (`prior_logits`), a goal-conditioned one the goal codes.
-        With blocks_px (B, M, 2), the pixels of every block of each image, and cfg.w_block_yaw, the yaw head
+        With blocks_px (B, M, 2), the pixels of every seen object of each image, and cfg.w_block_yaw, the yaw head
         also reads each of them ("blocks_yaw" (B, M, 2), for its training); with cfg.object_height so do the
         height head and the anchor ("blocks_height" (B, M), "blocks_anchor" (B, M, 3))."""
         h, skips = self.encode(image, ee, gripper, prev_label)

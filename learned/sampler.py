@@ -318,7 +318,7 @@ class LearnedGoalSampler:
 
     def imagine(self, obs: Observation, action: Action, k: int) -> list[GoalProposal]:
         """k imagined key goals of `action`, each with its imagined goal image (the scene as the network
-        pictures it there: the arm at the goal, a held block carried), best imagined value first. The
+        pictures it there: the arm at the goal, a held object carried), best imagined value first. The
         same poses and scores as `propose` with the same noise; images need the torch runtime, which is
         loaded here when the sampler runs the ONNX export."""
         return self._imagined(obs, [action], k, True)[action]
@@ -372,7 +372,7 @@ class LearnedGoalSampler:
 
     def prior(self, obs: Observation) -> dict[Action, float]:
         """p(a|h) over the options that can start after the observation's previous sub-action (the domain's
-        `can_follow`: a held block is placed, not picked), renormalized; a prompted model scores each option
+        `can_follow`: e.g. a held object is placed, not picked), renormalized; a prompted model scores each option
         of the problem from its role, prompt and relation to the goal."""
         if self.prompts is not None:
             scores = self._option_prior(obs)
