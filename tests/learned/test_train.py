@@ -127,7 +127,7 @@ def _assert_same_weights(pa, pb):
 
 
 def test_an_interrupted_run_resumes_from_its_last_periodic_checkpoint(dataset, tmp_path, monkeypatch):
-    import learned.train as lt
+    import learned.train_loop as lt  # the loop evaluates through its own module's heldout_loss
     ref = train(dataset, tmp_path / "ref", _tc(12, log_every=2, eval_every=6), model_config="tiny")
     calls = []
 
