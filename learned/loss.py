@@ -11,7 +11,7 @@ Per hypothesis i (per sample):
     foot = CE(second target heatmap, Gaussian at the pixel of its column's foot)     where ref_valid
     anchor = MAE(object anchor, reference object's centre (m))                  where ref_valid
     yaw = MAE(object yaw head, (cos, sin) of yaw_symmetry x the reference object's yaw)  where ref_valid
-    block_yaw = the same at every visible, uncovered block's true pixel                where blocks_valid
+    block_yaw = the same at every seen object's true pixel (learned.views)                where blocks_valid
     block_height = mean squared error of the height head at those pixels, in height units (object_height)
     block_anchor = MAE (m) of the anchor at those pixels (object_height)
     confidence = CE(p(i | h, a), MHP winner)
@@ -23,7 +23,7 @@ With cfg.arm_yaw_period the arm term's last dimension (a folded yaw) is compared
 Targets: image (B,3,H,W), arm (B,6), gripper (B,1), label (B,) int (next label), success (B,) float,
 action_label (B,) int (the action taken from this state, for the prior); optional h_goal (B,h_dim),
 ref_px (B,2) in the soft-argmax's [-1, 1] coordinates, ref_valid (B,) and ref_xyz (B,3)
-(learned.data.reference_pixels).
+(learned.views.reference_pixels).
 """
 from __future__ import annotations
 
