@@ -1,9 +1,10 @@
 """The stacking domain: a UR5 stacks coloured blocks on a table around obstacles.
 
-Its modules: `types` and `problem` (the problem and its YAML schema), `world` (the Drake model),
+Its modules: `types` and `problem` (the problem and its YAML schema; `problem_parse`, `problem_sample`,
+`problem_goal`, `problem_check`, `problem_write` its parts), `world` (the Drake model),
 `options` (pick/place options, labels, symbolic state, goal), `contact` (quasi-static grasp and
 release rules), `refine` (an option and key goal -> verified motions), `execute` (the execution
-check), `sim` (execution in Drake's simulator), `run_option` (one option in the simulator with execution error), `samplers` (geometric and uniform baselines), `expert` (demonstrations), `encoding` (the
+check), `sim` (execution in Drake's simulator; `sim_build` its plant, `sim_checks` its verdict), `run_option` (one option in the simulator with execution error), `samplers` (geometric and uniform baselines), `expert` (demonstrations), `encoding` (the
 learned model's tool-pose encoding). This module registers them as the `DOMAIN` record.
 """
 from __future__ import annotations

@@ -1,0 +1,52 @@
+"""Checking a stacking scene as a whole: on the table, clear of the base, within reach, no overlaps."""
+from __future__ import annotations
+
+import math
+from typing import NoReturn
+
+import numpy as np
+
+from .footprints import TOUCH_TOL, boxes_overlap, extents_overlap, footprint, footprint_distance, z_extent
+from .problem_parse import BASE_RADIUS_M, BASE_Z_M, REACH_M
+from .types import BlockSpec, ObstacleSpec, TableSpec
+from .problem_parse import _Placed  # noqa: F401
+
+
+def _kind(spec: BlockSpec | ObstacleSpec) -> str:
+    """'block' or 'obstacle'."""
+    return "block" if isinstance(spec, BlockSpec) else "obstacle"
+
+
+def check_scene(blocks: list[_Placed], obstacles: list[_Placed], table: TableSpec, seed: int) -> None:
+    """Every object on the table and clear of the robot's base, every block within reach and clear
+    of the others. Objects are compared in space: side by side, or one resting on another, is fine;
+    interpenetrating is not."""
+    half = np.array(table.size[:2]) / 2
+    lo, hi = np.array(table.center_xy) - half, np.array(table.center_xy) + half
+    shapes = {id(p): footprint(p.spec) for p in blocks + obstacles}
+
+    def fail(placed: _Placed, message: str, other: _Placed | None = None) -> NoReturn:
+        """Fail about `placed` (and `other`), saying which seed sampled them if one was sampled."""
+        sampled = placed.sampled or (other is not None and other.sampled)
+        placed.where.fail(message + (f"; sampled with seed {seed}" if sampled else ""))
+
+    for placed in blocks + obstacles:
+        spec, corners = placed.spec, shapes[id(placed)]
+        if (corners < lo - TOUCH_TOL).any() or (corners > hi + TOUCH_TOL).any():
+            fail(placed, f"{_kind(spec)} {spec.name!r} is not fully on the table "
+                 f"(x {lo[0]:g}..{hi[0]:g}, y {lo[1]:g}..{hi[1]:g})")
+        if z_extent(spec)[0] < table.top_z - TOUCH_TOL:
+            fail(placed, f"{_kind(spec)} {spec.name!r} reaches below the table top (z = {table.top_z:g})")
+        if footprint_distance(spec) < BASE_RADIUS_M - TOUCH_TOL and extents_overlap(z_extent(spec), BASE_Z_M):
+            fail(placed, f"{_kind(spec)} {spec.name!r} overlaps the UR5 base (a cylinder of radius "
+                 f"{BASE_RADIUS_M:g} m at the origin, z {BASE_Z_M[0]:g}..{BASE_Z_M[1]:g})")
+    for block in blocks:
+        distance = math.hypot(*block.spec.position[:2])
+        if not REACH_M[0] <= distance <= REACH_M[1]:
+            fail(block, f"block {block.spec.name!r} is out of reach of the UR5 ({distance:.2f} m from the base; "
+                 f"reachable {REACH_M[0]:.2f}-{REACH_M[1]:.2f} m)")
+    for i, block in enumerate(blocks):
+        for other in blocks[:i] + obstacles:
+            if boxes_overlap(block.spec, other.spec, shapes[id(block)], shapes[id(other)]):
+                fail(block, f"block {block.spec.name!r} overlaps {_kind(other.spec)} {other.spec.name!r} "
+                     f"({other.where.field})", other)

@@ -1,0 +1,197 @@
+"""The physics model of a stacking scene for Drake's Simulator: its parameters, the plant (UR5, table,
+obstacles, free blocks, PD actuators) and the plan's timeline with its feed-forward."""
+from __future__ import annotations
+
+
+import numpy as np
+from pydrake.geometry import ProximityProperties
+from pydrake.math import RigidTransform
+from pydrake.multibody.parsing import Parser
+from pydrake.multibody.plant import AddMultibodyPlant, MultibodyPlant, MultibodyPlantConfig
+from pydrake.multibody.tree import MultibodyForces, PdControllerGains
+from pydrake.systems.framework import DiagramBuilder
+from pydrake.trajectories import PiecewisePolynomial
+
+from ...robots import ur5 as kinematics
+from ...robots.ur5 import GRIPPER_MAX
+from ...scene import fill_model
+from ...simulation import contact_properties
+from ...simulation import set_contact_properties as _set_contact
+from .world import ROBOT_URDF
+
+# ---- physical parameters (documented in the module docstring and README) ----------------------
+TIME_STEP = 0.004  # s, discrete SAP step: 2 ms gives the same verdicts on the default plan with its support
+# moved 0, 1.5, 2 and 3 cm (stands, stands, stands, topples) at 1.8x the wall time; 8 ms topples the 2 cm one
+BLOCK_MASS_KG = 0.1  # the block template's mass (a 5 cm wooden cube weighs ~0.09 kg)
+BLOCK_FRICTION = (0.8, 0.6)  # static, dynamic (wood on wood / rubber pads)
+PAD_FRICTION = (1.2, 1.0)  # finger pads (rubber)
+TABLE_FRICTION = (0.6, 0.5)
+BLOCK_HYDRO_MODULUS = 1.0e7  # Pa, compliant hydroelastic blocks (1e6 let a block 2 cm off its support's
+# centre tip over after a 1 cm drop; 1e7 holds it, 1e8 is chaotic at the edge)
+HUNT_CROSSLEY = 5.0  # s/m, hydroelastic dissipation
+POINT_STIFFNESS = 2.0e4  # N/m, point contact of the arm links (fallback)
+FINGER_FORCE_N = 20.0  # per finger (a Robotiq 2F-85 grips with 20-235 N)
+FINGER_KP, FINGER_KD = 4000.0, 40.0  # N/m, N s/m
+SQUEEZE = 0.01  # m: a holding command closes this much below the block's width
+GRIPPER_RAMP_S = 0.3  # s: the finger target moves to a new opening over this time
+ARM_KP = np.array([6000.0, 6000.0, 3000.0, 600.0, 600.0, 300.0])  # N m/rad
+ARM_KD = np.array([300.0, 300.0, 150.0, 20.0, 20.0, 10.0])  # N m s/rad
+ARM_TORQUE_LIMIT = np.array([150.0, 150.0, 150.0, 28.0, 28.0, 28.0])  # N m (UR5 CB3, the URDF's effort)
+
+# ---- verdict thresholds ----------------------------------------------------------------------
+CONTACT_LIMIT_N = 2.0  # arm or held block on an obstacle, the table or an untouched block
+SLIP_M = 0.01  # held block moved this far in the tool frame: it slipped
+GRASP_OFF_M = 0.02  # a block whose centre is farther than this from the closed TCP is not in the grasp
+TOPPLE_DEG = 10.0  # a block tilted more than this has toppled
+SETTLE_S = 1.0  # at most this long holding still after the plan
+SETTLE_MIN_S = 0.2
+SETTLE_SPEED = 0.01  # m/s (and 10x in rad/s): below this every block counts as at rest
+FRAME_DT = 0.02  # s between recorded frames (the HTML recording); the checks run every TIME_STEP
+
+
+def _props(friction, *, compliant: float | None = None, rigid: bool = False,
+           stiffness: float | None = None) -> ProximityProperties:
+    return contact_properties(friction, dissipation=HUNT_CROSSLEY, point_stiffness=stiffness or POINT_STIFFNESS,
+                              compliant_modulus=compliant, rigid=rigid)
+
+
+def _timeline(plan, start_q, start_gripper, block_sizes: dict):
+    """Dense (t, q_arm, qd_arm, qdd_arm, finger joint target) of the whole plan, and step windows."""
+    ts, qs, qds = [], [], []
+    windows = []  # (t0, t1, step)
+    t0 = 0.0
+    for step in plan.steps:
+        tr = step.trajectory
+        t = t0 + np.asarray(tr.t, float)
+        start = 1 if ts else 0
+        if ts and t[0] <= ts[-1][-1] + 1e-9:
+            t, q, qd = t[start:], np.asarray(tr.q)[start:], np.asarray(tr.qd)[start:]
+        else:
+            q, qd = np.asarray(tr.q), np.asarray(tr.qd)
+        if len(t):
+            ts.append(t)
+            qs.append(q)
+            qds.append(qd)
+        windows.append((t0, t0 + tr.duration, step))
+        t0 += tr.duration
+    t = np.concatenate(ts)
+    q = np.concatenate(qs)
+    qd = np.concatenate(qds)
+    keep = np.concatenate([[True], np.diff(t) > 1e-6])
+    t, q, qd = t[keep], q[keep], qd[keep]
+    if len(t) < 2:
+        t = np.array([0.0, 0.1])
+        q = np.array([start_q, start_q])
+        qd = np.zeros((2, 6))
+    arm = PiecewisePolynomial.CubicHermite(t, q.T, qd.T)
+    # finger targets: piecewise linear ramps at each step's start
+    g_t, g_v = [0.0], [start_gripper / 2]
+    for (a, b, step) in windows:
+        g = float(step.gripper)
+        held = _step_holds(step)
+        if held is not None and g < GRIPPER_MAX - 1e-3:
+            g = min(g, block_sizes.get(held, g)) - SQUEEZE
+        target = max(g, 0.0) / 2
+        if abs(target - g_v[-1]) > 1e-9:
+            g_t += [a + 1e-4 if a > g_t[-1] else g_t[-1] + 1e-4, a + GRIPPER_RAMP_S]
+            g_v += [g_v[-1], target]
+    return arm, (np.array(g_t), np.array(g_v)), windows, t0
+
+
+def _step_holds(step) -> str | None:
+    """The block a step holds (or closes on): pick's close_gripper and lift, place's approach."""
+    sub = step.label.split(":")[-1]
+    if sub in ("close_gripper", "lift", "align_with_stack", "add_to_stack"):
+        return step.action.block
+    return None
+
+
+class _Sim:
+    def __init__(self, problem, time_step: float = TIME_STEP):
+        self.problem = problem
+        builder = DiagramBuilder()
+        plant, scene_graph = AddMultibodyPlant(
+            MultibodyPlantConfig(time_step=time_step, discrete_contact_approximation="sap",
+                                 contact_model="hydroelastic_with_fallback"), builder)
+        parser = Parser(plant)
+        robot = parser.AddModels(str(ROBOT_URDF))[0]
+        plant.WeldFrames(plant.world_frame(), plant.GetFrameByName("base_link", robot), RigidTransform())
+        t = problem.table
+        parser.AddModelsFromString(fill_model(
+            "table.sdf", cx=float(t.center_xy[0]), cy=float(t.center_xy[1]), cz=float(t.top_z - t.size[2] / 2),
+            sx=float(t.size[0]), sy=float(t.size[1]), sz=float(t.size[2]),
+            r=float(t.color[0]), g=float(t.color[1]), b=float(t.color[2]), a=float(t.color[3])), "sdf")
+        self.obstacle_bodies = []
+        for o in problem.obstacles:
+            inst = parser.AddModelsFromString(fill_model(
+                "obstacle.sdf", name=o.name, x=float(o.position[0]), y=float(o.position[1]), z=float(o.position[2]),
+                yaw=float(o.yaw), sx=float(o.size[0]), sy=float(o.size[1]), sz=float(o.size[2]),
+                r=float(o.color[0]), g=float(o.color[1]), b=float(o.color[2]), a=float(o.color[3])), "sdf")[0]
+            self.obstacle_bodies.append(plant.GetBodyByName(o.name, inst))
+        self.blocks = {}
+        for blk in problem.blocks:
+            inst = parser.AddModelsFromString(fill_model(
+                "block.sdf", name=blk.name, size=float(blk.size), inertia=float(BLOCK_MASS_KG * blk.size**2 / 6),
+                r=float(blk.color[0]), g=float(blk.color[1]), b=float(blk.color[2]), a=float(blk.color[3])), "sdf")[0]
+            body = plant.GetBodyByName(blk.name, inst)
+            self.blocks[blk.name] = body
+        table = plant.GetBodyByName("table_top")
+        self.table_body = table
+        # contact properties (the planning World keeps the templates' defaults)
+        for body in self.blocks.values():
+            _set_contact(scene_graph, plant, body, _props(BLOCK_FRICTION, compliant=BLOCK_HYDRO_MODULUS))
+        _set_contact(scene_graph, plant, table, _props(TABLE_FRICTION, rigid=True))
+        for body in self.obstacle_bodies:
+            _set_contact(scene_graph, plant, body, _props(TABLE_FRICTION, rigid=True))
+        for name in ("left_finger", "right_finger"):
+            _set_contact(scene_graph, plant, plant.GetBodyByName(name, robot), _props(PAD_FRICTION, rigid=True))
+        # actuators: six arm joints, two fingers, PD-controlled (implicit in SAP)
+        joints = [plant.GetJointByName(n, robot) for n in kinematics.JOINT_NAMES]
+        fingers = [plant.GetJointByName(n, robot) for n in ("left_finger_joint", "right_finger_joint")]
+        for j, kp, kd, lim in zip(joints, ARM_KP, ARM_KD, ARM_TORQUE_LIMIT):
+            a = plant.AddJointActuator(j.name(), j, float(lim))
+            a.set_controller_gains(PdControllerGains(p=float(kp), d=float(kd)))
+        for j in fingers:
+            a = plant.AddJointActuator(j.name(), j, FINGER_FORCE_N)
+            a.set_controller_gains(PdControllerGains(p=FINGER_KP, d=FINGER_KD))
+        plant.Finalize()
+        self.plant, self.scene_graph, self.builder, self.robot = plant, scene_graph, builder, robot
+        self.joints, self.fingers = joints, fingers
+        self.robot_bodies = set(plant.GetBodyIndices(robot))
+        self.tcp = plant.GetFrameByName("tool_tcp", robot)
+        self.obstacle_names = {b.index(): b.name() for b in self.obstacle_bodies}  # for the every-step monitor
+        self.block_names = {b.index(): n for n, b in self.blocks.items()}
+        self.table_index = table.index()
+        self.geometry_bodies: dict = {}  # GeometryId -> BodyIndex, filled as contacts appear
+
+
+def _control_plant():
+    plant = MultibodyPlant(0.0)
+    robot = Parser(plant).AddModels(str(ROBOT_URDF))[0]
+    plant.WeldFrames(plant.world_frame(), plant.GetFrameByName("base_link", robot), RigidTransform())
+    plant.Finalize()
+    return plant, robot
+
+
+def _feedforward(arm: PiecewisePolynomial, times: np.ndarray) -> np.ndarray:
+    """Inverse dynamics of the planned arm motion (gravity, inertia, Coriolis), clamped to the limits."""
+    plant, robot = _control_plant()
+    ctx = plant.CreateDefaultContext()
+    qi = [plant.GetJointByName(n, robot).position_start() for n in kinematics.JOINT_NAMES]
+    vi = [plant.GetJointByName(n, robot).velocity_start() for n in kinematics.JOINT_NAMES]
+    d1, d2 = arm.derivative(1), arm.derivative(2)
+    out = np.zeros((len(times), 6))
+    forces = MultibodyForces(plant)
+    for k, t in enumerate(times):
+        q = np.zeros(plant.num_positions())
+        v = np.zeros(plant.num_velocities())
+        a = np.zeros(plant.num_velocities())
+        q[qi] = arm.value(t).ravel()
+        v[vi] = d1.value(t).ravel()
+        a[vi] = d2.value(t).ravel()
+        plant.SetPositions(ctx, q)
+        plant.SetVelocities(ctx, v)
+        plant.CalcForceElementsContribution(ctx, forces)
+        tau = plant.CalcInverseDynamics(ctx, a, forces)
+        out[k] = np.clip(tau[vi], -ARM_TORQUE_LIMIT, ARM_TORQUE_LIMIT)
+    return out
