@@ -13,7 +13,7 @@ TOUCH_TOL = 1e-9  # footprints closer than this to touching count as touching, n
 
 def footprint(spec: BlockSpec | ObstacleSpec) -> np.ndarray:
     """The four (x, y) corners of an object's footprint, as a 4x2 array."""
-    sx, sy = (spec.size, spec.size) if isinstance(spec, BlockSpec) else spec.size[:2]
+    sx, sy = spec.dims[:2] if isinstance(spec, BlockSpec) else spec.size[:2]
     c, s = math.cos(spec.yaw), math.sin(spec.yaw)
     local = np.array([[sx, sy], [-sx, sy], [-sx, -sy], [sx, -sy]]) / 2
     return local @ np.array([[c, s], [-s, c]]) + np.array(spec.position[:2])
@@ -49,7 +49,7 @@ def footprint_gap(a: np.ndarray, b: np.ndarray) -> float:
 
 def z_extent(spec: BlockSpec | ObstacleSpec) -> tuple[float, float]:
     """The lowest and highest z of an object (its box is upright: only yaw turns it)."""
-    height = spec.size if isinstance(spec, BlockSpec) else spec.size[2]
+    height = spec.height if isinstance(spec, BlockSpec) else spec.size[2]
     return spec.position[2] - height / 2, spec.position[2] + height / 2
 
 
@@ -70,7 +70,7 @@ def boxes_overlap(a: BlockSpec | ObstacleSpec, b: BlockSpec | ObstacleSpec,
 
 def footprint_distance(spec: BlockSpec | ObstacleSpec, xy: tuple[float, float] = (0.0, 0.0)) -> float:
     """The distance in the plane from the point `xy` to an object's footprint (0 when inside it)."""
-    sx, sy = (spec.size, spec.size) if isinstance(spec, BlockSpec) else spec.size[:2]
+    sx, sy = spec.dims[:2] if isinstance(spec, BlockSpec) else spec.size[:2]
     c, s = math.cos(spec.yaw), math.sin(spec.yaw)
     dx, dy = xy[0] - spec.position[0], xy[1] - spec.position[1]
     local = np.array([c * dx + s * dy, -s * dx + c * dy])  # the point in the object's frame

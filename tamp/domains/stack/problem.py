@@ -32,6 +32,7 @@ from .problem_parse import (BASE_RADIUS_M, BASE_Z_M, DEFAULT_BLOCK_SIZE, DEFAULT
                             MAX_BLOCKS, MAX_OBSTACLES, REACH_M, TOP_KEYS, parse_robot, parse_table,
                             sample_start_q)
 from .problem_sample import parse_blocks, parse_obstacles
+from .problem_surfaces import parse_surfaces, start_stacked, surface_under, table_surface
 from .problem_write import scene_data  # noqa: F401  (re-exported)
 from .types import CameraSpec, Problem, TableSpec
 
@@ -53,15 +54,35 @@ def parse_stack(data: dict, source: str, seed: int, split: str = "train") -> Pro
     domain = get_field(data, "domain", root, expect_str, "stack")
     episode_limit = get_field(data, "episode_time_limit_s", root, number(positive=True), DEFAULT_EPISODE_TIME_LIMIT_S)
     table = get_field(data, "table", root, parse_table, TableSpec())
+    declared = get_field(data, "surfaces", root, parse_surfaces, None)
+    supports = None
+    if declared is not None:  # with surfaces, the table is there only when the file gives it
+        supports = ([table_surface(table)] if "table" in data else []) + declared
+        if "table" in data and any(s.name == "table" for s in declared):
+            root.at("surfaces").fail("a surface named 'table' and the 'table' key: give one of them")
     camera = get_field(data, "camera", root, parse_camera, CameraSpec())
     robot = parse_robot(data["robot"], root.at("robot"))
     rng = np.random.default_rng(int(seed))
-    blocks, pool = parse_blocks(data["blocks"], root.at("blocks"), table, rng, split, int(seed))
+    has_table = declared is None or "table" in data
+    blocks, pool = parse_blocks(data["blocks"], root.at("blocks"), table, rng, split, int(seed), supports, has_table)
     names = [b.spec.name for b in blocks]
-    goal = parse_goal(data["goal"], root.at("goal"), names, rng, int(seed))
-    obstacles = get_field(data, "obstacles", root, lambda v, w: parse_obstacles(v, w, table, rng, blocks, int(seed)),
-                          [])
-    check_scene(blocks, obstacles, table, int(seed))
+    all_supports = supports if supports is not None else [table_surface(table)]
+    specs = {b.spec.name: b.spec for b in blocks}
+
+    def pose_of(goal, where):  # an at_pose pose must rest on a surface
+        h = specs[goal.object].height
+        if surface_under(goal.position[:2], all_supports, goal.position[2] - h / 2) is None:
+            where.fail(f"{goal.object!r} at ({', '.join(f'{v:g}' for v in goal.position)}) rests on no surface "
+                       f"(its centre must be half its height, {h / 2:g} m, above a surface's top)")
+
+    goal = parse_goal(data["goal"], root.at("goal"), names, rng, int(seed), surfaces=[s.name for s in all_supports],
+                      pose_of=pose_of)
+    obstacles = get_field(data, "obstacles", root, lambda v, w: parse_obstacles(v, w, table, rng, blocks, int(seed),
+                                                                             supports, has_table), [])
+    check_scene(blocks, obstacles, table, int(seed), supports)
+    surface_names = {s.name for s in all_supports}
+    in_play = (supports is not None or any(bottom in surface_names for _, bottom in goal.on) or bool(goal.at_pose)
+               or start_stacked([b.spec for b in blocks]))
     return Problem(
         name=name,
         source=str(source),
@@ -76,5 +97,7 @@ def parse_stack(data: dict, source: str, seed: int, split: str = "train") -> Pro
         episode_time_limit_s=episode_limit,
         domain=domain,
         block_pool=pool if pool != tuple(names) else (),
-        extras={"sampled": any(p.sampled for p in blocks + obstacles) or robot.jitter > 0},
+        surfaces=tuple(supports or ()),
+        extras={"sampled": any(p.sampled for p in blocks + obstacles) or robot.jitter > 0,
+                **({"surfaces_in_play": True} if in_play else {})},
     )

@@ -8,6 +8,7 @@ import numpy as np
 
 from .footprints import TOUCH_TOL, boxes_overlap, extents_overlap, footprint, footprint_distance, z_extent
 from .problem_parse import BASE_RADIUS_M, BASE_Z_M, REACH_M
+from .problem_surfaces import rests_on
 from .types import BlockSpec, ObstacleSpec, TableSpec
 from .problem_parse import _Placed  # noqa: F401
 
@@ -17,7 +18,7 @@ def _kind(spec: BlockSpec | ObstacleSpec) -> str:
     return "block" if isinstance(spec, BlockSpec) else "obstacle"
 
 
-def check_scene(blocks: list[_Placed], obstacles: list[_Placed], table: TableSpec, seed: int) -> None:
+def check_scene(blocks: list[_Placed], obstacles: list[_Placed], table: TableSpec, seed: int, supports=None) -> None:
     """Every object on the table and clear of the robot's base, every block within reach and clear
     of the others. Objects are compared in space: side by side, or one resting on another, is fine;
     interpenetrating is not."""
@@ -30,12 +31,20 @@ def check_scene(blocks: list[_Placed], obstacles: list[_Placed], table: TableSpe
         sampled = placed.sampled or (other is not None and other.sampled)
         placed.where.fail(message + (f"; sampled with seed {seed}" if sampled else ""))
 
+    specs = [p.spec for p in blocks + obstacles]
     for placed in blocks + obstacles:
         spec, corners = placed.spec, shapes[id(placed)]
-        if (corners < lo - TOUCH_TOL).any() or (corners > hi + TOUCH_TOL).any():
+        if supports is not None:  # with surfaces: each object rests on one, or on a block, its footprint on it
+            under = rests_on(spec, specs, supports)
+            if under is None:
+                fail(placed, f"{_kind(spec)} {spec.name!r} rests on no surface and no block")
+            surface = next((s for s in supports if s.name == under), None)
+            if surface is not None and not all(surface.holds_xy(c) for c in corners):
+                fail(placed, f"{_kind(spec)} {spec.name!r} is not fully on surface {under!r}")
+        elif (corners < lo - TOUCH_TOL).any() or (corners > hi + TOUCH_TOL).any():
             fail(placed, f"{_kind(spec)} {spec.name!r} is not fully on the table "
                  f"(x {lo[0]:g}..{hi[0]:g}, y {lo[1]:g}..{hi[1]:g})")
-        if z_extent(spec)[0] < table.top_z - TOUCH_TOL:
+        if supports is None and z_extent(spec)[0] < table.top_z - TOUCH_TOL:
             fail(placed, f"{_kind(spec)} {spec.name!r} reaches below the table top (z = {table.top_z:g})")
         if footprint_distance(spec) < BASE_RADIUS_M - TOUCH_TOL and extents_overlap(z_extent(spec), BASE_Z_M):
             fail(placed, f"{_kind(spec)} {spec.name!r} overlaps the UR5 base (a cylinder of radius "

@@ -12,14 +12,17 @@ from ...schema import (
     expect_int,
     expect_list,
     expect_mapping,
+    expect_number,
     expect_str,
+    expect_vec,
+    get_field,
 )
-from .problem_parse import GOAL_KEYS
-from .types import GoalSpec
+from .problem_parse import AT_POSE_KEYS, GOAL_KEYS
+from .types import GoalSpec, PoseGoal
 
 
 def parse_goal(value: Any, where: Where, block_names: Sequence[str], rng: np.random.Generator | None = None,
-               seed: int = 0, nested: bool = False) -> GoalSpec:
+               seed: int = 0, nested: bool = False, surfaces: Sequence[str] = (), pose_of=None) -> GoalSpec:
     """The ``goal`` section: ``on`` pairs, a ``tower`` (bottom to top), and/or ``any_stack``; or drawn
     with the seed: ``random_on`` (that many disjoint pairs of random blocks), ``random_tower`` (a tower
     of that many random blocks), ``one_of`` (one of a list of goals, chosen uniformly)."""
@@ -34,8 +37,10 @@ def parse_goal(value: Any, where: Where, block_names: Sequence[str], rng: np.ran
         chosen = int(rng.integers(len(items)))
         for i, item in enumerate(items):  # every alternative is checked, whichever the seed draws
             if i != chosen:
-                parse_goal(item, where.at("one_of").at(i), block_names, np.random.default_rng(0), seed, nested=True)
-        return parse_goal(items[chosen], where.at("one_of").at(chosen), block_names, rng, seed, nested=True)
+                parse_goal(item, where.at("one_of").at(i), block_names, np.random.default_rng(0), seed, nested=True,
+                           surfaces=surfaces, pose_of=pose_of)
+        return parse_goal(items[chosen], where.at("one_of").at(chosen), block_names, rng, seed, nested=True,
+                          surfaces=surfaces, pose_of=pose_of)
     for key in ("tower", "random_tower"):
         others = [k for k in data if k != key]
         if key in data and others:
@@ -45,7 +50,7 @@ def parse_goal(value: Any, where: Where, block_names: Sequence[str], rng: np.ran
         where.at("random_on").fail("'random_on' cannot be combined with 'on'")
     pairs: list[tuple[tuple[str, str], Where]] = []
     if "on" in data:
-        pairs = _goal_on_pairs(data["on"], where.at("on"), block_names)
+        pairs = _goal_on_pairs(data["on"], where.at("on"), block_names, surfaces)
     if "tower" in data:
         pairs = _goal_tower_pairs(data["tower"], where.at("tower"), block_names)
     if "random_on" in data:
@@ -56,7 +61,7 @@ def parse_goal(value: Any, where: Where, block_names: Sequence[str], rng: np.ran
         h = expect_int(data["random_tower"], where.at("random_tower"), minimum=2)
         names = _random_blocks(h, where.at("random_tower"), block_names, rng, seed)
         pairs = [((names[i + 1], names[i]), where.at("random_tower")) for i in range(h - 1)]
-    _check_goal_pairs(pairs)
+    _check_goal_pairs(pairs, surfaces)
     any_stack = None
     if "any_stack" in data:
         any_stack = expect_int(data["any_stack"], where.at("any_stack"), minimum=2)
@@ -64,7 +69,27 @@ def parse_goal(value: Any, where: Where, block_names: Sequence[str], rng: np.ran
             where.at("any_stack").fail(
                 f"a tower of {any_stack} needs more blocks than the {len(block_names)} there are"
             )
-    return GoalSpec(on=tuple(pair for pair, _ in pairs), any_stack=any_stack)
+    at_pose = get_field(data, "at_pose", where, lambda v, w: _goal_at_pose(v, w, block_names, pose_of), ())
+    return GoalSpec(on=tuple(pair for pair, _ in pairs), any_stack=any_stack, at_pose=at_pose)
+
+
+def _goal_at_pose(value: Any, where: Where, block_names: Sequence[str], pose_of) -> tuple[PoseGoal, ...]:
+    """``at_pose``: a list of {object, position [x, y, z], yaw}; each pose must rest on a surface
+    (`pose_of(name, position, where)` checks it); an object at most once."""
+    items = expect_list(value, where, "a list of {object, position, yaw}", 1)
+    out: list[PoseGoal] = []
+    for i, item in enumerate(items):
+        w = where.at(i)
+        data = expect_mapping(item, w, AT_POSE_KEYS, required=("object", "position"))
+        name = _goal_name(data["object"], w.at("object"), block_names)
+        if any(g.object == name for g in out):
+            w.at("object").fail(f"{name!r} has two poses")
+        position = expect_vec(data["position"], w.at("position"), 3)
+        goal = PoseGoal(name, position, get_field(data, "yaw", w, expect_number, 0.0))
+        if pose_of is not None:
+            pose_of(goal, w.at("position"))
+        out.append(goal)
+    return tuple(out)
 
 
 def _random_blocks(n: int, where: Where, block_names: Sequence[str], rng: np.random.Generator, seed: int) -> list[str]:
@@ -82,19 +107,22 @@ def _goal_name(value: Any, where: Where, block_names: Sequence[str]) -> str:
     return name
 
 
-def _goal_pair(value: Any, where: Where, block_names: Sequence[str]) -> tuple[str, str]:
-    """A [top, bottom] pair."""
+def _goal_pair(value: Any, where: Where, block_names: Sequence[str], surfaces: Sequence[str] = ()) -> tuple[str, str]:
+    """A [top, bottom] pair (the bottom may be a surface)."""
     if not isinstance(value, (list, tuple)) or len(value) != 2:
         where.fail(f"expected a [top, bottom] pair of block names, got {describe(value)}")
+    if isinstance(value[1], str) and value[1] in surfaces:
+        return (_goal_name(value[0], where.at(0), block_names), value[1])
     return (_goal_name(value[0], where.at(0), block_names), _goal_name(value[1], where.at(1), block_names))
 
 
-def _goal_on_pairs(value: Any, where: Where, block_names: Sequence[str]) -> list[tuple[tuple[str, str], Where]]:
+def _goal_on_pairs(value: Any, where: Where, block_names: Sequence[str],
+                   surfaces: Sequence[str] = ()) -> list[tuple[tuple[str, str], Where]]:
     """``on``: one [top, bottom] pair or a list of them."""
     if isinstance(value, (list, tuple)) and len(value) == 2 and all(isinstance(v, str) for v in value):
-        return [(_goal_pair(value, where, block_names), where)]
+        return [(_goal_pair(value, where, block_names, surfaces), where)]
     items = expect_list(value, where, "a [top, bottom] pair or a list of pairs", 1)
-    return [(_goal_pair(item, where.at(i), block_names), where.at(i)) for i, item in enumerate(items)]
+    return [(_goal_pair(item, where.at(i), block_names, surfaces), where.at(i)) for i, item in enumerate(items)]
 
 
 def _goal_tower_pairs(value: Any, where: Where, block_names: Sequence[str]) -> list[tuple[tuple[str, str], Where]]:
@@ -107,8 +135,8 @@ def _goal_tower_pairs(value: Any, where: Where, block_names: Sequence[str]) -> l
     return [((names[i + 1], names[i]), where.at(i + 1)) for i in range(len(names) - 1)]
 
 
-def _check_goal_pairs(pairs: list[tuple[tuple[str, str], Where]]) -> None:
-    """No block on itself, on two blocks, or under two blocks, and no cycles."""
+def _check_goal_pairs(pairs: list[tuple[tuple[str, str], Where]], surfaces: Sequence[str] = ()) -> None:
+    """No block on itself, on two blocks, or under two blocks (a surface holds any number), and no cycles."""
     below: dict[str, str] = {}
     above: dict[str, str] = {}
     for (top, bottom), where in pairs:
@@ -116,7 +144,7 @@ def _check_goal_pairs(pairs: list[tuple[tuple[str, str], Where]]) -> None:
             where.fail(f"block {top!r} cannot be on itself")
         if top in below:
             where.fail(f"block {top!r} cannot be on both {below[top]!r} and {bottom!r}")
-        if bottom in above:
+        if bottom in above and bottom not in surfaces:
             where.fail(f"block {bottom!r} cannot be under both {above[bottom]!r} and {top!r}")
         below[top], above[bottom] = bottom, top
         name = bottom

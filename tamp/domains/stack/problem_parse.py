@@ -38,17 +38,21 @@ NUM_JOINTS = 6
 DEFAULT_BLOCK_SIZE = 0.05
 DEFAULT_EPISODE_TIME_LIMIT_S = 30.0  # s of executed motion an episode may take (the papers' time-out)
 
-TOP_KEYS = ("name", "domain", "episode_time_limit_s", "table", "camera", "robot", "blocks", "obstacles", "goal")
+TOP_KEYS = ("name", "domain", "episode_time_limit_s", "table", "surfaces", "camera", "robot", "blocks", "obstacles",
+            "goal")
+SURFACE_KEYS = ("name", "size", "center_xy", "top_z", "yaw", "color")
 TABLE_KEYS = ("size", "center_xy", "top_z", "color")
 ROBOT_KEYS = ("start_q", "start_q_jitter", "start_gripper")
 BLOCK_SPOT_KEYS = ("size", "colors", "held_out_colors", "count", "spots", "jitter_xy", "yaw_range")
 BLOCK_AREA_KEYS = ("size", "colors", "held_out_colors", "count", "area", "min_spacing", "yaw_range")
 BLOCK_KEYS = ("name", "color", "size", "position", "yaw")
+BLOCK_ON_KEYS = ("name", "color", "size", "on", "position", "yaw")
 OBSTACLE_KEYS = ("name", "size", "position", "yaw", "color")
 OBSTACLE_DIST_KEYS = ("name", "size", "spots", "jitter_xy", "yaw_range", "color")
 OBSTACLE_SET_KEYS = ("count", "name", "size_min", "size_max", "area", "clearance", "yaw_range", "color")
 AREA_KEYS = ("x", "y", "reach")
-GOAL_KEYS = ("on", "tower", "any_stack", "random_on", "random_tower", "one_of")
+GOAL_KEYS = ("on", "tower", "any_stack", "at_pose", "random_on", "random_tower", "one_of")
+AT_POSE_KEYS = ("object", "position", "yaw")
 MAX_TRIES = 2000  # rejection-sampling draws for one block or obstacle before the seed's world is refused
 
 

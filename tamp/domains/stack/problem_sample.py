@@ -28,6 +28,7 @@ from ...types import RGBA
 from .problem_parse import AREA_KEYS, BASE_RADIUS_M, BLOCK_AREA_KEYS, BLOCK_KEYS, BLOCK_SPOT_KEYS, DEFAULT_BLOCK_SIZE, MAX_BLOCKS, MAX_OBSTACLES, MAX_TRIES, OBSTACLE_DIST_KEYS, OBSTACLE_KEYS, OBSTACLE_SET_KEYS, REACH_M, parse_block_colors, parse_position, parse_spread
 from .types import BlockSpec, ObstacleSpec, TableSpec
 from .problem_parse import _at_most, _Placed, _Spread  # noqa: F401
+from .problem_surfaces import parse_block_list, surface_under
 
 
 @dataclass(frozen=True)
@@ -175,32 +176,16 @@ def _jitter(spread: _Spread, spot: int, rng: np.random.Generator) -> tuple[tuple
     return (float(x + dx), float(y + dy)), float(rng.uniform(*spread.yaw_range))
 
 
-def parse_explicit_blocks(value: list[Any], where: Where, table: TableSpec) -> list[_Placed]:
-    """The list form of ``blocks``."""
-    if not value:
-        where.fail("expected at least one block")
-    _at_most(value, MAX_BLOCKS, "blocks", where)
-    blocks = []
-    for i, item in enumerate(value):
-        w = where.at(i)
-        data = expect_mapping(item, w, BLOCK_KEYS, required=("name", "position"))
-        name = expect_str(data["name"], w.at("name"))
-        color = expect_color(data.get("color"), w.at("color"), default_name=name)
-        size = get_field(data, "size", w, number(positive=True), DEFAULT_BLOCK_SIZE)
-        position = parse_position(data["position"], w.at("position"), table.top_z + size / 2)
-        yaw = get_field(data, "yaw", w, expect_number, 0.0)
-        blocks.append(_Placed(BlockSpec(name, color, size, position, yaw), w.at("position"), False))
-    return blocks
-
-
 def parse_blocks(value: Any, where: Where, table: TableSpec, rng: np.random.Generator, split: str = "train",
-                 seed: int = 0) -> tuple[list[_Placed], tuple[str, ...]]:
+                 seed: int = 0, supports=None, has_table: bool = True) -> tuple[list[_Placed], tuple[str, ...]]:
     """The ``blocks`` section, either form, and the block pool (every name a world of the file may
-    have); block names must be unique."""
+    have); block names must be unique. `supports`: the file's surfaces (None without ``surfaces``)."""
     if isinstance(value, (list, tuple)):
-        blocks = parse_explicit_blocks(list(value), where, table)
+        blocks = parse_block_list(list(value), where, table, supports)
         pool = tuple(b.spec.name for b in blocks)
     elif isinstance(value, dict):
+        if not has_table:
+            where.fail("a block distribution is drawn on the table: with 'surfaces' and no 'table', list the blocks")
         blocks, pool = sample_blocks(value, where, table, rng, split, seed)
     else:
         where.fail(f"expected a list of blocks or a block distribution (a mapping), got {describe(value)}")
@@ -212,7 +197,8 @@ def parse_blocks(value: Any, where: Where, table: TableSpec, rng: np.random.Gene
     return blocks, pool
 
 
-def parse_obstacle(item: Any, where: Where, index: int, table: TableSpec, rng: np.random.Generator) -> _Placed:
+def parse_obstacle(item: Any, where: Where, index: int, table: TableSpec, rng: np.random.Generator,
+                   supports=None) -> _Placed:
     """One item of ``obstacles``, explicit (with ``position``) or sampled (with ``spots``)."""
     sampled = isinstance(item, dict) and "spots" in item
     data = expect_mapping(item, where, OBSTACLE_DIST_KEYS if sampled else OBSTACLE_KEYS, required=("size",))
@@ -226,25 +212,33 @@ def parse_obstacle(item: Any, where: Where, index: int, table: TableSpec, rng: n
         spread = parse_spread(data, where)
         xy, yaw = _jitter(spread, int(rng.integers(len(spread.spots))), rng)
         return _Placed(ObstacleSpec(name, size, (xy[0], xy[1], rest_z), yaw, color), where, True)
+    if supports is not None:  # with surfaces: [x, y] rests on the surface under it
+        xy = expect_vec(data["position"], where.at("position"), (2, 3))
+        surface = surface_under(xy[:2], supports)
+        if len(xy) == 2 and surface is None:
+            where.at("position").fail(f"no surface under ({xy[0]:g}, {xy[1]:g})")
+        rest_z = surface.top_z + size[2] / 2 if surface is not None else rest_z
     position = parse_position(data["position"], where.at("position"), rest_z)
     yaw = get_field(data, "yaw", where, expect_number, 0.0)
     return _Placed(ObstacleSpec(name, size, position, yaw, color), where.at("position"), False)
 
 
 def parse_obstacles(value: Any, where: Where, table: TableSpec, rng: np.random.Generator,
-                    blocks: Sequence[_Placed], seed: int = 0) -> list[_Placed]:
+                    blocks: Sequence[_Placed], seed: int = 0, supports=None, has_table: bool = True) -> list[_Placed]:
     """The ``obstacles``: a list (each explicit or on spots) or a distribution of a number of them
     (a mapping); names unique and distinct from block names."""
     if isinstance(value, dict):
         if "count" not in value:
             where.fail(f"expected a list of obstacles, or an obstacle distribution (a mapping with 'count'), "
                        f"got {describe(value)}")
+        if not has_table:
+            where.fail("an obstacle distribution is drawn on the table: with 'surfaces' and no 'table', list them")
         obstacles = sample_obstacle_set(value, where, table, rng, blocks, seed)
         items = list(range(len(obstacles)))
     else:
         items = expect_list(value, where, "a list of obstacles, or an obstacle distribution (a mapping)")
         _at_most(items, MAX_OBSTACLES, "obstacles", where)
-        obstacles = [parse_obstacle(item, where.at(i), i, table, rng) for i, item in enumerate(items)]
+        obstacles = [parse_obstacle(item, where.at(i), i, table, rng, supports) for i, item in enumerate(items)]
     seen, names = set(), {b.spec.name for b in blocks}
     for i, obstacle in enumerate(obstacles):
         name = obstacle.spec.name
