@@ -19,6 +19,7 @@ from ...robots.ur5 import GRIPPER_MAX
 from ...state import WorldState
 from .footprints import footprints_overlap
 from .options import SymbolicState
+from .types import AT_POSE_TOL_M, AT_POSE_TOL_YAW
 
 STACK_TOLERANCE = 0.035  # m: reading the symbolic state, a block stands on another within this of its top centre
 COM_MARGIN = 0.01  # m: a released block's centre of mass must be this far inside its support's top face
@@ -55,9 +56,10 @@ def grasp(world, state: WorldState, block: str, closed: float | None = None) -> 
         return Outcome(False, f"already holding {state.held}", kind="already_holding")
     X_tcp = world.fk(state.q)
     B = state.block_poses[block]
-    size = world.problem.block(block).size
+    spec = world.problem.block(block)
     rel = np.linalg.inv(X_tcp) @ B
     x, y, z = rel[:3, 3]
+    z -= grasp_dz(spec)  # a tall box is held at its top (its centre below the TCP, +z in the tool frame)
     yaw_err = _wrap_quarter(np.arctan2(rel[1, 0], rel[0, 0]))
     if _tilt(X_tcp) > MAX_TILT:
         return Outcome(False, f"gripper tilted {np.degrees(_tilt(X_tcp)):.0f} deg from vertical at grasp of {block}",
@@ -68,7 +70,8 @@ def grasp(world, state: WorldState, block: str, closed: float | None = None) -> 
     if abs(yaw_err) > GRASP_TOL_YAW:
         return Outcome(False, f"pads met {block} at {np.degrees(yaw_err):.0f} deg off its faces", kind="grasp_yaw")
     # Sweep the fingers closed with the target block out of the way: any contact is another block.
-    closed = size if closed is None else closed
+    dx, dy = spec.dims[:2]
+    closed = (spec.size if spec.is_cube else float(abs(rel[1, 0]) * dx + abs(rel[1, 1]) * dy)) if closed is None else closed
     parked = dict(state.block_poses)
     far = np.eye(4)
     far[:3, 3] = [0.0, 0.0, -5.0]
@@ -80,10 +83,17 @@ def grasp(world, state: WorldState, block: str, closed: float | None = None) -> 
             return Outcome(False, f"{hit} block stopped the gripper closing on {block}", kind="finger_collision")
     # The fingers centre the block on the closing axis and square it to the pads.
     centred = np.array(rel)
-    centred[1, 3] = 0.0
+    centred[1, 3] = 0.0  # (a box keeps its height offset: the TCP stays where it closed, at its top)
     c, s = np.cos(-yaw_err), np.sin(-yaw_err)
     centred[:3, :3] = np.array([[c, -s, 0], [s, c, 0], [0, 0, 1]]) @ rel[:3, :3]
     return Outcome(True, state=state.grasped(block, centred, gripper=closed))
+
+
+def grasp_dz(spec) -> float:
+    """How far above a block's centre the TCP grasps it: 0 for a cube, the top (a cube's worth of its
+    narrower side) of a box taller than it is wide."""
+    w = min(spec.dims[:2])
+    return max(0.0, spec.height / 2 - w / 2)
 
 
 def _nearest_other_block(world, state: WorldState, block: str) -> str:
@@ -97,22 +107,31 @@ def release(world, state: WorldState, opened: float = GRIPPER_MAX) -> Outcome:
     if state.held is None:
         return Outcome(False, "nothing to release", kind="nothing_held")
     name = state.held
-    size = world.problem.block(name).size
+    problem = world.problem
+    dims = problem.block(name).dims
     B = world.fk(state.q) @ state.grasp
     tilt = float(np.arccos(np.clip(B[2, 2], -1.0, 1.0)))
     if tilt > MAX_TILT:
         return Outcome(False, f"{name} released tilted {np.degrees(tilt):.0f} deg; it falls over", kind="release_tilt")
-    bottom = B[2, 3] - size / 2
-    support_top, support = world.problem.table.top_z, "table"
-    mine = _footprint(B, size)
+    bottom = B[2, 3] - dims[2] / 2
+    if problem.surfaces:  # the highest surface under the block's centre (none: it falls to the floor)
+        under = [s for s in problem.surfaces if s.holds_xy(B[:2, 3])]
+        top_s = max(under, key=lambda s: s.top_z) if under else None
+        support_top, support = (top_s.top_z, top_s.name) if top_s is not None else (-np.inf, "")
+    else:
+        support_top, support = problem.table.top_z, "table"
+    surfaces = {"table"} | {s.name for s in problem.surfaces}
+    mine = _footprint(B, dims)
     for other, T in state.block_poses.items():  # the highest block under the released block's footprint
-        top = T[2, 3] + world.problem.block(other).size / 2
-        if other != name and top > support_top and footprints_overlap(
-                mine, _footprint(T, world.problem.block(other).size)):
+        odims = problem.block(other).dims
+        top = T[2, 3] + odims[2] / 2
+        if other != name and top > support_top and footprints_overlap(mine, _footprint(T, odims)):
             support_top, support = top, other
-    if support != "table":
+    if not support:
+        return Outcome(False, f"{name} released over no surface and no block; it falls", kind="support_offset")
+    if support not in surfaces:
         T = state.block_poses[support]
-        if not com_over(B, T, world.problem.block(support).size):
+        if not com_over(B, T, problem.block(support).dims):
             d = float(np.linalg.norm(B[:2, 3] - T[:2, 3]))
             return Outcome(False, f"{name} released {100*d:.1f} cm off {support}'s centre: its centre of mass "
                                   f"is not over {support} ({100*COM_MARGIN:.0f} cm inside its edge); it topples",
@@ -126,27 +145,31 @@ def release(world, state: WorldState, opened: float = GRIPPER_MAX) -> Outcome:
     rest = np.eye(4)
     yaw = np.arctan2(B[1, 0], B[0, 0])
     rest[:2, :2] = [[np.cos(yaw), -np.sin(yaw)], [np.sin(yaw), np.cos(yaw)]]
-    rest[:3, 3] = [B[0, 3], B[1, 3], support_top + size / 2]
+    rest[:3, 3] = [B[0, 3], B[1, 3], support_top + dims[2] / 2]
     return Outcome(True, state=state.released(rest, gripper=opened))
 
 
-def com_over(B: np.ndarray, T: np.ndarray, support_size: float, margin: float = COM_MARGIN) -> bool:
+def com_over(B: np.ndarray, T: np.ndarray, support_size, margin: float = COM_MARGIN) -> bool:
     """Whether the centre of a block at pose B lies over the top face of the block at T, `margin`
-    inside its edges (measured along T's own axes)."""
+    inside its edges (measured along T's own axes); `support_size` a cube's edge or a box's dims."""
     d = T[:2, :2].T @ (B[:2, 3] - T[:2, 3])
-    return bool(np.abs(d).max() <= support_size / 2 - margin)
+    half = np.broadcast_to(np.asarray(support_size, float), (3,))[:2] / 2
+    return bool((np.abs(d) <= half - margin).all())
 
 
-def _footprint(X: np.ndarray, size: float) -> np.ndarray:
-    """(4, 2) corners of a cube's footprint at pose X."""
-    local = np.array([[1, 1], [-1, 1], [-1, -1], [1, -1]]) * size / 2
+def _footprint(X: np.ndarray, size) -> np.ndarray:
+    """(4, 2) corners of a block's footprint at pose X (`size`: a cube's edge or a box's dims)."""
+    sx, sy = np.broadcast_to(np.asarray(size, float), (3,))[:2]
+    local = np.array([[1, 1], [-1, 1], [-1, -1], [1, -1]]) * np.array([sx, sy]) / 2
     return local @ X[:2, :2].T + X[:2, 3]
 
 
 def symbolic_state(world, state: WorldState) -> SymbolicState:
-    """Which block stands on which, read off the geometry (within STACK_TOLERANCE of a top centre)."""
+    """Which block stands on which, read off the geometry (within STACK_TOLERANCE of a top centre); with
+    surfaces in play, also which surface each other block stands on and which `at_pose` goals hold."""
     on = set()
-    names = world.problem.block_names
+    problem = world.problem
+    names = problem.block_names
     for a in names:
         if a == state.held:
             continue
@@ -156,7 +179,39 @@ def symbolic_state(world, state: WorldState) -> SymbolicState:
                 continue
             Bp = state.block_poses[b]
             dz = A[2, 3] - Bp[2, 3]
-            expect = (world.problem.block(a).size + world.problem.block(b).size) / 2
+            expect = (problem.block(a).height + problem.block(b).height) / 2
             if abs(dz - expect) < 0.01 and np.linalg.norm(A[:2, 3] - Bp[:2, 3]) <= STACK_TOLERANCE:
                 on.add((a, b))
-    return SymbolicState(names, frozenset(on), held=state.held)
+    surfaces = getattr(problem, "surface_names", ())
+    if not surfaces:
+        return SymbolicState(names, frozenset(on), held=state.held)
+    tops = {a for a, _ in on}
+    on_surface = set()
+    for a in names:
+        if a == state.held or a in tops:
+            continue
+        A, h = state.block_poses[a], problem.block(a).height
+        for s in problem.supports:
+            if s.holds_xy(A[:2, 3]) and abs(A[2, 3] - h / 2 - s.top_z) < 0.01:
+                on_surface.add((a, s.name))
+                break
+    posed = frozenset(g.object for g in problem.goal.at_pose
+                      if g.object != state.held and pose_error(problem.block(g.object), state.block_poses[g.object], g)
+                      is None)
+    pose_support = frozenset((g.object, s.name) for g in problem.goal.at_pose for s in problem.supports
+                             if s.holds_xy(g.position[:2])
+                             and abs(g.position[2] - problem.block(g.object).height / 2 - s.top_z) < 0.01)
+    return SymbolicState(names, frozenset(on), held=state.held, surfaces=surfaces, on_surface=frozenset(on_surface),
+                         boxes=frozenset(b.name for b in problem.blocks if not b.is_cube), posed=posed,
+                         pose_support=pose_support)
+
+
+def pose_error(spec, P: np.ndarray, goal) -> str | None:
+    """Why a block at pose P is not at its `at_pose` goal (AT_POSE_TOL_M, AT_POSE_TOL_YAW), or None."""
+    d = float(np.linalg.norm(P[:3, 3] - np.asarray(goal.position)))
+    period = np.pi / 2 if abs(spec.dims[0] - spec.dims[1]) < 1e-9 else np.pi  # a square top: a quarter turn
+    yaw = float(np.arctan2(P[1, 0], P[0, 0]))
+    err = abs((yaw - goal.yaw + period / 2) % period - period / 2)
+    if d > AT_POSE_TOL_M or err > AT_POSE_TOL_YAW:
+        return f"{spec.name} is {100 * d:.1f} cm and {err:.2f} rad from its goal pose"
+    return None

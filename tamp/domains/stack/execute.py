@@ -8,7 +8,7 @@ from ...plan import ExecutionResult, Plan, PlanStep
 from ...robots import ur5 as kinematics
 from ...state import WorldState
 from . import contact as physics
-from .options import MAX_BLOCK_Z, goal_reached
+from .options import carry_limit, goal_reached
 CLEARANCE = 0.03  # m: at the end the TCP must be this far above every block top
 HELD_OBSTACLE_GAP = 0.001  # m: the full-size held block must keep this far from every obstacle. The
 # collision checker's held box is HELD_MARGIN (2 mm) smaller per face so that a block resting in the
@@ -40,7 +40,7 @@ def held_hits_obstacle(world, state: WorldState) -> str | None:
     if state.held is None:
         return None
     B = world.block_pose(state, state.held)
-    half = np.full(3, world.problem.block(state.held).size / 2)
+    half = np.asarray(world.problem.block(state.held).dims) / 2
     for o in world.problem.obstacles:
         c, s = np.cos(o.yaw), np.sin(o.yaw)
         O = np.eye(4)
@@ -77,8 +77,8 @@ def follow(world, step: PlanStep, state: WorldState, t0: float, frames: list) ->
         if hit is not None:
             return False, (f"{s.held} (held) within {1000 * HELD_OBSTACLE_GAP:.0f} mm of {hit} at "
                            f"t={t0 + traj.t[i]:.2f} s during {step.label}"), s
-        if s.held is not None and world.block_pose(s, s.held)[2, 3] > MAX_BLOCK_Z:
-            return False, f"{s.held} carried above {MAX_BLOCK_Z} m during {step.label}", s
+        if s.held is not None and world.block_pose(s, s.held)[2, 3] > carry_limit(world.problem):
+            return False, f"{s.held} carried above {carry_limit(world.problem):g} m during {step.label}", s
         frames.append((t0 + float(traj.t[i]), s))
     return True, "", s
 
@@ -113,7 +113,7 @@ def execute(world, state: WorldState, plan: Plan, *, time_limit_s: float | None 
     sym = physics.symbolic_state(world, s)
     if not goal_reached(sym, world.problem.goal):
         return ExecutionResult(False, "plan executed but the goal does not hold", s, frames, t, len(plan.steps))
-    tops = [world.block_pose(s, b)[2, 3] + world.problem.block(b).size / 2 for b in world.problem.block_names]
+    tops = [world.block_pose(s, b)[2, 3] + world.problem.block(b).height / 2 for b in world.problem.block_names]
     if world.fk(s.q)[2, 3] < max(tops) + CLEARANCE:
         return ExecutionResult(False, "goal holds but the arm is not back clear of the blocks", s, frames, t,
                                len(plan.steps))

@@ -19,7 +19,7 @@ from ...protocol import Truth
 from ...state import Observation, WorldState
 from . import contact as physics
 from ...heuristic import HeuristicScorer
-from .options import (MAX_BLOCK_Z, Action, apply, goal_progress, goal_reached, goal_text, label_vocabulary,
+from .options import (Action, carry_limit, apply, goal_progress, goal_reached, goal_text, label_vocabulary,
                       legal_actions)
 from .refine import GRIPPER_TIME_S, PICK_ALIGN_UP, PICK_LIFT_UP, PLACE_ALIGN_UP, PLACE_DONE_UP, raised
 from .samplers import GRIPPER_OPEN, GeometricGoalSampler, sampler_observation
@@ -141,8 +141,8 @@ class Expert:
             raise _Failed(_classify(err), f"{label}: {err}") from None
         self._clock(trial, path.waypoints)
         out = state.with_q(path.waypoints[-1])
-        if out.held is not None and world.block_pose(out, out.held)[2, 3] > MAX_BLOCK_Z:
-            raise _Failed("height", f"{label}: {out.held} above {MAX_BLOCK_Z} m")
+        if out.held is not None and world.block_pose(out, out.held)[2, 3] > carry_limit(world.problem):
+            raise _Failed("height", f"{label}: {out.held} above {carry_limit(world.problem):g} m")
         return out
 
     def _record(self, world, trial, label, prev, start_idx, state, action: Action) -> int:
@@ -194,4 +194,4 @@ class Expert:
 
 
 def vocabulary_for(problem) -> tuple[str, ...]:
-    return label_vocabulary(problem.block_names)
+    return label_vocabulary(problem.block_names, problem.surface_names)

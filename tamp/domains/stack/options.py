@@ -7,11 +7,14 @@ Options (after Paxton et al.'s stacking task):
 Label vocabulary (what datasets and the network use): "none" (root), then for every block b the
 four pick sub-actions "pick(b):<sub>", then for every block t the five place sub-actions
 "place(on=t):<sub>" (the held block is implied). 4 colours give 16 + 20 = 36 labels + "none";
-the vocabulary grows with the blocks of a problem (9 labels a block).
+the vocabulary grows with the blocks of a problem (9 labels a block). In a blocks world (surfaces in
+play: `Problem.surface_names`) place(b, on=S) puts the block anywhere on surface S (or at its `at_pose`
+goal there), labelled "place(on=S):<sub>" after the blocks' labels; unstacking is a pick of a block
+that stands on a block. No block is placed on a box (a blocker).
 """
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import networkx as nx
 import numpy as np
@@ -22,6 +25,13 @@ from .types import GoalSpec
 PICK_SUBACTIONS = ("align", "grasp", "close_gripper", "lift")
 PLACE_SUBACTIONS = ("align_with_stack", "add_to_stack", "open_gripper", "align_with_stack_again", "done")
 MAX_BLOCK_Z = 0.55  # m: a block carried above this is a failure (as in the papers' data)
+
+
+def carry_limit(problem) -> float:
+    """The height a carried block may not pass: MAX_BLOCK_Z above the highest surface of a blocks world
+    (its tables may stand 0.325 m high), MAX_BLOCK_Z itself in a world without surfaces."""
+    surfaces = getattr(problem, "surfaces", ())
+    return MAX_BLOCK_Z + (max(s.top_z for s in surfaces) if surfaces else 0.0)
 
 
 @dataclass(frozen=True, order=True)
@@ -58,6 +68,17 @@ class SymbolicState:
     blocks: tuple[str, ...]
     on: frozenset[tuple[str, str]]  # (top, bottom) pairs; blocks not on a block stand on the table
     held: str | None = None
+    # a blocks world's (empty otherwise): the surfaces, which block stands on which surface, the boxes
+    # (no support), the `at_pose` objects at their pose, and the surface each `at_pose` goal is on
+    surfaces: tuple[str, ...] = ()
+    on_surface: frozenset[tuple[str, str]] = frozenset()
+    boxes: frozenset[str] = frozenset()
+    posed: frozenset[str] = frozenset()
+    pose_support: frozenset[tuple[str, str]] = frozenset()
+
+    def rests_on(self, block: str) -> str | None:
+        """The block or surface `block` stands on (None: held, or on the table of a world without surfaces)."""
+        return self.below(block) or next((t for b, t in self.on_surface if b == block), None)
 
     def below(self, block: str) -> str | None:
         return next((b for t, b in self.on if t == block), None)
@@ -81,12 +102,12 @@ class SymbolicState:
         return out
 
 
-def label_vocabulary(blocks: tuple[str, ...] | list[str]) -> tuple[str, ...]:
-    """All mid-level labels for these blocks, "none" first; a fixed, documented order."""
+def label_vocabulary(blocks: tuple[str, ...] | list[str], surfaces: tuple[str, ...] | list[str] = ()) -> tuple[str, ...]:
+    """All mid-level labels for these blocks (and surfaces), "none" first; a fixed, documented order."""
     labels = [ROOT_LABEL]
     for b in blocks:
         labels += Action("pick", b).labels()
-    for t in blocks:
+    for t in (*blocks, *surfaces):
         labels += [f"place(on={t}):{s}" for s in PLACE_SUBACTIONS]
     return tuple(labels)
 
@@ -103,7 +124,8 @@ def legal_actions(s: SymbolicState) -> list[Action]:
     block on a clear other block."""
     if s.held is None:
         return [Action("pick", b) for b in s.blocks if s.clear(b)]
-    return [Action("place", s.held, t) for t in s.blocks if t != s.held and s.clear(t)]
+    return ([Action("place", s.held, t) for t in s.blocks if t != s.held and s.clear(t) and t not in s.boxes]
+            + [Action("place", s.held, t) for t in s.surfaces])
 
 
 def apply(s: SymbolicState, a: Action) -> SymbolicState:
@@ -111,15 +133,21 @@ def apply(s: SymbolicState, a: Action) -> SymbolicState:
     if a not in legal_actions(s):
         raise ValueError(f"{a} is not legal in this state")
     if a.kind == "pick":
-        return SymbolicState(s.blocks, frozenset(p for p in s.on if p[0] != a.block), held=a.block)
-    return SymbolicState(s.blocks, s.on | {(a.block, a.target)}, held=None)
+        return replace(s, on=frozenset(p for p in s.on if p[0] != a.block), held=a.block,
+                       on_surface=frozenset(p for p in s.on_surface if p[0] != a.block), posed=s.posed - {a.block})
+    if a.target in s.surfaces:  # symbolically, an `at_pose` object placed on its goal's surface is placed at the pose
+        posed = s.posed | ({a.block} if (a.block, a.target) in s.pose_support else set())
+        return replace(s, on_surface=s.on_surface | {(a.block, a.target)}, held=None, posed=frozenset(posed))
+    return replace(s, on=s.on | {(a.block, a.target)}, held=None)
 
 
 def goal_reached(s: SymbolicState, goal: GoalSpec) -> bool:
     """The goal holds and the hand is empty."""
     if s.held is not None:
         return False
-    if any(pair not in s.on for pair in goal.on):
+    if any(pair not in s.on and pair not in s.on_surface for pair in goal.on):
+        return False
+    if any(g.object not in s.posed for g in goal.at_pose):
         return False
     if goal.any_stack is not None and max((len(t) for t in s.towers()), default=0) < goal.any_stack:
         return False
@@ -136,9 +164,11 @@ def goal_progress(s: SymbolicState, goal: GoalSpec) -> float:
 
         def grounded(top: str) -> bool:
             bottom = wanted[top]
-            return (top, bottom) in s.on and (bottom not in wanted or grounded(bottom))
+            return ((top, bottom) in s.on or (top, bottom) in s.on_surface) and (bottom not in wanted or grounded(bottom))
 
         parts.append(sum(grounded(t) for t in wanted) / len(wanted))
+    if goal.at_pose:
+        parts.append(sum(g.object in s.posed for g in goal.at_pose) / len(goal.at_pose))
     if goal.any_stack is not None:
         tallest = max((len(t) for t in s.towers()), default=1)
         parts.append(min(1.0, (tallest - 1) / max(1, goal.any_stack - 1)))
@@ -146,25 +176,27 @@ def goal_progress(s: SymbolicState, goal: GoalSpec) -> float:
 
 
 def goal_text(goal: GoalSpec) -> str:
-    """The goal as one JSON line (datasets store it per trial): {"on": [[top, bottom], ...], "any_stack": n}."""
+    """The goal as one JSON line (datasets store it per trial): {"on": [[top, bottom], ...], "any_stack": n}
+    (and "at_pose": [[object, x, y, z, yaw], ...] when it has some)."""
     import json
-    return json.dumps({"on": [list(p) for p in goal.on], "any_stack": goal.any_stack})
+    extra = {"at_pose": [[g.object, *g.position, g.yaw] for g in goal.at_pose]} if goal.at_pose else {}
+    return json.dumps({"on": [list(p) for p in goal.on], "any_stack": goal.any_stack, **extra})
 
 
-def option_graph(blocks: tuple[str, ...] | list[str]) -> nx.DiGraph:
+def option_graph(blocks: tuple[str, ...] | list[str], surfaces: tuple[str, ...] | list[str] = ()) -> nx.DiGraph:
     """The labels as a graph: edges follow sub-actions within an option and the legal
     transitions between options (lift -> any place of that block; done -> any pick)."""
     g = nx.DiGraph()
-    g.add_nodes_from(label_vocabulary(blocks))
-    for a in all_actions(blocks):
+    g.add_nodes_from(label_vocabulary(blocks, surfaces))
+    for a in all_actions(blocks) + tuple(Action("place", b, t) for b in blocks for t in surfaces):
         labels = a.labels()
         nx.add_path(g, labels)
     for b in blocks:
         g.add_edge(ROOT_LABEL, f"pick({b}):align")
-        for t in blocks:
+        for t in (*blocks, *surfaces):
             if t != b:
                 g.add_edge(f"pick({b}):lift", f"place(on={t}):align_with_stack")
-        for t in blocks:
+        for t in (*blocks, *surfaces):
             g.add_edge(f"place(on={t}):done", f"pick({b}):align")
     return g
 

@@ -1,5 +1,7 @@
 """The stacking task model in PDDL (unified-planning objects), for ``--search pddl``: blocks, towers
-with their heights (for `any_stack` goals), pick from the table or from a block, place on a block.
+with their heights (for `any_stack` goals), pick from the table or from a block, place on a block; in a
+blocks world (surfaces in play) also pick from and place on a surface, place at an `at_pose` goal, and no
+place on a box.
 Imported only by the PDDL search; it mirrors `options` (legal_actions, apply, goal_reached)."""
 from __future__ import annotations
 
@@ -52,10 +54,17 @@ def pddl_model(problem: Problem) -> PddlModel:
                  (holding(b), False), (clear(t), False)):
         place.add_effect(f, v)
     p.add_actions([pick, unstack, place])
+    fluents = [on, ontable, clear, holding, handempty, height]
+    extra = _surface_actions(p, problem, block, levels, fluents, holding, handempty, clear, height, place)
 
     p.add_goal(handempty)
     for top, bottom in problem.goal.on:
-        p.add_goal(on(blocks[top], blocks[bottom]))
+        if bottom in problem.surface_names:
+            p.add_goal(extra["onsurface"](blocks[top], extra["surfaces"][bottom]))
+        else:
+            p.add_goal(on(blocks[top], blocks[bottom]))
+    for g in problem.goal.at_pose:
+        p.add_goal(extra["posed"](blocks[g.object]))
     n = problem.goal.any_stack
     if n is not None:
         if n > len(levels):
@@ -68,11 +77,65 @@ def pddl_model(problem: Problem) -> PddlModel:
         out = {handempty()} if s.held is None else {holding(blocks[s.held])}
         out |= {on(blocks[t], blocks[u]) for t, u in s.on}
         for tower in s.towers():
-            out |= {ontable(blocks[tower[0]]), clear(blocks[tower[-1]])}
+            if not extra:
+                out.add(ontable(blocks[tower[0]]))
+            out.add(clear(blocks[tower[-1]]))
             out |= {height(blocks[name], levels[i]) for i, name in enumerate(tower)}
+        if extra:
+            out |= {extra["onsurface"](blocks[b], extra["surfaces"][t]) for b, t in s.on_surface}
+            out |= {extra["posed"](blocks[b]) for b in s.posed}
         return frozenset(out)
 
     def option_of(name: str, args: tuple[str, ...]) -> Action:
-        return Action("pick", args[0]) if name in ("pick", "unstack") else Action("place", args[0], args[1])
+        if name in ("pick", "unstack", "pick_surface"):
+            return Action("pick", args[0])
+        return Action("place", args[0], args[1])
 
-    return PddlModel(p, (on, ontable, clear, holding, handempty, height), facts, option_of)
+    return PddlModel(p, tuple(fluents), facts, option_of)
+
+
+def _surface_actions(p, problem: Problem, block, levels, fluents: list, holding, handempty, clear, height,
+                     place) -> dict:
+    """A blocks world's surfaces: `onsurface`, `posed` (an `at_pose` object at its pose), the static
+    `cube` (a support) and `posesurface` (the surface of an object's pose); pick from and place on a
+    surface, place at the pose. Nothing for a problem without surfaces in play."""
+    if not problem.surface_names:
+        return {}
+    surface = up.UserType("surface")
+    onsurface = up.Fluent("onsurface", up.BoolType(), b=block, s=surface)
+    posed = up.Fluent("posed", up.BoolType(), b=block)
+    cube = up.Fluent("cube", up.BoolType(), b=block)  # static
+    posesurface = up.Fluent("posesurface", up.BoolType(), b=block, s=surface)  # static
+    for f in (onsurface, posed, cube, posesurface):
+        p.add_fluent(f, default_initial_value=False)
+    surfaces = {n: up.Object(n, surface) for n in problem.surface_names}
+    p.add_objects(list(surfaces.values()))
+    objs = {o.name: o for o in p.all_objects}
+    for b in problem.blocks:
+        if b.is_cube:
+            p.set_initial_value(cube(objs[b.name]), True)
+    for g in problem.goal.at_pose:
+        for sp in problem.supports:
+            if sp.holds_xy(g.position[:2]) and abs(g.position[2] - problem.block(g.object).height / 2 - sp.top_z) < 0.01:
+                p.set_initial_value(posesurface(objs[g.object], surfaces[sp.name]), True)
+    place.add_precondition(cube(place.parameter("on")))
+    pick = up.InstantaneousAction("pick_surface", b=block, s=surface)
+    b, sv = pick.parameters
+    for c in (handempty, clear(b), onsurface(b, sv), height(b, levels[0])):
+        pick.add_precondition(c)
+    for f, v in ((holding(b), True), (handempty, False), (clear(b), False), (onsurface(b, sv), False),
+                 (height(b, levels[0]), False), (posed(b), False)):
+        pick.add_effect(f, v)
+    acts = [pick]
+    for name, at_pose in (("place_surface", False), ("place_pose", True)):
+        a = up.InstantaneousAction(name, b=block, s=surface)
+        b, sv = a.parameters
+        a.add_precondition(holding(b))
+        a.add_precondition(posesurface(b, sv) if at_pose else up.Not(posesurface(b, sv)))
+        for f, v in ((onsurface(b, sv), True), (clear(b), True), (handempty, True), (height(b, levels[0]), True),
+                     (holding(b), False)) + (((posed(b), True),) if at_pose else ()):
+            a.add_effect(f, v)
+        acts.append(a)
+    p.add_actions(acts)
+    fluents += [onsurface, posed]
+    return {"onsurface": onsurface, "posed": posed, "surfaces": surfaces}

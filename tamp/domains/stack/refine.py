@@ -20,7 +20,7 @@ from ...protocol import GoalProposal
 from ...state import WorldState
 from . import contact as physics
 from .execute import HELD_OBSTACLE_GAP, held_hits_obstacle
-from .options import MAX_BLOCK_Z, Action
+from .options import Action, carry_limit
 from .samplers import GRIPPER_OPEN
 
 PICK_ALIGN_UP = 0.05
@@ -89,16 +89,17 @@ class OptionRefiner:
         return path.waypoints
 
     def _check_height(self, state: WorldState, waypoints: np.ndarray, step: float = 0.02) -> None:
-        """A held block may not pass above MAX_BLOCK_Z (the task's rule; execution checks it too), nor
+        """A held block may not pass above the carry limit (options.carry_limit: the task's rule; execution checks it too), nor
         graze an obstacle with its full size (execute.HELD_OBSTACLE_GAP; the checker's held box is smaller)."""
         if state.held is None:
             return
+        limit = carry_limit(self.world.problem)
         for a, b in zip(waypoints[:-1], waypoints[1:]):
             for s in np.linspace(0.0, 1.0, max(2, int(np.abs(b - a).max() / step) + 1)):
                 q = a + s * (b - a)
                 z = (self.world.fk(q) @ state.grasp)[2, 3]
-                if z > MAX_BLOCK_Z - HEIGHT_MARGIN:
-                    raise motion.MotionError(f"the path carries {state.held} above {MAX_BLOCK_Z} m "
+                if z > limit - HEIGHT_MARGIN:
+                    raise motion.MotionError(f"the path carries {state.held} above {limit:g} m "
                                              f"(less a {HEIGHT_MARGIN} m margin for the timed spline)",
                                              kind="carry_height")
                 hit = held_hits_obstacle(self.world, state.with_q(q))
@@ -158,7 +159,7 @@ class OptionRefiner:
         if not out.ok:
             return self._failed(a, out)
         s = out.state
-        if a.target not in [b for t, b in physics.symbolic_state(self.world, s).on if t == a.block]:
+        if physics.symbolic_state(self.world, s).rests_on(a.block) != a.target:
             return Refinement(False, f"{a}: {a.block} came to rest but not on {a.target}", kind="wrong_support",
                               stage=self._stage)
         steps.append(PlanStep(a, labels[2], np.array(G), s.gripper, np.array([s.q])))

@@ -1,4 +1,5 @@
-"""The stacking domain's non-learned goal samplers (geometric: true block poses; uniform: none).
+"""The stacking domain's non-learned goal samplers (geometric: true block poses; uniform: none); a place
+on a surface draws free spots on it (or the block's `at_pose` goal).
 
 A sampler proposes, for a high-level `Action`, the k most likely *key goals* as TCP poses:
 for pick(b) the grasp pose (TCP between the finger pads around the block), for place(b, on=t)
@@ -64,17 +65,27 @@ class GeometricGoalSampler:
         self.yaw_noise, self.xy_noise = yaw_noise, xy_noise
 
     def propose(self, obs: Observation, action: Action, k: int, *, truth: Truth) -> list[GoalProposal]:
-        state = truth.state
+        state, problem = truth.state, truth.problem
+        spots = None  # a place on a surface: one spot per proposal
         if action.kind == "pick":
             B = state.block_poses[action.block]
             base_yaw, centre, gripper = yaw_of(B), B[:3, 3], 0.05
+            if problem is not None and not problem.block(action.block).is_cube:  # a box is held at its top
+                centre = centre + [0.0, 0.0, physics.grasp_dz(problem.block(action.block))]
             X_of = lambda yaw, c: top_down(c, yaw)
         else:
-            T = state.block_poses[action.target]
             grasp = state.grasp
-            base_yaw, centre, gripper = yaw_of(T), T[:3, 3] + [0.0, 0.0, STACK_OFFSET], GRIPPER_OPEN
+            gripper = GRIPPER_OPEN
             # TCP pose that puts the held block at the desired pose: X_tcp = X_block @ inv(grasp).
             X_of = lambda yaw, c: _block_pose(c, yaw) @ np.linalg.inv(grasp)
+            if problem is not None and action.target in problem.surface_names:
+                base_yaw, spots = surface_spots(problem, state, action.block, action.target, k, self.rng)
+                if not spots:
+                    return []
+                centre = spots[0]
+            else:
+                T = state.block_poses[action.target]
+                base_yaw, centre = yaw_of(T), T[:3, 3] + [0.0, 0.0, _stack_offset(problem, action)]
         # Each quarter turn is a distinct goal; order them by how little the wrist must turn.
         q_yaw = yaw_of(_current_tcp(obs))
         turns = sorted(range(4), key=lambda m: abs(_wrap(base_yaw + m * np.pi / 2 - q_yaw)))
@@ -82,7 +93,7 @@ class GeometricGoalSampler:
         for i in range(k):
             m = turns[i % 4]
             yaw = base_yaw + m * np.pi / 2 + (self.rng.uniform(-self.yaw_noise, self.yaw_noise) if i >= 4 else 0.0)
-            c = np.array(centre, float)
+            c = np.array(centre if spots is None else spots[i % len(spots)], float)
             if i >= 4:
                 c[:2] += self.rng.uniform(-self.xy_noise, self.xy_noise, 2)
             out.append(GoalProposal(pose=X_of(yaw, c), gripper=gripper, score=1.0 / (1 + i)))
@@ -114,6 +125,61 @@ class UniformGoalSampler:
 
     def value(self, obs: Observation) -> float:
         return 0.5
+
+
+def _stack_offset(problem, action: Action) -> float:
+    """Held block's centre above its target block's centre at add_to_stack: half their heights and 1 cm
+    (STACK_OFFSET for the 5 cm cubes)."""
+    if problem is None or not problem.surface_names:  # the worlds from before surfaces keep their offset
+        return STACK_OFFSET
+    extra = (problem.block(action.block).height + problem.block(action.target).height) / 2 - 0.05
+    return STACK_OFFSET if abs(extra) < 1e-12 else STACK_OFFSET + extra
+
+
+PLACE_DROP = STACK_OFFSET - 0.05  # m: a placed block is released this far above its support
+SPOT_CLEARANCE = 0.02  # m: a spot on a surface keeps the block's footprint this far from every other object
+SPOT_TRIES = 200
+
+
+def surface_spots(problem, state: WorldState, block: str, surface: str, k: int,
+                  rng: np.random.Generator) -> tuple[float, list[np.ndarray]]:
+    """Where to put `block` on `surface`: its `at_pose` goal when that lies on the surface, else up to `k`
+    spots drawn uniformly on the top (seeded), within the UR5's reach and SPOT_CLEARANCE from every other
+    object's footprint; (the yaw to place at, the block centres at release)."""
+    from .footprints import footprint_gap
+    from .problem_parse import REACH_M
+    spec, s = problem.block(block), problem.surface(surface)
+    z = s.top_z + spec.height / 2 + PLACE_DROP
+    for g in problem.goal.at_pose:
+        if g.object == block and s.holds_xy(g.position[:2]) and abs(g.position[2] - spec.height / 2 - s.top_z) < 0.01:
+            return g.yaw, [np.array([g.position[0], g.position[1], z])]
+    yaw = s.yaw
+    others = []
+    for name, P in state.block_poses.items():
+        if name != block and name != state.held:
+            others.append(_corners(P[:2, 3], yaw_of(P), problem.block(name).dims[:2]))
+    others += [_corners(o.position[:2], o.yaw, o.size[:2]) for o in problem.obstacles]
+    margin = float(np.hypot(*spec.dims[:2])) / 2
+    out = []
+    for _ in range(SPOT_TRIES):
+        u, v = (rng.uniform(-(s.size[i] / 2 - margin), s.size[i] / 2 - margin) for i in (0, 1))
+        c, sn = np.cos(s.yaw), np.sin(s.yaw)
+        xy = np.array([s.center_xy[0] + c * u - sn * v, s.center_xy[1] + sn * u + c * v])
+        if not REACH_M[0] + 0.05 <= float(np.hypot(*xy)) <= REACH_M[1] - 0.05:
+            continue
+        mine = _corners(xy, yaw, spec.dims[:2])
+        if all(footprint_gap(mine, o) >= SPOT_CLEARANCE for o in others):
+            out.append(np.array([xy[0], xy[1], z]))
+            others.append(mine)  # the next spot keeps clear of this one too
+            if len(out) >= k:
+                break
+    return yaw, out
+
+
+def _corners(xy, yaw: float, dims) -> np.ndarray:
+    c, s = np.cos(yaw), np.sin(yaw)
+    local = np.array([[1, 1], [-1, 1], [-1, -1], [1, -1]]) * np.asarray(dims, float) / 2
+    return local @ np.array([[c, s], [-s, c]]) + np.asarray(xy, float)
 
 
 def _block_pose(centre, yaw: float) -> np.ndarray:

@@ -68,7 +68,7 @@ class _Run:
         start_gripper = float(start_state.gripper if start_state is not None else problem.start_gripper)
         self.start_poses = ({n: np.asarray(P) for n, P in start_state.block_poses.items()} if start_state is not None
                             else {b.name: _pose(b.position, b.yaw) for b in problem.blocks})
-        sizes = {b.name: b.size for b in problem.blocks}
+        sizes = {b.name: (b.size if b.is_cube else min(b.dims[:2])) for b in problem.blocks}  # widths to grip
         sim = self.sim = _Sim(problem, time_step)
         plant, builder = sim.plant, sim.builder
         arm, (g_t, g_v), self.windows, t_end = _timeline(plan, start_q, start_gripper, sizes)
@@ -152,10 +152,11 @@ class _Run:
                 what = "arm" if arm_side else held
                 if other in obstacles:
                     name = f"the {obstacles[other]}"
-                elif other == sim.table_index:
-                    if not arm_side and "table" in held_may_touch:
+                elif other in sim.support_names:
+                    support = sim.support_names[other]
+                    if not arm_side and support in held_may_touch:
                         continue
-                    name = "the table"
+                    name = "the table" if support == "table" else f"surface {support}"
                 elif other in blocks:
                     if blocks[other] in (busy if arm_side else held_may_touch):
                         continue
@@ -171,7 +172,7 @@ class _Run:
         _, poses = self.read()
         sym = symbolic_state(SimpleNamespace(problem=self.problem),
                              WorldState(q=np.zeros(6), gripper=GRIPPER_MAX, block_poses=poses))
-        return sym.below(block) or "table"
+        return sym.rests_on(block) or "table"
 
     def _next_tick(self) -> float:
         """The simulator's next step time after self.t (the discrete plant updates every time_step)."""

@@ -14,9 +14,9 @@ from pydrake.trajectories import PiecewisePolynomial
 
 from ...robots import ur5 as kinematics
 from ...robots.ur5 import GRIPPER_MAX
-from ...scene import fill_model
 from ...simulation import contact_properties
 from ...simulation import set_contact_properties as _set_contact
+from .scene_models import add_block, add_obstacles, add_supports
 from .world import ROBOT_URDF
 
 # ---- physical parameters (documented in the module docstring and README) ----------------------
@@ -116,31 +116,20 @@ class _Sim:
         parser = Parser(plant)
         robot = parser.AddModels(str(ROBOT_URDF))[0]
         plant.WeldFrames(plant.world_frame(), plant.GetFrameByName("base_link", robot), RigidTransform())
-        t = problem.table
-        parser.AddModelsFromString(fill_model(
-            "table.sdf", cx=float(t.center_xy[0]), cy=float(t.center_xy[1]), cz=float(t.top_z - t.size[2] / 2),
-            sx=float(t.size[0]), sy=float(t.size[1]), sz=float(t.size[2]),
-            r=float(t.color[0]), g=float(t.color[1]), b=float(t.color[2]), a=float(t.color[3])), "sdf")
-        self.obstacle_bodies = []
-        for o in problem.obstacles:
-            inst = parser.AddModelsFromString(fill_model(
-                "obstacle.sdf", name=o.name, x=float(o.position[0]), y=float(o.position[1]), z=float(o.position[2]),
-                yaw=float(o.yaw), sx=float(o.size[0]), sy=float(o.size[1]), sz=float(o.size[2]),
-                r=float(o.color[0]), g=float(o.color[1]), b=float(o.color[2]), a=float(o.color[3])), "sdf")[0]
-            self.obstacle_bodies.append(plant.GetBodyByName(o.name, inst))
+        support_bodies = add_supports(parser, problem)  # support name -> body name ("table" -> "table_top")
+        self.obstacle_bodies = [plant.GetBodyByName(o.name, inst) for o, inst in zip(problem.obstacles,
+                                                                                       add_obstacles(parser, problem))]
         self.blocks = {}
         for blk in problem.blocks:
-            inst = parser.AddModelsFromString(fill_model(
-                "block.sdf", name=blk.name, size=float(blk.size), inertia=float(BLOCK_MASS_KG * blk.size**2 / 6),
-                r=float(blk.color[0]), g=float(blk.color[1]), b=float(blk.color[2]), a=float(blk.color[3])), "sdf")[0]
-            body = plant.GetBodyByName(blk.name, inst)
-            self.blocks[blk.name] = body
-        table = plant.GetBodyByName("table_top")
+            self.blocks[blk.name] = plant.GetBodyByName(blk.name, add_block(parser, blk, BLOCK_MASS_KG))
+        supports = {name: plant.GetBodyByName(body) for name, body in support_bodies.items()}
+        table = next(iter(supports.values()))
         self.table_body = table
         # contact properties (the planning World keeps the templates' defaults)
         for body in self.blocks.values():
             _set_contact(scene_graph, plant, body, _props(BLOCK_FRICTION, compliant=BLOCK_HYDRO_MODULUS))
-        _set_contact(scene_graph, plant, table, _props(TABLE_FRICTION, rigid=True))
+        for body in supports.values():
+            _set_contact(scene_graph, plant, body, _props(TABLE_FRICTION, rigid=True))
         for body in self.obstacle_bodies:
             _set_contact(scene_graph, plant, body, _props(TABLE_FRICTION, rigid=True))
         for name in ("left_finger", "right_finger"):
@@ -162,6 +151,7 @@ class _Sim:
         self.obstacle_names = {b.index(): b.name() for b in self.obstacle_bodies}  # for the every-step monitor
         self.block_names = {b.index(): n for n, b in self.blocks.items()}
         self.table_index = table.index()
+        self.support_names = {body.index(): name for name, body in supports.items()}  # "table" for the one table
         self.geometry_bodies: dict = {}  # GeometryId -> BodyIndex, filled as contacts appear
 
 

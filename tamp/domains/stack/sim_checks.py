@@ -14,9 +14,11 @@ from .options import goal_reached
 from .sim_build import TOPPLE_DEG
 
 
-def _tilt_deg(R: np.ndarray) -> float:
-    """Angle between world z and the cube's nearest face normal (a cube has no preferred up face)."""
-    return float(np.degrees(np.arccos(np.clip(np.abs(R[2, :]).max(), -1.0, 1.0))))
+def _tilt_deg(R: np.ndarray, cube: bool = True) -> float:
+    """Angle between world z and the cube's nearest face normal (a cube has no preferred up face; a box's
+    is its own z axis)."""
+    up = np.abs(R[2, :]).max() if cube else R[2, 2]
+    return float(np.degrees(np.arccos(np.clip(up, -1.0, 1.0))))
 
 
 def upright(P: np.ndarray) -> np.ndarray:
@@ -37,12 +39,14 @@ def _verdict(problem, plan, poses, X_tcp, placed, start_poses) -> str:
     world = SimpleNamespace(problem=problem)
     sym = symbolic_state(world, WorldState(q=np.zeros(6), gripper=GRIPPER_MAX, block_poses=poses))
     for name, P in poses.items():
-        tilt = _tilt_deg(P[:3, :3])
+        tilt = _tilt_deg(P[:3, :3], problem.block(name).is_cube)
         if tilt > TOPPLE_DEG:
             where = f" off {placed[name]}" if name in placed else ""
             return f"{name} toppled{where} (tilted {tilt:.0f} deg)"
     for name, target in placed.items():
-        if (name, target) not in sym.on:
+        if sym.rests_on(name) != target and (name, target) not in sym.on:
+            if target not in poses:
+                return f"{name} is not standing on {target}"
             d = float(np.linalg.norm(poses[name][:2, 3] - poses[target][:2, 3]))
             how = "toppled off" if poses[name][2, 3] < poses[target][2, 3] + 0.04 else "is not standing on"
             return f"{name} {how} {target} (it rests {100*d:.1f} cm off its centre)"
@@ -53,7 +57,7 @@ def _verdict(problem, plan, poses, X_tcp, placed, start_poses) -> str:
                 return f"{name} was pushed {100*moved:.1f} cm"
     if not goal_reached(sym, problem.goal):
         return "the goal does not hold in physics"
-    tops = [poses[b.name][2, 3] + b.size / 2 for b in problem.blocks]
+    tops = [poses[b.name][2, 3] + b.height / 2 for b in problem.blocks]
     if X_tcp[2, 3] < max(tops) + CLEARANCE:
         return "goal holds but the arm is not back clear of the blocks"
     return ""

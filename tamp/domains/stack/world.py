@@ -15,8 +15,9 @@ from ...geometry import ee_pose_vector, pose_matrix
 from ...resources import MODELS
 from ...robots import ur5 as kinematics
 from ...robots.ur5 import GRIPPER_MAX
-from ...scene import add_camera, camera_pose, fill_model, render_rgb
+from ...scene import add_camera, camera_pose, render_rgb
 from ...state import Observation, WorldState
+from .scene_models import add_block, add_obstacles, add_supports
 from .types import Problem
 
 ROBOT_URDF = MODELS / "ur5_gripper.urdf"
@@ -39,21 +40,11 @@ class World:
         self.robot = parser.AddModels(str(ROBOT_URDF))[0]
         plant.WeldFrames(plant.world_frame(), plant.GetFrameByName("base_link", self.robot),
                          RigidTransform(self.X_world_base))
-        t = problem.table
-        parser.AddModelsFromString(fill_model(
-            "table.sdf", cx=float(t.center_xy[0]), cy=float(t.center_xy[1]), cz=float(t.top_z - t.size[2] / 2),
-            sx=float(t.size[0]), sy=float(t.size[1]), sz=float(t.size[2]),
-            r=float(t.color[0]), g=float(t.color[1]), b=float(t.color[2]), a=float(t.color[3])), "sdf")
-        for o in problem.obstacles:
-            parser.AddModelsFromString(fill_model(
-                "obstacle.sdf", name=o.name, x=float(o.position[0]), y=float(o.position[1]), z=float(o.position[2]),
-                yaw=float(o.yaw), sx=float(o.size[0]), sy=float(o.size[1]), sz=float(o.size[2]),
-                r=float(o.color[0]), g=float(o.color[1]), b=float(o.color[2]), a=float(o.color[3])), "sdf")
+        self.support_bodies = add_supports(parser, problem)
+        add_obstacles(parser, problem)
         self._block_bodies = {}
         for blk in problem.blocks:
-            inst = parser.AddModelsFromString(fill_model(
-                "block.sdf", name=blk.name, size=float(blk.size), inertia=float(0.1 * blk.size**2 / 6),
-                r=float(blk.color[0]), g=float(blk.color[1]), b=float(blk.color[2]), a=float(blk.color[3])), "sdf")[0]
+            inst = add_block(parser, blk, 0.1)
             self._block_bodies[blk.name] = plant.GetBodyByName(blk.name, inst)
         plant.Finalize()
 
@@ -69,7 +60,7 @@ class World:
         self._finger_idx = np.array([plant.GetJointByName(n, self.robot).position_start()
                                      for n in ("left_finger_joint", "right_finger_joint")])
         self._block_idx = {n: b.floating_positions_start() for n, b in self._block_bodies.items()}
-        self._block_size = {b.name: b.size for b in problem.blocks}
+        self._block_dims = {b.name: b.dims for b in problem.blocks}
 
         diagram = builder.Build()
         self.checker = SceneGraphCollisionChecker(
@@ -146,8 +137,8 @@ class World:
             return
         self.checker.RemoveAllAddedCollisionShapes()
         if state.held is not None:
-            s = self._block_size[state.held] - 2 * HELD_MARGIN
-            self.checker.AddCollisionShapeToFrame("held", self._tcp_frame, Box(s, s, s),
+            sx, sy, sz = (d - 2 * HELD_MARGIN for d in self._block_dims[state.held])
+            self.checker.AddCollisionShapeToFrame("held", self._tcp_frame, Box(sx, sy, sz),
                                                   RigidTransform(np.array(state.grasp)))
         self._held_key = key
 
