@@ -68,4 +68,10 @@ def differences(problem_names: list[str], problem) -> list[str]:
         out.append(f"{name} turned {deg:.0f} deg from square (trained up to {env.max_yaw_deg:.0f} deg)")
     if problem.camera not in env.cameras:
         out.append("another camera than its training images'")
+    if problem.surfaces:  # the learned models were trained on one table in front of the robot, out of scope here
+        out.append(f"a blocks world ({len(problem.surfaces)} surfaces: {', '.join(s.name for s in problem.surfaces)}; "
+                   "trained on one table in front of the robot, which the camera sees)")
+    boxes = [b.name for b in problem.blocks if not b.is_cube]
+    if boxes:
+        out.append(f"box-shaped blocks (trained on cubes): {', '.join(boxes)}")
     return out
