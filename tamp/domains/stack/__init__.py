@@ -1,7 +1,8 @@
 """The stacking domain: a UR5 stacks coloured blocks on a table around obstacles.
 
 Its modules: `types` and `problem` (the problem and its YAML schema; `problem_parse`, `problem_sample`,
-`problem_goal`, `problem_check`, `problem_write` its parts), `world` (the Drake model),
+`problem_surfaces`, `problem_goal`, `problem_check`, `problem_write` its parts), `world` (the Drake model; `scene_models`
+the table or surfaces, obstacles and blocks it shares with the simulator),
 `options` (pick/place options, labels, symbolic state, goal), `contact` (quasi-static grasp and
 release rules), `refine` (an option and key goal -> verified motions), `execute` (the execution
 check), `sim` (execution in Drake's simulator; `sim_build` its plant, `sim_checks` its verdict), `run_option` (one option in the simulator with execution error), `samplers` (geometric and uniform baselines), `expert` (demonstrations), `encoding` (the

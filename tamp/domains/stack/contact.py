@@ -206,6 +206,12 @@ def symbolic_state(world, state: WorldState) -> SymbolicState:
                          pose_support=pose_support)
 
 
+def pose_goal_errors(problem, poses: dict) -> str:
+    """The `at_pose` goals that do not hold at these block poses, as one phrase ("" when all do)."""
+    errs = [pose_error(problem.block(g.object), poses[g.object], g) for g in problem.goal.at_pose]
+    return "; ".join(e for e in errs if e)
+
+
 def pose_error(spec, P: np.ndarray, goal) -> str | None:
     """Why a block at pose P is not at its `at_pose` goal (AT_POSE_TOL_M, AT_POSE_TOL_YAW), or None."""
     d = float(np.linalg.norm(P[:3, 3] - np.asarray(goal.position)))

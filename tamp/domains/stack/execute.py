@@ -112,7 +112,9 @@ def execute(world, state: WorldState, plan: Plan, *, time_limit_s: float | None 
             return ExecutionResult(False, f"time out: {t:.1f} s > {time_limit_s:.0f} s", s, frames, t, n)
     sym = physics.symbolic_state(world, s)
     if not goal_reached(sym, world.problem.goal):
-        return ExecutionResult(False, "plan executed but the goal does not hold", s, frames, t, len(plan.steps))
+        why = physics.pose_goal_errors(world.problem, {b: world.block_pose(s, b) for b in world.problem.block_names})
+        return ExecutionResult(False, "plan executed but the goal does not hold" + (f" ({why})" if why else ""), s,
+                               frames, t, len(plan.steps))
     tops = [world.block_pose(s, b)[2, 3] + world.problem.block(b).height / 2 for b in world.problem.block_names]
     if world.fk(s.q)[2, 3] < max(tops) + CLEARANCE:
         return ExecutionResult(False, "goal holds but the arm is not back clear of the blocks", s, frames, t,

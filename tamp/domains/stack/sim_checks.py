@@ -8,7 +8,7 @@ import numpy as np
 from ...robots.ur5 import GRIPPER_MAX
 from .execute import CLEARANCE  # the TCP must end this far above every block top, as the kinematic check says
 from ...state import WorldState
-from .contact import symbolic_state
+from .contact import pose_goal_errors, symbolic_state
 from .options import goal_reached
 
 from .sim_build import TOPPLE_DEG
@@ -56,7 +56,8 @@ def _verdict(problem, plan, poses, X_tcp, placed, start_poses) -> str:
             if moved > 0.02 and name not in [s.action.block for s in plan.steps]:
                 return f"{name} was pushed {100*moved:.1f} cm"
     if not goal_reached(sym, problem.goal):
-        return "the goal does not hold in physics"
+        why = pose_goal_errors(problem, poses)
+        return "the goal does not hold in physics" + (f" ({why})" if why else "")
     tops = [poses[b.name][2, 3] + b.height / 2 for b in problem.blocks]
     if X_tcp[2, 3] < max(tops) + CLEARANCE:
         return "goal holds but the arm is not back clear of the blocks"
