@@ -71,7 +71,8 @@ def grasp(world, state: WorldState, block: str, closed: float | None = None) -> 
         return Outcome(False, f"pads met {block} at {np.degrees(yaw_err):.0f} deg off its faces", kind="grasp_yaw")
     # Sweep the fingers closed with the target block out of the way: any contact is another block.
     dx, dy = spec.dims[:2]
-    closed = (spec.size if spec.is_cube else float(abs(rel[1, 0]) * dx + abs(rel[1, 1]) * dy)) if closed is None else closed
+    if closed is None:  # the block's width across the pads (a cube's edge)
+        closed = spec.size if spec.is_cube else float(abs(rel[1, 0]) * dx + abs(rel[1, 1]) * dy)
     parked = dict(state.block_poses)
     far = np.eye(4)
     far[:3, 3] = [0.0, 0.0, -5.0]
@@ -198,9 +199,8 @@ def symbolic_state(world, state: WorldState) -> SymbolicState:
     posed = frozenset(g.object for g in problem.goal.at_pose
                       if g.object != state.held and pose_error(problem.block(g.object), state.block_poses[g.object], g)
                       is None)
-    pose_support = frozenset((g.object, s.name) for g in problem.goal.at_pose for s in problem.supports
-                             if s.holds_xy(g.position[:2])
-                             and abs(g.position[2] - problem.block(g.object).height / 2 - s.top_z) < 0.01)
+    pose_support = frozenset((g.object, problem.pose_surface(g)) for g in problem.goal.at_pose
+                             if problem.pose_surface(g) is not None)
     return SymbolicState(names, frozenset(on), held=state.held, surfaces=surfaces, on_surface=frozenset(on_surface),
                          boxes=frozenset(b.name for b in problem.blocks if not b.is_cube), posed=posed,
                          pose_support=pose_support)

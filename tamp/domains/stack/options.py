@@ -102,7 +102,8 @@ class SymbolicState:
         return out
 
 
-def label_vocabulary(blocks: tuple[str, ...] | list[str], surfaces: tuple[str, ...] | list[str] = ()) -> tuple[str, ...]:
+def label_vocabulary(blocks: tuple[str, ...] | list[str],
+                     surfaces: tuple[str, ...] | list[str] = ()) -> tuple[str, ...]:
     """All mid-level labels for these blocks (and surfaces), "none" first; a fixed, documented order."""
     labels = [ROOT_LABEL]
     for b in blocks:
@@ -164,7 +165,8 @@ def goal_progress(s: SymbolicState, goal: GoalSpec) -> float:
 
         def grounded(top: str) -> bool:
             bottom = wanted[top]
-            return ((top, bottom) in s.on or (top, bottom) in s.on_surface) and (bottom not in wanted or grounded(bottom))
+            here = (top, bottom) in s.on or (top, bottom) in s.on_surface
+            return here and (bottom not in wanted or grounded(bottom))
 
         parts.append(sum(grounded(t) for t in wanted) / len(wanted))
     if goal.at_pose:

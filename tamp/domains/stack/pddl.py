@@ -115,9 +115,8 @@ def _surface_actions(p, problem: Problem, block, levels, fluents: list, holding,
         if b.is_cube:
             p.set_initial_value(cube(objs[b.name]), True)
     for g in problem.goal.at_pose:
-        for sp in problem.supports:
-            if sp.holds_xy(g.position[:2]) and abs(g.position[2] - problem.block(g.object).height / 2 - sp.top_z) < 0.01:
-                p.set_initial_value(posesurface(objs[g.object], surfaces[sp.name]), True)
+        if problem.pose_surface(g) in surfaces:
+            p.set_initial_value(posesurface(objs[g.object], surfaces[problem.pose_surface(g)]), True)
     place.add_precondition(cube(place.parameter("on")))
     pick = up.InstantaneousAction("pick_surface", b=block, s=surface)
     b, sv = pick.parameters

@@ -25,7 +25,10 @@ from ...schema import (
 )
 from .footprints import TOUCH_TOL, footprint, footprint_distance, footprint_gap
 from ...types import RGBA
-from .problem_parse import AREA_KEYS, BASE_RADIUS_M, BLOCK_AREA_KEYS, BLOCK_KEYS, BLOCK_SPOT_KEYS, DEFAULT_BLOCK_SIZE, MAX_BLOCKS, MAX_OBSTACLES, MAX_TRIES, OBSTACLE_DIST_KEYS, OBSTACLE_KEYS, OBSTACLE_SET_KEYS, REACH_M, parse_block_colors, parse_position, parse_spread
+from .problem_parse import (AREA_KEYS, BASE_RADIUS_M, BLOCK_AREA_KEYS, BLOCK_SPOT_KEYS, DEFAULT_BLOCK_SIZE,
+                            MAX_OBSTACLES, MAX_TRIES, OBSTACLE_DIST_KEYS,
+                            OBSTACLE_KEYS, OBSTACLE_SET_KEYS, REACH_M,
+                            parse_block_colors, parse_position, parse_spread)
 from .types import BlockSpec, ObstacleSpec, TableSpec
 from .problem_parse import _at_most, _Placed, _Spread  # noqa: F401
 from .problem_surfaces import parse_block_list, surface_under

@@ -89,8 +89,8 @@ def parse_block_list(value: list[Any], where: Where, table: TableSpec, supports:
                 w.at("position").fail(f"a block on surface {on!r} needs a position [x, y]")
             if on is None and supports is None:
                 z = pos[2] if len(pos) == 3 else table.top_z + h / 2
-            elif on is None:
-                surface = surface_under(pos[:2], supports, None if len(pos) == 2 else None)
+            elif on is None:  # with surfaces: [x, y] rests on the surface under it
+                surface = surface_under(pos[:2], supports)
                 if len(pos) == 3:
                     z = pos[2]
                 elif surface is None:

@@ -151,7 +151,7 @@ def surface_spots(problem, state: WorldState, block: str, surface: str, k: int,
     spec, s = problem.block(block), problem.surface(surface)
     z = s.top_z + spec.height / 2 + PLACE_DROP
     for g in problem.goal.at_pose:
-        if g.object == block and s.holds_xy(g.position[:2]) and abs(g.position[2] - spec.height / 2 - s.top_z) < 0.01:
+        if g.object == block and problem.pose_surface(g) == surface:
             return g.yaw, [np.array([g.position[0], g.position[1], z])]
     yaw = s.yaw
     others = []

@@ -147,6 +147,14 @@ class Problem:
                 return s
         raise KeyError(name)
 
+    def pose_surface(self, goal: PoseGoal) -> str | None:
+        """The surface an `at_pose` goal's pose rests on (its top under the centre, half the height below it)."""
+        h = self.block(goal.object).height
+        for s in self.supports:
+            if s.holds_xy(goal.position[:2]) and abs(goal.position[2] - h / 2 - s.top_z) < 0.01:
+                return s.name
+        return None
+
     @property
     def surface_names(self) -> tuple[str, ...]:
         """The surfaces the symbolic model names (place-on-surface options, `on` facts): every support
