@@ -16,7 +16,7 @@ from tamp.registry import get_domain, known_domains
 from tamp.problem import ProblemError, load_problem, problem_file, shipped_problems
 
 ROOT = Path(__file__).resolve().parents[1]
-PROBLEMS = ("explicit_scene", "navigate", "stack_obstacle", "stack_random", "tower3")
+PROBLEMS = ("blocksworld_example", "explicit_scene", "navigate", "stack_obstacle", "stack_random", "tower3")
 
 
 def test_the_drake_models_are_package_data():
@@ -25,7 +25,7 @@ def test_the_drake_models_are_package_data():
     models = files("tamp") / "models"
     assert MODELS == models
     for name in ("ur5_gripper.urdf", "block.sdf", "table.sdf", "obstacle.sdf", "ground.sdf", "husky.sdf",
-                 "nav_cone.sdf", "nav_cylinder.sdf"):
+                 "nav_cone.sdf", "nav_cylinder.sdf", "surface.sdf", "box_block.sdf"):
         assert (models / name).is_file(), name
     assert "package://" not in (models / "ur5_gripper.urdf").read_text()  # primitives only: nothing to resolve
 
