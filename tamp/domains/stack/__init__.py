@@ -1,9 +1,11 @@
 """The stacking domain: a UR5 stacks coloured blocks on a table around obstacles.
 
-Its modules: `types` and `problem` (the problem and its YAML schema), `world` (the Drake model),
+Its modules: `types` and `problem` (the problem and its YAML schema; `problem_parse`, `problem_sample`,
+`problem_surfaces`, `problem_goal`, `problem_check`, `problem_write` its parts), `world` (the Drake model; `scene_models`
+the table or surfaces, obstacles and blocks it shares with the simulator),
 `options` (pick/place options, labels, symbolic state, goal), `contact` (quasi-static grasp and
 release rules), `refine` (an option and key goal -> verified motions), `execute` (the execution
-check), `sim` (execution in Drake's simulator), `run_option` (one option in the simulator with execution error), `samplers` (geometric and uniform baselines), `expert` (demonstrations), `encoding` (the
+check), `sim` (execution in Drake's simulator; `sim_build` its plant, `sim_checks` its verdict), `run_option` (one option in the simulator with execution error), `samplers` (geometric and uniform baselines), `expert` (demonstrations), `encoding` (the
 learned model's tool-pose encoding), `views` (what its per-block heads see of stacked blocks). This module registers them as the `DOMAIN` record.
 """
 from __future__ import annotations
@@ -108,7 +110,7 @@ DOMAIN = Domain(
     legal_actions=options.legal_actions,
     goal_reached=options.goal_reached,
     goal_progress=options.goal_progress,
-    vocabulary=lambda problem: options.label_vocabulary(problem.possible_blocks),
+    vocabulary=lambda problem: options.label_vocabulary(problem.possible_blocks, problem.surface_names),
     object_names=lambda problem: tuple(problem.possible_blocks),
     sampler_observation=samplers.sampler_observation,
     make_refiner=_refiner,
