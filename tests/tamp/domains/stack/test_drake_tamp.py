@@ -199,3 +199,33 @@ def test_the_cli_takes_a_format(tmp_path):
     with pytest.raises(SystemExit) as exit_:
         main([str(path), "--format", "pddl"])
     assert exit_.value.code == 2
+
+
+def test_their_file_loads_through_load_problem(tmp_path):
+    from tamp.problem import import_notes, load_problem
+
+    path = write(tmp_path, STACKED)
+    problem = load_problem(path)
+    assert problem.domain == "stack" and problem.extras["format"] == "drake-tamp" and import_notes(problem) == ()
+    blocks = {b.name: b for b in problem.blocks}
+    assert blocks["block0"].position == pytest.approx((0.55, 0.05, 0.325 + 0.0225))
+    assert blocks["block1"].position == pytest.approx((0.55, 0.05, 0.325 + 0.045 + 0.0225))
+    assert blocks["blocker0"].position[2] == pytest.approx(0.325 + 0.05)
+    assert {("block1", "blue_table"), ("block0", "block1"), ("green_block0", "block0")} <= set(problem.goal.on)
+    assert load_problem(path, format="drake-tamp") == problem
+
+
+def test_a_small_file_of_theirs_solves_and_verifies_in_physics(tmp_path):
+    import yaml
+
+    from tamp.solve import main
+
+    data, _ = load(tmp_path, STACKED)
+    for name in ("blocker0", "green_block0"):
+        del data["objects"][name]
+    data["goal"] = ["and", ["on-block", "block0", "block1"], ["on-table", "block1", ["red_table", "base_link"]]]
+    data["objects"]["block1"] = {"X_WO": [0.55, -0.1, 0.325, 0, 0, 0], "main_link": "base_link",
+                                 "on-table": ["red_table", "base_link"], "path": "models/blocks_world/sdf/block1.sdf"}
+    path = tmp_path / "tiny.yaml"
+    path.write_text(yaml.safe_dump(data))
+    assert main([str(path), "--sampler", "geometric", "--quiet"]) == 0
