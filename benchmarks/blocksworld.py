@@ -131,6 +131,16 @@ def format_table(summaries: list[dict], time_limit: float) -> str:
     return "\n".join(lines)
 
 
+def evenly_spaced(items: list, n: int) -> list:
+    """n of the items at even strides, first and last included (all of them when there are no more than n): a
+    subset that spans the set's sizes, since the file names sort by block count."""
+    if len(items) <= n:
+        return list(items)
+    if n == 1:
+        return [items[0]]
+    return [items[round(i * (len(items) - 1) / (n - 1))] for i in range(n)]
+
+
 def run_one(path: Path, set_name: str, sampler: str, search: str, time_limit: float, seed: int) -> dict:
     """Load, plan and verify one problem file: its row."""
     from tamp.problem import ProblemError, load_problem
@@ -168,7 +178,8 @@ def parse_args(argv: list[str] | None) -> argparse.Namespace:
     ap.add_argument("--samplers", default="geometric", help="comma-separated samplers (default geometric)")
     ap.add_argument("--search", default="mcts", help="comma-separated searches: mcts, greedy, pddl (default mcts)")
     ap.add_argument("--time-limit", type=float, default=90.0, help="seconds per problem (default 90, as theirs)")
-    ap.add_argument("--limit", type=int, default=None, metavar="N", help="the first N problems of each set")
+    ap.add_argument("--limit", type=int, default=None, metavar="N",
+                    help="N problems of each set, evenly spaced in name order (their names lead with the block count)")
     ap.add_argument("--split", choices=SPLIT_NAMES, default="test", help="which split of each set (default test)")
     ap.add_argument("--seed", type=int, default=0, help="seed of every search (default 0)")
     ap.add_argument("--json", type=Path, metavar="OUT", help="write the rows and the summaries as JSON")
@@ -183,7 +194,7 @@ def main(argv: list[str] | None = None) -> int:
     if args.limit is not None:
         if args.limit < 1:
             raise BenchmarkError(f"--limit: expected a whole number >= 1, got {args.limit}")
-        sets = {k: v[: args.limit] for k, v in sets.items()}
+        sets = {k: evenly_spaced(v, args.limit) for k, v in sets.items()}
     if not args.time_limit > 0:
         raise BenchmarkError(f"--time-limit: expected a positive number of seconds, got {args.time_limit}")
     samplers = [s for s in args.samplers.split(",") if s]

@@ -90,3 +90,10 @@ def test_the_table_sits_beside_the_published_one():
     assert "other hardware" in text and "order of magnitude" in text
     assert "stacking (geometric + mcts): 1 with an object the UR5 cannot reach, not counted (solved anyway: 0): d" in text
     assert bw.PUBLISHED["distractors"]["PLOI"] == (100, 6.62) and bw.PUBLISHED["non_monotonic"]["INFORMED"] == (58, 33.88)
+
+
+def test_a_limited_run_spans_the_set_from_its_first_to_its_last_file():
+    names = [f"{i:03d}" for i in range(100)]
+    picked = bw.evenly_spaced(names, 5)
+    assert picked == ["000", "025", "050", "074", "099"]
+    assert bw.evenly_spaced(names[:3], 5) == names[:3] and bw.evenly_spaced(names, 1) == ["000"]
