@@ -36,7 +36,7 @@ def weights_help() -> str:
     from learned.shipped import shipped_names  # the names only: no torch, no weights read
 
     return ("the learned sampler's weights: a file, or a shipped model by name (" + ", ".join(shipped_names()) +
-            "; default: the domain's own; stack_prompted names blocks by colour, so any colours)")
+            "; default: the domain's own; stack_prompted names objects by colour, so any colours)")
 
 
 def parse_args(argv: list[str] | None) -> argparse.Namespace:
@@ -68,7 +68,7 @@ def parse_args(argv: list[str] | None) -> argparse.Namespace:
     ap.add_argument("--scene-out", type=Path, help="write the (sampled) scene as an explicit problem file, every "
                     "pose given (replay a plan on it: python -m tamp.verify SCENE.yaml PLAN.json)")
     ap.add_argument("--html", type=Path, help="write a standalone meshcat recording of the executed plan "
-                    "(with --verify physics, the blocks move as simulated)")
+                    "(with --verify physics, the objects move as simulated)")
     ap.add_argument("--meshcat", action="store_true", help="serve the animated plan on localhost and wait")
     ap.add_argument("--imagine", type=Path, help="write a grid of imagined goal images (learned sampler)")
     talk = ap.add_mutually_exclusive_group()
