@@ -11,7 +11,6 @@ from __future__ import annotations
 
 import argparse
 import json
-import math
 from pathlib import Path
 
 import numpy as np
@@ -20,14 +19,7 @@ from tamp.cli import UserError, run_main
 from tamp.fileio import write_text_atomic
 
 from .metrics import expected_calibration_error, roc_auc
-
-EPS = 1e-6
-
-
-def logit(p: np.ndarray) -> np.ndarray:
-    p = np.clip(np.asarray(p, float), EPS, 1 - EPS)
-    return np.log(p / (1 - p))
-
+from .platt import apply_platt, logit
 
 def fit_platt(values: np.ndarray, success: np.ndarray, iterations: int = 50) -> tuple[float, float]:
     """(a, b) of the logistic fit of success on logit(values), by damped Newton steps on the log-likelihood
@@ -51,14 +43,6 @@ def fit_platt(values: np.ndarray, success: np.ndarray, iterations: int = 50) -> 
         if np.abs(step).max() < 1e-9:
             break
     return float(w[0]), float(w[1])
-
-
-def apply_platt(value: float, calibration: dict | None) -> float:
-    """The calibrated value (the raw one without a calibration)."""
-    if not calibration:
-        return value
-    z = calibration["a"] * float(logit(value)) + calibration["b"]
-    return 1 / (1 + math.exp(-z))
 
 
 def held_out_values(weights: str | Path, data_dirs: list[str], batches: int, batch_size: int = 64

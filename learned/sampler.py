@@ -27,7 +27,7 @@ from tamp.state import Observation
 from tamp.types import CameraSpec
 
 from . import shipped
-from .calibrate import apply_platt
+from .platt import apply_platt
 from .pose import encoding_for
 from .weights_domain import _first_line, check_weights as _check_weights, expresses, label_objects, vocabulary_domain  # noqa: F401
 
