@@ -124,7 +124,10 @@ class FocusedSearch:
             if self.stats.mcts_iterations >= self.cfg.max_iterations or len(self.skeletons) >= MAX_SKELETONS:
                 self.stop_reason = "budget"
                 break
-            skeleton = planner.plan(blocked)
+            skeleton = planner.plan(blocked, timeout_s=max(0.1, self.cfg.plan_time_limit_s - (time.perf_counter() - start)))
+            if skeleton is None and planner.timed_out:
+                self.stop_reason = "wall_clock"
+                break
             if skeleton is None:
                 if not blocked or rounds >= self.cfg.proposal_rounds:
                     self.stop_reason = "exhausted"

@@ -4,6 +4,7 @@ the sampler's prior as action costs (so the planner returns the likeliest skelet
 from __future__ import annotations
 
 import itertools
+import time
 from dataclasses import dataclass
 
 import unified_planning.shortcuts as up
@@ -14,8 +15,17 @@ from .model import PddlModel
 up.get_environment().credits_stream = None  # the planners' credits banner on every call
 
 # Optimal for the action costs (the prior's order), and it supports the conditional effects the
-# failed bindings add; our task models ground to a few hundred states.
+# failed bindings add; the paper's task models ground to a few hundred states and plan in milliseconds.
 FD_SEARCH = "astar(hmax())"
+# A blocks world of a dozen objects grounds to millions of states, where the optimal search runs for many
+# minutes: after OPTIMAL_SLICE_S without a plan the planner asks again with a satisficing search (greedy on
+# the FF heuristic with preferred operators, which handles the same conditional effects; it ignores the
+# costs), and keeps to it for the rest of the search. No spaces: the option reaches Fast Downward's command line.
+FD_SATISFICING = "lazy_greedy([ff()],preferred=[ff()])"
+OPTIMAL_SLICE_S = 5.0
+# Groundings up to this many state atoms (every shipped stacking and navigation problem: at most 65) get the
+# optimal search alone, so their skeletons never depend on the machine's speed; only bigger ones are sliced.
+SMALL_GROUNDING = 100
 FAILED = "binding_failed"  # the dead-end fluent the failed bindings set
 SOLVED = (PlanGenerationResultStatus.SOLVED_SATISFICING, PlanGenerationResultStatus.SOLVED_OPTIMALLY)
 PYPERPLAN_COMPILATIONS = (CompilationKind.QUANTIFIERS_REMOVING, CompilationKind.GROUNDING,
@@ -67,6 +77,8 @@ class SkeletonPlanner:
             self.base.set_initial_value(atom, atom in start_facts)
         self.start = frozenset(start_facts)
         self.costs = costs or {}
+        self.timed_out = False  # the last plan() call ran out of its time, rather than finding no plan
+        self.satisficing = False  # the optimal search timed out once: the rest of the search is satisficing
 
     def _problem(self, blocked: list[Binding]):
         p = self.base.clone()
@@ -96,8 +108,10 @@ class SkeletonPlanner:
             metric[a] = f(*a.parameters)
         p.add_quality_metric(up.MinimizeActionCosts(metric))
 
-    def plan(self, blocked: list[Binding]) -> list[SkeletonStep] | None:
-        """The planner's skeleton avoiding every blocked binding (None: there is none)."""
+    def plan(self, blocked: list[Binding], timeout_s: float | None = None) -> list[SkeletonStep] | None:
+        """The planner's skeleton avoiding every blocked binding (None: there is none, or, with `timed_out`
+        set, none was found within `timeout_s` seconds)."""
+        self.timed_out = False
         p = self._problem(blocked)
         if self.engine == "pyperplan":
             compiled, map_backs = p, []
@@ -107,18 +121,41 @@ class SkeletonPlanner:
                 compiled = res.problem
                 map_backs.append(res.map_back_action_instance)
             with up.OneshotPlanner(name="pyperplan") as planner:
-                result = planner.solve(compiled)
+                result = planner.solve(compiled, timeout=timeout_s)
             plan = result.plan
             for back in reversed(map_backs):
                 plan = None if plan is None else plan.replace_action_instances(back)
         else:
-            with up.OneshotPlanner(name="fast-downward", params={"fast_downward_search_config": FD_SEARCH}) as planner:
-                result = planner.solve(p)
+            result = self._fast_downward(p, timeout_s)
             plan = result.plan
+        if result.status == PlanGenerationResultStatus.TIMEOUT:
+            self.timed_out = True
         if result.status not in SOLVED or plan is None:
             return None
         return self._steps([(ai.action.name, tuple(x.object().name for x in ai.actual_parameters))
                             for ai in plan.actions])
+
+    def _fast_downward(self, p, timeout_s: float | None):
+        """The optimal search (for a big grounding: for OPTIMAL_SLICE_S, then, when it timed out, the satisficing
+        one for the rest)."""
+        start = time.perf_counter()
+        if len(self.atoms) <= SMALL_GROUNDING:
+            with up.OneshotPlanner(name="fast-downward", params={"fast_downward_search_config": FD_SEARCH}) as planner:
+                return planner.solve(p, timeout=timeout_s)
+        if not self.satisficing:
+            first = OPTIMAL_SLICE_S if timeout_s is None else min(OPTIMAL_SLICE_S, timeout_s)
+            with up.OneshotPlanner(name="fast-downward", params={"fast_downward_search_config": FD_SEARCH}) as planner:
+                result = planner.solve(p, timeout=first)
+            if result.status != PlanGenerationResultStatus.TIMEOUT:
+                return result
+            self.satisficing = True
+            rest = None if timeout_s is None else timeout_s - (time.perf_counter() - start)
+            if rest is not None and rest <= 0:
+                return result
+        else:
+            rest = timeout_s
+        with up.OneshotPlanner(name="fast-downward", params={"fast_downward_search_config": FD_SATISFICING}) as planner:
+            return planner.solve(p, timeout=rest)
 
     def _steps(self, actions: list[tuple[str, tuple[str, ...]]]) -> list[SkeletonStep]:
         """The skeleton's steps with the facts each starts and ends in (unified-planning's simulator)."""
