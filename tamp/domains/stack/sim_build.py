@@ -74,11 +74,12 @@ def _timeline(plan, start_q, start_gripper, block_sizes: dict):
             qds.append(qd)
         windows.append((t0, t0 + tr.duration, step))
         t0 += tr.duration
-    t = np.concatenate(ts)
-    q = np.concatenate(qs)
-    qd = np.concatenate(qds)
-    keep = np.concatenate([[True], np.diff(t) > 1e-6])
-    t, q, qd = t[keep], q[keep], qd[keep]
+    if ts:
+        t, q, qd = np.concatenate(ts), np.concatenate(qs), np.concatenate(qds)
+        keep = np.concatenate([[True], np.diff(t) > 1e-6])
+        t, q, qd = t[keep], q[keep], qd[keep]
+    else:  # an empty plan (the goal held from the start): the arm holds still while the scene settles
+        t = np.zeros(0)
     if len(t) < 2:
         t = np.array([0.0, 0.1])
         q = np.array([start_q, start_q])

@@ -136,3 +136,15 @@ def test_contact_and_slip_are_checked_after_every_simulator_step(solved):
     assert run.checks >= plan.duration / sim.TIME_STEP - 1  # every 4 ms step, not every 20 ms
     gaps = np.diff([t for t, _ in run.frames])
     assert gaps.min() >= sim.FRAME_DT - sim.TIME_STEP - 1e-9  # while the recording keeps its 20 ms frames
+
+
+def test_an_empty_plan_settles_the_scene_and_is_judged_like_any_other(solved):
+    """A goal that holds from the start gives a plan of no steps: physics runs the settle alone (here the
+    default scene's goal does not hold, and the verdict says so; the blocks stay where they stood)."""
+    problem, _, world = solved
+    start = world.initial_state()
+    res = sim.simulate(problem, Plan((), ()), start)
+    assert not res.success and res.reason == "the goal does not hold in physics"
+    assert set(res.final_poses) == set(problem.block_names)
+    for name, pose in res.final_poses.items():
+        assert np.linalg.norm(pose[:3, 3] - start.object_poses[name][:3, 3]) < 0.005
