@@ -34,13 +34,13 @@ def check_scene(blocks: list[_Placed], obstacles: list[_Placed], table: TableSpe
     specs = [p.spec for p in blocks + obstacles]
     for placed in blocks + obstacles:
         spec, corners = placed.spec, shapes[id(placed)]
-        if supports is not None:  # with surfaces: each object rests on one, or on a block, its footprint on it
+        if supports is not None:  # with surfaces: each object rests on one (its centre over it), or on a block
             under = rests_on(spec, specs, supports)
             if under is None:
                 fail(placed, f"{_kind(spec)} {spec.name!r} rests on no surface and no block")
             surface = next((s for s in supports if s.name == under), None)
-            if surface is not None and not all(surface.holds_xy(c) for c in corners):
-                fail(placed, f"{_kind(spec)} {spec.name!r} is not fully on surface {under!r}")
+            if surface is not None and not surface.holds_xy(spec.position[:2]):  # its centre of mass on it:
+                fail(placed, f"{_kind(spec)} {spec.name!r} overhangs surface {under!r} past its centre")  # it stands
         elif (corners < lo - TOUCH_TOL).any() or (corners > hi + TOUCH_TOL).any():
             fail(placed, f"{_kind(spec)} {spec.name!r} is not fully on the table "
                  f"(x {lo[0]:g}..{hi[0]:g}, y {lo[1]:g}..{hi[1]:g})")

@@ -86,6 +86,13 @@ def test_bad_blocks_world_input_is_one_line_naming_the_field(blocks, goal, messa
     assert message in text and "\n" not in text
 
 
+def test_a_block_overhanging_a_table_edge_with_its_centre_on_it_stands():
+    """As near the tables' edges of drake-tamp's sets: the centre of mass over the surface is what holds it."""
+    p = parse_stack(world([{"name": "a", "on": "table_px", "position": [0.79, 0.0]}], {"on": [["a", "table_py"]]}),
+                    "<w>", 0)
+    assert p.blocks[0].position[0] + p.blocks[0].size / 2 > 0.8  # past the edge at x = 0.8
+
+
 def test_a_block_distribution_needs_the_table():
     data = world({"colors": ["red"], "spots": [[0.6, 0.0]]}, {"any_stack": 2})
     assert "with 'surfaces' and no 'table', list the blocks" in error(data)
