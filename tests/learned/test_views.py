@@ -3,17 +3,14 @@ import numpy as np
 import pytest
 
 from learned.views import DEFAULT_SLOTS, column_feet, keep_some, object_views
+from tamp.geometry import pose_matrix
 from tamp.problem import load_problem
 from tamp.registry import get_domain
 from tamp.scene import project_to_image
 
 
-def _pose(x, y, z, yaw):
-    c, s = np.cos(yaw), np.sin(yaw)
-    X = np.eye(4)
-    X[:3, :3] = [[c, -s, 0], [s, c, 0], [0, 0, 1]]
-    X[:3, 3] = x, y, z
-    return X
+def _pose(x, y, z, yaw=0.0):
+    return pose_matrix((x, y, z), yaw)
 
 
 def _frame():

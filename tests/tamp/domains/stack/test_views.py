@@ -3,14 +3,11 @@ import numpy as np
 import pytest
 
 from tamp.domains.stack.views import column_foot, visible_objects
+from tamp.geometry import pose_matrix
 
 
 def _pose(x, y, z, yaw=0.0):
-    c, s = np.cos(yaw), np.sin(yaw)
-    X = np.eye(4)
-    X[:3, :3] = [[c, -s, 0], [s, c, 0], [0, 0, 1]]
-    X[:3, 3] = x, y, z
-    return X
+    return pose_matrix((x, y, z), yaw)
 
 
 def test_a_block_under_another_is_covered_and_an_absent_one_unseen():
