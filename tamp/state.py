@@ -38,8 +38,7 @@ class WorldState:
     _cache: dict = field(default_factory=dict, repr=False, compare=False)
 
     def __post_init__(self) -> None:
-        q = np.array(self.q, dtype=float).ravel()
-        q.flags.writeable = False
+        q = _frozen_array(self.q, (-1,))
         object.__setattr__(self, "q", q)
         if self.joints and len(self.joints) != len(q):
             raise ValueError(f"{len(self.joints)} joint names for a configuration of {len(q)}")

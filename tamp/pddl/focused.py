@@ -52,8 +52,8 @@ def prior_costs(prior: dict) -> dict:
 def state_key(state: WorldState) -> bytes:
     """The continuous state an option starts from, as a key (poses to 1e-6: a history that put a block
     elsewhere is another key, whatever the symbols say)."""
-    parts = [np.round(np.asarray(state.q, float), 6).tobytes(), repr(None if state.gripper is None else round(float(state.gripper), 6)).encode(),
-             repr(state.held).encode()]
+    gripper = None if state.gripper is None else round(float(state.gripper), 6)
+    parts = [np.round(np.asarray(state.q, float), 6).tobytes(), repr(gripper).encode(), repr(state.held).encode()]
     for name in sorted(state.object_poses):
         parts += [name.encode(), np.round(np.asarray(state.object_poses[name], float), 6).tobytes()]
     if state.grasp is not None:

@@ -138,24 +138,19 @@ class SkeletonPlanner:
     def _fast_downward(self, p, timeout_s: float | None):
         """The optimal search (for a big grounding: for OPTIMAL_SLICE_S, then, when it timed out, the satisficing
         one for the rest)."""
-        start = time.perf_counter()
         if len(self.atoms) <= SMALL_GROUNDING:
-            with up.OneshotPlanner(name="fast-downward", params={"fast_downward_search_config": FD_SEARCH}) as planner:
-                return planner.solve(p, timeout=timeout_s)
+            return _solve_fast_downward(p, FD_SEARCH, timeout_s)
+        start, rest = time.perf_counter(), timeout_s
         if not self.satisficing:
-            first = OPTIMAL_SLICE_S if timeout_s is None else min(OPTIMAL_SLICE_S, timeout_s)
-            with up.OneshotPlanner(name="fast-downward", params={"fast_downward_search_config": FD_SEARCH}) as planner:
-                result = planner.solve(p, timeout=first)
+            result = _solve_fast_downward(p, FD_SEARCH, OPTIMAL_SLICE_S if timeout_s is None
+                                          else min(OPTIMAL_SLICE_S, timeout_s))
             if result.status != PlanGenerationResultStatus.TIMEOUT:
                 return result
             self.satisficing = True
             rest = None if timeout_s is None else timeout_s - (time.perf_counter() - start)
             if rest is not None and rest <= 0:
                 return result
-        else:
-            rest = timeout_s
-        with up.OneshotPlanner(name="fast-downward", params={"fast_downward_search_config": FD_SATISFICING}) as planner:
-            return planner.solve(p, timeout=rest)
+        return _solve_fast_downward(p, FD_SATISFICING, rest)
 
     def _steps(self, actions: list[tuple[str, tuple[str, ...]]]) -> list[SkeletonStep]:
         """The skeleton's steps with the facts each starts and ends in (unified-planning's simulator)."""
@@ -170,3 +165,9 @@ class SkeletonPlanner:
                 steps.append(SkeletonStep(name, args, self.model.option_of(name, args), before, after))
                 before = after
         return steps
+
+
+def _solve_fast_downward(p, search: str, timeout_s: float | None):
+    """One Fast Downward call with this search configuration (its result; status TIMEOUT past `timeout_s`)."""
+    with up.OneshotPlanner(name="fast-downward", params={"fast_downward_search_config": search}) as planner:
+        return planner.solve(p, timeout=timeout_s)
