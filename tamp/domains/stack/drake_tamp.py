@@ -59,6 +59,9 @@ START_Q = [0.0, -math.pi / 2, 0.0, -math.pi / 2, 0.0, 0.0]
 UPRIGHT_TOL = 1e-6  # rad: roll and pitch of an object must be 0 (we stack upright boxes)
 Z_TOL = 0.005  # m: a bottom may sit this far from the top it is said to rest on (their stacks leave 1 mm)
 REACH_YAWS = 4  # the top-down grasps tried per object: its yaw and each quarter turn
+# Their benchmark bounds planning time only; a plan of many moves runs minutes of motion (a pick and place is
+# 5-8 s), past our default limit (30 s) for the paper's few-block scenes.
+EPISODE_TIME_LIMIT_S = 600.0
 
 
 @dataclass(frozen=True)
@@ -98,6 +101,7 @@ def convert(data: Any, source: str | os.PathLike = "<dict>") -> dict:
     return {
         "name": stem,
         "domain": "stack",
+        "episode_time_limit_s": EPISODE_TIME_LIMIT_S,
         "robot": {"start_q": list(START_Q)},
         "surfaces": [{"name": n, "size": list(TABLE_TOP), "center_xy": list(TABLES[n][0]), "top_z": TABLE_TOP_Z,
                       "yaw": TABLES[n][1]} for n in surfaces],

@@ -27,6 +27,10 @@ PICK_ALIGN_UP = 0.05
 PICK_LIFT_UP = 0.10
 PLACE_ALIGN_UP = 0.04
 PLACE_DONE_UP = 0.10
+# Near the edge of the arm's reach the last rise of an option may leave it (the wrist stands higher than the tool):
+# it then rises as far as these, the first the arm can follow (a free motion from there is planned as usual).
+PICK_LIFT_FALLBACKS = (0.06, 0.04)
+PLACE_DONE_FALLBACKS = (0.07, PLACE_ALIGN_UP)
 GRIPPER_TIME_S = 0.5
 HEIGHT_MARGIN = 0.03  # m below the height limit, since the timed spline may leave the checked path a little
 
@@ -117,6 +121,22 @@ class OptionRefiner:
             self.stats.motion_time_s += time.perf_counter() - t
         return path.waypoints
 
+    def _rise(self, state: WorldState, X_base: np.ndarray, ups: tuple[float, ...]) -> tuple[np.ndarray, np.ndarray]:
+        """The straight rise to the first height in `ups` above X_base that the arm can follow (a lower one is
+        tried only when a higher one leaves its reach); a rise to where the tool already is, a one-point path."""
+        for up in ups[:-1]:
+            try:
+                return self._rise_to(state, raised(X_base, up))
+            except motion.MotionError as err:
+                if err.kind != "straight_line_ik":
+                    raise
+        return self._rise_to(state, raised(X_base, ups[-1]))
+
+    def _rise_to(self, state: WorldState, X: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        if np.linalg.norm(X[:3, 3] - self.world.fk(state.q)[:3, 3]) < 1e-4:
+            return X, np.array([state.q])
+        return X, self._line(state, X)
+
     def _step(self, action, label, goal, state, waypoints) -> PlanStep:
         return PlanStep(action, label, np.array(goal), state.gripper, np.asarray(waypoints), start_state=state)
 
@@ -145,8 +165,7 @@ class OptionRefiner:
         s = out.state
         steps.append(PlanStep(a, labels[2], np.array(G), s.gripper, np.array([s.q])))
         self._stage = labels[3]
-        X_lift = raised(self.world.fk(s.q), PICK_LIFT_UP)
-        wp = self._line(s, X_lift)
+        X_lift, wp = self._rise(s, self.world.fk(s.q), (PICK_LIFT_UP, *PICK_LIFT_FALLBACKS))
         steps.append(self._step(a, labels[3], X_lift, s, wp))
         return Refinement(True, steps=tuple(steps), end_state=s.with_q(wp[-1]))
 
@@ -163,10 +182,9 @@ class OptionRefiner:
             return Refinement(False, f"{a}: {a.block} came to rest but not on {a.target}", kind="wrong_support",
                               stage=self._stage)
         steps.append(PlanStep(a, labels[2], np.array(G), s.gripper, np.array([s.q])))
-        for label, up in ((labels[3], PLACE_ALIGN_UP), (labels[4], PLACE_DONE_UP)):
+        for label, ups in ((labels[3], (PLACE_ALIGN_UP,)), (labels[4], (PLACE_DONE_UP, *PLACE_DONE_FALLBACKS))):
             self._stage = label
-            X = raised(G, up)
-            wp = self._line(s, X)
+            X, wp = self._rise(s, G, ups)
             steps.append(self._step(a, label, X, s, wp))
             s = s.with_q(wp[-1])
         return Refinement(True, steps=tuple(steps), end_state=s)

@@ -139,13 +139,32 @@ def _stack_offset(problem, action: Action) -> float:
 PLACE_DROP = STACK_OFFSET - 0.05  # m: a placed block is released this far above its support
 SPOT_CLEARANCE = 0.02  # m: a spot on a surface keeps the block's footprint this far from every other object
 SPOT_TRIES = 200
+SPOT_REACH_UP = 0.03  # m above the goal tower's top a spot must be reachable top-down (the last block's align pose)
+
+
+def goal_height_above(problem, block: str) -> float:
+    """How tall the goal stacks on `block` (m): the goal's `on` chain resting on it, 0 when nothing does."""
+    above = {bottom: top for top, bottom in problem.goal.on}
+    height, seen = 0.0, {block}
+    while block in above and above[block] not in seen:
+        block = above[block]
+        seen.add(block)
+        height += problem.block(block).height
+    return height
+
+
+def _reaches_top_down(xy, z: float, yaw: float) -> bool:
+    """Whether the UR5 reaches a top-down tool pose at (xy, z) at this yaw or a quarter turn of it (closed-form IK)."""
+    from ...arm.ur5 import tcp_inverse
+    return any(tcp_inverse(top_down([xy[0], xy[1], z], yaw + m * np.pi / 2)) for m in range(2))
 
 
 def surface_spots(problem, state: WorldState, block: str, surface: str, k: int,
                   rng: np.random.Generator) -> tuple[float, list[np.ndarray]]:
     """Where to put `block` on `surface`: its `at_pose` goal when that lies on the surface, else up to `k`
-    spots drawn uniformly on the top (seeded), within the UR5's reach and SPOT_CLEARANCE from every other
-    object's footprint; (the yaw to place at, the block centres at release)."""
+    spots drawn uniformly on the top (seeded), SPOT_CLEARANCE from every other object's footprint, where the
+    UR5 reaches top-down SPOT_REACH_UP above the goal tower the block will carry (when no spot is, the spots
+    within its plain reach); (the yaw to place at, the block centres at release)."""
     from .footprints import footprint_gap
     from .problem_parse import REACH_M
     spec, s = problem.block(block), problem.surface(surface)
@@ -160,7 +179,8 @@ def surface_spots(problem, state: WorldState, block: str, surface: str, k: int,
             others.append(_corners(P[:2, 3], yaw_of(P), problem.block(name).dims[:2]))
     others += [_corners(o.position[:2], o.yaw, o.size[:2]) for o in problem.obstacles]
     margin = float(np.hypot(*spec.dims[:2])) / 2
-    out = []
+    reach_z = s.top_z + spec.height + goal_height_above(problem, block) + SPOT_REACH_UP
+    out, beyond = [], []  # spots where the goal tower stays in reach, and the others
     for _ in range(SPOT_TRIES):
         u, v = (rng.uniform(-(s.size[i] / 2 - margin), s.size[i] / 2 - margin) for i in (0, 1))
         c, sn = np.cos(s.yaw), np.sin(s.yaw)
@@ -168,11 +188,13 @@ def surface_spots(problem, state: WorldState, block: str, surface: str, k: int,
         if not REACH_M[0] + 0.05 <= float(np.hypot(*xy)) <= REACH_M[1] - 0.05:
             continue
         mine = _corners(xy, yaw, spec.dims[:2])
-        if all(footprint_gap(mine, o) >= SPOT_CLEARANCE for o in others):
-            out.append(np.array([xy[0], xy[1], z]))
-            others.append(mine)  # the next spot keeps clear of this one too
+        reaches = _reaches_top_down(xy, reach_z, yaw)
+        taken = others + [c for _, c in (out if reaches else beyond)]  # each spot keeps clear of its kind too
+        if all(footprint_gap(mine, o) >= SPOT_CLEARANCE for o in taken):
+            (out if reaches else beyond).append((np.array([xy[0], xy[1], z]), mine))
             if len(out) >= k:
                 break
+    out = [spot for spot, _ in (out or beyond[:k])]
     return yaw, out
 
 

@@ -225,3 +225,47 @@ def _goal_of(X):
 
     v = ee_pose_vector(np.asarray(X))
     return v[:3], v[3:6]
+
+
+def test_near_the_edge_of_reach_a_pick_lifts_as_far_as_the_arm_can():
+    """The top of a two-block stack 0.68 m out: the full 10 cm lift leaves the UR5's reach (checked here), so
+    the pick lifts by one of the shorter rises (refine.PICK_LIFT_FALLBACKS) and the plan is found."""
+    from tamp.domains.stack import refine
+
+    data = world([{"name": "a", "size": 0.045, "on": "table_nx", "position": [-0.64, -0.236], "yaw": 4.32},
+                  {"name": "b", "size": 0.045, "on": "a"}],
+                 {"on": [["b", "table_py"]]})
+    r = _solve(parse_stack(data, "<w>", 0))
+    assert r.success, r.reason
+    grasp, lift = [s for s in r.plan.steps if str(s.action) == "pick(b)"][1::2]
+    rise = lift.goal[2, 3] - grasp.goal[2, 3]
+    assert any(math.isclose(rise, f, abs_tol=1e-6) for f in refine.PICK_LIFT_FALLBACKS), rise
+    from tamp.arm import ur5
+
+    up = refine.raised(grasp.goal, refine.PICK_LIFT_UP)
+    assert not ur5.tcp_inverse(up)
+
+
+def test_a_spot_for_a_goal_tower_keeps_its_top_in_reach():
+    """A block that carries a goal tower of four is put where the UR5 reaches the tower's top from above; a
+    lone block may go anywhere within plain reach."""
+    from tamp.arm.ur5 import tcp_inverse
+    from tamp.domains.stack import samplers
+
+    names = ["a", "b", "c", "d"]
+    data = world([{"name": n, "size": 0.045, "on": "table_px", "position": [0.5, -0.3 + 0.15 * i]}
+                  for i, n in enumerate(names)], {"on": [["b", "a"], ["c", "b"], ["d", "c"]]})
+    p = parse_stack(data, "<w>", 0)
+    assert samplers.goal_height_above(p, "a") == pytest.approx(3 * 0.045)
+    assert samplers.goal_height_above(p, "d") == 0.0
+    from tamp.registry import get_domain
+
+    p_state = get_domain("stack").make_world(p, render=False).initial_state()
+    table = p.surface("table_px")
+    top = table.top_z + 4 * 0.045 + samplers.SPOT_REACH_UP
+    yaw, spots = samplers.surface_spots(p, p_state, "a", "table_px", 8, np.random.default_rng(0))
+    assert spots
+    for c in spots:
+        assert any(tcp_inverse(samplers.top_down([c[0], c[1], top], yaw + m * math.pi / 2)) for m in range(2))
+    _, lone = samplers.surface_spots(p, p_state, "d", "table_px", 8, np.random.default_rng(0))
+    assert max(np.hypot(c[0], c[1]) for c in lone) > max(np.hypot(c[0], c[1]) for c in spots)

@@ -65,6 +65,7 @@ def test_converts_to_our_schema(tmp_path):
     data, path = load(tmp_path, STACKED)
     ours = dt.convert(data, path)
     assert ours["name"] == "2_1_3_7" and ours["domain"] == "stack" and len(ours["robot"]["start_q"]) == 6
+    assert ours["episode_time_limit_s"] == dt.EPISODE_TIME_LIMIT_S  # their plans of many moves run minutes
     tables = {s["name"]: s for s in ours["surfaces"]}
     assert set(tables) == set(dt.TABLES)
     assert tables["red_table"]["center_xy"] == [0.6, 0.0] and tables["red_table"]["top_z"] == 0.325
