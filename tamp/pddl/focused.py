@@ -150,7 +150,9 @@ class FocusedSearch:
             self.bindings.append(blocked[-1])
         self.stop_detail = (f"{len(self.skeletons)} skeletons from {self.engine}, {len(self.bindings)} failed "
                             f"bindings ({self.execution_failures} from the execution check), {self.backtracks} backtracks, "
-                            f"up to {rounds} proposal round(s) per option")
+                            f"up to {rounds} proposal round(s) per option"
+                            + (f"; {planner.inapplicable} plan(s) of {self.engine} did not apply in the model and were "
+                               "dropped" if planner.inapplicable else ""))
         return None
 
     def _executed(self, skeleton: list[SkeletonStep], refinements: list[Refinement], root_state: WorldState

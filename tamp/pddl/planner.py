@@ -79,6 +79,7 @@ class SkeletonPlanner:
         self.costs = costs or {}
         self.timed_out = False  # the last plan() call ran out of its time, rather than finding no plan
         self.satisficing = False  # the optimal search timed out once: the rest of the search is satisficing
+        self.inapplicable = 0  # plans the engine returned that do not apply in the model (seen once, under load)
 
     def _problem(self, blocked: list[Binding]):
         p = self.base.clone()
@@ -110,7 +111,7 @@ class SkeletonPlanner:
 
     def plan(self, blocked: list[Binding], timeout_s: float | None = None) -> list[SkeletonStep] | None:
         """The planner's skeleton avoiding every blocked binding (None: there is none, or, with `timed_out`
-        set, none was found within `timeout_s` seconds)."""
+        set, none was found within `timeout_s` seconds, or the engine's plan did not apply: `inapplicable`)."""
         self.timed_out = False
         p = self._problem(blocked)
         if self.engine == "pyperplan":
@@ -132,8 +133,10 @@ class SkeletonPlanner:
             self.timed_out = True
         if result.status not in SOLVED or plan is None:
             return None
-        return self._steps([(ai.action.name, tuple(x.object().name for x in ai.actual_parameters))
-                            for ai in plan.actions])
+        steps = self._steps([(ai.action.name, tuple(x.object().name for x in ai.actual_parameters))
+                             for ai in plan.actions])
+        self.inapplicable += steps is None
+        return steps
 
     def _fast_downward(self, p, timeout_s: float | None):
         """The optimal search (for a big grounding: for OPTIMAL_SLICE_S, then, when it timed out, the satisficing
@@ -152,8 +155,9 @@ class SkeletonPlanner:
                 return result
         return _solve_fast_downward(p, FD_SATISFICING, rest)
 
-    def _steps(self, actions: list[tuple[str, tuple[str, ...]]]) -> list[SkeletonStep]:
-        """The skeleton's steps with the facts each starts and ends in (unified-planning's simulator)."""
+    def _steps(self, actions: list[tuple[str, tuple[str, ...]]]) -> list[SkeletonStep] | None:
+        """The skeleton's steps with the facts each starts and ends in (unified-planning's simulator); None
+        when a step does not apply where the one before it left the model."""
         steps = []
         with up.SequentialSimulator(self.base) as sim:
             state = sim.get_initial_state()
@@ -161,6 +165,8 @@ class SkeletonPlanner:
             for name, args in actions:
                 action = self.base.action(name)
                 state = sim.apply(state, action, [self.base.object(o) for o in args])
+                if state is None:
+                    return None
                 after = frozenset(a for a in self.atoms if state.get_value(a).bool_constant_value())
                 steps.append(SkeletonStep(name, args, self.model.option_of(name, args), before, after))
                 before = after

@@ -93,3 +93,20 @@ def test_a_plan_call_out_of_time_says_it_timed_out_rather_than_that_no_skeleton_
     planner = SkeletonPlanner(model, model.facts(START), engine="fast-downward")
     assert planner.plan([], timeout_s=1e-3) is None and planner.timed_out
     assert reaches_goal(planner.plan([], timeout_s=60)) and not planner.timed_out
+
+
+def test_an_engine_plan_that_does_not_apply_is_dropped_and_counted(model, monkeypatch):
+    """A plan whose step does not apply in the model (a place with nothing held) is no skeleton: `plan`
+    returns None and counts it, instead of crashing on the simulator's missing state."""
+    from types import SimpleNamespace
+
+    from unified_planning.engines import PlanGenerationResultStatus
+
+    planner = SkeletonPlanner(model, model.facts(START), engine="fast-downward")
+    place = next(s for s in planner.plan([]) if s.action.startswith("place"))
+    step = SimpleNamespace(action=model.problem.action(place.action),
+                           actual_parameters=[SimpleNamespace(object=lambda o=o: model.problem.object(o))
+                                              for o in place.args])
+    result = SimpleNamespace(status=PlanGenerationResultStatus.SOLVED_SATISFICING, plan=SimpleNamespace(actions=[step]))
+    monkeypatch.setattr(planner, "_fast_downward", lambda p, timeout_s: result)
+    assert planner.plan([]) is None and planner.inapplicable == 1 and not planner.timed_out
