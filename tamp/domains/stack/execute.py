@@ -10,7 +10,8 @@ from ...state import WorldState
 from . import contact as physics
 from .options import carry_limit, goal_reached
 CLEARANCE = 0.03  # m: at the end the TCP must be this far above every block top
-HELD_OBSTACLE_GAP = 0.001  # m: the full-size held block must keep this far from every obstacle. The
+HELD_OBSTACLE_GAP = 0.001  # m: the full-size held block must keep this far from every obstacle (in a transfer, from
+# every other block too). The
 # collision checker's held box is HELD_MARGIN (2 mm) smaller per face so that a block resting in the
 # grasp is no collision; against obstacles that let a transfer graze one, which Drake's simulator
 # (sim.py) rejected (11 N, held-out world 100014), so execution checks the true box too.
@@ -35,8 +36,10 @@ def boxes_overlap(A: np.ndarray, half_a, B: np.ndarray, half_b, gap: float = 0.0
     return True
 
 
-def held_hits_obstacle(world, state: WorldState) -> str | None:
-    """The obstacle the full-size held block overlaps (within HELD_OBSTACLE_GAP), if any."""
+def held_hits_obstacle(world, state: WorldState, *, blocks: bool = False) -> str | None:
+    """The obstacle the full-size held block overlaps (within HELD_OBSTACLE_GAP), if any; with `blocks`,
+    every other block too (for a transfer, where the held block touches nothing: on the way up from its
+    support and down onto its target it rests on or near them)."""
     if state.held is None:
         return None
     B = world.block_pose(state, state.held)
@@ -48,7 +51,17 @@ def held_hits_obstacle(world, state: WorldState) -> str | None:
         O[:3, 3] = o.position
         if boxes_overlap(B, half, O, np.asarray(o.size) / 2, HELD_OBSTACLE_GAP):
             return o.name
+    if blocks:
+        for name in world.problem.block_names:
+            if name != state.held and boxes_overlap(B, half, world.block_pose(state, name),
+                                                    np.asarray(world.problem.block(name).dims) / 2, HELD_OBSTACLE_GAP):
+                return name
     return None
+
+
+def is_transfer(step: PlanStep) -> bool:
+    """Whether a step carries a block through free space (a place's first sub-action)."""
+    return step.action.kind == "place" and step.label == step.action.labels()[0]
 
 
 def _collider(world, q, state) -> str:
@@ -73,7 +86,7 @@ def follow(world, step: PlanStep, state: WorldState, t0: float, frames: list) ->
             return False, (f"contact with {_collider(world, q, s)} at t={t0 + traj.t[i]:.2f} s "
                            f"during {step.label}"), s
         s = s.with_q(q)
-        hit = held_hits_obstacle(world, s)
+        hit = held_hits_obstacle(world, s, blocks=is_transfer(step))
         if hit is not None:
             return False, (f"{s.held} (held) within {1000 * HELD_OBSTACLE_GAP:.0f} mm of {hit} at "
                            f"t={t0 + traj.t[i]:.2f} s during {step.label}"), s

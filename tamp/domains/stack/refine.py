@@ -94,7 +94,7 @@ class OptionRefiner:
 
     def _check_height(self, state: WorldState, waypoints: np.ndarray, step: float = 0.02) -> None:
         """A held block may not pass above the carry limit (options.carry_limit: the task's rule; execution checks it too), nor
-        graze an obstacle with its full size (execute.HELD_OBSTACLE_GAP; the checker's held box is smaller)."""
+        graze an obstacle or another block with its full size (execute.HELD_OBSTACLE_GAP; the checker's held box is smaller)."""
         if state.held is None:
             return
         limit = carry_limit(self.world.problem)
@@ -106,7 +106,7 @@ class OptionRefiner:
                     raise motion.MotionError(f"the path carries {state.held} above {limit:g} m "
                                              f"(less a {HEIGHT_MARGIN} m margin for the timed spline)",
                                              kind="carry_height")
-                hit = held_hits_obstacle(self.world, state.with_q(q))
+                hit = held_hits_obstacle(self.world, state.with_q(q), blocks=True)
                 if hit is not None:
                     raise motion.MotionError(f"the path brings {state.held} within "
                                              f"{1000 * HELD_OBSTACLE_GAP:.0f} mm of {hit}", kind="carry_clearance")

@@ -149,3 +149,30 @@ def test_a_held_block_grazing_an_obstacle_fails_though_the_smaller_checker_box_c
     assert w2.collision_free(q, step.start_state.with_q(q))  # the smaller checker box passes it
     r = execute(w2, step.start_state, Plan(plan.options, plan.steps[i:]))  # from the transfer on, holding
     assert not r.success and "(held) within 1 mm of post" in r.reason and "align_with_stack" in r.reason, r.reason
+
+
+def test_a_transfer_grazing_another_block_fails_though_the_smaller_checker_box_clears_it(solved):
+    """The same true-box check holds against other blocks while a block is carried (a blocker beside the
+    path: Drake's simulator felt 9 N); only in the transfer, since the lift and the descent start and end
+    at the held block's support and target."""
+    from tamp.domains.stack.execute import held_hits_obstacle
+    from tamp.domains.stack.types import BlockSpec
+    from tamp.domains.stack.world import World
+    from tamp.geometry import pose_matrix
+
+    world, start, plan = solved
+    i = _index(plan, "align_with_stack")
+    step = plan.steps[i]
+    q = step.trajectory.q[len(step.trajectory.q) // 2]
+    X_tcp = world.fk(q)
+    B = X_tcp @ step.start_state.grasp
+    c = B[:3, 3] + X_tcp[:3, 0] * (0.025 + 0.01 + 0.0005)  # a 2 cm cube 0.5 mm beside the held block
+    yaw = float(np.arctan2(B[1, 0], B[0, 0]))
+    w2 = World(replace(world.problem, blocks=world.problem.blocks + (BlockSpec("pebble", (0.5, 0.5, 0.5, 1.0), 0.02, tuple(c), yaw),)),
+               render=False)
+    poses = dict(step.start_state.object_poses, pebble=pose_matrix(c, yaw))
+    s = replace(step.start_state, object_poses=poses)
+    assert w2.collision_free(q, s.with_q(q))  # the smaller checker box passes it
+    assert held_hits_obstacle(w2, s.with_q(q)) is None and held_hits_obstacle(w2, s.with_q(q), blocks=True) == "pebble"
+    r = execute(w2, s, Plan(plan.options, plan.steps[i:]))
+    assert not r.success and "(held) within 1 mm of pebble" in r.reason and "align_with_stack" in r.reason, r.reason
