@@ -11,9 +11,8 @@ from . import contact as physics
 from .options import carry_limit, goal_reached
 CLEARANCE = 0.03  # m: at the end the TCP must be this far above every block top
 HELD_OBSTACLE_GAP = 0.001  # m: the full-size held block must keep this far from every obstacle (in a transfer, from
-# every other block too). The
-# collision checker's held box is HELD_MARGIN (2 mm) smaller per face so that a block resting in the
-# grasp is no collision; against obstacles that let a transfer graze one, which Drake's simulator
+# every other block too). The collision checker's held box is HELD_MARGIN (2 mm) smaller per face so that a
+# block resting in the grasp is no collision; that let a transfer graze an obstacle, which Drake's simulator
 # (sim.py) rejected (11 N, held-out world 100014), so execution checks the true box too.
 
 
