@@ -55,20 +55,13 @@ def grasp(world, state: WorldState, block: str, closed: float | None = None) -> 
     if state.held is not None:
         return Outcome(False, f"already holding {state.held}", kind="already_holding")
     X_tcp = world.fk(state.q)
+    refused = grasp_pose_refusal(world, state, block, X_tcp)
+    if refused is not None:
+        return refused
     B = state.object_poses[block]
     spec = world.problem.block(block)
     rel = np.linalg.inv(X_tcp) @ B
-    x, y, z = rel[:3, 3]
-    z -= grasp_dz(spec)  # a tall box is held at its top (its centre below the TCP, +z in the tool frame)
     yaw_err = _wrap_quarter(np.arctan2(rel[1, 0], rel[0, 0]))
-    if _tilt(X_tcp) > MAX_TILT:
-        return Outcome(False, f"gripper tilted {np.degrees(_tilt(X_tcp)):.0f} deg from vertical at grasp of {block}",
-                       kind="grasp_tilt")
-    if abs(y) > GRASP_TOL_Y or abs(x) > GRASP_TOL_X or abs(z) > GRASP_TOL_Z:
-        return Outcome(False, f"fingers missed {block} (offset {100*x:.1f}, {100*y:.1f}, {100*z:.1f} cm in the tool frame)",
-                       kind="grasp_offset")
-    if abs(yaw_err) > GRASP_TOL_YAW:
-        return Outcome(False, f"pads met {block} at {np.degrees(yaw_err):.0f} deg off its faces", kind="grasp_yaw")
     # Sweep the fingers closed with the target block out of the way: any contact is another block.
     dx, dy = spec.dims[:2]
     if closed is None:  # the block's width across the pads (a cube's edge)
@@ -90,6 +83,26 @@ def grasp(world, state: WorldState, block: str, closed: float | None = None) -> 
     return Outcome(True, state=state.grasped(block, centred, gripper=closed))
 
 
+def grasp_pose_refusal(world, state: WorldState, block: str, X_tcp: np.ndarray) -> Outcome | None:
+    """The grasp rules that read the tool pose alone (tilt, offset, yaw against `block`): the failing
+    Outcome, or None. A planner judges a proposed grasp by them before planning motion to it."""
+    B = state.object_poses[block]
+    spec = world.problem.block(block)
+    rel = np.linalg.inv(X_tcp) @ B
+    x, y, z = rel[:3, 3]
+    z -= grasp_dz(spec)  # a tall box is held at its top (its centre below the TCP, +z in the tool frame)
+    yaw_err = _wrap_quarter(np.arctan2(rel[1, 0], rel[0, 0]))
+    if _tilt(X_tcp) > MAX_TILT:
+        return Outcome(False, f"gripper tilted {np.degrees(_tilt(X_tcp)):.0f} deg from vertical at grasp of {block}",
+                       kind="grasp_tilt")
+    if abs(y) > GRASP_TOL_Y or abs(x) > GRASP_TOL_X or abs(z) > GRASP_TOL_Z:
+        return Outcome(False, f"fingers missed {block} (offset {100*x:.1f}, {100*y:.1f}, {100*z:.1f} cm in the tool frame)",
+                       kind="grasp_offset")
+    if abs(yaw_err) > GRASP_TOL_YAW:
+        return Outcome(False, f"pads met {block} at {np.degrees(yaw_err):.0f} deg off its faces", kind="grasp_yaw")
+    return None
+
+
 def grasp_dz(spec) -> float:
     """How far above a block's centre the TCP grasps it: 0 for a cube, the top (a cube's worth of its
     narrower side) of a box taller than it is wide."""
@@ -103,14 +116,15 @@ def _nearest_other_block(world, state: WorldState, block: str) -> str:
     return min(others, key=lambda n: np.linalg.norm(state.object_poses[n][:3, 3] - p)) if others else "another"
 
 
-def release(world, state: WorldState, opened: float = GRIPPER_MAX) -> Outcome:
-    """Open the gripper: the held block falls straight down onto its support and rests there."""
+def release(world, state: WorldState, opened: float = GRIPPER_MAX, X_tcp: np.ndarray | None = None) -> Outcome:
+    """Open the gripper: the held block falls straight down onto its support and rests there. With `X_tcp`,
+    as if the tool were there (a planner judges a proposed release before planning motion to it)."""
     if state.held is None:
         return Outcome(False, "nothing to release", kind="nothing_held")
     name = state.held
     problem = world.problem
     dims = problem.block(name).dims
-    B = world.fk(state.q) @ state.grasp
+    B = (world.fk(state.q) if X_tcp is None else np.asarray(X_tcp, float)) @ state.grasp
     tilt = float(np.arccos(np.clip(B[2, 2], -1.0, 1.0)))
     if tilt > MAX_TILT:
         return Outcome(False, f"{name} released tilted {np.degrees(tilt):.0f} deg; it falls over", kind="release_tilt")

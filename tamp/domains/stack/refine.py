@@ -6,6 +6,7 @@ place(b, on=t) from a release G:   align_with_stack (G + 4 cm up, so the block i
                                    free motion holding b), add_to_stack (descent to G, 6 cm),
                                    open_gripper (release rule), align_with_stack_again (up 4 cm),
                                    done (up to 10 cm above G: the arm is back clear).
+A proposal is first judged by the grasp or release rules at G itself: one they refuse costs no motion call.
 """
 from __future__ import annotations
 
@@ -154,9 +155,30 @@ class OptionRefiner:
         steps.append(self._step(a, labels[1], G, s, wp))
         return steps, s.with_q(wp[-1])
 
+    def _refused_at_goal(self, s: WorldState, a: Action, G: np.ndarray) -> Refinement | None:
+        """The option's grasp or release rules judged at the key goal itself, before any motion is planned
+        to it: a proposal they refuse there fails them after the descent too (the descent ends at G)."""
+        self._stage = a.labels()[2]
+        if a.kind == "pick":
+            out = physics.grasp_pose_refusal(self.world, s, a.block, G)
+            return None if out is None else self._failed(a, out)
+        out = physics.release(self.world, s, opened=GRIPPER_OPEN, X_tcp=G)
+        if not out.ok:
+            return self._failed(a, out)
+        return self._wrong_support(a, out.state)
+
+    def _wrong_support(self, a: Action, released: WorldState) -> Refinement | None:
+        if physics.symbolic_state(self.world, released).rests_on(a.block) != a.target:
+            return Refinement(False, f"{a}: {a.block} came to rest but not on {a.target}", kind="wrong_support",
+                              stage=self._stage)
+        return None
+
     def _pick(self, s: WorldState, a: Action, p: GoalProposal) -> Refinement:
         labels = a.labels()
         G = p.pose
+        refused = self._refused_at_goal(s, a, G)
+        if refused is not None:
+            return refused
         steps, s = self._approach(s, a, G, PICK_ALIGN_UP)
         self._stage = labels[2]
         out = physics.grasp(self.world, s, a.block)
@@ -172,15 +194,18 @@ class OptionRefiner:
     def _place(self, s: WorldState, a: Action, p: GoalProposal) -> Refinement:
         labels = a.labels()
         G = p.pose
+        refused = self._refused_at_goal(s, a, G)
+        if refused is not None:
+            return refused
         steps, s = self._approach(s, a, G, PLACE_ALIGN_UP)
         self._stage = labels[2]
         out = physics.release(self.world, s, opened=GRIPPER_OPEN)
         if not out.ok:
             return self._failed(a, out)
         s = out.state
-        if physics.symbolic_state(self.world, s).rests_on(a.block) != a.target:
-            return Refinement(False, f"{a}: {a.block} came to rest but not on {a.target}", kind="wrong_support",
-                              stage=self._stage)
+        wrong = self._wrong_support(a, s)
+        if wrong is not None:
+            return wrong
         steps.append(PlanStep(a, labels[2], np.array(G), s.gripper, np.array([s.q])))
         for label, ups in ((labels[3], (PLACE_ALIGN_UP,)), (labels[4], (PLACE_DONE_UP, *PLACE_DONE_FALLBACKS))):
             self._stage = label
