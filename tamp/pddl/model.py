@@ -17,9 +17,13 @@ class PddlModel:
     facts(symbolic): the ground `state_fluents` expressions that hold in a symbolic state.
     option_of(action_name, object_names): the domain's option for one action of a plan (several
     schemas may map to one option, e.g. one schema per kind of support an object is taken from).
+    obstructs(object_name, option): the ground fact that this object stands in the option's way (the
+    option's preconditions then exclude it until the object is moved); None (the whole callable, or its
+    value for an option) where the model has no such fact.
     """
 
     problem: Any
     state_fluents: tuple
     facts: Callable[[Any], frozenset]
     option_of: Callable[[str, tuple[str, ...]], Any]
+    obstructs: Callable[[str, Any], Any] | None = None

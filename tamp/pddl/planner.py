@@ -80,6 +80,12 @@ class SkeletonPlanner:
         self.timed_out = False  # the last plan() call ran out of its time, rather than finding no plan
         self.satisficing = False  # the optimal search timed out once: the rest of the search is satisficing
 
+    def assume(self, facts) -> None:
+        """Make these facts (ground fluents outside the model's state fluents, e.g. learned obstructions)
+        true in the start state of every later skeleton."""
+        for fact in facts:
+            self.base.set_initial_value(fact, True)
+
     def _problem(self, blocked: list[Binding]):
         p = self.base.clone()
         failed = up.Fluent(FAILED, up.BoolType())

@@ -1,7 +1,8 @@
 """The stacking task model in PDDL (unified-planning objects), for ``--search pddl``: blocks, towers
 with their heights (for `any_stack` goals), pick from the table or from a block, place on a block; in a
-blocks world (surfaces in play) also pick from and place on a surface, place at an `at_pose` goal, and no
-place on a box.
+blocks world (surfaces in play) also pick from and place on a surface, place at an `at_pose` goal, no
+place on a box, and `obstructs(x, b)`: an object the search found in the way of every grasp of b (set by
+`PddlModel.obstructs`; b is picked only when nothing obstructs it, and picking x clears what x obstructs).
 Imported only by the PDDL search; it mirrors `options` (legal_actions, apply, goal_reached)."""
 from __future__ import annotations
 
@@ -91,7 +92,10 @@ def pddl_model(problem: Problem) -> PddlModel:
             return Action("pick", args[0])
         return Action("place", args[0], args[1])
 
-    return PddlModel(p, tuple(fluents), facts, option_of)
+    def obstructs(x: str, a: Action):
+        return extra["obstructs"](blocks[x], blocks[a.block]) if a.kind == "pick" else None
+
+    return PddlModel(p, tuple(fluents), facts, option_of, obstructs if extra else None)
 
 
 def _surface_actions(p, problem: Problem, block, levels, fluents: list, holding, handempty, clear, height,
@@ -137,4 +141,18 @@ def _surface_actions(p, problem: Problem, block, levels, fluents: list, holding,
         acts.append(a)
     p.add_actions(acts)
     fluents += [onsurface, posed]
-    return {"onsurface": onsurface, "posed": posed, "surfaces": surfaces}
+    return {"onsurface": onsurface, "posed": posed, "surfaces": surfaces, "obstructs": _obstruction(p, block)}
+
+
+def _obstruction(p, block):
+    """The fluent `obstructs(x, b)` (not a state fluent: only learned facts set it, in the start state): every
+    pick of b needs no x obstructing it, and every pick of x deletes each `obstructs(x, ·)`."""
+    obstructs = up.Fluent("obstructs", up.BoolType(), x=block, b=block)
+    p.add_fluent(obstructs, default_initial_value=False)
+    v = up.Variable("v", block)
+    for name in ("pick", "unstack", "pick_surface"):
+        a = p.action(name)
+        b = a.parameter("b")
+        a.add_precondition(up.Forall(up.Not(obstructs(v, b)), v))
+        a.add_effect(obstructs(b, v), False, forall=[v])
+    return obstructs
