@@ -169,6 +169,11 @@ class Domain:
     state_drift: Callable[..., str] | None = None
     execution_noise: tuple[float, float] = (0.0, 0.0)  # the expert's (xy m, yaw rad): the --noise default
     apply_option: Callable[[Any, Any], Any] | None = None  # (symbolic, option) -> the symbolic state after it (heuristics)
+    # (world, root WorldState, WorldState, option, [(proposal, its rejected Refinement)]) -> the names of the objects
+    # standing in the way of an option no proposal refined there, to be moved first, as a fact of the root (() when
+    # none, or when they or the option's object moved since root); the PDDL search learns them as the model's
+    # `obstructs` facts. None: the domain finds no obstructions
+    obstructions: Callable[..., tuple] | None = None
 
 
 def known_domains() -> tuple[str, ...]:

@@ -5,7 +5,7 @@ Its modules: `types` and `problem` (the problem and its YAML schema; `problem_pa
 the table or surfaces, obstacles and blocks it shares with the simulator),
 `options` (pick/place options, labels, symbolic state, goal), `contact` (quasi-static grasp and
 release rules), `refine` (an option and key goal -> verified motions), `execute` (the execution
-check), `sim` (execution in Drake's simulator; `sim_build` its plant, `sim_checks` its verdict), `run_option` (one option in the simulator with execution error), `samplers` (geometric and uniform baselines), `expert` (demonstrations), `encoding` (the
+check), `sim` (execution in Drake's simulator; `sim_build` its plant, `sim_checks` its verdict), `run_option` (one option in the simulator with execution error), `obstruction` (which objects stand in the way of a pick), `samplers` (geometric and uniform baselines), `expert` (demonstrations), `encoding` (the
 learned model's tool-pose encoding), `views` (what its per-block heads see of stacked blocks). This module registers them as the `DOMAIN` record.
 """
 from __future__ import annotations
@@ -16,7 +16,7 @@ from ... import arm, motion
 from ...composite import CompositeSampler
 from ...heuristic import HeuristicScorer
 from ...registry import Domain, LearnedHooks, PromptHooks
-from . import contact, options, prompts, refine, samplers, views
+from . import contact, obstruction, options, prompts, refine, samplers, views
 from . import execute as _execute
 from .encoding import GRIPPER_MAX, decode_pose, encode_pose, goal_variants, orientation_error_deg
 
@@ -148,4 +148,5 @@ DOMAIN = Domain(
     state_drift=_state_drift,
     execution_noise=(0.018, 0.18),  # the expert's (expert.ExpertConfig)
     apply_option=options.apply,
+    obstructions=obstruction.learned_obstructors,
 )
