@@ -10,6 +10,10 @@ the deepest option that failed. What an option's proposals refined to is kept pe
 exact continuous state it starts from (`state_key`: every pose, the arm, the grip), so two histories with
 the same symbols never share a refinement.
 
+When no proposal of an option refines, the domain's `obstructions` hook may name the objects in its way (a
+block boxed in by blockers); each becomes the model's `obstructs` fact in the start of every later skeleton, so
+the planner moves them first (failure-informed TAMP, as PDDLStream's "unsafe" facts).
+
 When no skeleton avoids the recorded bindings, they are forgotten and every option gets one more
 round of proposals (PDDLStream's adaptive levels), up to `SearchConfig.proposal_rounds` rounds.
 Budgets are counted: refined proposals (`max_iterations`, reported as `mcts_iterations`, as the
@@ -19,7 +23,7 @@ from __future__ import annotations
 
 import math
 import time
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -69,6 +73,7 @@ class _Choices:
     proposals: list
     results: list
     batches: int = 0
+    failures: list = field(default_factory=list)  # (proposal, its rejected Refinement), in the order refined
 
 
 @dataclass(frozen=True, eq=False)
@@ -101,6 +106,9 @@ class FocusedSearch:
         # (option prefix, state_key of the state it starts from) -> its proposals and what each refined to
         self._cache: dict[tuple, _Choices] = {}
         self.backtracks = 0  # times a step went back to an earlier option's next proposal (all skeletons)
+        self.obstructions: list[tuple[str, object]] = []  # (object, option) the search learned it stands in the way of
+        self._dead_end: tuple | None = None  # (index, state, _Choices) of the deepest option the last _refine gave up on
+        self._examined: set = set()  # (option, state_key) whose obstructions were asked for
 
     def _observe(self, state: WorldState, prev_label: str):
         return self.domain.sampler_observation(self.world, state, prev_label,
@@ -136,9 +144,10 @@ class FocusedSearch:
                 self._cache.clear()
                 continue
             failed_at, refinements = self._refine(skeleton, root_state, rounds, start)
-            plan = None
+            plan, dead_end = None, self._dead_end
             if failed_at is None:
                 plan, failed_at = self._executed(skeleton, refinements, root_state)
+                dead_end = None
             self.skeletons.append(SkeletonRecord(tuple(s.option for s in skeleton), failed_at))
             if plan is not None:
                 self.best = refinements
@@ -148,10 +157,33 @@ class FocusedSearch:
             step = skeleton[failed_at]
             blocked.append(Binding(step.before, step.action, step.args))
             self.bindings.append(blocked[-1])
+            if dead_end is not None and dead_end[0] == failed_at:
+                self._learn(step.option, *dead_end[1:], root_state, planner)
         self.stop_detail = (f"{len(self.skeletons)} skeletons from {self.engine}, {len(self.bindings)} failed "
                             f"bindings ({self.execution_failures} from the execution check), {self.backtracks} backtracks, "
-                            f"up to {rounds} proposal round(s) per option")
+                            f"up to {rounds} proposal round(s) per option{self.obstruction_summary()}")
         return None
+
+    def _learn(self, option, state: WorldState, choices: _Choices, root: WorldState, planner: SkeletonPlanner) -> None:
+        """Ask the domain what stands in the way of an option no proposal refined from `state`; each new
+        obstruction becomes a fact of every later skeleton's start (the option waits until it is moved)."""
+        key = (option, state_key(state))
+        if self.domain.obstructions is None or self.model.obstructs is None or key in self._examined:
+            return
+        self._examined.add(key)
+        for name in self.domain.obstructions(self.world, root, state, option, choices.failures):
+            fact = self.model.obstructs(name, option)
+            if fact is not None and (name, option) not in self.obstructions:
+                self.obstructions.append((name, option))
+                planner.assume([fact])
+
+    def obstruction_summary(self) -> str:
+        """'; learned 2 obstructions: x blocks pick(b), ...' ('' when none was learned)."""
+        if not self.obstructions:
+            return ""
+        n = len(self.obstructions)
+        return (f"; learned {n} obstruction{'s' if n > 1 else ''}: "
+                + ", ".join(f"{name} blocks {option}" for name, option in self.obstructions))
 
     def _executed(self, skeleton: list[SkeletonStep], refinements: list[Refinement], root_state: WorldState
                   ) -> tuple[Plan | None, int | None]:
@@ -180,12 +212,15 @@ class FocusedSearch:
         chosen: list[int] = []  # the proposal index each refined option took
         refinements: list[Refinement] = []
         first_try, deepest, backtracks = 0, -1, 0
+        self._dead_end = None
         while len(refinements) < n:
             i = len(refinements)
             found = self._next_refinement(skeleton, i, states[i], labels[i], rounds, first_try, start)
             if found is None:
                 if self._out_of_budget(start):
                     return -1, refinements
+                if i > deepest:
+                    self._dead_end = (i, states[i], self._cache[self._key(skeleton, i, states[i])])
                 deepest = max(deepest, i)
                 if i == 0 or backtracks >= MAX_BACKTRACKS:
                     return deepest, refinements
@@ -211,8 +246,7 @@ class FocusedSearch:
         expects; None when none does (or a budget ran out). Proposals already refined from this very state
         after this very prefix are not refined again."""
         step = skeleton[i]
-        key = (tuple(s.option for s in skeleton[: i + 1]), state_key(state))
-        choices = self._cache.setdefault(key, _Choices([], []))
+        choices = self._cache.setdefault(self._key(skeleton, i, state), _Choices([], []))
         sym = obs = None
         j = first
         while True:
@@ -239,10 +273,16 @@ class FocusedSearch:
                 good = ref.ok and self.model.facts(self.domain.symbolic_state(self.world, ref.end_state)) == step.after
                 if not good:
                     self.stats.infeasible_proposals += 1
+                    choices.failures.append((choices.proposals[j], ref))
                 choices.results.append(ref if good else None)
             if choices.results[j] is not None:
                 return j, choices.results[j]
             j += 1
+
+    @staticmethod
+    def _key(skeleton: list[SkeletonStep], i: int, state: WorldState) -> tuple:
+        """The cache key of option i's proposals: the option prefix and the continuous state it starts from."""
+        return tuple(s.option for s in skeleton[: i + 1]), state_key(state)
 
     def _out_of_budget(self, start: float) -> bool:
         return (self.stats.mcts_iterations >= self.cfg.max_iterations
