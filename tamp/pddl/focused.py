@@ -107,7 +107,8 @@ class FocusedSearch:
         self._cache: dict[tuple, _Choices] = {}
         self.backtracks = 0  # times a step went back to an earlier option's next proposal (all skeletons)
         self.obstructions: list[tuple[str, object]] = []  # (object, option) the search learned it stands in the way of
-        self._dead_end: tuple | None = None  # (index, state, _Choices) of the deepest option the last _refine gave up on
+        self._dead_end: tuple | None = None  # (index, option, state, _Choices): the deepest option the last
+        # _refine refined every proposal of without success
         self._examined: set = set()  # (option, state_key) whose obstructions were asked for
 
     def _observe(self, state: WorldState, prev_label: str):
@@ -144,38 +145,41 @@ class FocusedSearch:
                 self._cache.clear()
                 continue
             failed_at, refinements = self._refine(skeleton, root_state, rounds, start)
-            plan, dead_end = None, self._dead_end
+            plan = None
             if failed_at is None:
                 plan, failed_at = self._executed(skeleton, refinements, root_state)
-                dead_end = None
             self.skeletons.append(SkeletonRecord(tuple(s.option for s in skeleton), failed_at))
             if plan is not None:
                 self.best = refinements
                 return plan
-            if failed_at < 0:  # out of budget inside the refinement
-                continue
+            explained = self._dead_end is not None and self._learn(*self._dead_end, root_state, planner)
+            if failed_at < 0 or (explained and self._dead_end[0] == failed_at):
+                continue  # out of budget inside the refinement, or the obstruction learned records the failure
             step = skeleton[failed_at]
             blocked.append(Binding(step.before, step.action, step.args))
             self.bindings.append(blocked[-1])
-            if dead_end is not None and dead_end[0] == failed_at:
-                self._learn(step.option, *dead_end[1:], root_state, planner)
         self.stop_detail = (f"{len(self.skeletons)} skeletons from {self.engine}, {len(self.bindings)} failed "
                             f"bindings ({self.execution_failures} from the execution check), {self.backtracks} backtracks, "
                             f"up to {rounds} proposal round(s) per option{self.obstruction_summary()}")
         return None
 
-    def _learn(self, option, state: WorldState, choices: _Choices, root: WorldState, planner: SkeletonPlanner) -> None:
+    def _learn(self, index: int, option, state: WorldState, choices: _Choices, root: WorldState,
+               planner: SkeletonPlanner) -> bool:
         """Ask the domain what stands in the way of an option no proposal refined from `state`; each new
-        obstruction becomes a fact of every later skeleton's start (the option waits until it is moved)."""
+        obstruction becomes a fact of every later skeleton's start (the option waits until it is moved).
+        Whether one was learned (then it, not a failed binding, records the failure)."""
         key = (option, state_key(state))
         if self.domain.obstructions is None or self.model.obstructs is None or key in self._examined:
-            return
+            return False
         self._examined.add(key)
+        learned = False
         for name in self.domain.obstructions(self.world, root, state, option, choices.failures):
             fact = self.model.obstructs(name, option)
             if fact is not None and (name, option) not in self.obstructions:
                 self.obstructions.append((name, option))
                 planner.assume([fact])
+                learned = True
+        return learned
 
     def obstruction_summary(self) -> str:
         """'; learned 2 obstructions: x blocks pick(b), ...' ('' when none was learned)."""
@@ -217,10 +221,11 @@ class FocusedSearch:
             i = len(refinements)
             found = self._next_refinement(skeleton, i, states[i], labels[i], rounds, first_try, start)
             if found is None:
+                choices = self._cache[self._key(skeleton, i, states[i])]
+                if i > deepest and choices.batches >= rounds and len(choices.results) == len(choices.proposals):
+                    self._dead_end = (i, skeleton[i].option, states[i], choices)  # all refined (the budget may end too)
                 if self._out_of_budget(start):
                     return -1, refinements
-                if i > deepest:
-                    self._dead_end = (i, states[i], self._cache[self._key(skeleton, i, states[i])])
                 deepest = max(deepest, i)
                 if i == 0 or backtracks >= MAX_BACKTRACKS:
                     return deepest, refinements
