@@ -66,3 +66,26 @@ def test_blocking_the_only_way_to_a_three_block_tower_leaves_no_skeleton():
     skeleton_checks(model, start, first, goal)
     place = next(s for s in first if s.option == Action("place", "red", "blue"))
     assert planner.plan([Binding(place.before, place.action, place.args)]) is None
+
+
+def test_a_learned_obstruction_puts_the_move_of_its_object_before_the_pick_it_blocks():
+    """A blocks world: with `obstructs(blocker, a)` assumed, the skeleton picks the blocker before a (and
+    picking the blocker frees a); a problem without surfaces has no obstructions to learn."""
+    from tamp.domains.stack.problem import parse_stack
+    from tests.tamp.domains.stack.test_blocksworld import BLOCKER, world
+
+    p = parse_stack(world([{"name": "a", "size": 0.045, "on": "table_nx", "position": [-0.5, 0.0]},
+                           {"name": "blocker", "size": BLOCKER, "on": "table_nx", "position": [-0.5, 0.07]}],
+                          {"on": [["a", "table_py"], ["blocker", "table_nx"]]}), "<w>", 0)
+    model = pddl_model(p)
+    start = SymbolicState(("a", "blocker"), frozenset(), surfaces=p.surface_names,
+                          on_surface=frozenset({("a", "table_nx"), ("blocker", "table_nx")}), boxes=frozenset({"blocker"}))
+    planner = SkeletonPlanner(model, model.facts(start), engine="fast-downward")
+    assert [s.option for s in planner.plan([])] == [Action("pick", "a"), Action("place", "a", "table_py")]
+    assert model.obstructs("blocker", Action("place", "a", "table_py")) is None
+    planner.assume([model.obstructs("blocker", Action("pick", "a"))])
+    skeleton = planner.plan([])
+    assert [s.option for s in skeleton] == [Action("pick", "blocker"), Action("place", "blocker", "table_nx"),
+                                            Action("pick", "a"), Action("place", "a", "table_py")]
+    skeleton_checks(model, start, skeleton, p.goal)
+    assert pddl_model(make_problem()).obstructs is None

@@ -1,0 +1,30 @@
+"""Failure-informed skeletons: a goal block boxed in by blockers (no top-down grasp is collision-free) is
+picked once the PDDL search has learned which blocker obstructs it and moved that blocker first (without
+the obstruction, failed bindings send the planner to move the far blockers, and 30 iterations end first)."""
+import pytest
+
+from tamp.domains.stack.problem import parse_stack
+from tests.tamp.domains.stack.test_obstruction import boxed_in
+
+pytest.importorskip("unified_planning", reason="the PDDL extra is not installed (pip install -e '.[pddl]')")
+
+
+def _solve(max_iterations: int):
+    from tamp.solver import solve
+
+    return solve(parse_stack(boxed_in(), "<w>", 0), "geometric", seed=0, search="pddl", verify="kinematic",
+                 max_iterations=max_iterations)
+
+
+def test_a_boxed_in_block_is_picked_after_the_blocker_in_its_way_is_moved():
+    r = _solve(30)
+    assert r.success, r.reason
+    options = [str(o) for o in r.plan.options]
+    assert options[0] in ("pick(bx)", "pick(by)") and options[2:] == ["pick(a)", "place(a,on=table_py)"]
+    assert r.search.obstructions == [(options[0][5:-1], r.plan.options[2])]
+
+
+def test_a_search_out_of_budget_names_the_obstructions_it_learned():
+    r = _solve(8)  # one round of proposals of pick(a), all rejected
+    assert not r.success
+    assert "learned 1 obstruction: by blocks pick(a)" in r.reason
