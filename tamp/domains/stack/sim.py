@@ -48,7 +48,7 @@ from pydrake.trajectories import PiecewisePolynomial
 from ...arm.ur5 import GRIPPER_MAX
 from ...simulation import PhysicsResult, contact_forces
 from ...state import WorldState
-from .contact import symbolic_state
+from .contact import grasp_dz, symbolic_state
 from .sim_build import (  # noqa: F401  (the parameters are re-exported: sim.TIME_STEP, ...)
     TIME_STEP, BLOCK_MASS_KG, BLOCK_FRICTION, PAD_FRICTION, TABLE_FRICTION, BLOCK_HYDRO_MODULUS,
     HUNT_CROSSLEY, POINT_STIFFNESS, FINGER_FORCE_N, SQUEEZE, GRIPPER_RAMP_S, ARM_KP, ARM_KD, ARM_TORQUE_LIMIT,
@@ -212,9 +212,9 @@ class _Run:
             if sub == "close_gripper" and held is not None:
                 X_tcp, poses = self.read()
                 rel = np.linalg.inv(X_tcp) @ poses[held]
-                if np.linalg.norm(rel[:3, 3]) > GRASP_OFF_M:
-                    reason = (f"the gripper closed beside {held} ({100*np.linalg.norm(rel[:3, 3]):.1f} cm off the TCP) "
-                              f"at t={self.t:.1f} s")
+                off = grasp_offset(self.problem, held, rel)
+                if off > GRASP_OFF_M:
+                    reason = f"the gripper closed beside {held} ({100 * off:.1f} cm off the TCP) at t={self.t:.1f} s"
                     break
                 self.held_rel[held] = rel
             if sub == "open_gripper":
@@ -313,9 +313,15 @@ def simulate_option(problem, plan, start_state: WorldState, *, time_step: float 
     held = None
     candidates = ({start_state.held} | {s.action.block for s in plan.steps}) - set(run.placed) - {None}
     for name in sorted(candidates):  # a block still between closed fingers is held, with its measured grasp
-        if np.linalg.norm((np.linalg.inv(X_tcp) @ poses[name])[:3, 3]) <= GRASP_OFF_M and g < GRIPPER_MAX - 1e-3:
+        if grasp_offset(problem, name, np.linalg.inv(X_tcp) @ poses[name]) <= GRASP_OFF_M and g < GRIPPER_MAX - 1e-3:
             held = name
     resting = {n: (P if n == held else upright(P)) for n, P in poses.items()}
     grasp = np.linalg.inv(X_tcp) @ poses[held] if held is not None else None
     state = WorldState(q=q, gripper=g, object_poses=resting, held=held, grasp=grasp)
     return OptionRun(reason, state, run.sim_t, time.perf_counter() - wall0, run.frames, run.max_contact)
+
+
+def grasp_offset(problem, name: str, rel: np.ndarray) -> float:
+    """How far (m) a block at `rel` in the tool frame lies from where a grasp holds it: the TCP for a cube, the
+    TCP less `contact.grasp_dz` along the approach axis for a tall box (held at its top, its centre below)."""
+    return float(np.linalg.norm(rel[:3, 3] - [0.0, 0.0, grasp_dz(problem.block(name))]))

@@ -148,3 +148,18 @@ def test_an_empty_plan_settles_the_scene_and_is_judged_like_any_other(solved):
     assert set(res.final_poses) == set(problem.block_names)
     for name, pose in res.final_poses.items():
         assert np.linalg.norm(pose[:3, 3] - start.object_poses[name][:3, 3]) < 0.005
+
+
+def test_a_tall_box_held_at_its_top_is_in_the_grasp():
+    """The simulator's grasp check measures from where the grasp holds a block: a box 10 cm tall is held at
+    its top, its centre 2.75 cm below the TCP (contact.grasp_dz), which is in the grasp; a cube there is not."""
+    from tamp.domains.stack.problem import parse_stack
+    from tamp.domains.stack.sim import GRASP_OFF_M, grasp_offset
+    from tests.tamp.domains.stack.test_blocksworld import BLOCKER, world
+
+    p = parse_stack(world([{"name": "box", "size": BLOCKER, "on": "table_nx", "position": [-0.5, 0.0]},
+                           {"name": "cube", "size": 0.045, "on": "table_nx", "position": [-0.5, 0.2]}],
+                          {"on": [["cube", "table_py"]]}), "<w>", 0)
+    below = np.eye(4)
+    below[2, 3] = 0.0275  # the tool frame's z points down, along the approach
+    assert grasp_offset(p, "box", below) < 1e-9 < GRASP_OFF_M < grasp_offset(p, "cube", below)
