@@ -10,6 +10,10 @@ the deepest option that failed. What an option's proposals refined to is kept pe
 exact continuous state it starts from (`state_key`: every pose, the arm, the grip), so two histories with
 the same symbols never share a refinement.
 
+When no proposal of an option refines, the domain's `obstructions` hook may name the objects in its way (a
+block boxed in by blockers); each becomes the model's `obstructs` fact in the start of every later skeleton, so
+the planner moves them first (failure-informed TAMP, as PDDLStream's "unsafe" facts).
+
 When no skeleton avoids the recorded bindings, they are forgotten and every option gets one more
 round of proposals (PDDLStream's adaptive levels), up to `SearchConfig.proposal_rounds` rounds.
 Budgets are counted: refined proposals (`max_iterations`, reported as `mcts_iterations`, as the
@@ -19,7 +23,7 @@ from __future__ import annotations
 
 import math
 import time
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -69,6 +73,7 @@ class _Choices:
     proposals: list
     results: list
     batches: int = 0
+    failures: list = field(default_factory=list)  # (proposal, its rejected Refinement), in the order refined
 
 
 @dataclass(frozen=True, eq=False)
@@ -101,6 +106,10 @@ class FocusedSearch:
         # (option prefix, state_key of the state it starts from) -> its proposals and what each refined to
         self._cache: dict[tuple, _Choices] = {}
         self.backtracks = 0  # times a step went back to an earlier option's next proposal (all skeletons)
+        self.obstructions: list[tuple[str, object]] = []  # (object, option) the search learned it stands in the way of
+        self._dead_end: tuple | None = None  # (index, option, state, _Choices): the deepest option the last
+        # _refine refined every proposal of without success
+        self._examined: set = set()  # (option, state_key) whose obstructions were asked for
 
     def _observe(self, state: WorldState, prev_label: str):
         return self.domain.sampler_observation(self.world, state, prev_label,
@@ -143,17 +152,44 @@ class FocusedSearch:
             if plan is not None:
                 self.best = refinements
                 return plan
-            if failed_at < 0:  # out of budget inside the refinement
-                continue
+            explained = self._dead_end is not None and self._learn(*self._dead_end, root_state, planner)
+            if failed_at < 0 or (explained and self._dead_end[0] == failed_at):
+                continue  # out of budget inside the refinement, or the obstruction learned records the failure
             step = skeleton[failed_at]
             blocked.append(Binding(step.before, step.action, step.args))
             self.bindings.append(blocked[-1])
         self.stop_detail = (f"{len(self.skeletons)} skeletons from {self.engine}, {len(self.bindings)} failed "
                             f"bindings ({self.execution_failures} from the execution check), {self.backtracks} backtracks, "
-                            f"up to {rounds} proposal round(s) per option"
+                            f"up to {rounds} proposal round(s) per option{self.obstruction_summary()}"
                             + (f"; {planner.inapplicable} plan(s) of {self.engine} did not apply in the model and were "
                                "dropped" if planner.inapplicable else ""))
         return None
+
+    def _learn(self, index: int, option, state: WorldState, choices: _Choices, root: WorldState,
+               planner: SkeletonPlanner) -> bool:
+        """Ask the domain what stands in the way of an option no proposal refined from `state`; each new
+        obstruction becomes a fact of every later skeleton's start (the option waits until it is moved).
+        Whether one was learned (then it, not a failed binding, records the failure)."""
+        key = (option, state_key(state))
+        if self.domain.obstructions is None or self.model.obstructs is None or key in self._examined:
+            return False
+        self._examined.add(key)
+        learned = False
+        for name in self.domain.obstructions(self.world, root, state, option, choices.failures):
+            fact = self.model.obstructs(name, option)
+            if fact is not None and (name, option) not in self.obstructions:
+                self.obstructions.append((name, option))
+                planner.assume([fact])
+                learned = True
+        return learned
+
+    def obstruction_summary(self) -> str:
+        """'; learned 2 obstructions: x blocks pick(b), ...' ('' when none was learned)."""
+        if not self.obstructions:
+            return ""
+        n = len(self.obstructions)
+        return (f"; learned {n} obstruction{'s' if n > 1 else ''}: "
+                + ", ".join(f"{name} blocks {option}" for name, option in self.obstructions))
 
     def _executed(self, skeleton: list[SkeletonStep], refinements: list[Refinement], root_state: WorldState
                   ) -> tuple[Plan | None, int | None]:
@@ -182,10 +218,14 @@ class FocusedSearch:
         chosen: list[int] = []  # the proposal index each refined option took
         refinements: list[Refinement] = []
         first_try, deepest, backtracks = 0, -1, 0
+        self._dead_end = None
         while len(refinements) < n:
             i = len(refinements)
             found = self._next_refinement(skeleton, i, states[i], labels[i], rounds, first_try, start)
             if found is None:
+                choices = self._cache[self._key(skeleton, i, states[i])]
+                if i > deepest and choices.batches >= rounds and len(choices.results) == len(choices.proposals):
+                    self._dead_end = (i, skeleton[i].option, states[i], choices)  # all refined (the budget may end too)
                 if self._out_of_budget(start):
                     return -1, refinements
                 deepest = max(deepest, i)
@@ -213,8 +253,7 @@ class FocusedSearch:
         expects; None when none does (or a budget ran out). Proposals already refined from this very state
         after this very prefix are not refined again."""
         step = skeleton[i]
-        key = (tuple(s.option for s in skeleton[: i + 1]), state_key(state))
-        choices = self._cache.setdefault(key, _Choices([], []))
+        choices = self._cache.setdefault(self._key(skeleton, i, state), _Choices([], []))
         sym = obs = None
         j = first
         while True:
@@ -241,10 +280,16 @@ class FocusedSearch:
                 good = ref.ok and self.model.facts(self.domain.symbolic_state(self.world, ref.end_state)) == step.after
                 if not good:
                     self.stats.infeasible_proposals += 1
+                    choices.failures.append((choices.proposals[j], ref))
                 choices.results.append(ref if good else None)
             if choices.results[j] is not None:
                 return j, choices.results[j]
             j += 1
+
+    @staticmethod
+    def _key(skeleton: list[SkeletonStep], i: int, state: WorldState) -> tuple:
+        """The cache key of option i's proposals: the option prefix and the continuous state it starts from."""
+        return tuple(s.option for s in skeleton[: i + 1]), state_key(state)
 
     def _out_of_budget(self, start: float) -> bool:
         return (self.stats.mcts_iterations >= self.cfg.max_iterations

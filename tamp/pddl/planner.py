@@ -81,6 +81,12 @@ class SkeletonPlanner:
         self.satisficing = False  # the optimal search timed out once: the rest of the search is satisficing
         self.inapplicable = 0  # plans the engine returned that do not apply in the model (seen once, under load)
 
+    def assume(self, facts) -> None:
+        """Make these facts (ground fluents outside the model's state fluents, e.g. learned obstructions)
+        true in the start state of every later skeleton."""
+        for fact in facts:
+            self.base.set_initial_value(fact, True)
+
     def _problem(self, blocked: list[Binding]):
         p = self.base.clone()
         failed = up.Fluent(FAILED, up.BoolType())
