@@ -8,7 +8,9 @@ DIR is their ``experiments/blocks_world/data_generation`` folder (every set in i
 is named after it). Each file is read by tamp.problem.load_problem (the drake-tamp importer,
 tamp/domains/stack/drake_tamp.py), planned with each sampler and search under the time limit (our search's
 iteration budget is lifted so that the clock decides, as it did for them), and every plan found is executed
-and verified in physics (tamp.solver.solve with verify="physics"): solved means verified. Per set, sampler
+and verified in physics (tamp.solver.solve with verify="physics"): solved means verified, and planned within the
+time limit (the search checks its clock between refinements, so a plan may come a little late: that counts as
+unsolved). Per set, sampler
 and search: solved of N, mean and median planning time of the solved, median motion calls of the solved,
 solved per goal-stack height; problems with an object our UR5 cannot take from above (the importer's
 `unreachable`; their scene is for a Panda) are counted apart, named, and not in N. A file that fails to
@@ -166,8 +168,11 @@ def run_one(path: Path, set_name: str, sampler: str, search: str, time_limit: fl
     except UserError as err:  # the sampler refused the problem: it counts as failing on it
         row["reason"] = " ".join(str(err).split())
         return row
-    row.update(solved=bool(result.success), time_s=result.stats.plan_time_s, motion_calls=result.stats.motion_calls,
-               reason=result.reason)
+    late = result.success and result.stats.plan_time_s > time_limit  # the last refinement ran past the limit
+    row.update(solved=bool(result.success) and not late, time_s=result.stats.plan_time_s,
+               motion_calls=result.stats.motion_calls,
+               reason=(f"planned and verified, but in {result.stats.plan_time_s:.1f} s: past the {time_limit:g} s limit"
+                       if late else result.reason))
     return row
 
 

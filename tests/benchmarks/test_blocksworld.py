@@ -97,3 +97,18 @@ def test_a_limited_run_spans_the_set_from_its_first_to_its_last_file():
     picked = bw.evenly_spaced(names, 5)
     assert picked == ["000", "025", "050", "074", "099"]
     assert bw.evenly_spaced(names[:3], 5) == names[:3] and bw.evenly_spaced(names, 1) == ["000"]
+
+
+@pytest.mark.parametrize("plan_time, solved", [(89.0, True), (94.2, False)])
+def test_a_plan_found_past_the_time_limit_counts_as_unsolved(monkeypatch, plan_time, solved):
+    """The search checks its clock between refinements, so a verified plan may come after the limit: it is
+    not counted (their counts are of problems solved within 90 s)."""
+    from types import SimpleNamespace
+
+    import tamp.solver
+
+    result = SimpleNamespace(success=True, reason="", stats=SimpleNamespace(plan_time_s=plan_time, motion_calls=9))
+    monkeypatch.setattr(tamp.solver, "solve", lambda *a, **k: result)
+    row = bw.run_one(ROOT / "problems" / "blocksworld_example.yaml", "mine", "geometric", "pddl", 90.0, 0)
+    assert row["solved"] is solved and row["time_s"] == plan_time
+    assert ("past the 90 s limit" in row["reason"]) is not solved
