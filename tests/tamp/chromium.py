@@ -41,12 +41,13 @@ def require(why: str) -> str:
 
 
 def screenshot(page: Path | str, png: Path, *, size: tuple[int, int] = (800, 600), budget_ms: int = 5000,
-               timeout_s: float = 90.0, attempts: int = 2) -> np.ndarray:
+               timeout_s: float = 60.0, attempts: int = 3) -> np.ndarray:
     """Render `page` (a file, or an http URL) headless after `budget_ms` of virtual time.
 
     Saves the screenshot to `png` and returns it as RGB floats in [0, 1], shape (H, W, 3).
     A run that hangs past `timeout_s` is retried up to `attempts` times in all (on a live
-    websocket page headless Chromium's virtual clock occasionally stalls).
+    websocket page headless Chromium's virtual clock occasionally stalls; a clean CI run once saw two
+    stalls in a row on a static page, where a screenshot takes about 3 s).
     """
     import matplotlib.image
 
