@@ -22,7 +22,6 @@ import os
 from dataclasses import dataclass
 from typing import Any
 
-import numpy as np
 
 from ...schema import Where, describe, expect_list, expect_mapping, expect_number, expect_str, expect_vec
 
@@ -165,11 +164,9 @@ def goal_stack_height(ours: dict) -> int:
 
 
 def _reachable(centre, yaw: float) -> bool:
-    from ...arm.ur5 import tcp_inverse
-    from .samplers import top_down  # the geometric sampler's grasp
+    from .samplers import reaches_top_down  # the geometric sampler's grasp
 
-    return any(tcp_inverse(top_down(np.asarray(centre, float), yaw + m * math.pi / 2))
-               for m in range(REACH_YAWS))
+    return reaches_top_down(centre, yaw, turns=REACH_YAWS)
 
 
 # --------------------------------------------------------------------------------------------

@@ -16,13 +16,14 @@ from ...state import WorldState
 from . import contact
 from .options import Action
 from .refine import PICK_ALIGN_UP, raised
+from .world import PARK_Z
 
 # The rules a proposal's approach fails by when something stands in its way (tamp.motion, tamp.arm, contact).
 COLLISION_KINDS = frozenset({"goal_collision", "straight_line_collision", "finger_collision"})
 NEAR_M = 0.25  # m: a candidate's centre lies this close (in xy) to the block's
 MAX_CANDIDATES = 6  # the nearest candidates examined
 MAX_PROPOSALS = 8  # the collision-rejected proposals examined (in the order they were refined: best score first)
-PARK = pose_matrix((0.0, 0.0, -5.0))  # where a removed object is put for the test (as contact.grasp parks one)
+PARK = pose_matrix((0.0, 0.0, PARK_Z))  # where a removed object is put for the test (as the world parks a held one)
 
 
 def approach_clear(world, state: WorldState, block: str, G: np.ndarray) -> bool:

@@ -153,10 +153,11 @@ def goal_height_above(problem, block: str) -> float:
     return height
 
 
-def _reaches_top_down(xy, z: float, yaw: float) -> bool:
-    """Whether the UR5 reaches a top-down tool pose at (xy, z) at this yaw or a quarter turn of it (closed-form IK)."""
+def reaches_top_down(position, yaw: float, turns: int = 4) -> bool:
+    """Whether the UR5 reaches the top-down tool pose at `position` turned by `yaw` or by one of its next
+    `turns - 1` quarter turns (closed-form IK, within the joint limits)."""
     from ...arm.ur5 import tcp_inverse
-    return any(tcp_inverse(top_down([xy[0], xy[1], z], yaw + m * np.pi / 2)) for m in range(2))
+    return any(tcp_inverse(top_down(np.asarray(position, float), yaw + m * np.pi / 2)) for m in range(turns))
 
 
 def surface_spots(problem, state: WorldState, block: str, surface: str, k: int,
@@ -188,7 +189,7 @@ def surface_spots(problem, state: WorldState, block: str, surface: str, k: int,
         if not REACH_M[0] + 0.05 <= float(np.hypot(*xy)) <= REACH_M[1] - 0.05:
             continue
         mine = _corners(xy, yaw, spec.dims[:2])
-        reaches = _reaches_top_down(xy, reach_z, yaw)
+        reaches = reaches_top_down([xy[0], xy[1], reach_z], yaw, turns=2)
         taken = others + [c for _, c in (out if reaches else beyond)]  # each spot keeps clear of its kind too
         if all(footprint_gap(mine, o) >= SPOT_CLEARANCE for o in taken):
             (out if reaches else beyond).append((np.array([xy[0], xy[1], z]), mine))

@@ -130,20 +130,25 @@ def test_boxes_overlap_is_a_separating_axis_test():
     assert not boxes_overlap(A, h, pose_matrix((0.061, 0.0, 0.0), np.pi / 4), h)
 
 
+def _beside_the_held_block(world, plan: Plan):
+    """Halfway through the transfer: (its step index, the step, q there, the centre of a 2 cm cube 0.5 mm beside
+    the held block along the pads' width (clear of the fingers), the held block's yaw)."""
+    i = _index(plan, "align_with_stack")
+    step = plan.steps[i]
+    q = step.trajectory.q[len(step.trajectory.q) // 2]
+    X_tcp = world.fk(q)
+    B = X_tcp @ step.start_state.grasp
+    c = B[:3, 3] + X_tcp[:3, 0] * (0.025 + 0.01 + 0.0005)
+    return i, step, q, c, float(np.arctan2(B[1, 0], B[0, 0]))
+
+
 def test_a_held_block_grazing_an_obstacle_fails_though_the_smaller_checker_box_clears_it(solved):
     """The checker's held box is 2 mm smaller per face (world.HELD_MARGIN); execution checks the true
     box against obstacles (a graze Drake's simulator rejects)."""
     from tamp.domains.stack.world import World
     from tamp.types import ObstacleSpec
     world, start, plan = solved
-    i = _index(plan, "align_with_stack")
-    step = plan.steps[i]
-    q = step.trajectory.q[len(step.trajectory.q) // 2]
-    X_tcp = world.fk(q)
-    B = X_tcp @ step.start_state.grasp
-    # a 2 cm cube 0.5 mm beside the held block along the pads' width (clear of the fingers)
-    c = B[:3, 3] + X_tcp[:3, 0] * (0.025 + 0.01 + 0.0005)
-    yaw = float(np.arctan2(B[1, 0], B[0, 0]))
+    i, step, q, c, yaw = _beside_the_held_block(world, plan)
     near = ObstacleSpec("post", (0.02, 0.02, 0.02), tuple(c), yaw)
     w2 = World(replace(world.problem, obstacles=world.problem.obstacles + (near,)), render=False)
     assert w2.collision_free(q, step.start_state.with_q(q))  # the smaller checker box passes it
@@ -161,13 +166,7 @@ def test_a_transfer_grazing_another_block_fails_though_the_smaller_checker_box_c
     from tamp.geometry import pose_matrix
 
     world, start, plan = solved
-    i = _index(plan, "align_with_stack")
-    step = plan.steps[i]
-    q = step.trajectory.q[len(step.trajectory.q) // 2]
-    X_tcp = world.fk(q)
-    B = X_tcp @ step.start_state.grasp
-    c = B[:3, 3] + X_tcp[:3, 0] * (0.025 + 0.01 + 0.0005)  # a 2 cm cube 0.5 mm beside the held block
-    yaw = float(np.arctan2(B[1, 0], B[0, 0]))
+    i, step, q, c, yaw = _beside_the_held_block(world, plan)
     w2 = World(replace(world.problem, blocks=world.problem.blocks + (BlockSpec("pebble", (0.5, 0.5, 0.5, 1.0), 0.02, tuple(c), yaw),)),
                render=False)
     poses = dict(step.start_state.object_poses, pebble=pose_matrix(c, yaw))
