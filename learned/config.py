@@ -20,6 +20,9 @@ from dataclasses import dataclass
 from typing import Any, Mapping
 
 NORMS = ("group", "batch", "instance", "none")
+# Inference reads this many modes of an object's heatmap apart, each its own hypotheses (TargetLocator.modes):
+# the whole map's expectation, which training reads, can land between two blocks of similar colour.
+LOCATE_MODES = 2
 
 
 @dataclass(frozen=True)

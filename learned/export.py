@@ -23,6 +23,7 @@ from torch import nn
 from tamp.cli import UserError, run_main
 from tamp.fileio import write_bytes_atomic
 
+from .config import LOCATE_MODES
 from .model import GoalPredictor, load_checkpoint
 from .onnx_runtime import graph_paths, sha256_of
 
@@ -47,13 +48,11 @@ class _Imagine(nn.Module):
         super().__init__()
         self.model = model
 
-    def forward(self, h, f_full, ee, action, noise=None, prompt=None, goal=None):
+    def forward(self, h, f_full, ee, action, noise=None, prompt=None, goal=None, levels=None):
         out = self.model.imagine(h, [None, None, f_full], ee, action, noise, images=False, heatmap_logp=False,
-                                 prompt=prompt, goal=goal)
-        score = out["value_next"]
-        if out.get("confidence_logits") is not None:
-            score = score * torch.softmax(out["confidence_logits"], dim=-1)
-        return out["arm"], score
+                                 prompt=prompt, goal=goal, modes=LOCATE_MODES, levels=levels)
+        arm, score, _ = self.model.scored_poses(out, action.shape[0])
+        return arm, score
 
 
 class _Prior(nn.Module):
@@ -74,7 +73,8 @@ def export(weights: str | Path) -> dict[str, Path]:
     model, ckpt = load_checkpoint(weights)
     cfg = model.cfg
     meta = {"source_sha256": sha256_of(weights), "vocabulary": json.dumps(list(ckpt.get("vocabulary") or [])),
-            "domain": json.dumps(ckpt.get("domain")), "config": json.dumps(cfg.to_dict())}
+            "domain": json.dumps(ckpt.get("domain")), "config": json.dumps(cfg.to_dict()),
+            "locate_modes": str(LOCATE_MODES)}
     s = cfg.image_size
     image, ee, grip, prev = torch.rand(1, 3, s, s), torch.rand(1, 6), torch.rand(1, 1), torch.zeros(1, dtype=torch.long)
     paths = graph_paths(weights)
@@ -104,6 +104,12 @@ def export(weights: str | Path) -> dict[str, Path]:
         if goal is not None:
             inputs += (goal,)
             names.append("goal")
+        if model.camera_ray is not None and model.object_height is not None:  # heights read at rest levels
+            if len(inputs) != 7:
+                raise UserError(f"{weights}: exporting a camera-anchored model needs its noise, prompt and goal inputs")
+            inputs += (torch.tensor([0.025, 0.075, 0.125]),)
+            names.append("levels")
+            axes["levels"] = {0: "levels"}
         torch.onnx.export(_Imagine(model), inputs, graphs["imagine"], dynamo=False, opset_version=OPSET,
                           input_names=names, output_names=["arm", "score"],
                           dynamic_axes={**axes, "arm": {0: "rows"}, "score": {0: "rows"}})

@@ -75,6 +75,30 @@ class SpatialSoftArgmax(nn.Module):
         ey = (p.sum(3) * ys).sum(-1)
         return torch.stack([ex, ey], dim=-1).flatten(1)
 
+    def modes(self, x: Tensor, m: int, nms: int = 4, window: int = 3) -> tuple[Tensor, Tensor]:
+        """The m strongest modes of one heatmap per row, x (B,1,H,W): each mode's own expected (x, y) over the
+        (2 window + 1)^2 pixels around its peak, (B, m, 2), and the probability mass there, (B, m).
+
+        The expectation over the whole map (forward) lands between two modes when the map has two (e.g. two
+        blocks of similar colour) and is pulled toward a diffuse tail; at inference each mode is read apart.
+        Peaks are local maxima over (2 nms + 1)^2 pixels; with fewer than m peaks the rest are other pixels."""
+        b, _, hh, ww = x.shape
+        p = torch.softmax(x.flatten(2) / self.log_temperature.exp(), dim=-1).view(b, hh, ww)
+        peak = p == F.max_pool2d(p[:, None], 2 * nms + 1, 1, nms)[:, 0]
+        top = torch.topk(torch.where(peak, p, p - 1.0).flatten(1), m, dim=-1).indices  # (B, m) flat pixel
+        py, px = torch.div(top, ww, rounding_mode="floor"), top % ww
+        iy = torch.arange(hh, device=x.device)[None, None, :]
+        ix = torch.arange(ww, device=x.device)[None, None, :]
+        in_y = ((iy - py[..., None]).abs() <= window).to(p.dtype)  # (B, m, H)
+        in_x = ((ix - px[..., None]).abs() <= window).to(p.dtype)  # (B, m, W)
+        local = p[:, None] * in_y[..., :, None] * in_x[..., None, :]  # (B, m, H, W)
+        mass = local.sum((2, 3))
+        local = local / mass.clamp_min(1e-12)[..., None, None]
+        ys = torch.linspace(-1.0, 1.0, hh, device=x.device, dtype=x.dtype)
+        xs = torch.linspace(-1.0, 1.0, ww, device=x.device, dtype=x.dtype)
+        ex, ey = (local.sum(2) * xs).sum(-1), (local.sum(3) * ys).sum(-1)
+        return torch.stack([ex, ey], dim=-1), mass
+
 
 class Encoder(nn.Module):
     """f_enc(image, ee, gripper, prev_label) -> h (B, h_dim) and skip maps [f_S/4, f_S/2, f_S]."""
@@ -141,6 +165,15 @@ class TargetLocator(nn.Module):
         with logp=False, as inference needs only the coordinates)."""
         heat = self.heatmaps(f_full, action, prompt)
         return self.soft_argmax(heat), (self.soft_argmax.logits(heat[:, :2]) if logp else None)
+
+    def modes(self, f_full: Tensor, action: Tensor, m: int, prompt: Tensor | None = None) -> tuple[Tensor, Tensor]:
+        """The 2K coordinates once per mode of the first (the object's) heatmap, (B, m, 2K): that mode's own
+        expectation in place of the first keypoint, the other keypoints as `forward` reads them; and each
+        mode's probability mass (B, m). Inference only: training reads the whole map (forward)."""
+        heat = self.heatmaps(f_full, action, prompt)
+        where, mass = self.soft_argmax.modes(heat[:, :1], m)
+        rest = self.soft_argmax(heat)[:, None, 2:].expand(-1, m, -1)
+        return torch.cat([where, rest], dim=-1), mass
 
 
 class Transform(nn.Module):

@@ -31,6 +31,12 @@ from .config import ModelConfig, get_config
 from .layers import (ConvBlock, Decoder, Encoder, ObjectHeight, ObjectYaw, SpatialSoftArgmax,  # noqa: F401 - re-exported
                      TargetLocator, Transform, _head)
 
+# Inference at rest levels (`GoalPredictor.imagine` with `levels`): a located object's height is read as the
+# LEVEL_CHOICES levels nearest the height head's reading, each weighted by a Gaussian of LEVEL_SIGMA_M around it.
+# The head reads blocks on the table and one block up within a few mm, blocks higher up by up to a level low
+# (rare in the training data).
+LEVEL_CHOICES = 2
+LEVEL_SIGMA_M = 0.02
 ANCHOR_DIM = 3  # the object anchor is a position: the first three pose dimensions (x, y, z)
 
 __all__ = ["GoalPredictor", "Encoder", "Transform", "Decoder", "SpatialSoftArgmax",
@@ -261,19 +267,43 @@ class GoalPredictor(nn.Module):
 
     def imagine(self, h: Tensor, skips: list[Tensor], ee: Tensor, action: Tensor, noise: Tensor | None = None,
                 images: bool = True, heatmap_logp: bool = True, prompt: Tensor | None = None,
-                goal: Tensor | None = None) -> dict[str, Any]:
+                goal: Tensor | None = None, modes: int = 0, levels: Tensor | None = None) -> dict[str, Any]:
         """The goals of `action` (B,) imagined from an encoded state (`encode`'s h and skips and the encoded
         tool pose ee, B rows, or one row shared by all B actions): forward's outputs but value,
         value_logits, prior_logits and h; without "image" when images=False (a planner that needs only
-        the poses skips the decoder's convolutions), locate_logp None with heatmap_logp=False."""
+        the poses skips the decoder's convolutions), locate_logp None with heatmap_logp=False.
+
+        `modes` > 0 (inference, a model with target keypoints): each row is imagined once per mode of its
+        object's heatmap (`TargetLocator.modes`), rows b * modes + j, with "mode_mass" (B * modes,) the
+        mode's probability; `scored_poses` folds them back into hypotheses of their row. With `levels` too
+        (L >= 2 world heights an object can rest at) and a camera-anchored height head, each mode is imagined
+        at the LEVEL_CHOICES levels nearest the height read there instead (`_at_levels`)."""
         b = action.shape[0]
         if noise is None:
             noise = self.sample_noise(b, h.device)
-        target, heat_logp = self.locate(skips[2], action, heatmap_logp, prompt)
+        height = None
+        if modes and self.locator is not None:
+            target, mass = self.locator.modes(skips[2], action, modes, prompt)
+            target, mass, heat_logp = target.flatten(0, 1), mass.flatten(), None
+            rows = [action, noise, prompt, ee, h, goal]
+            action, noise, prompt, ee, h, goal = _each_row(rows, b, modes)
+            b *= modes
+            if levels is not None and self.object_height is not None and self.camera_ray is not None:
+                height, weight = self._at_levels(self.object_height(skips[2], target[:, :2]), levels)
+                action, noise, prompt, ee, h, goal, target = _each_row([action, noise, prompt, ee, h, goal, target],
+                                                                       b, LEVEL_CHOICES)
+                mass = mass.repeat_interleave(LEVEL_CHOICES, 0) * weight.flatten()
+                height = height.reshape(-1, 1)
+                b *= LEVEL_CHOICES
+        else:
+            target, heat_logp = self.locate(skips[2], action, heatmap_logp, prompt)
+            mass = None
         locate_logp = None if heat_logp is None else heat_logp[:, 0]
         foot_logp = None if heat_logp is None or heat_logp.shape[1] < 2 else heat_logp[:, 1]
-        if self.object_height is not None:  # the pixel's ray and the height read there
-            anchor = self.anchored(target[:, :2], self.object_height(skips[2], target[:, :2]))
+        if self.object_height is not None:  # the pixel's ray and the height read there (or a level chosen by it)
+            if height is None:
+                height = self.object_height(skips[2], target[:, :2])
+            anchor = self.anchored(target[:, :2], height)
         else:
             anchor = self.anchor(target) if self.anchor is not None else None
         if self.object_yaw is not None:  # the object's yaw, read where it was located, joins what the rest reads
@@ -287,12 +317,46 @@ class GoalPredictor(nn.Module):
         h_next = self.transform(h, action, noise, target=target, prompt=prompt)
         out: dict[str, Any] = self.decode(h_next, skips, target) if images else self.decoder.heads(h_next, target)
         if self.cfg.frame_fit:  # goal = the label's fitted frame (tool pose, object position) + residual
-            out["arm"] = out["arm"] + self.frame(action, ee, anchor, yaw)[:, None, :]
+            frame = self.frame(action, ee, anchor, yaw)[:, None, :]
+            if mass is not None:  # a mode's own expectation is the object's place: the residual's xy corrected
+                # the whole map's expectation, which training read (measured: it moves a mode's goal off the block)
+                out["arm"] = torch.cat([frame[..., :2].expand(-1, out["arm"].shape[1], -1),
+                                        out["arm"][..., 2:] + frame[..., 2:]], dim=-1)
+            else:
+                out["arm"] = out["arm"] + frame
         vn_logit = self.value_logits(h_next, goal)
         out.update(h_next=h_next, value_next=torch.sigmoid(vn_logit), value_next_logits=vn_logit,
                    noise=noise, target=target, locate_logp=locate_logp, foot_logp=foot_logp, anchor=anchor, yaw=yaw,
-                   confidence_logits=self.confidence_logits(h, action, prompt))
+                   confidence_logits=self.confidence_logits(h, action, prompt), mode_mass=mass)
         return out
+
+    def _at_levels(self, reading: Tensor, levels: Tensor) -> tuple[Tensor, Tensor]:
+        """The LEVEL_CHOICES of `levels` (L,) (m) nearest each height read (R, 1) (height units), in height units
+        (R, LEVEL_CHOICES), and how likely each is given the reading (Gaussian, LEVEL_SIGMA_M; summing to 1)."""
+        z = reading * self.cfg.height_unit
+        d = (levels.to(z.dtype)[None, :] - z).abs()
+        near = torch.topk(-d, LEVEL_CHOICES, dim=-1)
+        chosen = levels.to(z.dtype)[near.indices]
+        weight = torch.softmax(-(near.values ** 2) / (2 * LEVEL_SIGMA_M ** 2), dim=-1)
+        return chosen / self.cfg.height_unit, weight
+
+    @staticmethod
+    def scored_poses(out: dict[str, Any], rows: int) -> tuple[Tensor, Tensor, Tensor | None]:
+        """`imagine`'s key poses (rows, H, 6), their scores V(h') x p(hypothesis) x p(mode) (rows, H) and
+        images (rows, H, 3, S, S) or None, with a moded call's modes folded into each row's H hypotheses."""
+        score = out["value_next"]
+        if out.get("confidence_logits") is not None:  # the imagined value, weighted by how likely this
+            score = score * torch.softmax(out["confidence_logits"], dim=-1)  # hypothesis is the right one
+        if out.get("mode_mass") is not None:  # and by how much of the object's heatmap its mode holds
+            score = score * out["mode_mass"][:, None]
+        image = out.get("image")
+        return (out["arm"].reshape(rows, -1, out["arm"].shape[-1]), score.reshape(rows, -1),
+                None if image is None else image.reshape(rows, -1, *image.shape[2:]))
+
+
+def _each_row(tensors: list, b: int, n: int) -> list:
+    """Each of `tensors` (rows of b, or one row shared by all, or None) with every row repeated n times in place."""
+    return [t if t is None or (t.shape[0] == 1 and b > 1) else t.repeat_interleave(n, 0) for t in tensors]
 
 
 def count_parameters(model: nn.Module) -> int:

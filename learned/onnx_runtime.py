@@ -14,7 +14,7 @@ from typing import Any
 
 import numpy as np
 
-from .config import ModelConfig
+from .config import LOCATE_MODES, ModelConfig
 from .threads import planning_threads
 
 try:
@@ -92,6 +92,8 @@ class OnnxRuntime:
             metas = [s.get_modelmeta().custom_metadata_map for s in (encoder, imaginer, prior) if s is not None]
             if any(m.get("source_sha256") != source_sha256 for m in metas):
                 return None  # exported from other weights: stale
+            if metas[1].get("locate_modes") != str(LOCATE_MODES):
+                return None  # exported before inference read the heatmap's modes (or with another count): stale
             m = metas[0]
             return cls(encoder, imaginer, cfg, tuple(json.loads(m["vocabulary"])), json.loads(m["domain"]), prior)
         except Exception:  # noqa: BLE001 - an unreadable export is no export: torch serves
@@ -120,10 +122,15 @@ class OnnxRuntime:
         return self.prior.run(None, {k: v for k, v in feed.items() if k in self.prior_inputs})[0].astype(np.float32)
 
     def imagine(self, enc: OnnxEncoding, actions: np.ndarray, noise: np.ndarray | None,
-                images: bool = False, prompts: np.ndarray | None = None) -> dict[str, Any]:
+                images: bool = False, prompts: np.ndarray | None = None,
+                levels: np.ndarray | None = None) -> dict[str, Any]:
         if images:
             raise ValueError("the ONNX runtime imagines poses only; goal images need the torch runtime")
         feed = {"h": enc.h, "f_full": enc.f_full, "ee": enc.ee, "action": np.asarray(actions, np.int64)}
+        if "levels" in self.imagine_inputs:
+            if levels is None:
+                raise ValueError("this export reads heights at rest levels: pass levels (the sampler's problem gives them)")
+            feed["levels"] = np.asarray(levels, np.float32)
         if self.cfg.noise_dim:
             feed["noise"] = np.asarray(noise, np.float32)
         if self.cfg.prompt_dim:

@@ -12,6 +12,7 @@ from typing import Any
 import numpy as np
 import torch
 
+from .config import LOCATE_MODES
 from .model import GoalPredictor
 from .threads import planning_threads
 
@@ -67,17 +68,19 @@ class TorchRuntime:
 
     @torch.inference_mode()
     def imagine(self, enc: Encoding, actions: np.ndarray, noise: np.ndarray | None,
-                images: bool = False, prompts: np.ndarray | None = None) -> dict[str, np.ndarray | None]:
+                images: bool = False, prompts: np.ndarray | None = None,
+                levels: np.ndarray | None = None) -> dict[str, np.ndarray | None]:
         """For rows of label indices (R,) with noise (R, N_H, noise_dim): the imagined key poses
-        "arm" (R, N_H, 6), their scores "score" (R, N_H) = V(h') x p(hypothesis) (V(h') alone without a
-        confidence head) and, with images=True, the goal images "image" (R, N_H, 3, S, S) in [0, 1]."""
+        "arm" (R, H, 6), their scores "score" (R, H) = V(h') x p(hypothesis) x p(mode) (V(h') alone without a
+        confidence head or modes) and, with images=True, the goal images "image" (R, H, 3, S, S) in [0, 1].
+        H = N_H x LOCATE_MODES for a model that locates its objects (each mode of the heatmap), else N_H; with
+        `levels` (L >= 2 heights, m, objects rest at) and a camera-anchored model, x LEVEL_CHOICES (GoalPredictor.imagine)."""
         action = torch.from_numpy(np.asarray(actions, np.int64)).to(self.device)
         z = None if noise is None else torch.from_numpy(np.asarray(noise, np.float32)).to(self.device)
         p = None if prompts is None else torch.from_numpy(np.asarray(prompts, np.float32)).to(self.device)
+        lv = None if levels is None else torch.from_numpy(np.asarray(levels, np.float32)).to(self.device)
         out = self.model.imagine(enc.h, enc.skips, enc.ee, action, z, images=images, heatmap_logp=False,
-                                 prompt=p, goal=enc.goal)
-        score = out["value_next"]
-        if out.get("confidence_logits") is not None:  # the imagined value, weighted by how likely this
-            score = score * torch.softmax(out["confidence_logits"], dim=-1)  # hypothesis is the right one
-        return {"arm": out["arm"].cpu().numpy(), "score": score.cpu().numpy(),
-                "image": out["image"].cpu().numpy() if images else None}
+                                 prompt=p, goal=enc.goal, modes=LOCATE_MODES, levels=lv)
+        arm, score, image = self.model.scored_poses(out, len(action))
+        return {"arm": arm.cpu().numpy(), "score": score.cpu().numpy(),
+                "image": image.cpu().numpy() if images else None}

@@ -40,6 +40,7 @@ WEIGHTS = PACKAGE / "weights" / "model.pt"  # learned/weights/model.pt (shipped.
 
 Action = object  # an option of the sampler's domain
 RUNTIMES = ("auto", "onnx", "torch")
+SAME_MODE_WEIGHT = 0.1  # a hypothesis's score, once per better one of its heatmap mode (same_mode_discount)
 CACHED_ENCODINGS = 64  # encodings kept (a search revisits a node's observation while it expands the node)
 
 
@@ -51,6 +52,30 @@ def weights_for(domain: str = DEFAULT_DOMAIN) -> Path:
 def weights_available(path: str | Path | None = None, domain: str = DEFAULT_DOMAIN) -> bool:
     """Whether the given weights file (or the domain's shipped one) exists."""
     return Path(path or weights_for(domain)).is_file()
+
+
+def same_mode_discount(score: np.ndarray, modes: np.ndarray) -> np.ndarray:
+    """(A, H) factors SAME_MODE_WEIGHT ** r for hypotheses scored `score` (A, H): r is how many of the same
+    mode (`modes` (H,), the object located at the same heatmap mode) score higher. Those stand for nearly the same
+    goal (their xy is the mode's), so the best of the next mode is tried before a mode's third hypothesis, or
+    second when the next mode holds more than a tenth of the map."""
+    rank = np.zeros(score.shape, int)
+    for m in np.unique(modes):
+        cols = np.flatnonzero(modes == m)
+        order = np.argsort(-score[:, cols], axis=1, kind="stable")
+        rank[np.arange(score.shape[0])[:, None], cols[order]] = np.arange(len(cols))
+    return SAME_MODE_WEIGHT ** rank
+
+
+def _rest_levels(hooks: Any, problem: Any) -> np.ndarray | None:
+    """The heights (m) the problem's objects can rest at (the domain's `rest_heights`), at least two (a model
+    reads the two nearest its height reading: a lone level is paired with one far off, which scores nil)."""
+    if hooks.rest_heights is None:
+        return None
+    levels = np.unique(np.asarray(hooks.rest_heights(problem), np.float32))
+    if levels.size == 0:
+        return None
+    return levels if levels.size >= 2 else np.append(levels, levels[0] + np.float32(100.0))
 
 
 def _remember(cache: OrderedDict, key: Any, item: Any) -> None:
@@ -65,6 +90,7 @@ class LearnedGoalSampler:
     """Goal proposals, action prior and value from the trained GoalPredictor."""
 
     needs_image = True
+    ranked = True  # asked again for an option (skip=n), it gives its next-ranked proposals (tamp.protocol)
     name = "learned"  # how a solve's result names it
 
     def __init__(self, model: GoalPredictor, vocabulary: tuple[str, ...], device: str | None = None,
@@ -96,6 +122,7 @@ class LearnedGoalSampler:
             raise UserError(f"{self.source}: a prompted model, but the {domain!r} domain has no prompt hooks")
         self.actions = [] if self.prompts else list(self.hooks.actions(self.vocab))
         self.colours: dict | None = None  # {object: appearance} of the problem in use (prompted models)
+        self.levels: np.ndarray | None = None  # the heights objects of that problem rest at (domain hook rest_heights)
         self.goal: Any = None  # that problem's goal
         self._goal_code: np.ndarray | None = None
         self._prior_inputs: tuple | None = None  # the problem's options as the prompted prior reads them
@@ -233,6 +260,7 @@ class LearnedGoalSampler:
         """Tell a prompted model the problem it plans for: its objects' appearance (the prompts), its goal
         (the value and prior read it) and its options. A fixed-vocabulary model needs none of it."""
         self._check_camera(problem)
+        self.levels = _rest_levels(self.hooks, problem)
         if self.prompts is None:
             return
         d = domain_of(problem)
@@ -307,14 +335,16 @@ class LearnedGoalSampler:
         self._by_content.clear()
 
     # -- the protocol ------------------------------------------------------------------------
-    def propose(self, obs: Observation, action: Action, k: int) -> list[GoalProposal]:
-        """k imagined key goals of `action`, best imagined value first."""
-        return self.propose_many(obs, [action], k)[action]
+    def propose(self, obs: Observation, action: Action, k: int, skip: int = 0) -> list[GoalProposal]:
+        """k imagined key goals of `action`, best first; `skip`: those ranked after the first `skip` (a planner
+        asking again for more, having drawn `skip`)."""
+        return self.propose_many(obs, [action], k, skip)[action]
 
-    def propose_many(self, obs: Observation, actions: list[Action], k: int) -> dict[Action, list[GoalProposal]]:
+    def propose_many(self, obs: Observation, actions: list[Action], k: int,
+                     skip: int = 0) -> dict[Action, list[GoalProposal]]:
         """`propose` for several options of one observation in one batched pass of the network (the
         observation encoded once); the same proposals as asking one by one with the same noise."""
-        return self._imagined(obs, actions, k, self.images)
+        return self._imagined(obs, actions, k, self.images, skip)
 
     def imagine(self, obs: Observation, action: Action, k: int) -> list[GoalProposal]:
         """k imagined key goals of `action`, each with its imagined goal image (the scene as the network
@@ -333,13 +363,13 @@ class LearnedGoalSampler:
         return self._torch_runtime
 
     def _imagined(self, obs: Observation, actions: list[Action], k: int,
-                  images: bool) -> dict[Action, list[GoalProposal]]:
+                  images: bool, skip: int = 0) -> dict[Action, list[GoalProposal]]:
         actions = list(dict.fromkeys(actions))
         if not actions:
             return {}
         n_h = self.cfg.n_hypotheses
         variants = len(self.hooks.goal_variants(np.eye(4)))
-        repeats = max(1, -(-k // (n_h * variants)))
+        repeats = max(1, -(-(skip + k) // (n_h * variants)))
         labels = [self.hooks.key_label(a) for a in actions]
         if self.prompts is not None:
             labels = [self.prompts.role(label) for label in labels]
@@ -351,12 +381,16 @@ class LearnedGoalSampler:
         noise = self.rng.random((len(rows), n_h, d), dtype=np.float32) if d else None
         prompts = None if self.prompts is None else np.repeat(self._prompts_of(actions), repeats, axis=0)
         extra = {} if prompts is None else {"prompts": prompts}
+        if self.levels is not None:
+            extra["levels"] = self.levels
         runtime = self._image_runtime() if images else self.runtime
         # the torch runtime's own encoding when it draws images for an ONNX sampler (not cached: imagining is rare)
         enc = self.encode(obs) if runtime is self.runtime else self._encode_with(runtime, obs)
         out = runtime.imagine(enc, rows, noise, images=images, **extra)
-        per = repeats * n_h
+        per = repeats * out["arm"].shape[1]  # each row's hypotheses: N_H, times the heatmap's modes read apart
         arm, score = out["arm"].reshape(len(actions), per, -1), out["score"].reshape(len(actions), per)
+        modes = (np.arange(per) % out["arm"].shape[1]) // n_h  # the heatmap mode (and level) each was imagined at
+        score = score * same_mode_discount(score, modes)
         images = None if out["image"] is None else out["image"].reshape(len(actions), per, *out["image"].shape[2:])
         result = {}
         for j, action in enumerate(actions):
@@ -367,7 +401,7 @@ class LearnedGoalSampler:
                 for Xv in self.hooks.goal_variants(X):  # e.g. both grasps of a cube
                     props.append(GoalProposal(pose=Xv, gripper=gripper, score=float(score[j, i]), image=img))
             props.sort(key=lambda p: -p.score)  # stable: the variants of a hypothesis stay side by side
-            result[action] = props[:k]
+            result[action] = props[skip:skip + k]
         return result
 
     def prior(self, obs: Observation) -> dict[Action, float]:

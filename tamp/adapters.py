@@ -47,7 +47,7 @@ def goal_stream(sampler: GoalSampler, k: int = 4, batches: int | None = None
         n = 0
         while batches is None or n < batches:
             n += 1
-            for p in sorted(protocol.propose(sampler, obs, action, k, truth), key=lambda p: -p.score):
+            for p in sorted(protocol.propose(sampler, obs, action, k, truth, skip=(n - 1) * k), key=lambda p: -p.score):
                 yield p
 
     return stream

@@ -22,12 +22,14 @@ class CompositeSampler:
         self.proposer, self.scorer = proposer, scorer
         self.needs_image = getattr(proposer, "needs_image", True) or getattr(scorer, "needs_image", True)
         self.needs_truth = getattr(proposer, "needs_truth", False)
+        self.ranked = getattr(proposer, "ranked", False)
         self.ranks_with_truth = getattr(scorer, "ranks_with_truth", False)
         if not callable(getattr(proposer, "propose_many", None)):
             self.propose_many = None  # the search then asks option by option, as it would the proposer
 
-    def propose(self, obs: Observation, action: Any, k: int, truth: Truth | None = None) -> list[GoalProposal]:
-        return protocol.propose(self.proposer, obs, action, k, truth)
+    def propose(self, obs: Observation, action: Any, k: int, truth: Truth | None = None,
+                skip: int = 0) -> list[GoalProposal]:
+        return protocol.propose(self.proposer, obs, action, k, truth, skip)
 
     def propose_many(self, obs: Observation, actions: list, k: int,
                      truth: Truth | None = None) -> dict[Any, list[GoalProposal]]:

@@ -17,6 +17,11 @@ gets ``prior(obs, truth=...)``, ``value(obs, truth=...)``.
 A sampler may also have ``propose_many(obs, actions, k) -> {action: [GoalProposal, ...]}``, the
 proposals of several options of one observation at once (the learned sampler: one batched pass);
 `propose_all` uses it where it exists and asks option by option otherwise.
+
+A sampler whose proposals are a ranking (the learned sampler's hypotheses) declares ``ranked = True``:
+a planner that asks again for k more of the same option passes ``skip=`` (how many it drew before), and
+gets the next-ranked k instead of the best k again. Samplers that draw afresh on every call (the
+baselines) never see it.
 """
 from __future__ import annotations
 
@@ -51,12 +56,14 @@ class Truth:
 
 
 def propose(sampler: "GoalSampler", obs: Observation, action: Action, k: int,
-            truth: "Truth | Callable[[], Truth]") -> list[GoalProposal]:
+            truth: "Truth | Callable[[], Truth]", skip: int = 0) -> list[GoalProposal]:
     """`sampler.propose(obs, action, k)`, with `truth=` for samplers that declare `needs_truth`
-    (`truth` may be a callable, evaluated only for them)."""
+    (`truth` may be a callable, evaluated only for them) and `skip=` (the proposals of this option drawn
+    before) for samplers that declare `ranked`."""
+    extra = {"skip": skip} if skip and getattr(sampler, "ranked", False) else {}
     if getattr(sampler, "needs_truth", False):
-        return sampler.propose(obs, action, k, truth=_truth(truth))
-    return sampler.propose(obs, action, k)
+        return sampler.propose(obs, action, k, truth=_truth(truth), **extra)
+    return sampler.propose(obs, action, k, **extra)
 
 
 def _truth(truth: "Truth | Callable[[], Truth]") -> Truth:

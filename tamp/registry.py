@@ -111,6 +111,9 @@ class LearnedHooks:
     # (training problem files or shipped names, problem) -> phrases naming how the problem lies outside the
     # worlds those files draw (a failed learned solve prints them); None: the domain cannot tell
     scene_differences: Callable[[list, Any], list] | None = None
+    # problem -> the heights (world z of an object's centre, m) its objects can rest at (on a surface, on each
+    # other); a camera-anchored model reads a located object's height as the nearest of them. None: as read
+    rest_heights: Callable[[Any], Any] | None = None
     # What the per-object heads (object yaw / height, learned.views) see of a frame's objects:
     # object_slots: how many of a frame's objects (the first, in the dataset's order) they are shown, padded;
     # visible_objects(poses (N, m, 4, 4), NaN where absent) -> (centres (N, m, 3), 0 where absent; world yaws

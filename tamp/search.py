@@ -112,9 +112,10 @@ class MCTS:
     def _truth(self, node: "_Node"):
         return lambda: Truth(node.state, node.symbolic, self.world.problem)
 
-    def propose(self, node: "_Node", action: Action) -> list[GoalProposal]:
-        """The sampler's k proposals of `action` at `node` (baselines that need it also get the truth).
-        A sampler with `propose_many` is asked, the first time, for every option of the node at once."""
+    def propose(self, node: "_Node", action: Action, drawn: int = 0) -> list[GoalProposal]:
+        """The sampler's k proposals of `action` at `node` (baselines that need it also get the truth; a
+        ranked sampler the number `drawn` before, to give the next k). A sampler with `propose_many` is
+        asked, the first time, for every option of the node at once."""
         if node.batch and action in node.batch:
             return node.batch.pop(action)
         self.stats.sampler_calls += 1
@@ -123,7 +124,7 @@ class MCTS:
             pending = [e.action for e in node.edges if e.proposals is None]
             node.batch = protocol.propose_all(self.sampler, self.node_obs(node), pending, self.cfg.k, self._truth(node))
             return node.batch.pop(action)
-        return protocol.propose(self.sampler, self.node_obs(node), action, self.cfg.k, self._truth(node))
+        return protocol.propose(self.sampler, self.node_obs(node), action, self.cfg.k, self._truth(node), skip=drawn)
 
     def _expand(self, node: _Node) -> None:
         acts = self.domain.legal_actions(node.symbolic)
@@ -218,7 +219,7 @@ class MCTS:
         good = [c for c in edge.children if c.node is not None and not c.node.dead]
         tried_all = edge.proposals is not None and len(edge.children) == len(edge.proposals)
         if edge.proposals is None or (tried_all and not good and edge.rounds < self.cfg.proposal_rounds):
-            props = self.propose(node, edge.action)
+            props = self.propose(node, edge.action, len(edge.proposals or []))
             edge.proposals = (edge.proposals or []) + sorted(props, key=lambda p: -p.score)
             edge.rounds += 1
             edge.max_rounds = self.cfg.proposal_rounds

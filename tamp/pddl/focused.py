@@ -265,8 +265,8 @@ class FocusedSearch:
                     obs = self._observe(state, label)
                 truth = lambda: Truth(state, sym, self.world.problem)  # noqa: E731
                 self.stats.sampler_calls += 1
-                batch = sorted(protocol.propose(self.sampler, obs, step.option, self.cfg.k, truth),
-                               key=lambda p: -p.score)
+                batch = sorted(protocol.propose(self.sampler, obs, step.option, self.cfg.k, truth,
+                                                skip=len(choices.proposals)), key=lambda p: -p.score)
                 choices.batches += 1
                 choices.proposals += batch
             if j >= len(choices.results):  # not refined yet

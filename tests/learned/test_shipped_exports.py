@@ -21,8 +21,9 @@ SHIPPED = {  # weights file -> (its domain, a problem of that domain, the split 
 }
 SEEDS = (0, 7, 100001)
 # float32 ONNX Runtime against torch: stack_hue's largest pose difference is 1.4e-4 m (0.14 mm) on these
-# observations, the others' 2e-5 m; a stale or wrong export is off by centimetres
-POSE_TOL, SCORE_TOL = 3e-4, 1e-5
+# observations, the others' 2e-5 m; a stale or wrong export is off by centimetres. Scores: up to 1.1e-5 where a
+# score carries a rest level's weight (a Gaussian of the height read, learned.model.LEVEL_SIGMA_M)
+POSE_TOL, SCORE_TOL = 3e-4, 3e-5
 
 
 def test_every_shipped_weights_file_and_export_is_compared():

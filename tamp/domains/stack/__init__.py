@@ -130,6 +130,7 @@ DOMAIN = Domain(
                          orientation_error_deg=orientation_error_deg,
                          object_slots=views.OBJECT_SLOTS, visible_objects=views.visible_objects,
                          column_foot=views.column_foot, height_unit=views.HEIGHT_UNIT,
+                         rest_heights=views.rest_heights,
                          prompt=PromptHooks(roles=prompts.ROLES, key_roles=prompts.KEY_ROLES, role=prompts.role, option=prompts.option,
                                             alternatives=prompts.alternatives, colours=prompts.colours,
                                             prompt=prompts.prompt, goal_code=prompts.goal_code,

@@ -18,21 +18,28 @@ HELD_OBSTACLE_GAP = 0.001  # m: the full-size held block must keep this far from
 
 def boxes_overlap(A: np.ndarray, half_a, B: np.ndarray, half_b, gap: float = 0.0) -> bool:
     """Whether two oriented boxes (poses A, B; half sizes) come within `gap` (separating axis test)."""
-    Ra, Rb = A[:3, :3], B[:3, :3]
+    return bool(boxes_overlap_many(np.asarray(A, float)[None], half_a, B, half_b, gap)[0])
+
+
+def boxes_overlap_many(A: np.ndarray, half_a, B: np.ndarray, half_b, gap: float = 0.0) -> np.ndarray:
+    """`boxes_overlap` of N boxes of one size at poses A (N, 4, 4) with one box B: (N,) bool, the 15 separating
+    axes of each pair tested at once."""
     ha, hb = np.asarray(half_a, float), np.asarray(half_b, float) + gap
-    d = B[:3, 3] - A[:3, 3]
-    axes = [Ra[:, i] for i in range(3)] + [Rb[:, i] for i in range(3)]
-    axes += [np.cross(Ra[:, i], Rb[:, j]) for i in range(3) for j in range(3)]
-    for n in axes:
-        norm = np.linalg.norm(n)
-        if norm < 1e-9:
-            continue
-        n = n / norm
-        ra = np.sum(ha * np.abs(Ra.T @ n))
-        rb = np.sum(hb * np.abs(Rb.T @ n))
-        if abs(d @ n) > ra + rb:
-            return False
-    return True
+    d = B[:3, 3] - A[:, :3, 3]                                                      # (N, 3)
+    near = np.einsum("ni,ni->n", d, d) <= (np.linalg.norm(ha) + np.linalg.norm(hb)) ** 2  # bounding spheres meet
+    out = np.zeros(len(A), bool)
+    if not near.any():
+        return out
+    Ra, Rb, d = A[near, :3, :3], np.broadcast_to(B[:3, :3], (int(near.sum()), 3, 3)), d[near]
+    cross = np.cross(Ra[:, :, :, None], Rb[:, :, None, :], axis=1).reshape(len(Ra), 3, 9)  # a_i x b_j
+    axes = np.concatenate([Ra, Rb, cross], axis=2)                                  # (M, 3, 15) columns
+    norm = np.linalg.norm(axes, axis=1)                                             # (M, 15)
+    n = axes / np.where(norm > 1e-9, norm, 1.0)[:, None, :]
+    ra = np.einsum("k,mkj->mj", ha, np.abs(np.einsum("mik,mij->mkj", Ra, n)))      # A's half extent along each axis
+    rb = np.einsum("k,mkj->mj", hb, np.abs(np.einsum("mik,mij->mkj", Rb, n)))
+    separated = (np.abs(np.einsum("mi,mij->mj", d, n)) > ra + rb) & (norm > 1e-9)
+    out[near] = ~separated.any(axis=1)
+    return out
 
 
 def held_hits_obstacle(world, state: WorldState, *, blocks: bool = False) -> str | None:
@@ -44,11 +51,7 @@ def held_hits_obstacle(world, state: WorldState, *, blocks: bool = False) -> str
     B = world.block_pose(state, state.held)
     half = np.asarray(world.problem.block(state.held).dims) / 2
     for o in world.problem.obstacles:
-        c, s = np.cos(o.yaw), np.sin(o.yaw)
-        O = np.eye(4)
-        O[:3, :3] = [[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]]
-        O[:3, 3] = o.position
-        if boxes_overlap(B, half, O, np.asarray(o.size) / 2, HELD_OBSTACLE_GAP):
+        if boxes_overlap(B, half, _obstacle_pose(o), np.asarray(o.size) / 2, HELD_OBSTACLE_GAP):
             return o.name
     if blocks:
         for name in world.problem.block_names:
@@ -56,6 +59,27 @@ def held_hits_obstacle(world, state: WorldState, *, blocks: bool = False) -> str
                                                     np.asarray(world.problem.block(name).dims) / 2, HELD_OBSTACLE_GAP):
                 return name
     return None
+
+
+def carry_clear(world, state: WorldState, samples: np.ndarray) -> bool:
+    """Whether the block held in `state` keeps a transfer's clearance (`held_hits_obstacle` with blocks: from every
+    obstacle and block) at every arm configuration of `samples` (N, 6), all tested at once."""
+    if state.held is None:
+        return True
+    B = np.stack([world.fk(q) for q in np.asarray(samples, float).reshape(-1, 6)]) @ state.grasp
+    half = np.asarray(world.problem.block(state.held).dims) / 2
+    others = [(_obstacle_pose(o), np.asarray(o.size) / 2) for o in world.problem.obstacles]
+    others += [(world.block_pose(state, n), np.asarray(world.problem.block(n).dims) / 2)
+               for n in world.problem.block_names if n != state.held]
+    return not any(boxes_overlap_many(B, half, X, h, HELD_OBSTACLE_GAP).any() for X, h in others)
+
+
+def _obstacle_pose(o) -> np.ndarray:
+    c, s = np.cos(o.yaw), np.sin(o.yaw)
+    O = np.eye(4)
+    O[:3, :3] = [[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]]
+    O[:3, 3] = o.position
+    return O
 
 
 def is_transfer(step: PlanStep) -> bool:

@@ -20,7 +20,7 @@ from ...plan import PlanStep, Refinement, SearchStats
 from ...protocol import GoalProposal
 from ...state import WorldState
 from . import contact as physics
-from .execute import HELD_OBSTACLE_GAP, held_hits_obstacle
+from .execute import HELD_OBSTACLE_GAP, carry_clear, held_hits_obstacle, is_transfer
 from .options import Action, carry_limit
 from .samplers import GRIPPER_OPEN
 
@@ -44,15 +44,21 @@ def hold(q: np.ndarray, duration: float = GRIPPER_TIME_S) -> motion.Trajectory:
 
 def timed(step: PlanStep, world=None) -> PlanStep:
     """The step with its trajectory: a hold for gripper actions, Toppra on the path otherwise;
-    with a world, the trajectory's own samples are certified in the step's start state too."""
+    with a world, the trajectory's own samples are certified in the step's start state too, and a transfer's
+    keep the carried block clear of everything (execute.carry_clear: a timed spline may swing it a few mm off
+    the checked path)."""
     if step.trajectory is not None:
         return step
     if len(step.waypoints) == 1:
         return replace(step, trajectory=hold(step.waypoints[0]))
     check = None
     if world is not None and step.start_state is not None:
-        check = lambda q: arm.certify_path(world, q, step.start_state)  # noqa: E731
+        if is_transfer(step):
+            check = lambda q: arm.certify_path(world, q, step.start_state) and carry_clear(world, step.start_state, q)  # noqa: E731
+        else:
+            check = lambda q: arm.certify_path(world, q, step.start_state)  # noqa: E731
     return replace(step, trajectory=arm.time_parameterize(step.waypoints, check=check))
+
 
 
 def raised(X: np.ndarray, dz: float) -> np.ndarray:
@@ -99,18 +105,16 @@ class OptionRefiner:
         if state.held is None:
             return
         limit = carry_limit(self.world.problem)
-        for a, b in zip(waypoints[:-1], waypoints[1:]):
-            for s in np.linspace(0.0, 1.0, max(2, int(np.abs(b - a).max() / step) + 1)):
-                q = a + s * (b - a)
-                z = (self.world.fk(q) @ state.grasp)[2, 3]
-                if z > limit - HEIGHT_MARGIN:
-                    raise motion.MotionError(f"the path carries {state.held} above {limit:g} m "
-                                             f"(less a {HEIGHT_MARGIN} m margin for the timed spline)",
-                                             kind="carry_height")
-                hit = held_hits_obstacle(self.world, state.with_q(q), blocks=True)
-                if hit is not None:
-                    raise motion.MotionError(f"the path brings {state.held} within "
-                                             f"{1000 * HELD_OBSTACLE_GAP:.0f} mm of {hit}", kind="carry_clearance")
+        qs = np.concatenate([a + np.linspace(0.0, 1.0, max(2, int(np.abs(b - a).max() / step) + 1))[:, None] * (b - a)
+                             for a, b in zip(waypoints[:-1], waypoints[1:])])
+        for q in qs:
+            if (self.world.fk(q) @ state.grasp)[2, 3] > limit - HEIGHT_MARGIN:
+                raise motion.MotionError(f"the path carries {state.held} above {limit:g} m "
+                                         f"(less a {HEIGHT_MARGIN} m margin for the timed spline)", kind="carry_height")
+        if not carry_clear(self.world, state, qs):
+            hit = next(h for q in qs if (h := held_hits_obstacle(self.world, state.with_q(q), blocks=True)) is not None)
+            raise motion.MotionError(f"the path brings {state.held} within "
+                                     f"{1000 * HELD_OBSTACLE_GAP:.0f} mm of {hit}", kind="carry_clearance")
 
     def _line(self, state: WorldState, X: np.ndarray) -> np.ndarray:
         t = time.perf_counter()
@@ -139,7 +143,17 @@ class OptionRefiner:
         return X, self._line(state, X)
 
     def _step(self, action, label, goal, state, waypoints) -> PlanStep:
-        return PlanStep(action, label, np.array(goal), state.gripper, np.asarray(waypoints), start_state=state)
+        """A step along `waypoints`. A transfer (a carried block through free space) is timed here as the plan will
+        time it, and the samples execution checks are checked now: one whose block comes near an obstacle or block
+        fails the option (certifying those samples waits for the plan, `timed`)."""
+        step = PlanStep(action, label, np.array(goal), state.gripper, np.asarray(waypoints), start_state=state)
+        if state.held is not None and len(step.waypoints) > 1 and is_transfer(step):
+            try:
+                arm.time_parameterize(step.waypoints, check=lambda q: carry_clear(self.world, state, q))
+            except motion.MotionError:
+                raise motion.MotionError(f"no timing of the path keeps {state.held} {1000 * HELD_OBSTACLE_GAP:.0f} mm "
+                                         "clear of obstacles and blocks", kind="carry_clearance") from None
+        return step
 
     # -- options ---------------------------------------------------------------------------
     def _approach(self, s: WorldState, a: Action, G: np.ndarray, up: float) -> tuple[list[PlanStep], WorldState]:

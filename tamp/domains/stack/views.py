@@ -37,3 +37,12 @@ def column_foot(poses: np.ndarray, ref: np.ndarray) -> np.ndarray:
     z = np.where(below, c[:, :, 2], np.inf)          # NaN (absent) compares False: never below
     lowest = np.argmin(z, axis=1)
     return np.where(np.isfinite(z[rows, lowest])[:, None], c[rows, lowest], own)
+
+
+def rest_heights(problem) -> np.ndarray:
+    """The heights (world z of a block's centre, m) a block of the problem can rest at: on the table or a
+    surface, or on a column of n blocks there (n below the problem's block count), for each block height."""
+    tops = {problem.table.top_z, *(s.top_z for s in problem.surfaces)}
+    heights = {float(b.dims[2]) for b in problem.blocks}
+    n = len(problem.blocks)
+    return np.array(sorted({t + (i + 0.5) * h for t in tops for h in heights for i in range(n)}))

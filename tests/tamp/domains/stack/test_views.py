@@ -1,9 +1,14 @@
 """tamp.domains.stack.views: which stacked blocks a camera sees, and the foot of a block's column."""
+from pathlib import Path
+
 import numpy as np
 import pytest
 
-from tamp.domains.stack.views import column_foot, visible_objects
+from tamp.domains.stack.views import column_foot, rest_heights, visible_objects
 from tamp.geometry import pose_matrix
+from tamp.problem import load_problem
+
+ROOT = Path(__file__).resolve().parents[4]
 
 
 def _pose(x, y, z, yaw=0.0):
@@ -32,3 +37,16 @@ def test_the_foot_of_a_column_is_its_lowest_block_and_a_block_on_the_table_is_it
     assert feet[:3] == pytest.approx(np.repeat(poses[None, 0, :3, 3], 3, axis=0))
     assert feet[3] == pytest.approx(poses[4, :3, 3])
     assert feet[4] == pytest.approx(poses[0, :3, 3])  # no reference object: the first object's row, as elsewhere
+
+
+def test_rest_heights_are_each_level_of_a_column_on_every_support():
+    problem = load_problem(ROOT / "problems" / "tower3.yaml", seed=0)
+    size, top = problem.blocks[0].dims[2], problem.table.top_z
+    n = len(problem.blocks)
+    assert rest_heights(problem) == pytest.approx([top + (i + 0.5) * size for i in range(n)])
+    surfaces = load_problem(ROOT / "problems" / "blocksworld_example.yaml", seed=0)
+    levels = rest_heights(surfaces)
+    for s in surfaces.surfaces:  # a block on each surface, and on a block there
+        for b in surfaces.blocks:
+            assert np.min(np.abs(levels - (s.top_z + b.dims[2] / 2))) < 1e-9
+            assert np.min(np.abs(levels - (s.top_z + 1.5 * b.dims[2]))) < 1e-9
