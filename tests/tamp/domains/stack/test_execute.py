@@ -175,3 +175,34 @@ def test_a_transfer_grazing_another_block_fails_though_the_smaller_checker_box_c
     assert held_hits_obstacle(w2, s.with_q(q)) is None and held_hits_obstacle(w2, s.with_q(q), blocks=True) == "pebble"
     r = execute(w2, s, Plan(plan.options, plan.steps[i:]))
     assert not r.success and "(held) within 1 mm of pebble" in r.reason and "align_with_stack" in r.reason, r.reason
+
+
+def test_many_boxes_at_once_match_one_by_one():
+    from tamp.domains.stack.execute import boxes_overlap, boxes_overlap_many
+    from tamp.geometry import pose_matrix
+    h = np.full(3, 0.025)
+    B = pose_matrix((0.0, 0.0, 0.0), 0.3)
+    A = np.stack([pose_matrix((x, 0.01, 0.0), yaw) for x in np.linspace(0.0, 0.09, 10) for yaw in (0.0, 0.4, np.pi / 4)])
+    many = boxes_overlap_many(A, h, B, h, 0.001)
+    assert many.tolist() == [boxes_overlap(a, h, B, h, 0.001) for a in A]
+    assert many.any() and not many.all()
+
+
+def test_a_transfer_is_timed_only_along_samples_that_keep_the_carried_block_clear(solved):
+    """The timed transfer's own samples (what execution checks) must keep the carried block clear: with a post
+    beside the path no timing of it does, so timing fails (the refiner then rejects the option)."""
+    from tamp.domains.stack.execute import carry_clear
+    from tamp.domains.stack.refine import timed
+    from tamp.domains.stack.world import World
+    from tamp.motion import MotionError
+    from tamp.types import ObstacleSpec
+    world, start, plan = solved
+    i, step, q, c, yaw = _beside_the_held_block(world, plan)
+    assert carry_clear(world, step.start_state, step.trajectory.q)
+    w2 = World(replace(world.problem, obstacles=world.problem.obstacles + (ObstacleSpec("post", (0.02, 0.02, 0.02), tuple(c), yaw),)),
+               render=False)
+    assert not carry_clear(w2, step.start_state, step.trajectory.q)
+    again = timed(replace(step, trajectory=None), world)
+    assert carry_clear(world, step.start_state, again.trajectory.q)
+    with pytest.raises(MotionError):
+        timed(replace(step, trajectory=None), w2)
