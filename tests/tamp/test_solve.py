@@ -333,7 +333,7 @@ def test_the_default_learned_model_hands_a_colour_it_does_not_know_to_the_broad_
     """))
     r = run_cli(path, "--iterations", "1", "-q", "--verify", "kinematic")
     assert r.returncode in (0, 1), r.stderr  # planned, not refused (exit 2)
-    assert "not trained on object 'cyan'" in r.stderr and "--weights stack_prompted" in r.stderr
+    assert "not trained on object 'cyan'" in r.stderr and "--weights stack_hue" in r.stderr
 
 
 def _spin(seconds: float) -> None:
@@ -386,5 +386,5 @@ def test_a_failed_learned_solve_names_how_the_scene_differs_from_its_training_wo
     assert r.returncode == 1, r.stdout + r.stderr
     note = next(ln for ln in r.stdout.splitlines() if ln.startswith("note:"))
     assert "3 blocks (trained on 4)" in note and "turned 45 deg" in note and "never in its training worlds: red" in note
-    assert "try instead: --weights stack_prompted" in r.stdout
+    assert "try instead: --weights stack_hue" in r.stdout
     assert json.loads(out.read_text())["diagnosis"]["advice"][0] == note
