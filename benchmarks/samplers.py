@@ -19,5 +19,6 @@ if "--samplers" not in sys.argv:
 
 if __name__ == "__main__":
     from solve import main
+    from tamp.cli import run_main
 
-    main()
+    run_main(main)

@@ -162,7 +162,7 @@ def report(rows: list[dict], sampler: str) -> str:
             f"{np.percentile(pt, 95):8.2f}  {mc:8.1f} {ik:8.1f}  {infeas:7.1%}  {rss:8.0f}")
 
 
-def main() -> None:
+def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--problem", default="problems/stack_obstacle.yaml")
     ap.add_argument("--seeds", default="0:100")
@@ -180,8 +180,11 @@ def main() -> None:
     ap.add_argument("--ablate", action="store_true", help="proposals x prior/value from each source: "
                     + ", ".join(ABLATION))
     ap.add_argument("--set", action="append", default=[], metavar="FIELD=VALUE", help="a SearchConfig override")
-    args = ap.parse_args()
+    args = ap.parse_args(argv)
     seeds = parse_seeds(args.seeds)
+    from tamp.problem import load_problem
+
+    load_problem(args.problem, seed=seeds[0], **({"split": args.split} if args.split else {}))  # a bad file: one line, now
     shared = layout_shared(args.problem, seeds, args.dataset) if args.dataset else set()
     samplers = list(ABLATION) if args.ablate else args.samplers.split(",")
     settings = {k: float(v) if "." in v else int(v) for k, v in (kv.split("=", 1) for kv in args.set)}
@@ -246,7 +249,10 @@ def main() -> None:
     fails = [x for x in rows if not x["success"] and not x["refused"]]
     for x in fails[:15]:
         print(f"  failed: {x['sampler']} seed {x['seed']}: {x['reason']}")
+    return 0
 
 
 if __name__ == "__main__":
-    main()
+    from tamp.cli import run_main
+
+    run_main(main)
