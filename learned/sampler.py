@@ -6,9 +6,12 @@ navigation: the drive's standoff pose) with every hypothesis of the network, and
 key goal under it. The domain (tamp.domains, `LearnedHooks`) also gives the pose encoding and
 the shipped weights file. Each proposal is scored by the value of its
 imagined future V(h'), times the network's confidence that this hypothesis is the right one
-(when the model has that head), so the planner tries promising goals first, before any
-geometry; each stands for the domain's equivalent goals (`goal_variants`). It
-never reads the true world state: only `obs.image`, `obs.ee_pose`, `obs.gripper`, `obs.prev_label`.
+(when the model has that head), times the share of the object's heatmap its mode holds (each of the
+LOCATE_MODES strongest modes is imagined apart, and a mode's later hypotheses are discounted:
+`same_mode_discount`), so the planner tries promising goals first, before any geometry; each stands
+for the domain's equivalent goals (`goal_variants`). Asked again for an option (`skip=`), it gives its
+next-ranked proposals. It never reads the true world state: only `obs.image`, `obs.ee_pose`,
+`obs.gripper`, `obs.prev_label` (and the problem's declared rest heights, `LearnedHooks.rest_heights`).
 """
 from __future__ import annotations
 
