@@ -22,7 +22,6 @@ import os
 from dataclasses import dataclass
 from typing import Any
 
-
 from ...schema import Where, describe, expect_list, expect_mapping, expect_number, expect_str, expect_vec
 
 __all__ = ["BLOCK_SIZE", "BLOCKER_SIZE", "IMPORTER", "Imported", "TABLES", "convert", "goal_stack_height",

@@ -6,6 +6,7 @@ import numpy as np
 
 from ...plan import ExecutionResult, Plan, PlanStep
 from ...arm import ur5 as kinematics
+from ...geometry import pose_matrix
 from ...state import WorldState
 from . import contact as physics
 from .options import carry_limit, goal_reached
@@ -42,6 +43,17 @@ def boxes_overlap_many(A: np.ndarray, half_a, B: np.ndarray, half_b, gap: float 
     return out
 
 
+def _around_held(world, state: WorldState, blocks: bool):
+    """(name, pose, half size) of what a held block must keep clear of: every obstacle, and with `blocks` every
+    other block."""
+    for o in world.problem.obstacles:
+        yield o.name, pose_matrix(o.position, o.yaw), np.asarray(o.size) / 2
+    if blocks:
+        for name in world.problem.block_names:
+            if name != state.held:
+                yield name, world.block_pose(state, name), np.asarray(world.problem.block(name).dims) / 2
+
+
 def held_hits_obstacle(world, state: WorldState, *, blocks: bool = False) -> str | None:
     """The obstacle the full-size held block overlaps (within HELD_OBSTACLE_GAP), if any; with `blocks`,
     every other block too (for a transfer, where the held block touches nothing: on the way up from its
@@ -50,36 +62,25 @@ def held_hits_obstacle(world, state: WorldState, *, blocks: bool = False) -> str
         return None
     B = world.block_pose(state, state.held)
     half = np.asarray(world.problem.block(state.held).dims) / 2
-    for o in world.problem.obstacles:
-        if boxes_overlap(B, half, _obstacle_pose(o), np.asarray(o.size) / 2, HELD_OBSTACLE_GAP):
-            return o.name
-    if blocks:
-        for name in world.problem.block_names:
-            if name != state.held and boxes_overlap(B, half, world.block_pose(state, name),
-                                                    np.asarray(world.problem.block(name).dims) / 2, HELD_OBSTACLE_GAP):
-                return name
-    return None
+    return next((name for name, X, h in _around_held(world, state, blocks)
+                 if boxes_overlap(B, half, X, h, HELD_OBSTACLE_GAP)), None)
 
 
-def carry_clear(world, state: WorldState, samples: np.ndarray) -> bool:
+def held_poses(world, state: WorldState, samples: np.ndarray) -> np.ndarray:
+    """(N, 4, 4) the world pose of the block held in `state` at each arm configuration of `samples` (N, 6)."""
+    return np.stack([world.fk(q) for q in np.asarray(samples, float).reshape(-1, 6)]) @ state.grasp
+
+
+def carry_clear(world, state: WorldState, samples: np.ndarray, poses: np.ndarray | None = None) -> bool:
     """Whether the block held in `state` keeps a transfer's clearance (`held_hits_obstacle` with blocks: from every
-    obstacle and block) at every arm configuration of `samples` (N, 6), all tested at once."""
+    obstacle and block) at every arm configuration of `samples` (N, 6), all tested at once (`poses`: the held
+    block's there, `held_poses`, when the caller has them)."""
     if state.held is None:
         return True
-    B = np.stack([world.fk(q) for q in np.asarray(samples, float).reshape(-1, 6)]) @ state.grasp
+    B = held_poses(world, state, samples) if poses is None else poses
     half = np.asarray(world.problem.block(state.held).dims) / 2
-    others = [(_obstacle_pose(o), np.asarray(o.size) / 2) for o in world.problem.obstacles]
-    others += [(world.block_pose(state, n), np.asarray(world.problem.block(n).dims) / 2)
-               for n in world.problem.block_names if n != state.held]
-    return not any(boxes_overlap_many(B, half, X, h, HELD_OBSTACLE_GAP).any() for X, h in others)
-
-
-def _obstacle_pose(o) -> np.ndarray:
-    c, s = np.cos(o.yaw), np.sin(o.yaw)
-    O = np.eye(4)
-    O[:3, :3] = [[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]]
-    O[:3, 3] = o.position
-    return O
+    return not any(boxes_overlap_many(B, half, X, h, HELD_OBSTACLE_GAP).any()
+                   for _, X, h in _around_held(world, state, True))
 
 
 def is_transfer(step: PlanStep) -> bool:

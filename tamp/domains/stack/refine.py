@@ -20,7 +20,7 @@ from ...plan import PlanStep, Refinement, SearchStats
 from ...protocol import GoalProposal
 from ...state import WorldState
 from . import contact as physics
-from .execute import HELD_OBSTACLE_GAP, carry_clear, held_hits_obstacle, is_transfer
+from .execute import HELD_OBSTACLE_GAP, carry_clear, held_hits_obstacle, held_poses, is_transfer
 from .options import Action, carry_limit
 from .samplers import GRIPPER_OPEN
 
@@ -53,12 +53,10 @@ def timed(step: PlanStep, world=None) -> PlanStep:
         return replace(step, trajectory=hold(step.waypoints[0]))
     check = None
     if world is not None and step.start_state is not None:
-        if is_transfer(step):
-            check = lambda q: arm.certify_path(world, q, step.start_state) and carry_clear(world, step.start_state, q)  # noqa: E731
-        else:
-            check = lambda q: arm.certify_path(world, q, step.start_state)  # noqa: E731
+        transfer = is_transfer(step)
+        check = lambda q: (arm.certify_path(world, q, step.start_state)  # noqa: E731
+                           and (not transfer or carry_clear(world, step.start_state, q)))
     return replace(step, trajectory=arm.time_parameterize(step.waypoints, check=check))
-
 
 
 def raised(X: np.ndarray, dz: float) -> np.ndarray:
@@ -107,11 +105,11 @@ class OptionRefiner:
         limit = carry_limit(self.world.problem)
         qs = np.concatenate([a + np.linspace(0.0, 1.0, max(2, int(np.abs(b - a).max() / step) + 1))[:, None] * (b - a)
                              for a, b in zip(waypoints[:-1], waypoints[1:])])
-        for q in qs:
-            if (self.world.fk(q) @ state.grasp)[2, 3] > limit - HEIGHT_MARGIN:
-                raise motion.MotionError(f"the path carries {state.held} above {limit:g} m "
-                                         f"(less a {HEIGHT_MARGIN} m margin for the timed spline)", kind="carry_height")
-        if not carry_clear(self.world, state, qs):
+        B = held_poses(self.world, state, qs)
+        if B[:, 2, 3].max() > limit - HEIGHT_MARGIN:
+            raise motion.MotionError(f"the path carries {state.held} above {limit:g} m "
+                                     f"(less a {HEIGHT_MARGIN} m margin for the timed spline)", kind="carry_height")
+        if not carry_clear(self.world, state, qs, B):
             hit = next(h for q in qs if (h := held_hits_obstacle(self.world, state.with_q(q), blocks=True)) is not None)
             raise motion.MotionError(f"the path brings {state.held} within "
                                      f"{1000 * HELD_OBSTACLE_GAP:.0f} mm of {hit}", kind="carry_clearance")
