@@ -1,7 +1,7 @@
 """Solve drake-tamp's blocks worlds (rvl-lab-utoronto/drake-tamp, RA-L 2023) and print our table beside theirs.
 
 Run: python benchmarks/blocksworld.py --problems DIR [--samplers geometric,learned] [--search mcts,pddl]
-     [--time-limit 90] [--limit N] [--split test] [--seed 0] [--json OUT.json]
+     [--time-limit 90] [--limit N] [--split test] [--seed 0] [--rows ROWS.jsonl] [--json OUT.json]
 
 DIR is their ``experiments/blocks_world/data_generation`` folder (every set in it: each SET/SPLIT/*.yaml,
 ``--split`` choosing the split, test by default) or one folder of problem files (``stacking/test``: the set
@@ -15,6 +15,11 @@ and search: solved of N, mean and median planning time of the solved, median mot
 solved per goal-stack height; problems with an object our UR5 cannot take from above (the importer's
 `unreachable`; their scene is for a Panda) are counted apart, named, and not in N. A file that fails to
 load is counted apart too, with its one-line reason.
+
+The problems run in an order that spreads over the sets and over each set's sizes (the first problem of
+every set, then their last ones, then the middles...), so a run stopped early still spans every set. With
+``--rows``, each problem's row is appended to that file as soon as it is done, and a later run with the same
+file plans only what it does not hold yet: the six test sets (hours on two cores) can be run across sessions.
 
 Their numbers (the paper's table, 100 test problems per set, 90 s) ran on other hardware with another
 arm: compare counts within the time limit, and times only as an order of magnitude.
@@ -114,7 +119,9 @@ def format_table(summaries: list[dict], time_limit: float) -> str:
     for name in sets:
         for s in (s for s in summaries if s["set"] == name):
             heights = ", ".join(f"{h}: {a}/{b}" for h, (a, b) in s["by_goal_stack"].items()) or "-"
-            lines.append(f"| {name} | ours: {s['sampler']} + {s['search']} | {s['solved']}/{s['n']} | "
+            run = s["n"] + len(s["unreachable"]) + len(s["not_loaded"])
+            part = f" ({run} of {s['in_set']} run)" if s.get("in_set", run) > run else ""
+            lines.append(f"| {name} | ours: {s['sampler']} + {s['search']} | {s['solved']}/{s['n']}{part} | "
                          f"{_num(s['mean_time_s'])} | {_num(s['median_time_s'])} | "
                          f"{_num(s['median_motion_calls'], 'g')} | {heights} |")
         for planner, (solved, mean) in PUBLISHED.get(name, {}).items():
@@ -143,16 +150,65 @@ def evenly_spaced(items: list, n: int) -> list:
     return [items[round(i * (len(items) - 1) / (n - 1))] for i in range(n)]
 
 
+def spread(items: list) -> list:
+    """The items reordered so that every prefix is spread over the whole list: the ends first, then the
+    middle, then the quarters and so on (`evenly_spaced` at 2, 3, 5, 9... points), the rest in order."""
+    order, seen, n = [], set(), 2
+    while len(order) < len(items) and n <= 2 * len(items):
+        for item in evenly_spaced(list(range(len(items))), n):
+            if item not in seen:
+                seen.add(item)
+                order.append(item)
+        n = 2 * n - 1
+    order += [i for i in range(len(items)) if i not in seen]
+    return [items[i] for i in order]
+
+
+def interleave(sets: dict[str, list]) -> list[tuple[str, object]]:
+    """(set, item) pairs taking one from each set in turn, each set in `spread` order."""
+    queues = {name: spread(items) for name, items in sets.items()}
+    out = []
+    for i in range(max((len(q) for q in queues.values()), default=0)):
+        out += [(name, q[i]) for name, q in queues.items() if i < len(q)]
+    return out
+
+
+def row_key(row: dict) -> tuple:
+    """What makes two rows the same job: the problem, the planner and the settings it ran under."""
+    return (row["set"], row["file"], row["sampler"], row["search"], row.get("seed"), row.get("time_limit_s"))
+
+
+def read_rows(path: Path) -> list[dict]:
+    """The rows a previous run appended to `path` (none when it does not exist). A last line cut off mid-write
+    (the run was killed) is dropped: that problem is planned again; any other bad line is an error."""
+    if not path.exists():
+        return []
+    lines = path.read_text().splitlines()
+    rows = []
+    for number, line in enumerate(lines, 1):
+        if not line.strip():
+            continue
+        try:
+            row = json.loads(line)
+            row_key(row)
+        except (json.JSONDecodeError, KeyError, TypeError) as err:
+            if number == len(lines):
+                break
+            raise BenchmarkError(f"--rows {path}: line {number} is not a row of this benchmark ({err})") from None
+        rows.append(row)
+    return rows
+
+
 def run_one(path: Path, set_name: str, sampler: str, search: str, time_limit: float, seed: int) -> dict:
     """Load, plan and verify one problem file: its row."""
     from tamp.problem import ProblemError, load_problem
     from tamp.schema import read_yaml
     from tamp.domains.stack.drake_tamp import import_data, is_drake_tamp
     from tamp.cli import UserError
-    from tamp.solver import solve
+    import tamp.solver
 
-    row = {"set": set_name, "sampler": sampler, "search": search, "file": path.name, "solved": False,
-           "time_s": None, "motion_calls": None, "goal_stack": 0, "unreachable": [], "error": ""}
+    row = {"set": set_name, "sampler": sampler, "search": search, "file": path.name, "seed": seed,
+           "time_limit_s": time_limit, "solved": False, "time_s": None, "motion_calls": None, "goal_stack": 0, "unreachable": [], "error": ""}
     try:
         data = read_yaml(path)
         if is_drake_tamp(data):
@@ -163,16 +219,20 @@ def run_one(path: Path, set_name: str, sampler: str, search: str, time_limit: fl
         row["error"] = " ".join(str(err).split())
         return row
     try:  # a sampler by name, as the CLI's (the learned one falls back to the prompted model where it can)
-        result = solve(problem, sampler, seed=seed, plan_time_limit_s=time_limit, max_iterations=10**9,
-                       search=search, verify="physics")
+        world = tamp.solver.domain_of(problem).make_world(problem)
+        result = tamp.solver.solve(problem, sampler, seed=seed, plan_time_limit_s=time_limit, max_iterations=10**9,
+                                   search=search, verify="kinematic", world=world)
     except UserError as err:  # the sampler refused the problem: it counts as failing on it
         row["reason"] = " ".join(str(err).split())
         return row
     late = result.success and result.stats.plan_time_s > time_limit  # the last refinement ran past the limit
-    row.update(solved=bool(result.success) and not late, time_s=result.stats.plan_time_s,
+    success, reason = bool(result.success), result.reason
+    if success and not late:  # physics only for a plan that counts (a late one is unsolved whatever it does)
+        success, reason, _, _ = tamp.solver.verify_plan(problem, world, world.initial_state(), result.plan, "physics")
+    row.update(solved=success and not late, time_s=result.stats.plan_time_s,
                motion_calls=result.stats.motion_calls,
-               reason=(f"planned and verified, but in {result.stats.plan_time_s:.1f} s: past the {time_limit:g} s limit"
-                       if late else result.reason))
+               reason=(f"planned, but in {result.stats.plan_time_s:.1f} s: past the {time_limit:g} s limit"
+                       if late else reason))
     return row
 
 
@@ -187,6 +247,8 @@ def parse_args(argv: list[str] | None) -> argparse.Namespace:
                     help="N problems of each set, evenly spaced in name order (their names lead with the block count)")
     ap.add_argument("--split", choices=SPLIT_NAMES, default="test", help="which split of each set (default test)")
     ap.add_argument("--seed", type=int, default=0, help="seed of every search (default 0)")
+    ap.add_argument("--rows", type=Path, metavar="ROWS.jsonl",
+                    help="append each problem's row here as it is done; problems already in it are not run again")
     ap.add_argument("--json", type=Path, metavar="OUT", help="write the rows and the summaries as JSON")
     return ap.parse_args(argv)
 
@@ -204,14 +266,30 @@ def main(argv: list[str] | None = None) -> int:
         raise BenchmarkError(f"--time-limit: expected a positive number of seconds, got {args.time_limit}")
     samplers = [s for s in args.samplers.split(",") if s]
     searches = [s for s in args.search.split(",") if s]
-    jobs = [(name, f, sampler, search) for name, files in sets.items() for sampler in samplers
-            for search in searches for f in files]
-    rows = []
-    bar = tqdm(jobs, desc="blocksworld", unit="problem")
+    jobs = [(name, f, sampler, search) for name, f in interleave(sets) for sampler in samplers for search in searches]
+    done = {}
+    if args.rows:
+        kept = read_rows(args.rows)
+        done = {row_key(r): r for r in kept}
+        if args.rows.exists() and not args.rows.read_text().endswith("\n"):  # drop a line cut by a kill
+            args.rows.write_text("".join(json.dumps(r, default=str) + "\n" for r in kept))
+    rows, todo = [], []
+    for name, f, sampler, search in jobs:
+        key = (name, f.name, sampler, search, args.seed, args.time_limit)
+        (rows.append(done[key]) if key in done else todo.append((name, f, sampler, search)))
+    if rows:
+        print(f"{len(rows)} of {len(jobs)} problems already in {args.rows}: not run again")
+    bar = tqdm(todo, desc="blocksworld", unit="problem")
     for name, f, sampler, search in bar:
         bar.set_postfix_str(f"{name}/{f.name} {sampler}+{search}")
-        rows.append(run_one(f, name, sampler, search, args.time_limit, args.seed))
+        row = run_one(f, name, sampler, search, args.time_limit, args.seed)
+        rows.append(row)
+        if args.rows:
+            with args.rows.open("a") as out:
+                out.write(json.dumps(row, default=str) + "\n")
     summaries = summarize(rows)
+    for s in summaries:
+        s["in_set"] = len(sets[s["set"]])
     print(format_table(summaries, args.time_limit))
     if args.json:
         args.json.write_text(json.dumps({"rows": rows, "summaries": summaries, "published": PUBLISHED,

@@ -107,8 +107,49 @@ def test_a_plan_found_past_the_time_limit_counts_as_unsolved(monkeypatch, plan_t
 
     import tamp.solver
 
-    result = SimpleNamespace(success=True, reason="", stats=SimpleNamespace(plan_time_s=plan_time, motion_calls=9))
+    result = SimpleNamespace(success=True, reason="", plan=[], stats=SimpleNamespace(plan_time_s=plan_time, motion_calls=9))
     monkeypatch.setattr(tamp.solver, "solve", lambda *a, **k: result)
+    checked = []
+    monkeypatch.setattr(tamp.solver, "verify_plan", lambda *a: checked.append(a[-1]) or (True, "", [], {}))
     row = bw.run_one(ROOT / "problems" / "blocksworld_example.yaml", "mine", "geometric", "pddl", 90.0, 0)
     assert row["solved"] is solved and row["time_s"] == plan_time
     assert ("past the 90 s limit" in row["reason"]) is not solved
+    assert checked == (["physics"] if solved else [])  # a late plan is not run in physics
+
+
+def test_the_run_order_spreads_over_sets_and_sizes():
+    names = [f"{i:02d}" for i in range(10)]
+    order = bw.spread(names)
+    assert sorted(order) == names and order[:3] == ["00", "09", "04"]  # ends, then the middle
+    pairs = bw.interleave({"a": names[:3], "b": names[:1]})
+    assert pairs == [("a", "00"), ("b", "00"), ("a", "02"), ("a", "01")]
+
+
+def test_a_run_resumes_from_its_rows_file(tmp_path, monkeypatch):
+    """Each row is appended as it is done; a second run with the same file plans only the rest, and a last
+    line cut off by a kill is planned again."""
+    for name in ("p1", "p2", "p3"):
+        touch(tmp_path / "set" / "test" / f"{name}.yaml")
+    ran = []
+
+    def fake(path, set_name, sampler, search, time_limit, seed):
+        ran.append(path.name)
+        return {**row(path.name, True, 1.0, 3, name=set_name), "seed": seed, "time_limit_s": time_limit}
+
+    monkeypatch.setattr(bw, "run_one", fake)
+    rows_file = tmp_path / "rows.jsonl"
+    argv = ["--problems", str(tmp_path / "set"), "--rows", str(rows_file), "--limit", "2"]
+    assert bw.main(argv) == 0 and ran == ["p1.yaml", "p3.yaml"]
+    rows_file.write_text(rows_file.read_text() + '{"set": "set", "fi')  # killed mid-line
+    ran.clear()
+    assert bw.main(argv[:-2]) == 0 and ran == ["p2.yaml"]
+    assert len(bw.read_rows(rows_file)) == 3
+    rows_file.write_text('not json\n' + rows_file.read_text())
+    with pytest.raises(bw.BenchmarkError, match="line 1 is not a row"):
+        bw.read_rows(rows_file)
+
+
+def test_a_partial_run_says_how_much_of_the_set_it_ran():
+    s = bw.summarize([row("a", True, 2.0, 10, 1)])[0]
+    s["in_set"] = 100
+    assert "| 1/1 (1 of 100 run) |" in bw.format_table([s], 90)
