@@ -129,19 +129,8 @@ def release(world, state: WorldState, opened: float = GRIPPER_MAX, X_tcp: np.nda
     if tilt > MAX_TILT:
         return Outcome(False, f"{name} released tilted {np.degrees(tilt):.0f} deg; it falls over", kind="release_tilt")
     bottom = B[2, 3] - dims[2] / 2
-    if problem.surfaces:  # the highest surface under the block's centre (none: it falls to the floor)
-        under = [s for s in problem.surfaces if s.holds_xy(B[:2, 3])]
-        top_s = max(under, key=lambda s: s.top_z) if under else None
-        support_top, support = (top_s.top_z, top_s.name) if top_s is not None else (-np.inf, "")
-    else:
-        support_top, support = problem.table.top_z, "table"
+    support_top, support = support_under(world, state, name, B)
     surfaces = {"table"} | {s.name for s in problem.surfaces}
-    mine = _footprint(B, dims)
-    for other, T in state.object_poses.items():  # the highest block under the released block's footprint
-        odims = problem.block(other).dims
-        top = T[2, 3] + odims[2] / 2
-        if other != name and top > support_top and footprints_overlap(mine, _footprint(T, odims)):
-            support_top, support = top, other
     if not support:
         return Outcome(False, f"{name} released over no surface and no block; it falls", kind="support_offset")
     if support not in surfaces:
@@ -152,6 +141,10 @@ def release(world, state: WorldState, opened: float = GRIPPER_MAX, X_tcp: np.nda
                                   f"is not over {support} ({100*COM_MARGIN:.0f} cm inside its edge); it topples",
                            kind="support_offset")
     drop = bottom - support_top
+    if support not in surfaces:
+        toppled = _tower_refusal(problem, state, name, B, support)
+        if toppled:
+            return Outcome(False, toppled, kind="tower_offset")
     if drop < -0.005:
         return Outcome(False, f"{name} released {100*-drop:.1f} cm inside {support}", kind="release_inside")
     if drop > MAX_DROP:
@@ -162,6 +155,57 @@ def release(world, state: WorldState, opened: float = GRIPPER_MAX, X_tcp: np.nda
     rest[:2, :2] = [[np.cos(yaw), -np.sin(yaw)], [np.sin(yaw), np.cos(yaw)]]
     rest[:3, 3] = [B[0, 3], B[1, 3], support_top + dims[2] / 2]
     return Outcome(True, state=state.released(rest, gripper=opened))
+
+
+def support_under(world, state: WorldState, name: str, B: np.ndarray) -> tuple[float, str]:
+    """(top z, name) of what the block `name` at pose B would fall onto: the highest block under its footprint,
+    else the highest surface under its centre, else the table; (-inf, "") when there is nothing under it."""
+    problem = world.problem
+    dims = problem.block(name).dims
+    if problem.surfaces:  # the highest surface under the block's centre (none: it falls to the floor)
+        under = [s for s in problem.surfaces if s.holds_xy(B[:2, 3])]
+        top_s = max(under, key=lambda s: s.top_z) if under else None
+        support_top, support = (top_s.top_z, top_s.name) if top_s is not None else (-np.inf, "")
+    else:
+        support_top, support = problem.table.top_z, "table"
+    mine = _footprint(B, dims)
+    for other, T in state.object_poses.items():  # the highest block under the released block's footprint
+        odims = problem.block(other).dims
+        top = T[2, 3] + odims[2] / 2
+        if other != name and top > support_top and footprints_overlap(mine, _footprint(T, odims)):
+            support_top, support = top, other
+    return support_top, support
+
+
+def _block_under(problem, poses: dict, name: str) -> str | None:
+    """The block `name` stands on, read as `symbolic_state` reads a stack (None: it stands on no block)."""
+    A = poses[name]
+    for other, T in poses.items():
+        expect = (problem.block(name).height + problem.block(other).height) / 2
+        if other != name and abs(A[2, 3] - T[2, 3] - expect) < 0.01 and np.linalg.norm(A[:2, 3] - T[:2, 3]) <= STACK_TOLERANCE:
+            return other
+    return None
+
+
+def _tower_refusal(problem, state: WorldState, name: str, B: np.ndarray, support: str) -> str:
+    """Why releasing `name` at B onto the block `support` would topple the stack under it, or "": every block
+    down the stack must carry the blocks above it with their joint centre of mass over its top (COM_MARGIN
+    inside its edges). The blocks weigh the same in the simulator, so their centre of mass is their mean."""
+    poses = {n: P for n, P in state.object_poses.items() if n != name}
+    centres = [B[:3, 3], poses[support][:3, 3]]
+    current, seen = support, {support}
+    while (below := _block_under(problem, poses, current)) is not None and below not in seen:
+        com = np.eye(4)
+        com[:3, 3] = np.mean(centres, axis=0)
+        if not com_over(com, poses[below], problem.block(below).dims):
+            d = float(np.linalg.norm(com[:2, 3] - poses[below][:2, 3]))
+            return (f"{name} released on {support}: the {len(centres)} blocks above {below} would have their centre "
+                    f"of mass {100*d:.1f} cm off its centre ({100*COM_MARGIN:.0f} cm inside its edge at most); "
+                    "the stack topples")
+        centres.append(poses[below][:3, 3])
+        seen.add(below)
+        current = below
+    return ""
 
 
 def com_over(B: np.ndarray, T: np.ndarray, support_size, margin: float = COM_MARGIN) -> bool:

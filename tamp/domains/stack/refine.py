@@ -6,7 +6,11 @@ place(b, on=t) from a release G:   align_with_stack (G + 4 cm up, so the block i
                                    free motion holding b), add_to_stack (descent to G, 6 cm),
                                    open_gripper (release rule), align_with_stack_again (up 4 cm),
                                    done (up to 10 cm above G: the arm is back clear).
-A proposal is first judged by the grasp or release rules at G itself: one they refuse costs no motion call.
+The place's descent is guarded, as a robot's place is (it lowers the block until it nears what it lands on):
+where G would release the block between GUARD_BELOW under and GUARD_ABOVE over its support's top, the descent
+ends with the block's bottom GUARDED_DROP above that top instead (the drop a geometric place makes), so a
+proposal's height matters only to the approach. A proposal is first judged by the grasp or release rules at
+its key goal: one they refuse costs no motion call.
 """
 from __future__ import annotations
 
@@ -33,6 +37,9 @@ PLACE_DONE_UP = 0.10
 PICK_LIFT_FALLBACKS = (0.06, 0.04)
 PLACE_DONE_FALLBACKS = (0.07, PLACE_ALIGN_UP)
 GRIPPER_TIME_S = 0.5
+GUARDED_DROP = 0.01  # m: a guarded place releases the block's bottom this far above its support's top
+GUARD_BELOW = 0.02  # m: a release this far inside the support still descends (from above) to the guarded drop
+GUARD_ABOVE = 0.06  # m: ... and one this far above it (the descent is 4 cm, plus the 3 cm drop a release allows)
 HEIGHT_MARGIN = 0.03  # m below the height limit, since the timed spline may leave the checked path a little
 
 
@@ -203,9 +210,21 @@ class OptionRefiner:
         steps.append(self._step(a, labels[3], X_lift, s, wp))
         return Refinement(True, steps=tuple(steps), end_state=s.with_q(wp[-1]))
 
+    def _guarded(self, s: WorldState, a: Action, G: np.ndarray) -> np.ndarray:
+        """G lowered or raised so that the held block's bottom ends GUARDED_DROP above what it would land on
+        (`contact.support_under`), where it is within the guard's reach of it; otherwise G itself."""
+        B = np.asarray(G, float) @ s.grasp
+        top, support = physics.support_under(self.world, s, a.block, B)
+        if not support:
+            return G
+        drop = B[2, 3] - self.world.problem.block(a.block).dims[2] / 2 - top
+        if not -GUARD_BELOW <= drop <= GUARD_ABOVE or abs(drop - GUARDED_DROP) < 1e-6:
+            return G
+        return raised(G, GUARDED_DROP - drop)
+
     def _place(self, s: WorldState, a: Action, p: GoalProposal) -> Refinement:
         labels = a.labels()
-        G = p.pose
+        G = self._guarded(s, a, p.pose)
         refused = self._refused_at_goal(s, a, G)
         if refused is not None:
             return refused

@@ -79,3 +79,25 @@ def test_release_on_target_top_makes_a_stack_and_off_edge_falls(stack_world):
 def test_symbolic_state_reads_stacks_from_geometry(stack_world):
     s = stack_world.initial_state()
     assert physics.symbolic_state(stack_world, s).on == frozenset()
+
+
+def test_a_release_that_tips_the_stack_under_it_is_refused(stack_world):
+    """Each block down a stack must carry the blocks above it with their joint centre of mass over its top: red
+    released 1.4 cm further along from green, itself 1.4 cm off yellow, stands on green alone but tips the pair
+    off yellow (their centre 2.1 cm out); released back over yellow's centre, the pair stands."""
+    from dataclasses import replace
+
+    w = stack_world
+    s = physics.grasp(w, grasp_state(w, "red"), "red").state
+    Y = s.object_poses["yellow"]
+    along = np.array([np.cos(yaw_of(Y)), np.sin(yaw_of(Y)), 0.0])
+    G = pose_matrix(Y[:3, 3] + 0.014 * along + [0.0, 0.0, 0.05], yaw_of(Y))
+    s = replace(s, object_poses={**s.object_poses, "green": G}, _cache={})
+    for step, ok in ((0.014, False), (-0.014, True)):
+        X = pose_matrix(G[:3, 3] + step * along + [0.0, 0.0, 0.06], yaw_of(Y)) @ np.linalg.inv(s.grasp)
+        out = physics.release(w, s.with_q(arm_at(w, X, s.q)))
+        assert out.ok == ok, out.reason
+        if ok:
+            assert ("red", "green") in physics.symbolic_state(w, out.state).on
+        else:
+            assert out.kind == "tower_offset" and "2 blocks above yellow" in out.reason, out.reason

@@ -1,0 +1,58 @@
+"""The place's guarded descent (tamp/domains/stack/refine.py): a release proposed a little high or low ends
+GUARDED_DROP above the support, as the geometric place does; one out of the guard's reach is judged as is."""
+from dataclasses import replace
+
+import numpy as np
+import pytest
+
+from tamp.domains.stack import contact, refine, samplers
+from tamp.domains.stack.options import Action
+from tamp.plan import SearchStats
+from tamp.problem import load_problem
+from tamp.protocol import Truth
+from tamp.registry import get_domain
+from tests.tamp.domains.stack.conftest import ROOT
+
+
+@pytest.fixture(scope="module")
+def holding():
+    """The default scene with yellow picked (the geometric pick), and the geometric release onto green."""
+    problem = load_problem(ROOT / "problems/stack_obstacle.yaml", seed=0)
+    domain = get_domain("stack")
+    w = domain.make_world(problem, render=False)
+    s = w.initial_state()
+    sampler = samplers.GeometricGoalSampler(seed=0)
+
+    def propose(state, action):
+        obs = samplers.sampler_observation(w, state, "none", image=False)
+        truth = Truth(state, contact.symbolic_state(w, state), problem)
+        return sampler.propose(obs, action, 1, truth=truth)[0]
+
+    refiner = domain.make_refiner(w, SearchStats(), 0)
+    picked = refiner.refine(s, Action("pick", "yellow"), propose(s, Action("pick", "yellow")))
+    assert picked.ok, picked.reason
+    place = Action("place", "yellow", "green")
+    return w, refiner, picked.end_state, place, propose(picked.end_state, place)
+
+
+def release_goal(refinement):
+    return next(st.goal for st in refinement.steps if st.label.endswith("open_gripper"))
+
+
+@pytest.mark.parametrize("dz", [0.025, -0.012])
+def test_a_release_a_little_high_or_low_descends_to_the_guarded_drop(holding, dz):
+    w, refiner, s, place, p = holding
+    straight = refiner.refine(s, place, p)
+    shifted = refiner.refine(s, place, replace(p, pose=refine.raised(p.pose, dz)))
+    assert straight.ok and shifted.ok, (straight.reason, shifted.reason)
+    assert np.allclose(release_goal(shifted), release_goal(straight), atol=1e-9)
+    G = shifted.end_state.object_poses
+    assert G["yellow"][2, 3] == pytest.approx(G["green"][2, 3] + 0.05, abs=1e-6)  # resting on green's top
+    B = release_goal(straight) @ s.grasp
+    assert B[2, 3] - 0.025 - (G["green"][2, 3] + 0.025) == pytest.approx(refine.GUARDED_DROP, abs=1e-6)
+
+
+def test_a_release_out_of_the_guards_reach_is_judged_as_proposed(holding):
+    w, refiner, s, place, p = holding
+    high = refiner.refine(s, place, replace(p, pose=refine.raised(p.pose, refine.GUARD_ABOVE + 0.01)))
+    assert not high.ok and high.kind == "release_drop", high.reason
