@@ -5,9 +5,11 @@ on its side faces) and sweep through no other block on the way closed (that is h
 "blue block stopped the gripper" failure happens). A released block falls straight down onto
 the highest thing under its footprint: the table, or a block, and then it stands only if its centre
 of mass is over that block's top face with COM_MARGIN to spare along both of the block's axes (1.5 cm
-of a 5 cm cube's centre). Drake's simulator (sim.py) is the reference: with a 1 cm drop a 5 cm cube
-2.0 cm off its support's centre stands there and one 2.25 cm off topples; the margin keeps the
-kinematic rule on the safe side of that edge, so it accepts nothing physics rejects.
+of a 5 cm cube's centre), and every block down the stack under it carries the blocks above it with their
+joint centre of mass over its top, the same margin inside. Drake's simulator (sim.py) is the reference
+(benchmarks/release.py): dropped 0.5-1.5 cm, a 5 cm cube 2.0 cm off its support's centre along its axis
+stands and one 2.25 cm off topples (1.75 and 2.0 cm from a 2-3 cm drop); the margin keeps the rule 0.5 cm
+inside that edge at the 1 cm drop a planned place makes, which is what a support's own landing may drift.
 """
 from __future__ import annotations
 
