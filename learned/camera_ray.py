@@ -30,6 +30,19 @@ class CameraRay(nn.Module):
         self.register_buffer("size", size, persistent=False)
         self.register_buffer("focal", focal.float(), persistent=False)
 
+    def ray_distance(self, points: Tensor, hh: int, ww: int) -> Tensor:
+        """(R, hh, ww): how far (m) each of R world points (R, 3) lies from the ray of every pixel of an
+        hh x ww map over the image (the soft-argmax's pixel grid)."""
+        ys = torch.linspace(-1.0, 1.0, hh, device=points.device, dtype=points.dtype)
+        xs = torch.linspace(-1.0, 1.0, ww, device=points.device, dtype=points.dtype)
+        px = torch.stack(torch.meshgrid(xs, ys, indexing="xy"), dim=-1)  # (hh, ww, 2): x along ww, y along hh
+        uv = (px + 1.0) * (self.size - 1.0) / 2.0 + 0.5
+        d = torch.cat([(uv - self.size / 2.0) / self.focal, torch.ones_like(uv[..., :1])], dim=-1) @ self.rotation.T
+        d = d / d.norm(dim=-1, keepdim=True)                              # (hh, ww, 3) unit ray directions
+        v = points[:, None, None, :] - self.origin                         # (R, 1, 1, 3) from the camera
+        along = (v * d).sum(-1, keepdim=True)
+        return (v - along * d).norm(dim=-1)
+
     def forward(self, px: Tensor, z: Tensor) -> Tensor:
         uv = (px + 1.0) * (self.size - 1.0) / 2.0 + 0.5               # pixel coordinates (u right, v down)
         d_cam = torch.cat([(uv - self.size / 2.0) / self.focal, torch.ones_like(uv[..., :1])], dim=-1)

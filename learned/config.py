@@ -23,6 +23,8 @@ NORMS = ("group", "batch", "instance", "none")
 # Inference reads this many modes of an object's heatmap apart, each its own hypotheses (TargetLocator.modes):
 # the whole map's expectation, which training reads, can land between two blocks of similar colour.
 LOCATE_MODES = 2
+# A point far from any scene: the `exclude` of an inference row that leaves no pixel out (GoalPredictor.imagine).
+NOWHERE = (0.0, 0.0, -1000.0)
 
 
 @dataclass(frozen=True)

@@ -48,9 +48,9 @@ class _Imagine(nn.Module):
         super().__init__()
         self.model = model
 
-    def forward(self, h, f_full, ee, action, noise=None, prompt=None, goal=None, levels=None):
+    def forward(self, h, f_full, ee, action, noise=None, prompt=None, goal=None, levels=None, exclude=None):
         out = self.model.imagine(h, [None, None, f_full], ee, action, noise, images=False, heatmap_logp=False,
-                                 prompt=prompt, goal=goal, modes=LOCATE_MODES, levels=levels)
+                                 prompt=prompt, goal=goal, modes=LOCATE_MODES, levels=levels, exclude=exclude)
         arm, score, _ = self.model.scored_poses(out, action.shape[0])
         return arm, score
 
@@ -74,7 +74,7 @@ def export(weights: str | Path) -> dict[str, Path]:
     cfg = model.cfg
     meta = {"source_sha256": sha256_of(weights), "vocabulary": json.dumps(list(ckpt.get("vocabulary") or [])),
             "domain": json.dumps(ckpt.get("domain")), "config": json.dumps(cfg.to_dict()),
-            "locate_modes": str(LOCATE_MODES)}
+            "locate_modes": str(LOCATE_MODES), "excludes": "1"}
     s = cfg.image_size
     image, ee, grip, prev = torch.rand(1, 3, s, s), torch.rand(1, 6), torch.rand(1, 1), torch.zeros(1, dtype=torch.long)
     paths = graph_paths(weights)
@@ -107,9 +107,9 @@ def export(weights: str | Path) -> dict[str, Path]:
         if model.camera_ray is not None and model.object_height is not None:  # heights read at rest levels
             if len(inputs) != 7:
                 raise UserError(f"{weights}: exporting a camera-anchored model needs its noise, prompt and goal inputs")
-            inputs += (torch.tensor([0.025, 0.075, 0.125]),)
-            names.append("levels")
-            axes["levels"] = {0: "levels"}
+            inputs += (torch.tensor([0.025, 0.075, 0.125]), torch.tensor([[-0.4, 0.0, 0.1], [0.0, 0.0, -1000.0]]))
+            names += ["levels", "exclude"]
+            axes.update(levels={0: "levels"}, exclude={0: "rows"})
         torch.onnx.export(_Imagine(model), inputs, graphs["imagine"], dynamo=False, opset_version=OPSET,
                           input_names=names, output_names=["arm", "score"],
                           dynamic_axes={**axes, "arm": {0: "rows"}, "score": {0: "rows"}})

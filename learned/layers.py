@@ -100,6 +100,9 @@ class SpatialSoftArgmax(nn.Module):
         return torch.stack([ex, ey], dim=-1), mass
 
 
+MASKED_LOGIT = 1e4  # subtracted from a masked pixel's heatmap logit: no mode, no mass there
+
+
 class Encoder(nn.Module):
     """f_enc(image, ee, gripper, prev_label) -> h (B, h_dim) and skip maps [f_S/4, f_S/2, f_S]."""
 
@@ -166,12 +169,16 @@ class TargetLocator(nn.Module):
         heat = self.heatmaps(f_full, action, prompt)
         return self.soft_argmax(heat), (self.soft_argmax.logits(heat[:, :2]) if logp else None)
 
-    def modes(self, f_full: Tensor, action: Tensor, m: int, prompt: Tensor | None = None) -> tuple[Tensor, Tensor]:
+    def modes(self, f_full: Tensor, action: Tensor, m: int, prompt: Tensor | None = None,
+              masked: Tensor | None = None) -> tuple[Tensor, Tensor]:
         """The 2K coordinates once per mode of the first (the object's) heatmap, (B, m, 2K): that mode's own
         expectation in place of the first keypoint, the other keypoints as `forward` reads them; and each
-        mode's probability mass (B, m). Inference only: training reads the whole map (forward)."""
+        mode's probability mass (B, m). `masked` (B, H, W) bool: pixels the object cannot be at (e.g. the
+        block in the hand, for a place's target), left out of its modes. Inference only: training reads the
+        whole map (forward)."""
         heat = self.heatmaps(f_full, action, prompt)
-        where, mass = self.soft_argmax.modes(heat[:, :1], m)
+        first = heat[:, :1] if masked is None else heat[:, :1] - MASKED_LOGIT * masked[:, None].to(heat.dtype)
+        where, mass = self.soft_argmax.modes(first, m)
         rest = self.soft_argmax(heat)[:, None, 2:].expand(-1, m, -1)
         return torch.cat([where, rest], dim=-1), mass
 

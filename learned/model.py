@@ -37,6 +37,10 @@ from .layers import (ConvBlock, Decoder, Encoder, ObjectHeight, ObjectYaw, Spati
 # (rare in the training data).
 LEVEL_CHOICES = 2
 LEVEL_SIGMA_M = 0.02
+# Inference, camera-anchored models: a place's target is never the block in the hand, yet a heatmap may peak on it
+# (measured on held-out stack_random: the top place hypotheses onto a block one level up located the held block).
+# Pixels whose rays pass this close to an excluded point (`imagine(exclude=)`) are no mode of the object.
+EXCLUDE_RADIUS_M = 0.04
 ANCHOR_DIM = 3  # the object anchor is a position: the first three pose dimensions (x, y, z)
 
 __all__ = ["GoalPredictor", "Encoder", "Transform", "Decoder", "SpatialSoftArgmax",
@@ -267,7 +271,8 @@ class GoalPredictor(nn.Module):
 
     def imagine(self, h: Tensor, skips: list[Tensor], ee: Tensor, action: Tensor, noise: Tensor | None = None,
                 images: bool = True, heatmap_logp: bool = True, prompt: Tensor | None = None,
-                goal: Tensor | None = None, modes: int = 0, levels: Tensor | None = None) -> dict[str, Any]:
+                goal: Tensor | None = None, modes: int = 0, levels: Tensor | None = None,
+                exclude: Tensor | None = None) -> dict[str, Any]:
         """The goals of `action` (B,) imagined from an encoded state (`encode`'s h and skips and the encoded
         tool pose ee, B rows, or one row shared by all B actions): forward's outputs but value,
         value_logits, prior_logits and h; without "image" when images=False (a planner that needs only
@@ -277,13 +282,20 @@ class GoalPredictor(nn.Module):
         object's heatmap (`TargetLocator.modes`), rows b * modes + j, with "mode_mass" (B * modes,) the
         mode's probability; `scored_poses` folds them back into hypotheses of their row. With `levels` too
         (L >= 2 world heights an object can rest at) and a camera-anchored height head, each mode is imagined
-        at the LEVEL_CHOICES levels nearest the height read there instead (`_at_levels`)."""
+        at the LEVEL_CHOICES levels nearest the height read there instead (`_at_levels`). `exclude` (B, 3): a
+        world point per row that is not the row's object (the block in the hand, for a place's target): with
+        modes and a camera-anchored model, the pixels whose rays pass within EXCLUDE_RADIUS_M of it are left out
+        of the object's modes (a point far from the scene excludes nothing)."""
         b = action.shape[0]
         if noise is None:
             noise = self.sample_noise(b, h.device)
         height = None
         if modes and self.locator is not None:
-            target, mass = self.locator.modes(skips[2], action, modes, prompt)
+            masked = None
+            if exclude is not None and self.camera_ray is not None:
+                hh, ww = skips[2].shape[-2:]
+                masked = self.camera_ray.ray_distance(exclude.to(skips[2].dtype), hh, ww) < EXCLUDE_RADIUS_M
+            target, mass = self.locator.modes(skips[2], action, modes, prompt, masked)
             target, mass, heat_logp = target.flatten(0, 1), mass.flatten(), None
             rows = [action, noise, prompt, ee, h, goal]
             action, noise, prompt, ee, h, goal = _each_row(rows, b, modes)

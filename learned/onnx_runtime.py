@@ -14,7 +14,7 @@ from typing import Any
 
 import numpy as np
 
-from .config import LOCATE_MODES, ModelConfig
+from .config import LOCATE_MODES, NOWHERE, ModelConfig
 from .threads import planning_threads
 
 try:
@@ -94,6 +94,8 @@ class OnnxRuntime:
                 return None  # exported from other weights: stale
             if metas[1].get("locate_modes") != str(LOCATE_MODES):
                 return None  # exported before inference read the heatmap's modes (or with another count): stale
+            if cfg.camera_anchor and metas[1].get("excludes") != "1":
+                return None  # a camera-anchored export from before a place's target left out the held block: stale
             m = metas[0]
             return cls(encoder, imaginer, cfg, tuple(json.loads(m["vocabulary"])), json.loads(m["domain"]), prior)
         except Exception:  # noqa: BLE001 - an unreadable export is no export: torch serves
@@ -123,7 +125,7 @@ class OnnxRuntime:
 
     def imagine(self, enc: OnnxEncoding, actions: np.ndarray, noise: np.ndarray | None,
                 images: bool = False, prompts: np.ndarray | None = None,
-                levels: np.ndarray | None = None) -> dict[str, Any]:
+                levels: np.ndarray | None = None, exclude: np.ndarray | None = None) -> dict[str, Any]:
         if images:
             raise ValueError("the ONNX runtime imagines poses only; goal images need the torch runtime")
         feed = {"h": enc.h, "f_full": enc.f_full, "ee": enc.ee, "action": np.asarray(actions, np.int64)}
@@ -131,6 +133,8 @@ class OnnxRuntime:
             if levels is None:
                 raise ValueError("this export reads heights at rest levels: pass levels (the sampler's problem gives them)")
             feed["levels"] = np.asarray(levels, np.float32)
+        if "exclude" in self.imagine_inputs:
+            feed["exclude"] = np.asarray(np.tile(NOWHERE, (len(actions), 1)) if exclude is None else exclude, np.float32)
         if self.cfg.noise_dim:
             feed["noise"] = np.asarray(noise, np.float32)
         if self.cfg.prompt_dim:

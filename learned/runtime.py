@@ -69,18 +69,20 @@ class TorchRuntime:
     @torch.inference_mode()
     def imagine(self, enc: Encoding, actions: np.ndarray, noise: np.ndarray | None,
                 images: bool = False, prompts: np.ndarray | None = None,
-                levels: np.ndarray | None = None) -> dict[str, np.ndarray | None]:
+                levels: np.ndarray | None = None, exclude: np.ndarray | None = None) -> dict[str, np.ndarray | None]:
         """For rows of label indices (R,) with noise (R, N_H, noise_dim): the imagined key poses
         "arm" (R, H, 6), their scores "score" (R, H) = V(h') x p(hypothesis) x p(mode) (V(h') alone without a
         confidence head or modes) and, with images=True, the goal images "image" (R, H, 3, S, S) in [0, 1].
         H = N_H x LOCATE_MODES for a model that locates its objects (each mode of the heatmap), else N_H; with
-        `levels` (L >= 2 heights, m, objects rest at) and a camera-anchored model, x LEVEL_CHOICES (GoalPredictor.imagine)."""
+        `levels` (L >= 2 heights, m, objects rest at) and a camera-anchored model, x LEVEL_CHOICES (GoalPredictor.imagine);
+        `exclude` (R, 3): a world point per row that is not its object (GoalPredictor.imagine)."""
         action = torch.from_numpy(np.asarray(actions, np.int64)).to(self.device)
         z = None if noise is None else torch.from_numpy(np.asarray(noise, np.float32)).to(self.device)
         p = None if prompts is None else torch.from_numpy(np.asarray(prompts, np.float32)).to(self.device)
         lv = None if levels is None else torch.from_numpy(np.asarray(levels, np.float32)).to(self.device)
+        ex = None if exclude is None else torch.from_numpy(np.asarray(exclude, np.float32)).to(self.device)
         out = self.model.imagine(enc.h, enc.skips, enc.ee, action, z, images=images, heatmap_logp=False,
-                                 prompt=p, goal=enc.goal, modes=LOCATE_MODES, levels=lv)
+                                 prompt=p, goal=enc.goal, modes=LOCATE_MODES, levels=lv, exclude=ex)
         arm, score, image = self.model.scored_poses(out, len(action))
         return {"arm": arm.cpu().numpy(), "score": score.cpu().numpy(),
                 "image": image.cpu().numpy() if images else None}

@@ -30,6 +30,7 @@ from tamp.state import Observation
 from tamp.types import CameraSpec
 
 from . import shipped
+from .config import NOWHERE
 from .platt import apply_platt
 from .pose import encoding_for
 from .weights_domain import _first_line, check_weights as _check_weights, expresses, label_objects, vocabulary_domain  # noqa: F401
@@ -386,6 +387,12 @@ class LearnedGoalSampler:
         extra = {} if prompts is None else {"prompts": prompts}
         if self.levels is not None:
             extra["levels"] = self.levels
+        held = self.hooks.held_point
+        if held is not None and self.cfg.camera_anchor:  # a place's target is not the block in the hand
+            points = [held(a, obs) for a in actions]
+            if any(p is not None for p in points):
+                extra["exclude"] = np.repeat([NOWHERE if p is None else p for p in points], repeats, axis=0
+                                             ).astype(np.float32)
         runtime = self._image_runtime() if images else self.runtime
         # the torch runtime's own encoding when it draws images for an ONNX sampler (not cached: imagining is rare)
         enc = self.encode(obs) if runtime is self.runtime else self._encode_with(runtime, obs)

@@ -114,6 +114,10 @@ class LearnedHooks:
     # problem -> the heights (world z of an object's centre, m) its objects can rest at (on a surface, on each
     # other); a camera-anchored model reads a located object's height as the nearest of them. None: as read
     rest_heights: Callable[[Any], Any] | None = None
+    # (option, observation) -> the world point (3,) of what the robot holds as the option starts, which cannot be
+    # the option's object (a place's target is never the block in the hand), or None; a camera-anchored model
+    # leaves the pixels on that point's rays out of the object's heatmap modes. None: nothing is left out
+    held_point: Callable[[Any, Any], Any] | None = None
     # What the per-object heads (object yaw / height, learned.views) see of a frame's objects:
     # object_slots: how many of a frame's objects (the first, in the dataset's order) they are shown, padded;
     # visible_objects(poses (N, m, 4, 4), NaN where absent) -> (centres (N, m, 3), 0 where absent; world yaws

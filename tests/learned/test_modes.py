@@ -9,7 +9,7 @@ torch = pytest.importorskip("torch")
 
 from learned.config import LOCATE_MODES, get_config  # noqa: E402
 from learned.layers import SpatialSoftArgmax  # noqa: E402
-from learned.model import LEVEL_CHOICES, GoalPredictor  # noqa: E402
+from learned.model import EXCLUDE_RADIUS_M, LEVEL_CHOICES, GoalPredictor  # noqa: E402
 from learned.sampler import SAME_MODE_WEIGHT, same_mode_discount  # noqa: E402
 from tamp import protocol  # noqa: E402
 from tamp.types import CameraSpec  # noqa: E402
@@ -131,3 +131,25 @@ def test_the_protocol_passes_skip_only_to_ranked_samplers():
     assert len(protocol.propose(fresh, None, "a", 4, None, skip=8)) == 4  # no skip= for a fresh-drawing sampler
     protocol.propose(ranked, None, "a", 4, None)
     assert ranked.skips == [8, 0]
+
+
+def test_an_excluded_point_is_no_mode_of_the_object():
+    """A place's target is never the block in the hand: the pixels on rays through an excluded point leave the
+    object's heatmap before its modes are read, so the modes move off it; a far point changes nothing."""
+    model = _camera_model()
+    s = model.cfg.image_size
+    with torch.no_grad():
+        h, skips = model.encode(torch.rand(1, 3, s, s), torch.rand(1, 6), torch.rand(1, 1), torch.zeros(1, dtype=torch.long))
+        action, ee = torch.tensor([1]), torch.rand(1, 6)
+        kw = dict(images=False, heatmap_logp=False, modes=LOCATE_MODES)
+        free = model.imagine(h, skips, ee, action, None, **kw)
+        first = free["target"][0, :2]  # the strongest mode's pixel, and a point on its ray
+        point = model.camera_ray(first[None], torch.tensor([[0.05]]))
+        held = model.imagine(h, skips, ee, action, None, exclude=point, **kw)
+        far = model.imagine(h, skips, ee, action, None, exclude=torch.tensor([[0.0, 0.0, -1000.0]]), **kw)
+    assert torch.allclose(far["target"], free["target"]) and torch.allclose(far["mode_mass"], free["mode_mass"])
+    moved = held["target"][:, :2]
+    dist = model.camera_ray.ray_distance(point, s, s)[0]
+    for m in moved:  # each mode left is off the excluded point's rays
+        col, row = ((m + 1) * (s - 1) / 2).round().long().tolist()
+        assert float(dist[row, col]) >= 0.9 * EXCLUDE_RADIUS_M

@@ -48,6 +48,11 @@ def _world(problem, render: bool = True):
     return World(problem, render=render)
 
 
+def _held_point(action, obs):
+    """A place starts with its block between the fingers, at the tool centre point: not the place's target."""
+    return np.asarray(obs.ee_pose[:3], float) if action.kind == "place" else None
+
+
 def _refiner(world, stats, seed: int = 0, max_checks: int = motion.DEFAULT_MAX_CHECKS):
     return refine.OptionRefiner(world, arm.MotionPlanner(world, seed=seed, max_checks=max_checks), stats)
 
@@ -130,7 +135,7 @@ DOMAIN = Domain(
                          orientation_error_deg=orientation_error_deg,
                          object_slots=views.OBJECT_SLOTS, visible_objects=views.visible_objects,
                          column_foot=views.column_foot, height_unit=views.HEIGHT_UNIT,
-                         rest_heights=views.rest_heights,
+                         rest_heights=views.rest_heights, held_point=_held_point,
                          prompt=PromptHooks(roles=prompts.ROLES, key_roles=prompts.KEY_ROLES, role=prompts.role, option=prompts.option,
                                             alternatives=prompts.alternatives, colours=prompts.colours,
                                             prompt=prompts.prompt, goal_code=prompts.goal_code,

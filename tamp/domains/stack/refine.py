@@ -38,7 +38,8 @@ PICK_LIFT_FALLBACKS = (0.06, 0.04)
 PLACE_DONE_FALLBACKS = (0.07, PLACE_ALIGN_UP)
 GRIPPER_TIME_S = 0.5
 GUARDED_DROP = 0.01  # m: a guarded place releases the block's bottom this far above its support's top
-GUARD_BELOW = 0.02  # m: a release this far inside the support still descends (from above) to the guarded drop
+GUARD_BELOW = 0.05  # m: a release this far inside the support (a block's height: a proposal that read its support
+# a level low) still lands on it: the descent comes from above and stops at the guarded drop
 GUARD_ABOVE = 0.06  # m: ... and one this far above it (the descent is 4 cm, plus the 3 cm drop a release allows)
 HEIGHT_MARGIN = 0.03  # m below the height limit, since the timed spline may leave the checked path a little
 
