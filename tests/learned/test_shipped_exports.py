@@ -52,6 +52,11 @@ def test_the_shipped_onnx_export_gives_the_shipped_weights_outputs(name):
         po, pt = onnx_run.prior(obs), torch_run.prior(obs)
         assert po.keys() == pt.keys() and max(abs(po[a] - pt[a]) for a in pt) < SCORE_TOL, seed
         legal = d.legal_actions(d.symbolic_state(world, state))
+        if d.name == "stack":  # places too: their targets leave the block in the hand (the tool point) out
+            from tamp.domains.stack.options import Action
+
+            names = problem.block_names
+            legal = list(legal) + [Action("place", names[0], names[1]), Action("place", names[1], names[-1])]
         a, b = onnx_run.propose_many(obs, legal, 4), torch_run.propose_many(obs, legal, 4)
         assert a.keys() == b.keys() == set(legal)
         for act in legal:
