@@ -76,8 +76,9 @@ class _Run:
         T = max(t_end, arm.end_time()) + settle_s + 0.5
         grid = np.arange(0.0, T + 0.01, 0.01)
         ta = np.clip(grid, arm.start_time(), arm.end_time())
+        velocity = arm.derivative(1)  # once: each derivative() copies every segment of the plan's spline
         qa = np.stack([arm.value(t).ravel() for t in ta])
-        va = np.stack([arm.derivative(1).value(t).ravel() for t in ta])
+        va = np.stack([velocity.value(t).ravel() for t in ta])
         va[grid > arm.end_time()] = 0.0
         gf = np.interp(grid, g_t, g_v)
         self.grid, self.finger_target = grid, gf
