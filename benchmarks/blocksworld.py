@@ -1,7 +1,7 @@
 """Solve drake-tamp's blocks worlds (rvl-lab-utoronto/drake-tamp, RA-L 2023) and print our table beside theirs.
 
 Run: python benchmarks/blocksworld.py --problems DIR [--samplers geometric,learned] [--search mcts,pddl]
-     [--time-limit 90] [--limit N] [--split test] [--seed 0] [--rows ROWS.jsonl] [--json OUT.json]
+     [--time-limit 90] [--limit N] [--split test] [--seed 0] [--rows ROWS.jsonl [--report]] [--json OUT.json]
 
 DIR is their ``experiments/blocks_world/data_generation`` folder (every set in it: each SET/SPLIT/*.yaml,
 ``--split`` choosing the split, test by default) or one folder of problem files (``stacking/test``: the set
@@ -19,7 +19,8 @@ load is counted apart too, with its one-line reason.
 The problems run in an order that spreads over the sets and over each set's sizes (the first problem of
 every set, then their last ones, then the middles...), so a run stopped early still spans every set. With
 ``--rows``, each problem's row is appended to that file as soon as it is done, and a later run with the same
-file plans only what it does not hold yet: the six test sets (hours on two cores) can be run across sessions.
+file plans only what it does not hold yet: the six test sets (hours on two cores) can be run across sessions;
+``--report`` prints the table of what the file holds and plans nothing.
 
 Their numbers (the paper's table, 100 test problems per set, 90 s) ran on other hardware with another
 arm: compare counts within the time limit, and times only as an order of magnitude.
@@ -249,6 +250,8 @@ def parse_args(argv: list[str] | None) -> argparse.Namespace:
     ap.add_argument("--seed", type=int, default=0, help="seed of every search (default 0)")
     ap.add_argument("--rows", type=Path, metavar="ROWS.jsonl",
                     help="append each problem's row here as it is done; problems already in it are not run again")
+    ap.add_argument("--report", action="store_true",
+                    help="plan nothing: print the table of the problems already in --rows (a run still going on)")
     ap.add_argument("--json", type=Path, metavar="OUT", help="write the rows and the summaries as JSON")
     return ap.parse_args(argv)
 
@@ -277,6 +280,10 @@ def main(argv: list[str] | None = None) -> int:
     for name, f, sampler, search in jobs:
         key = (name, f.name, sampler, search, args.seed, args.time_limit)
         (rows.append(done[key]) if key in done else todo.append((name, f, sampler, search)))
+    if args.report and not args.rows:
+        raise BenchmarkError("--report: give the --rows file to report on")
+    if args.report:
+        todo = []
     if rows:
         print(f"{len(rows)} of {len(jobs)} problems already in {args.rows}: not run again")
     bar = tqdm(todo, desc="blocksworld", unit="problem")

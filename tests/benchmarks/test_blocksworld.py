@@ -144,6 +144,10 @@ def test_a_run_resumes_from_its_rows_file(tmp_path, monkeypatch):
     ran.clear()
     assert bw.main(argv[:-2]) == 0 and ran == ["p2.yaml"]
     assert len(bw.read_rows(rows_file)) == 3
+    ran.clear()
+    assert bw.main(argv + ["--report"]) == 0 and ran == []  # the table of what is there, nothing planned
+    with pytest.raises(bw.BenchmarkError, match="--report: give the --rows file"):
+        bw.main(["--problems", str(tmp_path / "set"), "--report"])
     rows_file.write_text('not json\n' + rows_file.read_text())
     with pytest.raises(bw.BenchmarkError, match="line 1 is not a row"):
         bw.read_rows(rows_file)
