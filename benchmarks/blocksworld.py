@@ -174,9 +174,14 @@ def interleave(sets: dict[str, list]) -> list[tuple[str, object]]:
     return out
 
 
+def job_key(set_name: str, file: str, sampler: str, search: str, seed, time_limit) -> tuple:
+    """What makes two runs the same job: the problem, the planner and the settings it ran under."""
+    return (set_name, file, sampler, search, seed, time_limit)
+
+
 def row_key(row: dict) -> tuple:
-    """What makes two rows the same job: the problem, the planner and the settings it ran under."""
-    return (row["set"], row["file"], row["sampler"], row["search"], row.get("seed"), row.get("time_limit_s"))
+    """A row's `job_key`."""
+    return job_key(row["set"], row["file"], row["sampler"], row["search"], row.get("seed"), row.get("time_limit_s"))
 
 
 def read_rows(path: Path) -> list[dict]:
@@ -276,14 +281,15 @@ def main(argv: list[str] | None = None) -> int:
         done = {row_key(r): r for r in kept}
         if args.rows.exists() and not args.rows.read_text().endswith("\n"):  # drop a line cut by a kill
             args.rows.write_text("".join(json.dumps(r, default=str) + "\n" for r in kept))
-    rows, todo = [], []
-    for name, f, sampler, search in jobs:
-        key = (name, f.name, sampler, search, args.seed, args.time_limit)
-        (rows.append(done[key]) if key in done else todo.append((name, f, sampler, search)))
     if args.report and not args.rows:
         raise BenchmarkError("--report: give the --rows file to report on")
-    if args.report:
-        todo = []
+    rows, todo = [], []
+    for name, f, sampler, search in jobs:
+        key = job_key(name, f.name, sampler, search, args.seed, args.time_limit)
+        if key in done:
+            rows.append(done[key])
+        elif not args.report:
+            todo.append((name, f, sampler, search))
     if rows:
         print(f"{len(rows)} of {len(jobs)} problems already in {args.rows}: not run again")
     bar = tqdm(todo, desc="blocksworld", unit="problem")

@@ -35,16 +35,16 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--drops", type=floats, default=floats("0.5,1,2,3"), help="cm above the support's top")
     ap.add_argument("--direction", choices=("along", "diagonal"), default="along")
     args = ap.parse_args(argv)
-    if min(args.drops) < 0.2:
-        print(f"error: --drops: expected drops of at least 0.2 cm, got {min(args.drops):g}", file=sys.stderr)
-        return 2
-
     from tqdm import tqdm
+
+    from tamp.cli import UserError
 
     from tamp.domains.stack import sim
     from tamp.problem import load_problem
     from tamp.solver import solve
 
+    if min(args.drops) < 0.2:
+        raise UserError(f"--drops: expected drops of at least 0.2 cm, got {min(args.drops):g}")
     problem = load_problem(ROOT / "problems/stack_obstacle.yaml", seed=0)
     result = solve(problem, "geometric", seed=0)
     place = next(s.action for s in result.plan.steps if s.action.kind == "place")
@@ -81,4 +81,6 @@ def main(argv: list[str] | None = None) -> int:
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    from tamp.cli import run_main
+
+    run_main(main)

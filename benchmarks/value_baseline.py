@@ -25,10 +25,6 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))  # this checkout's 
 SUB_ACTIONS_PER_GOAL = 9  # pick: align, grasp, close_gripper, lift; place: align, add, open, align again, done
 
 
-class DatasetError(Exception):
-    """A folder that holds no dataset: printed as one line, exit 2."""
-
-
 def goal_count(goal_json: bytes | str) -> int:
     """How many blocks the trial's goal stacks: its `on` facts, or an any_stack height less one."""
     goal = json.loads(goal_json)
@@ -39,9 +35,11 @@ def progress_scores(folder: Path) -> tuple[np.ndarray, np.ndarray, collections.C
     """(score per frame: minus the sub-actions left, success per frame, failure kinds, trials)."""
     import h5py
 
+    from tamp.cli import UserError
+
     shards = sorted(folder.glob("shard_*.h5"))
     if not shards:
-        raise DatasetError(f"{folder}: no shard_*.h5 files (a dataset folder of python -m tamp.datagen)")
+        raise UserError(f"{folder}: no shard_*.h5 files (a dataset folder of python -m tamp.datagen)")
     scores, success, failures, trials = [], [], collections.Counter(), 0
     for shard in shards:
         with h5py.File(shard, "r") as f:
@@ -71,8 +69,6 @@ def main(argv: list[str] | None = None) -> int:
 
 
 if __name__ == "__main__":
-    try:
-        sys.exit(main())
-    except DatasetError as err:
-        print(f"error: {err}", file=sys.stderr)
-        sys.exit(2)
+    from tamp.cli import run_main
+
+    run_main(main)

@@ -36,16 +36,19 @@ class CameraRay(nn.Module):
         ys = torch.linspace(-1.0, 1.0, hh, device=points.device, dtype=points.dtype)
         xs = torch.linspace(-1.0, 1.0, ww, device=points.device, dtype=points.dtype)
         px = torch.stack(torch.meshgrid(xs, ys, indexing="xy"), dim=-1)  # (hh, ww, 2): x along ww, y along hh
-        uv = (px + 1.0) * (self.size - 1.0) / 2.0 + 0.5
-        d = torch.cat([(uv - self.size / 2.0) / self.focal, torch.ones_like(uv[..., :1])], dim=-1) @ self.rotation.T
+        d = self.directions(px)
         d = d / d.norm(dim=-1, keepdim=True)                              # (hh, ww, 3) unit ray directions
         v = points[:, None, None, :] - self.origin                         # (R, 1, 1, 3) from the camera
         along = (v * d).sum(-1, keepdim=True)
         return (v - along * d).norm(dim=-1)
 
-    def forward(self, px: Tensor, z: Tensor) -> Tensor:
+    def directions(self, px: Tensor) -> Tensor:
+        """(..., 3): the world direction (not unit: z = 1 in the camera frame) of each pixel's ray, px (..., 2)."""
         uv = (px + 1.0) * (self.size - 1.0) / 2.0 + 0.5               # pixel coordinates (u right, v down)
         d_cam = torch.cat([(uv - self.size / 2.0) / self.focal, torch.ones_like(uv[..., :1])], dim=-1)
-        d = d_cam @ self.rotation.T                                      # ray directions in the world
+        return d_cam @ self.rotation.T
+
+    def forward(self, px: Tensor, z: Tensor) -> Tensor:
+        d = self.directions(px)
         s = (z - self.origin[2]) / d[..., 2:3]
         return self.origin + s * d

@@ -29,7 +29,9 @@ def test_frames_are_scored_by_the_sub_actions_their_goal_still_needs(tmp_path):
 
 
 def test_a_folder_without_shards_is_one_line(tmp_path):
-    with pytest.raises(vb.DatasetError, match="no shard_"):
+    from tamp.cli import UserError
+
+    with pytest.raises(UserError, match="no shard_"):
         vb.progress_scores(tmp_path)
     r = subprocess.run([sys.executable, str(ROOT / "benchmarks" / "value_baseline.py"), str(tmp_path)],
                        capture_output=True, text=True, timeout=120)

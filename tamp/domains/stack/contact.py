@@ -179,14 +179,15 @@ def support_under(world, state: WorldState, name: str, B: np.ndarray) -> tuple[f
     return support_top, support
 
 
+def _stands_on(problem, a: str, A: np.ndarray, b: str, B: np.ndarray) -> bool:
+    """Whether block a at pose A stands on block b at B: resting on its top, within STACK_TOLERANCE of its centre."""
+    expect = (problem.block(a).height + problem.block(b).height) / 2
+    return abs(A[2, 3] - B[2, 3] - expect) < 0.01 and np.linalg.norm(A[:2, 3] - B[:2, 3]) <= STACK_TOLERANCE
+
+
 def _block_under(problem, poses: dict, name: str) -> str | None:
-    """The block `name` stands on, read as `symbolic_state` reads a stack (None: it stands on no block)."""
-    A = poses[name]
-    for other, T in poses.items():
-        expect = (problem.block(name).height + problem.block(other).height) / 2
-        if other != name and abs(A[2, 3] - T[2, 3] - expect) < 0.01 and np.linalg.norm(A[:2, 3] - T[:2, 3]) <= STACK_TOLERANCE:
-            return other
-    return None
+    """The block `name` stands on, as `symbolic_state` reads a stack (None: it stands on no block)."""
+    return next((o for o, T in poses.items() if o != name and _stands_on(problem, name, poses[name], o, T)), None)
 
 
 def _tower_refusal(problem, state: WorldState, name: str, B: np.ndarray, support: str) -> str:
@@ -238,10 +239,7 @@ def symbolic_state(world, state: WorldState) -> SymbolicState:
         for b in names:
             if b == a or b == state.held:
                 continue
-            Bp = state.object_poses[b]
-            dz = A[2, 3] - Bp[2, 3]
-            expect = (problem.block(a).height + problem.block(b).height) / 2
-            if abs(dz - expect) < 0.01 and np.linalg.norm(A[:2, 3] - Bp[:2, 3]) <= STACK_TOLERANCE:
+            if _stands_on(problem, a, A, b, state.object_poses[b]):
                 on.add((a, b))
     surfaces = getattr(problem, "surface_names", ())
     if not surfaces:
