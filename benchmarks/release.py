@@ -1,11 +1,11 @@
 """Where a released block stands and where it topples, in Drake's simulator: the physics behind the release rules.
 
-Run: python benchmarks/release.py [--offsets 0.5,1,1.25,1.5,1.75,2,2.25] [--drops 0.5,1,2,3] [--direction along|diagonal]
+Run: python benchmarks/release.py [--offsets 0.5,1,1.25,1.5,1.75,2,2.25] [--drops 0.3,0.5,1,2,3] [--direction along|diagonal]
 
 The default scene's verified plan (problems/stack_obstacle.yaml, seed 0, geometric: pick yellow, place it on
 green) is run in physics (tamp.domains.stack.sim.simulate) with its support block moved under it, so that
 yellow is released `offset` cm off green's centre (along green's x axis, or diagonally), and green made
-shorter, so that yellow falls `drop` cm onto it (the plan's own release is 1 cm above green's top). Printed:
+shorter, so that yellow falls `drop` cm onto it (the plan's own release is refine.GUARDED_DROP above green's top). Printed:
 for each drop, whether yellow stands on green at each offset, and how far it came to rest from where it was
 released (the landing's drift). The kinematic release rules (tamp/domains/stack/contact.py) must accept
 nothing this table topples.
@@ -22,7 +22,6 @@ import numpy as np
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))  # this checkout's tamp, not another installed one
 
-PLANNED_DROP_CM = 1.0  # the geometric place releases the block's bottom 1 cm above its support's top
 
 
 def floats(text: str) -> list[float]:
@@ -32,14 +31,14 @@ def floats(text: str) -> list[float]:
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(prog="python benchmarks/release.py", description=__doc__.split("\n\n")[0])
     ap.add_argument("--offsets", type=floats, default=floats("0.5,1,1.25,1.5,1.75,2,2.25"), help="cm off centre")
-    ap.add_argument("--drops", type=floats, default=floats("0.5,1,2,3"), help="cm above the support's top")
+    ap.add_argument("--drops", type=floats, default=floats("0.3,0.5,1,2,3"), help="cm above the support's top")
     ap.add_argument("--direction", choices=("along", "diagonal"), default="along")
     args = ap.parse_args(argv)
     from tqdm import tqdm
 
     from tamp.cli import UserError
 
-    from tamp.domains.stack import sim
+    from tamp.domains.stack import refine, sim
     from tamp.problem import load_problem
     from tamp.solver import solve
 
@@ -57,7 +56,7 @@ def main(argv: list[str] | None = None) -> int:
     rows = {}
     cells = [(drop, off) for drop in args.drops for off in args.offsets]
     for drop, off in tqdm(cells, desc="releases", unit="run"):
-        lower = (drop - PLANNED_DROP_CM) / 100  # green this much shorter: yellow falls this much further
+        lower = drop / 100 - refine.GUARDED_DROP  # green this much shorter: yellow falls this much further
         dx, dy = -unit * off / 100  # the support moves, the release stays: yellow is `off` cm off green's centre
         dims = list(spec.dims)
         dims[2] -= lower

@@ -8,8 +8,8 @@ place(b, on=t) from a release G:   align_with_stack (G + 4 cm up, so the block i
                                    done (up to 10 cm above G: the arm is back clear).
 The place's descent is guarded, as a robot's place is (it lowers the block until it nears what it lands on):
 where G would release the block between GUARD_BELOW under and GUARD_ABOVE over its support's top, the descent
-ends with the block's bottom GUARDED_DROP above that top instead (the drop a geometric place makes), so a
-proposal's height matters only to the approach. A proposal is first judged by the grasp or release rules at
+ends with the block's bottom GUARDED_DROP above that top instead, so a proposal's height matters only to the
+approach. A proposal is first judged by the grasp or release rules at
 its key goal: one they refuse costs no motion call.
 """
 from __future__ import annotations
@@ -37,7 +37,9 @@ PLACE_DONE_UP = 0.10
 PICK_LIFT_FALLBACKS = (0.06, 0.04)
 PLACE_DONE_FALLBACKS = (0.07, PLACE_ALIGN_UP)
 GRIPPER_TIME_S = 0.5
-GUARDED_DROP = 0.01  # m: a guarded place releases the block's bottom this far above its support's top
+GUARDED_DROP = 0.003  # m: a guarded place releases the block's bottom this far above its support's top. A carried
+# block pivots a few degrees in the grasp; let go 1 cm up, it landed on an edge, leaned on a finger and followed it
+# 2 cm as the fingers opened, and the rise pulled it over (4 of drake-tamp's test problems); 3 mm up it lands flat
 GUARD_BELOW = 0.05  # m: a release this far inside the support (a block's height: a proposal that read its support
 # a level low) still lands on it: the descent comes from above and stops at the guarded drop
 GUARD_ABOVE = 0.06  # m: ... and one this far above it (the descent is 4 cm, plus the 3 cm drop a release allows)
