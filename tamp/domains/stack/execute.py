@@ -10,11 +10,24 @@ from ...geometry import pose_matrix
 from ...state import WorldState
 from . import contact as physics
 from .options import carry_limit, goal_reached
-CLEARANCE = 0.03  # m: at the end the TCP must be this far above every block top
+CLEARANCE = 0.03  # m: at the end the TCP must be this far above the top of every block under the open gripper
+GRIPPER_REACH_XY = 0.06  # m: how far from the TCP (in xy) the open gripper spans: half its 8.5 cm opening and a pad
 HELD_OBSTACLE_GAP = 0.001  # m: the full-size held block must keep this far from every obstacle (in a transfer, from
 # every other block too). The collision checker's held box is HELD_MARGIN (2 mm) smaller per face so that a
 # block resting in the grasp is no collision; that let a transfer graze an obstacle, which Drake's simulator
 # (sim.py) rejected (11 N, held-out world 100014), so execution checks the true box too.
+
+
+def clear_of_blocks(X_tcp: np.ndarray, poses: dict, problem) -> bool:
+    """Whether the TCP stands CLEARANCE above the top of every block the open gripper could span (within
+    GRIPPER_REACH_XY of it in xy, plus the block's half diagonal): the arm ends back clear of what it worked on.
+    A tower elsewhere may stand higher."""
+    for b in problem.blocks:
+        P = np.asarray(poses[b.name])
+        near = np.hypot(*(P[:2, 3] - X_tcp[:2, 3])) <= GRIPPER_REACH_XY + np.hypot(*b.dims[:2]) / 2
+        if near and X_tcp[2, 3] < P[2, 3] + b.height / 2 + CLEARANCE:
+            return False
+    return True
 
 
 def boxes_overlap(A: np.ndarray, half_a, B: np.ndarray, half_b, gap: float = 0.0) -> bool:
@@ -152,8 +165,8 @@ def execute(world, state: WorldState, plan: Plan, *, time_limit_s: float | None 
         why = physics.pose_goal_errors(world.problem, {b: world.block_pose(s, b) for b in world.problem.block_names})
         return ExecutionResult(False, "plan executed but the goal does not hold" + (f" ({why})" if why else ""), s,
                                frames, t, len(plan.steps))
-    tops = [world.block_pose(s, b)[2, 3] + world.problem.block(b).height / 2 for b in world.problem.block_names]
-    if world.fk(s.q)[2, 3] < max(tops) + CLEARANCE:
+    poses = {b: world.block_pose(s, b) for b in world.problem.block_names}
+    if not clear_of_blocks(world.fk(s.q), poses, world.problem):
         return ExecutionResult(False, "goal holds but the arm is not back clear of the blocks", s, frames, t,
                                len(plan.steps))
     return ExecutionResult(True, "", s, frames, t, len(plan.steps))

@@ -15,7 +15,7 @@ from ...protocol import GoalProposal
 from ...state import WorldState
 from . import contact
 from .options import Action
-from .refine import PICK_ALIGN_UP, raised
+from .refine import PICK_ALIGN_FALLBACKS, PICK_ALIGN_UP, align_height, raised
 from .world import PARK_Z
 
 # The rules a proposal's approach fails by when something stands in its way (tamp.motion, tamp.arm, contact).
@@ -30,7 +30,8 @@ def approach_clear(world, state: WorldState, block: str, G: np.ndarray) -> bool:
     """Whether a pick of `block` at grasp pose G collides with nothing in `state`: some collision-free IK
     solution of the align pose above G from which the straight descent to G is free and the fingers close on
     the block (the pick's approach as `refine` runs it, without the free motion to the align pose)."""
-    for q in world.ik(raised(G, PICK_ALIGN_UP), q_near=state.q):
+    up = align_height(world, G, (PICK_ALIGN_UP, *PICK_ALIGN_FALLBACKS), q_near=state.q)
+    for q in world.ik(raised(G, up), q_near=state.q):
         if not world.collision_free(q, state):
             continue
         try:

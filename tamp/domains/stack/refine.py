@@ -9,8 +9,9 @@ place(b, on=t) from a release G:   align_with_stack (G + 4 cm up, so the block i
 The place's descent is guarded, as a robot's place is (it lowers the block until it nears what it lands on):
 where G would release the block between GUARD_BELOW under and GUARD_ABOVE over its support's top, the descent
 ends with the block's bottom GUARDED_DROP above that top instead, so a proposal's height matters only to the
-approach. A proposal is first judged by the grasp or release rules at
-its key goal: one they refuse costs no motion call.
+approach. Near the edge of the arm's reach the approach and the rises are lower where the full heights leave it
+(the *_FALLBACKS). A proposal is first judged by the grasp or release rules at its key goal: one they refuse
+costs no motion call.
 """
 from __future__ import annotations
 
@@ -32,10 +33,13 @@ PICK_ALIGN_UP = 0.05
 PICK_LIFT_UP = 0.10
 PLACE_ALIGN_UP = 0.04
 PLACE_DONE_UP = 0.10
-# Near the edge of the arm's reach the last rise of an option may leave it (the wrist stands higher than the tool):
-# it then rises as far as these, the first the arm can follow (a free motion from there is planned as usual).
-PICK_LIFT_FALLBACKS = (0.06, 0.04)
-PLACE_DONE_FALLBACKS = (0.07, PLACE_ALIGN_UP)
+# Near the edge of the arm's reach a rise or an approach height may leave it (the wrist stands higher than the
+# tool; the top of a tower 0.5 m out is reached only from 3 cm above): an option then rises or approaches as far
+# as these, the first the arm reaches (a free motion from there is planned and checked as usual).
+PICK_LIFT_FALLBACKS = (0.06, 0.04, 0.03, 0.02)
+PLACE_DONE_FALLBACKS = (0.07, PLACE_ALIGN_UP, 0.025)
+PICK_ALIGN_FALLBACKS = (0.03, 0.02)
+PLACE_ALIGN_FALLBACKS = (0.025, 0.015)
 GRIPPER_TIME_S = 0.5
 GUARDED_DROP = 0.003  # m: a guarded place releases the block's bottom this far above its support's top. A carried
 # block pivots a few degrees in the grasp; let go 1 cm up, it landed on an edge, leaned on a finger and followed it
@@ -74,6 +78,15 @@ def raised(X: np.ndarray, dz: float) -> np.ndarray:
     Y = np.array(X, float)
     Y[2, 3] += dz
     return Y
+
+
+def align_height(world, G: np.ndarray, ups: tuple[float, ...], q_near: np.ndarray | None = None) -> float:
+    """The first height in `ups` above G whose pose the arm reaches (an IK solution); the last one if none does
+    (its motion then fails as any unreachable goal does)."""
+    for up in ups[:-1]:
+        if world.ik(raised(G, up), q_near=q_near):
+            return up
+    return ups[-1]
 
 
 class OptionRefiner:
@@ -164,10 +177,12 @@ class OptionRefiner:
         return step
 
     # -- options ---------------------------------------------------------------------------
-    def _approach(self, s: WorldState, a: Action, G: np.ndarray, up: float) -> tuple[list[PlanStep], WorldState]:
-        """The first two sub-actions of either option: free motion to `up` above G, then descend to G."""
+    def _approach(self, s: WorldState, a: Action, G: np.ndarray, ups: tuple[float, ...]) -> tuple[list[PlanStep], WorldState]:
+        """The first two sub-actions of either option: free motion to the first height of `ups` above G that the
+        arm reaches (`align_height`), then descend to G."""
         labels = a.labels()
-        X_align = raised(G, up)
+        self.stats.ik_calls += 1
+        X_align = raised(G, align_height(self.world, G, ups, q_near=s.q))
         self._stage = labels[0]
         wp = self._free(s, X_align)
         steps = [self._step(a, labels[0], X_align, s, wp)]
@@ -201,7 +216,7 @@ class OptionRefiner:
         refused = self._refused_at_goal(s, a, G)
         if refused is not None:
             return refused
-        steps, s = self._approach(s, a, G, PICK_ALIGN_UP)
+        steps, s = self._approach(s, a, G, (PICK_ALIGN_UP, *PICK_ALIGN_FALLBACKS))
         self._stage = labels[2]
         out = physics.grasp(self.world, s, a.block)
         if not out.ok:
@@ -231,7 +246,7 @@ class OptionRefiner:
         refused = self._refused_at_goal(s, a, G)
         if refused is not None:
             return refused
-        steps, s = self._approach(s, a, G, PLACE_ALIGN_UP)
+        steps, s = self._approach(s, a, G, (PLACE_ALIGN_UP, *PLACE_ALIGN_FALLBACKS))
         self._stage = labels[2]
         out = physics.release(self.world, s, opened=GRIPPER_OPEN)
         if not out.ok:
@@ -241,7 +256,7 @@ class OptionRefiner:
         if wrong is not None:
             return wrong
         steps.append(PlanStep(a, labels[2], np.array(G), s.gripper, np.array([s.q])))
-        for label, ups in ((labels[3], (PLACE_ALIGN_UP,)), (labels[4], (PLACE_DONE_UP, *PLACE_DONE_FALLBACKS))):
+        for label, ups in ((labels[3], (PLACE_ALIGN_UP, *PLACE_ALIGN_FALLBACKS)), (labels[4], (PLACE_DONE_UP, *PLACE_DONE_FALLBACKS))):
             self._stage = label
             X, wp = self._rise(s, G, ups)
             steps.append(self._step(a, label, X, s, wp))

@@ -26,7 +26,7 @@ step (TIME_STEP). After the plan the arm holds still while the scene settles (at
 at most SETTLE_S, until every block is slower than SETTLE_SPEED); a block still moving after SETTLE_S
 fails the run, named with its speed. Then no block is tilted beyond TOPPLE_DEG, every placed block
 stands on its target, the domain's goal holds in the symbolic state read from the simulated poses,
-and the TCP is clear above the blocks.
+and the TCP is clear above the blocks under the open gripper (`execute.clear_of_blocks`).
 
 `simulate_option(problem, plan, start_state)` runs one option's steps the same way (the same `_Sim` plant,
 the same `_Run` monitors) from any state, a held block included, lets the scene settle and returns the

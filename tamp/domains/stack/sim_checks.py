@@ -6,7 +6,7 @@ from types import SimpleNamespace
 import numpy as np
 
 from ...arm.ur5 import GRIPPER_MAX
-from .execute import CLEARANCE  # the TCP must end this far above every block top, as the kinematic check says
+from .execute import clear_of_blocks  # the arm ends clear of the blocks under it, as the kinematic check says
 from ...state import WorldState
 from .contact import pose_goal_errors, symbolic_state
 from .options import goal_reached
@@ -58,8 +58,7 @@ def _verdict(problem, plan, poses, X_tcp, placed, start_poses) -> str:
     if not goal_reached(sym, problem.goal):
         why = pose_goal_errors(problem, poses)
         return "the goal does not hold in physics" + (f" ({why})" if why else "")
-    tops = [poses[b.name][2, 3] + b.height / 2 for b in problem.blocks]
-    if X_tcp[2, 3] < max(tops) + CLEARANCE:
+    if not clear_of_blocks(X_tcp, poses, problem):
         return "goal holds but the arm is not back clear of the blocks"
     return ""
 

@@ -204,10 +204,15 @@ def test_a_start_stack_of_three_is_rebuilt_in_reverse_on_another_table_in_physic
 @pytest.mark.parametrize("name", ["stack_obstacle-0", "tower3-0"])
 def test_problems_from_before_surfaces_keep_their_plans(name):
     """The plan (labels, key goals, gripper) of a shipped file and seed, as recorded before surfaces
-    (`python -m tamp.solve problems/X.yaml --seed S --sampler geometric --verify kinematic --json`)."""
+    (`python -m tamp.solve problems/X.yaml --seed S --sampler geometric --verify kinematic --json`), when the
+    guarded place let go RECORDED_DROP above the support: every step of a place is lower by what the drop lost
+    since, and nothing else moved."""
     import json
 
+    from tamp.domains.stack import refine
     from tamp.solver import solve
+
+    RECORDED_DROP = 0.01
 
     expected = json.loads((Path(__file__).parent / "data" / "plans_before_surfaces.json").read_text())[name]
     problem, seed = name.rsplit("-", 1)
@@ -216,6 +221,8 @@ def test_problems_from_before_surfaces_keep_their_plans(name):
     got = [[s.label, *_goal_of(s.goal), float(s.gripper)] for s in r.plan.steps]
     assert [g[0] for g in got] == [e[0] for e in expected]
     for g, e in zip(got, expected):
+        if e[0].startswith("place("):
+            e[1][2] -= RECORDED_DROP - refine.GUARDED_DROP
         turn = (np.subtract(g[2], e[2]) + np.pi) % (2 * np.pi) - np.pi  # rpy near +-pi may read either sign
         assert np.allclose(g[1], e[1], atol=2e-6) and np.allclose(turn, 0.0, atol=2e-6) and math.isclose(g[3], e[3])
 
@@ -244,6 +251,24 @@ def test_near_the_edge_of_reach_a_pick_lifts_as_far_as_the_arm_can():
 
     up = refine.raised(grasp.goal, refine.PICK_LIFT_UP)
     assert not ur5.tcp_inverse(up)
+
+
+def test_near_the_edge_of_reach_a_pick_approaches_from_as_high_as_the_arm_can():
+    """The top of a six-block stack 0.51 m out: the UR5 reaches its grasp but not the 5 cm approach above it
+    (checked here), so the pick approaches from one of the lower heights (refine.PICK_ALIGN_FALLBACKS) and
+    is refined."""
+    from tamp.arm import ur5
+    from tamp.domains.stack import refine
+
+    names = ["a", "b", "c", "d", "e", "f"]
+    blocks = [{"name": "a", "size": 0.045, "on": "table_nx", "position": [-0.44, -0.263], "yaw": 1.5}]
+    blocks += [{"name": n, "size": 0.045, "on": below} for below, n in zip(names, names[1:])]
+    r = _solve(parse_stack(world(blocks, {"on": [["f", "table_py"]]}), "<w>", 0))
+    assert r.success, r.reason
+    align, grasp = [s for s in r.plan.steps if str(s.action) == "pick(f)"][:2]
+    up = align.goal[2, 3] - grasp.goal[2, 3]
+    assert any(math.isclose(up, f, abs_tol=1e-6) for f in refine.PICK_ALIGN_FALLBACKS), up
+    assert ur5.tcp_inverse(grasp.goal) and not ur5.tcp_inverse(refine.raised(grasp.goal, refine.PICK_ALIGN_UP))
 
 
 def test_a_spot_for_a_goal_tower_keeps_its_top_in_reach():

@@ -206,3 +206,21 @@ def test_a_transfer_is_timed_only_along_samples_that_keep_the_carried_block_clea
     assert carry_clear(world, step.start_state, again.trajectory.q)
     with pytest.raises(MotionError):
         timed(replace(step, trajectory=None), w2)
+
+
+def test_the_arm_ends_clear_of_the_blocks_under_it_not_of_every_tower():
+    """The end check asks the TCP to stand above what the open gripper could span, so a tower elsewhere may
+    stand higher than the tool (a block put down beside a stack it leaves)."""
+    from types import SimpleNamespace
+
+    from tamp.domains.stack.execute import CLEARANCE, clear_of_blocks
+    from tamp.geometry import pose_matrix
+
+    cube = SimpleNamespace(name="a", dims=(0.05, 0.05, 0.05), height=0.05)
+    tower = SimpleNamespace(name="t", dims=(0.05, 0.05, 0.3), height=0.3)
+    problem = SimpleNamespace(blocks=[cube, tower])
+    poses = {"a": pose_matrix((0.5, 0.0, 0.025)), "t": pose_matrix((0.5, 0.4, 0.15))}
+    above_a = pose_matrix((0.5, 0.0, 0.05 + CLEARANCE + 0.01))
+    assert clear_of_blocks(above_a, poses, problem)
+    assert not clear_of_blocks(pose_matrix((0.5, 0.0, 0.05 + CLEARANCE - 0.01)), poses, problem)
+    assert not clear_of_blocks(pose_matrix((0.5, 0.35, 0.2)), poses, problem)  # beside the tower, below its top
