@@ -4,8 +4,9 @@ pick(b) from a grasp pose G:       align (G + 5 cm up; free motion), grasp (stra
                                    close_gripper (grasp rule), lift (straight up 10 cm).
 place(b, on=t) from a release G:   align_with_stack (G + 4 cm up, so the block is 10 cm above t;
                                    free motion holding b), add_to_stack (descent to G, 6 cm),
-                                   open_gripper (release rule), align_with_stack_again (up 4 cm),
-                                   done (up to 10 cm above G: the arm is back clear).
+                                   open_gripper (release rule; to RELEASE_CLEARANCE off the block's
+                                   faces), align_with_stack_again (up 4 cm), done (up to 10 cm above G,
+                                   opening fully: the arm is back clear).
 The place's descent is guarded, as a robot's place is (it lowers the block until it nears what it lands on):
 where G would release the block between GUARD_BELOW under and GUARD_ABOVE over its support's top, the descent
 ends with the block's bottom GUARDED_DROP above that top instead, so a proposal's height matters only to the
@@ -47,6 +48,10 @@ GUARDED_DROP = 0.003  # m: a guarded place releases the block's bottom this far 
 GUARD_BELOW = 0.05  # m: a release this far inside the support (a block's height: a proposal that read its support
 # a level low) still lands on it: the descent comes from above and stops at the guarded drop
 GUARD_ABOVE = 0.06  # m: ... and one this far above it (the descent is 4 cm, plus the 3 cm drop a release allows)
+RELEASE_CLEARANCE = 0.005  # m per side: a place opens the fingers only this far off the block's faces until the
+# tool has risen clear of it, and fully after. In Drake's simulator a released block followed a finger along the
+# table or its support for most of the finger's travel: 1.9 cm when opened to 8.5 cm, 0.4 cm to the block's
+# width plus 1 cm (drake-tamp random 4_6_3_40, whose tower then toppled)
 HEIGHT_MARGIN = 0.03  # m below the height limit, since the timed spline may leave the checked path a little
 
 
@@ -78,6 +83,12 @@ def raised(X: np.ndarray, dz: float) -> np.ndarray:
     Y = np.array(X, float)
     Y[2, 3] += dz
     return Y
+
+
+def release_opening(spec) -> float:
+    """How far a place opens the gripper at the release: RELEASE_CLEARANCE off each face of the block (its
+    narrower side), at most fully open."""
+    return float(min(GRIPPER_OPEN, min(spec.dims[:2]) + 2 * RELEASE_CLEARANCE))
 
 
 def align_height(world, G: np.ndarray, ups: tuple[float, ...], q_near: np.ndarray | None = None) -> float:
@@ -248,7 +259,7 @@ class OptionRefiner:
             return refused
         steps, s = self._approach(s, a, G, (PLACE_ALIGN_UP, *PLACE_ALIGN_FALLBACKS))
         self._stage = labels[2]
-        out = physics.release(self.world, s, opened=GRIPPER_OPEN)
+        out = physics.release(self.world, s, opened=release_opening(self.world.problem.block(a.block)))
         if not out.ok:
             return self._failed(a, out)
         s = out.state
@@ -260,5 +271,5 @@ class OptionRefiner:
             self._stage = label
             X, wp = self._rise(s, G, ups)
             steps.append(self._step(a, label, X, s, wp))
-            s = s.with_q(wp[-1])
+            s = s.with_q(wp[-1], gripper=GRIPPER_OPEN)  # risen clear of the block: the last rise opens fully
         return Refinement(True, steps=tuple(steps), end_state=s)

@@ -205,8 +205,8 @@ def test_a_start_stack_of_three_is_rebuilt_in_reverse_on_another_table_in_physic
 def test_problems_from_before_surfaces_keep_their_plans(name):
     """The plan (labels, key goals, gripper) of a shipped file and seed, as recorded before surfaces
     (`python -m tamp.solve problems/X.yaml --seed S --sampler geometric --verify kinematic --json`), when the
-    guarded place let go RECORDED_DROP above the support: every step of a place is lower by what the drop lost
-    since, and nothing else moved."""
+    guarded place let go RECORDED_DROP above the support and opened fully: every step of a place is lower by what
+    the drop lost since, its release and first rise open to refine.release_opening, and nothing else moved."""
     import json
 
     from tamp.domains.stack import refine
@@ -216,13 +216,16 @@ def test_problems_from_before_surfaces_keep_their_plans(name):
 
     expected = json.loads((Path(__file__).parent / "data" / "plans_before_surfaces.json").read_text())[name]
     problem, seed = name.rsplit("-", 1)
-    r = solve(load_problem(problem, int(seed)), "geometric", seed=int(seed))
+    problem_spec = load_problem(problem, int(seed))
+    r = solve(problem_spec, "geometric", seed=int(seed))
     assert r.success
     got = [[s.label, *_goal_of(s.goal), float(s.gripper)] for s in r.plan.steps]
     assert [g[0] for g in got] == [e[0] for e in expected]
-    for g, e in zip(got, expected):
+    for g, e, step in zip(got, expected, r.plan.steps):
         if e[0].startswith("place("):
             e[1][2] -= RECORDED_DROP - refine.GUARDED_DROP
+        if e[0].endswith((":open_gripper", ":align_with_stack_again")):
+            e[3] = refine.release_opening(problem_spec.block(step.action.block))
         turn = (np.subtract(g[2], e[2]) + np.pi) % (2 * np.pi) - np.pi  # rpy near +-pi may read either sign
         assert np.allclose(g[1], e[1], atol=2e-6) and np.allclose(turn, 0.0, atol=2e-6) and math.isclose(g[3], e[3])
 
