@@ -88,7 +88,7 @@ def raised(X: np.ndarray, dz: float) -> np.ndarray:
 def release_opening(spec) -> float:
     """How far a place opens the gripper at the release: RELEASE_CLEARANCE off each face of the block (its
     narrower side), at most fully open."""
-    return float(min(GRIPPER_OPEN, min(spec.dims[:2]) + 2 * RELEASE_CLEARANCE))
+    return round(float(min(GRIPPER_OPEN, min(spec.dims[:2]) + 2 * RELEASE_CLEARANCE)), 6)  # 0.06, not 0.060000000000000005
 
 
 def align_height(world, G: np.ndarray, ups: tuple[float, ...], q_near: np.ndarray | None = None) -> float:

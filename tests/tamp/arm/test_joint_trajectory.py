@@ -26,9 +26,11 @@ def test_a_plan_becomes_one_timed_trajectory_per_arm_motion_with_gripper_command
     assert traj.joint_names == UR5_NAMES == jt.UR5.names
     moving = [s for s in plan.steps if not s.label.endswith("_gripper")]
     assert [s.label for s in traj.segments] == [s.label for s in moving]
+    # the place lets go narrow (refine.release_opening) and opens fully on its last rise
     assert [g.label for g in traj.gripper] == ["pick(green):align", "pick(green):close_gripper",
-                                              "place(on=red):open_gripper"]
-    assert [g.width for g in traj.gripper] == [0.085, plan.steps[2].gripper, 0.085]
+                                              "place(on=red):open_gripper", "place(on=red):done"]
+    release = next(s.gripper for s in plan.steps if s.label == "place(on=red):open_gripper")
+    assert [g.width for g in traj.gripper] == [0.085, plan.steps[2].gripper, release, 0.085] and release < 0.085
     starts = np.cumsum([0.0] + [s.trajectory.duration for s in plan.steps])
     by_label = {s.label: t for s, t in zip(plan.steps, starts)}
     for seg in traj.segments:  # absolute times: each motion starts when the steps before it have ended
