@@ -23,7 +23,6 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))  # this checkout's tamp, not another installed one
 
 
-
 def floats(text: str) -> list[float]:
     return [float(x) for x in text.split(",") if x.strip()]
 

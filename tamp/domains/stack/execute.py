@@ -11,7 +11,8 @@ from ...state import WorldState
 from . import contact as physics
 from .options import carry_limit, goal_reached
 CLEARANCE = 0.03  # m: at the end the TCP must be this far above the top of every block under the open gripper
-GRIPPER_REACH_XY = 0.06  # m: how far from the TCP (in xy) the open gripper spans: half its 8.5 cm opening and a pad
+GRIPPER_REACH_XY = kinematics.GRIPPER_MAX / 2 + 0.0175  # m (6 cm): how far from the TCP (in xy) the open gripper
+# spans: half its full opening, a 1.2 cm pad and 5 mm
 HELD_OBSTACLE_GAP = 0.001  # m: the full-size held block must keep this far from every obstacle (in a transfer, from
 # every other block too). The collision checker's held box is HELD_MARGIN (2 mm) smaller per face so that a
 # block resting in the grasp is no collision; that let a transfer graze an obstacle, which Drake's simulator

@@ -88,7 +88,8 @@ def raised(X: np.ndarray, dz: float) -> np.ndarray:
 def release_opening(spec) -> float:
     """How far a place opens the gripper at the release: RELEASE_CLEARANCE off each face of the block (its
     narrower side), at most fully open."""
-    return round(float(min(GRIPPER_OPEN, min(spec.dims[:2]) + 2 * RELEASE_CLEARANCE)), 6)  # 0.06, not 0.060000000000000005
+    opening = min(GRIPPER_OPEN, min(spec.dims[:2]) + 2 * RELEASE_CLEARANCE)
+    return round(float(opening), 6)  # 0.06, not 0.060000000000000005 (a file writes and reads back the former)
 
 
 def align_height(world, G: np.ndarray, ups: tuple[float, ...], q_near: np.ndarray | None = None) -> float:
@@ -188,7 +189,8 @@ class OptionRefiner:
         return step
 
     # -- options ---------------------------------------------------------------------------
-    def _approach(self, s: WorldState, a: Action, G: np.ndarray, ups: tuple[float, ...]) -> tuple[list[PlanStep], WorldState]:
+    def _approach(self, s: WorldState, a: Action, G: np.ndarray,
+                  ups: tuple[float, ...]) -> tuple[list[PlanStep], WorldState]:
         """The first two sub-actions of either option: free motion to the first height of `ups` above G that the
         arm reaches (`align_height`), then descend to G."""
         labels = a.labels()
@@ -267,9 +269,11 @@ class OptionRefiner:
         if wrong is not None:
             return wrong
         steps.append(PlanStep(a, labels[2], np.array(G), s.gripper, np.array([s.q])))
-        for label, ups in ((labels[3], (PLACE_ALIGN_UP, *PLACE_ALIGN_FALLBACKS)), (labels[4], (PLACE_DONE_UP, *PLACE_DONE_FALLBACKS))):
+        rises = ((labels[3], (PLACE_ALIGN_UP, *PLACE_ALIGN_FALLBACKS)),
+                 (labels[4], (PLACE_DONE_UP, *PLACE_DONE_FALLBACKS)))
+        for label, ups in rises:
             self._stage = label
             X, wp = self._rise(s, G, ups)
             steps.append(self._step(a, label, X, s, wp))
-            s = s.with_q(wp[-1], gripper=GRIPPER_OPEN)  # risen clear of the block: the last rise opens fully
+            s = s.with_q(wp[-1], gripper=GRIPPER_OPEN)  # risen clear of the block: the rest of the place opens fully
         return Refinement(True, steps=tuple(steps), end_state=s)
