@@ -30,7 +30,7 @@ import numpy as np
 from .. import protocol
 from ..cli import UserError
 from ..registry import domain_of
-from ..plan import Plan, Refinement, SearchStats
+from ..plan import Plan, PlanStep, Refinement, SearchStats
 from ..protocol import GoalSampler, Truth
 from ..state import WorldState
 from .planner import Binding, SkeletonPlanner, SkeletonStep
@@ -110,6 +110,9 @@ class FocusedSearch:
         self._dead_end: tuple | None = None  # (index, option, state, _Choices): the deepest option the last
         # _refine refined every proposal of without success
         self._examined: set = set()  # (option, state_key) whose obstructions were asked for
+        # id(step) -> (step, its timed copy): a cached refinement's steps are the same objects in every skeleton
+        # that shares its prefix, and timing them (Toppra plus the certificate of its samples) is not cheap
+        self._timed: dict[int, tuple[PlanStep, PlanStep]] = {}
 
     def _observe(self, state: WorldState, prev_label: str):
         return self.domain.sampler_observation(self.world, state, prev_label,
@@ -196,7 +199,7 @@ class FocusedSearch:
         """The timed plan if the domain's execution check accepts it (None, the index of the option whose
         step failed, otherwise; that option's cached refinements are dropped)."""
         plan = Plan(tuple(s.option for s in skeleton),
-                    tuple(self.domain.timed(st, self.world) for r in refinements for st in r.steps))
+                    tuple(self._timed_step(st) for r in refinements for st in r.steps))
         run = self.domain.execute(self.world, root_state, plan)
         if run.success:
             return plan, None
@@ -206,6 +209,13 @@ class FocusedSearch:
         prefix = tuple(s.option for s in skeleton[: i + 1])
         self._cache = {k: v for k, v in self._cache.items() if k[0][: len(prefix)] != prefix}
         return None, i
+
+    def _timed_step(self, step: PlanStep) -> PlanStep:
+        """The domain's timed copy of `step`, computed once per step object."""
+        hit = self._timed.get(id(step))
+        if hit is None or hit[0] is not step:
+            hit = self._timed[id(step)] = (step, self.domain.timed(step, self.world))
+        return hit[1]
 
     def _refine(self, skeleton: list[SkeletonStep], state: WorldState, rounds: int, start: float
                 ) -> tuple[int | None, list[Refinement]]:

@@ -77,6 +77,40 @@ def test_an_option_no_proposal_refines_is_recorded_as_a_failed_binding_and_plann
     assert stats.infeasible_proposals >= search.refiner.rejected
 
 
+@needs_pddl
+def test_a_step_shared_by_several_skeletons_is_timed_once(stack_problem, stack_world):
+    import dataclasses
+
+    from tamp import motion
+    from tamp.pddl.focused import FocusedSearch
+    from tamp.registry import domain_of
+    from tamp.solve import make_sampler
+
+    domain = domain_of(stack_world)
+    timed, runs = [], []
+
+    def count_timed(step, world=None):
+        timed.append(step)
+        return domain.timed(step, world)
+
+    def reject_first_run(world, state, plan, **kw):  # the first complete plan fails at its last step
+        runs.append(plan)
+        out = domain.execute(world, state, plan, **kw)
+        return dataclasses.replace(out, success=False, steps_done=len(plan.steps) - 1) if len(runs) == 1 else out
+
+    motion.seed_planning(1)
+    stats, cfg = SearchStats(), SearchConfig()
+    search = FocusedSearch(stack_world, make_sampler("geometric", 1),
+                           domain.make_refiner(stack_world, stats, 1, cfg.motion_max_checks), cfg, stats,
+                           np.random.default_rng(1), engine="fast-downward")
+    search.domain = dataclasses.replace(domain, timed=count_timed, execute=reject_first_run)
+    plan = search.search(stack_world.initial_state())
+    assert plan is not None and len(runs) == 2 and search.execution_failures == 1
+    # the second plan keeps the first option's refinement (its cache entry survives): its steps are not re-timed
+    assert len(timed) == len({id(s) for s in timed}) < sum(len(p.steps) for p in runs)
+    assert runs[0].steps[0] is runs[1].steps[0]
+
+
 def test_without_the_extra_search_pddl_says_what_to_install_in_one_line_and_exits_2():
     code = ("import sys; sys.modules['unified_planning'] = None; from tamp.cli import run_main; "
             "from tamp.solve import main; run_main(main, ['problems/stack_obstacle.yaml', '--search', 'pddl'])")
