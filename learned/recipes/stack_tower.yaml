@@ -3,7 +3,11 @@
 # off the target block), and tower3 is the one set it trails the geometric sampler on.
 # The tower trials use a smaller execution noise (1.2 cm, not 1.8): at 1.8 cm, 1 of 50 built the tower with
 # goal_bias 0.8 (0 of 50 without), at 1.2 cm 44% of the first 25.
-# Training: python -m learned.train data/stack_obstacle data/stack_random data/tower3 --out runs/stack_tower --recipe stack_tower
+# Run once (2026-12-21): places two levels up refined 10.8% (6.4% before), but tower3 stayed at 26/30 (kinematic)
+# and yaw on stack_random got worse (67% of picks within 1.5 cm and 5 deg, 80% before); not shipped.
+# docs/learned-models.md, "Tower demonstrations", has the figures.
+# That run fine-tuned stack_hue: python -m learned.train data/stack_obstacle data/stack_random data/tower3
+#   --out runs/stack_tower --recipe stack_tower --init learned/weights/stack_hue/model.pt --steps 2000 --threads 2
 config: fast
 steps: 5000
 seed: 0
