@@ -13,7 +13,10 @@ trajectories on it:
 - both fingers are PD-driven to half the step's gripper opening, less SQUEEZE when the step holds a
   block (so they press on it), with a force limit of FINGER_FORCE_N each;
 - blocks are free bodies (mass BLOCK_MASS_KG, a uniform cube's inertia) with compliant
-  hydroelastic contact (modulus BLOCK_HYDRO_MODULUS) and friction BLOCK_FRICTION; the table, the
+  hydroelastic contact (modulus BLOCK_HYDRO_MODULUS) and friction BLOCK_FRICTION, except the bystanders
+  (`sim_build.bystanders`: never named by the plan, BYSTANDER_M or farther from every block it names and
+  every tool goal, upright with their whole footprint on a support), welded where they stand, where the arm
+  and a held block still meet them; the table, the
   obstacles and the finger pads are rigid hydroelastic, welded (fingers on their joints); arm links
   keep point contact (the fallback of `hydroelastic_with_fallback`).
 
@@ -52,8 +55,8 @@ from .contact import grasp_dz, symbolic_state
 from .sim_build import (  # noqa: F401  (the parameters are re-exported: sim.TIME_STEP, ...)
     TIME_STEP, BLOCK_MASS_KG, BLOCK_FRICTION, PAD_FRICTION, TABLE_FRICTION, BLOCK_HYDRO_MODULUS,
     HUNT_CROSSLEY, POINT_STIFFNESS, FINGER_FORCE_N, SQUEEZE, GRIPPER_RAMP_S, ARM_KP, ARM_KD, ARM_TORQUE_LIMIT,
-    CONTACT_LIMIT_N, SLIP_M, GRASP_OFF_M, TOPPLE_DEG, SETTLE_S, SETTLE_MIN_S, SETTLE_SPEED, FRAME_DT, _Sim,
-    _feedforward, _step_holds, _timeline)
+    CONTACT_LIMIT_N, SLIP_M, GRASP_OFF_M, TOPPLE_DEG, SETTLE_S, SETTLE_MIN_S, SETTLE_SPEED, FRAME_DT, BYSTANDER_M,
+    _Sim, _feedforward, _step_holds, _timeline, bystanders)
 from .sim_checks import _pose, _tilt_deg, _verdict, upright  # noqa: F401
 
 
@@ -62,14 +65,17 @@ class _Run:
     (contacts, slip, the grasp check); `simulate` and `simulate_option` both drive one."""
 
     def __init__(self, problem, plan, start_state: WorldState | None, time_step: float, settle_s: float,
-                 record: bool) -> None:
+                 record: bool, weld_bystanders: bool = True) -> None:
         self.problem, self.plan, self.record = problem, plan, record
         start_q = np.asarray(start_state.q if start_state is not None else problem.start_q, float)
         start_gripper = float(start_state.gripper if start_state is not None else problem.start_gripper)
         self.start_poses = ({n: np.asarray(P) for n, P in start_state.object_poses.items()} if start_state is not None
                             else {b.name: _pose(b.position, b.yaw) for b in problem.blocks})
         sizes = {b.name: (b.size if b.is_cube else min(b.dims[:2])) for b in problem.blocks}  # widths to grip
-        sim = self.sim = _Sim(problem, time_step)
+        held = start_state.held if start_state is not None else None
+        frozen = ({n: self.start_poses[n] for n in bystanders(problem, plan, self.start_poses, held)}
+                  if weld_bystanders else {})
+        sim = self.sim = _Sim(problem, time_step, frozen)
         plant, builder = sim.plant, sim.builder
         arm, (g_t, g_v), self.windows, t_end = _timeline(plan, start_q, start_gripper, sizes)
         # desired state [q_arm, q_fingers, v_arm, v_fingers] sampled every 10 ms
@@ -101,7 +107,8 @@ class _Run:
             X_tcp = plant.CalcRelativeTransform(pctx, plant.world_frame(), sim.tcp).GetAsMatrix4()
             self.start_poses[start_state.held] = X_tcp @ np.asarray(start_state.grasp)
         for name, body in sim.blocks.items():
-            plant.SetFreeBodyPose(pctx, body, RigidTransform(np.asarray(self.start_poses[name])))
+            if name not in sim.frozen:
+                plant.SetFreeBodyPose(pctx, body, RigidTransform(np.asarray(self.start_poses[name])))
         self.simulator.Initialize()
         self.held_rel = {}  # block -> its pose in the TCP frame when the grasp closed
         if start_state is not None and start_state.held is not None:  # an option that starts holding a block
@@ -267,10 +274,11 @@ class _Run:
 
 
 def simulate(problem, plan, start_state: WorldState | None = None, *, time_step: float = TIME_STEP,
-             settle_s: float = SETTLE_S, record: bool = True) -> PhysicsResult:
-    """Run `plan` from `start_state` (default: the problem's start) in Drake's simulator; see the module doc."""
+             settle_s: float = SETTLE_S, record: bool = True, weld_bystanders: bool = True) -> PhysicsResult:
+    """Run `plan` from `start_state` (default: the problem's start) in Drake's simulator; see the module doc.
+    `weld_bystanders=False` leaves every block free (benchmarks/sim_bystanders.py measures the difference)."""
     wall0 = time.perf_counter()
-    run = _Run(problem, plan, start_state, time_step, settle_s, record)
+    run = _Run(problem, plan, start_state, time_step, settle_s, record, weld_bystanders)
     reason = run.run_steps()
     if not reason:
         run.settle(settle_s)

@@ -47,6 +47,11 @@ SETTLE_S = 1.0  # at most this long holding still after the plan
 SETTLE_MIN_S = 0.2
 SETTLE_SPEED = 0.01  # m/s (and 10x in rad/s): below this every block counts as at rest
 FRAME_DT = 0.02  # s between recorded frames (the HTML recording); the checks run every TIME_STEP
+# A block the plan never names that stands farther than this (xy) from every block it names and from every tool
+# goal of the plan is welded where it stands: a blocks world's distractors resting on their tables were most of
+# SAP's work (a 17-block distractors plan ran at 2.2x its simulated time). The arm and a held block still meet
+# it with the contact limit's check; it cannot be pushed
+BYSTANDER_M = 0.15
 
 
 def _props(friction, *, compliant: float | None = None, rigid: bool = False,
@@ -99,6 +104,34 @@ def _timeline(plan, start_q, start_gripper, block_sizes: dict):
     return arm, (np.array(g_t), np.array(g_v)), windows, t0
 
 
+def bystanders(problem, plan, start_poses: dict, held: str | None = None) -> set[str]:
+    """The blocks of `start_poses` the plan never names, that stand BYSTANDER_M (xy) or farther from every block
+    it names and from every tool goal of its steps, and that rest upright on a support surface, their whole
+    footprint on it (a block stacked on another, or over an edge, stays free: it may fall by itself)."""
+    named = {n for s in plan.steps for n in (s.action.block, getattr(s.action, "target", None)) if n}
+    named |= {held} if held else set()
+    near = [np.asarray(start_poses[n])[:2, 3] for n in named if n in start_poses]
+    near += [np.asarray(s.goal)[:2, 3] for s in plan.steps]
+    near = np.array(near).reshape(-1, 2)
+    out = set()
+    for n, X in start_poses.items():
+        X = np.asarray(X)
+        if n in named or (len(near) and np.linalg.norm(near - X[:2, 3], axis=1).min() < BYSTANDER_M):
+            continue
+        if _rests_on_a_surface(problem, problem.block(n), X):
+            out.add(n)
+    return out
+
+
+def _rests_on_a_surface(problem, blk, X: np.ndarray) -> bool:
+    """Upright (within 1 deg), its bottom within 2 mm of a support's top, its footprint's corners on that top."""
+    if X[2, 2] < np.cos(np.radians(1.0)):
+        return False
+    half = np.hypot(*blk.dims[:2]) / 2
+    return any(abs(X[2, 3] - blk.height / 2 - s.top_z) <= 0.002 and s.holds_xy(X[:2, 3], margin=half)
+               for s in problem.supports)
+
+
 def _step_holds(step) -> str | None:
     """The block a step holds (or closes on): pick's close_gripper and lift, place's approach."""
     sub = step.label.split(":")[-1]
@@ -108,7 +141,8 @@ def _step_holds(step) -> str | None:
 
 
 class _Sim:
-    def __init__(self, problem, time_step: float = TIME_STEP):
+    def __init__(self, problem, time_step: float = TIME_STEP, frozen: dict | None = None):
+        """`frozen`: block -> world pose (4x4) of the blocks welded there (`bystanders`); the rest are free."""
         self.problem = problem
         builder = DiagramBuilder()
         plant, scene_graph = AddMultibodyPlant(
@@ -123,6 +157,10 @@ class _Sim:
         self.blocks = {}
         for blk in problem.blocks:
             self.blocks[blk.name] = plant.GetBodyByName(blk.name, add_block(parser, blk, BLOCK_MASS_KG))
+            if frozen and blk.name in frozen:
+                plant.WeldFrames(plant.world_frame(), self.blocks[blk.name].body_frame(),
+                                 RigidTransform(np.asarray(frozen[blk.name], float)))
+        self.frozen = set(frozen or ())
         supports = {name: plant.GetBodyByName(body) for name, body in support_bodies.items()}
         table = next(iter(supports.values()))
         self.table_body = table

@@ -1,7 +1,8 @@
 """Execution in physics (tamp/domains/stack/sim.py): a good plan stacks in Drake's simulator; the
 same plan fails, with the reason named, when its support block is moved 3 cm, when the gripper
 opens early, when an obstacle stands in the held block's way, when the held block is dragged along
-the table or into a block it does not work on, and when a block is still moving after the settle."""
+the table or into a block it does not work on, and when a block is still moving after the settle; blocks far
+from the plan, resting on a surface, are welded where they stand (and only those)."""
 from dataclasses import replace
 
 import numpy as np
@@ -163,3 +164,47 @@ def test_a_tall_box_held_at_its_top_is_in_the_grasp():
     below = np.eye(4)
     below[2, 3] = 0.0275  # the tool frame's z points down, along the approach
     assert grasp_offset(p, "box", below) < 1e-9 < GRASP_OFF_M < grasp_offset(p, "cube", below)
+
+
+def test_only_far_blocks_resting_on_a_surface_are_welded_as_bystanders(solved):
+    """The default plan names two blocks; of the others, a block far from them and from every tool goal, resting
+    on the table, is welded where it stands. One over the table's edge, one tilted, or one near the plan stays free."""
+    problem, plan, _ = solved
+    top, bottom = _support(plan)
+    others = [b for b in problem.blocks if b.name not in (top, bottom)]
+    poses = {b.name: sim._pose(b.position, b.yaw) for b in problem.blocks}
+    goals = np.array([s.goal[:2, 3] for s in plan.steps] + [poses[top][:2, 3], poses[bottom][:2, 3]])
+    far = lambda X: np.linalg.norm(goals - X[:2, 3], axis=1).min() >= sim.BYSTANDER_M  # noqa: E731
+    assert sim.bystanders(problem, plan, poses) == {n for n in poses if n not in (top, bottom) and far(poses[n])}
+    assert top not in sim.bystanders(problem, plan, poses) and bottom not in sim.bystanders(problem, plan, poses)
+    # a block put 0.4 m to the side of the plan's goals, on the table, is a bystander ...
+    name = others[0].name
+    spot = np.array(poses[name])
+    spot[:2, 3] = goals[:, :2].mean(axis=0) + [0.0, 0.4]
+    assert problem.table.top_z + 0.0 == pytest.approx(spot[2, 3] - others[0].height / 2)
+    assert name in sim.bystanders(problem, plan, {**poses, name: spot})
+    # ... unless it stands over the table's edge, is tilted, or comes near a goal
+    edge = np.array(spot)
+    edge[1, 3] = problem.table.center_xy[1] + problem.table.size[1] / 2
+    tilted = spot @ np.array([[1, 0, 0, 0], [0, np.cos(0.1), -np.sin(0.1), 0], [0, np.sin(0.1), np.cos(0.1), 0],
+                              [0, 0, 0, 1]])
+    close = np.array(spot)
+    close[:2, 3] = goals[0] + [sim.BYSTANDER_M / 2, 0.0]
+    for X in (edge, tilted, close):
+        assert name not in sim.bystanders(problem, plan, {**poses, name: X})
+
+
+def test_a_welded_bystander_stays_put_and_the_plan_still_stacks(solved):
+    """A block moved 0.4 m to the side is welded there: the good plan still stacks, and the block ends where it stood."""
+    problem, plan, _ = solved
+    top, bottom = _support(plan)
+    other = next(b for b in problem.blocks if b.name not in (top, bottom))
+    goals = np.array([s.goal[:2, 3] for s in plan.steps])
+    xy = goals.mean(axis=0) + [0.0, 0.4]
+    edited = replace(problem, blocks=tuple(replace(b, position=(xy[0], xy[1], b.position[2])) if b.name == other.name
+                                           else b for b in problem.blocks))
+    poses = {b.name: sim._pose(b.position, b.yaw) for b in edited.blocks}
+    assert other.name in sim.bystanders(edited, plan, poses)
+    res = sim.simulate(edited, plan, record=False)
+    assert res.success, res.reason
+    assert np.allclose(res.final_poses[other.name], poses[other.name], atol=1e-6)
