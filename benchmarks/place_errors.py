@@ -1,6 +1,6 @@
 """Where the learned sampler's place proposals land against the block they should go on, per stack level.
 
-Run: python benchmarks/place_errors.py [--problem problems/tower3.yaml] [--split test] [--seeds 100000:100010]
+Run: python benchmarks/place_errors.py [--problem problems/tower3.yaml] [--split test] [--seeds 100000:100010 | 1,5,9]
          [--weights learned/weights/stack_hue/model.pt] [--top 4]
 Each world is solved with the geometric sampler (true poses; kinematic verification). At the start of each of
 its places onto a block, the learned sampler is asked for that place, and its top proposals are compared with
@@ -19,6 +19,8 @@ import numpy as np
 from tqdm import tqdm
 
 from learned.sampler import LearnedGoalSampler
+from proposals import level_of
+from solve import parse_seeds
 from tamp.cli import run_main
 from tamp.domains.stack.samplers import sampler_observation
 from tamp.domains.stack.world import World
@@ -44,7 +46,7 @@ def place_errors(problem, sampler: LearnedGoalSampler, seed: int, top: int) -> l
             X_target = start.object_poses[option.target]
             release = next(s.goal for s in steps if s.label.endswith(":add_to_stack"))
             props = sampler.propose(sampler_observation(world, start, prev), option, top)
-            level = int(round((X_target[2, 3] - table_z - size / 2) / size)) + 1
+            level = level_of(start, option.target, size, table_z) + 1
             for rank, p in enumerate(props[:top]):
                 d = p.pose[:3, 3] - X_target[:3, 3]
                 rows.append({"seed": seed, "option": str(option), "level": level, "rank": rank,
@@ -61,10 +63,9 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--weights", default="stack_hue")
     ap.add_argument("--top", type=int, default=4)
     args = ap.parse_args(argv)
-    lo, hi = map(int, args.seeds.split(":"))
     sampler = LearnedGoalSampler.load(args.weights)
     rows = []
-    for seed in tqdm(range(lo, hi), desc="worlds"):
+    for seed in tqdm(parse_seeds(args.seeds), desc="worlds"):
         problem = load_problem(args.problem, seed=seed, **({"split": args.split} if args.split else {}))
         rows += place_errors(problem, sampler, seed, args.top)
     by_level = defaultdict(list)

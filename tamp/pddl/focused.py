@@ -212,8 +212,8 @@ class FocusedSearch:
 
     def _timed_step(self, step: PlanStep) -> PlanStep:
         """The domain's timed copy of `step`, computed once per step object."""
-        hit = self._timed.get(id(step))
-        if hit is None or hit[0] is not step:
+        hit = self._timed.get(id(step))  # the entry keeps `step` alive, so its id is not reused meanwhile
+        if hit is None:
             hit = self._timed[id(step)] = (step, self.domain.timed(step, self.world))
         return hit[1]
 

@@ -1,8 +1,10 @@
 """benchmarks/place_errors.py: the learned sampler's places onto a block against the true target, one tower3 world."""
 import importlib.util
+import sys
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[2]
+sys.path.insert(0, str(ROOT / "benchmarks"))  # as when it runs as a script: its sibling proposals.py and solve.py
 spec = importlib.util.spec_from_file_location("place_errors", ROOT / "benchmarks" / "place_errors.py")
 pe = importlib.util.module_from_spec(spec)
 spec.loader.exec_module(pe)

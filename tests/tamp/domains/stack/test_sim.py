@@ -181,7 +181,7 @@ def test_only_far_blocks_resting_on_a_surface_are_welded_as_bystanders(solved):
     name = others[0].name
     spot = np.array(poses[name])
     spot[:2, 3] = goals[:, :2].mean(axis=0) + [0.0, 0.4]
-    assert problem.table.top_z + 0.0 == pytest.approx(spot[2, 3] - others[0].height / 2)
+    assert problem.table.top_z == pytest.approx(spot[2, 3] - others[0].height / 2)
     assert name in sim.bystanders(problem, plan, {**poses, name: spot})
     # ... unless it stands over the table's edge, is tilted, or comes near a goal
     edge = np.array(spot)
