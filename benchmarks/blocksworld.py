@@ -1,7 +1,8 @@
 """Solve drake-tamp's blocks worlds (rvl-lab-utoronto/drake-tamp, RA-L 2023) and print our table beside theirs.
 
 Run: python benchmarks/blocksworld.py --problems DIR [--samplers geometric,learned] [--search mcts,pddl]
-     [--time-limit 90] [--limit N] [--split test] [--seed 0] [--rows ROWS.jsonl [--report]] [--json OUT.json]
+     [--time-limit 90] [--limit N] [--split test] [--seed 0] [--rows ROWS.jsonl [--report]] [--shard K/N]
+     [--json OUT.json]
 
 DIR is their ``experiments/blocks_world/data_generation`` folder (every set in it: each SET/SPLIT/*.yaml,
 ``--split`` choosing the split, test by default) or one folder of problem files (``stacking/test``: the set
@@ -20,7 +21,9 @@ The problems run in an order that spreads over the sets and over each set's size
 every set, then their last ones, then the middles...), so a run stopped early still spans every set. With
 ``--rows``, each problem's row is appended to that file as soon as it is done, and a later run with the same
 file plans only what it does not hold yet: the six test sets (hours on two cores) can be run across sessions;
-``--report`` prints the table of what the file holds and plans nothing.
+``--report`` prints the table of what the file holds and plans nothing. ``--shard K/N`` plans only the K-th of
+every N problems (by their place in the run order, so a resumed shard takes the same ones): N processes with
+the same ``--rows`` file share a machine's cores (each appends whole lines), each problem still on one core.
 
 Their numbers (the paper's table, 100 test problems per set, 90 s) ran on other hardware with another
 arm: compare counts within the time limit, and times only as an order of magnitude.
@@ -257,8 +260,21 @@ def parse_args(argv: list[str] | None) -> argparse.Namespace:
                     help="append each problem's row here as it is done; problems already in it are not run again")
     ap.add_argument("--report", action="store_true",
                     help="plan nothing: print the table of the problems already in --rows (a run still going on)")
+    ap.add_argument("--shard", type=parse_shard, default=(1, 1), metavar="K/N",
+                    help="plan only the K-th of every N problems (default 1/1: all); run N processes on one --rows")
     ap.add_argument("--json", type=Path, metavar="OUT", help="write the rows and the summaries as JSON")
     return ap.parse_args(argv)
+
+
+def parse_shard(text: str) -> tuple[int, int]:
+    """'K/N' (1 <= K <= N) as (K, N); anything else is argparse's one-line error."""
+    try:
+        k, n = (int(part) for part in text.split("/"))
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected K/N such as 1/2, got {text!r}") from None
+    if not 1 <= k <= n:
+        raise argparse.ArgumentTypeError(f"expected 1 <= K <= N, got {text!r}")
+    return k, n
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -284,11 +300,12 @@ def main(argv: list[str] | None = None) -> int:
     if args.report and not args.rows:
         raise BenchmarkError("--report: give the --rows file to report on")
     rows, todo = [], []
-    for name, f, sampler, search in jobs:
+    shard, shards = args.shard
+    for index, (name, f, sampler, search) in enumerate(jobs):
         key = job_key(name, f.name, sampler, search, args.seed, args.time_limit)
         if key in done:
             rows.append(done[key])
-        elif not args.report:
+        elif not args.report and index % shards == shard - 1:
             todo.append((name, f, sampler, search))
     if rows:
         print(f"{len(rows)} of {len(jobs)} problems already in {args.rows}: not run again")

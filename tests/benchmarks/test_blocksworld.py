@@ -157,3 +157,34 @@ def test_a_partial_run_says_how_much_of_the_set_it_ran():
     s = bw.summarize([row("a", True, 2.0, 10, 1)])[0]
     s["in_set"] = 100
     assert "| 1/1 (1 of 100 run) |" in bw.format_table([s], 90)
+
+
+def test_shards_split_the_run_and_together_plan_every_problem_once(tmp_path, monkeypatch):
+    """--shard K/N takes the K-th of every N problems by run order, whatever is already done, so two shards
+    on one rows file (or a shard resumed after the other finished) plan each problem exactly once."""
+    for name in ("p1", "p2", "p3", "p4", "p5"):
+        touch(tmp_path / "set" / "test" / f"{name}.yaml")
+    ran = []
+
+    def fake(path, set_name, sampler, search, time_limit, seed):
+        ran.append(path.name)
+        return {**row(path.name, True, 1.0, 3, name=set_name), "seed": seed, "time_limit_s": time_limit}
+
+    monkeypatch.setattr(bw, "run_one", fake)
+    rows_file = tmp_path / "rows.jsonl"
+    argv = ["--problems", str(tmp_path / "set"), "--rows", str(rows_file)]
+    assert bw.main(argv + ["--shard", "2/2"]) == 0
+    second = list(ran)
+    ran.clear()
+    assert bw.main(argv + ["--shard", "1/2"]) == 0
+    assert len(second) == 2 and len(ran) == 3 and not set(second) & set(ran)
+    ran.clear()
+    assert bw.main(argv + ["--shard", "2/2"]) == 0 and ran == []  # resumed: its share is done
+    assert sorted(r["file"] for r in bw.read_rows(rows_file)) == [f"p{i}.yaml" for i in range(1, 6)]
+
+
+@pytest.mark.parametrize("text", ["0/2", "3/2", "1-2", "a/b"])
+def test_a_bad_shard_is_argparses_one_line_error(text, capsys):
+    with pytest.raises(SystemExit) as exit_info:
+        bw.parse_args(["--problems", "x", "--shard", text])
+    assert exit_info.value.code == 2 and "--shard" in capsys.readouterr().err
