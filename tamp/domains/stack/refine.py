@@ -53,6 +53,16 @@ RELEASE_CLEARANCE = 0.005  # m per side: a place opens the fingers only this far
 # table or its support for most of the finger's travel: 1.9 cm when opened to 8.5 cm, 0.4 cm to the block's
 # width plus 1 cm (drake-tamp random 4_6_3_40, whose tower then toppled)
 HEIGHT_MARGIN = 0.03  # m below the height limit, since the timed spline may leave the checked path a little
+TRANSFER_SPEED = 0.5  # share of the arm's joint speed limit a transfer (a held block through free space) runs at,
+# its acceleration limit scaled by the square (the same motion, slower). At full speed a carried 4.5 cm block
+# pivoted up to 10 mm in the grasp in Drake's simulator and slipped or grazed a blocker (drake-tamp
+# non_monotonic 3_3_1_22, clutter 3_6_2_14); at half speed it pivots up to 5 mm and both plans pass
+
+
+def transfer_timing(waypoints: np.ndarray, check=None) -> motion.Trajectory:
+    """A transfer's timed trajectory: Toppra at TRANSFER_SPEED of the arm's limits."""
+    return arm.time_parameterize(waypoints, vmax=arm.ur5.MAX_JOINT_SPEED * TRANSFER_SPEED,
+                                 amax=arm.DEFAULT_AMAX * TRANSFER_SPEED ** 2, check=check)
 
 
 def hold(q: np.ndarray, duration: float = GRIPPER_TIME_S) -> motion.Trajectory:
@@ -75,6 +85,8 @@ def timed(step: PlanStep, world=None) -> PlanStep:
         transfer = is_transfer(step)
         check = lambda q: (arm.certify_path(world, q, step.start_state)  # noqa: E731
                            and (not transfer or carry_clear(world, step.start_state, q)))
+    if is_transfer(step):
+        return replace(step, trajectory=transfer_timing(step.waypoints, check=check))
     return replace(step, trajectory=arm.time_parameterize(step.waypoints, check=check))
 
 
@@ -182,7 +194,7 @@ class OptionRefiner:
         step = PlanStep(action, label, np.array(goal), state.gripper, np.asarray(waypoints), start_state=state)
         if state.held is not None and len(step.waypoints) > 1 and is_transfer(step):
             try:
-                arm.time_parameterize(step.waypoints, check=lambda q: carry_clear(self.world, state, q))
+                transfer_timing(step.waypoints, check=lambda q: carry_clear(self.world, state, q))
             except motion.MotionError:
                 raise motion.MotionError(f"no timing of the path keeps {state.held} {1000 * HELD_OBSTACLE_GAP:.0f} mm "
                                          "clear of obstacles and blocks", kind="carry_clearance") from None

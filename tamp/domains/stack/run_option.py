@@ -16,7 +16,8 @@ import numpy as np
 from ... import arm, motion
 from ...plan import OptionOutcome, Plan, PlanStep
 from ...state import WorldState
-from .refine import hold
+from .execute import is_transfer
+from .refine import hold, transfer_timing
 from .samplers import GRIPPER_OPEN
 
 DESCENTS = ("grasp", "add_to_stack")  # the sub-actions whose end the error applies to
@@ -63,7 +64,8 @@ def noisy_steps(world, state: WorldState, steps: tuple[PlanStep, ...], offset: n
         if sub in DESCENTS or past:
             wp = _shifted_path(world, wp, offset, ramp=sub in DESCENTS)
         wp[0] = q_now
-        out.append(replace(step, waypoints=wp, trajectory=arm.time_parameterize(wp)))
+        timing = transfer_timing(wp) if is_transfer(step) else arm.time_parameterize(wp)
+        out.append(replace(step, waypoints=wp, trajectory=timing))
         q_now = wp[-1]
         past = past or sub in DESCENTS
     return tuple(out)

@@ -78,10 +78,13 @@ class _Run:
         sim = self.sim = _Sim(problem, time_step, frozen)
         plant, builder = sim.plant, sim.builder
         arm, (g_t, g_v), self.windows, t_end = _timeline(plan, start_q, start_gripper, sizes)
-        # desired state [q_arm, q_fingers, v_arm, v_fingers] sampled every 10 ms
+        # desired state [q_arm, q_fingers, v_arm, v_fingers] sampled every 10 ms, one simulator step ahead of the
+        # plan's clock: the discrete plant reads it at a step's start and its implicit PD reaches for it at the
+        # step's end, so the plan's own time left the arm a step behind (joint speed x 4 ms: up to 9 mm at a held
+        # block in a fast transfer, which then grazed a blocker the plan kept 1 mm clear; 0.2-0.4 mm with the lead)
         T = max(t_end, arm.end_time()) + settle_s + 0.5
         grid = np.arange(0.0, T + 0.01, 0.01)
-        ta = np.clip(grid, arm.start_time(), arm.end_time())
+        ta = np.clip(grid + time_step, arm.start_time(), arm.end_time())
         velocity = arm.derivative(1)  # once: each derivative() copies every segment of the plan's spline
         qa = np.stack([arm.value(t).ravel() for t in ta])
         va = np.stack([velocity.value(t).ravel() for t in ta])

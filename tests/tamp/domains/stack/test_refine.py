@@ -56,3 +56,23 @@ def test_a_release_out_of_the_guards_reach_is_judged_as_proposed(holding):
     w, refiner, s, place, p = holding
     high = refiner.refine(s, place, replace(p, pose=refine.raised(p.pose, refine.GUARD_ABOVE + 0.01)))
     assert not high.ok and high.kind == "release_drop", high.reason
+
+
+def test_a_transfer_runs_at_the_transfer_speed_and_the_rest_at_the_arms(default_solve):
+    """A place's transfer (a held block through free space) is timed at TRANSFER_SPEED of the joint speed and
+    acceleration limits, so the block does not pivot in the grasp; the arm's other motions keep the full limits."""
+    from tamp.arm import ur5
+    from tamp.domains.stack.execute import is_transfer
+
+    _, r = default_solve
+    moving = [s for s in r.plan.steps if len(s.waypoints) > 1]
+    transfers = [s for s in moving if is_transfer(s)]
+    assert transfers and len(transfers) < len(moving)
+    speed, acceleration = refine.TRANSFER_SPEED * ur5.MAX_JOINT_SPEED, refine.TRANSFER_SPEED ** 2 * refine.arm.DEFAULT_AMAX
+
+    def peak_acceleration(step):
+        return np.abs(np.diff(step.trajectory.qd, axis=0) / np.diff(step.trajectory.t)[:, None]).max()
+
+    for s in transfers:
+        assert np.abs(s.trajectory.qd).max() <= speed * 1.02 and peak_acceleration(s) <= acceleration * 1.1
+    assert max(peak_acceleration(s) for s in moving if not is_transfer(s)) > 1.5 * acceleration

@@ -208,3 +208,17 @@ def test_a_welded_bystander_stays_put_and_the_plan_still_stacks(solved):
     res = sim.simulate(edited, plan, record=False)
     assert res.success, res.reason
     assert np.allclose(res.final_poses[other.name], poses[other.name], atol=1e-6)
+
+
+def test_the_simulated_arm_tracks_the_plan_within_a_millimetre(solved):
+    """The joint PD is fed the plan one simulator step ahead (the discrete plant reads its input at a step's
+    start): the tool follows the planned path within 1 mm through every step, where a step's lag (joint speed x
+    4 ms) left it several mm behind in a transfer."""
+    problem, plan, world = solved
+    res = sim.simulate(problem, plan, record=True)
+    assert res.success, res.reason
+    arm, _, _, t_end = sim._timeline(plan, np.asarray(problem.start_q, float), problem.start_gripper, {})
+    errors = [np.linalg.norm(world.fk(s.q)[:3, 3] - world.fk(arm.value(t).ravel())[:3, 3])
+              for t, s in res.frames if 0.0 < t <= t_end]
+    assert len(errors) > 50
+    assert max(errors) < 0.001, f"tool {1000 * max(errors):.1f} mm off the plan"
