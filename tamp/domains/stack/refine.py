@@ -72,22 +72,20 @@ def hold(q: np.ndarray, duration: float = GRIPPER_TIME_S) -> motion.Trajectory:
 
 
 def timed(step: PlanStep, world=None) -> PlanStep:
-    """The step with its trajectory: a hold for gripper actions, Toppra on the path otherwise;
-    with a world, the trajectory's own samples are certified in the step's start state too, and a transfer's
+    """The step with its trajectory: a hold for gripper actions, Toppra on the path otherwise (a transfer at
+    TRANSFER_SPEED); with a world, the trajectory's own samples are certified in the step's start state too, and a transfer's
     keep the carried block clear of everything (execute.carry_clear: a timed spline may swing it a few mm off
     the checked path)."""
     if step.trajectory is not None:
         return step
     if len(step.waypoints) == 1:
         return replace(step, trajectory=hold(step.waypoints[0]))
-    check = None
+    check, transfer = None, is_transfer(step)
     if world is not None and step.start_state is not None:
-        transfer = is_transfer(step)
         check = lambda q: (arm.certify_path(world, q, step.start_state)  # noqa: E731
                            and (not transfer or carry_clear(world, step.start_state, q)))
-    if is_transfer(step):
-        return replace(step, trajectory=transfer_timing(step.waypoints, check=check))
-    return replace(step, trajectory=arm.time_parameterize(step.waypoints, check=check))
+    timing = transfer_timing if transfer else arm.time_parameterize
+    return replace(step, trajectory=timing(step.waypoints, check=check))
 
 
 def raised(X: np.ndarray, dz: float) -> np.ndarray:
