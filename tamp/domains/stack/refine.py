@@ -73,9 +73,9 @@ def hold(q: np.ndarray, duration: float = GRIPPER_TIME_S) -> motion.Trajectory:
 
 def timed(step: PlanStep, world=None) -> PlanStep:
     """The step with its trajectory: a hold for gripper actions, Toppra on the path otherwise (a transfer at
-    TRANSFER_SPEED); with a world, the trajectory's own samples are certified in the step's start state too, and a transfer's
-    keep the carried block clear of everything (execute.carry_clear: a timed spline may swing it a few mm off
-    the checked path)."""
+    TRANSFER_SPEED); with a world, the trajectory's own samples are certified in the step's start state too,
+    and a transfer's keep the carried block clear of everything (execute.carry_clear: a timed spline may swing
+    it a few mm off the checked path)."""
     if step.trajectory is not None:
         return step
     if len(step.waypoints) == 1:
