@@ -26,7 +26,7 @@ from ...plan import PlanStep, Refinement, SearchStats
 from ...protocol import GoalProposal
 from ...state import WorldState
 from . import contact as physics
-from .execute import HELD_OBSTACLE_GAP, carry_clear, held_hits_obstacle, held_poses, is_transfer
+from .execute import HELD_OBSTACLE_GAP, carry_clear, clear_of_blocks, held_hits_obstacle, held_poses, is_transfer
 from .options import Action, carry_limit
 from .samplers import GRIPPER_OPEN
 
@@ -41,6 +41,8 @@ PICK_LIFT_FALLBACKS = (0.06, 0.04, 0.03, 0.02)
 PLACE_DONE_FALLBACKS = (0.07, PLACE_ALIGN_UP, 0.025)
 PICK_ALIGN_FALLBACKS = (0.03, 0.02)
 PLACE_ALIGN_FALLBACKS = (0.025, 0.015)
+RETREATS = (0.06, 0.10, 0.14)  # m: a place whose last rise ends low over the blocks (a fallback) then moves back this
+# far toward the base, the first that leaves the open gripper clear of them (a 3-block tower's top 0.55 m out)
 GRIPPER_TIME_S = 0.5
 GUARDED_DROP = 0.003  # m: a guarded place releases the block's bottom this far above its support's top. A carried
 # block pivots a few degrees in the grasp; let go 1 cm up, it landed on an edge, leaned on a finger and followed it
@@ -284,6 +286,31 @@ class OptionRefiner:
         for label, ups in rises:
             self._stage = label
             X, wp = self._rise(s, G, ups)
+            if label == labels[4]:
+                X, wp = self._retreat(s, X, wp)
             steps.append(self._step(a, label, X, s, wp))
             s = s.with_q(wp[-1], gripper=GRIPPER_OPEN)  # risen clear of the block: the rest of the place opens fully
         return Refinement(True, steps=tuple(steps), end_state=s)
+
+    def _retreat(self, s: WorldState, X: np.ndarray, wp: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """A place's last rise, and then, where it ended low (a fallback near the edge of reach) with the open
+        gripper over the blocks, a straight move back toward the arm's base at that height (RETREATS) until the
+        tool is clear of them (`execute.clear_of_blocks`, as a plan must end); the rise alone when it is clear
+        or no retreat is reachable (the end check then refuses a plan that ends here)."""
+        poses, problem = s.object_poses, self.world.problem
+        if clear_of_blocks(X, poses, problem):
+            return X, wp
+        toward_base = self.world.X_world_base[:2, 3] - X[:2, 3]
+        toward_base = toward_base / max(float(np.linalg.norm(toward_base)), 1e-9)
+        end = s.with_q(wp[-1], gripper=GRIPPER_OPEN)  # the fingers open on the way: checked at their widest
+        for back in RETREATS:
+            Y = np.array(X)
+            Y[:2, 3] += back * toward_base
+            if not clear_of_blocks(Y, poses, problem):
+                continue
+            try:
+                return Y, np.concatenate([wp, self._line(end, Y)[1:]])
+            except motion.MotionError as err:
+                if err.kind != "straight_line_ik":
+                    raise
+        return X, wp

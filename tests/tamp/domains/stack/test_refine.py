@@ -76,3 +76,26 @@ def test_a_transfer_runs_at_the_transfer_speed_and_the_rest_at_the_arms(default_
     for s in transfers:
         assert np.abs(s.trajectory.qd).max() <= speed * 1.02 and peak_acceleration(s) <= acceleration * 1.1
     assert max(peak_acceleration(s) for s in moving if not is_transfer(s)) > 1.5 * acceleration
+
+
+def test_a_last_rise_that_ends_low_over_the_blocks_retreats_toward_the_base(holding):
+    """Near the edge of reach a place's last rise may fall back to 4 or 2.5 cm, which leaves the open gripper over
+    the tower (the end check refuses such a plan): the rise then moves back toward the base until it is clear."""
+    from tamp.domains.stack.execute import clear_of_blocks
+
+    w, refiner, s, place, p = holding
+    placed = refiner.refine(s, place, p)
+    assert placed.ok, placed.reason
+    end = placed.end_state
+    G = release_goal(placed)
+    low = refine.raised(G, refine.PLACE_DONE_FALLBACKS[-1])  # the lowest fallback: 2.5 cm above the release
+    path = refiner._line(end.with_q(placed.steps[-2].waypoints[-1]), low)
+    assert not clear_of_blocks(w.fk(path[-1]), end.object_poses, w.problem)
+    X, wp = refiner._retreat(end, low, path)
+    assert clear_of_blocks(X, end.object_poses, w.problem) and np.allclose(w.fk(wp[-1]), X, atol=1e-4)
+    assert X[2, 3] == pytest.approx(low[2, 3]) and np.allclose(wp[: len(path)], path)
+    back = np.linalg.norm(low[:2, 3] - w.X_world_base[:2, 3]) - np.linalg.norm(X[:2, 3] - w.X_world_base[:2, 3])
+    assert any(back == pytest.approx(r, abs=1e-6) for r in refine.RETREATS)
+    high = refine.raised(G, refine.PLACE_DONE_UP)  # the full rise is clear: no retreat
+    X_high, wp_high = refiner._retreat(end, high, path)
+    assert X_high is high and wp_high is path
