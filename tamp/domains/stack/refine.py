@@ -11,7 +11,9 @@ The place's descent is guarded, as a robot's place is (it lowers the block until
 where G would release the block between GUARD_BELOW under and GUARD_ABOVE over its support's top, the descent
 ends with the block's bottom GUARDED_DROP above that top instead, so a proposal's height matters only to the
 approach. Near the edge of the arm's reach the approach and the rises are lower where the full heights leave it
-(the *_FALLBACKS). A proposal is first judged by the grasp or release rules at its key goal: one they refuse
+(the *_FALLBACKS); a place's last rise that ends that low over the blocks then moves back toward the base until
+the open gripper is clear of them (RETREATS), as a plan must end. A transfer is timed at TRANSFER_SPEED of the
+arm's limits. A proposal is first judged by the grasp or release rules at its key goal: one they refuse
 costs no motion call.
 """
 from __future__ import annotations
