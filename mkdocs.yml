@@ -25,6 +25,8 @@ nav:
       - Stacking, prompted, hue-augmented: ../learned/weights/stack_hue/MODEL_CARD.md
       - Prompted, stack_obstacle evaluation: ../learned/weights/stack_prompted/eval_obstacle.md
       - Prompted, stack_random evaluation: ../learned/weights/stack_prompted/eval_random.md
+      - Hue-augmented, stack_obstacle evaluation: ../learned/weights/stack_hue/eval_obstacle.md
+      - Hue-augmented, stack_random evaluation: ../learned/weights/stack_hue/eval_random.md
       - Navigation: ../learned/weights/navigate/MODEL_CARD.md
       - Navigation evaluation: ../learned/weights/navigate/eval.md
 theme:
