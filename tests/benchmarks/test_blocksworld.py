@@ -125,11 +125,8 @@ def test_the_run_order_spreads_over_sets_and_sizes():
     assert pairs == [("a", "00"), ("b", "00"), ("a", "02"), ("a", "01")]
 
 
-def test_a_run_resumes_from_its_rows_file(tmp_path, monkeypatch):
-    """Each row is appended as it is done; a second run with the same file plans only the rest, and a last
-    line cut off by a kill is planned again."""
-    for name in ("p1", "p2", "p3"):
-        touch(tmp_path / "set" / "test" / f"{name}.yaml")
+def fake_runs(monkeypatch) -> list[str]:
+    """Replace run_one with a fake that solves every problem at once: the list of the files it was given."""
     ran = []
 
     def fake(path, set_name, sampler, search, time_limit, seed):
@@ -137,6 +134,15 @@ def test_a_run_resumes_from_its_rows_file(tmp_path, monkeypatch):
         return {**row(path.name, True, 1.0, 3, name=set_name), "seed": seed, "time_limit_s": time_limit}
 
     monkeypatch.setattr(bw, "run_one", fake)
+    return ran
+
+
+def test_a_run_resumes_from_its_rows_file(tmp_path, monkeypatch):
+    """Each row is appended as it is done; a second run with the same file plans only the rest, and a last
+    line cut off by a kill is planned again."""
+    for name in ("p1", "p2", "p3"):
+        touch(tmp_path / "set" / "test" / f"{name}.yaml")
+    ran = fake_runs(monkeypatch)
     rows_file = tmp_path / "rows.jsonl"
     argv = ["--problems", str(tmp_path / "set"), "--rows", str(rows_file), "--limit", "2"]
     assert bw.main(argv) == 0 and ran == ["p1.yaml", "p3.yaml"]
@@ -164,13 +170,7 @@ def test_shards_split_the_run_and_together_plan_every_problem_once(tmp_path, mon
     on one rows file (or a shard resumed after the other finished) plan each problem exactly once."""
     for name in ("p1", "p2", "p3", "p4", "p5"):
         touch(tmp_path / "set" / "test" / f"{name}.yaml")
-    ran = []
-
-    def fake(path, set_name, sampler, search, time_limit, seed):
-        ran.append(path.name)
-        return {**row(path.name, True, 1.0, 3, name=set_name), "seed": seed, "time_limit_s": time_limit}
-
-    monkeypatch.setattr(bw, "run_one", fake)
+    ran = fake_runs(monkeypatch)
     rows_file = tmp_path / "rows.jsonl"
     argv = ["--problems", str(tmp_path / "set"), "--rows", str(rows_file)]
     assert bw.main(argv + ["--shard", "2/2"]) == 0

@@ -7,9 +7,9 @@ obstacle templates filled by `tamp.scene.fill_model`), and runs the plan's timed
 trajectories on it:
 
 - the UR5's six joints track the plan, fed one simulator step ahead, through the plant's implicit
-  joint PD actuators (SAP's PD-controlled actuators), with an inverse-dynamics feed-forward of the planned motion (the arm's
-  own model, no payload) and the UR5's torque limits (150 N m shoulder and elbow, 28 N m wrists,
-  the URDF's `effort`), clamped on the sum;
+  joint PD actuators (SAP's PD-controlled actuators), with an inverse-dynamics feed-forward of the
+  planned motion (the arm's own model, no payload) and the UR5's torque limits (150 N m shoulder
+  and elbow, 28 N m wrists, the URDF's `effort`), clamped on the sum;
 - both fingers are PD-driven to half the step's gripper opening, less SQUEEZE when the step holds a
   block (so they press on it), with a force limit of FINGER_FORCE_N each;
 - blocks are free bodies (mass BLOCK_MASS_KG, a uniform cube's inertia) with compliant
