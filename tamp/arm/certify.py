@@ -110,7 +110,8 @@ class _ReachModel:
 
     def coefficients(self, world: "ArmWorld", state: "WorldState") -> np.ndarray:
         """(nb, nb, 6): motion bound of each (robot body, other body) pair per rad of each joint."""
-        key = None if state.held is None else (state.held, state.grasp.tobytes())
+        # (a world may size the held object's shape by its `held_padding`: the bound follows it)
+        key = None if state.held is None else (state.held, state.grasp.tobytes(), getattr(world, "held_padding", 0.0))
         if key == self._held_key and self._coef is not None:
             return self._coef
         world.collision_free(state.q, state)  # attaches the held object's shape in the checker

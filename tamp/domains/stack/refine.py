@@ -19,6 +19,7 @@ costs no motion call.
 from __future__ import annotations
 
 import time
+from contextlib import nullcontext
 from dataclasses import dataclass, replace
 
 import numpy as np
@@ -139,8 +140,11 @@ class OptionRefiner:
         t = time.perf_counter()
         self.stats.ik_calls += 1
         self.stats.motion_calls += 1
+        # a held block is carried through free space: plan with the clearance the transfer's rule asks of it
+        clearance = self.world.held_clearance(HELD_OBSTACLE_GAP) if state.held is not None else nullcontext()
         try:
-            path = self.planner.plan(state.q, X, state)
+            with clearance:
+                path = self.planner.plan(state.q, X, state)
         finally:
             self.stats.motion_time_s += time.perf_counter() - t
         self._check_height(state, path.waypoints)

@@ -5,6 +5,9 @@ serves any number of states (search trees, datagen trials) without being rebuilt
 """
 from __future__ import annotations
 
+from contextlib import contextmanager
+from typing import Iterator
+
 import numpy as np
 from pydrake.geometry import Box
 from pydrake.math import RigidTransform, RotationMatrix
@@ -70,7 +73,13 @@ class World:
         self.diagram = self.checker.model()
         self.plant = self.diagram.plant()
         self._tcp_frame = self.plant.GetFrameByName("tool_tcp", self.robot)
+        # The held block's shape rides on the TCP's body (which has none of its own) and sits between the fingers
+        # by design: it is no collision with them, whatever its size (`held_clearance`).
+        for finger in ("left_finger", "right_finger"):
+            self.checker.SetCollisionFilteredBetween(self._tcp_frame.body().index(),
+                                                     self.plant.GetBodyByName(finger, self.robot).index(), True)
         self._held_key: tuple | None = None
+        self.held_padding = -HELD_MARGIN  # m per face of the held block's box in the checker (`held_clearance`)
         self._render_context = self.diagram.CreateDefaultContext() if render else None
         self.edge_step = edge_step
 
@@ -131,14 +140,26 @@ class World:
         x[self._arm_idx] = q
         return x
 
+    @contextmanager
+    def held_clearance(self, gap: float) -> Iterator[None]:
+        """Within it, collision queries give the held block its full size plus `gap` per face (not HELD_MARGIN
+        less): for a transfer, which must keep the block that far from everything, so that the motion planner
+        searches for such a path instead of finding one that the transfer's rule then refuses."""
+        saved, self.held_padding = self.held_padding, float(gap)
+        try:
+            yield
+        finally:
+            self.held_padding = saved
+
     def sync_held(self, state: WorldState) -> None:
-        """Attach the held block's box to the TCP frame in the checker (robot geometry)."""
-        key = None if state.held is None else (state.held, state.grasp.tobytes())
+        """Attach the held block's box to the TCP frame in the checker (robot geometry), `held_padding` larger
+        per face than the block."""
+        key = None if state.held is None else (state.held, state.grasp.tobytes(), self.held_padding)
         if key == self._held_key:
             return
         self.checker.RemoveAllAddedCollisionShapes()
         if state.held is not None:
-            sx, sy, sz = (d - 2 * HELD_MARGIN for d in self._block_dims[state.held])
+            sx, sy, sz = (d + 2 * self.held_padding for d in self._block_dims[state.held])
             self.checker.AddCollisionShapeToFrame("held", self._tcp_frame, Box(sx, sy, sz),
                                                   RigidTransform(np.array(state.grasp)))
         self._held_key = key

@@ -156,6 +156,26 @@ def test_a_held_block_grazing_an_obstacle_fails_though_the_smaller_checker_box_c
     assert not r.success and "(held) within 1 mm of post" in r.reason and "align_with_stack" in r.reason, r.reason
 
 
+def test_under_held_clearance_the_checker_holds_the_full_block_and_its_gap_clear_of_all_but_the_fingers(solved):
+    """The refiner plans a transfer inside `World.held_clearance(HELD_OBSTACLE_GAP)`: the checker's held box is then
+    the full block plus the gap, so a post 0.5 mm beside the block collides (it passes the smaller box), while the
+    fingers that hold the block are still no collision; the box is the smaller one again after."""
+    from tamp.domains.stack.execute import HELD_OBSTACLE_GAP
+    from tamp.domains.stack.world import World
+    from tamp.types import ObstacleSpec
+    world, start, plan = solved
+    i, step, q, c, yaw = _beside_the_held_block(world, plan)
+    s = step.start_state.with_q(q)
+    w2 = World(replace(world.problem, obstacles=world.problem.obstacles + (ObstacleSpec("post", (0.02, 0.02, 0.02), tuple(c), yaw),)),
+               render=False)
+    assert w2.collision_free(q, s)
+    with w2.held_clearance(HELD_OBSTACLE_GAP):
+        assert not w2.collision_free(q, s)
+    assert w2.collision_free(q, s)
+    with world.held_clearance(HELD_OBSTACLE_GAP):  # no post: the grown block touches nothing, fingers included
+        assert world.collision_free(q, s)
+
+
 def test_a_transfer_grazing_another_block_fails_though_the_smaller_checker_box_clears_it(solved):
     """The same true-box check holds against other blocks while a block is carried (a blocker beside the
     path: Drake's simulator felt 9 N); only in the transfer, since the lift and the descent start and end
