@@ -185,6 +185,16 @@ class _Run:
                              WorldState(q=np.zeros(6), gripper=GRIPPER_MAX, object_poses=poses))
         return sym.rests_on(block) or "table"
 
+    def advance(self, during: str) -> None:
+        """Advance the simulator to self.t; SolverDiverged (naming `during`) where Drake's contact solver fails."""
+        try:
+            self.simulator.AdvanceTo(self.t)
+        except RuntimeError as err:
+            if "failed to converge" not in str(err):
+                raise
+            raise SolverDiverged(f"Drake's contact solver (SAP) failed to converge at t={self.t:.2f} s during "
+                                 f"{during}, at a {1000 * self.time_step:g} ms time step") from None
+
     def _next_tick(self) -> float:
         """The simulator's next step time after self.t (the discrete plant updates every time_step)."""
         return (np.floor(self.t / self.time_step + 1e-6) + 1) * self.time_step
@@ -203,7 +213,7 @@ class _Run:
                 works_on = frozenset({action.block, other})
             while self.t < b - 1e-9:
                 self.t = min(self._next_tick(), b)
-                self.simulator.AdvanceTo(self.t)
+                self.advance(step.label)
                 self.checks += 1
                 f, what, other = self.contacts(held, busy, works_on)
                 self.max_contact = max(self.max_contact, f)
@@ -265,7 +275,7 @@ class _Run:
         self.still_moving = None
         while self.t < t_stop - 1e-9:
             self.t = min(self.t + 0.05, t_stop)
-            self.simulator.AdvanceTo(self.t)
+            self.advance("the settle")
             if self.t - t0 >= SETTLE_MIN_S and self.fastest_block()[2]:
                 break
         else:
@@ -276,13 +286,26 @@ class _Run:
             self.frames.append((self.t, self.state_now(self.read()[1])))
 
 
+class SolverDiverged(RuntimeError):
+    """Drake's SAP contact solver did not converge on a step: the run has no verdict at that time step."""
+
+
 def simulate(problem, plan, start_state: WorldState | None = None, *, time_step: float = TIME_STEP,
-             settle_s: float = SETTLE_S, record: bool = True, weld_bystanders: bool = True) -> PhysicsResult:
+             settle_s: float = SETTLE_S, record: bool = True, weld_bystanders: bool = True,
+             retries: int = 1) -> PhysicsResult:
     """Run `plan` from `start_state` (default: the problem's start) in Drake's simulator; see the module doc.
-    `weld_bystanders=False` leaves every block free (benchmarks/sim_bystanders.py measures the difference)."""
+    `weld_bystanders=False` leaves every block free (benchmarks/sim_bystanders.py measures the difference).
+    Where the contact solver fails to converge, the run is repeated at half the time step (`retries` times);
+    if it still fails, the plan is not verified and the reason says where the solver failed."""
     wall0 = time.perf_counter()
     run = _Run(problem, plan, start_state, time_step, settle_s, record, weld_bystanders)
-    reason = run.run_steps()
+    try:
+        reason = run.run_steps()
+    except SolverDiverged as err:
+        if retries > 0:
+            return simulate(problem, plan, start_state, time_step=time_step / 2, settle_s=settle_s, record=record,
+                            weld_bystanders=weld_bystanders, retries=retries - 1)
+        reason, run.sim_t = f"{err}: the plan is not verified", run.t
     if not reason:
         run.settle(settle_s)
         X_tcp, poses = run.read()
@@ -310,16 +333,24 @@ class OptionRun:
 
 
 def simulate_option(problem, plan, start_state: WorldState, *, time_step: float = TIME_STEP,
-                    settle_s: float = SETTLE_S, record: bool = True) -> OptionRun:
+                    settle_s: float = SETTLE_S, record: bool = True, retries: int = 1) -> OptionRun:
     """Run one option's steps (`plan`) from `start_state` (a held block included) and let the scene settle;
     a failed check stops the arm where it is (a protective stop). The state left is read off the simulation:
-    the arm, the gripper, every block's pose, and the held block with its measured grasp."""
+    the arm, the gripper, every block's pose, and the held block with its measured grasp. A run where the
+    contact solver fails to converge is repeated at half the time step, as in `simulate`; if it fails again,
+    the reason says so and the state is the one where it failed."""
     wall0 = time.perf_counter()
     run = _Run(problem, plan, start_state, time_step, settle_s, record)
-    reason = run.run_steps()
-    if reason:
-        run.hold_still()
-    run.settle(settle_s)
+    try:
+        reason = run.run_steps()
+        if reason:
+            run.hold_still()
+        run.settle(settle_s)
+    except SolverDiverged as err:
+        if retries > 0:
+            return simulate_option(problem, plan, start_state, time_step=time_step / 2, settle_s=settle_s,
+                                   record=record, retries=retries - 1)
+        reason, run.sim_t = f"{err}: the option's outcome is unknown", run.t
     X_tcp, poses = run.read()
     q, g = run.joint_state()
     held = None

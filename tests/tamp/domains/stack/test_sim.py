@@ -222,3 +222,74 @@ def test_the_simulated_arm_tracks_the_plan_within_a_millimetre(solved):
               for t, s in res.frames if 0.0 < t <= t_end]
     assert len(errors) > 50
     assert max(errors) < 0.001, f"tool {1000 * max(errors):.1f} mm off the plan"
+
+
+class _Diverging:
+    """Drake's simulator, except that AdvanceTo past `after` s raises SAP's convergence failure at the time steps
+    in `fails` (the run's own, read off `run`); every other call goes to the simulator."""
+
+    def __init__(self, run, fails: set, after: float = 0.5, seen: list | None = None) -> None:
+        self.run, self.sim, self.fails, self.after = run, run.simulator, fails, after
+        if seen is not None:
+            seen.append(run.time_step)
+
+    def AdvanceTo(self, t):
+        if self.run.time_step in self.fails and t > self.after:
+            raise RuntimeError(f"The SAP solver failed to converge at simulation time = {t:.3f}.")
+        return self.sim.AdvanceTo(t)
+
+    def __getattr__(self, name):
+        return getattr(self.sim, name)
+
+
+def _diverge(monkeypatch, fails: set, seen: list) -> None:
+    init = sim._Run.__init__
+
+    def patched(self, *args, **kwargs):
+        init(self, *args, **kwargs)
+        self.simulator = _Diverging(self, fails, seen=seen)
+    monkeypatch.setattr(sim._Run, "__init__", patched)
+
+
+def test_a_run_whose_contact_solver_fails_is_repeated_at_half_the_time_step(solved, monkeypatch):
+    """SAP may fail to converge on a step (a RuntimeError out of AdvanceTo): the run is repeated at half the time
+    step, whose verdict stands (here the good plan's: it stacks)."""
+    problem, plan, _ = solved
+    seen: list = []
+    _diverge(monkeypatch, {sim.TIME_STEP}, seen)
+    res = sim.simulate(problem, plan, record=False)
+    assert seen == [sim.TIME_STEP, sim.TIME_STEP / 2]
+    assert res.success, res.reason
+
+
+def test_a_run_whose_contact_solver_fails_again_is_not_verified_and_says_where(solved, monkeypatch):
+    """Failing at half the step too, the plan is not verified, the reason naming the time, the sub-action and the
+    step; the closed loop's option run says its outcome is unknown and still returns the state where it failed."""
+    problem, plan, world = solved
+    seen: list = []
+    _diverge(monkeypatch, {sim.TIME_STEP, sim.TIME_STEP / 2}, seen)
+    res = sim.simulate(problem, plan, record=False)
+    assert seen == [sim.TIME_STEP, sim.TIME_STEP / 2] and not res.success
+    assert "contact solver (SAP) failed to converge at t=0.5" in res.reason and "2 ms time step" in res.reason
+    assert res.reason.endswith("the plan is not verified") and 0.5 <= res.sim_time_s < 0.6
+    first = Plan(plan.options[:1], tuple(s for s in plan.steps if s.action == plan.options[0]))
+    run = sim.simulate_option(problem, first, world.initial_state(), record=False)
+    assert "failed to converge" in run.reason and run.reason.endswith("the option's outcome is unknown")
+    assert set(run.state.object_poses) == set(problem.block_names)
+
+
+class _Broken(_Diverging):
+    def AdvanceTo(self, t):
+        raise RuntimeError("something else")
+
+
+def test_another_simulator_error_is_not_taken_for_a_verdict(solved, monkeypatch):
+    problem, plan, _ = solved
+    init = sim._Run.__init__
+
+    def broken(self, *args, **kwargs):
+        init(self, *args, **kwargs)
+        self.simulator = _Broken(self, set())
+    monkeypatch.setattr(sim._Run, "__init__", broken)
+    with pytest.raises(RuntimeError, match="something else"):
+        sim.simulate(problem, plan, record=False)
