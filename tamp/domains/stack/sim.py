@@ -39,7 +39,7 @@ still moving after SETTLE_S is returned as read, for the closed loop to compare 
 from __future__ import annotations
 
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from types import SimpleNamespace
 
 import numpy as np
@@ -303,8 +303,9 @@ def simulate(problem, plan, start_state: WorldState | None = None, *, time_step:
         reason = run.run_steps()
     except SolverDiverged as err:
         if retries > 0:
-            return simulate(problem, plan, start_state, time_step=time_step / 2, settle_s=settle_s, record=record,
-                            weld_bystanders=weld_bystanders, retries=retries - 1)
+            finer = simulate(problem, plan, start_state, time_step=time_step / 2, settle_s=settle_s, record=record,
+                             weld_bystanders=weld_bystanders, retries=retries - 1)
+            return replace(finer, wall_s=time.perf_counter() - wall0)  # the failed run's time counts too
         reason, run.sim_t = f"{err}: the plan is not verified", run.t
     if not reason:
         run.settle(settle_s)
@@ -348,8 +349,9 @@ def simulate_option(problem, plan, start_state: WorldState, *, time_step: float 
         run.settle(settle_s)
     except SolverDiverged as err:
         if retries > 0:
-            return simulate_option(problem, plan, start_state, time_step=time_step / 2, settle_s=settle_s,
-                                   record=record, retries=retries - 1)
+            finer = simulate_option(problem, plan, start_state, time_step=time_step / 2, settle_s=settle_s,
+                                    record=record, retries=retries - 1)
+            return replace(finer, wall_s=time.perf_counter() - wall0)
         reason, run.sim_t = f"{err}: the option's outcome is unknown", run.t
     X_tcp, poses = run.read()
     q, g = run.joint_state()
