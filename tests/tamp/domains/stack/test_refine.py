@@ -99,3 +99,20 @@ def test_a_last_rise_that_ends_low_over_the_blocks_retreats_toward_the_base(hold
     high = refine.raised(G, refine.PLACE_DONE_UP)  # the full rise is clear: no retreat
     X_high, wp_high = refiner._retreat(end, high, path)
     assert X_high is high and wp_high is path
+
+
+def test_a_transfer_is_planned_with_the_full_held_block_and_its_gap(holding, monkeypatch):
+    """The place's free motion carries the block: the motion planner sees it at full size plus the transfer's gap
+    (execute.HELD_OBSTACLE_GAP), not the checker's smaller box, and the box is the smaller one again after."""
+    from tamp.domains.stack.execute import HELD_OBSTACLE_GAP
+    from tamp.domains.stack.world import HELD_MARGIN
+    w, refiner, s, place, p = holding
+    seen = []
+    plan = refiner.planner.plan
+
+    def spy(start_q, goal, state, *args, **kwargs):
+        seen.append((state.held, w.held_padding))
+        return plan(start_q, goal, state, *args, **kwargs)
+    monkeypatch.setattr(refiner.planner, "plan", spy)
+    assert refiner.refine(s, place, p).ok
+    assert seen == [("yellow", HELD_OBSTACLE_GAP)] and w.held_padding == -HELD_MARGIN
