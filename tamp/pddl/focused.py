@@ -107,6 +107,8 @@ class FocusedSearch:
         self._cache: dict[tuple, _Choices] = {}
         self.backtracks = 0  # times a step went back to an earlier option's next proposal (all skeletons)
         self.obstructions: list[tuple[str, object]] = []  # (object, option) the search learned it stands in the way of
+        self.dropped: list[tuple[str, object]] = []  # learned obstructions taken back: with them no skeleton was left
+        self._last_learned: tuple | None = None  # (facts, (object, option) pairs, skeleton step) of the last _learn
         self._dead_end: tuple | None = None  # (index, option, state, _Choices): the deepest option the last
         # _refine refined every proposal of without success
         self._examined: set = set()  # (option, state_key) whose obstructions were asked for
@@ -140,6 +142,11 @@ class FocusedSearch:
             if skeleton is None and planner.timed_out:
                 self.stop_reason = "wall_clock"
                 break
+            if skeleton is None and self._last_learned is not None:
+                self._drop_last_learned(planner, blocked)
+                continue
+            if skeleton is not None:
+                self._last_learned = None
             if skeleton is None:
                 if not blocked or rounds >= self.cfg.proposal_rounds:
                     self.stop_reason = "exhausted"
@@ -155,7 +162,10 @@ class FocusedSearch:
             if plan is not None:
                 self.best = refinements
                 return plan
-            explained = self._dead_end is not None and self._learn(*self._dead_end, root_state, planner)
+            learned = self._learn(*self._dead_end, root_state, planner) if self._dead_end is not None else None
+            explained = learned is not None
+            if explained:  # kept until the next skeleton: a search left with none takes them back
+                self._last_learned = (*learned, skeleton[self._dead_end[0]])
             if failed_at < 0 or (explained and self._dead_end[0] == failed_at):
                 continue  # out of budget inside the refinement, or the obstruction learned records the failure
             step = skeleton[failed_at]
@@ -169,30 +179,44 @@ class FocusedSearch:
         return None
 
     def _learn(self, index: int, option, state: WorldState, choices: _Choices, root: WorldState,
-               planner: SkeletonPlanner) -> bool:
+               planner: SkeletonPlanner) -> tuple[list, list] | None:
         """Ask the domain what stands in the way of an option no proposal refined from `state`; each new
         obstruction becomes a fact of every later skeleton's start (the option waits until it is moved).
-        Whether one was learned (then it, not a failed binding, records the failure)."""
+        The (facts, (object, option) pairs) learned, if any (then they, not a failed binding, record the failure)."""
         key = (option, state_key(state))
         if self.domain.obstructions is None or self.model.obstructs is None or key in self._examined:
-            return False
+            return None
         self._examined.add(key)
-        learned = False
+        facts, pairs = [], []
         for name in self.domain.obstructions(self.world, root, state, option, choices.failures):
             fact = self.model.obstructs(name, option)
-            if fact is not None and (name, option) not in self.obstructions:
+            if fact is not None and (name, option) not in self.obstructions + self.dropped:
                 self.obstructions.append((name, option))
                 planner.assume([fact])
-                learned = True
-        return learned
+                facts.append(fact)
+                pairs.append((name, option))
+        return (facts, pairs) if facts else None
+
+    def _drop_last_learned(self, planner: SkeletonPlanner, blocked: list[Binding]) -> None:
+        """No skeleton is left once the last obstructions were learned (two blocks each in the other's way, say):
+        they were a wrong guess, so take them back, and record the option they explained as a failed binding."""
+        facts, pairs, step = self._last_learned
+        self._last_learned = None
+        planner.retract(facts)
+        self.obstructions = [o for o in self.obstructions if o not in pairs]
+        self.dropped.extend(pairs)
+        blocked.append(Binding(step.before, step.action, step.args))
+        self.bindings.append(blocked[-1])
 
     def obstruction_summary(self) -> str:
         """'; learned 2 obstructions: x blocks pick(b), ...' ('' when none was learned)."""
-        if not self.obstructions:
+        if not self.obstructions and not self.dropped:
             return ""
+        dropped = (f"; {len(self.dropped)} more taken back, since with them no skeleton was left: "
+                   + ", ".join(f"{name} blocks {option}" for name, option in self.dropped)) if self.dropped else ""
         n = len(self.obstructions)
         return (f"; learned {n} obstruction{'s' if n > 1 else ''}: "
-                + ", ".join(f"{name} blocks {option}" for name, option in self.obstructions))
+                + ", ".join(f"{name} blocks {option}" for name, option in self.obstructions) + dropped)
 
     def _executed(self, skeleton: list[SkeletonStep], refinements: list[Refinement], root_state: WorldState
                   ) -> tuple[Plan | None, int | None]:

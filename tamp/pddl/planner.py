@@ -87,6 +87,11 @@ class SkeletonPlanner:
         for fact in facts:
             self.base.set_initial_value(fact, True)
 
+    def retract(self, facts) -> None:
+        """Make facts assumed earlier (`assume`) false again in the start state of every later skeleton."""
+        for fact in facts:
+            self.base.set_initial_value(fact, False)
+
     def _problem(self, blocked: list[Binding]):
         p = self.base.clone()
         failed = up.Fluent(FAILED, up.BoolType())

@@ -28,3 +28,26 @@ def test_a_search_out_of_budget_names_the_obstructions_it_learned():
     r = _solve(8)  # one round of proposals of pick(a), all rejected
     assert not r.success
     assert "learned 1 obstruction: by blocks pick(a)" in r.reason
+
+
+def test_an_obstruction_that_leaves_no_skeleton_is_taken_back_and_the_search_goes_on(monkeypatch):
+    """A wrong guess, here that a stands in the way of its own pick (no plan can clear it), leaves Fast Downward
+    no skeleton: the search takes it back, records the failed binding instead, and goes on to the real blocker."""
+    import dataclasses
+
+    from tamp import registry
+
+    domain = registry.get_domain("stack")
+    calls = []
+
+    def first_wrong(world, root, state, option, failures):
+        calls.append(option)
+        if len(calls) == 1:
+            return (option.block,)
+        return domain.obstructions(world, root, state, option, failures)
+    monkeypatch.setitem(registry._loaded, "stack", dataclasses.replace(domain, obstructions=first_wrong))
+    r = _solve(60)
+    assert r.success, r.reason
+    assert [str(o) for o in r.plan.options][-2:] == ["pick(a)", "place(a,on=table_py)"]
+    assert [(n, str(o)) for n, o in r.search.dropped] == [("a", "pick(a)")]
+    assert len(r.search.obstructions) == 1 and r.search.obstructions[0][0] in ("bx", "by")
