@@ -145,8 +145,6 @@ class FocusedSearch:
             if skeleton is None and self._last_learned is not None:
                 self._drop_last_learned(planner, blocked)
                 continue
-            if skeleton is not None:
-                self._last_learned = None
             if skeleton is None:
                 if not blocked or rounds >= self.cfg.proposal_rounds:
                     self.stop_reason = "exhausted"
@@ -154,6 +152,7 @@ class FocusedSearch:
                 blocked, rounds = [], rounds + 1  # forget the failures, sample more per option
                 self._cache.clear()
                 continue
+            self._last_learned = None  # a skeleton is left with them: they stay
             failed_at, refinements = self._refine(skeleton, root_state, rounds, start)
             plan = None
             if failed_at is None:
