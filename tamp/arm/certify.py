@@ -149,23 +149,31 @@ def certify_edge(world: "ArmWorld", q1: np.ndarray, q2: np.ndarray, state: "Worl
 
     False when it is not, or when proving it would take more than `max_steps` clearance queries.
     """
-    model = _model(world)
-    coef = model.coefficients(world, state)
     q1, q2 = np.asarray(q1, float), np.asarray(q2, float)
     if not world.collision_free(q1, state):  # also attaches this state's held object in the checker
         _count(stats, 1)
         return False
+    return _walk(world, q1, q2, state, None, influence, max_steps, stats)[0]
+
+
+def _walk(world: "ArmWorld", q1: np.ndarray, q2: np.ndarray, state: "WorldState", start, influence: float,
+          max_steps: int, stats: dict | None) -> tuple[bool, object]:
+    """Walk q1 -> q2 in provably free steps: (certified, the clearance at q2). `start`: the clearance
+    already computed at q1 (a polyline's previous edge ends there), or None to compute it."""
+    model = _model(world)
+    coef = model.coefficients(world, state)
     rates = coef @ np.abs(q2 - q1)  # (nb, nb): bound on each pair's approach over the whole edge
     rmax = float(rates.max())
     checker = world.checker
-    t, steps = 0.0, 0
+    t, steps, cl = 0.0, 0, start
     while True:
         steps += 1
         if steps > max_steps:
             _count(stats, steps)
-            return False
-        x = world.positions(q1 + t * (q2 - q1), state)
-        cl = checker.CalcRobotClearance(x, influence)
+            return False, None
+        if cl is None:
+            q = q2 if t >= 1.0 else q1 + t * (q2 - q1)
+            cl = checker.CalcRobotClearance(world.positions(q, state), influence)
         d = cl.distances()
         dt = influence / rmax if rmax > 0 else np.inf
         if len(d):
@@ -173,18 +181,18 @@ def certify_edge(world: "ArmWorld", q1: np.ndarray, q2: np.ndarray, state: "Worl
             moving = r > 0
             if np.any(d <= 0.0) or np.any(d[moving] <= MIN_CLEARANCE):
                 _count(stats, steps)
-                return False
+                return False, None
             if np.any(moving):
                 step = np.where(moving, d / np.where(moving, r, 1.0), np.inf)  # no pair can close its gap
                 i = int(np.argmin(step))
                 dt = min(dt, float(step[i]))
                 if steps > PROBE_AFTER and _probe_hits(world, state, model, cl, i, d[i], q1, q2, t):
                     _count(stats, steps)
-                    return False
+                    return False, None
         if t >= 1.0:
             _count(stats, steps)
-            return True
-        t = min(1.0, t + dt)
+            return True, cl
+        t, cl = min(1.0, t + dt), None
 
 
 def _probe_hits(world, state, model, cl, i, d, q1, q2, t) -> bool:
@@ -204,8 +212,17 @@ def _count(stats: dict | None, steps: int) -> None:
 
 
 def certify_path(world: "ArmWorld", waypoints: np.ndarray, state: "WorldState", *, stats: dict | None = None) -> bool:
-    """True when every edge of the polyline passes `certify_edge` (a one-point path: its config)."""
+    """True when every edge of the polyline passes `certify_edge` (a one-point path: its config). An edge
+    starts from the clearance its predecessor ended on (the same query at the same vertex, made once)."""
     w = np.asarray(waypoints, float).reshape(-1, 6)
+    if not world.collision_free(w[0], state):  # also attaches this state's held object in the checker
+        _count(stats, 1)
+        return False
     if len(w) == 1:
-        return certify_edge(world, w[0], w[0], state, stats=stats)
-    return all(certify_edge(world, a, b, state, stats=stats) for a, b in zip(w[:-1], w[1:]))
+        return _walk(world, w[0], w[0], state, None, INFLUENCE, MAX_STEPS, stats)[0]
+    cl = None
+    for a, b in zip(w[:-1], w[1:]):
+        ok, cl = _walk(world, a, b, state, cl, INFLUENCE, MAX_STEPS, stats)
+        if not ok:
+            return False
+    return True

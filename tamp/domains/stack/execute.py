@@ -120,7 +120,8 @@ def follow(world, step: PlanStep, state: WorldState, t0: float, frames: list) ->
     for i, q in enumerate(traj.q):
         if not kinematics.within_limits(q):
             return False, f"joint limit at t={t0 + traj.t[i]:.2f} s during {step.label}", s
-        if i > 0 and not world.edge_collision_free(traj.q[i - 1], q, s):
+        segment_free = world.edge_collision_free if i == 1 else world.step_collision_free  # q[i-1] checked before
+        if i > 0 and not segment_free(traj.q[i - 1], q, s):
             return False, (f"contact with {_collider(world, q, s)} at t={t0 + traj.t[i]:.2f} s "
                            f"during {step.label}"), s
         s = s.with_q(q)

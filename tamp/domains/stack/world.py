@@ -5,6 +5,7 @@ serves any number of states (search trees, datagen trials) without being rebuilt
 """
 from __future__ import annotations
 
+import math
 from contextlib import contextmanager
 from typing import Iterator
 
@@ -173,6 +174,17 @@ class World:
         """True when the straight joint-space segment q1 -> q2 is free, checked every `edge_step`."""
         self.sync_held(state)
         return bool(self.checker.CheckEdgeCollisionFree(self.positions(q1, state), self.positions(q2, state)))
+
+    def step_collision_free(self, q1: np.ndarray, q2: np.ndarray, state: WorldState) -> bool:
+        """`edge_collision_free` for the next segment of a path whose vertex q1 was already found free: the
+        same configurations (q2, then every `edge_step` along the segment), less q1."""
+        self.sync_held(state)
+        c = self.checker
+        x1, x2 = self.positions(q1, state), self.positions(q2, state)
+        if not c.CheckConfigCollisionFree(x2):
+            return False
+        n = max(1, math.ceil(c.ComputeConfigurationDistance(x1, x2) / self.edge_step))
+        return all(c.CheckConfigCollisionFree(c.InterpolateBetweenConfigurations(x1, x2, k / n)) for k in range(1, n))
 
     def within_limits(self, q: np.ndarray) -> bool:
         return kinematics.within_limits(q)

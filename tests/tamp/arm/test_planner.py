@@ -173,6 +173,41 @@ def test_certify_path_rejects_a_sweep_through_the_obstacle(open_world, around):
     assert not certify_path(w, np.array([low]), s.grasped("red", np.eye(4), 0.05))  # the block in the table
 
 
+def test_certify_path_agrees_with_certifying_each_edge_alone(open_world, around, rng):
+    """The path walk reuses each vertex's clearance for the next edge: the verdict is the edge-by-edge one."""
+    from tamp.arm import certify_edge
+
+    w, (a, b) = open_world, around
+    s = w.initial_state()
+    held = s.grasped("red", np.eye(4), 0.05)
+    verdicts = set()
+    for _ in range(12):
+        path = np.cumsum(np.vstack([a, rng.normal(0.0, 0.08, (rng.integers(2, 9), 6))]), axis=0)
+        for st in (s, held):
+            alone = all(certify_edge(w, p, q, st) for p, q in zip(path[:-1], path[1:]))
+            assert certify_path(w, path, st) == alone
+            verdicts.add(alone)
+    assert verdicts == {True, False}  # the draws met both verdicts
+    assert not certify_path(w, np.array([a, a, b]), s)
+
+
+def test_a_paths_next_segment_check_agrees_with_drakes_edge_check(open_world, around, rng):
+    """World.step_collision_free skips the vertex the previous segment checked, and nothing else."""
+    w, (a, b) = open_world, around
+    s = w.initial_state()
+    held = s.grasped("red", np.eye(4), 0.05)
+    verdicts = set()
+    for _ in range(40):
+        q1 = a + rng.normal(0.0, 0.1, 6)
+        q2 = q1 + rng.normal(0.0, rng.choice([0.005, 0.05, 0.3]), 6)
+        for st in (s, held):
+            if w.collision_free(q1, st):
+                assert w.step_collision_free(q1, q2, st) == w.edge_collision_free(q1, q2, st)
+                verdicts.add(w.edge_collision_free(q1, q2, st))
+    assert verdicts == {True, False}
+    assert not w.step_collision_free(a, b, s)
+
+
 def test_bisection_edge_check_agrees_with_drakes_edge_check(open_world, around, rng):
     from tamp.arm.edges import bisection_levels
 
