@@ -133,18 +133,27 @@ def unreachable(ours: dict) -> list[tuple[str, str]]:
     """[(object, reason)] for every pose of a converted problem our UR5 (base at the origin) cannot take
     a block at from above: each block's start centre, and each ``at_pose`` goal centre; a pose counts as
     reachable when closed-form IK (tamp.arm.ur5.tcp_inverse) finds a configuration within the joint
-    limits for the top-down grasp at the centre turned by the object's yaw or a quarter turn of it."""
+    limits for the top-down grasp at the centre turned by the object's yaw or a quarter turn of it, and,
+    with that turn, for the least an option rises above it (a pick's approach and lift, a place's
+    rise after the release: `pick_rises`, `place_rises`)."""
+    from .refine import pick_rises, place_rises
+
     out = []
     for name, (x, y, z, yaw) in object_centres(ours).items():
-        if not _reachable((x, y, z), yaw):
+        if not _reachable((x, y, z), yaw, pick_rises()):
             out.append((name, f"start centre ({x:.3f}, {y:.3f}, {z:.3f}) {math.hypot(x, y):.2f} m from the "
-                              "base: no top-down grasp within the UR5's reach"))
+                              f"base: no top-down grasp within the UR5's reach{_rising(pick_rises())}"))
     for pose in ours.get("goal", {}).get("at_pose", []):
         (x, y, z), yaw = pose["position"], pose.get("yaw", 0.0)
-        if not _reachable((x, y, z), yaw):
+        if not _reachable((x, y, z), yaw, place_rises()):
             out.append((pose["object"], f"goal centre ({x:.3f}, {y:.3f}, {z:.3f}) {math.hypot(x, y):.2f} m "
-                                        "from the base: no top-down grasp within the UR5's reach"))
+                                        f"from the base: no top-down grasp within the UR5's reach"
+                                        f"{_rising(place_rises())}"))
     return out
+
+
+def _rising(rises: tuple[float, ...]) -> str:
+    return f" that can rise {1000 * max(rises):.0f} mm" if rises else ""
 
 
 def goal_stack_height(ours: dict) -> int:
@@ -162,10 +171,13 @@ def goal_stack_height(ours: dict) -> int:
     return max(height(top) for top in below)
 
 
-def _reachable(centre, yaw: float) -> bool:
+def _reachable(centre, yaw: float, rises: tuple[float, ...] = ()) -> bool:
+    """Whether one top-down grasp turn at `centre` reaches it and each of `rises` (m) above it."""
     from .samplers import reaches_top_down  # the geometric sampler's grasp
 
-    return reaches_top_down(centre, yaw, turns=REACH_YAWS)
+    x, y, z = centre
+    return any(all(reaches_top_down((x, y, z + up), yaw + m * math.pi / 2, turns=1) for up in (0.0, *rises))
+               for m in range(REACH_YAWS))
 
 
 # --------------------------------------------------------------------------------------------

@@ -64,6 +64,16 @@ TRANSFER_SPEED = 0.5  # share of the arm's joint speed limit a transfer (a held 
 # non_monotonic 3_3_1_22, clutter 3_6_2_14); at half speed it pivots up to 5 mm and both plans pass
 
 
+def pick_rises() -> tuple[float, ...]:
+    """The least heights a pick's tool takes above its grasp: its lowest approach and its lowest lift."""
+    return PICK_ALIGN_FALLBACKS[-1], PICK_LIFT_FALLBACKS[-1]
+
+
+def place_rises() -> tuple[float, ...]:
+    """The least heights a place's tool takes above its release: its lowest approach and its lowest rises."""
+    return PLACE_ALIGN_FALLBACKS[-1], PLACE_DONE_FALLBACKS[-1]
+
+
 def transfer_timing(waypoints: np.ndarray, check=None) -> motion.Trajectory:
     """A transfer's timed trajectory: Toppra at TRANSFER_SPEED of the arm's limits."""
     return arm.time_parameterize(waypoints, vmax=arm.ur5.MAX_JOINT_SPEED * TRANSFER_SPEED,

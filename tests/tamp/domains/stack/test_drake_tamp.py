@@ -128,6 +128,18 @@ def test_names_what_the_ur5_cannot_reach(tmp_path):
     assert ours == imported.data  # still converted: a benchmark counts it apart
 
 
+def test_a_block_whose_grasp_is_reached_but_not_the_rise_above_it_is_named():
+    # the top of a six-high start stack 0.54 m out (their stacking 7_0_6_15): the arm reaches its centre from
+    # above, but not 2 cm higher, where a pick's approach and lift must pass
+    ours = {"surfaces": [{"name": "green_table", "top_z": 0.325}], "goal": {},
+            "blocks": [{"name": f"b{i}", "size": 0.045, "position": [0.304, 0.448], "yaw": -1.981,
+                        "on": "green_table" if i == 0 else f"b{i - 1}"} for i in range(6)]}
+    x, y, z, yaw = dt.object_centres(ours)["b5"]
+    assert dt._reachable((x, y, z), yaw) and not dt._reachable((x, y, z + 0.02), yaw)
+    (name, reason), = dt.unreachable(ours)
+    assert name == "b5" and "rise 20 mm" in reason
+
+
 def test_an_unreachable_goal_pose_is_named(tmp_path):
     data, path = load(tmp_path, STACKED)
     data["goal"][4][2] = [0.0, 0.95, 0.325, 0.0, 0.0, 0.0]
