@@ -245,6 +245,23 @@ def run_one(path: Path, set_name: str, sampler: str, search: str, time_limit: fl
     return row
 
 
+def recount(row: dict, path: Path) -> dict:
+    """The row with what the importer derives from its file alone (`goal_stack`, `unreachable`) derived again,
+    so that a report counts every row by the current import rule, whenever it was planned."""
+    from tamp.problem import ProblemError
+    from tamp.schema import read_yaml
+    from tamp.domains.stack.drake_tamp import import_data, is_drake_tamp
+
+    try:
+        data = read_yaml(path)
+        if not is_drake_tamp(data):
+            return row
+        imported = import_data(data, path)
+    except ProblemError:
+        return row
+    return {**row, "goal_stack": imported.goal_stack, "unreachable": [list(u) for u in imported.unreachable]}
+
+
 def parse_args(argv: list[str] | None) -> argparse.Namespace:
     ap = argparse.ArgumentParser(prog="python benchmarks/blocksworld.py", description=__doc__.split("\n\n")[0])
     ap.add_argument("--problems", required=True, metavar="DIR",
@@ -259,7 +276,8 @@ def parse_args(argv: list[str] | None) -> argparse.Namespace:
     ap.add_argument("--rows", type=Path, metavar="ROWS.jsonl",
                     help="append each problem's row here as it is done; problems already in it are not run again")
     ap.add_argument("--report", action="store_true",
-                    help="plan nothing: print the table of the problems already in --rows (a run still going on)")
+                    help="plan nothing: print the table of the problems already in --rows (a run still going on), "
+                         "each counted by the current import rule (what its file holds out of the UR5's reach)")
     ap.add_argument("--shard", type=parse_shard, default=(1, 1), metavar="K/N",
                     help="plan only the K-th of every N problems (default 1/1: all); run N processes on one --rows")
     ap.add_argument("--json", type=Path, metavar="OUT", help="write the rows and the summaries as JSON")
@@ -304,7 +322,7 @@ def main(argv: list[str] | None = None) -> int:
     for index, (name, f, sampler, search) in enumerate(jobs):
         key = job_key(name, f.name, sampler, search, args.seed, args.time_limit)
         if key in done:
-            rows.append(done[key])
+            rows.append(recount(done[key], f) if args.report else done[key])
         elif not args.report and index % shards == shard - 1:
             todo.append((name, f, sampler, search))
     if rows:

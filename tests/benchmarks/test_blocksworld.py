@@ -1,6 +1,7 @@
 """benchmarks/blocksworld.py's pure parts: walking the user's folder (their data_generation tree, one set's
 folder, a missing or empty one: one line) and building the table beside the published one."""
 import importlib.util
+import json
 import subprocess
 import sys
 from pathlib import Path
@@ -157,6 +158,25 @@ def test_a_run_resumes_from_its_rows_file(tmp_path, monkeypatch):
     rows_file.write_text('not json\n' + rows_file.read_text())
     with pytest.raises(bw.BenchmarkError, match="line 1 is not a row"):
         bw.read_rows(rows_file)
+
+
+def test_a_report_counts_each_row_by_the_current_import_rule(tmp_path, monkeypatch, capsys):
+    """A row planned before the import rule named a block out of reach is counted apart in a later report."""
+    from tests.tamp.domains.stack.test_drake_tamp import STACKED
+
+    far = STACKED.replace("X_WO: [0.55, 0.05, 0.325, 0.0, 0.0, 6.5]", "X_WO: [0.79, 0.36, 0.325, 0.0, 0.0, 6.5]")
+    far = far.replace("X_WO: [0.55, 0.05, 0.371, 0.0, 0.0, 0.3]", "X_WO: [0.79, 0.36, 0.371, 0.0, 0.0, 0.3]")
+    (tmp_path / "set" / "test").mkdir(parents=True)
+    (tmp_path / "set" / "test" / "far.yaml").write_text(far)
+    touch(tmp_path / "set" / "test" / "near.yaml")  # not theirs: its row stays as it was
+    fake_runs(monkeypatch)  # rows with nothing out of reach, as an older rule wrote them
+    argv = ["--problems", str(tmp_path / "set"), "--rows", str(tmp_path / "rows.jsonl"), "--json", str(tmp_path / "o.json")]
+    assert bw.main(argv) == 0
+    assert bw.main(argv + ["--report"]) == 0
+    out = json.loads((tmp_path / "o.json").read_text())
+    (summary,) = out["summaries"]
+    assert summary["unreachable"] == ["far.yaml"] and summary["n"] == 1 and summary["unreachable_solved"] == 1
+    assert all(not r["unreachable"] for r in bw.read_rows(tmp_path / "rows.jsonl"))  # the file is not rewritten
 
 
 def test_a_partial_run_says_how_much_of_the_set_it_ran():
