@@ -7,8 +7,9 @@ Each problem (ours or a drake-tamp file) is planned with the geometric sampler (
 search runs on every plan it returns are timed (`--repeats` times each, the two ways alternating):
 - certification of each timed step's samples in its start state (`refine.timed`'s check): `certify_path`, which
   starts each edge from the clearance its predecessor ended on, against `certify_edge` on each edge alone;
-- the execution rules (`execute.execute`): `World.step_collision_free` for a segment whose start was checked,
-  against Drake's edge check (`World.edge_collision_free`, both ends) on every segment.
+- the execution rules (`execute.execute`): a step certified in the scene it runs in is not checked for contact
+  again, and elsewhere `World.step_collision_free` checks a segment whose start was checked; against Drake's edge
+  check (`World.edge_collision_free`, both ends) on every segment of every step.
 Printed per plan: the median seconds of each way, their ratio, and whether the verdicts agree (they must).
 """
 from __future__ import annotations
@@ -16,10 +17,12 @@ from __future__ import annotations
 import argparse
 import statistics
 import time
+from dataclasses import replace
 
 import numpy as np
 
 from tamp.cli import run_main
+from tamp.plan import Plan
 from tamp.problem import load_problem
 
 
@@ -53,13 +56,16 @@ def measure(path: str, seed: int, search: str, repeats: int) -> dict | None:
                 and (not execute.is_transfer(s) or refine.carry_clear(world, s.start_state, s.trajectory.q))
                 for s in steps]
 
+    uncertified = Plan(result.plan.options, tuple(replace(s, trajectory=replace(s.trajectory, certified_in=None))
+                                                  for s in result.plan.steps))
+
     def run_rules():
         return execute.execute(world, world.initial_state(), result.plan).success
 
     def run_rules_every_edge():
         world.step_collision_free = world.edge_collision_free  # the instance's own: both ends on every segment
         try:
-            return run_rules()
+            return execute.execute(world, world.initial_state(), uncertified).success
         finally:
             del world.step_collision_free
 
@@ -72,7 +78,8 @@ def measure(path: str, seed: int, search: str, repeats: int) -> dict | None:
                 dt, v = _seconds(old if way == "old" else new)
                 times[way].append(dt)
                 verdicts[way] = v
-        out[name] = (statistics.median(times["old"]), statistics.median(times["new"]), verdicts["old"] == verdicts["new"])
+        agree = verdicts["old"] == verdicts["new"]
+        out[name] = (statistics.median(times["old"]), statistics.median(times["new"]), agree)
     out["samples"] = int(sum(len(s.trajectory.q) for s in steps))
     return out
 

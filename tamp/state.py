@@ -56,6 +56,18 @@ class WorldState:
         elif self.grasp is not None:
             raise ValueError("a grasp transform without a held object")
 
+    def same_scene(self, other: "WorldState") -> bool:
+        """Whether `other` has every object where this state has it and holds the same one the same way (the
+        robot's configuration and gripper aside): what decides whether a motion collides."""
+        if (self.held, self.held_by) != (other.held, other.held_by):
+            return False
+        if set(self.object_poses) != set(other.object_poses):
+            return False
+        if not (self.grasp is other.grasp or (self.grasp is not None and other.grasp is not None
+                                              and np.array_equal(self.grasp, other.grasp))):
+            return False
+        return all(np.array_equal(X, other.object_poses[name]) for name, X in self.object_poses.items())
+
     def with_q(self, q: np.ndarray, gripper: float | None = None) -> "WorldState":
         """The same scene with the robot (and optionally the gripper) moved."""
         return replace(self, q=q, gripper=self.gripper if gripper is None else gripper, _cache={})

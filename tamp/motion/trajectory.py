@@ -2,6 +2,7 @@
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
@@ -15,6 +16,7 @@ class Trajectory:
     qd: np.ndarray
     deviation: float = 0.0  # rad: largest distance of a sample from the input polyline
     method: str = "spline"
+    certified_in: Any = None  # the scene (a WorldState) in which its samples were certified collision-free, or None
 
     @property
     def duration(self) -> float:

@@ -170,7 +170,8 @@ def test_a_report_counts_each_row_by_the_current_import_rule(tmp_path, monkeypat
     (tmp_path / "set" / "test" / "far.yaml").write_text(far)
     touch(tmp_path / "set" / "test" / "near.yaml")  # not theirs: its row stays as it was
     fake_runs(monkeypatch)  # rows with nothing out of reach, as an older rule wrote them
-    argv = ["--problems", str(tmp_path / "set"), "--rows", str(tmp_path / "rows.jsonl"), "--json", str(tmp_path / "o.json")]
+    argv = ["--problems", str(tmp_path / "set"), "--rows", str(tmp_path / "rows.jsonl"),
+            "--json", str(tmp_path / "o.json")]
     assert bw.main(argv) == 0
     assert bw.main(argv + ["--report"]) == 0
     out = json.loads((tmp_path / "o.json").read_text())

@@ -114,14 +114,17 @@ def _collider(world, q, state) -> str:
 
 
 def follow(world, step: PlanStep, state: WorldState, t0: float, frames: list) -> tuple[bool, str, WorldState]:
-    """Move along one step's trajectory, checking every segment; returns (ok, reason, end state)."""
+    """Move along one step's trajectory, checking every segment; returns (ok, reason, end state). A trajectory
+    certified collision-free in this very scene (`Trajectory.certified_in`, `refine.timed`) is not checked again
+    for contact (its joint limits, the held block's gap and height are)."""
     traj = step.trajectory
     s = state
+    certified = traj.certified_in is not None and traj.certified_in.same_scene(state)
     for i, q in enumerate(traj.q):
         if not kinematics.within_limits(q):
             return False, f"joint limit at t={t0 + traj.t[i]:.2f} s during {step.label}", s
         segment_free = world.edge_collision_free if i == 1 else world.step_collision_free  # q[i-1] checked before
-        if i > 0 and not segment_free(traj.q[i - 1], q, s):
+        if i > 0 and not certified and not segment_free(traj.q[i - 1], q, s):
             return False, (f"contact with {_collider(world, q, s)} at t={t0 + traj.t[i]:.2f} s "
                            f"during {step.label}"), s
         s = s.with_q(q)

@@ -88,9 +88,9 @@ def hold(q: np.ndarray, duration: float = GRIPPER_TIME_S) -> motion.Trajectory:
 
 def timed(step: PlanStep, world=None) -> PlanStep:
     """The step with its trajectory: a hold for gripper actions, Toppra on the path otherwise (a transfer at
-    TRANSFER_SPEED); with a world, the trajectory's own samples are certified in the step's start state too,
-    and a transfer's keep the carried block clear of everything (execute.carry_clear: a timed spline may swing
-    it a few mm off the checked path)."""
+    TRANSFER_SPEED); with a world, the trajectory's own samples are certified in the step's start state too
+    (`Trajectory.certified_in`), and a transfer's keep the carried block clear of everything
+    (execute.carry_clear: a timed spline may swing it a few mm off the checked path)."""
     if step.trajectory is not None:
         return step
     if len(step.waypoints) == 1:
@@ -100,7 +100,8 @@ def timed(step: PlanStep, world=None) -> PlanStep:
         check = lambda q: (arm.certify_path(world, q, step.start_state)  # noqa: E731
                            and (not transfer or carry_clear(world, step.start_state, q)))
     timing = transfer_timing if transfer else arm.time_parameterize
-    return replace(step, trajectory=timing(step.waypoints, check=check))
+    trajectory = timing(step.waypoints, check=check)
+    return replace(step, trajectory=trajectory if check is None else replace(trajectory, certified_in=step.start_state))
 
 
 def raised(X: np.ndarray, dz: float) -> np.ndarray:

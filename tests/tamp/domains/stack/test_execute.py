@@ -72,6 +72,38 @@ def test_moving_into_the_scene_fails_naming_what_was_touched(solved):
     assert r.reason.split()[2] in {"table", "obstacle"}  # names what it touched (the obstacle is on the way)
 
 
+def test_a_certified_step_is_not_checked_for_contact_again_in_its_own_scene_but_is_in_another(solved, monkeypatch):
+    world, start, plan = solved
+    moving = [s for s in plan.steps if s.trajectory.method != "hold"]
+    assert moving and all(s.trajectory.certified_in is not None for s in moving)  # certified as they were timed
+    calls = []
+    for name in ("edge_collision_free", "step_collision_free"):
+        check = getattr(world, name)
+        monkeypatch.setattr(world, name, lambda *a, check=check: calls.append(a) or check(*a))
+    assert execute(world, start, plan).success and calls == []
+    # the same plan from a scene with a block where the first step's tool passes: checked, and it fails
+    X = np.eye(4)
+    X[:3, 3] = world.fk(plan.steps[0].trajectory.q[len(plan.steps[0].trajectory.q) // 2])[:3, 3]
+    name = sorted(start.object_poses)[0]
+    moved = replace(start, object_poses={**start.object_poses, name: X}, _cache={})
+    r = execute(world, moved, plan)
+    assert calls and not r.success and r.reason.startswith(f"contact with {name}")
+
+
+def test_a_scene_is_the_same_whatever_the_arm_does_and_differs_when_an_object_moves(solved):
+    _, start, _ = solved
+    name = sorted(start.object_poses)[0]
+    assert start.same_scene(start.with_q(start.q + 0.1, gripper=0.01))
+    X = np.array(start.object_poses[name])
+    X[0, 3] += 1e-9
+    assert not start.same_scene(replace(start, object_poses={**start.object_poses, name: X}, _cache={}))
+    held = start.grasped(name, np.eye(4))
+    assert not start.same_scene(held) and held.same_scene(held.with_q(start.q))
+    turned = np.eye(4)
+    turned[:2, :2] = [[0.0, -1.0], [1.0, 0.0]]
+    assert not held.same_scene(start.grasped(name, turned))
+
+
 def test_carrying_a_block_above_the_height_limit_fails(solved):
     world, start, plan = solved
     i = _index(plan, "lift")  # the first step with a block in the fingers
