@@ -1,7 +1,9 @@
-"""Which movable objects stand in the way of a pick (failure-informed TAMP: Srivastava et al. 2014,
+"""Which movable objects stand in the way of an option (failure-informed TAMP: Srivastava et al. 2014,
 PDDLStream's "unsafe" facts). A rejected grasp whose approach collides (the align pose above it, the
 straight descent, the fingers closing) is tried again with nearby objects parked far away; the fewest
-objects whose removal frees it are what the task model must move before the pick."""
+objects whose removal frees it are what the task model must move before the pick. A place on a block whose
+every proposal the arm cannot reach (no IK where the tower would top out) names the bottom block of that
+tower: it must be moved somewhere nearer before anything is placed on it."""
 from __future__ import annotations
 
 from dataclasses import replace
@@ -20,6 +22,7 @@ from .world import PARK_Z
 
 # The rules a proposal's approach fails by when something stands in its way (tamp.motion, tamp.arm, contact).
 COLLISION_KINDS = frozenset({"goal_collision", "straight_line_collision", "finger_collision"})
+REACH_KINDS = frozenset({"ik", "straight_line_ik"})  # ... and a place's when the arm cannot reach a pose on its way
 NEAR_M = 0.25  # m: a candidate's centre lies this close (in xy) to the block's
 MAX_CANDIDATES = 6  # the nearest candidates examined
 MAX_PROPOSALS = 8  # the collision-rejected proposals examined (in the order they were refined: best score first)
@@ -68,10 +71,10 @@ def candidates(world, state: WorldState, block: str) -> list[str]:
 def obstructors(world, state: WorldState, action: Action,
                 failures: list[tuple[GoalProposal, Refinement]]) -> tuple[str, ...]:
     """The fewest objects whose removal frees one of the pick's collision-rejected proposals in `state` (the
-    first proposal's smallest set, a single object where one suffices); () when no removal frees any, or
-    for a place."""
+    first proposal's smallest set, a single object where one suffices), () when no removal frees any; for a
+    place on a block, the bottom of its tower when the arm reached none of the proposals (`out_of_reach_base`)."""
     if action.kind != "pick":
-        return ()
+        return out_of_reach_base(world, state, action, failures)
     tried = [p for p, ref in failures if ref.kind in COLLISION_KINDS][:MAX_PROPOSALS]
     near = candidates(world, state, action.block) if tried else []
     if not near:
@@ -93,11 +96,27 @@ def obstructors(world, state: WorldState, action: Action,
     return tuple(best or ())
 
 
+def out_of_reach_base(world, state: WorldState, action: Action,
+                      failures: list[tuple[GoalProposal, Refinement]]) -> tuple[str, ...]:
+    """(the bottom block of the tower the place is on,) when every rejected proposal of a place on a block failed
+    for reach: where that block stands the tower tops out of reach, so it must move first; () otherwise (a place
+    on a surface picks its spots within reach already)."""
+    if action.kind != "place" or action.target not in state.object_poses or not failures:
+        return ()
+    if not all(ref.kind in REACH_KINDS for _, ref in failures):
+        return ()
+    sym, base = contact.symbolic_state(world, state), action.target
+    while sym.below(base) is not None:
+        base = sym.below(base)
+    return (base,)
+
+
 def learned_obstructors(world, root: WorldState, state: WorldState, action: Action,
                         failures: list[tuple[GoalProposal, Refinement]]) -> tuple[str, ...]:
-    """`obstructors` as facts of the search's start: () unless the block and every obstructor stand where
-    they stood at `root` (an obstruction a plan made by moving them is no fact of the start)."""
-    if action.kind != "pick" or not _unmoved(root, state, action.block):
+    """`obstructors` as facts of the search's start: () unless every obstructor and, for a pick, the block
+    picked stand where they stood at `root` (an obstruction a plan made by moving them is no fact of the start;
+    a tower a plan built on an unmoved block is that block's fact)."""
+    if action.kind == "pick" and not _unmoved(root, state, action.block):
         return ()
     found = obstructors(world, state, action, failures)
     return found if all(_unmoved(root, state, x) for x in found) else ()

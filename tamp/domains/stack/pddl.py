@@ -1,8 +1,10 @@
 """The stacking task model in PDDL (unified-planning objects), for ``--search pddl``: blocks, towers
 with their heights (for `any_stack` goals), pick from the table or from a block, place on a block; in a
 blocks world (surfaces in play) also pick from and place on a surface, place at an `at_pose` goal, no
-place on a box, and `obstructs(x, b)`: an object the search found in the way of every grasp of b (set by
-`PddlModel.obstructs`; b is picked only when nothing obstructs it, and picking x clears what x obstructs).
+place on a box, `obstructs(x, b)`: an object the search found in the way of every grasp of b (set by
+`PddlModel.obstructs`; b is picked only when nothing obstructs it, and picking x clears what x obstructs), and
+`outofreach(t)`: the bottom block of a tower the search found no place on reaches where it stands (nothing is
+placed on t until t is moved).
 Imported only by the PDDL search; it mirrors `options` (legal_actions, apply, goal_reached)."""
 from __future__ import annotations
 
@@ -93,7 +95,9 @@ def pddl_model(problem: Problem) -> PddlModel:
         return Action("place", args[0], args[1])
 
     def obstructs(x: str, a: Action):
-        return extra["obstructs"](blocks[x], blocks[a.block]) if a.kind == "pick" else None
+        if a.kind == "pick":
+            return extra["obstructs"](blocks[x], blocks[a.block])
+        return extra["outofreach"](blocks[x]) if x in blocks and a.target in blocks else None
 
     return PddlModel(p, tuple(fluents), facts, option_of, obstructs if extra else None)
 
@@ -141,7 +145,8 @@ def _surface_actions(p, problem: Problem, block, levels, fluents: list, holding,
         acts.append(a)
     p.add_actions(acts)
     fluents += [onsurface, posed]
-    return {"onsurface": onsurface, "posed": posed, "surfaces": surfaces, "obstructs": _obstruction(p, block)}
+    return {"onsurface": onsurface, "posed": posed, "surfaces": surfaces, "obstructs": _obstruction(p, block),
+            "outofreach": _out_of_reach(p, block)}
 
 
 def _obstruction(p, block):
@@ -156,3 +161,16 @@ def _obstruction(p, block):
         a.add_precondition(up.Forall(up.Not(obstructs(v, b)), v))
         a.add_effect(obstructs(b, v), False, forall=[v])
     return obstructs
+
+
+def _out_of_reach(p, block):
+    """The fluent `outofreach(t)` (learned only, in the start state, as `obstructs`): a tower on t tops out of
+    the arm's reach where t stands, so no place on t is planned until t is moved (every pick of t deletes it)."""
+    far = up.Fluent("outofreach", up.BoolType(), b=block)
+    p.add_fluent(far, default_initial_value=False)
+    place = p.action("place")
+    place.add_precondition(up.Not(far(place.parameter("on"))))
+    for name in ("pick", "unstack", "pick_surface"):
+        a = p.action(name)
+        a.add_effect(far(a.parameter("b")), False)
+    return far

@@ -51,3 +51,19 @@ def test_an_obstruction_that_leaves_no_skeleton_is_taken_back_and_the_search_goe
     assert [str(o) for o in r.plan.options][-2:] == ["pick(a)", "place(a,on=table_py)"]
     assert [(n, str(o)) for n, o in r.search.dropped] == [("a", "pick(a)")]
     assert len(r.search.obstructions) == 1 and r.search.obstructions[0][0] in ("bx", "by")
+
+
+def test_a_block_whose_tower_would_top_out_of_reach_is_moved_nearer_before_the_place_on_it():
+    """a stands 0.76 m out, where the arm still picks it but cannot place b on it: every proposal of that place
+    fails IK, the search learns that a is out of reach, and the skeleton moves a nearer on its own table first
+    (before, the failed binding left Fast Downward no other skeleton and 60 iterations ran out)."""
+    from tamp.solver import solve
+    from tests.tamp.domains.stack.test_blocksworld import world
+
+    problem = parse_stack(world([{"name": "a", "size": 0.045, "on": "table_nx", "position": [-0.725, 0.2]},
+                                 {"name": "b", "size": 0.045, "on": "table_py", "position": [0.0, 0.5]}],
+                                {"on": [["b", "a"], ["a", "table_nx"]]}), "<w>", 0)
+    r = solve(problem, "geometric", seed=0, search="pddl", verify="kinematic", max_iterations=60)
+    assert r.success, r.reason
+    assert [str(o) for o in r.plan.options] == ["pick(a)", "place(a,on=table_nx)", "pick(b)", "place(b,on=a)"]
+    assert [(n, str(o)) for n, o in r.search.obstructions] == [("a", "place(b,on=a)")]

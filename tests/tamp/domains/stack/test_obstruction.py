@@ -70,3 +70,33 @@ def test_an_obstruction_where_the_block_was_moved_is_no_fact_of_the_start(scene)
     moved = replace(s, object_poses=poses, _cache={})
     assert obstruction.learned_obstructors(w, s, moved, PICK, failures) == ()
     assert obstruction.obstructors(w, moved, PICK, failures) != ()
+
+
+def test_a_place_no_proposal_of_reaches_names_its_target_block_while_it_stands_where_it_started(scene):
+    w, s, proposals = scene
+    place = Action("place", "a", "bx")
+    out_of_reach = [(p, Refinement(False, kind="ik")) for p in proposals]
+    assert obstruction.obstructors(w, s, place, out_of_reach) == ("bx",)
+    assert obstruction.learned_obstructors(w, s, s, place, out_of_reach) == ("bx",)
+    mixed = out_of_reach[:-1] + [(proposals[-1], Refinement(False, kind="goal_collision"))]
+    assert obstruction.obstructors(w, s, place, mixed) == ()  # one failed otherwise: reach is not all of it
+    assert obstruction.obstructors(w, s, Action("place", "a", "table_py"), out_of_reach) == ()  # a surface
+    poses = dict(s.object_poses)
+    poses["bx"] = np.array(poses["bx"])
+    poses["bx"][1, 3] += 0.001
+    moved = replace(s, object_poses=poses, _cache={})
+    assert obstruction.learned_obstructors(w, s, moved, place, out_of_reach) == ()
+
+
+def test_a_tower_that_tops_out_of_reach_names_its_bottom_block():
+    from tests.tamp.domains.stack.test_blocksworld import world
+
+    problem = parse_stack(world([{"name": "base", "size": 0.045, "on": "table_nx", "position": [-0.6, 0.0]},
+                                 {"name": "mid", "size": 0.045, "on": "base"},
+                                 {"name": "b", "size": 0.045, "on": "table_py", "position": [0.0, 0.5]}],
+                                {"on": [["b", "mid"]]}), "<w>", 0)
+    w = get_domain("stack").make_world(problem, render=False)
+    s = w.initial_state()
+    place = Action("place", "b", "mid")
+    failures = [(None, Refinement(False, kind="straight_line_ik")), (None, Refinement(False, kind="ik"))]
+    assert obstruction.learned_obstructors(w, s, s, place, failures) == ("base",)

@@ -89,3 +89,26 @@ def test_a_learned_obstruction_puts_the_move_of_its_object_before_the_pick_it_bl
                                             Action("pick", "a"), Action("place", "a", "table_py")]
     skeleton_checks(model, start, skeleton, p.goal)
     assert pddl_model(make_problem()).obstructs is None
+
+
+def test_a_block_learned_out_of_reach_is_moved_before_anything_is_placed_on_it():
+    """A blocks world: with `outofreach(a)` assumed, the skeleton moves a (back onto its own table, nearer) before
+    b goes on it; only a place's own target can be out of reach."""
+    from tamp.domains.stack.problem import parse_stack
+    from tests.tamp.domains.stack.test_blocksworld import world
+
+    p = parse_stack(world([{"name": "a", "size": 0.045, "on": "table_nx", "position": [-0.7, 0.2]},
+                           {"name": "b", "size": 0.045, "on": "table_py", "position": [0.0, 0.5]}],
+                          {"on": [["b", "a"], ["a", "table_nx"]]}), "<w>", 0)
+    model = pddl_model(p)
+    start = SymbolicState(("a", "b"), frozenset(), surfaces=p.surface_names,
+                          on_surface=frozenset({("a", "table_nx"), ("b", "table_py")}))
+    planner = SkeletonPlanner(model, model.facts(start), engine="fast-downward")
+    assert [s.option for s in planner.plan([])] == [Action("pick", "b"), Action("place", "b", "a")]
+    place = Action("place", "b", "a")
+    assert model.obstructs("a", Action("place", "b", "table_nx")) is None  # a surface picks its spots in reach
+    planner.assume([model.obstructs("a", place)])
+    skeleton = planner.plan([])
+    assert [s.option for s in skeleton] == [Action("pick", "a"), Action("place", "a", "table_nx"),
+                                            Action("pick", "b"), place]
+    skeleton_checks(model, start, skeleton, p.goal)
