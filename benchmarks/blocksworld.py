@@ -212,17 +212,13 @@ def run_one(path: Path, set_name: str, sampler: str, search: str, time_limit: fl
     """Load, plan and verify one problem file: its row."""
     from tamp.problem import ProblemError, load_problem
     from tamp.schema import read_yaml
-    from tamp.domains.stack.drake_tamp import import_data, is_drake_tamp
     from tamp.cli import UserError
     import tamp.solver
 
     row = {"set": set_name, "sampler": sampler, "search": search, "file": path.name, "seed": seed,
            "time_limit_s": time_limit, "solved": False, "time_s": None, "motion_calls": None, "goal_stack": 0, "unreachable": [], "error": ""}
     try:
-        data = read_yaml(path)
-        if is_drake_tamp(data):
-            imported = import_data(data, path)
-            row["goal_stack"], row["unreachable"] = imported.goal_stack, [list(u) for u in imported.unreachable]
+        row.update(imported_fields(read_yaml(path), path))
         problem = load_problem(path, seed=seed)
     except ProblemError as err:
         row["error"] = " ".join(str(err).split())
@@ -245,21 +241,27 @@ def run_one(path: Path, set_name: str, sampler: str, search: str, time_limit: fl
     return row
 
 
-def recount(row: dict, path: Path) -> dict:
-    """The row with what the importer derives from its file alone (`goal_stack`, `unreachable`) derived again,
-    so that a report counts every row by the current import rule, whenever it was planned."""
-    from tamp.problem import ProblemError
-    from tamp.schema import read_yaml
+def imported_fields(data, path: Path) -> dict:
+    """What the importer derives from a drake-tamp file alone: its `goal_stack` and what is `unreachable`
+    ({} for a file of ours). ProblemError for a malformed one."""
     from tamp.domains.stack.drake_tamp import import_data, is_drake_tamp
 
+    if not is_drake_tamp(data):
+        return {}
+    imported = import_data(data, path)
+    return {"goal_stack": imported.goal_stack, "unreachable": [list(u) for u in imported.unreachable]}
+
+
+def recount(row: dict, path: Path) -> dict:
+    """The row with `imported_fields` derived again, so that a report counts every row by the current import
+    rule, whenever it was planned."""
+    from tamp.problem import ProblemError
+    from tamp.schema import read_yaml
+
     try:
-        data = read_yaml(path)
-        if not is_drake_tamp(data):
-            return row
-        imported = import_data(data, path)
+        return {**row, **imported_fields(read_yaml(path), path)}
     except ProblemError:
         return row
-    return {**row, "goal_stack": imported.goal_stack, "unreachable": [list(u) for u in imported.unreachable]}
 
 
 def parse_args(argv: list[str] | None) -> argparse.Namespace:

@@ -20,10 +20,10 @@ import time
 from dataclasses import replace
 
 import numpy as np
+from solve import geometric_plan  # benchmarks/solve.py (this script's folder is on sys.path)
 
 from tamp.cli import run_main
 from tamp.plan import Plan
-from tamp.problem import load_problem
 
 
 def _seconds(fn) -> tuple[float, object]:
@@ -34,14 +34,10 @@ def _seconds(fn) -> tuple[float, object]:
 
 def measure(path: str, seed: int, search: str, repeats: int) -> dict | None:
     """{'certify': (edge-by-edge s, path s, agree), 'execute': (...)} for one plan; None when none is found."""
-    import tamp.solver
     from tamp.arm import certify_edge, certify_path
     from tamp.domains.stack import execute, refine
 
-    problem = load_problem(path, seed=seed)
-    world = tamp.solver.domain_of(problem).make_world(problem)
-    result = tamp.solver.solve(problem, "geometric", seed=seed, plan_time_limit_s=90, max_iterations=10**9,
-                               search=search, verify="kinematic", world=world)
+    _, world, result = geometric_plan(path, seed, search)
     if not result.success:
         return None
     steps = [s for s in result.plan.steps if len(s.trajectory.q) > 1 and s.start_state is not None]

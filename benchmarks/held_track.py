@@ -15,10 +15,10 @@ from __future__ import annotations
 import argparse
 
 import numpy as np
+from solve import geometric_plan  # benchmarks/solve.py (this script's folder is on sys.path)
 
 from tamp.cli import run_main
 from tamp.domains.stack import sim
-from tamp.problem import load_problem
 
 
 def _corners(half: np.ndarray) -> np.ndarray:
@@ -30,12 +30,7 @@ def _corners(half: np.ndarray) -> np.ndarray:
 def measure(path: str, seed: int = 0, search: str = "pddl") -> dict | None:
     """{'verdict': (success, reason), 'steps': {label: [total, tracking, pivot (m), force (N), other]}}; None when
     the geometric sampler finds no plan."""
-    import tamp.solver
-
-    problem = load_problem(path, seed=seed)
-    world = tamp.solver.domain_of(problem).make_world(problem)
-    result = tamp.solver.solve(problem, "geometric", seed=seed, plan_time_limit_s=90, max_iterations=10**9,
-                               search=search, verify="kinematic", world=world)
+    problem, world, result = geometric_plan(path, seed, search)
     if not result.success:
         return None
     plan = result.plan

@@ -111,6 +111,19 @@ def where_motion_goes(search, spent: dict) -> dict:
     return out
 
 
+def geometric_plan(path: str, seed: int = 0, search: str = "pddl", time_limit: float = 90.0):
+    """(problem, world, SolveResult) of one problem file (ours or a drake-tamp one) planned with the geometric
+    sampler and kinematic verification, the iteration budget lifted so that `time_limit` decides."""
+    import tamp.solver
+    from tamp.problem import load_problem
+
+    problem = load_problem(path, seed=seed)
+    world = tamp.solver.domain_of(problem).make_world(problem)
+    result = tamp.solver.solve(problem, "geometric", seed=seed, plan_time_limit_s=time_limit, max_iterations=10**9,
+                               search=search, verify="kinematic", world=world)
+    return problem, world, result
+
+
 def one(job: tuple) -> dict:
     """Solve one seeded world in this (fresh) process; return its figures (a sampler's refusal of the
     problem, a UserError, is a failure with refused=True)."""

@@ -1,8 +1,10 @@
 """benchmarks/held_track.py: how far a carried block strays in physics from the plan."""
 import importlib.util
+import sys
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[2]
+sys.path.insert(0, str(ROOT / "benchmarks"))  # as when it runs as a script: its sibling solve.py
 spec = importlib.util.spec_from_file_location("held_track", ROOT / "benchmarks" / "held_track.py")
 ht = importlib.util.module_from_spec(spec)
 spec.loader.exec_module(ht)
