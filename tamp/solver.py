@@ -152,6 +152,9 @@ def solve(problem: Any, sampler: GoalSampler | str | None = None, seed: int = 0,
         stop = getattr(searcher, "stop_reason", None)
         if stop == "exhausted":
             reason = f"no plan: every option and proposal was tried after {stats.mcts_iterations} iterations ({infeasible})"
+        elif stop == "engine_error":
+            reason = (f"no plan: the skeleton planner failed after {stats.mcts_iterations} iterations "
+                      f"({searcher.engine_error}); a failure of the engine, not a proof that no plan exists")
         elif stop == "wall_clock":
             reason = (f"stopped by the wall-clock cap ({cfg.plan_time_limit_s:g} s) after {stats.mcts_iterations} of "
                       f"{cfg.max_iterations} iterations, before a plan was found ({infeasible}); where the cap ends "

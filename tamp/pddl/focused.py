@@ -103,6 +103,7 @@ class FocusedSearch:
         self.execution_failures = 0  # skeletons refined in full whose timed plan the execution check rejected
         self.progress = None  # optional callable(iteration, budget, best_value, stats), e.g. tamp.progress
         self.stop_reason, self.stop_detail = "budget", ""
+        self.engine_error = ""  # with stop_reason "engine_error": the skeleton planner's failure
         # (option prefix, state_key of the state it starts from) -> its proposals and what each refined to
         self._cache: dict[tuple, _Choices] = {}
         self.backtracks = 0  # times a step went back to an earlier option's next proposal (all skeletons)
@@ -141,6 +142,9 @@ class FocusedSearch:
             skeleton = planner.plan(blocked, timeout_s=max(0.1, self.cfg.plan_time_limit_s - (time.perf_counter() - start)))
             if skeleton is None and planner.timed_out:
                 self.stop_reason = "wall_clock"
+                break
+            if skeleton is None and planner.engine_error:  # a failed engine proves nothing: say so, stop
+                self.stop_reason, self.engine_error = "engine_error", planner.engine_error
                 break
             if skeleton is None and self._last_learned is not None:
                 self._drop_last_learned(planner, blocked)

@@ -28,6 +28,10 @@ OPTIMAL_SLICE_S = 5.0
 SMALL_GROUNDING = 100
 FAILED = "binding_failed"  # the dead-end fluent the failed bindings set
 SOLVED = (PlanGenerationResultStatus.SOLVED_SATISFICING, PlanGenerationResultStatus.SOLVED_OPTIMALLY)
+# The engine ended without an answer (it crashed, ran out of memory, or refused the problem): not a proof that
+# no skeleton exists. One such call is retried once; a second one ends the search, naming the engine's status.
+ENGINE_FAILED = (PlanGenerationResultStatus.INTERNAL_ERROR, PlanGenerationResultStatus.MEMOUT,
+                 PlanGenerationResultStatus.UNSUPPORTED_PROBLEM)
 PYPERPLAN_COMPILATIONS = (CompilationKind.QUANTIFIERS_REMOVING, CompilationKind.GROUNDING,
                           CompilationKind.CONDITIONAL_EFFECTS_REMOVING,
                           CompilationKind.DISJUNCTIVE_CONDITIONS_REMOVING,
@@ -80,6 +84,7 @@ class SkeletonPlanner:
         self.timed_out = False  # the last plan() call ran out of its time, rather than finding no plan
         self.satisficing = False  # the optimal search timed out once: the rest of the search is satisficing
         self.inapplicable = 0  # plans the engine returned that do not apply in the model (seen once, under load)
+        self.engine_error = ""  # the last plan() call's engine failed twice (`ENGINE_FAILED`): its status and log
 
     def assume(self, facts) -> None:
         """Make these facts (ground fluents outside the model's state fluents, e.g. learned obstructions)
@@ -122,8 +127,27 @@ class SkeletonPlanner:
 
     def plan(self, blocked: list[Binding], timeout_s: float | None = None) -> list[SkeletonStep] | None:
         """The planner's skeleton avoiding every blocked binding (None: there is none, or, with `timed_out`
-        set, none was found within `timeout_s` seconds, or the engine's plan did not apply: `inapplicable`)."""
-        self.timed_out = False
+        set, none was found within `timeout_s` seconds, or the engine's plan did not apply: `inapplicable`, or,
+        with `engine_error` set, the engine failed twice)."""
+        self.timed_out, self.engine_error = False, ""
+        start = time.perf_counter()
+        result, plan = self._solve(blocked, timeout_s)
+        if result.status in ENGINE_FAILED:  # a crash is not an answer: ask once more with the time left
+            rest = None if timeout_s is None else max(0.1, timeout_s - (time.perf_counter() - start))
+            result, plan = self._solve(blocked, rest)
+            if result.status in ENGINE_FAILED:
+                self.engine_error = f"{self.engine} ended with {result.status.name} twice{_log_tail(result)}"
+        if result.status == PlanGenerationResultStatus.TIMEOUT:
+            self.timed_out = True
+        if result.status not in SOLVED or plan is None:
+            return None
+        steps = self._steps([(ai.action.name, tuple(x.object().name for x in ai.actual_parameters))
+                             for ai in plan.actions])
+        self.inapplicable += steps is None
+        return steps
+
+    def _solve(self, blocked: list[Binding], timeout_s: float | None):
+        """One engine call on the problem avoiding `blocked`: (its result, its plan in the model's actions)."""
         p = self._problem(blocked)
         if self.engine == "pyperplan":
             compiled, map_backs = p, []
@@ -140,14 +164,7 @@ class SkeletonPlanner:
         else:
             result = self._fast_downward(p, timeout_s)
             plan = result.plan
-        if result.status == PlanGenerationResultStatus.TIMEOUT:
-            self.timed_out = True
-        if result.status not in SOLVED or plan is None:
-            return None
-        steps = self._steps([(ai.action.name, tuple(x.object().name for x in ai.actual_parameters))
-                             for ai in plan.actions])
-        self.inapplicable += steps is None
-        return steps
+        return result, plan
 
     def _fast_downward(self, p, timeout_s: float | None):
         """The optimal search (for a big grounding: for OPTIMAL_SLICE_S, then, when it timed out, the satisficing
@@ -182,6 +199,12 @@ class SkeletonPlanner:
                 steps.append(SkeletonStep(name, args, self.model.option_of(name, args), before, after))
                 before = after
         return steps
+
+
+def _log_tail(result) -> str:
+    """The last non-empty line the engine wrote (': ...'), or '' when it wrote none."""
+    lines = [line for message in (result.log_messages or []) for line in message.message.splitlines() if line.strip()]
+    return f": {lines[-1].strip()}" if lines else ""
 
 
 def _solve_fast_downward(p, search: str, timeout_s: float | None):

@@ -154,3 +154,22 @@ def test_a_domain_without_a_pddl_model_refuses_the_pddl_search_in_one_line():
 
     with pytest.raises(UserError, match=r"^--search pddl: the 'tests.toy_domain' domain has no PDDL model"):
         solve(problem_from_dict(PROBLEM, seed=0), "geometric", seed=0, search="pddl")
+
+
+@needs_pddl
+def test_a_skeleton_planner_that_keeps_failing_ends_the_solve_naming_its_failure(stack_problem, stack_world, monkeypatch):
+    """An engine crash (seen once under load) is not a proof that no plan exists: the reason says what failed."""
+    from types import SimpleNamespace
+
+    from unified_planning.engines import PlanGenerationResultStatus
+
+    from tamp.pddl.planner import SkeletonPlanner
+
+    crash = SimpleNamespace(status=PlanGenerationResultStatus.MEMOUT, plan=None,
+                            log_messages=[SimpleNamespace(message="Memory limit has been reached.\n")])
+    monkeypatch.setattr(SkeletonPlanner, "_fast_downward", lambda self, p, timeout_s: crash)
+    result = solve(stack_problem, "geometric", seed=1, world=stack_world, search="pddl")
+    assert not result.success
+    assert result.reason.startswith("no plan: the skeleton planner failed after 0 iterations "
+                                    "(fast-downward ended with MEMOUT twice: Memory limit has been reached.)")
+    assert "every option and proposal was tried" not in result.reason

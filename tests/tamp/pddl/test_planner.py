@@ -110,3 +110,35 @@ def test_an_engine_plan_that_does_not_apply_is_dropped_and_counted(model, monkey
     result = SimpleNamespace(status=PlanGenerationResultStatus.SOLVED_SATISFICING, plan=SimpleNamespace(actions=[step]))
     monkeypatch.setattr(planner, "_fast_downward", lambda p, timeout_s: result)
     assert planner.plan([]) is None and planner.inapplicable == 1 and not planner.timed_out
+
+
+def _engine_failing(planner, monkeypatch, failures: int):
+    """Make the planner's first `failures` engine calls end as a crash (INTERNAL_ERROR, with a log line)."""
+    from types import SimpleNamespace
+
+    from unified_planning.engines import PlanGenerationResultStatus
+
+    real, calls = planner._fast_downward, []
+
+    def engine(p, timeout_s):
+        calls.append(timeout_s)
+        if len(calls) <= failures:
+            log = [SimpleNamespace(message="translating...\nKilled: out of file descriptors\n")]
+            return SimpleNamespace(status=PlanGenerationResultStatus.INTERNAL_ERROR, plan=None, log_messages=log)
+        return real(p, timeout_s)
+
+    monkeypatch.setattr(planner, "_fast_downward", engine)
+    return calls
+
+
+def test_an_engine_crash_is_asked_again_once_and_then_plans(model, monkeypatch):
+    planner = SkeletonPlanner(model, model.facts(START), engine="fast-downward")
+    calls = _engine_failing(planner, monkeypatch, failures=1)
+    assert reaches_goal(planner.plan([], timeout_s=60)) and not planner.engine_error and len(calls) == 2
+
+
+def test_an_engine_that_crashes_twice_says_so_rather_than_that_no_skeleton_exists(model, monkeypatch):
+    planner = SkeletonPlanner(model, model.facts(START), engine="fast-downward")
+    calls = _engine_failing(planner, monkeypatch, failures=2)
+    assert planner.plan([], timeout_s=60) is None and not planner.timed_out and len(calls) == 2
+    assert planner.engine_error == "fast-downward ended with INTERNAL_ERROR twice: Killed: out of file descriptors"
