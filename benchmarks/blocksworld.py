@@ -1,7 +1,8 @@
 """Solve drake-tamp's blocks worlds (rvl-lab-utoronto/drake-tamp, RA-L 2023) and print our table beside theirs.
 
 Run: python benchmarks/blocksworld.py --problems DIR [--samplers geometric,learned] [--search mcts,pddl]
-     [--time-limit 90] [--limit N] [--split test] [--seed 0] [--rows ROWS.jsonl [--report]] [--shard K/N]
+     [--time-limit 90] [--limit N] [--split test] [--seed 0] [--rows ROWS.jsonl [--report [--rerun RERUN.jsonl]]]
+     [--shard K/N]
      [--json OUT.json]
 
 DIR is their ``experiments/blocks_world/data_generation`` folder (every set in it: each SET/SPLIT/*.yaml,
@@ -21,7 +22,9 @@ The problems run in an order that spreads over the sets and over each set's size
 every set, then their last ones, then the middles...), so a run stopped early still spans every set. With
 ``--rows``, each problem's row is appended to that file as soon as it is done, and a later run with the same
 file plans only what it does not hold yet: the six test sets (hours on two cores) can be run across sessions;
-``--report`` prints the table of what the file holds and plans nothing. ``--shard K/N`` plans only the K-th of
+``--report`` prints the table of what the file holds and plans nothing; ``--rerun FILE`` (repeatable) counts each
+unsolved row by its row in a file of second tries (the failures planned again on newer code), a later file
+winning. ``--shard K/N`` plans only the K-th of
 every N problems (by their place in the run order, so a resumed shard takes the same ones): N processes with
 the same ``--rows`` file share a machine's cores (each appends whole lines), each problem still on one core.
 
@@ -208,6 +211,14 @@ def read_rows(path: Path) -> list[dict]:
     return rows
 
 
+def with_reruns(rows: list[dict], reruns: list[list[dict]]) -> tuple[list[dict], int]:
+    """`rows` with each unsolved row replaced by the same job's row in `reruns` (files of second tries, later
+    ones winning), and how many were replaced. A solved row stays as it ran."""
+    latest = {row_key(r): r for rerun in reruns for r in rerun}
+    out = [latest.get(row_key(r), r) if not r["solved"] else r for r in rows]
+    return out, sum(a is not b for a, b in zip(rows, out))
+
+
 def run_one(path: Path, set_name: str, sampler: str, search: str, time_limit: float, seed: int) -> dict:
     """Load, plan and verify one problem file: its row."""
     from tamp.problem import ProblemError, load_problem
@@ -239,6 +250,12 @@ def run_one(path: Path, set_name: str, sampler: str, search: str, time_limit: fl
                reason=(f"planned, but in {result.stats.plan_time_s:.1f} s: past the {time_limit:g} s limit"
                        if late else reason))
     return row
+
+
+def recounted(sets: dict[str, list[Path]], row: dict) -> dict:
+    """`recount` of a row by its file in the sets given to this run (a row of a file outside them: as it is)."""
+    path = next((f for f in sets.get(row["set"], []) if f.name == row["file"]), None)
+    return row if path is None else recount(row, path)
 
 
 def imported_fields(data, path: Path) -> dict:
@@ -280,6 +297,9 @@ def parse_args(argv: list[str] | None) -> argparse.Namespace:
     ap.add_argument("--report", action="store_true",
                     help="plan nothing: print the table of the problems already in --rows (a run still going on), "
                          "each counted by the current import rule (what its file holds out of the UR5's reach)")
+    ap.add_argument("--rerun", type=Path, action="append", default=[], metavar="RERUN.jsonl",
+                    help="with --report: count each unsolved row of --rows by its row in this file of second tries "
+                         "(repeatable, a later file winning), e.g. the failures re-run on newer code")
     ap.add_argument("--shard", type=parse_shard, default=(1, 1), metavar="K/N",
                     help="plan only the K-th of every N problems (default 1/1: all); run N processes on one --rows")
     ap.add_argument("--json", type=Path, metavar="OUT", help="write the rows and the summaries as JSON")
@@ -319,6 +339,12 @@ def main(argv: list[str] | None = None) -> int:
             args.rows.write_text("".join(json.dumps(r, default=str) + "\n" for r in kept))
     if args.report and not args.rows:
         raise BenchmarkError("--report: give the --rows file to report on")
+    if args.rerun and not args.report:
+        raise BenchmarkError("--rerun: only with --report (it changes what is counted, not what is planned)")
+    for path in args.rerun:
+        if not path.is_file():
+            raise BenchmarkError(f"--rerun {path}: no such file")
+    reruns = [read_rows(path) for path in args.rerun]
     rows, todo = [], []
     shard, shards = args.shard
     for index, (name, f, sampler, search) in enumerate(jobs):
@@ -329,7 +355,10 @@ def main(argv: list[str] | None = None) -> int:
             todo.append((name, f, sampler, search))
     if rows:
         print(f"{len(rows)} of {len(jobs)} problems already in {args.rows}: not run again")
-    bar = tqdm(todo, desc="blocksworld", unit="problem")
+    if reruns:
+        rows, replaced = with_reruns(rows, [[recounted(sets, r) for r in rerun] for rerun in reruns])
+        print(f"{replaced} unsolved rows counted by their re-run in {', '.join(map(str, args.rerun))}")
+    bar = tqdm(todo, desc="blocksworld", unit="problem", disable=not todo)  # a report plans nothing
     for name, f, sampler, search in bar:
         bar.set_postfix_str(f"{name}/{f.name} {sampler}+{search}")
         row = run_one(f, name, sampler, search, args.time_limit, args.seed)

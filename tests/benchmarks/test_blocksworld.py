@@ -209,3 +209,26 @@ def test_a_bad_shard_is_argparses_one_line_error(text, capsys):
     with pytest.raises(SystemExit) as exit_info:
         bw.parse_args(["--problems", "x", "--shard", text])
     assert exit_info.value.code == 2 and "--shard" in capsys.readouterr().err
+
+
+def test_a_report_counts_each_failure_by_its_latest_rerun_and_keeps_what_solved(tmp_path, capsys):
+    def job(file, solved, time_s):
+        return {**row(file, solved, time_s, 10, name="set"), "seed": 0, "time_limit_s": 90.0}
+
+    for name in ("p1", "p2", "p3"):
+        touch(tmp_path / "set" / "test" / f"{name}.yaml")
+    write = lambda path, rows: path.write_text("".join(json.dumps(r) + "\n" for r in rows))  # noqa: E731
+    write(tmp_path / "rows.jsonl", [job("p1.yaml", True, 5.0), job("p2.yaml", False, 90.0), job("p3.yaml", False, 90.0)])
+    write(tmp_path / "old.jsonl", [job("p1.yaml", False, 90.0), job("p2.yaml", True, 40.0), job("p3.yaml", True, 30.0)])
+    write(tmp_path / "new.jsonl", [job("p3.yaml", False, 90.0)])  # p3's latest second try failed
+    argv = ["--problems", str(tmp_path / "set"), "--rows", str(tmp_path / "rows.jsonl"), "--report",
+            "--json", str(tmp_path / "o.json")]
+    assert bw.main(argv + ["--rerun", str(tmp_path / "old.jsonl"), "--rerun", str(tmp_path / "new.jsonl")]) == 0
+    assert "2 unsolved rows counted by their re-run" in capsys.readouterr().out
+    rows = json.loads((tmp_path / "o.json").read_text())["rows"]
+    assert sorted((r["file"], r["solved"], r["time_s"]) for r in rows) == [
+        ("p1.yaml", True, 5.0), ("p2.yaml", True, 40.0), ("p3.yaml", False, 90.0)]
+    with pytest.raises(bw.BenchmarkError, match="--rerun .*missing.jsonl: no such file"):
+        bw.main(argv + ["--rerun", str(tmp_path / "missing.jsonl")])
+    with pytest.raises(bw.BenchmarkError, match="--rerun: only with --report"):
+        bw.main(argv[:4] + ["--rerun", str(tmp_path / "old.jsonl")])
