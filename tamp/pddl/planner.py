@@ -18,13 +18,18 @@ up.get_environment().credits_stream = None  # the planners' credits banner on ev
 # failed bindings add; the paper's task models ground to a few hundred states and plan in milliseconds.
 FD_SEARCH = "astar(hmax())"
 # A blocks world of a dozen objects grounds to millions of states, where the optimal search runs for many
-# minutes: after OPTIMAL_SLICE_S without a plan the planner asks again with a satisficing search (greedy on
-# the FF heuristic with preferred operators, which handles the same conditional effects; it ignores the
-# costs), and keeps to it for the rest of the search. No spaces: the option reaches Fast Downward's command line.
-FD_SATISFICING = "lazy_greedy([ff()],preferred=[ff()])"
-OPTIMAL_SLICE_S = 5.0
+# minutes (on drake-tamp's distractors, clutter, sorting and random problems it found no plan in 20 s). There
+# the planner uses weighted A* on the FF heuristic (w = 2, lazy, with preferred operators): it reads the action
+# costs, and its skeletons were as short as the optimal ones on most problems tried (12 steps where greedy FF
+# search gave 20-32), found in 0.2-2 s. No spaces: the option reaches Fast Downward's command line.
+FD_BIG = "lazy_wastar([ff()],w=2,preferred=[ff()])"
+# When FD_BIG finds no skeleton within BIG_SLICE_S (many failed bindings make its search hard), greedy FF search
+# (which ignores the costs, and handles the same conditional effects) takes over, and keeps to it for the rest.
+FD_GREEDY = "lazy_greedy([ff()],preferred=[ff()])"
+BIG_SLICE_S = 5.0
 # Groundings up to this many state atoms (every shipped stacking and navigation problem: at most 65) get the
-# optimal search alone, so their skeletons never depend on the machine's speed; only bigger ones are sliced.
+# optimal search alone; bigger ones get FD_BIG, then FD_GREEDY. Each choice is the same on any machine, except
+# the switch to FD_GREEDY, which depends on the machine's speed.
 SMALL_GROUNDING = 100
 FAILED = "binding_failed"  # the dead-end fluent the failed bindings set
 SOLVED = (PlanGenerationResultStatus.SOLVED_SATISFICING, PlanGenerationResultStatus.SOLVED_OPTIMALLY)
@@ -82,7 +87,7 @@ class SkeletonPlanner:
         self.start = frozenset(start_facts)
         self.costs = costs or {}
         self.timed_out = False  # the last plan() call ran out of its time, rather than finding no plan
-        self.satisficing = False  # the optimal search timed out once: the rest of the search is satisficing
+        self.greedy = False  # FD_BIG timed out once (a big grounding): the rest of the search is FD_GREEDY
         self.inapplicable = 0  # plans the engine returned that do not apply in the model (seen once, under load)
         self.engine_error = ""  # the last plan() call's engine failed twice (`ENGINE_FAILED`): its status and log
 
@@ -167,21 +172,20 @@ class SkeletonPlanner:
         return result, plan
 
     def _fast_downward(self, p, timeout_s: float | None):
-        """The optimal search (for a big grounding: for OPTIMAL_SLICE_S, then, when it timed out, the satisficing
-        one for the rest)."""
+        """The optimal search for a small grounding; for a big one FD_BIG for BIG_SLICE_S, then, once it timed
+        out, FD_GREEDY for the rest of this call and every later one."""
         if len(self.atoms) <= SMALL_GROUNDING:
             return _solve_fast_downward(p, FD_SEARCH, timeout_s)
         start, rest = time.perf_counter(), timeout_s
-        if not self.satisficing:
-            result = _solve_fast_downward(p, FD_SEARCH, OPTIMAL_SLICE_S if timeout_s is None
-                                          else min(OPTIMAL_SLICE_S, timeout_s))
+        if not self.greedy:
+            result = _solve_fast_downward(p, FD_BIG, BIG_SLICE_S if timeout_s is None else min(BIG_SLICE_S, timeout_s))
             if result.status != PlanGenerationResultStatus.TIMEOUT:
                 return result
-            self.satisficing = True
+            self.greedy = True
             rest = None if timeout_s is None else timeout_s - (time.perf_counter() - start)
             if rest is not None and rest <= 0:
                 return result
-        return _solve_fast_downward(p, FD_SATISFICING, rest)
+        return _solve_fast_downward(p, FD_GREEDY, rest)
 
     def _steps(self, actions: list[tuple[str, tuple[str, ...]]]) -> list[SkeletonStep] | None:
         """The skeleton's steps with the facts each starts and ends in (unified-planning's simulator); None

@@ -67,26 +67,32 @@ def test_without_fast_downward_the_planner_falls_back_to_pyperplan(model, monkey
     assert planner.engine == "pyperplan" and reaches_goal(planner.plan([]))
 
 
-def test_when_the_optimal_search_runs_out_of_its_slice_a_satisficing_one_plans_and_stays(model, monkeypatch):
-    """A big grounding (a blocks world of a dozen objects) keeps the optimal search busy for minutes: after its
-    slice the planner asks the satisficing search, and keeps to it."""
+def test_a_big_grounding_plans_with_weighted_a_star_and_greedy_search_takes_over_once_it_runs_out(model, monkeypatch):
+    """A big grounding (a blocks world of a dozen objects) keeps the optimal search busy for minutes: the planner
+    asks weighted A* on FF; past its slice, greedy FF search, and keeps to it."""
     from tamp.pddl import planner as skeleton_planner
 
-    monkeypatch.setattr(skeleton_planner, "OPTIMAL_SLICE_S", 1e-3)  # no search finishes in a millisecond
+    asked = []
+    real = skeleton_planner._solve_fast_downward
+    monkeypatch.setattr(skeleton_planner, "_solve_fast_downward",
+                        lambda p, search, timeout_s: asked.append(search) or real(p, search, timeout_s))
     monkeypatch.setattr(skeleton_planner, "SMALL_GROUNDING", 0)  # this model counts as big
     planner = SkeletonPlanner(model, model.facts(START), engine="fast-downward")
-    skeleton = planner.plan([], timeout_s=60)
-    assert reaches_goal(skeleton) and planner.satisficing and not planner.timed_out
+    assert reaches_goal(planner.plan([], timeout_s=60)) and not planner.greedy
+    assert asked == [skeleton_planner.FD_BIG]
+    monkeypatch.setattr(skeleton_planner, "BIG_SLICE_S", 1e-3)  # no search finishes in a millisecond
+    assert reaches_goal(planner.plan([], timeout_s=60)) and planner.greedy and not planner.timed_out
     assert reaches_goal(planner.plan([], timeout_s=60))
+    assert asked[1:] == [skeleton_planner.FD_BIG, skeleton_planner.FD_GREEDY, skeleton_planner.FD_GREEDY]
 
 
 def test_a_small_grounding_is_planned_by_the_optimal_search_alone(model, monkeypatch):
     from tamp.pddl import planner as skeleton_planner
 
-    monkeypatch.setattr(skeleton_planner, "OPTIMAL_SLICE_S", 1e-3)
+    monkeypatch.setattr(skeleton_planner, "BIG_SLICE_S", 1e-3)
     planner = SkeletonPlanner(model, model.facts(START), engine="fast-downward")
     assert len(planner.atoms) <= skeleton_planner.SMALL_GROUNDING
-    assert reaches_goal(planner.plan([], timeout_s=60)) and not planner.satisficing
+    assert reaches_goal(planner.plan([], timeout_s=60)) and not planner.greedy
 
 
 def test_a_plan_call_out_of_time_says_it_timed_out_rather_than_that_no_skeleton_exists(model):
