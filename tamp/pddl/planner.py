@@ -6,6 +6,7 @@ from __future__ import annotations
 import itertools
 import time
 from dataclasses import dataclass
+from pathlib import Path
 
 import unified_planning.shortcuts as up
 from unified_planning.engines import CompilationKind, PlanGenerationResultStatus
@@ -88,7 +89,7 @@ class SkeletonPlanner:
         self.costs = costs or {}
         self.timed_out = False  # the last plan() call ran out of its time, rather than finding no plan
         self.greedy = False  # FD_BIG timed out once (a big grounding): the rest of the search is FD_GREEDY
-        self.inapplicable = 0  # plans the engine returned that do not apply in the model (seen once, under load)
+        self.inapplicable = 0  # plans the engine returned that do not apply in the model (seen under parallel runs)
         self.engine_error = ""  # the last plan() call's engine failed twice (`ENGINE_FAILED`): its status and log
 
     def assume(self, facts) -> None:
@@ -213,5 +214,19 @@ def _log_tail(result) -> str:
 
 def _solve_fast_downward(p, search: str, timeout_s: float | None):
     """One Fast Downward call with this search configuration (its result; status TIMEOUT past `timeout_s`)."""
-    with up.OneshotPlanner(name="fast-downward", params={"fast_downward_search_config": search}) as planner:
+    with _private_sas_engine()(fast_downward_search_config=search) as planner:
         return planner.solve(p, timeout=timeout_s)
+
+
+def _private_sas_engine():
+    """unified-planning's Fast Downward engine with the translator's output beside the plan file, in the call's own
+    temporary folder. By default the driver writes ./output.sas, where two planners run from one folder (two
+    benchmark shards, two workers) overwrite and delete each other's task: seen as crashes, "no plan" for a
+    solvable task, and plans that do not apply."""
+    from up_fast_downward import FastDownwardPDDLPlanner
+
+    class PrivateSasFastDownward(FastDownwardPDDLPlanner):
+        def _base_cmd(self, plan_filename: str):
+            return super()._base_cmd(plan_filename) + ["--sas-file", str(Path(plan_filename).with_name("output.sas"))]
+
+    return PrivateSasFastDownward

@@ -148,3 +148,13 @@ def test_an_engine_that_crashes_twice_says_so_rather_than_that_no_skeleton_exist
     calls = _engine_failing(planner, monkeypatch, failures=2)
     assert planner.plan([], timeout_s=60) is None and not planner.timed_out and len(calls) == 2
     assert planner.engine_error == "fast-downward ended with INTERNAL_ERROR twice: Killed: out of file descriptors"
+
+
+def test_fast_downward_keeps_its_task_file_out_of_the_working_folder(model, monkeypatch, tmp_path):
+    """Its driver writes ./output.sas by default, where planners run from one folder (two benchmark shards) overwrite
+    each other's task. A folder of that name in the working folder makes such a call fail; the planner's does not."""
+    monkeypatch.chdir(tmp_path)
+    (tmp_path / "output.sas").mkdir()
+    planner = SkeletonPlanner(model, model.facts(START), engine="fast-downward")
+    assert reaches_goal(planner.plan([], timeout_s=60)) and not planner.engine_error
+    assert [p.name for p in tmp_path.iterdir()] == ["output.sas"] and not any((tmp_path / "output.sas").iterdir())
