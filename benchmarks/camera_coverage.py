@@ -25,17 +25,10 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 BLOCK_EDGE_M = 0.045
 
 
-def table_corners(surface) -> np.ndarray:
-    """The four corners (x, y) of a surface's top."""
-    c, s = np.cos(surface.yaw), np.sin(surface.yaw)
-    half = np.array(surface.size[:2]) / 2
-    local = np.array([[sx * half[0], sy * half[1]] for sx in (-1, 1) for sy in (-1, 1)])
-    return np.asarray(surface.center_xy) + local @ np.array([[c, s], [-s, c]])
-
-
 def coverage(problem) -> tuple[int, int, list[float], float]:
     """(objects, objects whose centre the camera's image holds, block edge in pixels of each seen, the side of
     the square around the base that holds every table's top)."""
+    from tamp.domains.stack.samplers import _corners
     from tamp.scene import project_to_image
 
     cam = problem.camera
@@ -46,7 +39,8 @@ def coverage(problem) -> tuple[int, int, list[float], float]:
         if 0 <= u < cam.width and 0 <= v < cam.height:
             seen += 1
             edges.append(float(np.hypot(u1 - u, v1 - v)))
-    corners = np.concatenate([table_corners(s) for s in problem.surfaces]) if problem.surfaces else np.zeros((1, 2))
+    corners = (np.concatenate([_corners(s.center_xy, s.yaw, s.size[:2]) for s in problem.surfaces])
+               if problem.surfaces else np.zeros((1, 2)))
     side = 2 * float(np.abs(corners).max())
     return len(problem.blocks), seen, edges, side
 
@@ -81,10 +75,9 @@ def main(argv: list[str] | None = None) -> int:
             objects, seen, edges, sides = objects + n, seen + s, edges + e, sides + [side]
             width = problem.camera.width
         side = statistics.median(sides)
-        print(f"| {name} | {len(files)} | {objects} | {seen} ({100 * seen / objects:.1f}%) | "
-              f"{statistics.median(edges):.1f} | {side:.2f} | {width * BLOCK_EDGE_M / side:.1f} |"
-              if edges else f"| {name} | {len(files)} | {objects} | 0 (0.0%) | - | {side:.2f} | "
-                            f"{width * BLOCK_EDGE_M / side:.1f} |")
+        edge = f"{statistics.median(edges):.1f}" if edges else "-"
+        print(f"| {name} | {len(files)} | {objects} | {seen} ({100 * seen / max(1, objects):.1f}%) | {edge} | "
+              f"{side:.2f} | {width * BLOCK_EDGE_M / side:.1f} |")
         totals.update(objects=objects, seen=seen)
     print(f"all sets: {totals['seen']} of {totals['objects']} object centres inside the image "
           f"({100 * totals['seen'] / max(1, totals['objects']):.1f}%)")

@@ -3,6 +3,7 @@ model from a start state, each failed binding as an effect that makes its state 
 the sampler's prior as action costs (so the planner returns the likeliest skeleton first)."""
 from __future__ import annotations
 
+import functools
 import itertools
 import time
 from dataclasses import dataclass
@@ -218,11 +219,12 @@ def _solve_fast_downward(p, search: str, timeout_s: float | None):
         return planner.solve(p, timeout=timeout_s)
 
 
+@functools.cache
 def _private_sas_engine():
     """unified-planning's Fast Downward engine with the translator's output beside the plan file, in the call's own
     temporary folder. By default the driver writes ./output.sas, where two planners run from one folder (two
     benchmark shards, two workers) overwrite and delete each other's task: seen as crashes, "no plan" for a
-    solvable task, and plans that do not apply."""
+    solvable task, and plans that do not apply. Made once, on the first call (up-fast-downward is optional)."""
     from up_fast_downward import FastDownwardPDDLPlanner
 
     class PrivateSasFastDownward(FastDownwardPDDLPlanner):
