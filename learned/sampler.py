@@ -286,6 +286,28 @@ class LearnedGoalSampler:
             print(f"warning: {self.source}: the problem's camera differs from the one the model was trained with; "
                   "its goals may be off (retrain on data from this camera)", file=sys.stderr)
 
+    def can_propose(self, action: Action) -> bool:
+        """Whether these weights can imagine `action`'s goal: its key label is one they were trained on and, for a
+        prompted model, every object it names has an appearance in the problem told (a surface has none: a place
+        on a table is an option no shipped model was trained on). `propose` gives [] for any other option."""
+        label = self.hooks.key_label(action)
+        if self.prompts is None:
+            return label in self.index
+        return self.prompts.role(label) in self.index and self.colours is not None and self._describable(action)
+
+    def untrained_objects(self, problem: Any) -> tuple[str, ...]:
+        """The objects `problem`'s options name that these weights cannot imagine a goal at (a fixed-vocabulary
+        model: those of labels it lacks; a prompted one: those without an appearance, e.g. a goal's table)."""
+        d = domain_of(problem)
+        known = set(self.prompts.colours(problem)) if self.prompts is not None else None
+        found = []
+        for label in d.vocabulary(problem):
+            key = self.prompts.role(label) if self.prompts is not None else label
+            for o in label_objects(label):
+                if (key not in self.index or (known is not None and o not in known)) and o not in found:
+                    found.append(o)
+        return tuple(found)
+
     def _describable(self, action: Action) -> bool:
         try:
             self.prompts.prompt(action, self.colours)
@@ -368,18 +390,18 @@ class LearnedGoalSampler:
 
     def _imagined(self, obs: Observation, actions: list[Action], k: int,
                   images: bool, skip: int = 0) -> dict[Action, list[GoalProposal]]:
-        actions = list(dict.fromkeys(actions))
+        asked = list(dict.fromkeys(actions))
+        if self.prompts is not None:
+            self._require_problem()
+        actions = [a for a in asked if self.can_propose(a)]  # no goal imagined for an option never trained on
         if not actions:
-            return {}
+            return {a: [] for a in asked}
         n_h = self.cfg.n_hypotheses
         variants = len(self.hooks.goal_variants(np.eye(4)))
         repeats = max(1, -(-(skip + k) // (n_h * variants)))
         labels = [self.hooks.key_label(a) for a in actions]
         if self.prompts is not None:
             labels = [self.prompts.role(label) for label in labels]
-        for a, label in zip(actions, labels):
-            if label not in self.index:
-                raise ValueError(f"{a}: label {label!r} is not in this model's vocabulary")
         rows = np.repeat([self.index[label] for label in labels], repeats)
         d = self.cfg.noise_dim
         noise = self.rng.random((len(rows), n_h, d), dtype=np.float32) if d else None
@@ -402,7 +424,7 @@ class LearnedGoalSampler:
         modes = (np.arange(per) % out["arm"].shape[1]) // n_h  # the heatmap mode (and level) each was imagined at
         score = score * same_mode_discount(score, modes)
         images = None if out["image"] is None else out["image"].reshape(len(actions), per, *out["image"].shape[2:])
-        result = {}
+        result = {a: [] for a in asked}
         for j, action in enumerate(actions):
             props = []
             for i in range(per):

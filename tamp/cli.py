@@ -1,15 +1,19 @@
-"""Shared command-line plumbing: user errors and failed writes become one line on stderr and exit code 2; the console
-scripts of pyproject.toml ([project.scripts]: tamp-solve, tamp-datagen, tamp-train, tamp-evaluate, tamp-verify)."""
+"""Shared command-line plumbing: user errors and failed writes become one line on stderr and exit code 2, an internal
+error one line naming it and the file that holds its traceback (exit 3); the console scripts of pyproject.toml
+([project.scripts]: tamp-solve, tamp-datagen, tamp-train, tamp-evaluate, tamp-verify)."""
 from __future__ import annotations
 
 import argparse
 import importlib
 import os
 import sys
+import tempfile
+import time
+import traceback
 from importlib.metadata import PackageNotFoundError, version
 from typing import Any, Callable
 
-EXIT_OK, EXIT_FAILED, EXIT_BAD_INPUT = 0, 1, 2
+EXIT_OK, EXIT_FAILED, EXIT_BAD_INPUT, EXIT_INTERNAL = 0, 1, 2, 3
 DISTRIBUTION = "tamp-imagine"  # the installed package whose version --version reports
 _prog: str | None = None  # the console script's name, as the user typed it (set by console_script)
 
@@ -20,7 +24,9 @@ class UserError(Exception):
 
 def run_main(main: Callable[[list[str] | None], int], argv: list[str] | None = None) -> None:
     """Run `main(argv)` and exit with its code; user errors and files that cannot be written
-    (tamp.fileio.WriteError: a full disk, a file-size limit) print one line, no traceback."""
+    (tamp.fileio.WriteError: a full disk, a file-size limit) print one line, no traceback (exit 2). Any other
+    exception is a bug: one line naming it and the file its traceback was written to (exit 3, never the
+    "no plan" code 1)."""
     from .fileio import WriteError
     from .problem import ProblemError
 
@@ -32,7 +38,25 @@ def run_main(main: Callable[[list[str] | None], int], argv: list[str] | None = N
     except KeyboardInterrupt:
         print("interrupted", file=sys.stderr)
         code = 130
+    except Exception as err:  # noqa: BLE001 - a bug: reported in one line, the traceback kept in a file
+        print(f"internal error: {internal_error_line(err)}", file=sys.stderr)
+        code = EXIT_INTERNAL
     sys.exit(code)
+
+
+def internal_error_line(err: BaseException) -> str:
+    """One line for an unexpected exception: its type and message, and the file its traceback was written to
+    (for a bug report); the traceback never reaches the terminal."""
+    text = " ".join(f"{type(err).__name__}: {err}".split())[:300]
+    try:
+        fd, path = tempfile.mkstemp(prefix=f"tamp-error-{time.strftime('%Y%m%d-%H%M%S')}-", suffix=".txt")
+        with os.fdopen(fd, "w") as f:
+            f.write(f"{' '.join(sys.argv)}\n{package_version()}\n\n")
+            f.write("".join(traceback.format_exception(err)))
+        where = f"the traceback is in {path}"
+    except OSError as write_err:
+        where = f"its traceback could not be written ({write_err.strerror})"
+    return f"{text} (a bug in {DISTRIBUTION}, not in your input; {where}: please attach it to a bug report)"
 
 
 def package_version() -> str:

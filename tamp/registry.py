@@ -89,8 +89,6 @@ class LearnedHooks:
     orientation_error_deg(v_pred, v_true): the angle (deg) between two encoded poses' orientations,
     modulo what the domain counts as the same goal (evaluation metrics);
     prompt: `PromptHooks`, for models whose labels do not name objects (any object, any count);
-    any_objects_weights: a shipped model that serves any objects (a prompted one), planned with, with a note,
-    when the default `weights` refuse a problem's objects (None: the refusal stands);
     scene_differences(training problems, problem): how a scene differs from a model's training worlds.
     """
 
@@ -104,7 +102,6 @@ class LearnedHooks:
     goal_variants: Callable[[Any], list] = lambda X: [X]
     orientation_error_deg: Callable[[Any, Any], float] | None = None
     prompt: PromptHooks | None = None  # a prompted (colour-agnostic) model's hooks; None: fixed-vocabulary models only
-    any_objects_weights: str | None = None
     # (previous sub-action label, option) -> whether the option can start after that sub-action (what an
     # observation's previous label tells of the state); the learned prior keeps only those. None: all can
     can_follow: Callable[[str, Any], bool] | None = None

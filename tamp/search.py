@@ -21,6 +21,15 @@ Action = object  # an option of the world's domain (hashable; .labels() gives it
 SymbolicState = object  # the domain's symbolic state
 
 
+def prior_with_unscored_at_mean(prior: dict, acts: list) -> dict:
+    """The prior of each legal option, clipped at 0; an option the sampler's prior leaves out (one it has no
+    opinion of: a learned model's untrained option) gets the mean of those it scores, not 0, so the search
+    still tries it. A prior that scores every option (or none) is as given."""
+    scored = [max(prior[a], 0.0) for a in acts if a in prior]
+    fill = sum(scored) / len(scored) if scored else 0.0
+    return {a: max(prior[a], 0.0) if a in prior else fill for a in acts}
+
+
 @dataclass
 class SearchConfig:
     """Budget and exploration constants of the search."""
@@ -130,8 +139,9 @@ class MCTS:
         acts = self.domain.legal_actions(node.symbolic)
         self.stats.sampler_calls += 1
         prior = protocol.prior(self.sampler, self.node_obs(node), self._truth(node)) if acts else {}
-        total = sum(max(prior.get(a, 0.0), 0.0) for a in acts)
-        node.edges = [_Edge(a, (prior.get(a, 0.0) / total) if total > 0 else 1.0 / len(acts)) for a in acts]
+        p = prior_with_unscored_at_mean(prior, acts)
+        total = sum(p.values())
+        node.edges = [_Edge(a, (p[a] / total) if total > 0 else 1.0 / len(acts)) for a in acts]
         # Ties broken by a seeded shuffle so equal priors do not always favour the first option.
         order = self.rng.permutation(len(node.edges))
         node.edges = [node.edges[i] for i in order]

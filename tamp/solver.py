@@ -54,29 +54,16 @@ def check_weights_sampler(name: str, weights: str | Path | None) -> None:
 
 def sampler_for_problem(name: str, problem: Any, seed: int = 0, images: bool = False,
                         weights: str | Path | None = None) -> GoalSampler:
-    """`make_sampler` for this problem, checked against it (`check_sampler`). Where the domain's default
-    learned weights refuse the problem (objects they were not trained on) and the domain ships a model that
-    serves any objects, that model plans instead, and one line on stderr says which and why."""
-    import sys
-
+    """`make_sampler` for this problem, checked against it (`check_sampler`). The learned sampler plans the
+    options its weights were trained on, and the rule of the learned package (`learned.fallback`) says who
+    proposes the rest (a place on a surface: the true-pose sampler, with a note)."""
     sampler = make_sampler(name, seed, problem.domain, images, weights)
-    try:
-        check_sampler(sampler, problem)
-        return sampler
-    except UserError:
-        hooks = get_domain(problem.domain).learned
-        what = getattr(sampler, "unknown_to_weights", lambda p: "")(problem)
-        if not what or name != "learned" or weights is not None or hooks is None or hooks.any_objects_weights is None:
-            raise
-        from learned import LearnedGoalSampler
-        from learned.sampler import PACKAGE
+    check_sampler(sampler, problem)
+    if name == "learned":
+        from learned.fallback import plan_sampler
 
-        broad = PACKAGE / hooks.any_objects_weights
-        sampler = LearnedGoalSampler.load(broad, domain=problem.domain, images=images)
-        check_sampler(sampler, problem)
-        print(f"note: the default learned weights were not trained on {what}: planning with the shipped model "
-              f"{broad.parent.name} (--weights {broad.parent.name}), which reads objects of any colour", file=sys.stderr)
-        return sampler
+        sampler = plan_sampler(sampler, problem, seed)
+    return sampler
 
 
 def check_sampler(sampler: GoalSampler, problem: Any) -> None:
@@ -186,11 +173,7 @@ def learned_advice(sampler: GoalSampler, problem: Any, diagnosis: Diagnosis) -> 
         return []
     share = f"{diagnosis.failed} of its {diagnosis.tried} proposals were rejected; " if diagnosis.tried else ""
     lines = [f"note: {share}this scene differs from the learned model's training worlds: " + "; ".join(found)]
-    hooks = get_domain(problem.domain).learned
-    broad = Path(hooks.any_objects_weights).parent.name if hooks and hooks.any_objects_weights else None
-    source = str(getattr(sampler, "source", ""))
-    instead = [f"--weights {broad}"] if broad and hooks.any_objects_weights not in source.replace("\\", "/") else []
-    lines.append("try instead: " + " or ".join(instead + ["--sampler geometric (reads the true poses)"]))
+    lines.append("try instead: --sampler geometric (reads the true poses)")
     return lines
 
 

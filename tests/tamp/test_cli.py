@@ -1,7 +1,10 @@
-"""Tests of tamp.cli: user errors are one line on stderr and exit code 2."""
+"""Tests of tamp.cli: user errors are one line on stderr and exit code 2; a bug one line and exit code 3."""
 import pytest
 
-from tamp.cli import EXIT_BAD_INPUT, UserError, run_main
+import re
+from pathlib import Path
+
+from tamp.cli import EXIT_BAD_INPUT, EXIT_FAILED, EXIT_INTERNAL, UserError, run_main
 
 
 def test_a_user_error_is_one_line_even_when_its_message_is_not(capsys):
@@ -13,6 +16,32 @@ def test_a_user_error_is_one_line_even_when_its_message_is_not(capsys):
     assert info.value.code == EXIT_BAD_INPUT
     err = capsys.readouterr().err
     assert err == "error: weights.pt: not a checkpoint (UnpicklingError: Weights only load failed. Check the docs )\n"
+
+
+def test_an_internal_error_is_one_line_its_own_exit_code_and_a_file_with_its_traceback(capsys, tmp_path, monkeypatch):
+    """A bug (here a KeyError deep in a call) never prints a traceback and never exits 1, the code of "no plan":
+    one line names it and the file that holds the traceback for a bug report."""
+    monkeypatch.setenv("TMPDIR", str(tmp_path))
+    import tempfile
+
+    monkeypatch.setattr(tempfile, "tempdir", None)  # re-read TMPDIR
+
+    def deep():
+        return {}["table"]
+
+    def main(argv):
+        return deep()
+
+    with pytest.raises(SystemExit) as info:
+        run_main(main, [])
+    assert info.value.code == EXIT_INTERNAL and EXIT_INTERNAL not in (0, EXIT_FAILED, EXIT_BAD_INPUT)
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "Traceback" not in err
+    assert err.startswith("internal error: KeyError: 'table'")
+    path = Path(re.search(r"the traceback is in (\S+):", err).group(1))
+    assert path.parent == tmp_path
+    text = path.read_text()
+    assert "Traceback (most recent call last)" in text and "in deep" in text and "KeyError: 'table'" in text
 
 
 def run_script(script: str, *args: str):

@@ -8,9 +8,11 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from tamp import World
 from tamp.problem import load_problem
 from tamp.search import SearchConfig
 from tamp.solve import solve
+from tamp.solver import sampler_for_problem
 from tests.tamp.scenes import BOXED
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -321,7 +323,9 @@ def test_a_failed_solve_names_the_option_that_never_refined_and_why(tmp_path):
     assert "search:" not in r.stderr  # -q: no progress lines
 
 
-def test_the_default_learned_model_hands_a_colour_it_does_not_know_to_the_broad_model(tmp_path):
+def test_the_default_learned_model_reads_a_colour_no_shipped_model_was_trained_on(tmp_path):
+    """The default weights are the colour-agnostic stack_hue: a cyan block plans, without a note, a fallback or
+    a traceback; the fixed-colour grid model (--weights stack) refuses it in one line naming stack_hue."""
     path = tmp_path / "cyan.yaml"
     path.write_text(textwrap.dedent("""
         name: cyan_on_blue
@@ -331,9 +335,66 @@ def test_the_default_learned_model_hands_a_colour_it_does_not_know_to_the_broad_
           - {name: blue, position: [-0.46, -0.15]}
         goal: {on: [cyan, blue]}
     """))
-    r = run_cli(path, "--iterations", "1", "-q", "--verify", "kinematic")
-    assert r.returncode in (0, 1), r.stderr  # planned, not refused (exit 2)
-    assert "not trained on object 'cyan'" in r.stderr and "--weights stack_hue" in r.stderr
+    problem = load_problem(path)
+    sampler = sampler_for_problem("learned", problem)
+    assert Path(sampler.source).parent.name == "stack_hue" and sampler.untrained_objects(problem) == ()
+    r = run_cli(path, "--iterations", "30", "-q", "--verify", "kinematic")
+    assert r.returncode == 0, r.stdout + r.stderr
+    assert "Traceback" not in r.stderr and "note:" not in r.stderr
+    grid = run_cli(path, "--weights", "stack", "--iterations", "5", "-q", "--verify", "kinematic")
+    assert grid.returncode == 2 and "Traceback" not in grid.stderr, grid.stderr
+    assert "not trained on object 'cyan'" in grid.stderr and "stack_hue" in grid.stderr
+
+
+TABLE_GOAL = """
+    name: green_off_blue
+    robot: {start_q: [0.30, -1.33, -1.80, -0.27, 1.50, 1.60]}
+    blocks:
+      - {name: red, position: [-0.46, 0.15]}
+      - {name: blue, position: [-0.46, -0.15]}
+      - {name: green, on: blue}
+    goal: {on: [[green, table], [red, blue]]}
+"""
+AT_POSE_GOAL = """
+    name: red_to_a_pose
+    robot: {start_q: [0.30, -1.33, -1.80, -0.27, 1.50, 1.60]}
+    blocks:
+      - {name: red, position: [-0.46, 0.15]}
+      - {name: blue, position: [-0.46, -0.15]}
+    goal: {at_pose: [{object: red, position: [-0.40, 0.0, 0.025]}]}
+"""
+
+
+@pytest.mark.parametrize("scene", [TABLE_GOAL, AT_POSE_GOAL], ids=["on_table", "at_pose"])
+def test_the_default_sampler_plans_a_goal_on_the_table(tmp_path, scene):
+    """A place on a surface is an option no shipped model was trained on (it crashed with KeyError 'table'):
+    its goals come from the true-pose sampler, one note says so, and the network plans the rest."""
+    path = tmp_path / "scene.yaml"
+    path.write_text(textwrap.dedent(scene))
+    out = tmp_path / "plan.json"
+    r = run_cli(path, "--iterations", "60", "-q", "--verify", "kinematic", "--json", out)
+    assert r.returncode == 0, r.stdout + r.stderr
+    assert "Traceback" not in r.stderr
+    assert "were not trained on placing on table" in r.stderr
+    labels = [step["action"] for step in json.loads(out.read_text())["plan"]]
+    assert any(label.startswith("place(on=table)") for label in labels)
+    assert any(label.startswith("pick(") for label in labels)
+
+
+def test_the_learned_sampler_proposes_nothing_for_an_option_it_was_never_trained_on():
+    """Plugged into another planner, the sampler answers [] (and can_propose False) for a place on a surface,
+    instead of raising, and the same proposals as before for the options it knows."""
+    from tamp.domains.stack.options import Action
+
+    problem = load_problem("explicit_scene")
+    sampler = sampler_for_problem("learned", problem)
+    world = World(problem)
+    obs = world.observe(world.initial_state())
+    table, blue = Action("place", "red", "table"), Action("place", "red", "blue")
+    assert not sampler.can_propose(table) and sampler.can_propose(blue)
+    assert sampler.propose(obs, table, k=4) == []
+    both = sampler.propose_many(obs, [table, blue], k=4)
+    assert both[table] == [] and len(both[blue]) == 4
 
 
 def _spin(seconds: float) -> None:
@@ -386,5 +447,5 @@ def test_a_failed_learned_solve_names_how_the_scene_differs_from_its_training_wo
     assert r.returncode == 1, r.stdout + r.stderr
     note = next(ln for ln in r.stdout.splitlines() if ln.startswith("note:"))
     assert "3 blocks (trained on 4)" in note and "turned 45 deg" in note and "never in its training worlds: red" in note
-    assert "try instead: --weights stack_hue" in r.stdout
+    assert "try instead: --sampler geometric" in r.stdout
     assert json.loads(out.read_text())["diagnosis"]["advice"][0] == note

@@ -129,7 +129,7 @@ DOMAIN = Domain(
     learned=LearnedHooks(key_label=_key_label, key_goal=_key_goal,
                          actions=lambda vocab: list(options.all_actions(blocks_of(vocab))),
                          encode_pose=encode_pose, decode_pose=decode_pose, gripper_max=GRIPPER_MAX,
-                         weights="weights/model.pt", any_objects_weights="weights/stack_hue/model.pt",
+                         weights="weights/stack_hue/model.pt",
                          scene_differences=_scene_differences, can_follow=options.can_follow,
                          goal_variants=goal_variants,
                          orientation_error_deg=orientation_error_deg,
