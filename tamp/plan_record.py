@@ -19,7 +19,7 @@ def annotate(doc: dict, plan: Any, world: Any, problem: Any) -> dict:
         traj = item["trajectory"]
         if names is not None:
             traj["joint_names"] = list(names)
-        traj["t_start"] = round(t_start, 4)
-        traj["qd"] = [[round(float(x), 6) for x in v] for v in step.trajectory.qd]
+        traj["t_start"] = t_start
+        traj["qd"] = [[float(x) for x in v] for v in step.trajectory.qd]  # exact, as t and q
         t_start += float(step.trajectory.duration)
     return doc

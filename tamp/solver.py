@@ -231,8 +231,10 @@ def result_json(result: SolveResult) -> dict:
             "option": str(step.action),
             "goal": {"xyz": [round(float(x), 6) for x in v[:3]], "rpy": [round(float(x), 6) for x in v[3:]]},
             "gripper": round(float(step.gripper), 6),
-            "trajectory": {"t": [round(float(x), 4) for x in step.trajectory.t],
-                           "q": [[round(float(x), 6) for x in q] for q in step.trajectory.q]},
+            # exact (a float's shortest repr reads back to the same float): a replay checks the very samples
+            # that were planned, and accelerations recomputed from them are the planned ones
+            "trajectory": {"t": [float(x) for x in step.trajectory.t],
+                           "q": [[float(x) for x in q] for q in step.trajectory.q]},
         })
     return {"problem": result.problem, "seed": result.seed, "sampler": result.sampler, "solved": result.solved,
             "success": result.success, "reason": result.reason, "plan": plan, "stats": result.stats.as_dict(),

@@ -119,6 +119,16 @@ def _usage(kind: str, values: np.ndarray, limits: JointLimits) -> tuple[np.ndarr
     return np.abs(values) / bound, bound
 
 
+def _percent(used: float) -> str:
+    """A share of a limit as a percentage, with as many decimals as it takes for a value over the limit not to
+    read 100% (1.0013 -> '100.1%')."""
+    for decimals in range(0, 4):
+        text = f"{100 * used:.{decimals}f}"
+        if used <= 1.0 or float(text) > 100.0:
+            return f"{text}%"
+    return f"{100 * used:.4f}%"
+
+
 def check_limits(traj: RobotTrajectory, limits: JointLimits = UR5, tol: float = LIMIT_TOL) -> LimitCheck:
     """Check every point's positions, velocities and accelerations; a value over its limit (by more than the
     relative `tol` the time parameterization allows) is a violation naming the joint, the value and the time."""
@@ -135,7 +145,7 @@ def check_limits(traj: RobotTrajectory, limits: JointLimits = UR5, tol: float = 
                 i = int(np.argmax(used[:, j] > 1.0 + tol))  # the first time this joint is over
                 violations.append(f"{kind} of {limits.names[j]} {values[i, j]:.3f} {unit} at t={seg.t[i]:.3f} s "
                                   f"({seg.label}) is over the {limits.robot}'s limit {abs(bound[i, j]):.3f} {unit} "
-                                  f"({100 * used[i, j]:.0f}%)")
+                                  f"({_percent(used[i, j])} of it)")
         if peak[1]:
             peaks.append(f"peak {kind} {100 * peak[0]:.0f}% of the limit at joint {peak[1]} (t={peak[2]:.2f} s)")
     return LimitCheck(tuple(violations), tuple(peaks))

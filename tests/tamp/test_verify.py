@@ -116,3 +116,24 @@ def test_an_old_plan_without_a_scene_replays_with_a_one_line_warning(saved, tmp_
     err = capsys.readouterr().err
     assert err == f"warning: {old} records no scene (a plan file from before scene hashes): replaying it on " \
                   f"{saved / 'scene.yaml'} unchecked\n"
+
+
+def test_a_plan_file_round_trips_exactly_and_exports_as_the_plan_it_was_written_from(saved, tmp_path):
+    """The JSON keeps every trajectory sample as planned (t, q, qd), so the limits checked on a replayed file are
+    the planned ones: tamp-verify --trajectory-out writes what tamp-solve --trajectory-out writes (it refused
+    a plan at 3.004 rad/s^2 recomputed from times rounded to 0.1 ms)."""
+    from tamp.arm import joint_trajectory as jt
+    from tamp.verify import plan_from_json
+
+    problem = load_problem(saved / "scene.yaml")
+    planned = __import__("tamp.solver", fromlist=["solve"]).solve(problem, "geometric", seed=3).plan
+    read = plan_from_json(json.loads((saved / "plan.json").read_text()), problem, 6)
+    assert len(read.steps) == len(planned.steps)
+    for a, b in zip(read.steps, planned.steps):
+        assert np.array_equal(a.trajectory.t, b.trajectory.t) and np.array_equal(a.trajectory.q, b.trajectory.q)
+        assert np.array_equal(a.trajectory.qd, b.trajectory.qd)
+    assert jt.check_limits(jt.from_plan(read)) == jt.check_limits(jt.from_plan(planned))
+    out = tmp_path / "traj.csv"
+    assert verify_main([str(saved / "scene.yaml"), str(saved / "plan.json"), "--verify", "kinematic",
+                        "--trajectory-out", str(out)]) == 0
+    assert out.is_file() and out.stat().st_size > 0

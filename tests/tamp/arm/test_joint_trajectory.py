@@ -71,8 +71,35 @@ def test_a_trajectory_over_a_velocity_limit_is_reported_with_the_joint_and_the_t
     velocity = [v for v in check.violations if v.startswith("velocity")]
     assert not check.ok and len(velocity) == 1
     assert velocity[0].startswith("velocity of wrist_3_joint 4.000 rad/s at t=1.500 s (a:grasp) is over the UR5's "
-                                  "limit 3.142 rad/s (127%)")
+                                  "limit 3.142 rad/s (127% of it)")
     assert not any("shoulder_pan" in v for v in check.violations)
+
+
+def _accelerating(a: float) -> Plan:
+    """One step whose shoulder_lift speeds up at `a` rad/s^2 for 0.5 s, then slows at the same rate."""
+    t = np.linspace(0.0, 1.0, 101)
+    qd = np.zeros((101, 6))
+    qd[:, 1] = np.where(t <= 0.5, a * t, a * (1.0 - t))
+    q = np.zeros((101, 6))
+    q[1:, 1] = np.cumsum(0.5 * (qd[1:, 1] + qd[:-1, 1]) * np.diff(t))
+    return Plan((), (step("c:align", t, q, qd),))
+
+
+def test_an_acceleration_over_the_limit_is_reported_and_one_below_it_is_not():
+    """The UR5's 3 rad/s^2: 3.3 is a violation naming the joint; 2.9 passes (with the limit 1000x higher both
+    would pass; with it at 0 both would fail)."""
+    over = jt.check_limits(jt.from_plan(_accelerating(3.3)))
+    accel = [v for v in over.violations if v.startswith("acceleration")]
+    assert len(accel) == 1 and accel[0].startswith("acceleration of shoulder_lift_joint 3.300 rad/s^2")
+    assert "(110% of it)" in accel[0]
+    under = jt.check_limits(jt.from_plan(_accelerating(2.9)))
+    assert under.ok, under.violations
+    assert any(p.startswith("peak acceleration 97% of the limit at joint shoulder_lift_joint") for p in under.peaks)
+
+
+def test_a_value_just_over_its_limit_never_reads_100_percent():
+    assert jt._percent(1.0013) == "100.1%" and jt._percent(1.00004) == "100.004%"
+    assert jt._percent(1.27) == "127%" and jt._percent(1.0) == "100%" and jt._percent(0.5) == "50%"
 
 
 def test_a_position_over_the_elbow_s_limit_is_reported():
