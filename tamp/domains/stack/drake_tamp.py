@@ -173,11 +173,9 @@ def goal_stack_height(ours: dict) -> int:
 
 def _reachable(centre, yaw: float, rises: tuple[float, ...] = ()) -> bool:
     """Whether one top-down grasp turn at `centre` reaches it and each of `rises` (m) above it."""
-    from .samplers import reaches_top_down  # the geometric sampler's grasp
+    from .samplers import reaches_from_above  # the geometric sampler's grasp
 
-    x, y, z = centre
-    return any(all(reaches_top_down((x, y, z + up), yaw + m * math.pi / 2, turns=1) for up in (0.0, *rises))
-               for m in range(REACH_YAWS))
+    return reaches_from_above(centre, yaw, rises, turns=REACH_YAWS)
 
 
 # --------------------------------------------------------------------------------------------

@@ -26,7 +26,7 @@ from ...schema import (
     number,
     parse_camera,
 )
-from .problem_check import check_scene
+from .problem_check import check_pose_reach, check_scene
 from .problem_goal import parse_goal
 from .problem_parse import (BASE_RADIUS_M, BASE_Z_M, DEFAULT_BLOCK_SIZE, DEFAULT_EPISODE_TIME_LIMIT_S,  # noqa: F401
                             MAX_BLOCKS, MAX_OBSTACLES, REACH_M, TOP_KEYS, parse_robot, parse_table,
@@ -74,6 +74,7 @@ def parse_stack(data: dict, source: str, seed: int, split: str = "train") -> Pro
         if surface_under(goal.position[:2], all_supports, goal.position[2] - h / 2) is None:
             where.fail(f"{goal.object!r} at ({', '.join(f'{v:g}' for v in goal.position)}) rests on no surface "
                        f"(its centre must be half its height, {h / 2:g} m, above a surface's top)")
+        check_pose_reach(goal, where)
 
     goal = parse_goal(data["goal"], root.at("goal"), names, rng, int(seed), surfaces=[s.name for s in all_supports],
                       pose_of=pose_of)

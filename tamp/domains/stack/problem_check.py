@@ -13,6 +13,21 @@ from .types import BlockSpec, ObstacleSpec, TableSpec
 from .problem_parse import _Placed  # noqa: F401
 
 
+def check_pose_reach(goal, where) -> None:
+    """An `at_pose` goal the arm cannot put its block at (no top-down grasp there within the UR5's joint limits,
+    or none that can rise off the released block) fails here, before any search, as an out-of-reach block does."""
+    from .refine import place_rises  # the motion layer: only for files with at_pose goals
+    from .samplers import reaches_from_above
+
+    x, y, z = goal.position
+    distance = math.hypot(x, y)
+    if not REACH_M[0] <= distance <= REACH_M[1] or not reaches_from_above((x, y, z), goal.yaw, place_rises(), turns=4):
+        where.fail(f"{goal.object!r} at ({x:g}, {y:g}, {z:g}) is out of reach of the UR5 ({distance:.2f} m from the "
+                   f"base): no top-down place there within its joint limits that can rise "
+                   f"{1000 * max(place_rises()):.0f} mm off the block (reachable {REACH_M[0]:.2f}-{REACH_M[1]:.2f} m "
+                   "at the table's height, less higher up)")
+
+
 def _kind(spec: BlockSpec | ObstacleSpec) -> str:
     """'block' or 'obstacle'."""
     return "block" if isinstance(spec, BlockSpec) else "obstacle"

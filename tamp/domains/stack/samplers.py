@@ -160,6 +160,14 @@ def reaches_top_down(position, yaw: float, turns: int = 4) -> bool:
     return any(tcp_inverse(top_down(np.asarray(position, float), yaw + m * np.pi / 2)) for m in range(turns))
 
 
+def reaches_from_above(centre, yaw: float, rises: tuple[float, ...] = (), turns: int = 2) -> bool:
+    """Whether one top-down grasp turn at `centre` (`yaw` or its next `turns - 1` quarter turns) reaches it and
+    each of `rises` (m) above it: where a block can be picked, or put down and let go."""
+    x, y, z = centre
+    return any(all(reaches_top_down((x, y, z + up), yaw + m * np.pi / 2, turns=1) for up in (0.0, *rises))
+               for m in range(turns))
+
+
 def surface_spots(problem, state: WorldState, block: str, surface: str, k: int,
                   rng: np.random.Generator) -> tuple[float, list[np.ndarray]]:
     """Where to put `block` on `surface`: its `at_pose` goal when that lies on the surface, else up to `k`

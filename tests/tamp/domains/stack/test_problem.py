@@ -517,3 +517,24 @@ def test_the_old_time_limit_key_is_read_as_episode_time_limit_s_with_a_deprecati
     data["episode_time_limit_s"] = 30
     with pytest.raises(ProblemError, match="^old.yaml: time_limit_s: is the old name of 'episode_time_limit_s'"):
         problem_from_dict(data, "old.yaml")
+
+
+@pytest.mark.parametrize("position", [[-0.85, 0.0, 0.025], [0.0, -0.12, 0.025]], ids=["far", "over_the_base"])
+def test_an_at_pose_goal_out_of_reach_is_refused_before_any_search(tmp_path, position) -> None:
+    """It was found only after the search's whole budget (21 s); now one line names the goal, as an
+    out-of-reach block's does."""
+    data = edited(explicit, lambda d: d.update(goal={"at_pose": [{"object": "red", "position": position}]}))
+    err = error_of(write(tmp_path, data))
+    assert err.field == "goal.at_pose[0].position" and "is out of reach of the UR5" in err.message
+
+
+def test_an_at_pose_goal_too_high_for_the_arm_is_refused_and_one_within_reach_loads(tmp_path) -> None:
+    """On a 0.4 m high table the UR5 reaches less far from above: 0.75 m out is refused, 0.6 m loads."""
+    def at(x: float) -> dict[str, Any]:
+        return {"name": "high", "robot": {"start_q": list(START_Q)},
+                "surfaces": [{"name": "high", "size": [0.4, 0.6, 0.05], "center_xy": [-0.65, 0.0], "top_z": 0.4}],
+                "blocks": [{"name": "red", "on": "high", "position": [-0.55, 0.15]}],
+                "goal": {"at_pose": [{"object": "red", "position": [x, 0.0, 0.425]}]}}
+    err = error_of(write(tmp_path, at(-0.75)))
+    assert err.field == "goal.at_pose[0].position" and "out of reach" in err.message
+    assert load_problem(write(tmp_path, at(-0.6), "near.yaml")).goal.at_pose[0].position[0] == -0.6
