@@ -263,8 +263,13 @@ def run_cli(args, problem: Any, world, sampler: GoalSampler, sampler_name: str) 
         raise UserError(f"--max-replans: expected a whole number >= 0, got {args.max_replans}")
     noise = ExecutionNoise(*parse_noise(args.noise)) if args.noise is not None else None
     cfg = SearchConfig(plan_time_limit_s=args.time_limit, max_iterations=args.iterations)
+    from .solver import choose_search
+
+    search, choice = choose_search(args.search, problem)
+    if choice:
+        print(f"note: {choice}")
     ep = run_episode(problem, sampler, sampler_name, args.seed, mode=args.execute, noise=noise,
-                     max_replans=args.max_replans, config=cfg, world=world, search=args.search)
+                     max_replans=args.max_replans, config=cfg, world=world, search=search)
     print(summary(ep))
     if args.json:
         import json

@@ -84,6 +84,8 @@ class SolveResult:
     search: object = field(default=None, repr=False)  # the search object (its tree), for --imagine
     verification: dict | None = None  # {"kind", "verdict", "reason", "final_<noun>_poses", "sim_time_s"}
     diagnosis: object = field(default=None, repr=False)  # tamp.diagnosis.Diagnosis: each option's proposals, why rejected
+    search_name: str = "mcts"  # the search that ran ("mcts", "greedy", "pddl"; --search auto's choice)
+    search_choice: str = ""  # why --search auto chose it ("" when the search was named)
 
 
 @dataclass(eq=False)

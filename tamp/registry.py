@@ -164,6 +164,9 @@ class Domain:
     # problem -> tamp.pddl.model.PddlModel: the task model as a unified-planning problem, for --search pddl
     # (the only caller; it imports unified-planning, the optional extra); None: no PDDL search
     pddl_model: Callable[[Any], Any] | None = None
+    # problem -> why the task suits PDDL skeletons ("3 surfaces, blocks that start stacked") or "" (MCTS suits it):
+    # what `--search auto`, the default, reads; None: always MCTS
+    skeleton_reason: Callable[[Any], str] | None = None
     # (world, WorldState, the option's timed steps, offset (dx, dy, dyaw)) -> tamp.plan.OptionOutcome: run ONE
     # option with that execution error (physics where the domain has it) and return the state observed after
     # it; None: the domain cannot execute option by option (`python -m tamp.solve --execute` refuses it)

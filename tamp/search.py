@@ -329,8 +329,10 @@ def check_search(name: str) -> None:
     """A one-line UserError for an unknown search, or for --search pddl without its optional extra."""
     from .cli import UserError
 
+    if name == "auto":  # chosen by the problem (tamp.solver.choose_search)
+        return
     if name not in SEARCHES:
-        raise UserError(f"--search: unknown search {name!r} (choose from {', '.join(SEARCHES)})")
+        raise UserError(f"--search: unknown search {name!r} (choose from auto, {', '.join(SEARCHES)})")
     if name == "pddl":
         from .pddl import require_planners
 

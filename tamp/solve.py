@@ -58,9 +58,11 @@ def parse_args(argv: list[str] | None) -> argparse.Namespace:
     ap.add_argument("--time-limit", type=float, default=SearchConfig.plan_time_limit_s,
                     help=f"wall-clock safety cap in seconds (default {SearchConfig.plan_time_limit_s:g}): it only "
                          "stops a search that the iteration budget has not ended, and says so")
-    ap.add_argument("--search", choices=sorted(SEARCHES), default="mcts",
-                    help="mcts (PUCT over options, default), greedy (the papers' greedy search) or pddl "
-                         "(Fast Downward skeletons refined with the sampler; pip install 'tamp-imagine[pddl]')")
+    ap.add_argument("--search", choices=["auto", *sorted(SEARCHES)], default="auto",
+                    help="auto (default: pddl where the task has several surfaces or a restacking and the pddl "
+                         "extra is installed, else mcts; the choice is printed), mcts (PUCT over options), greedy "
+                         "(the papers' greedy search) or pddl (Fast Downward skeletons refined with the sampler; "
+                         "pip install 'tamp-imagine[pddl]')")
     ap.add_argument("--verify", choices=VERIFY, default=DEFAULT_VERIFY,
                     help="physics (default: run the plan in the domain's Drake simulator) or kinematic "
                          "(the fast quasi-static rules)")
@@ -104,6 +106,8 @@ def main(argv: list[str] | None = None) -> int:
     if args.imagine and args.search == "pddl":
         raise UserError("--imagine: draws the MCTS or greedy search tree (--search mcts|greedy), not --search pddl")
     check_search(args.search)
+    if args.search == "auto" and args.imagine:  # the grid draws a search tree: MCTS's
+        args.search = "mcts"
     if args.scene_out:
         write_scene(problem, args.scene_out)
         print(f"wrote {args.scene_out}")

@@ -21,6 +21,7 @@ from .protocol import GoalSampler
 from .search import SEARCHES, SearchConfig, check_search
 
 SAMPLERS = ("learned", "geometric", "heuristic", "uniform")
+AUTO_SEARCH = "auto"  # the default search: chosen by the problem (choose_search)
 VERIFY = ("physics", "kinematic")
 DEFAULT_VERIFY = "physics"  # the CLI's default; solve() defaults to the fast kinematic check
 
@@ -85,9 +86,26 @@ def default_sampler_name() -> str:
     return DEFAULT_SAMPLER
 
 
+def choose_search(name: str, problem: Any) -> tuple[str, str]:
+    """The search to run and why: a named one as it is (""), or for "auto" PDDL skeletons where the problem's
+    domain says the task suits them (several surfaces, a restacking: `Domain.skeleton_reason`) and the pddl
+    extra is installed, MCTS otherwise."""
+    if name != AUTO_SEARCH:
+        return name, ""
+    d = domain_of(problem)
+    why = d.skeleton_reason(problem) if d.skeleton_reason is not None and d.pddl_model is not None else ""
+    if not why:
+        return "mcts", ""
+    from .pddl import planners_installed
+
+    if planners_installed():
+        return "pddl", f"--search auto chose pddl: {why}"
+    return "mcts", f"--search auto chose mcts: {why} suit --search pddl, but the pddl extra is not installed"
+
+
 def solve(problem: Any, sampler: GoalSampler | str | None = None, seed: int = 0, *,
           plan_time_limit_s: float = SearchConfig.plan_time_limit_s, max_iterations: int | None = None,
-          config: SearchConfig | None = None, world=None, search: str = "mcts",
+          config: SearchConfig | None = None, world=None, search: str = AUTO_SEARCH,
           verify: str = "kinematic", images: bool = False, progress=None,
           diagnosis: Diagnosis | None = None) -> SolveResult:
     """Plan with MCTS over options (or the papers' greedy search), then execute and verify.
@@ -110,6 +128,7 @@ def solve(problem: Any, sampler: GoalSampler | str | None = None, seed: int = 0,
     if verify not in VERIFY:
         raise UserError(f"--verify: unknown verification {verify!r} (choose from {', '.join(VERIFY)})")
     check_search(search)  # before the world is built (--search pddl without its extra: one line)
+    search, choice = choose_search(search, problem)
     domain = domain_of(problem)
     name = sampler if isinstance(sampler, str) else (default_sampler_name() if sampler is None else
                                                      getattr(sampler, "name", type(sampler).__name__))
@@ -153,13 +172,14 @@ def solve(problem: Any, sampler: GoalSampler | str | None = None, seed: int = 0,
             reason += f"; {searcher.stop_detail}"
         diagnosis.advice = learned_advice(sampler, problem, diagnosis)
         return SolveResult(problem.name, seed, name, False, False, None, stats, reason, search=searcher,
-                           diagnosis=diagnosis)
+                           diagnosis=diagnosis, search_name=search, search_choice=choice)
     success, reason, frames, verification = verify_plan(problem, world, state, plan, verify)
     if not success:
         diagnosis.execution = {"kind": verification["kind"], "reason": verification["reason"]}
         diagnosis.advice = learned_advice(sampler, problem, diagnosis)
     return SolveResult(problem.name, seed, name, True, success, plan, stats, reason, frames,
-                       search=searcher, verification=verification, diagnosis=diagnosis)
+                       search=searcher, verification=verification, diagnosis=diagnosis, search_name=search,
+                       search_choice=choice)
 
 
 def learned_advice(sampler: GoalSampler, problem: Any, diagnosis: Diagnosis) -> list[str]:
@@ -246,6 +266,8 @@ def summary(result: SolveResult, verbose: bool = False) -> str:
     """A human table of the plan's steps and the outcome; a failed solve (or `verbose`) also says which
     options' proposals failed and why (tamp.diagnosis)."""
     lines = [f"problem {result.problem}  seed {result.seed}  sampler {result.sampler}"]
+    if result.search_choice:
+        lines.append(f"note: {result.search_choice}")
     if result.plan:
         lines.append(f"{'#':>2}  {'sub-action':38s} {'goal xyz (m)':>26s}  {'grip':>5s}  {'time s':>6s}")
         for i, s in enumerate(result.plan.steps):
@@ -253,7 +275,7 @@ def summary(result: SolveResult, verbose: bool = False) -> str:
             lines.append(f"{i:2d}  {s.label:38s} {x:8.3f} {y:8.3f} {z:8.3f}  {s.gripper:5.3f}  "
                          f"{s.trajectory.duration:6.2f}")
     st = result.stats
-    lines.append(f"plan time {st.plan_time_s:.2f} s, {st.mcts_iterations} MCTS iterations, "
+    lines.append(f"plan time {st.plan_time_s:.2f} s, {st.mcts_iterations} iterations of {result.search_name}, "
                  f"{st.motion_calls} motion calls ({st.motion_time_s:.2f} s), {st.ik_calls} IK calls, "
                  f"{st.sampler_calls} sampler calls")
     v = result.verification or {}

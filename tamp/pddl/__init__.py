@@ -24,6 +24,14 @@ def missing_planners() -> list[str]:
     return missing
 
 
+def planners_installed() -> bool:
+    """Whether --search pddl can run (unified-planning and a planner are installed), told without importing them."""
+    import importlib.util
+
+    found = {name for name in REQUIRED if importlib.util.find_spec(name) is not None}
+    return "unified_planning" in found and bool({"up_fast_downward", "up_pyperplan"} & found)
+
+
 def require_planners() -> None:
     """Raise a one-line UserError saying what to install when unified-planning is missing; Fast
     Downward alone may be missing (pyperplan then plans)."""

@@ -449,3 +449,19 @@ def test_a_failed_learned_solve_names_how_the_scene_differs_from_its_training_wo
     assert "3 blocks (trained on 4)" in note and "turned 45 deg" in note and "never in its training worlds: red" in note
     assert "try instead: --sampler geometric" in r.stdout
     assert json.loads(out.read_text())["diagnosis"]["advice"][0] == note
+
+
+def test_the_default_search_is_chosen_by_the_problem_and_said():
+    """--search auto (the default): a blocks world of four tables and a start stack gets PDDL skeletons (MCTS
+    spent its 250 iterations and 889 motion calls on drake-tamp's three-table tower and failed); a one-table
+    scene stays with MCTS, with no note."""
+    from tamp.solver import choose_search, summary
+
+    blocks = load_problem("blocksworld_example")
+    assert choose_search("auto", blocks) == ("pddl", "--search auto chose pddl: 4 surfaces, blocks that start stacked")
+    assert choose_search("mcts", blocks) == ("mcts", "")
+    assert choose_search("auto", load_problem("stack_obstacle")) == ("mcts", "")
+    result = solve(blocks, "geometric", seed=0)
+    assert result.success and result.search_name == "pddl"
+    text = summary(result)
+    assert "note: --search auto chose pddl" in text and "iterations of pddl" in text and "MCTS" not in text

@@ -107,6 +107,17 @@ def _expert_config(**kw):
     return ExpertConfig(**kw)
 
 
+def _skeleton_reason(problem) -> str:
+    """Why PDDL skeletons suit a stacking problem: several surfaces, or blocks that start on blocks (a
+    restacking); "" for the one-table worlds MCTS plans well."""
+    from .problem_surfaces import start_stacked
+
+    why = [f"{len(problem.surfaces)} surfaces"] if len(problem.surfaces) > 1 else []
+    if start_stacked(list(problem.blocks)):
+        why.append("blocks that start stacked")
+    return ", ".join(why)
+
+
 DOMAIN = Domain(
     name="stack",
     parse_problem=_parse,
@@ -150,6 +161,7 @@ DOMAIN = Domain(
     scene_data=_scene_data,
     parse_option=_parse_option,
     pddl_model=_pddl_model,
+    skeleton_reason=_skeleton_reason,
     execute_option=_execute_option,
     state_drift=_state_drift,
     execution_noise=(0.018, 0.18),  # the expert's (expert.ExpertConfig)
