@@ -11,7 +11,7 @@ from collections import Counter
 from dataclasses import dataclass, field
 from typing import Any
 
-EXAMPLE_CHARS = 160  # an example reason is cut to this length in the table
+EXAMPLE_CHARS = 240  # an example reason is cut to this length in the table (room for the colliding pairs)
 
 
 @dataclass

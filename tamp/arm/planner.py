@@ -38,6 +38,24 @@ def _is_pose(goal) -> bool:
     return a.shape == (4, 4)
 
 
+def colliding_summary(world, configurations, state, most: int = 3) -> str:
+    """': left_finger with blocker (8 of 8), forearm_link with box (3 of 8)': the body pairs in contact over
+    `configurations`, most frequent first (at most `most`); "" where the world cannot name them."""
+    pairs_of = getattr(world, "colliding_pairs", None)
+    if not callable(pairs_of) or len(configurations) == 0:
+        return ""
+    counts: dict[tuple[str, str], int] = {}
+    for q in configurations:
+        for pair in pairs_of(q, state):
+            counts[pair] = counts.get(pair, 0) + 1
+    if not counts:
+        return ""
+    top = sorted(counts.items(), key=lambda kv: (-kv[1], kv[0]))[:most]
+    more = f", and {len(counts) - most} other pair{'s' if len(counts) - most > 1 else ''}" if len(counts) > most else ""
+    n = len(configurations)
+    return ": " + ", ".join(f"{a} with {b} ({c} of {n})" for (a, b), c in top) + more
+
+
 class MotionPlanner:
     """Plans certified joint paths in a World: OMPL search, Drake collision checks, certification.
 
@@ -117,7 +135,7 @@ class MotionPlanner:
                 raise
             n = len(goals)
             raise GoalInCollision(f"goal in collision: all {n} IK solution{'s' if n > 1 else ''} "
-                                  "of the target pose collide") from None
+                                  f"of the target pose collide{colliding_summary(w, goals, state)}") from None
 
     def _edge_fn(self, state: "WorldState"):
         w = self.world

@@ -318,6 +318,9 @@ def test_a_failed_solve_names_the_option_that_never_refined_and_why(tmp_path):
     assert place["refined"] == 0 and place["tried"] > 0
     assert next(iter(place["failures"])) == "goal_collision"
     assert "goal in collision" in place["examples"]["goal_collision"]
+    # it names what collides: the gripper (or the held red block) with blue's walls, summed over the IK solutions
+    example = place["examples"]["goal_collision"]
+    assert " with wall_" in example and " of 8)" in example, example
     assert table["options"]["pick(red)"]["refined"] > 0  # the pick itself is fine
     assert table["proposals_tried"] == sum(o["tried"] for o in table["options"].values())
     assert "search:" not in r.stderr  # -q: no progress lines

@@ -170,6 +170,20 @@ class World:
         self.sync_held(state)
         return bool(self.checker.CheckConfigCollisionFree(self.positions(q, state)))
 
+    def colliding_pairs(self, q: np.ndarray, state: WorldState) -> list[tuple[str, str]]:
+        """The pairs of bodies in contact at `q` (robot body first: 'left_finger', 'blocker'; a held block as
+        'held <name>'), each once, sorted: what `collision_free` found, named (empty when it is free)."""
+        self.sync_held(state)
+        clearance = self.checker.CalcRobotClearance(self.positions(q, state), 1e-6)
+        tcp = self._tcp_frame.body().index()
+
+        def name(index) -> str:
+            return f"held {state.held}" if index == tcp and state.held is not None else self.plant.get_body(index).name()
+
+        pairs = {(name(r), name(o)) for r, o, d in zip(clearance.robot_indices(), clearance.other_indices(),
+                                                       clearance.distances()) if d <= 0.0}
+        return sorted(pairs)
+
     def edge_collision_free(self, q1: np.ndarray, q2: np.ndarray, state: WorldState) -> bool:
         """True when the straight joint-space segment q1 -> q2 is free, checked every `edge_step`."""
         self.sync_held(state)
