@@ -92,16 +92,16 @@ class _Planner:
         searcher = SEARCHES[self.search](self.world, self.sampler, self.refiner, self.cfg, self.stats,
                                          np.random.default_rng([self.seed, attempt]))
         t = time.perf_counter()
-        plan: Plan | None = searcher.search(state, prev_label)
+        found = searcher.run(state, prev_label)
         dt = time.perf_counter() - t
         self.stats.plan_time_s += dt
-        if plan is None:
-            stop = getattr(searcher, "stop_reason", "budget")
+        if found.plan is None:
+            stop = found.stop_reason
             return [], f"no plan ({'the wall-clock cap stopped the search' if stop == 'wall_clock' else stop})", dt
         out, i = [], 0
-        for edge, child in searcher.best or ():
-            n = len(child.refinement.steps)
-            out.append((edge.action, plan.steps[i:i + n], child.refinement.end_state))
+        for option in found.options:  # the timed steps of the plan, option by option
+            n = len(option.steps)
+            out.append((option.action, found.plan.steps[i:i + n], option.end_state))
             i += n
         return out, "", dt
 

@@ -51,6 +51,38 @@ class Refinement:
     stage: str = ""  # the sub-action label where it failed
 
 
+@dataclass(frozen=True)
+class PlannedOption:
+    """One option of a found plan: the option, its refined (untimed) steps and the state it ends in."""
+
+    action: Action
+    steps: tuple[PlanStep, ...]
+    end_state: WorldState | None
+
+
+@dataclass(frozen=True)
+class SearchOutcome:
+    """What every search returns (`run`): the plan (None when none was found), each of its options with the
+    state it ends in, and why the search stopped: "found", "budget" (its counted iterations), "exhausted"
+    (every option and proposal tried), "wall_clock" (the safety cap) or "engine_error" (a planner it calls
+    failed: `engine_error` says how); `stop_detail` adds what the search tried (the PDDL search's skeletons)."""
+
+    plan: Plan | None
+    options: tuple[PlannedOption, ...] = ()
+    stop_reason: str = "found"
+    stop_detail: str = ""
+    engine_error: str = ""
+
+    @classmethod
+    def of(cls, plan: "Plan | None", chosen, stop_reason: str, stop_detail: str = "",
+           engine_error: str = "") -> "SearchOutcome":
+        """The outcome of a search from its plan and its chosen (option, Refinement) pairs, in plan order."""
+        if plan is None:
+            return cls(None, (), stop_reason, stop_detail, engine_error)
+        options = tuple(PlannedOption(a, tuple(r.steps), r.end_state) for a, r in chosen or ())
+        return cls(plan, options, "found", stop_detail, engine_error)
+
+
 @dataclass
 class SearchStats:
     """Counters of the JSON contract's `stats`."""

@@ -12,7 +12,7 @@ import numpy as np
 
 from .registry import domain_of
 from .motion.core import DEFAULT_MAX_CHECKS
-from .plan import Plan, Refinement, SearchStats
+from .plan import Plan, Refinement, SearchOutcome, SearchStats
 from . import protocol
 from .protocol import GoalProposal, GoalSampler, Truth
 from .state import Observation, WorldState
@@ -93,11 +93,12 @@ class _Node:
 
 
 class MCTS:
-    """Searches options; `search()` returns the best verified Plan found, or None."""
+    """Searches options; `run()` returns its SearchOutcome (`search()` the best verified Plan found, or None)."""
 
     def __init__(self, world, sampler: GoalSampler, refiner, config: SearchConfig,
                  stats: SearchStats, rng: np.random.Generator) -> None:
         self.world, self.sampler, self.refiner, self.cfg, self.stats = world, sampler, refiner, config, stats
+        self.stop_reason = "budget"
         self.domain = domain_of(world)  # the task model: symbolic state, legal options, goal tests
         self.rng = rng
         self.best: list | None = None
@@ -161,14 +162,20 @@ class MCTS:
         return node
 
     # -- the search ------------------------------------------------------------------------------
+    def run(self, root_state: WorldState, prev_label: str = "none") -> SearchOutcome:
+        """The search from `root_state` and what it found (`SearchOutcome`): what callers read."""
+        plan = self.search(root_state, prev_label)
+        return SearchOutcome.of(plan, [(e.action, c.refinement) for e, c in self.best or ()], self.stop_reason)
+
     def search(self, root_state: WorldState, prev_label: str = "none") -> Plan | None:
         """The plan from `root_state`; `prev_label`: the sub-action that led there (a re-plan mid-task)."""
         start = time.perf_counter()
         root = self.root = self._make_node(root_state, 0, prev_label)
+        self.stop_reason = "budget"
         if root.terminal:
+            self.stop_reason = "found" if root.value > 0 else "exhausted"
             return Plan((), ()) if root.value > 0 else None
         it = 0
-        self.stop_reason = "budget"
         while it < self.cfg.max_iterations:
             if time.perf_counter() - start >= self.cfg.plan_time_limit_s:
                 self.stop_reason = "wall_clock"
@@ -264,6 +271,11 @@ class GreedySearch:
         self.root: _Node | None = None
         self.best: list | None = None
         self.progress = None  # optional callable(iteration, budget, best_value, stats), e.g. tamp.progress
+
+    def run(self, root_state: WorldState, prev_label: str = "none") -> SearchOutcome:
+        """The search from `root_state` and what it found (`SearchOutcome`): what callers read."""
+        plan = self.search(root_state, prev_label)
+        return SearchOutcome.of(plan, [(e.action, c.refinement) for e, c in self.best or ()], self.stop_reason)
 
     def search(self, root_state: WorldState, prev_label: str = "none") -> Plan | None:
         start = time.perf_counter()

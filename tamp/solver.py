@@ -148,19 +148,20 @@ def solve(problem: Any, sampler: GoalSampler | str | None = None, seed: int = 0,
     state = world.initial_state()
     t = time.perf_counter()
     try:
-        plan = searcher.search(state)
+        found = searcher.run(state)
     finally:
         if hasattr(progress, "close"):
             progress.close()
     stats.plan_time_s = time.perf_counter() - t
+    plan = found.plan
     if plan is None:
         infeasible = f"{stats.infeasible_proposals} of {stats.proposals_checked} proposals infeasible"
-        stop = getattr(searcher, "stop_reason", None)
+        stop = found.stop_reason
         if stop == "exhausted":
             reason = f"no plan: every option and proposal was tried after {stats.mcts_iterations} iterations ({infeasible})"
         elif stop == "engine_error":
             reason = (f"no plan: the skeleton planner failed after {stats.mcts_iterations} iterations "
-                      f"({searcher.engine_error}); a failure of the engine, not a proof that no plan exists")
+                      f"({found.engine_error}); a failure of the engine, not a proof that no plan exists")
         elif stop == "wall_clock":
             reason = (f"stopped by the wall-clock cap ({cfg.plan_time_limit_s:g} s) after {stats.mcts_iterations} of "
                       f"{cfg.max_iterations} iterations, before a plan was found ({infeasible}); where the cap ends "
@@ -168,8 +169,8 @@ def solve(problem: Any, sampler: GoalSampler | str | None = None, seed: int = 0,
                       "smaller --iterations or a larger --time-limit")
         else:
             reason = f"no plan within {cfg.max_iterations} iterations ({infeasible})"
-        if getattr(searcher, "stop_detail", ""):
-            reason += f"; {searcher.stop_detail}"
+        if found.stop_detail:
+            reason += f"; {found.stop_detail}"
         diagnosis.advice = learned_advice(sampler, problem, diagnosis)
         return SolveResult(problem.name, seed, name, False, False, None, stats, reason, search=searcher,
                            diagnosis=diagnosis, search_name=search, search_choice=choice)

@@ -88,6 +88,7 @@ def test_shell_block_runs(code, options, tmp_path):
 @pytest.mark.parametrize("code,options", _ids("python"))
 def test_python_block_runs_from_another_directory(code, options, tmp_path):
     assert not (tmp_path / "problems").exists() and tmp_path.resolve() != ROOT
+    assert "assert result.success" in code  # the snippet checks its own solve, not only prints it
     _run([sys.executable, "-c", code], tmp_path)
 
 

@@ -30,7 +30,7 @@ import numpy as np
 from .. import protocol
 from ..cli import UserError
 from ..registry import domain_of
-from ..plan import Plan, PlanStep, Refinement, SearchStats
+from ..plan import Plan, PlanStep, Refinement, SearchOutcome, SearchStats
 from ..protocol import GoalSampler, Truth
 from ..state import WorldState
 from .planner import Binding, SkeletonPlanner, SkeletonStep
@@ -98,6 +98,8 @@ class FocusedSearch:
         self.engine = engine
         self.rng = rng  # unused: the planner and refinement order are deterministic; kept for the interface
         self.root = self.best = None
+        self.chosen: list = []  # the found plan's (option, Refinement) pairs
+        self.prev_label = "none"  # the sub-action before the search's start (a re-plan mid-task)
         self.skeletons: list[SkeletonRecord] = []
         self.bindings: list[Binding] = []  # every failed binding recorded (across levels)
         self.execution_failures = 0  # skeletons refined in full whose timed plan the execution check rejected
@@ -121,13 +123,22 @@ class FocusedSearch:
         return self.domain.sampler_observation(self.world, state, prev_label,
                                                image=getattr(self.sampler, "needs_image", True))
 
-    def search(self, root_state: WorldState) -> Plan | None:
+    def run(self, root_state: WorldState, prev_label: str = "none") -> SearchOutcome:
+        """The search from `root_state` and what it found (`SearchOutcome`): what callers read."""
+        plan = self.search(root_state, prev_label)
+        return SearchOutcome.of(plan, self.chosen, self.stop_reason, self.stop_detail, self.engine_error)
+
+    def search(self, root_state: WorldState, prev_label: str = "none") -> Plan | None:
+        """The plan from `root_state`; `prev_label`: the sub-action that led there (a re-plan mid-task)."""
         start = time.perf_counter()
+        self.chosen: list = []
+        self.prev_label = prev_label
         sym = self.domain.symbolic_state(self.world, root_state)
         if self.domain.goal_reached(sym, self.world.problem.goal):
             return Plan((), ())
         self.stats.sampler_calls += 1
-        costs = prior_costs(self.sampler.prior(self._observe(root_state, "none")))
+        truth = Truth(root_state, sym, self.world.problem)  # for a sampler that ranks with the truth (the heuristic)
+        costs = prior_costs(protocol.prior(self.sampler, self._observe(root_state, prev_label), truth))
         planner = SkeletonPlanner(self.model, self.model.facts(sym), costs, self.engine)
         self.engine = planner.engine
         blocked: list[Binding] = []
@@ -164,6 +175,7 @@ class FocusedSearch:
             self.skeletons.append(SkeletonRecord(tuple(s.option for s in skeleton), failed_at))
             if plan is not None:
                 self.best = refinements
+                self.chosen = [(s.option, r) for s, r in zip(skeleton, refinements)]
                 return plan
             learned = self._learn(*self._dead_end, root_state, planner) if self._dead_end is not None else None
             explained = learned is not None
@@ -251,7 +263,7 @@ class FocusedSearch:
         most `MAX_BACKTRACKS` per skeleton). (None, refinements) when all are refined, else
         (index of the deepest option no proposal refined, ...) or (-1, ...) when a budget ran out first."""
         n = len(skeleton)
-        states, labels = [state], ["none"]
+        states, labels = [state], [self.prev_label]
         chosen: list[int] = []  # the proposal index each refined option took
         refinements: list[Refinement] = []
         first_try, deepest, backtracks = 0, -1, 0

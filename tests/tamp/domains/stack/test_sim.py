@@ -149,6 +149,18 @@ def test_an_empty_plan_settles_the_scene_and_is_judged_like_any_other(solved):
     assert set(res.final_poses) == set(problem.block_names)
     for name, pose in res.final_poses.items():
         assert np.linalg.norm(pose[:3, 3] - start.object_poses[name][:3, 3]) < 0.005
+    assert res.sim_time_s > 0  # the settle ran
+
+
+def test_the_settle_runs_physics_a_block_let_go_above_the_table_comes_to_rest_on_it(solved):
+    """A block 4 mm above its rest falls onto the table in the settle (a settle skipped leaves it in the air)."""
+    problem, _, world = solved
+    start = world.initial_state()
+    name = problem.block_names[0]
+    raised = {n: np.array(X) for n, X in start.object_poses.items()}
+    raised[name][2, 3] += 0.004
+    res = sim.simulate(problem, Plan((), ()), replace(start, object_poses=raised))
+    assert abs(res.final_poses[name][2, 3] - start.object_poses[name][2, 3]) < 0.0015
 
 
 def test_a_tall_box_held_at_its_top_is_in_the_grasp():
@@ -226,15 +238,16 @@ def test_the_simulated_arm_tracks_the_plan_within_a_millimetre(solved):
 
 class _Diverging:
     """Drake's simulator, except that AdvanceTo past `after` s raises SAP's convergence failure at the time steps
-    in `fails` (the run's own, read off `run`); every other call goes to the simulator."""
+    in `fails` (the time step of the run's plant, as Drake steps it); every other call goes to the simulator."""
 
     def __init__(self, run, fails: set, after: float = 0.5, seen: list | None = None) -> None:
         self.run, self.sim, self.fails, self.after = run, run.simulator, fails, after
+        self.time_step = run.sim.plant.time_step()  # the plant's, not the run's record of it
         if seen is not None:
-            seen.append(run.time_step)
+            seen.append(self.time_step)
 
     def AdvanceTo(self, t):
-        if self.run.time_step in self.fails and t > self.after:
+        if self.time_step in self.fails and t > self.after:
             raise RuntimeError(f"The SAP solver failed to converge at simulation time = {t:.3f}.")
         return self.sim.AdvanceTo(t)
 
