@@ -79,20 +79,49 @@ def test_a_big_grounding_plans_with_weighted_a_star_and_greedy_search_takes_over
     monkeypatch.setattr(skeleton_planner, "SMALL_GROUNDING", 0)  # this model counts as big
     planner = SkeletonPlanner(model, model.facts(START), engine="fast-downward")
     assert reaches_goal(planner.plan([], timeout_s=60)) and not planner.greedy
-    assert asked == [skeleton_planner.FD_BIG]
+    assert asked == ["lazy_wastar([ff()],w=2,preferred=[ff()])"]  # weighted A* on FF, w = 2: the search itself
     monkeypatch.setattr(skeleton_planner, "BIG_SLICE_S", 1e-3)  # no search finishes in a millisecond
     assert reaches_goal(planner.plan([], timeout_s=60)) and planner.greedy and not planner.timed_out
     assert reaches_goal(planner.plan([], timeout_s=60))
     assert asked[1:] == [skeleton_planner.FD_BIG, skeleton_planner.FD_GREEDY, skeleton_planner.FD_GREEDY]
+    assert "wastar" not in skeleton_planner.FD_GREEDY and "astar" not in skeleton_planner.FD_GREEDY
+
+
+def test_a_blocks_world_of_eight_objects_is_a_big_grounding_at_the_shipped_threshold(tmp_path):
+    """The threshold itself, not a test's setting: the shipped four-table world with four more cubes (eight
+    objects, as drake-tamp's smaller sets) grounds past it, so its skeletons come from weighted A*; the default
+    scene of four blocks on one table stays below it (the optimal search)."""
+    from tamp import World
+    from tamp.domains.stack.contact import symbolic_state
+    from tamp.pddl import planner as skeleton_planner
+    from tamp.problem import load_problem
+    from tamp.resources import package_path
+
+    text = (package_path("tamp", "problems") / "blocksworld_example.yaml").read_text()
+    extra = "".join(f"  - {{name: extra{i}, color: grey, size: 0.045, on: {t}, position: [{x}, {y}]}}\n" for i, (t, x, y)
+                    in enumerate([("table_nx", -0.5, 0.25), ("table_px", 0.5, 0.1), ("table_px", 0.5, -0.1),
+                                   ("table_py", 0.1, 0.5)]))
+    (tmp_path / "big.yaml").write_text(text.replace("goal:", extra + "goal:", 1))
+    blocks = load_problem(tmp_path / "big.yaml")
+    big, world = pddl_model(blocks), World(blocks, render=False)
+    facts = big.facts(symbolic_state(world, world.initial_state()))
+    assert len(SkeletonPlanner(big, facts, engine="fast-downward").atoms) > skeleton_planner.SMALL_GROUNDING
+    small = pddl_model(make_problem())
+    assert len(SkeletonPlanner(small, small.facts(START), engine="fast-downward").atoms) <= skeleton_planner.SMALL_GROUNDING
 
 
 def test_a_small_grounding_is_planned_by_the_optimal_search_alone(model, monkeypatch):
     from tamp.pddl import planner as skeleton_planner
 
     monkeypatch.setattr(skeleton_planner, "BIG_SLICE_S", 1e-3)
+    asked = []
+    real = skeleton_planner._solve_fast_downward
+    monkeypatch.setattr(skeleton_planner, "_solve_fast_downward",
+                        lambda p, search, timeout_s: asked.append(search) or real(p, search, timeout_s))
     planner = SkeletonPlanner(model, model.facts(START), engine="fast-downward")
     assert len(planner.atoms) <= skeleton_planner.SMALL_GROUNDING
     assert reaches_goal(planner.plan([], timeout_s=60)) and not planner.greedy
+    assert asked == [skeleton_planner.FD_SEARCH] and asked[0].startswith("astar(")
 
 
 def test_a_plan_call_out_of_time_says_it_timed_out_rather_than_that_no_skeleton_exists(model):
