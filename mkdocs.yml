@@ -54,6 +54,7 @@ plugins:
             show_source: false
             show_root_heading: true
             members_order: source
+            show_if_no_docstring: true   # dataclass fields (Refinement.ok, .reason, ...) are listed too
             filters: ["!^_"]
 validation:
   omitted_files: warn

@@ -80,6 +80,9 @@ def console_script(module: str) -> Callable[[], None]:
     def script() -> None:
         global _prog
         _prog = os.path.basename(sys.argv[0]) or None
+        if sys.argv[1:] == ["--version"]:  # answered before the module's imports (tamp-train's torch: seconds)
+            print(f"{_prog or module} {package_version()} ({DISTRIBUTION})")
+            sys.exit(EXIT_OK)
         run_main(importlib.import_module(module).main)
     script.__doc__ = f"python -m {module.removesuffix('.__main__')}"
     return script

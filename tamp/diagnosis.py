@@ -94,12 +94,12 @@ class Diagnosis:
         lines = [f"proposals: {self.tried} tried, {self.failed} rejected" + (f"; by rule: {rules}" if rules else "")]
         if verbose:
             rows = sorted(self.options.items(), key=lambda at: (-at[1].tried, at[0]))
-            head = "options (tried / refined, top rules):"
+            head = "options (proposals tried / refined, top rules):"
         else:
             rows = self.bottlenecks(n)
             never = rows and not rows[0][1].refined
-            head = ("options that never refined (tried, top rules):" if never
-                    else "options with the most rejected proposals (tried / refined, top rules):")
+            head = ("options that never refined (proposals tried / refined, top rules):" if never
+                    else "options with the most rejected proposals (proposals tried / refined, top rules):")
         if rows:
             lines.append(head)
         for action, t in rows:

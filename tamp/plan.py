@@ -112,7 +112,7 @@ class SolveResult:
     plan: Plan | None
     stats: SearchStats
     reason: str = ""
-    frames: list = field(default_factory=list)  # (t, WorldState) of the executed plan, for viz
+    frames: list = field(default_factory=list, repr=False)  # (t, WorldState) of the executed plan, for viz
     search: object = field(default=None, repr=False)  # the search object (its tree), for --imagine
     verification: dict | None = None  # {"kind", "verdict", "reason", "final_<noun>_poses", "sim_time_s"}
     diagnosis: object = field(default=None, repr=False)  # tamp.diagnosis.Diagnosis: each option's proposals, why rejected
@@ -127,9 +127,13 @@ class ExecutionResult:
     success: bool
     reason: str
     final_state: WorldState
-    frames: list = field(default_factory=list)  # (t, WorldState)
+    frames: list = field(default_factory=list, repr=False)  # (t, WorldState): thousands; not in the repr
     duration_s: float = 0.0
     steps_done: int = 0
+
+    def __repr__(self) -> str:
+        return (f"ExecutionResult(success={self.success}, reason={self.reason!r}, steps_done={self.steps_done}, "
+                f"duration_s={self.duration_s:.2f}, frames=<{len(self.frames)} frames>)")
 
 
 @dataclass(frozen=True)
@@ -162,5 +166,5 @@ class OptionOutcome:
 
     state: WorldState
     reason: str = ""
-    frames: list = field(default_factory=list)
+    frames: list = field(default_factory=list, repr=False)
     duration_s: float = 0.0

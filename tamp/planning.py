@@ -30,6 +30,9 @@ class PlanningKit:
 
     def __init__(self, problem: Any, world: Any = None, seed: int = 0,
                  motion_max_checks: int = SearchConfig.motion_max_checks) -> None:
+        """The kit of `problem` (from `tamp.load_problem`): its domain's world (built here unless `world` is
+        given), task model and option refiner. `seed` seeds the motion planner (same seed, same refinements);
+        `motion_max_checks` is each motion query's counted budget of validity checks."""
         self.problem = problem
         self.domain: Domain = domain_of(problem)
         seed_planning(seed)
@@ -39,6 +42,7 @@ class PlanningKit:
 
     # -- the task model ----------------------------------------------------------------------------
     def initial_state(self) -> WorldState:
+        """The problem's start: the robot at its start configuration, every object where the problem puts it."""
         return self.world.initial_state()
 
     def symbolic(self, state: WorldState) -> Any:
@@ -50,6 +54,7 @@ class PlanningKit:
         return list(self.domain.legal_actions(self.symbolic(state)))
 
     def goal_reached(self, state: WorldState) -> bool:
+        """Whether the problem's goal holds in `state` (read off its symbolic state, poses included)."""
         return bool(self.domain.goal_reached(self.symbolic(state), self.problem.goal))
 
     def goal_progress(self, state: WorldState) -> float:

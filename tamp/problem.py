@@ -40,7 +40,11 @@ def problem_file(path_or_name: str | os.PathLike) -> str | os.PathLike:
         return PROBLEMS / f"{name}.yaml"
     if os.path.lexists(path_or_name):
         return path_or_name
-    raise ProblemError(text, "", f"no such file (shipped problems: {', '.join(shipped_problems())})")
+    import difflib
+
+    close = difflib.get_close_matches(os.path.basename(name), shipped_problems(), n=1, cutoff=0.75)
+    hint = f"did you mean {close[0]}? " if close else ""
+    raise ProblemError(text, "", f"no such file ({hint}shipped problems: {', '.join(shipped_problems())})")
 
 
 

@@ -270,10 +270,11 @@ def summary(result: SolveResult, verbose: bool = False) -> str:
     if result.search_choice:
         lines.append(f"note: {result.search_choice}")
     if result.plan:
-        lines.append(f"{'#':>2}  {'sub-action':38s} {'goal xyz (m)':>26s}  {'grip':>5s}  {'time s':>6s}")
+        width = max(38, *(len(s.label) for s in result.plan.steps))  # the longest label keeps the columns aligned
+        lines.append(f"{'#':>2}  {'sub-action':{width}s} {'goal xyz (m)':>26s}  {'grip':>5s}  {'time s':>6s}")
         for i, s in enumerate(result.plan.steps):
             x, y, z = s.goal[:3, 3]
-            lines.append(f"{i:2d}  {s.label:38s} {x:8.3f} {y:8.3f} {z:8.3f}  {s.gripper:5.3f}  "
+            lines.append(f"{i:2d}  {s.label:{width}s} {x:8.3f} {y:8.3f} {z:8.3f}  {s.gripper:5.3f}  "
                          f"{s.trajectory.duration:6.2f}")
     st = result.stats
     lines.append(f"plan time {st.plan_time_s:.2f} s, {st.mcts_iterations} iterations of {result.search_name}, "

@@ -16,7 +16,7 @@ from tamp.registry import get_domain, known_domains
 from tamp.problem import ProblemError, load_problem, problem_file, shipped_problems
 
 ROOT = Path(__file__).resolve().parents[1]
-PROBLEMS = ("blocksworld_example", "explicit_scene", "navigate", "stack_obstacle", "stack_random", "tower3")
+PROBLEMS = ("blocksworld_example", "explicit_scene", "navigate", "stack_broad", "stack_obstacle", "stack_random", "tower3")
 
 
 def test_the_drake_models_are_package_data():
@@ -66,11 +66,13 @@ def test_a_file_that_exists_wins_over_a_name(tmp_path, monkeypatch):
     assert problem_file("tower3.yaml") == files("tamp") / "problems/tower3.yaml"
 
 
-@pytest.mark.parametrize("given", ["stack_obstacl", "nowhere/stack_obstacle.yaml"])
-def test_an_unknown_name_lists_the_shipped_ones(given):
+@pytest.mark.parametrize("given,hint", [("stack_obstacl", "did you mean stack_obstacle? "),
+                                        ("nowhere/stack_obstacle.yaml", "did you mean stack_obstacle? "),
+                                        ("tower_3", "did you mean tower3? "), ("nope", "")])
+def test_an_unknown_name_lists_the_shipped_ones_and_the_nearest(given, hint):
     with pytest.raises(ProblemError) as info:
         load_problem(given)
-    assert str(info.value) == f"{given}: no such file (shipped problems: {', '.join(PROBLEMS)})"
+    assert str(info.value) == f"{given}: no such file ({hint}shipped problems: {', '.join(PROBLEMS)})"
 
 
 def test_the_checkout_problems_folder_is_the_shipped_one():

@@ -69,3 +69,15 @@ def test_python_m_keeps_its_module_name_in_the_usage():
 
     r = subprocess.run([sys.executable, "-m", "tamp.solve", "--bogus"], capture_output=True, text=True, timeout=120)
     assert r.returncode == 2 and r.stderr.startswith("usage: python -m tamp.solve ")
+
+
+def test_tamp_train_version_answers_without_importing_torch():
+    """--version is answered before the module's imports: tamp-train's torch took 4.7 s to print a version."""
+    import subprocess
+    import sys
+
+    code = ("import sys; sys.argv = ['/venv/bin/tamp-train', '--version']; import tamp.cli\n"
+            "try:\n    tamp.cli.tamp_train()\nexcept SystemExit:\n    pass\n"
+            "print('torch' in sys.modules, 'learned.train' in sys.modules)")
+    r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
+    assert r.returncode == 0 and r.stdout.startswith("tamp-train ") and r.stdout.endswith("False False\n"), r.stdout

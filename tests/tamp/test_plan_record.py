@@ -23,3 +23,4 @@ def test_trajectories_get_joint_names_velocities_and_absolute_start_times():
         assert np.allclose(traj["qd"], step.trajectory.qd, atol=1e-6) and len(traj["qd"]) == len(traj["q"])
         start += step.trajectory.duration
     assert start == pytest.approx(result.plan.duration)
+
