@@ -1,4 +1,6 @@
 """Tests of tamp.plan: the plan and result value objects."""
+
+
 def test_an_execution_result_prints_short_whatever_its_timeline():
     """print() of an 8-option plan's result wrote 1,085,668 bytes (every frame's WorldState): now one line."""
     import numpy as np
