@@ -76,6 +76,11 @@ def test_imagining_at_modes_gives_each_row_modes_times_its_hypotheses_scored_by_
         # the modes' masses of a row sum to at most one, and scale the row's scores
         masses = out["mode_mass"].view(3, LOCATE_MODES)
         assert bool(torch.all(masses.sum(1) <= 1 + 1e-5)) and bool(torch.all(masses >= 0))
+        # each mode's hypotheses are scored V(h') x p(hypothesis) x that mode's mass: the scores, divided by the
+        # unscaled ones, are the masses, mode by mode
+        unscaled = out["value_next"] * torch.softmax(out["confidence_logits"], dim=-1)
+        ratio = (score.view(3, LOCATE_MODES, cfg.n_hypotheses) / unscaled.view(3, LOCATE_MODES, cfg.n_hypotheses))
+        assert torch.allclose(ratio, masses[:, :, None].expand_as(ratio), atol=1e-5)
 
 
 def test_at_rest_levels_each_mode_is_imagined_at_the_two_levels_nearest_its_height_reading():
