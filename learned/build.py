@@ -18,7 +18,24 @@ from pathlib import Path
 
 from tamp.cli import EXIT_FAILED, UserError, run_main
 
-from .recipes import load_recipe_data, recipe_path
+from .recipes import load_recipe, load_recipe_data, recipe_path
+
+# Rates measured on this project's 2-core CPU machine (2026-12-25; stack_broad's datagen, stack_broad's fine-tune):
+# an estimate for --dry-run, not a promise (a problem's trials differ in length, and other jobs slow both).
+TRIALS_PER_S_PER_WORKER = 1.7
+STEP_S_BY_THREADS = {1: 1.9, 2: 1.4}  # seconds per training step of batch 32
+
+
+def estimate_minutes(recipe: str, workers: int | None, threads: int | None) -> list[float]:
+    """Each stage's rough wall time in minutes (datagen per dataset, training, export), from the measured rates."""
+    import os
+
+    w = workers or os.cpu_count() or 1
+    minutes = [d["trials"] / (TRIALS_PER_S_PER_WORKER * w) / 60 for d in load_recipe_data(recipe)]
+    steps = int(load_recipe(recipe).get("steps") or 0)
+    minutes.append(steps * STEP_S_BY_THREADS.get(min(threads or 2, 2), 1.4) / 60)
+    minutes.append(0.5)
+    return minutes
 
 
 def stage_commands(recipe: str, data_root: Path, runs: Path, workers: int | None, threads: int | None) -> list[list[str]]:
@@ -54,10 +71,12 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--dry-run", action="store_true", help="print the commands, run nothing")
     args = ap.parse_args(argv)
     cmds = stage_commands(args.recipe, args.data_root, args.runs, args.workers, args.threads)
-    for cmd in cmds:
+    estimates = estimate_minutes(args.recipe, args.workers, args.threads) if args.dry_run else []
+    for i, cmd in enumerate(cmds):
         shown = " ".join(["python", *cmd[1:]])
         print(f"$ {shown}", flush=True)
         if args.dry_run:
+            print(f"  (about {estimates[i]:.0f} min on a 2-core CPU; a stage resumes where it stopped)")
             continue
         t0 = time.perf_counter()
         rc = subprocess.call(cmd)
@@ -65,6 +84,9 @@ def main(argv: list[str] | None = None) -> int:
         if rc != 0:
             print(f"error: stage failed (exit {rc}): {shown}; run the same build again to resume", file=sys.stderr)
             return EXIT_FAILED if rc == 1 else rc
+    if args.dry_run:
+        print(f"total: about {sum(estimates) / 60:.1f} h (rates measured on 2026-12-25: "
+              f"{TRIALS_PER_S_PER_WORKER} trials/s per datagen worker, {STEP_S_BY_THREADS[2]} s per training step)")
     return 0
 
 

@@ -40,7 +40,11 @@ def test_a_recipe_without_datasets_or_with_a_bad_entry_is_refused_in_one_line(tm
 
 
 def test_a_dry_run_prints_the_commands_and_runs_nothing(tmp_path, capsys):
-    assert main(["stack_prompted", "--dry-run", "--data-root", str(tmp_path / "d"), "--runs", str(tmp_path)]) == 0
+    assert main(["stack_prompted", "--dry-run", "--workers", "2", "--data-root", str(tmp_path / "d"), "--runs", str(tmp_path)]) == 0
     out = capsys.readouterr().out.splitlines()
-    assert len(out) == 4 and out[0].startswith("$ python -m tamp.datagen problems/stack_obstacle.yaml --trials 6000")
+    commands = [line for line in out if line.startswith("$ ")]
+    assert len(commands) == 4 and commands[0].startswith("$ python -m tamp.datagen problems/stack_obstacle.yaml --trials 6000")
     assert not (tmp_path / "d").exists()
+    # each stage with its estimate from the measured rates: 6,000 trials on 2 workers at 1.7 trials/s each
+    assert out[1] == "  (about 29 min on a 2-core CPU; a stage resumes where it stopped)"
+    assert out[-1].startswith("total: about ") and out[-1].split()[2] != "0.0"
