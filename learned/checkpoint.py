@@ -14,7 +14,7 @@ from typing import Any, Mapping
 
 import torch
 
-from tamp.cli import UserError
+from tamp.errors import UserError
 from tamp.datagen.store import Dataset
 from tamp.fileio import write_with
 

@@ -8,7 +8,7 @@ from typing import Any
 
 import yaml
 
-from tamp.cli import UserError
+from tamp.errors import UserError
 from tamp.resources import package_path
 
 RECIPES = package_path(__package__) / "recipes"

@@ -22,7 +22,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from tamp.cli import UserError
+from tamp.errors import UserError
 from tamp.registry import DEFAULT_DOMAIN, domain_of, get_domain
 from tamp.protocol import GoalProposal
 from tamp.resources import package_path

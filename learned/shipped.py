@@ -12,7 +12,7 @@ import json
 import os
 from pathlib import Path
 
-from tamp.cli import UserError
+from tamp.errors import UserError
 from tamp.registry import DEFAULT_DOMAIN, get_domain
 from tamp.resources import package_path
 

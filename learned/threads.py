@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import os
 
-from tamp.cli import UserError
+from tamp.errors import UserError
 
 DEFAULT_THREADS = 1
 THREADS_ENV = "TAMP_TORCH_THREADS"

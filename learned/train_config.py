@@ -13,7 +13,7 @@ from typing import Any, Mapping, Sequence
 
 import torch
 
-from tamp.cli import UserError
+from tamp.errors import UserError
 
 from .config import PRESETS, ModelConfig, get_config
 

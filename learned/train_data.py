@@ -15,7 +15,7 @@ from typing import Mapping, Sequence
 import numpy as np
 import torch
 
-from tamp.cli import UserError
+from tamp.errors import UserError
 from tamp.datagen.store import Dataset, DatasetError, open_dataset
 
 from .data import FrameStream, prompted

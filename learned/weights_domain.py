@@ -5,7 +5,7 @@ from __future__ import annotations
 import re
 from pathlib import Path
 
-from tamp.cli import UserError
+from tamp.errors import UserError
 from tamp.registry import get_domain, known_domains
 
 __all__ = ["label_objects", "expresses", "vocabulary_domain", "check_weights"]

@@ -13,13 +13,19 @@ import traceback
 from importlib.metadata import PackageNotFoundError, version
 from typing import Any, Callable
 
+from .errors import ParameterError, UserError  # the errors run_main reports
+
 EXIT_OK, EXIT_FAILED, EXIT_BAD_INPUT, EXIT_INTERNAL = 0, 1, 2, 3
 DISTRIBUTION = "tamp-imagine"  # the installed package whose version --version reports
 _prog: str | None = None  # the console script's name, as the user typed it (set by console_script)
 
+# A library parameter's command-line flag, where the two names differ ("--" + the name otherwise)
+FLAGS = {"mode": "--execute", "plan_time_limit_s": "--time-limit", "max_iterations": "--iterations"}
 
-class UserError(Exception):
-    """Bad input a user can fix (a file, a flag, a dataset): reported in one line, exit 2."""
+
+def flag_of(param: str) -> str:
+    """The command-line flag of a library parameter: "sampler" -> "--sampler", "mode" -> "--execute"."""
+    return FLAGS.get(param, "--" + param.replace("_", "-"))
 
 
 def run_main(main: Callable[[list[str] | None], int], argv: list[str] | None = None) -> None:
@@ -32,6 +38,9 @@ def run_main(main: Callable[[list[str] | None], int], argv: list[str] | None = N
 
     try:
         code = main(argv)
+    except ParameterError as err:  # a library parameter's words, as the command line's flag
+        print(f"error: {flag_of(err.param)}: {' '.join(err.message.split())}", file=sys.stderr)
+        code = EXIT_BAD_INPUT
     except (ProblemError, UserError, WriteError) as err:
         print(f"error: {' '.join(str(err).split())}", file=sys.stderr)  # one line, whatever the message holds
         code = EXIT_BAD_INPUT

@@ -21,6 +21,7 @@ import numpy as np
 
 from . import motion
 from .cli import EXIT_FAILED, EXIT_OK, UserError
+from .errors import ParameterError
 from .registry import domain_of
 from .plan import ExecutionNoise, Plan, SearchStats
 from .protocol import GoalSampler
@@ -113,10 +114,10 @@ def run_episode(problem: Any, sampler: GoalSampler, sampler_name: str, seed: int
     """Plan, then execute option by option with `noise` (default: the domain's expert noise), re-planning
     from the observed state when an option fails or drifts (mode "closed-loop"; "open-loop" never does)."""
     if mode not in MODES:
-        raise UserError(f"--execute: unknown mode {mode!r} (choose from {', '.join(MODES)})")
+        raise ParameterError("mode", f"unknown mode {mode!r} (choose from {', '.join(MODES)})")
     domain = domain_of(problem)
     if domain.execute_option is None:
-        raise UserError(f"--execute: the {domain.name!r} domain cannot execute a plan option by option")
+        raise ParameterError("mode", f"the {domain.name!r} domain cannot execute a plan option by option")
     noise = noise if noise is not None else ExecutionNoise(*domain.execution_noise)
     wall0 = time.perf_counter()
     world = world or domain.make_world(problem)

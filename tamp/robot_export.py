@@ -7,7 +7,7 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Any
 
-from .cli import UserError
+from .errors import UserError
 from .fileio import write_text_atomic
 from .arm.joint_trajectory import UR5, JointLimits, LimitCheck, RobotTrajectory, check_limits, from_plan
 from .trajectory_files import to_csv, to_yaml

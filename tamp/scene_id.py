@@ -6,7 +6,7 @@ import hashlib
 import json
 from typing import Any
 
-from .cli import UserError
+from .errors import UserError
 from .registry import domain_of
 
 DIGITS = 6  # floats are compared to 1e-6: a scene file written and read back hashes as the scene it came from

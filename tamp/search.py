@@ -338,13 +338,13 @@ SEARCHES = {"mcts": MCTS, "greedy": GreedySearch, "pddl": _pddl_search}
 
 
 def check_search(name: str) -> None:
-    """A one-line UserError for an unknown search, or for --search pddl without its optional extra."""
-    from .cli import UserError
+    """A one-line error for an unknown search (ParameterError "search: ..."), or for pddl without its extra."""
+    from .errors import ParameterError
 
     if name == "auto":  # chosen by the problem (tamp.solver.choose_search)
         return
     if name not in SEARCHES:
-        raise UserError(f"--search: unknown search {name!r} (choose from auto, {', '.join(SEARCHES)})")
+        raise ParameterError("search", f"unknown search {name!r} (choose from auto, {', '.join(SEARCHES)})")
     if name == "pddl":
         from .pddl import require_planners
 

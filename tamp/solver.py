@@ -11,7 +11,7 @@ from typing import Any
 import numpy as np
 
 from . import motion
-from .cli import UserError
+from .errors import ParameterError, UserError
 from .diagnosis import Diagnosis, RecordingRefiner
 from .registry import DEFAULT_DOMAIN, domain_of, get_domain
 from .fileio import write_text_atomic
@@ -37,20 +37,20 @@ def make_sampler(name: str, seed: int = 0, domain: str = DEFAULT_DOMAIN, images:
         return d.samplers[name](seed)
     if name == "learned":
         if d.learned is None:
-            raise UserError(f"--sampler learned: the {d.name!r} domain has no learned sampler "
-                            f"(choose from {', '.join(d.samplers)})")
+            raise ParameterError("sampler", f"the {d.name!r} domain has no learned sampler "
+                                 f"(choose from {', '.join(d.samplers)})")
         try:
             from learned import LearnedGoalSampler  # imports torch; tamp itself never does
         except ImportError as err:
-            raise UserError(f"--sampler learned: the learned sampler is not available ({err})") from None
+            raise ParameterError("sampler", f"the learned sampler is not available ({err})") from None
         return LearnedGoalSampler.load(weights, domain=d.name, images=images)  # noise seed 0, as before domains existed
-    raise UserError(f"--sampler: unknown sampler {name!r} (choose from {', '.join(SAMPLERS)})")
+    raise ParameterError("sampler", f"unknown sampler {name!r} (choose from {', '.join(SAMPLERS)})")
 
 
 def check_weights_sampler(name: str, weights: str | Path | None) -> None:
-    """Only the learned sampler reads a weights file: a UserError (one line) for --weights with another."""
+    """Only the learned sampler reads a weights file: a ParameterError ("weights: ...") with another."""
     if weights is not None and name != "learned":
-        raise UserError(f"--weights: only the learned sampler reads weights, not --sampler {name}")
+        raise ParameterError("weights", f"only the learned sampler reads weights, not the {name} sampler")
 
 
 def sampler_for_problem(name: str, problem: Any, seed: int = 0, images: bool = False,
@@ -126,7 +126,7 @@ def solve(problem: Any, sampler: GoalSampler | str | None = None, seed: int = 0,
     (a new one if None); `result.diagnosis` is it.
     """
     if verify not in VERIFY:
-        raise UserError(f"--verify: unknown verification {verify!r} (choose from {', '.join(VERIFY)})")
+        raise ParameterError("verify", f"unknown verification {verify!r} (choose from {', '.join(VERIFY)})")
     check_search(search)  # before the world is built (--search pddl without its extra: one line)
     search, choice = choose_search(search, problem)
     domain = domain_of(problem)
@@ -300,7 +300,7 @@ def write_scene(problem: Any, path: Path) -> Path:
 
     domain = domain_of(problem)
     if domain.scene_data is None:
-        raise UserError(f"--scene-out: the {domain.name!r} domain cannot write its scenes as problem files")
+        raise UserError(f"{path}: the {domain.name!r} domain cannot write its scenes as problem files")
     head = (f"# The scene of {problem.source} at seed {problem.seed}, every pose given (python -m tamp.solve "
             f"--scene-out).\n")
     return write_text_atomic(path, head + yaml.safe_dump(domain.scene_data(problem), sort_keys=False, default_flow_style=None))

@@ -9,7 +9,7 @@ from typing import Any
 
 import numpy as np
 
-from .cli import UserError
+from .errors import UserError
 from .arm.joint_trajectory import UR5, GripperCommand, JointLimits, LimitCheck, RobotTrajectory, Segment
 
 FORMAT = "tamp-imagine joint trajectories 1"  # the YAML's `format`, checked when it is read back

@@ -127,3 +127,21 @@ def test_no_import_loop_at_any_depth():
                 graph.add_edge(src, target)
     cycles = list(nx.simple_cycles(graph))
     assert not cycles, f"import loops: {cycles[:3]}"
+
+
+# The modules that are command lines (their errors name flags); every other module is library code, whose errors
+# name a call's parameters (tamp.errors.ParameterError) and never a flag.
+COMMAND_LINE_MODULES = {"tamp.solve", "tamp.verify", "tamp.cli", "tamp.datagen.__main__", "tamp.datagen.run",
+                        "tamp.closed_loop", "learned.train_config", "learned.recipes", "learned.train",
+                        "learned.evaluate", "learned.build", "learned.export", "learned.calibrate"}
+FLAG_ERROR = re.compile(r"""raise\s+(UserError|ParameterError)\(\s*f?["']--""")
+
+
+@pytest.mark.parametrize("path", [p for p in python_files() if module_name(p) not in COMMAND_LINE_MODULES],
+                         ids=lambda p: module_name(p))
+def test_library_errors_name_no_command_line_flag(path):
+    assert not FLAG_ERROR.search(path.read_text()), f"{module_name(path)} raises an error worded as a flag"
+
+
+def test_the_flag_check_finds_a_flag_worded_error():
+    assert FLAG_ERROR.search('raise UserError(f"--sampler: unknown")') and not FLAG_ERROR.search('raise UserError("x")')

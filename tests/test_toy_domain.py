@@ -157,7 +157,7 @@ def test_a_domain_without_a_learned_model_refuses_the_learned_sampler_in_one_lin
     from tamp.cli import UserError
 
     problem = load_problem(write_problem(tmp_path), seed=0)
-    with pytest.raises(UserError, match=r"^--sampler learned: the 'tests.toy_domain' domain has no learned sampler "
+    with pytest.raises(UserError, match=r"^sampler: the 'tests.toy_domain' domain has no learned sampler "
                                         r"\(choose from geometric, uniform\)$"):
         solve(problem, sampler="learned", seed=0)
 

@@ -18,7 +18,7 @@ from pathlib import Path
 import numpy as np
 from tqdm import tqdm
 
-from ..cli import UserError
+from ..errors import UserError
 from ..registry import domain_of
 from ..fileio import WriteError
 from ..problem import load_problem

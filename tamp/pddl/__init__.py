@@ -33,10 +33,11 @@ def planners_installed() -> bool:
 
 
 def require_planners() -> None:
-    """Raise a one-line UserError saying what to install when unified-planning is missing; Fast
-    Downward alone may be missing (pyperplan then plans)."""
-    from ..cli import UserError
+    """Raise a one-line ParameterError ("search: ...") saying what to install when unified-planning is missing;
+    Fast Downward alone may be missing (pyperplan then plans)."""
+    from ..errors import ParameterError
 
     missing = missing_planners()
     if "unified_planning" in missing or ("up_fast_downward" in missing and "up_pyperplan" in missing):
-        raise UserError(f"--search pddl needs the PDDL planners ({', '.join(missing)} not installed): {INSTALL_HINT}")
+        raise ParameterError("search", f"pddl needs the PDDL planners ({', '.join(missing)} not installed): "
+                             f"{INSTALL_HINT}")

@@ -28,7 +28,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .. import protocol
-from ..cli import UserError
+from ..errors import ParameterError
 from ..registry import domain_of
 from ..plan import Plan, PlanStep, Refinement, SearchOutcome, SearchStats
 from ..protocol import GoalSampler, Truth
@@ -93,7 +93,7 @@ class FocusedSearch:
         self.world, self.sampler, self.refiner, self.cfg, self.stats = world, sampler, refiner, config, stats
         self.domain = domain_of(world)
         if self.domain.pddl_model is None:
-            raise UserError(f"--search pddl: the {self.domain.name!r} domain has no PDDL model (Domain.pddl_model)")
+            raise ParameterError("search", f"pddl: the {self.domain.name!r} domain has no PDDL model (Domain.pddl_model)")
         self.model = self.domain.pddl_model(world.problem)
         self.engine = engine
         self.rng = rng  # unused: the planner and refinement order are deterministic; kept for the interface

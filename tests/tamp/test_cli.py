@@ -81,3 +81,29 @@ def test_tamp_train_version_answers_without_importing_torch():
             "print('torch' in sys.modules, 'learned.train' in sys.modules)")
     r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
     assert r.returncode == 0 and r.stdout.startswith("tamp-train ") and r.stdout.endswith("False False\n"), r.stdout
+
+
+def test_a_library_call_names_its_parameter_and_the_command_line_its_flag(capsys):
+    """solve(sampler="nope") says "sampler: ..." (a library user never sees a flag); the command line says the same
+    under its flag, and a parameter whose flag differs (mode: --execute) is mapped."""
+    from tamp.closed_loop import run_episode
+    from tamp.errors import ParameterError
+    from tamp.problem import load_problem
+    from tamp.solver import check_weights_sampler, make_sampler, solve
+
+    problem = load_problem("explicit_scene")
+    calls = [lambda: solve(problem, sampler="nope"), lambda: solve(problem, "geometric", verify="maybe"),
+             lambda: solve(problem, "geometric", search="astar"), lambda: make_sampler("nope"),
+             lambda: check_weights_sampler("geometric", "w.pt"),
+             lambda: run_episode(problem, make_sampler("geometric"), "geometric", mode="sideways")]
+    for call, param in zip(calls, ("sampler", "verify", "search", "sampler", "weights", "mode")):
+        with pytest.raises(ParameterError) as info:
+            call()
+        assert info.value.param == param and str(info.value).startswith(f"{param}: ") and "--" not in str(info.value)
+
+    def main(argv):
+        raise ParameterError("mode", "unknown mode 'sideways' (choose from closed-loop, open-loop)")
+
+    with pytest.raises(SystemExit):
+        run_main(main, [])
+    assert capsys.readouterr().err == "error: --execute: unknown mode 'sideways' (choose from closed-loop, open-loop)\n"

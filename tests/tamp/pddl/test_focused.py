@@ -152,7 +152,7 @@ def test_a_domain_without_a_pddl_model_refuses_the_pddl_search_in_one_line():
     from tamp.problem import problem_from_dict
     from tests.test_toy_domain import PROBLEM
 
-    with pytest.raises(UserError, match=r"^--search pddl: the 'tests.toy_domain' domain has no PDDL model"):
+    with pytest.raises(UserError, match=r"^search: pddl: the 'tests.toy_domain' domain has no PDDL model"):
         solve(problem_from_dict(PROBLEM, seed=0), "geometric", seed=0, search="pddl")
 
 
