@@ -47,6 +47,8 @@ class Diagnosis:
     execution: dict | None = None  # {"kind": "kinematic"|"physics", "reason": ...} when the executed plan failed
     attempts: list | None = None  # a list to keep every (state, action, ok, kind) in (benchmarks group them)
     advice: list[str] = field(default_factory=list)  # what to try instead (a failed learned solve's scene differences)
+    # a failed search's orderings: {"deepest": its longest run of refined options, "never_reached": goal facts}
+    search: dict | None = None
 
     def record(self, action: Any, ok: bool, kind: str = "", reason: str = "", stage: str = "",
                state: Any = None) -> None:
@@ -107,6 +109,12 @@ class Diagnosis:
             lines.append(f"  {action}: {t.tried} / {t.refined}" + (f"; {tops}" if tops else ""))
             for k, _ in t.top_kinds(1):
                 lines.append(f"    e.g. {t.examples[k]}")
+        if self.search and self.search.get("deepest"):
+            deepest = self.search["deepest"]
+            lines.append(f"the deepest ordering the search refined ({len(deepest)} option{'s' if len(deepest) > 1 else ''}): "
+                         + ", ".join(deepest))
+        if self.search and self.search.get("never_reached"):
+            lines.append("goal facts that held in no state the search reached: " + ", ".join(self.search["never_reached"]))
         if self.execution:
             lines.append(f"execution ({self.execution['kind']}): {self.execution['reason']}")
         return lines + self.advice
@@ -117,7 +125,7 @@ class Diagnosis:
                 "failures": dict(sorted(self.kinds().items(), key=lambda kv: (-kv[1], kv[0]))),
                 "bottleneck": worst[0][0] if worst else None,
                 "options": {a: t.as_dict() for a, t in sorted(self.options.items())},
-                "execution": self.execution, "advice": self.advice}
+                "execution": self.execution, "search": self.search, "advice": self.advice}
 
 
 class RecordingRefiner:

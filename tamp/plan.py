@@ -72,13 +72,15 @@ class SearchOutcome:
     stop_reason: str = "found"
     stop_detail: str = ""
     engine_error: str = ""
+    deepest: tuple[str, ...] = ()  # a failed search's longest run of refined options, in order
+    never_reached: tuple[str, ...] = ()  # the goal facts that held in no state the search reached
 
     @classmethod
     def of(cls, plan: "Plan | None", chosen, stop_reason: str, stop_detail: str = "",
-           engine_error: str = "") -> "SearchOutcome":
+           engine_error: str = "", deepest: tuple[str, ...] = (), never_reached: tuple[str, ...] = ()) -> "SearchOutcome":
         """The outcome of a search from its plan and its chosen (option, Refinement) pairs, in plan order."""
         if plan is None:
-            return cls(None, (), stop_reason, stop_detail, engine_error)
+            return cls(None, (), stop_reason, stop_detail, engine_error, tuple(deepest), tuple(never_reached))
         options = tuple(PlannedOption(a, tuple(r.steps), r.end_state) for a, r in chosen or ())
         return cls(plan, options, "found", stop_detail, engine_error)
 

@@ -164,6 +164,9 @@ class Domain:
     # problem -> tamp.pddl.model.PddlModel: the task model as a unified-planning problem, for --search pddl
     # (the only caller; it imports unified-planning, the optional extra); None: no PDDL search
     pddl_model: Callable[[Any], Any] | None = None
+    # (symbolic, problem.goal) -> {fact: holds}: each goal fact by name ("on(red, blue)"), for a failed search's
+    # report of the facts it never reached; None: the report names none
+    goal_facts: Callable[[Any, Any], dict] | None = None
     # problem -> why the task suits PDDL skeletons ("3 surfaces, blocks that start stacked") or "" (MCTS suits it):
     # what `--search auto`, the default, reads; None: always MCTS
     skeleton_reason: Callable[[Any], str] | None = None

@@ -99,6 +99,9 @@ class MCTS:
                  stats: SearchStats, rng: np.random.Generator) -> None:
         self.world, self.sampler, self.refiner, self.cfg, self.stats = world, sampler, refiner, config, stats
         self.stop_reason = "budget"
+        self.deepest: list[str] = []  # the longest run of refined options any descent made
+        self.facts_held: set[str] = set()  # the goal facts that held in a state the search reached
+        self.goal_facts: set[str] = set()
         self.domain = domain_of(world)  # the task model: symbolic state, legal options, goal tests
         self.rng = rng
         self.best: list | None = None
@@ -150,6 +153,7 @@ class MCTS:
     def _make_node(self, state: WorldState, depth: int, prev_label: str = "none") -> _Node:
         d, goal = self.domain, self.world.problem.goal
         sym = d.symbolic_state(self.world, state)
+        self._note_facts(sym)
         if d.goal_reached(sym, goal):
             return _Node(state, sym, depth, terminal=True, value=1.0, prev_label=prev_label)
         if depth >= self.cfg.max_depth or not d.legal_actions(sym):
@@ -165,7 +169,19 @@ class MCTS:
     def run(self, root_state: WorldState, prev_label: str = "none") -> SearchOutcome:
         """The search from `root_state` and what it found (`SearchOutcome`): what callers read."""
         plan = self.search(root_state, prev_label)
-        return SearchOutcome.of(plan, [(e.action, c.refinement) for e, c in self.best or ()], self.stop_reason)
+        return SearchOutcome.of(plan, [(e.action, c.refinement) for e, c in self.best or ()], self.stop_reason,
+                                deepest=tuple(self.deepest), never_reached=self.never_reached())
+
+    def never_reached(self) -> tuple[str, ...]:
+        """The goal facts that held in no state this search reached (sorted; () where the domain names none)."""
+        return tuple(sorted(self.goal_facts - self.facts_held))
+
+    def _note_facts(self, sym) -> None:
+        facts_of = self.domain.goal_facts
+        if facts_of is not None:
+            facts = facts_of(sym, self.world.problem.goal)
+            self.goal_facts |= set(facts)
+            self.facts_held |= {f for f, held in facts.items() if held}
 
     def search(self, root_state: WorldState, prev_label: str = "none") -> Plan | None:
         """The plan from `root_state`; `prev_label`: the sub-action that led there (a re-plan mid-task)."""
@@ -217,6 +233,8 @@ class MCTS:
                 path.append((edge, None))
                 return 0.0
             path.append((edge, child))
+            if len(path) > len(self.deepest):
+                self.deepest = [str(e.action) for e, _ in path]
             nxt = child.node
             if nxt.terminal:
                 if nxt.value > 0 and (self.best is None or len(path) < len(self.best)):
@@ -275,7 +293,8 @@ class GreedySearch:
     def run(self, root_state: WorldState, prev_label: str = "none") -> SearchOutcome:
         """The search from `root_state` and what it found (`SearchOutcome`): what callers read."""
         plan = self.search(root_state, prev_label)
-        return SearchOutcome.of(plan, [(e.action, c.refinement) for e, c in self.best or ()], self.stop_reason)
+        return SearchOutcome.of(plan, [(e.action, c.refinement) for e, c in self.best or ()], self.stop_reason,
+                                deepest=tuple(self.helper.deepest), never_reached=self.helper.never_reached())
 
     def search(self, root_state: WorldState, prev_label: str = "none") -> Plan | None:
         start = time.perf_counter()
@@ -315,6 +334,7 @@ class GreedySearch:
             if chosen is None:
                 return None
             path.append(chosen)
+            h.deepest = [str(e.action) for e, _ in path]
             node = chosen[1].node
         if node.value <= 0:
             return None

@@ -171,6 +171,7 @@ def solve(problem: Any, sampler: GoalSampler | str | None = None, seed: int = 0,
             reason = f"no plan within {cfg.max_iterations} iterations ({infeasible})"
         if found.stop_detail:
             reason += f"; {found.stop_detail}"
+        diagnosis.search = {"deepest": list(found.deepest), "never_reached": list(found.never_reached)}
         diagnosis.advice = learned_advice(sampler, problem, diagnosis)
         return SolveResult(problem.name, seed, name, False, False, None, stats, reason, search=searcher,
                            diagnosis=diagnosis, search_name=search, search_choice=choice)

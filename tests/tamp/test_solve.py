@@ -323,6 +323,10 @@ def test_a_failed_solve_names_the_option_that_never_refined_and_why(tmp_path):
     assert " with wall_" in example and " of 8)" in example, example
     assert table["options"]["pick(red)"]["refined"] > 0  # the pick itself is fine
     assert table["proposals_tried"] == sum(o["tried"] for o in table["options"].values())
+    # which orderings it got through and which goal facts stayed false
+    assert table["search"] == {"deepest": ["pick(red)"], "never_reached": ["on(red, blue)"]}
+    assert "the deepest ordering the search refined (1 option): pick(red)" in r.stdout
+    assert "goal facts that held in no state the search reached: on(red, blue)" in r.stdout
     assert "search:" not in r.stderr  # -q: no progress lines
 
 

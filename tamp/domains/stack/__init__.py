@@ -126,6 +126,7 @@ DOMAIN = Domain(
     legal_actions=options.legal_actions,
     goal_reached=options.goal_reached,
     goal_progress=options.goal_progress,
+    goal_facts=options.goal_facts,
     vocabulary=lambda problem: options.label_vocabulary(problem.possible_blocks, problem.surface_names),
     object_names=lambda problem: tuple(problem.possible_blocks),
     sampler_observation=samplers.sampler_observation,

@@ -177,6 +177,15 @@ def goal_progress(s: SymbolicState, goal: GoalSpec) -> float:
     return float(np.mean(parts)) if parts else 0.0
 
 
+def goal_facts(s: SymbolicState, goal: GoalSpec) -> dict[str, bool]:
+    """Each fact of the goal ("on(red, blue)", "at_pose(red)", "a tower of 3") and whether it holds in `s`."""
+    facts = {f"on({top}, {bottom})": (top, bottom) in s.on or (top, bottom) in s.on_surface for top, bottom in goal.on}
+    facts.update({f"at_pose({g.object})": g.object in s.posed for g in goal.at_pose})
+    if goal.any_stack is not None:
+        facts[f"a tower of {goal.any_stack}"] = max((len(t) for t in s.towers()), default=1) >= goal.any_stack
+    return facts
+
+
 def goal_text(goal: GoalSpec) -> str:
     """The goal as one JSON line (datasets store it per trial): {"on": [[top, bottom], ...], "any_stack": n}
     (and "at_pose": [[object, x, y, z, yaw], ...] when it has some)."""

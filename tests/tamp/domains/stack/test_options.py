@@ -56,3 +56,14 @@ def test_action_validation_and_names():
         Action("place", "red")
     with pytest.raises(ValueError):
         Action("push", "red")
+
+
+def test_goal_facts_name_each_fact_of_the_goal_and_whether_it_holds():
+    from tamp.domains.stack.options import SymbolicState, goal_facts
+    from tamp.domains.stack.types import GoalSpec
+
+    s = SymbolicState(("red", "blue", "green"), frozenset({("blue", "green")}))
+    goal = GoalSpec(on=(("red", "blue"), ("blue", "green")), any_stack=3)
+    assert goal_facts(s, goal) == {"on(red, blue)": False, "on(blue, green)": True, "a tower of 3": False}
+    stacked = SymbolicState(("red", "blue", "green"), frozenset({("blue", "green"), ("red", "blue")}))
+    assert all(goal_facts(stacked, goal).values())
