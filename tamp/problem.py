@@ -84,15 +84,16 @@ def load_problem(path: str | os.PathLike, seed: int = 0, split: str | None = Non
     (`problem_file`; same `seed` and `split`, same problem). `format` (tamp.registry.FORMATS): "auto"
     recognises another project's file and converts it, "ours" reads the file as ours, a format's name
     converts from it; what a conversion notes (objects our robot cannot reach) is `import_notes(problem)`."""
-    from .registry import FORMATS, IMPORTERS, get_importer
+    from .registry import FORMATS, IMPORTERS, get_importer, known_domains
 
     if format not in FORMATS:
         raise ValueError(f"unknown problem format {format!r} (choose from {', '.join(FORMATS)})")
     path = problem_file(path)
     source = os.fspath(path)
     data, notes = read_yaml(path), []
-    if format == "auto":
-        names = [name for name in IMPORTERS if get_importer(name).detect(data)]
+    if format == "auto":  # a file naming one of our domains is ours: no importer is loaded to look at it
+        ours = isinstance(data, dict) and data.get("domain") in known_domains()
+        names = [] if ours else [name for name in IMPORTERS if get_importer(name).detect(data)]
     else:
         names = [format] if format in IMPORTERS else []
     if names:

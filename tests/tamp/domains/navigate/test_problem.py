@@ -68,3 +68,15 @@ def test_the_cli_reports_bad_input_in_one_line_with_exit_2(tmp_path):
     assert r.returncode == 2
     assert r.stderr.strip().count("\n") == 0 and "goal.investigate: unknown object 'dumpster'" in r.stderr
     assert "Traceback" not in r.stderr
+
+
+def test_loading_a_navigation_file_imports_neither_the_stacking_domain_nor_ompl():
+    """A file that names its domain is read as ours: no importer (the drake-tamp one lives in the stacking
+    domain, which imports the arm layer and OMPL) is loaded to look at it."""
+    import subprocess
+    import sys
+
+    code = ("import sys; from tamp import load_problem; p = load_problem('navigate'); "
+            "print(p.domain, 'tamp.domains.stack' in sys.modules, 'ompl' in sys.modules, 'tamp.arm' in sys.modules)")
+    r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
+    assert r.returncode == 0 and r.stdout.split() == ["navigate", "False", "False", "False"], r.stdout + r.stderr
