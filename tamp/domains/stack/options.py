@@ -15,12 +15,15 @@ that stands on a block. No block is placed on a box (a blocker).
 from __future__ import annotations
 
 from dataclasses import dataclass, replace
+from typing import TYPE_CHECKING
 
-import networkx as nx
 import numpy as np
 
 from ...state import ROOT_LABEL
 from .types import GoalSpec
+
+if TYPE_CHECKING:
+    import networkx as nx
 
 PICK_SUBACTIONS = ("align", "grasp", "close_gripper", "lift")
 PLACE_SUBACTIONS = ("align_with_stack", "add_to_stack", "open_gripper", "align_with_stack_again", "done")
@@ -194,9 +197,11 @@ def goal_text(goal: GoalSpec) -> str:
     return json.dumps({"on": [list(p) for p in goal.on], "any_stack": goal.any_stack, **extra})
 
 
-def option_graph(blocks: tuple[str, ...] | list[str], surfaces: tuple[str, ...] | list[str] = ()) -> nx.DiGraph:
+def option_graph(blocks: tuple[str, ...] | list[str], surfaces: tuple[str, ...] | list[str] = ()) -> "nx.DiGraph":
     """The labels as a graph: edges follow sub-actions within an option and the legal
     transitions between options (lift -> any place of that block; done -> any pick)."""
+    import networkx as nx  # 0.4 s to import: only the callers of the graph (datagen, docs) pay it
+
     g = nx.DiGraph()
     g.add_nodes_from(label_vocabulary(blocks, surfaces))
     for a in all_actions(blocks) + tuple(Action("place", b, t) for b in blocks for t in surfaces):
