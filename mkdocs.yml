@@ -13,16 +13,17 @@ nav:
   - Closed-loop execution: closed-loop.md
   - Robot export: robot_export.md
   - Learned models: learned-models.md
+  - Fine-tuning to your scenes: fine-tuning.md
   - Navigation: navigation.md
   - Benchmarks: benchmarks.md
   - API reference: api.md
   - Layout: layout.md
   - Architecture: ../ARCHITECTURE.md
   - Model cards:
-      - Stacking (default): ../learned/weights/MODEL_CARD.md
+      - Stacking, grid model: ../learned/weights/MODEL_CARD.md
       - Stacking evaluation: ../learned/weights/eval.md
       - Stacking, prompted: ../learned/weights/stack_prompted/MODEL_CARD.md
-      - Stacking, prompted, hue-augmented: ../learned/weights/stack_hue/MODEL_CARD.md
+      - Stacking (default), prompted, hue-augmented: ../learned/weights/stack_hue/MODEL_CARD.md
       - Prompted, stack_obstacle evaluation: ../learned/weights/stack_prompted/eval_obstacle.md
       - Prompted, stack_random evaluation: ../learned/weights/stack_prompted/eval_random.md
       - Hue-augmented, stack_obstacle evaluation: ../learned/weights/stack_hue/eval_obstacle.md
