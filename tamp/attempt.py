@@ -51,7 +51,13 @@ def recording(result: SolveResult, world: Any, state: Any = None) -> tuple[list,
     solve with no plan, the deepest attempt replayed by the domain's kinematic execution (the start alone if
     nothing refined), captioned as such."""
     if result.plan is not None:
-        caption = "" if result.success else f"FAILED: {result.reason}. This recording shows the run that failed"
+        if result.success:
+            v = result.verification or {}
+            how = "in physics" if v.get("kind") == "physics" else "by the kinematic rules"
+            caption = (f"{result.problem} (seed {result.seed}): SUCCESS, {len(result.plan.options)} options, "
+                       f"{result.plan.duration:.1f} s of motion, verified {how}; sampler {result.sampler}")
+        else:
+            caption = f"FAILED: {result.reason}. This recording shows the run that failed"
         return list(result.frames), caption
     state = world.initial_state() if state is None else state
     path = deepest_path(result.search)

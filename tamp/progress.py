@@ -32,8 +32,11 @@ class SearchProgress:
             if self.bar is None:
                 from tqdm import tqdm
 
-                self.bar = tqdm(total=budget, desc="search", unit="it", file=self.stream, leave=False)
-            self.bar.n = iteration
+                # its clock and rate count from the search's start, not from the bar's (it shows up seconds in:
+                # a bar of its own reads "00:00" and the iterations so far over no time, "463174.67it/s")
+                self.bar = tqdm(total=budget, desc="search", unit="it", file=self.stream, leave=False, smoothing=0)
+                self.bar.start_t = self.bar.last_print_t = self.bar._time() - (now - self.start)
+            self.bar.update(iteration - self.bar.n)
             self.bar.set_postfix(detail, refresh=True)
             return
         if self.last_line is None or now - self.last_line >= self.log_every_s:

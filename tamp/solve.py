@@ -147,7 +147,7 @@ def main(argv: list[str] | None = None) -> int:
         if args.html:
             viz.write_html(world, frames, args.html, title=caption)
             print(f"wrote {args.html}")
-            if caption:
+            if caption and not result.success:
                 print(f"note: {args.html}: {caption}", file=sys.stderr)
         if args.meshcat:
             url = viz.serve(world, frames)

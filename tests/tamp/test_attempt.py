@@ -99,5 +99,8 @@ def test_a_plan_that_failed_verification_records_its_failed_run_and_says_so():
                          frames)
     assert recording(failed, world=None) == (frames, "FAILED: in physics: red toppled. This recording shows the run "
                                                      "that failed")
-    passed = SolveResult("p", 0, "geometric", True, True, Plan((), ()), SearchStats(), "", frames)
-    assert recording(passed, world=None) == (frames, "")
+    passed = SolveResult("p", 0, "geometric", True, True, Plan((), ()), SearchStats(), "", frames,
+                         verification={"kind": "physics"})
+    # a successful run's page says what it shows (its <title> was "Drake MeshCat", and it had no caption)
+    assert recording(passed, world=None) == (frames, "p (seed 0): SUCCESS, 0 options, 0.0 s of motion, verified in "
+                                                     "physics; sampler geometric")
