@@ -161,6 +161,12 @@ def test_problems_from_before_surfaces_keep_their_symbolic_model():
         assert p.surface_names == () and not p.surfaces and "surfaces_in_play" not in p.extras
         assert options.label_vocabulary(p.possible_blocks, p.surface_names) == options.label_vocabulary(p.possible_blocks)
         assert "surfaces" not in scene_data(p)
+    # the label order the shipped grid model's 37 outputs are indexed by, as it was before surfaces
+    vocab = options.label_vocabulary(load_problem("stack_obstacle", 0).possible_blocks)
+    assert len(vocab) == 37 and vocab[:6] == ("none", "pick(red):align", "pick(red):grasp", "pick(red):close_gripper",
+                                               "pick(red):lift", "pick(blue):align")
+    assert vocab[16:19] == ("pick(green):lift", "place(on=red):align_with_stack", "place(on=red):add_to_stack")
+    assert vocab[-1] == "place(on=green):done" and not any("table" in label for label in vocab)
 
 
 def _solve(problem, verify="kinematic"):
@@ -225,7 +231,7 @@ def test_problems_from_before_surfaces_keep_their_plans(name):
         if e[0].startswith("place("):
             e[1][2] -= RECORDED_DROP - refine.GUARDED_DROP
         if e[0].endswith((":open_gripper", ":align_with_stack_again")):
-            e[3] = refine.release_opening(problem_spec.block(step.action.block))
+            e[3] = 0.06  # a 5 cm cube is let go at 6 cm (1 cm of play), no longer the full 8.5 cm
         turn = (np.subtract(g[2], e[2]) + np.pi) % (2 * np.pi) - np.pi  # rpy near +-pi may read either sign
         assert np.allclose(g[1], e[1], atol=2e-6) and np.allclose(turn, 0.0, atol=2e-6) and math.isclose(g[3], e[3])
 
