@@ -190,6 +190,12 @@ def _bare_name_exists(name: str) -> bool:
     return any(hasattr(importlib.import_module(m), name) for m in DRAKE)
 
 
+def signature_returns_a_type(text: str) -> bool:
+    """`(seed) -> GoalSampler`: a signature shape whose return type exists."""
+    returns = text.partition("->")[2].strip()
+    return bool(returns) and (_bare_name_exists(returns) or check_dotted(returns))
+
+
 def _method(text: str) -> bool:
     """`.name(args) -> Type` or `.attr`: what a returned object offers; the Type, if any, must exist."""
     returns = text.split("->", 1)[1].strip() if "->" in text else ""
@@ -220,8 +226,9 @@ def problems() -> list[str]:
             if not any(key in inspect.signature(fn).parameters for d in _domains().values()
                        for fn in vars(d).values() if callable(fn) and not isinstance(fn, type)):
                 wrong.append(f"`{text}`: no Domain callable takes {key!r}")
-        elif text.startswith("("):
-            continue  # a signature shape such as `(seed) -> GoalSampler`, checked below
+        elif text.startswith("("):  # a signature shape such as `(seed) -> GoalSampler`: its return type exists
+            if not signature_returns_a_type(text):
+                wrong.append(f"`{text}`: a signature whose return type does not exist")
         elif text.endswith(": LearnedHooks") or text.startswith("prompt: "):
             field, cls = (s.strip() for s in text.split(":"))
             if not check_dotted(f"domain.{field}") and field not in _fields(importlib.import_module(
@@ -276,9 +283,12 @@ def test_every_domain_field_is_in_the_table():
 
 
 def test_verification_is_a_json_key():
-    from tamp.solve import result_json  # noqa: F401  (the key is written there)
+    """The plan JSON a solve writes holds "verification" with what ran and what it found (read off the JSON)."""
+    from tamp.problem import load_problem
+    from tamp.solver import result_json, solve
 
-    assert '"verification"' in (ROOT / "tamp/solver.py").read_text()
+    doc = result_json(solve(load_problem("explicit_scene"), "geometric", seed=0, max_iterations=20))
+    assert doc["verification"]["kind"] == "kinematic" and doc["verification"]["verdict"] in ("verified", "failed")
 
 
 def test_vocabulary_starts_with_none():
@@ -299,4 +309,6 @@ def test_the_checker_catches_drift():
     assert not check_dotted("domain.no_such_field") and check_dotted("domain.learned.weights")
     assert not check_path("tamp/no_such.py") and check_path("stack/sim.py") and check_path("tamp/domains/<name>/")
     assert not _bare_name_exists("NoSuchThing")
+    assert signature_returns_a_type("(seed) -> GoalSampler") and not signature_returns_a_type("(seed) -> NoSuchSampler")
+    assert not signature_returns_a_type("(seed)")
     assert check_call("propose(obs, action, k)") == "" and check_call("propose(obs, k)")

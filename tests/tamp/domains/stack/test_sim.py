@@ -275,6 +275,26 @@ def test_a_run_whose_contact_solver_fails_is_repeated_at_half_the_time_step(solv
     assert res.success, res.reason
 
 
+def test_an_option_run_whose_contact_solver_fails_is_repeated_at_half_the_time_step_and_its_outcome_stands(solved,
+                                                                                                         monkeypatch):
+    """simulate_option, as simulate: one divergence, then the option runs at half the step and its state is the
+    finer run's (the pick holds its block)."""
+    problem, plan, world = solved
+    seen: list = []
+    _diverge(monkeypatch, {sim.TIME_STEP}, seen)
+    first = Plan(plan.options[:1], tuple(s for s in plan.steps if s.action == plan.options[0]))
+    run = sim.simulate_option(problem, first, world.initial_state(), record=False)
+    assert seen == [sim.TIME_STEP, sim.TIME_STEP / 2]
+    assert run.reason == "" and run.state.held == plan.options[0].block
+
+
+def test_the_settle_ends_once_every_block_is_at_rest(solved):
+    """A scene at rest settles for the least time (SETTLE_MIN_S), not the whole SETTLE_S."""
+    problem, _, world = solved
+    res = sim.simulate(problem, Plan((), ()), world.initial_state(), record=False)
+    assert sim.SETTLE_MIN_S - 0.05 <= res.sim_time_s <= sim.SETTLE_MIN_S + 0.6 < sim.SETTLE_S
+
+
 def test_a_run_whose_contact_solver_fails_again_is_not_verified_and_says_where(solved, monkeypatch):
     """Failing at half the step too, the plan is not verified, the reason naming the time, the sub-action and the
     step; the closed loop's option run says its outcome is unknown and still returns the state where it failed."""
