@@ -59,6 +59,12 @@ def recording(result: SolveResult, world: Any, state: Any = None) -> tuple[list,
         else:
             caption = f"FAILED: {result.reason}. This recording shows the run that failed"
         return list(result.frames), caption
+    collided = colliding_attempt(result)
+    if collided is not None:
+        option, (at, pairs) = collided
+        shown = ", ".join(f"{a} with {b}" for a, b in pairs[:4]) + (", ..." if len(pairs) > 4 else "")
+        return [(0.0, at)], (f"FAILED: {result.reason}. This recording shows {option}'s goal in collision, the "
+                             f"colliding bodies in red: {shown}")
     state = world.initial_state() if state is None else state
     path = deepest_path(result.search)
     frames = [(0.0, state)]
@@ -67,6 +73,26 @@ def recording(result: SolveResult, world: Any, state: Any = None) -> tuple[list,
         steps = tuple(domain.timed(s, world) for _, c in path for s in c.refinement.steps)
         frames = domain.execute(world, state, Plan(tuple(e.action for e, _ in path), steps)).frames or frames
     return frames, attempted_caption(result, path)
+
+
+def colliding_attempt(result: SolveResult) -> tuple[str, tuple] | None:
+    """(option, (WorldState, pairs)) of a failed solve whose bottleneck option was refused for a goal in collision
+    (its top rule), as MoveIt shows a colliding goal; None otherwise (a found plan, another rule)."""
+    d = result.diagnosis
+    if result.plan is not None or d is None or not getattr(d, "collisions", None):
+        return None
+    worst = d.bottlenecks(1)
+    if not worst or worst[0][0] not in d.collisions or worst[0][1].top_kinds(1)[0][0] != "goal_collision":
+        return None
+    return worst[0][0], d.collisions[worst[0][0]]
+
+
+def colliding_bodies(result: SolveResult) -> frozenset[str]:
+    """The body names a failure recording colours (the pairs of `colliding_attempt`; a held block by its name)."""
+    found = colliding_attempt(result)
+    if found is None:
+        return frozenset()
+    return frozenset(name.removeprefix("held ") for pair in found[1][1] for name in pair)
 
 
 def imagine_rows(search: Any) -> tuple[list[dict], str]:

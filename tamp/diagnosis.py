@@ -49,6 +49,8 @@ class Diagnosis:
     advice: list[str] = field(default_factory=list)  # what to try instead (a failed learned solve's scene differences)
     # a failed search's orderings: {"deepest": its longest run of refined options, "never_reached": goal facts}
     search: dict | None = None
+    # option -> (WorldState, ((body, body), ...)): its first goal in collision, for a recording that shows it
+    collisions: dict = field(default_factory=dict, repr=False)
 
     def record(self, action: Any, ok: bool, kind: str = "", reason: str = "", stage: str = "",
                state: Any = None) -> None:
@@ -138,6 +140,9 @@ class RecordingRefiner:
         ref = self.inner.refine(state, action, proposal)
         self.diagnosis.record(action, ref.ok, getattr(ref, "kind", ""), getattr(ref, "reason", ""),
                               getattr(ref, "stage", ""), state)
+        collision = getattr(ref, "collision", None)
+        if collision is not None:
+            self.diagnosis.collisions.setdefault(str(action), collision)
         return ref
 
     def __getattr__(self, name: str) -> Any:  # the inner refiner's other attributes (stats, world, ...)

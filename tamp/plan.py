@@ -49,6 +49,8 @@ class Refinement:
     end_state: WorldState | None = None
     kind: str = ""  # the rule that rejected it (e.g. "ik", "grasp_offset"), counted by tamp.diagnosis
     stage: str = ""  # the sub-action label where it failed
+    # a goal in collision: (the state at its least-colliding configuration, the body pairs in contact there)
+    collision: tuple | None = None
 
 
 @dataclass(frozen=True)

@@ -141,11 +141,11 @@ def main(argv: list[str] | None = None) -> int:
         print(f"wrote {args.json}")
     if args.html or args.meshcat:
         from . import viz
-        from .attempt import recording
+        from .attempt import colliding_bodies, recording
 
         frames, caption = recording(result, world)  # a failed solve: what it attempted, and it says so
         if args.html:
-            viz.write_html(world, frames, args.html, title=caption)
+            viz.write_html(world, frames, args.html, title=caption, highlight=colliding_bodies(result))
             print(f"wrote {args.html}")
             if caption and not result.success:
                 print(f"note: {args.html}: {caption}", file=sys.stderr)

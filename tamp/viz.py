@@ -40,6 +40,7 @@ class Marker:
 
 MARKER_S = 1.5  # s a marker's sphere stays visible
 MARKER_RGBA = (0.9, 0.1, 0.1, 0.8)
+HIGHLIGHT_RGBA = (1.0, 0.05, 0.05, 1.0)  # the bodies of a collision a failure recording shows
 
 
 @dataclass(frozen=True)
@@ -69,8 +70,9 @@ def set_default_camera(meshcat: Meshcat, world=None) -> None:
     meshcat.SetProperty("/Grid", "visible", False)
 
 
-def _add_geometry(meshcat: Meshcat, world) -> list[_BodyGeometry]:
-    """Set every illustration geometry of the world as a Meshcat object under its body's folder."""
+def _add_geometry(meshcat: Meshcat, world, highlight: frozenset[str] = frozenset()) -> list[_BodyGeometry]:
+    """Set every illustration geometry of the world as a Meshcat object under its body's folder; the bodies named
+    in `highlight` in red (a collision's bodies)."""
     plant = world.plant
     inspector = world.diagram.scene_graph().model_inspector()
     bodies: dict[int, _BodyGeometry] = {}
@@ -89,6 +91,8 @@ def _add_geometry(meshcat: Meshcat, world) -> list[_BodyGeometry]:
         counts[folder] = i + 1
         props = inspector.GetIllustrationProperties(gid)
         rgba = props.GetPropertyOrDefault("phong", "diffuse", Rgba(*DEFAULT_RGBA)) if props else Rgba(*DEFAULT_RGBA)
+        if body.name() in highlight:
+            rgba = Rgba(*HIGHLIGHT_RGBA)
         path = f"{folder}/geometry_{i}"
         meshcat.SetObject(path, inspector.GetShape(gid), rgba)
         meshcat.SetTransform(path, inspector.GetPoseInFrame(gid))
@@ -108,9 +112,9 @@ class _Poser:
         return [plant.EvalBodyPoseInWorld(self.context, b.body) for b in bodies]
 
 
-def _draw(meshcat: Meshcat, world, state: WorldState) -> list[_BodyGeometry]:
+def _draw(meshcat: Meshcat, world, state: WorldState, highlight: frozenset[str] = frozenset()) -> list[_BodyGeometry]:
     meshcat.Delete(ROOT)
-    bodies = _add_geometry(meshcat, world)
+    bodies = _add_geometry(meshcat, world, highlight)
     for b, X in zip(bodies, _Poser(world).poses(state, bodies)):
         meshcat.SetTransform(b.path, X)
     set_default_camera(meshcat, world)
@@ -142,7 +146,7 @@ def resample(frames: list[Frame], fps: float = 30.0) -> list[int]:
 
 
 def animate(meshcat: Meshcat, world, frames: list[Frame], fps: float = 30, *, loop: bool = True,
-            markers: list[Marker] = ()) -> None:
+            markers: list[Marker] = (), highlight: frozenset[str] = frozenset()) -> None:
     """Draw the world and set a Meshcat animation of the playback, resampled at fps holding the latest frame.
 
     It plays on load; with `loop` it repeats, otherwise it plays once and stays on the last frame.
@@ -150,7 +154,7 @@ def animate(meshcat: Meshcat, world, frames: list[Frame], fps: float = 30, *, lo
     if fps <= 0:
         raise ValueError(f"fps must be positive, got {fps}")
     ticks = resample(frames, fps)  # validates the frames
-    bodies = _draw(meshcat, world, frames[0][1])
+    bodies = _draw(meshcat, world, frames[0][1], frozenset(highlight))
     poser = _Poser(world)
     cache: dict[int, list[RigidTransform]] = {}
     animation = MeshcatAnimation(frames_per_second=float(fps))
@@ -217,15 +221,16 @@ def _caption(markers: list[Marker], title: str = "") -> str:
 
 
 def write_html(world, frames: list[Frame], path: str | os.PathLike, fps: float = 30, *,
-               loop: bool = True, markers: list[Marker] = (), title: str = "") -> Path:
+               loop: bool = True, markers: list[Marker] = (), title: str = "",
+               highlight: frozenset[str] = frozenset()) -> Path:
     """Write a self-contained HTML file that plays the playback offline (atomically); returns its path.
     `markers`: events (e.g. re-plans) shown as red spheres and listed in a caption; `title`: a caption line
-    (e.g. that the run failed, and why) and the page's <title>."""
+    (e.g. that the run failed, and why) and the page's <title>; `highlight`: bodies drawn red (a collision's)."""
     import html
 
     path = Path(path)
     meshcat = make_meshcat()
-    animate(meshcat, world, frames, fps, loop=loop, markers=markers)
+    animate(meshcat, world, frames, fps, loop=loop, markers=markers, highlight=highlight)
     page = meshcat.StaticHtml()
     if markers or title:
         page = page.replace("<body>", "<body>" + _caption(markers, title), 1)

@@ -56,6 +56,18 @@ def colliding_summary(world, configurations, state, most: int = 3) -> str:
     return ": " + ", ".join(f"{a} with {b} ({c} of {n})" for (a, b), c in top) + more
 
 
+def colliding_example(world, configurations, state):
+    """(the state at the configuration of `configurations` with the fewest bodies in contact, those pairs), for a
+    failure recording that shows the collision; None where the world cannot name the pairs."""
+    pairs_of = getattr(world, "colliding_pairs", None)
+    if not callable(pairs_of) or len(configurations) == 0:
+        return None
+    from dataclasses import replace
+
+    q, pairs = min(((q, pairs_of(q, state)) for q in configurations), key=lambda qp: len(qp[1]))
+    return replace(state, q=np.asarray(q, float)), tuple(pairs)
+
+
 class MotionPlanner:
     """Plans certified joint paths in a World: OMPL search, Drake collision checks, certification.
 
@@ -134,8 +146,10 @@ class MotionPlanner:
             if not _is_pose(goal) or "outside" in str(e):
                 raise
             n = len(goals)
-            raise GoalInCollision(f"goal in collision: all {n} IK solution{'s' if n > 1 else ''} "
-                                  f"of the target pose collide{colliding_summary(w, goals, state)}") from None
+            err = GoalInCollision(f"goal in collision: all {n} IK solution{'s' if n > 1 else ''} "
+                                  f"of the target pose collide{colliding_summary(w, goals, state)}")
+            err.collision = colliding_example(w, goals, state)
+            raise err from None
 
     def _edge_fn(self, state: "WorldState"):
         w = self.world

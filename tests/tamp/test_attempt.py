@@ -33,11 +33,30 @@ def test_the_deepest_attempt_of_a_failed_search_is_the_pick_that_refined(boxed_f
     result, world = boxed_failure
     path = deepest_path(result.search)
     assert [str(e.action) for e, _ in path] == ["pick(red)"] and all(c.refinement.ok for _, c in path)
-    frames, caption = recording(result, world)
+    collisions, result.diagnosis.collisions = result.diagnosis.collisions, {}  # as a failure of another rule
+    try:
+        frames, caption = recording(result, world)
+    finally:
+        result.diagnosis.collisions = collisions
     assert caption.startswith(f"FAILED: {result.reason}. This recording shows the deepest attempt: pick(red) refined")
     assert "tried next: place(red,on=blue) (0 of" in caption
     assert len(frames) > 10 and frames[-1][1].held == "red"  # the replayed pick ends holding red
     assert all(b >= a for (a, _), (b, _) in zip(frames, frames[1:]))
+
+
+def test_a_failure_for_goals_in_collision_records_the_colliding_attempt_with_its_bodies_in_red(boxed_failure):
+    """As MoveIt shows a colliding goal: the recording is the bottleneck option's goal configuration, and the
+    bodies in contact there (the gripper, blue's walls) are the ones coloured."""
+    from tamp.attempt import colliding_bodies
+
+    result, world = boxed_failure
+    frames, caption = recording(result, world)
+    option = result.diagnosis.bottlenecks(1)[0][0]
+    assert len(frames) == 1 and not world.collision_free(frames[0][1].q, frames[0][1])
+    assert caption.startswith(f"FAILED: {result.reason}. This recording shows {option}'s goal in collision")
+    bodies = colliding_bodies(result)
+    assert {"wall_n", "wall_s"} <= bodies and bodies & {"gripper_palm", "left_finger", "right_finger"}
+    assert all(name in bodies for pair in world.colliding_pairs(frames[0][1].q, frames[0][1]) for name in pair)
 
 
 def test_the_imagine_rows_of_a_failed_search_show_its_attempted_steps(boxed_failure):
@@ -83,12 +102,12 @@ def test_the_html_of_a_failed_solve_is_written_and_says_so(tmp_path):
     path, html = tmp_path / "boxed.yaml", tmp_path / "boxed.html"
     path.write_text(BOXED)
     r = subprocess.run([sys.executable, "-m", "tamp.solve", str(path), "--sampler", "geometric", "--iterations", "40",
-                        "--html", str(html)], cwd=ROOT, capture_output=True, text=True, timeout=240)
+                        "-q", "--html", str(html)], cwd=ROOT, capture_output=True, text=True, timeout=240)
     assert r.returncode == 1 and f"wrote {html}" in r.stdout, r.stdout + r.stderr
     note = r.stderr.strip()
-    assert note.startswith(f"note: {html}: FAILED: no plan") and "the deepest attempt: pick(red)" in note
+    assert note.startswith(f"note: {html}: FAILED: no plan") and "goal in collision, the colliding bodies in red" in note
     page = html.read_text()
-    assert "<title>FAILED: no plan" in page and 'id="tamp-caption"' in page and "the deepest attempt" in page
+    assert "<title>FAILED: no plan" in page and 'id="tamp-caption"' in page and "the colliding bodies in red" in page
 
 
 def test_a_plan_that_failed_verification_records_its_failed_run_and_says_so():

@@ -122,3 +122,29 @@ def test_resample_holds_the_latest_frame(playback):
         viz.resample(frames[::-1])
     with pytest.raises(ValueError):
         viz.resample([])
+
+
+class _RecordingMeshcat:
+    """Records what is drawn: {path: rgba} of every object set."""
+
+    def __init__(self) -> None:
+        self.colours: dict[str, tuple] = {}
+
+    def SetObject(self, path, shape, rgba) -> None:  # noqa: N802 - Meshcat's name
+        self.colours[path] = (rgba.r(), rgba.g(), rgba.b(), rgba.a())
+
+    def SetTransform(self, path, X) -> None:  # noqa: N802
+        pass
+
+
+def test_highlighted_bodies_are_drawn_red_and_the_others_in_their_own_colour(stack_world):
+    """A collision's bodies (here a finger and the obstacle) are drawn HIGHLIGHT_RGBA; every other body keeps its
+    colour (a block its own)."""
+    meshcat = _RecordingMeshcat()
+    viz._add_geometry(meshcat, stack_world, frozenset({"left_finger", "obstacle"}))
+    red = {p for p, c in meshcat.colours.items() if c == viz.HIGHLIGHT_RGBA}
+    assert red and all("/left_finger/" in p or "/obstacle/" in p for p in red)
+    assert any("/left_finger/" in p for p in red) and any("/obstacle/" in p for p in red)
+    plain = _RecordingMeshcat()
+    viz._add_geometry(plain, stack_world)
+    assert not any(c == viz.HIGHLIGHT_RGBA for c in plain.colours.values()) and len(plain.colours) == len(meshcat.colours)

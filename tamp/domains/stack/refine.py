@@ -141,7 +141,8 @@ class OptionRefiner:
                 return self._pick(state, action, proposal)
             return self._place(state, action, proposal)
         except motion.MotionError as err:
-            return Refinement(False, f"{action}: {err}", kind=err.kind, stage=self._stage)
+            return Refinement(False, f"{action}: {err}", kind=err.kind, stage=self._stage,
+                              collision=getattr(err, "collision", None))
 
     def _failed(self, a: Action, out: physics.Outcome) -> Refinement:
         return Refinement(False, f"{a}: {out.reason}", kind=out.kind, stage=self._stage)
