@@ -15,6 +15,14 @@ from .protocol import GoalProposal, Truth
 from .state import Observation
 
 
+def check_parts(parts, problem: Any) -> None:
+    """Let each part of a sampler made of parts refuse the problem (its optional `check_problem`)."""
+    for part in parts:
+        check = getattr(part, "check_problem", None)
+        if callable(check):
+            check(problem)
+
+
 class CompositeSampler:
     """`propose` from `proposer`; `prior` and `value` from `scorer`."""
 
@@ -43,10 +51,7 @@ class CompositeSampler:
 
     def check_problem(self, problem: Any) -> None:
         """Either part may refuse the problem (the learned sampler: objects its weights do not know)."""
-        for part in (self.proposer, self.scorer):
-            check = getattr(part, "check_problem", None)
-            if callable(check):
-                check(problem)
+        check_parts((self.proposer, self.scorer), problem)
 
 
 class CoverSampler:
@@ -92,10 +97,7 @@ class CoverSampler:
 
     def check_problem(self, problem: Any) -> None:
         """Either part may refuse the problem."""
-        for part in (self.primary, self.fallback):
-            check = getattr(part, "check_problem", None)
-            if callable(check):
-                check(problem)
+        check_parts((self.primary, self.fallback), problem)
 
     def __getattr__(self, name: str) -> Any:  # the primary's own calls (scene_differences, source, imagine, ...)
         if name in ("primary", "fallback", "covers"):
