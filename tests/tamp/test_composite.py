@@ -69,3 +69,49 @@ def test_the_heuristic_baseline_solves_a_stacking_problem():
     r = solve(load_problem("stack_obstacle", seed=1), "heuristic", seed=1, plan_time_limit_s=60)
     assert r.success, r.reason
     assert r.sampler == "heuristic"
+
+
+class _Primary:
+    """Proposes for the option "mine" only, never reads the truth."""
+
+    ranked = True
+
+    def propose(self, obs, action, k, skip=0):
+        return [f"primary:{action}:{skip}"] * k
+
+    def prior(self, obs):
+        return {"mine": 1.0}
+
+    def value(self, obs):
+        return 0.25
+
+
+class _Fallback:
+    needs_truth = True
+
+    def __init__(self) -> None:
+        self.truths = []
+
+    def propose(self, obs, action, k, truth=None):
+        self.truths.append(truth)
+        return [f"fallback:{action}"] * k
+
+    def prior(self, obs):
+        return {}
+
+    def value(self, obs):
+        return 0.9
+
+
+def test_a_cover_sampler_hands_the_options_its_primary_cannot_propose_to_the_fallback_alone():
+    from tamp.composite import CoverSampler
+
+    fallback = _Fallback()
+    s = CoverSampler(_Primary(), fallback, covers=lambda a: a == "mine")
+    assert s.needs_truth and s.ranked  # the search passes the truth: only the fallback gets it
+    assert s.propose("obs", "mine", 2, truth="T", skip=3) == ["primary:mine:3"] * 2 and fallback.truths == []
+    assert s.propose("obs", "table", 1, truth="T") == ["fallback:table"] and fallback.truths == ["T"]
+    both = s.propose_many("obs", ["table", "mine"], 1, truth="T")
+    assert list(both) == ["table", "mine"] and both["mine"] == ["primary:mine:0"] and both["table"] == ["fallback:table"]
+    assert s.prior("obs") == {"mine": 1.0} and s.value("obs") == 0.25  # the primary's, not the fallback's
+    assert s.fallback_options == {"table"}
