@@ -25,10 +25,8 @@ from .fileio import unwritable_reason, write_text_atomic
 from .problem import import_notes, load_problem
 from .registry import FORMATS, domain_of
 from .search import SEARCHES, SearchConfig, check_search
-# The library call and its helpers (tamp/solver.py), importable from here as before.
-from .solver import (DEFAULT_SAMPLER, DEFAULT_VERIFY, SAMPLERS, VERIFY, check_sampler, check_weights_sampler,  # noqa: F401
-                     default_sampler_name, learned_advice, make_sampler, result_json, sampler_for_problem, solve,
-                     summary, verify_plan, write_scene)
+from .solver import (DEFAULT_SAMPLER, DEFAULT_VERIFY, SAMPLERS, VERIFY, check_weights_sampler, default_sampler_name,
+                     make_sampler, result_json, sampler_for_problem, solve, summary, write_scene)
 
 
 def weights_help() -> str:
@@ -120,8 +118,9 @@ def main(argv: list[str] | None = None) -> int:
     if args.execute:  # option by option with execution noise (tamp/closed_loop.py)
         sampler = sampler_for_problem(name, problem, args.seed, weights=args.weights)
         return closed_loop.run_cli(args, problem, world, sampler, name)
-    chosen = name if args.weights is None else make_sampler(name, args.seed, problem.domain, bool(args.imagine),
-                                                              args.weights)
+    # a name solve() resolves (sampler_for_problem), or with --weights the sampler built here the same way
+    chosen = name if args.weights is None else sampler_for_problem(name, problem, args.seed, bool(args.imagine),
+                                                                     args.weights)
     from .progress import SearchProgress
 
     result = solve(problem, chosen, seed=args.seed, plan_time_limit_s=args.time_limit, max_iterations=args.iterations,

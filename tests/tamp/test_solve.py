@@ -472,3 +472,13 @@ def test_the_default_search_is_chosen_by_the_problem_and_said():
     assert result.success and result.search_name == "pddl"
     text = summary(result)
     assert "note: --search auto chose pddl" in text and "iterations of pddl" in text and "MCTS" not in text
+
+
+def test_named_weights_plan_a_goal_on_the_table_as_the_default_does(tmp_path):
+    """--weights built its sampler apart from solve() and skipped the rule for untrained options: the table's
+    places got no proposals. One constructor serves both."""
+    path = tmp_path / "scene.yaml"
+    path.write_text(textwrap.dedent(TABLE_GOAL))
+    r = run_cli(path, "--weights", "stack_hue", "--iterations", "60", "-q", "--verify", "kinematic", "--search", "mcts")
+    assert r.returncode == 0, r.stdout + r.stderr
+    assert "were not trained on placing on table" in r.stderr and "Traceback" not in r.stderr
