@@ -17,7 +17,9 @@ def test_the_shipped_weights_have_names():
     assert shipped_names() == ("default", "navigate", "stack", "stack_hue", "stack_prompted")
     assert resolve_weights("stack_prompted") == WEIGHTS_DIR / "stack_prompted" / "model.pt"
     assert resolve_weights("navigate.pt") == WEIGHTS_DIR / "navigate" / "model.pt"
-    assert resolve_weights("stack") == resolve_weights("default") == resolve_weights(None) == WEIGHTS_DIR / "model.pt"
+    assert resolve_weights("stack") == WEIGHTS_DIR / "model.pt"  # the grid model, by name
+    # the stacking default is the colour-agnostic stack_hue (since 2026-12-25)
+    assert resolve_weights("default") == resolve_weights(None) == WEIGHTS_DIR / "stack_hue" / "model.pt"
     assert resolve_weights("default", domain="navigate") == WEIGHTS_DIR / "navigate" / "model.pt"
 
 
