@@ -222,7 +222,7 @@ def with_reruns(rows: list[dict], reruns: list[list[dict]]) -> tuple[list[dict],
 def run_one(path: Path, set_name: str, sampler: str, search: str, time_limit: float, seed: int) -> dict:
     """Load, plan and verify one problem file: its row."""
     from tamp.problem import ProblemError, load_problem
-    from tamp.schema import read_yaml
+    from tamp.yaml_read import read_yaml
     from tamp.cli import UserError
     import tamp.solver
 
@@ -273,7 +273,7 @@ def recount(row: dict, path: Path) -> dict:
     """The row with `imported_fields` derived again, so that a report counts every row by the current import
     rule, whenever it was planned."""
     from tamp.problem import ProblemError
-    from tamp.schema import read_yaml
+    from tamp.yaml_read import read_yaml
 
     try:
         return {**row, **imported_fields(read_yaml(path), path)}

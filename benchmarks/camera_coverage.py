@@ -28,7 +28,7 @@ BLOCK_EDGE_M = 0.045
 def coverage(problem) -> tuple[int, int, list[float], float]:
     """(objects, objects whose centre the camera's image holds, block edge in pixels of each seen, the side of
     the square around the base that holds every table's top)."""
-    from tamp.domains.stack.samplers import _corners
+    from tamp.domains.stack.footprints import box_corners
     from tamp.scene import project_to_image
 
     cam = problem.camera
@@ -39,7 +39,7 @@ def coverage(problem) -> tuple[int, int, list[float], float]:
         if 0 <= u < cam.width and 0 <= v < cam.height:
             seen += 1
             edges.append(float(np.hypot(u1 - u, v1 - v)))
-    corners = (np.concatenate([_corners(s.center_xy, s.yaw, s.size[:2]) for s in problem.surfaces])
+    corners = (np.concatenate([box_corners(s.center_xy, s.yaw, s.size[:2]) for s in problem.surfaces])
                if problem.surfaces else np.zeros((1, 2)))
     side = 2 * float(np.abs(corners).max())
     return len(problem.blocks), seen, edges, side

@@ -19,6 +19,7 @@ from solve import geometric_plan  # benchmarks/solve.py (this script's folder is
 
 from tamp.cli import run_main
 from tamp.domains.stack import sim
+from tamp.domains.stack.sim_build import timeline
 
 
 def _corners(half: np.ndarray) -> np.ndarray:
@@ -34,7 +35,7 @@ def measure(path: str, seed: int = 0, search: str = "pddl") -> dict | None:
     if not result.success:
         return None
     plan = result.plan
-    arm, _, windows, _ = sim._timeline(plan, np.asarray(problem.start_q, float), float(problem.start_gripper), {})
+    arm, _, windows, _ = timeline(plan, np.asarray(problem.start_q, float), float(problem.start_gripper), {})
     steps: dict[str, list] = {}
     contacts = sim._Run.contacts
 

@@ -15,6 +15,7 @@ import numpy as np
 
 from tamp.cli import run_main
 from tamp.domains.stack import sim
+from tamp.domains.stack.sim_build import bystanders
 from tamp.problem import load_problem
 
 
@@ -29,7 +30,7 @@ def measure(path: str, seed: int, repeats: int) -> dict | None:
     if not result.success:
         return None
     poses = world.initial_state().object_poses
-    welded = sim.bystanders(problem, result.plan, {b.name: poses[b.name] for b in problem.blocks})
+    welded = bystanders(problem, result.plan, {b.name: poses[b.name] for b in problem.blocks})
     walls = {True: [], False: []}
     verdicts = {}
     for _ in range(repeats):

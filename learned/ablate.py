@@ -21,8 +21,9 @@ from typing import Any, Mapping, Sequence
 from tamp.cli import run_main
 from tamp.fileio import write_text_atomic
 
-from .evaluate import METRICS, evaluate
-from .evaluate import format_metric as _f
+from .eval_metrics import METRICS
+from .eval_report import format_metric as _f
+from .evaluate import evaluate
 from .train import train
 from .train_config import TrainConfig, build_config, parse_overrides
 from .train_data import open_data

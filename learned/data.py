@@ -23,9 +23,9 @@ from tamp.types import CameraSpec
 
 from .migrate import recorded_domain
 from .pose import encoding_for
-from .prompted_data import MAX_OPTIONS, PromptedDataset, prompted, prompted_columns  # noqa: F401 - re-exported
-from .views import (VIEW_SLOTS, _to_pixels, column_feet, keep_some, object_names, object_views,  # noqa: F401
-                    reference_index, reference_object, reference_pixels, reference_yaws)
+from .prompted_data import PromptedDataset, prompted_columns
+from .views import (VIEW_SLOTS, column_feet, keep_some, object_names, object_views, reference_index, reference_pixels,
+                    reference_yaws, to_pixels)
 
 
 def is_heldout(trial_seed: int, fraction: float) -> bool:
@@ -88,7 +88,7 @@ def load_shard(path: Path, split: str, holdout: float, vocab: tuple[str, ...] | 
         bpx, byaw, bvalid, bxyz = object_views(poses[s], camera, hooks)
         bpx, byaw, bvalid, bxyz = keep_some(bpx, byaw, bvalid, VIEW_SLOTS,
                                             zlib.crc32("/".join(Path(path).parts[-2:]).encode()), bxyz)
-        foot = _to_pixels(camera, column_feet(poses[s], reference_index(labels, vocab), hooks))
+        foot = to_pixels(camera, column_feet(poses[s], reference_index(labels, vocab), hooks))
         extra = {"ref_px": px, "ref_valid": valid, "ref_xyz": xyz, "ref_foot_px": foot.astype(np.float32),
                  "ref_yaw": reference_yaws(poses[s], labels, vocab),
                  "blocks_px": bpx, "blocks_yaw": byaw, "blocks_valid": bvalid, "blocks_xyz": bxyz}

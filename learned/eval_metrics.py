@@ -10,7 +10,7 @@ import numpy as np
 from tamp.datagen.layouts import dataset_problem, shares_layout, training_layouts
 from tamp.datagen.store import Dataset
 from tamp.problem import problem_from_dict
-from tamp.schema import read_yaml
+from tamp.yaml_read import read_yaml
 
 from .metrics import expected_calibration_error, reliability_bins, roc_auc
 
@@ -98,7 +98,7 @@ def option_start_labels(vocab: Sequence[str]) -> set[int]:
     return out
 
 
-def _yaw_errors(out: dict, b: dict, cfg) -> np.ndarray:
+def yaw_errors(out: dict, b: dict, cfg) -> np.ndarray:
     """The object-yaw head's error (deg, modulo the object's symmetry) per frame; NaN without the head."""
     bs = b["image"].shape[0]
     if out.get("yaw") is None or "ref_yaw" not in b:

@@ -42,18 +42,16 @@ from tamp.fileio import write_text_atomic
 
 from .checkpoint import load_model_file
 from .data import FrameStream, dataset_domain, model_inputs, model_targets
-# the metric table and summary (eval_metrics), the written report (eval_report); also importable from here
-from .eval_metrics import (HEAD_METRICS, METRICS, RAISED_METRICS, RAISED_PX, _yaw_errors,  # noqa: F401
-                           layout_metrics, option_start_labels, summarize)
-from .eval_report import format_metric, plot_imagined, plot_reliability, write_markdown  # noqa: F401
+# the metric table and summary (eval_metrics), the written report (eval_report)
+from .eval_metrics import RAISED_PX, layout_metrics, option_start_labels, summarize, yaw_errors
+from .eval_report import format_metric, plot_imagined, plot_reliability, write_markdown
 from .loss import changed_pixels, hypothesis_costs
 from .metrics import hypothesis_errors
 from .model import GoalPredictor
 from .train_config import resolve_device
 from .train_data import open_training_data, to_device
 
-__all__ = ["evaluate", "load_run", "summarize", "write_markdown", "plot_imagined", "plot_reliability", "main",
-           "METRICS"]
+__all__ = ["evaluate", "load_run", "summarize", "write_markdown", "plot_imagined", "plot_reliability", "main"]
 
 
 def load_run(run_dir: str | os.PathLike, map_location: str | torch.device = "cpu") -> tuple[GoalPredictor, dict]:
@@ -116,7 +114,7 @@ def evaluate(run_dir: str | os.PathLike, data_dir: str | os.PathLike | Dataset, 
             acc["prior_correct"].append(np.where(success & (b["prior_valid"].numpy() > 0.5), pred == 0, np.nan))
         else:
             acc["prior_correct"].append(np.where(success, pred == b["action"].numpy(), np.nan))
-        acc["yaw_err_deg"].append(_yaw_errors(out, b, cfg))
+        acc["yaw_err_deg"].append(yaw_errors(out, b, cfg))
         xyz = o["arm"][..., :3]  # how far apart the hypotheses are: the largest pairwise distance (cm)
         acc["spread_cm"].append(100.0 * np.linalg.norm(xyz[:, :, None] - xyz[:, None], axis=-1).max((1, 2)))
         changed = changed_pixels(b["image"], b["goal_image"]).numpy()[:, None]            # (B,1,H,W)

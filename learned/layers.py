@@ -12,7 +12,7 @@ from torch import Tensor, nn
 from .config import ModelConfig
 
 __all__ = ["ConvBlock", "SpatialSoftArgmax", "Encoder", "TargetLocator", "Transform", "ObjectYaw", "ObjectHeight",
-           "Decoder"]
+           "Decoder", "mlp_head"]
 
 
 def _norm(kind: str, channels: int) -> nn.Module:
@@ -219,7 +219,7 @@ class ObjectYaw(nn.Module):
         self.step = 2.0 / (cfg.image_size - 1)  # one pixel in the soft-argmax's [-1, 1] coordinates
         self.conv = nn.Sequential(nn.Conv2d(f, 16, 3, padding=1), nn.ReLU(inplace=True),
                                   nn.Conv2d(16, 16, 3, stride=2, padding=1), nn.ReLU(inplace=True))
-        self.out = _head(16 * 5 * 5, cfg.head_dim, 2)
+        self.out = mlp_head(16 * 5 * 5, cfg.head_dim, 2)
 
     def crop(self, f_full: Tensor, where: Tensor) -> Tensor:
         """(B, C, 9, 9): the features around each pixel `where` (B, 2) (x, y in the soft-argmax's [-1, 1],
@@ -252,7 +252,7 @@ class ObjectHeight(ObjectYaw):
 
     def __init__(self, cfg: ModelConfig):
         super().__init__(cfg)
-        self.out = _head(16 * 5 * 5, cfg.head_dim, 1)
+        self.out = mlp_head(16 * 5 * 5, cfg.head_dim, 1)
 
 
 class _SkipFuse(nn.Module):
@@ -346,5 +346,6 @@ class Decoder(nn.Module):
                 "label_logits": self.label(t).view(b, n, -1)}
 
 
-def _head(d_in: int, d_hidden: int, d_out: int) -> nn.Sequential:
+def mlp_head(d_in: int, d_hidden: int, d_out: int) -> nn.Sequential:
+    """A two-layer perceptron (Linear, ReLU, Linear): the network's small heads."""
     return nn.Sequential(nn.Linear(d_in, d_hidden), nn.ReLU(inplace=True), nn.Linear(d_hidden, d_out))

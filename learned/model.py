@@ -28,8 +28,7 @@ from tamp.types import CameraSpec
 
 from .camera_ray import CameraRay
 from .config import ModelConfig, get_config
-from .layers import (ConvBlock, Decoder, Encoder, ObjectHeight, ObjectYaw, SpatialSoftArgmax,  # noqa: F401 - re-exported
-                     TargetLocator, Transform, _head)
+from .layers import Decoder, Encoder, ObjectHeight, ObjectYaw, TargetLocator, Transform, mlp_head
 
 # Inference at rest levels (`GoalPredictor.imagine` with `levels`): a located object's height is read as the
 # LEVEL_CHOICES levels nearest the height head's reading, each weighted by a Gaussian of LEVEL_SIGMA_M around it.
@@ -43,8 +42,7 @@ LEVEL_SIGMA_M = 0.02
 EXCLUDE_RADIUS_M = 0.04
 ANCHOR_DIM = 3  # the object anchor is a position: the first three pose dimensions (x, y, z)
 
-__all__ = ["GoalPredictor", "Encoder", "Transform", "Decoder", "SpatialSoftArgmax",
-           "save_checkpoint", "load_checkpoint", "count_parameters"]
+__all__ = ["GoalPredictor", "save_checkpoint", "load_checkpoint", "count_parameters"]
 
 
 class GoalPredictor(nn.Module):
@@ -80,24 +78,24 @@ class GoalPredictor(nn.Module):
             raise ValueError("camera_anchor needs the config's camera (training sets it from the dataset's)")
         self.camera_ray = CameraRay(CameraSpec.from_fields(cfg.camera)) if cfg.camera_anchor else None
         anchor_in, anchor_out = (3, 2) if cfg.object_height else (2 * cfg.target_keypoints, ANCHOR_DIM)
-        self.anchor = (_head(anchor_in, cfg.head_dim, anchor_out) if cfg.object_anchor and not cfg.camera_anchor
+        self.anchor = (mlp_head(anchor_in, cfg.head_dim, anchor_out) if cfg.object_anchor and not cfg.camera_anchor
                        else None)
         self.object_yaw = ObjectYaw(cfg) if cfg.object_yaw else None
         self.object_height = ObjectHeight(cfg) if cfg.object_height else None
         self.decoder = Decoder(cfg)
-        self.value_head = _head(cfg.h_dim + cfg.goal_dim, cfg.head_dim, 1)
+        self.value_head = mlp_head(cfg.h_dim + cfg.goal_dim, cfg.head_dim, 1)
         if cfg.prompt_dim:  # one logit per concrete option: (h, goal, role, prompt, the option's goal features)
-            self.prior_head = _head(cfg.h_dim + cfg.goal_dim + cfg.num_labels + cfg.prompt_dim + cfg.option_goal_dim,
-                                    cfg.head_dim, 1)
+            self.prior_head = mlp_head(cfg.h_dim + cfg.goal_dim + cfg.num_labels + cfg.prompt_dim + cfg.option_goal_dim,
+                                       cfg.head_dim, 1)
         else:
-            self.prior_head = _head(cfg.h_dim, cfg.head_dim, cfg.num_labels)
+            self.prior_head = mlp_head(cfg.h_dim, cfg.head_dim, cfg.num_labels)
         if cfg.frame_fit:  # per label: goal = w_tool * tool pose + w_object * object position + bias
             self.register_buffer("frame_tool", torch.zeros(cfg.num_labels, cfg.arm_dim))
             self.register_buffer("frame_object", torch.zeros(cfg.num_labels, ANCHOR_DIM))
             self.register_buffer("frame_bias", torch.zeros(cfg.num_labels, cfg.arm_dim))
             if cfg.object_yaw and cfg.arm_yaw_period > 0:  # per label: the object's yaw's weight on the pose's yaw
                 self.register_buffer("frame_yaw", torch.zeros(cfg.num_labels))
-        self.confidence_head = (_head(cfg.h_dim + cfg.num_labels + cfg.prompt_dim, cfg.head_dim, cfg.n_hypotheses)
+        self.confidence_head = (mlp_head(cfg.h_dim + cfg.num_labels + cfg.prompt_dim, cfg.head_dim, cfg.n_hypotheses)
                                 if cfg.hypothesis_confidence else None)
 
     # ---- pieces, usable separately by a planner -------------------------------------------------

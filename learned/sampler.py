@@ -33,7 +33,7 @@ from . import shipped
 from .config import NOWHERE
 from .platt import apply_platt
 from .pose import encoding_for
-from .weights_domain import _first_line, check_weights as _check_weights, expresses, label_objects, vocabulary_domain  # noqa: F401
+from .weights_domain import check_weights as _check_weights, first_line, label_objects
 
 if TYPE_CHECKING:
     from .model import GoalPredictor
@@ -172,7 +172,7 @@ class LearnedGoalSampler:
             model, ckpt = load_checkpoint(path)
         except Exception as err:  # noqa: BLE001 - a truncated, corrupt or foreign file
             raise UserError(f"{path}: not a GoalPredictor checkpoint, or a corrupt one "
-                            f"({type(err).__name__}: {_first_line(err)})") from None
+                            f"({type(err).__name__}: {first_line(err)})") from None
         vocab = ckpt.get("vocabulary")
         if not vocab:
             raise UserError(f"{path}: checkpoint has no label vocabulary")

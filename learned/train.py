@@ -41,17 +41,18 @@ from tamp.fileio import write_text_atomic
 
 from .checkpoint import CHECKPOINT, CONFIG, MODEL, RunPosition, find_resumable, restore, save_run, warm_start
 from .config import PRESETS, ModelConfig
-from .data import FrameStream, PromptedDataset, dataset_camera, dataset_domain
+from .data import FrameStream, dataset_camera, dataset_domain
 from .frames import MIN_FRAMES, fit_frames
 from .model import GoalPredictor, count_parameters
+from .prompted_data import PromptedDataset
 from .recipes import load_recipe
 from .train_config import DEFAULT_STEPS, TrainConfig, build_config, parse_overrides, resolve_device
 from .train_data import (TrainBatches, dataset_fingerprint, epoch_seed, heldout_batches, open_data,
                          open_training_data)
-from .train_loop import TrainLoop, heldout_loss, targets  # noqa: F401 - re-exported
+from .train_loop import TrainLoop, heldout_loss
 from .train_log import LOG, PARTS, RunLog, open_progress
 
-__all__ = ["train", "main", "TrainConfig", "DEFAULT_STEPS", "build_parser", "config_from_args", "targets",
+__all__ = ["train", "main", "TrainConfig", "DEFAULT_STEPS", "build_parser", "config_from_args",
            "heldout_loss", "parse_overrides", "dataset_fingerprint", "resolve_device", "build_config", "open_data",
            "PARTS", "CHECKPOINT", "MODEL", "CONFIG", "LOG"]
 

@@ -18,7 +18,8 @@ import torch
 from tamp.errors import UserError
 from tamp.datagen.store import Dataset, DatasetError, open_dataset
 
-from .data import FrameStream, prompted
+from .data import FrameStream
+from .prompted_data import prompted
 
 __all__ = ["open_data", "open_training_data", "dataset_fingerprint", "epoch_seed", "to_device", "TrainBatches", "heldout_batches"]
 

@@ -52,12 +52,12 @@ def reference_pixels(poses: np.ndarray, labels: np.ndarray, vocab: tuple[str, ..
     ref = reference_index(labels, vocab)
     valid = ref >= 0
     centres = poses[np.arange(len(labels)), np.maximum(ref, 0), :3, 3]
-    norm = _to_pixels(camera, centres)
+    norm = to_pixels(camera, centres)
     valid &= np.all(np.abs(norm) <= 1.0, axis=1)
     return norm.astype(np.float32), valid.astype(np.float32), centres.astype(np.float32)
 
 
-def _to_pixels(camera: CameraSpec, points: np.ndarray) -> np.ndarray:
+def to_pixels(camera: CameraSpec, points: np.ndarray) -> np.ndarray:
     """World points (N, 3) in the image, in the soft-argmax's [-1, 1] coordinates (pixel centres at -1 + 2 i / (S - 1))."""
     uv = project_to_image(camera, points) - 0.5 if len(points) else np.zeros((0, 2))
     size = np.array([camera.width, camera.height], float)
@@ -108,7 +108,7 @@ def object_views(poses: np.ndarray, camera: CameraSpec, hooks: Any = None
     if n == 0 or m == 0:
         return px, yaw, valid, xyz
     c, yaws, seen = _visible(poses[:, :m], hooks)
-    norm = _to_pixels(camera, c.reshape(-1, 3)).reshape(n, m, 2)
+    norm = to_pixels(camera, c.reshape(-1, 3)).reshape(n, m, 2)
     px[:, :m] = norm
     yaw[:, :m] = yaws
     valid[:, :m] = seen & np.all(np.abs(norm) <= 1.0, axis=-1)

@@ -8,7 +8,7 @@ from pathlib import Path
 from tamp.errors import UserError
 from tamp.registry import get_domain, known_domains
 
-__all__ = ["label_objects", "expresses", "vocabulary_domain", "check_weights"]
+__all__ = ["label_objects", "expresses", "vocabulary_domain", "check_weights", "first_line"]
 
 
 def label_objects(label: str) -> list[str]:
@@ -38,7 +38,7 @@ def vocabulary_domain(vocabulary: tuple[str, ...] | list[str], first: str | None
     return next((d for d in names if expresses(d, vocabulary)), None)
 
 
-def _first_line(err: BaseException, limit: int = 160) -> str:
+def first_line(err: BaseException, limit: int = 160) -> str:
     """The first line of an error's text, without terminal colour codes, at most `limit` characters."""
     text = re.sub(r"\x1b\[[0-9;]*[A-Za-z]", "", str(err)).strip()
     return text.splitlines()[0][:limit].rstrip() if text else ""

@@ -90,5 +90,5 @@ class PlanningKit:
         return self.domain.execute(self.world, start, self.plan(options, refinements))
 
     def plan(self, options: Sequence[Any], refinements: Sequence[Refinement]) -> Plan:
-        """The timed Plan of refined options (what `tamp.solve.verify_plan` and the viewers take)."""
+        """The timed Plan of refined options (what `tamp.solver.verify_plan` and the viewers take)."""
         return Plan(tuple(options), tuple(self.domain.timed(s, self.world) for r in refinements for s in r.steps))

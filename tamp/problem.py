@@ -1,7 +1,7 @@
 """Load a problem file: read it strictly, pick its domain by the ``domain:`` key, and let that
 domain's schema validate and sample it (same file and seed, same problem).
 
-Every mistake in a file raises `ProblemError` (tamp.schema), whose text is one line
+Every mistake in a file raises `ProblemError` (tamp.yaml_read), whose text is one line
 ``"<path>: <field>: <message>"``. A shipped problem (tamp/problems/NAME.yaml, package data) can be
 named instead of given by path: ``load_problem("stack_obstacle")``; a file that exists wins over a name.
 A file of another project's format (tamp.registry.IMPORTERS: drake-tamp's blocks worlds) is recognised
@@ -15,7 +15,8 @@ from typing import Any
 import numpy as np
 
 from .resources import package_path
-from .schema import SPLITS, ProblemError, Where, describe, expect_str, get_field, read_yaml
+from .schema import SPLITS, Where, describe, expect_str, get_field
+from .yaml_read import ProblemError, read_yaml
 
 __all__ = ["ProblemError", "import_notes", "load_problem", "problem_file", "problem_from_dict", "shipped_problems"]
 

@@ -18,12 +18,11 @@ from typing import Any, NoReturn
 import numpy as np
 
 from .types import RGBA, CameraSpec
-from .yaml_read import MAX_FILE_BYTES, MAX_NODES, ProblemError, read_yaml  # noqa: F401  (re-exported)
+from .yaml_read import ProblemError
 
-__all__ = ["Checker", "MAX_FILE_BYTES", "MAX_NODES", "MAX_SPOTS", "ProblemError", "Where", "describe",
-           "expect_color", "expect_int", "expect_list", "expect_mapping", "expect_number", "expect_range",
-           "expect_spots", "expect_str", "expect_vec", "get_field", "number", "parse_camera", "read_yaml",
-           "renamed_key", "vec"]
+__all__ = ["Checker", "MAX_SPOTS", "Where", "describe", "expect_color", "expect_int", "expect_list", "expect_mapping",
+           "expect_number", "expect_range", "expect_spots", "expect_str", "expect_vec", "get_field", "number",
+           "parse_camera", "renamed_key", "vec"]
 
 SPLITS = ("train", "test")  # a problem file's training worlds and its held-out ones (where it holds some out)
 

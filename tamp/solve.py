@@ -26,7 +26,7 @@ from .problem import import_notes, load_problem
 from .registry import FORMATS, domain_of
 from .search import SEARCHES, SearchConfig, check_search
 from .solver import (DEFAULT_SAMPLER, DEFAULT_VERIFY, SAMPLERS, VERIFY, check_weights_sampler, default_sampler_name,
-                     make_sampler, result_json, sampler_for_problem, solve, summary, write_scene)
+                     result_json, sampler_for_problem, solve, summary, write_scene)
 
 
 def weights_help() -> str:

@@ -3,7 +3,7 @@
 - a path (``tamp/search.py``, ``stack/sim.py``, ``motion/``, ``tamp/domains/<name>/``) must exist, from the
   repository root or from ``tamp/`` or ``tamp/domains/`` (the document's shorthand); ``<name>`` and
   ``NAME`` stand for any one path part;
-- a dotted name (``tamp.problem.load_problem``, ``solve.verify_plan``, ``domain.learned.weights``) must
+- a dotted name (``tamp.problem.load_problem``, ``solver.verify_plan``, ``domain.learned.weights``) must
   import and resolve, from the top or under ``tamp.`` / ``learned.``; ``domain.X`` is a `Domain` field,
   ``LearnedHooks.X`` one of its fields;
 - a call ``f(a, b[, c])`` in the table of what a domain provides must be a `Domain` field, and every shipped
@@ -41,7 +41,7 @@ NOT_NAMES = {
     "verification": "the plan JSON's key (checked by test_verification_is_a_json_key)",
     "split": "a parse_problem parameter (checked with its signature)",
 }
-BARE_MODULES = ("tamp", "tamp.domains", "tamp.plan", "tamp.state", "tamp.problem", "tamp.protocol", "tamp.solve",
+BARE_MODULES = ("tamp", "tamp.registry", "tamp.plan", "tamp.state", "tamp.problem", "tamp.protocol", "tamp.solve",
                 "tamp.scene", "tamp.schema", "learned", "learned.sampler")
 DRAKE = ("pydrake.multibody.plant", "pydrake.geometry", "pydrake.systems.analysis", "pydrake.planning")
 
@@ -232,7 +232,7 @@ def problems() -> list[str]:
         elif text.endswith(": LearnedHooks") or text.startswith("prompt: "):
             field, cls = (s.strip() for s in text.split(":"))
             if not check_dotted(f"domain.{field}") and field not in _fields(importlib.import_module(
-                    "tamp.domains").LearnedHooks):
+                    "tamp.registry").LearnedHooks):
                 wrong.append(f"`{text}`: no field {field}")
             if not _bare_name_exists(cls):
                 wrong.append(f"`{text}`: no {cls}")
@@ -305,7 +305,7 @@ def test_the_checker_catches_drift():
     assert check_call("sampler_observation(world, state, symbolic, prev_label, image)")
     assert not check_call("sampler_observation(world, state, prev_label, image)")
     assert not check_call("parse_problem(data, source, seed[, split])")
-    assert not check_dotted("tamp.solve.no_such_function") and check_dotted("solve.verify_plan")
+    assert not check_dotted("tamp.solver.no_such_function") and check_dotted("solver.verify_plan")
     assert not check_dotted("domain.no_such_field") and check_dotted("domain.learned.weights")
     assert not check_path("tamp/no_such.py") and check_path("stack/sim.py") and check_path("tamp/domains/<name>/")
     assert not _bare_name_exists("NoSuchThing")

@@ -13,7 +13,7 @@ import pytest
 
 from tamp.datagen import generate, open_dataset
 from tamp.problem import load_problem
-from tamp.solve import result_json, solve
+from tamp.solver import result_json, solve
 
 ROOT = Path(__file__).resolve().parents[1]
 PROBLEM = ROOT / "problems/stack_obstacle.yaml"

@@ -50,7 +50,7 @@ def is_domain_module(name: str) -> bool:
     return any(name == d or name.startswith(d + ".") for d in DOMAIN_PACKAGES)
 
 
-REGISTRY_MODULES = ("tamp.registry", "tamp.domains")  # the registry, and the package that re-exports it
+REGISTRY_MODULES = ("tamp.registry",)  # the registry: it names the domain packages
 SHARED = [p for p in python_files() if not is_domain_module(module_name(p)) and module_name(p) not in REGISTRY_MODULES]
 
 

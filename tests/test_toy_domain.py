@@ -15,7 +15,7 @@ from tamp.datagen import generate, open_dataset
 from tamp.plan import Plan, PlanStep
 from tamp.problem import ProblemError, load_problem, problem_from_dict
 from tamp.search import SearchConfig
-from tamp.solve import solve
+from tamp.solver import solve
 
 PROBLEM = {"domain": "tests.toy_domain", "name": "toy-reach", "plane": [4.0, 3.0], "start": [-1.5, 0.0],
            "marks": {"a": [0.0, 1.2], "b": [1.5, 0.0]}, "jitter": 0.05,

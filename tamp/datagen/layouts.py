@@ -12,7 +12,7 @@ import numpy as np
 
 from ..registry import domain_of
 from ..problem import PROBLEMS, problem_from_dict
-from ..schema import read_yaml
+from ..yaml_read import read_yaml
 from .store import Dataset
 
 SAME_LAYOUT_M = 0.03  # every object within this of its namesake: the same spots up to their jitter

@@ -5,7 +5,7 @@ import numpy as np
 import torch
 
 from learned.camera_ray import CameraRay
-from learned.views import _to_pixels
+from learned.views import to_pixels
 from tamp.types import CameraSpec
 
 
@@ -13,7 +13,7 @@ def test_the_ray_through_a_points_pixel_at_its_height_is_the_point():
     spec = CameraSpec(target=(-0.4, 0.05, 0.2), distance=0.9, pitch=-1.0, yaw=-1.4, width=64, height=48)
     rng = np.random.default_rng(0)
     pts = np.column_stack([rng.uniform(-0.6, -0.3, 20), rng.uniform(-0.2, 0.2, 20), rng.uniform(0.0, 0.2, 20)])
-    px = torch.tensor(_to_pixels(spec, pts), dtype=torch.float32)
+    px = torch.tensor(to_pixels(spec, pts), dtype=torch.float32)
     back = CameraRay(spec)(px, torch.tensor(pts[:, 2:], dtype=torch.float32)).numpy()
     assert np.abs(back - pts).max() < 1e-5
 
@@ -41,7 +41,7 @@ def test_a_points_distance_to_each_pixels_ray_is_zero_at_its_own_pixel():
     pts = torch.tensor([[-0.45, 0.1, 0.1], [-0.35, -0.1, 0.03]])
     dist = ray.ray_distance(pts, 64, 64)
     assert dist.shape == (2, 64, 64)
-    px = torch.tensor(_to_pixels(spec, pts.numpy()), dtype=torch.float32)
+    px = torch.tensor(to_pixels(spec, pts.numpy()), dtype=torch.float32)
     for i in range(2):  # the nearest pixel centre's ray passes within half a pixel's footprint of the point
         col, row = ((px[i] + 1) * 63 / 2).round().long().tolist()
         assert float(dist[i, row, col]) < 0.01 and float(dist[i].min()) == float(dist[i, row, col])

@@ -11,8 +11,9 @@ import pytest
 
 torch = pytest.importorskip("torch")
 
-from learned.evaluate import HEAD_METRICS, METRICS, RAISED_METRICS, evaluate  # noqa: E402
-from learned.evaluate import plot_reliability  # noqa: E402
+from learned.eval_metrics import HEAD_METRICS, METRICS, RAISED_METRICS  # noqa: E402
+from learned.eval_report import plot_reliability  # noqa: E402
+from learned.evaluate import evaluate  # noqa: E402
 from learned.metrics import expected_calibration_error, rankdata, reliability_bins, roc_auc  # noqa: E402
 from tamp.domains.stack.encoding import decode_pose, encode_pose, orientation_error_deg  # noqa: E402
 from learned.train import TrainConfig, train  # noqa: E402

@@ -224,7 +224,7 @@ def test_save_load_round_trip(tmp_path):
 
 
 def test_the_object_yaw_head_crops_the_features_around_the_located_pixel():
-    from learned.model import ObjectYaw
+    from learned.layers import ObjectYaw
 
     cfg = get_config("tiny", object_yaw=True)
     head = ObjectYaw(cfg)

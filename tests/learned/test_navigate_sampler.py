@@ -14,7 +14,7 @@ from tamp.domains.navigate.task import Investigate, at_standoff, label_vocabular
 from tamp.domains.navigate.world import NavWorld
 from tamp.problem import load_problem
 from tamp.protocol import GoalSampler
-from tamp.solve import make_sampler, solve
+from tamp.solver import make_sampler, solve
 
 ROOT = Path(__file__).resolve().parents[2]
 FILE = ROOT / "problems" / "navigate.yaml"

@@ -17,7 +17,7 @@ from tamp.domains.stack import contact as physics
 from tamp.domains.stack.options import Action
 from tamp.problem import load_problem
 from tamp.domains.stack.samplers import GeometricGoalSampler, sampler_observation, truth_of
-from tamp.solve import DEFAULT_SAMPLER
+from tamp.solver import DEFAULT_SAMPLER
 from tamp.domains.stack.world import World
 from tamp.plan import SearchStats
 
@@ -28,7 +28,9 @@ SEEDS = (100001, 100002, 100003, 100004, 100005)
 
 @pytest.fixture(scope="module")
 def sampler():
-    return LearnedGoalSampler.load()
+    s = LearnedGoalSampler.load()  # the default: the prompted stack_hue, told the problem as solve() tells it
+    s.use_problem(load_problem(PROBLEM, seed=SEEDS[0]))  # every seed of the file has the same blocks and goal
+    return s
 
 
 @pytest.fixture(scope="module", params=SEEDS)
@@ -110,7 +112,7 @@ def test_the_default_solve_uses_the_learned_sampler_and_succeeds(tmp_path):
 
 def test_a_solve_asked_for_images_imagines_them_and_one_not_asked_does_not():
     from tamp.search import imagined_rows
-    from tamp.solve import solve
+    from tamp.solver import solve
 
     problem = load_problem(PROBLEM, seed=SEEDS[0])
     for images in (True, False):
@@ -124,7 +126,7 @@ def test_a_solve_asked_for_images_imagines_them_and_one_not_asked_does_not():
 def test_the_imagination_grid_shows_the_actual_goal_beside_the_imagined_ones(tmp_path):
     from tamp.imagine import imagination_grid
     from tamp.search import imagined_rows
-    from tamp.solve import solve
+    from tamp.solver import solve
 
     problem = load_problem(PROBLEM, seed=SEEDS[0])
     r = solve(problem, "learned", seed=SEEDS[0], images=True)

@@ -11,7 +11,8 @@ import numpy as np
 import pytest
 import torch
 
-from learned.data import FrameStream, prompted
+from learned.data import FrameStream
+from learned.prompted_data import prompted
 from learned.sampler import LearnedGoalSampler
 from learned.train import train
 from learned.train_config import TrainConfig
@@ -96,7 +97,7 @@ HELD_OUT = {"cyan", "magenta"}  # stack_random.yaml's test-split colours: never 
 def test_the_prompted_sampler_plans_with_colours_it_never_saw():
     """The shipped prompted weights on a held-out world: a plan is found whose options name a colour they
     never saw, and it passes the kinematic execution check (physics: test_planning's CLI test)."""
-    from tamp.solve import solve
+    from tamp.solver import solve
 
     seed = 100001
     problem, d, world, state, obs = _scene(seed)

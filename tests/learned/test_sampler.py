@@ -206,7 +206,7 @@ def test_a_problem_with_objects_the_weights_were_not_trained_on_is_refused(tiny)
 
 
 def test_solve_refuses_such_a_problem_before_planning(tiny):
-    from tamp.solve import solve
+    from tamp.solver import solve
 
     with pytest.raises(UserError, match="not trained on object 'purple'"):
         solve(stack_problem(["red", "purple"], {"on": ["purple", "red"]}), LearnedGoalSampler.load(tiny),

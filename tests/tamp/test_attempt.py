@@ -10,7 +10,7 @@ import pytest
 from tamp import imagine
 from tamp.attempt import deepest_path, imagine_rows, recording
 from tamp.problem import load_problem
-from tamp.solve import solve
+from tamp.solver import solve
 from tests.tamp.scenes import BOXED
 
 ROOT = Path(__file__).resolve().parents[2]

@@ -12,7 +12,8 @@ from tamp.closed_loop import episode_json, run_episode
 from tamp.registry import domain_of
 from tamp.plan import ExecutionNoise
 from tamp.problem import load_problem
-from tamp.solve import main, make_sampler
+from tamp.solve import main
+from tamp.solver import make_sampler
 
 # the default scene (seed 0) plans pick(yellow), place(yellow, on=green); 3 cm added to the expert's
 # noise at the release puts yellow's centre 4.6 cm off green's: it topples off

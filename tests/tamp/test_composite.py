@@ -64,7 +64,7 @@ def test_a_batched_proposer_keeps_its_batched_call():
 
 def test_the_heuristic_baseline_solves_a_stacking_problem():
     from tamp.problem import load_problem
-    from tamp.solve import solve
+    from tamp.solver import solve
 
     r = solve(load_problem("stack_obstacle", seed=1), "heuristic", seed=1, plan_time_limit_s=60)
     assert r.success, r.reason

@@ -6,7 +6,7 @@ import pytest
 from tamp.registry import domain_of
 from tamp.plan_record import annotate
 from tamp.problem import load_problem
-from tamp.solve import result_json, solve
+from tamp.solver import result_json, solve
 
 
 def test_trajectories_get_joint_names_velocities_and_absolute_start_times():

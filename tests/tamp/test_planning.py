@@ -5,7 +5,7 @@ import numpy as np
 from tamp import load_problem
 from tamp.planning import PlanningKit
 from tamp.protocol import propose
-from tamp.solve import make_sampler
+from tamp.solver import make_sampler
 
 
 def test_a_pick_refined_through_the_kit_holds_the_block_and_the_held_block_collides():

@@ -4,7 +4,7 @@ import yaml
 
 from tamp.problem import load_problem, problem_from_dict
 from tamp.scene_id import scene_record
-from tamp.solve import write_scene
+from tamp.solver import write_scene
 
 
 def test_a_scene_file_hashes_as_the_scene_it_was_written_from(tmp_path):

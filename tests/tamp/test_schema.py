@@ -5,8 +5,9 @@ from pathlib import Path
 
 import pytest
 
-from tamp import schema
-from tamp.schema import ProblemError, Where, describe, expect_spots, read_yaml
+from tamp import schema, yaml_read
+from tamp.schema import Where, describe, expect_spots
+from tamp.yaml_read import ProblemError, read_yaml
 
 
 def one_line_error(path: Path) -> ProblemError:
@@ -46,7 +47,7 @@ def test_aliases_that_expand_to_little_still_read(tmp_path):
 
 def test_a_file_over_the_size_limit_is_refused_unread(tmp_path):
     path = tmp_path / "big.yaml"
-    path.write_text("# " + "x" * (schema.MAX_FILE_BYTES - 3) + "\n")  # exactly at the limit: read
+    path.write_text("# " + "x" * (yaml_read.MAX_FILE_BYTES - 3) + "\n")  # exactly at the limit: read
     assert read_yaml(path) is None
     spots = "spots: [" + ", ".join(f"[{i * 1e-4:.4f}, 0.1]" for i in range(600_000)) + "]\n"  # ~10 MB
     path.write_text(spots)
@@ -100,9 +101,9 @@ def test_a_whole_file_error_names_the_file_and_the_reason_with_no_placeholder_fi
     import sys
 
     path = tmp_path / "big.yaml"
-    path.write_text("#" * (schema.MAX_FILE_BYTES + 10) + "\n")
+    path.write_text("#" * (yaml_read.MAX_FILE_BYTES + 10) + "\n")
     r = subprocess.run([sys.executable, "-m", "tamp.solve", str(path)], capture_output=True, text=True, timeout=120,
                        cwd=Path(__file__).resolve().parents[2])
     assert r.returncode == 2 and "Traceback" not in r.stderr, r.stderr
-    assert r.stderr.strip() == (f"error: {path}: file is too large (over 1 MB, {schema.MAX_FILE_BYTES} bytes, "
+    assert r.stderr.strip() == (f"error: {path}: file is too large (over 1 MB, {yaml_read.MAX_FILE_BYTES} bytes, "
                                 "the limit for a problem file)")

@@ -3,7 +3,7 @@ from collections import defaultdict
 
 from tamp.domains.stack.samplers import GeometricGoalSampler
 from tamp.problem import load_problem
-from tamp.solve import solve
+from tamp.solver import solve
 
 
 class Spy(GeometricGoalSampler):

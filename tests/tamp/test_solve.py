@@ -11,8 +11,7 @@ import pytest
 from tamp import World
 from tamp.problem import load_problem
 from tamp.search import SearchConfig
-from tamp.solve import solve
-from tamp.solver import sampler_for_problem
+from tamp.solver import sampler_for_problem, solve
 from tests.tamp.scenes import BOXED
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -237,7 +236,7 @@ def test_the_physics_verdict_decides_and_its_reason_is_the_result_s():
     r = solve(problem, "geometric", seed=0, verify="physics")
     assert r.success and r.verification["kind"] == "physics"
     # the same plan replayed with its support moved 3 cm: kinematic rules and physics both reject it
-    from tamp.solve import verify_plan
+    from tamp.solver import verify_plan
     place = next(s.action for s in r.plan.steps if s.action.kind == "place")
     moved = replace(problem, blocks=tuple(replace(b, position=(b.position[0] + 0.03, *b.position[1:]))
                                           if b.name == place.target else b for b in problem.blocks))
@@ -418,7 +417,7 @@ def test_a_hard_scene_runs_to_the_end_of_its_counted_budget_alone_and_beside_bus
     import multiprocessing
 
     from tamp.search import SearchConfig
-    from tamp.solve import result_json
+    from tamp.solver import result_json
 
     path = tmp_path / "boxed.yaml"
     path.write_text(textwrap.dedent(BOXED))

@@ -6,7 +6,7 @@ import pytest
 from tamp.arm import joint_trajectory as jt
 from tamp import trajectory_files as tf
 from tamp.problem import load_problem
-from tamp.solve import solve
+from tamp.solver import solve
 
 UR5_NAMES = jt.UR5.names
 

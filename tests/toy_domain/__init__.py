@@ -1,4 +1,4 @@
-"""A toy domain written only against the documented `tamp.domains.Domain` interface: a point robot on
+"""A toy domain written only against the documented `tamp.registry.Domain` interface: a point robot on
 a plane drives along straight segments, around a disc obstacle, to one of two marks ("a", "b").
 
 One option per mark, reach(mark), with the single label "reach(mark):move". No Drake world: the

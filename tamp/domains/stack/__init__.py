@@ -13,12 +13,13 @@ from __future__ import annotations
 import numpy as np
 
 from ... import arm, motion
+from ...arm.ur5 import GRIPPER_MAX  # the opening that encodes as 1 (gripper_max)
 from ...composite import CompositeSampler
 from ...heuristic import HeuristicScorer
 from ...registry import Domain, LearnedHooks, PromptHooks
 from . import contact, obstruction, options, prompts, refine, samplers, views
 from . import execute as _execute
-from .encoding import GRIPPER_MAX, decode_pose, encode_pose, goal_variants, orientation_error_deg
+from .encoding import decode_pose, encode_pose, goal_variants, orientation_error_deg
 
 
 def _key_label(action: options.Action) -> str:
@@ -79,7 +80,7 @@ def _scene_differences(problem_names, problem):
 
 
 def _scene_data(problem):
-    from .problem import scene_data
+    from .problem_write import scene_data
     return scene_data(problem)
 
 

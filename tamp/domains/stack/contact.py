@@ -19,7 +19,7 @@ import numpy as np
 
 from ...arm.ur5 import GRIPPER_MAX
 from ...state import WorldState
-from .footprints import footprints_overlap
+from .footprints import footprints_overlap, pose_corners
 from .options import SymbolicState
 from .types import AT_POSE_TOL_M, AT_POSE_TOL_YAW
 
@@ -170,11 +170,11 @@ def support_under(world, state: WorldState, name: str, B: np.ndarray) -> tuple[f
         support_top, support = (top_s.top_z, top_s.name) if top_s is not None else (-np.inf, "")
     else:
         support_top, support = problem.table.top_z, "table"
-    mine = _footprint(B, dims)
+    mine = pose_corners(B, dims)
     for other, T in state.object_poses.items():  # the highest block under the released block's footprint
         odims = problem.block(other).dims
         top = T[2, 3] + odims[2] / 2
-        if other != name and top > support_top and footprints_overlap(mine, _footprint(T, odims)):
+        if other != name and top > support_top and footprints_overlap(mine, pose_corners(T, odims)):
             support_top, support = top, other
     return support_top, support
 
@@ -217,13 +217,6 @@ def com_over(B: np.ndarray, T: np.ndarray, support_size, margin: float = COM_MAR
     d = T[:2, :2].T @ (B[:2, 3] - T[:2, 3])
     half = np.broadcast_to(np.asarray(support_size, float), (3,))[:2] / 2
     return bool((np.abs(d) <= half - margin).all())
-
-
-def _footprint(X: np.ndarray, size) -> np.ndarray:
-    """(4, 2) corners of a block's footprint at pose X (`size`: a cube's edge or a box's dims)."""
-    sx, sy = np.broadcast_to(np.asarray(size, float), (3,))[:2]
-    local = np.array([[1, 1], [-1, 1], [-1, -1], [1, -1]]) * np.array([sx, sy]) / 2
-    return local @ X[:2, :2].T + X[:2, 3]
 
 
 def symbolic_state(world, state: WorldState) -> SymbolicState:

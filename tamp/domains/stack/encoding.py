@@ -5,8 +5,6 @@ from __future__ import annotations
 import numpy as np
 from pydrake.math import RollPitchYaw, RotationMatrix
 
-from ...arm.ur5 import GRIPPER_MAX  # noqa: F401  (the opening that encodes as 1)
-
 FLIP = np.diag([1.0, -1.0, -1.0])
 YAW_PERIOD = 0.5 * np.pi
 YAW_LO = -0.25 * np.pi

@@ -13,10 +13,27 @@ TOUCH_TOL = 1e-9  # footprints closer than this to touching count as touching, n
 
 def footprint(spec: BlockSpec | ObstacleSpec) -> np.ndarray:
     """The four (x, y) corners of an object's footprint, as a 4x2 array."""
-    sx, sy = spec.dims[:2] if isinstance(spec, BlockSpec) else spec.size[:2]
-    c, s = math.cos(spec.yaw), math.sin(spec.yaw)
-    local = np.array([[sx, sy], [-sx, sy], [-sx, -sy], [sx, -sy]]) / 2
-    return local @ np.array([[c, s], [-s, c]]) + np.array(spec.position[:2])
+    return box_corners(spec.position[:2], spec.yaw, spec.dims[:2] if isinstance(spec, BlockSpec) else spec.size[:2])
+
+
+def box_corners(xy, yaw: float, dims) -> np.ndarray:
+    """The four (x, y) corners, as a 4x2 array, of a box footprint of (x, y) size `dims` centred at `xy` and
+    turned by `yaw` about world z."""
+    c, s = math.cos(yaw), math.sin(yaw)
+    return _corners(xy, np.array([[c, s], [-s, c]]), dims)
+
+
+def pose_corners(X: np.ndarray, size) -> np.ndarray:
+    """The four (x, y) corners, as a 4x2 array, of the footprint of a box at the 4x4 pose X (its x and y axes
+    as X's rotation has them, projected on the table): `size` a cube's edge or a box's dims."""
+    return _corners(X[:2, 3], X[:2, :2].T, np.broadcast_to(np.asarray(size, float), (3,))[:2])
+
+
+def _corners(xy, rows: np.ndarray, dims) -> np.ndarray:
+    """The corners (+x +y first, counter-clockwise) of a `dims` box centred at `xy`, its local corners turned by
+    the 2x2 `rows` (a row vector's rotation: the box's axes as rows)."""
+    local = np.array([[1, 1], [-1, 1], [-1, -1], [1, -1]]) * np.asarray(dims, float) / 2
+    return local @ rows + np.asarray(xy, float)
 
 
 def footprints_overlap(a: np.ndarray, b: np.ndarray, tol: float = TOUCH_TOL) -> bool:

@@ -6,9 +6,9 @@ spacing or clearance); block colours may be drawn from a palette with held-out c
 goal may be drawn too (random pairs or towers, one of several goals). Distributions are sampled
 with ``numpy.random.default_rng(seed)``, so the same file, seed and split always give the same
 `Problem`. ``problems/stack_obstacle.yaml`` and ``problems/stack_random.yaml`` are commented
-examples. Mistakes raise `tamp.schema.ProblemError` (one line, file and field). The sections are read in
+examples. Mistakes raise `tamp.yaml_read.ProblemError` (one line, file and field). The sections are read in
 `problem_parse`, drawn in `problem_sample` and `problem_goal`, checked in `problem_check` and written back
-in `problem_write`; this module puts them together and re-exports their public names.
+in `problem_write`; this module puts them together.
 """
 from __future__ import annotations
 
@@ -28,15 +28,12 @@ from ...schema import (
 )
 from .problem_check import check_pose_reach, check_scene
 from .problem_goal import parse_goal
-from .problem_parse import (BASE_RADIUS_M, BASE_Z_M, DEFAULT_BLOCK_SIZE, DEFAULT_EPISODE_TIME_LIMIT_S,  # noqa: F401
-                            MAX_BLOCKS, MAX_OBSTACLES, REACH_M, TOP_KEYS, parse_robot, parse_table,
-                            sample_start_q)
+from .problem_parse import DEFAULT_EPISODE_TIME_LIMIT_S, TOP_KEYS, parse_robot, parse_table, sample_start_q
 from .problem_sample import parse_blocks, parse_obstacles
 from .problem_surfaces import parse_surfaces, start_stacked, surface_under, table_surface
-from .problem_write import scene_data  # noqa: F401  (re-exported)
 from .types import CameraSpec, Problem, TableSpec
 
-__all__ = ["parse_stack", "scene_data"]
+__all__ = ["parse_stack"]
 
 
 def parse_stack(data: dict, source: str, seed: int, split: str = "train") -> Problem:

@@ -7,10 +7,9 @@ from typing import NoReturn
 import numpy as np
 
 from .footprints import TOUCH_TOL, boxes_overlap, extents_overlap, footprint, footprint_distance, z_extent
-from .problem_parse import BASE_RADIUS_M, BASE_Z_M, REACH_M
+from .problem_parse import BASE_RADIUS_M, BASE_Z_M, REACH_M, Placed
 from .problem_surfaces import rests_on
 from .types import BlockSpec, ObstacleSpec, TableSpec
-from .problem_parse import _Placed  # noqa: F401
 
 
 def check_pose_reach(goal, where) -> None:
@@ -33,7 +32,7 @@ def _kind(spec: BlockSpec | ObstacleSpec) -> str:
     return "block" if isinstance(spec, BlockSpec) else "obstacle"
 
 
-def check_scene(blocks: list[_Placed], obstacles: list[_Placed], table: TableSpec, seed: int, supports=None) -> None:
+def check_scene(blocks: list[Placed], obstacles: list[Placed], table: TableSpec, seed: int, supports=None) -> None:
     """Every object on the table and clear of the robot's base, every block within reach and clear
     of the others. Objects are compared in space: side by side, or one resting on another, is fine;
     interpenetrating is not."""
@@ -41,7 +40,7 @@ def check_scene(blocks: list[_Placed], obstacles: list[_Placed], table: TableSpe
     lo, hi = np.array(table.center_xy) - half, np.array(table.center_xy) + half
     shapes = {id(p): footprint(p.spec) for p in blocks + obstacles}
 
-    def fail(placed: _Placed, message: str, other: _Placed | None = None) -> NoReturn:
+    def fail(placed: Placed, message: str, other: Placed | None = None) -> NoReturn:
         """Fail about `placed` (and `other`), saying which seed sampled them if one was sampled."""
         sampled = placed.sampled or (other is not None and other.sampled)
         placed.where.fail(message + (f"; sampled with seed {seed}" if sampled else ""))

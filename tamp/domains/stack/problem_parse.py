@@ -67,7 +67,7 @@ class _Robot:
 
 
 @dataclass(frozen=True)
-class _Spread:
+class Spread:
     """Where a sampled object may go: candidate spots, jitter on x and y, and a yaw range."""
 
     spots: tuple[tuple[float, float], ...]
@@ -75,7 +75,7 @@ class _Spread:
     yaw_range: tuple[float, float]
 
 
-class _Placed(NamedTuple):
+class Placed(NamedTuple):
     """A block or obstacle in the scene, with the field an error about it should name."""
 
     spec: BlockSpec | ObstacleSpec
@@ -105,9 +105,9 @@ def parse_robot(value: Any, where: Where) -> _Robot:
     )
 
 
-def parse_spread(data: dict[str, Any], where: Where) -> _Spread:
+def parse_spread(data: dict[str, Any], where: Where) -> Spread:
     """The ``spots``, ``jitter_xy`` and ``yaw_range`` keys of a sampled block set or obstacle."""
-    return _Spread(
+    return Spread(
         spots=expect_spots(data["spots"], where.at("spots")),
         jitter_xy=get_field(data, "jitter_xy", where, number(minimum=0.0), 0.0),
         yaw_range=get_field(data, "yaw_range", where, expect_range, (0.0, 0.0)),
@@ -126,11 +126,11 @@ def parse_block_colors(value: Any, where: Where) -> list[tuple[str, RGBA]]:
         expect_mapping(value, where, allowed=list(value))
         if not value:
             where.fail("expected at least one colour")
-        _at_most(value, MAX_BLOCKS, "blocks", where)
+        at_most(value, MAX_BLOCKS, "blocks", where)
         names = [expect_str(name, where) for name in value]
         return [(name, expect_color(value[name], where.at(name), default_name=name)) for name in names]
     names = expect_list(value, where, "a mapping of colour names to colours, or a list of palette names", 1)
-    _at_most(names, MAX_BLOCKS, "blocks", where)
+    at_most(names, MAX_BLOCKS, "blocks", where)
     result, seen = [], set()
     for i, name in enumerate(names):
         result.append((expect_str(name, where.at(i)), expect_color(name, where.at(i))))
@@ -140,7 +140,7 @@ def parse_block_colors(value: Any, where: Where) -> list[tuple[str, RGBA]]:
     return result
 
 
-def _at_most(items: Sequence[Any] | dict, limit: int, what: str, where: Where) -> None:
+def at_most(items: Sequence[Any] | dict, limit: int, what: str, where: Where) -> None:
     """Fail when there are more than `limit` items (the scene checks compare every pair)."""
     if len(items) > limit:
         where.fail(f"too many {what}: {len(items)} (at most {limit})")

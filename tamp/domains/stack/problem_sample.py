@@ -27,10 +27,9 @@ from .footprints import TOUCH_TOL, footprint, footprint_distance, footprint_gap
 from ...types import RGBA
 from .problem_parse import (AREA_KEYS, BASE_RADIUS_M, BLOCK_AREA_KEYS, BLOCK_SPOT_KEYS, DEFAULT_BLOCK_SIZE,
                             MAX_OBSTACLES, MAX_TRIES, OBSTACLE_DIST_KEYS,
-                            OBSTACLE_KEYS, OBSTACLE_SET_KEYS, REACH_M,
+                            OBSTACLE_KEYS, OBSTACLE_SET_KEYS, REACH_M, Placed, Spread, at_most,
                             parse_block_colors, parse_position, parse_spread)
 from .types import BlockSpec, ObstacleSpec, TableSpec
-from .problem_parse import _at_most, _Placed, _Spread  # noqa: F401
 from .problem_surfaces import parse_block_list, surface_under
 
 
@@ -109,7 +108,7 @@ def choose_colors(colors: list[tuple[str, RGBA]], held_out: list[tuple[str, RGBA
 
 
 def sample_blocks(value: Any, where: Where, table: TableSpec, rng: np.random.Generator, split: str,
-                  seed: int) -> tuple[list[_Placed], tuple[str, ...]]:
+                  seed: int) -> tuple[list[Placed], tuple[str, ...]]:
     """A block distribution (the mapping form of ``blocks``), sampled; also the names of every colour
     it can draw (the problem's block pool, its vocabulary)."""
     if "spots" not in value and "area" not in value:
@@ -140,8 +139,8 @@ def sample_blocks(value: Any, where: Where, table: TableSpec, rng: np.random.Gen
                                          "blocks could overlap")
         area = parse_area(data["area"], where.at("area"), table, diagonal / 2, REACH_M)
         return scatter_blocks(chosen, size, z, area, spacing, yaw_range, rng, where, seed), pool
-    spread = _Spread(expect_spots(data["spots"], where.at("spots")),
-                     get_field(data, "jitter_xy", where, number(minimum=0.0), 0.0), yaw_range)
+    spread = Spread(expect_spots(data["spots"], where.at("spots")),
+                    get_field(data, "jitter_xy", where, number(minimum=0.0), 0.0), yaw_range)
     most = len(colors) if count is None else count[1]
     if len(spread.spots) < most:
         where.at("spots").fail(f"{len(spread.spots)} spots for {most} blocks; need at least one spot per block")
@@ -149,15 +148,15 @@ def sample_blocks(value: Any, where: Where, table: TableSpec, rng: np.random.Gen
     blocks = []
     for (name, color), spot in zip(chosen, spots):
         xy, yaw = _jitter(spread, int(spot), rng)
-        blocks.append(_Placed(BlockSpec(name, color, size, (xy[0], xy[1], z), yaw), where.named(name), True))
+        blocks.append(Placed(BlockSpec(name, color, size, (xy[0], xy[1], z), yaw), where.named(name), True))
     return blocks, pool
 
 
 def scatter_blocks(chosen: list[tuple[str, RGBA]], size: float, z: float, area: _Area, spacing: float,
-                   yaw_range: tuple[float, float], rng: np.random.Generator, where: Where, seed: int) -> list[_Placed]:
+                   yaw_range: tuple[float, float], rng: np.random.Generator, where: Where, seed: int) -> list[Placed]:
     """Blocks at positions drawn uniformly in `area`, each redrawn (rejection sampling) until its
     centre is at least `spacing` from every block placed before it; yaws from the range."""
-    blocks: list[_Placed] = []
+    blocks: list[Placed] = []
     for name, color in chosen:
         for _ in range(MAX_TRIES):
             xy = area.draw(rng)
@@ -168,11 +167,11 @@ def scatter_blocks(chosen: list[tuple[str, RGBA]], size: float, z: float, area: 
                                   f"before it in {MAX_TRIES} draws (the area is too small for {len(chosen)} "
                                   f"blocks); sampled with seed {seed}")
         yaw = float(rng.uniform(*yaw_range))
-        blocks.append(_Placed(BlockSpec(name, color, size, (xy[0], xy[1], z), yaw), where.named(name), True))
+        blocks.append(Placed(BlockSpec(name, color, size, (xy[0], xy[1], z), yaw), where.named(name), True))
     return blocks
 
 
-def _jitter(spread: _Spread, spot: int, rng: np.random.Generator) -> tuple[tuple[float, float], float]:
+def _jitter(spread: Spread, spot: int, rng: np.random.Generator) -> tuple[tuple[float, float], float]:
     """Spot number `spot` moved by up to the jitter on x and y, and a yaw from the range."""
     dx, dy = rng.uniform(-spread.jitter_xy, spread.jitter_xy, size=2)
     x, y = spread.spots[spot]
@@ -180,7 +179,7 @@ def _jitter(spread: _Spread, spot: int, rng: np.random.Generator) -> tuple[tuple
 
 
 def parse_blocks(value: Any, where: Where, table: TableSpec, rng: np.random.Generator, split: str = "train",
-                 seed: int = 0, supports=None, has_table: bool = True) -> tuple[list[_Placed], tuple[str, ...]]:
+                 seed: int = 0, supports=None, has_table: bool = True) -> tuple[list[Placed], tuple[str, ...]]:
     """The ``blocks`` section, either form, and the block pool (every name a world of the file may
     have); block names must be unique. `supports`: the file's surfaces (None without ``surfaces``)."""
     if isinstance(value, (list, tuple)):
@@ -201,7 +200,7 @@ def parse_blocks(value: Any, where: Where, table: TableSpec, rng: np.random.Gene
 
 
 def parse_obstacle(item: Any, where: Where, index: int, table: TableSpec, rng: np.random.Generator,
-                   supports=None) -> _Placed:
+                   supports=None) -> Placed:
     """One item of ``obstacles``, explicit (with ``position``) or sampled (with ``spots``)."""
     sampled = isinstance(item, dict) and "spots" in item
     data = expect_mapping(item, where, OBSTACLE_DIST_KEYS if sampled else OBSTACLE_KEYS, required=("size",))
@@ -214,7 +213,7 @@ def parse_obstacle(item: Any, where: Where, index: int, table: TableSpec, rng: n
     if sampled:
         spread = parse_spread(data, where)
         xy, yaw = _jitter(spread, int(rng.integers(len(spread.spots))), rng)
-        return _Placed(ObstacleSpec(name, size, (xy[0], xy[1], rest_z), yaw, color), where, True)
+        return Placed(ObstacleSpec(name, size, (xy[0], xy[1], rest_z), yaw, color), where, True)
     if supports is not None:  # with surfaces: [x, y] rests on the surface under it
         xy = expect_vec(data["position"], where.at("position"), (2, 3))
         surface = surface_under(xy[:2], supports)
@@ -223,11 +222,11 @@ def parse_obstacle(item: Any, where: Where, index: int, table: TableSpec, rng: n
         rest_z = surface.top_z + size[2] / 2 if surface is not None else rest_z
     position = parse_position(data["position"], where.at("position"), rest_z)
     yaw = get_field(data, "yaw", where, expect_number, 0.0)
-    return _Placed(ObstacleSpec(name, size, position, yaw, color), where.at("position"), False)
+    return Placed(ObstacleSpec(name, size, position, yaw, color), where.at("position"), False)
 
 
 def parse_obstacles(value: Any, where: Where, table: TableSpec, rng: np.random.Generator,
-                    blocks: Sequence[_Placed], seed: int = 0, supports=None, has_table: bool = True) -> list[_Placed]:
+                    blocks: Sequence[Placed], seed: int = 0, supports=None, has_table: bool = True) -> list[Placed]:
     """The ``obstacles``: a list (each explicit or on spots) or a distribution of a number of them
     (a mapping); names unique and distinct from block names."""
     if isinstance(value, dict):
@@ -240,7 +239,7 @@ def parse_obstacles(value: Any, where: Where, table: TableSpec, rng: np.random.G
         items = list(range(len(obstacles)))
     else:
         items = expect_list(value, where, "a list of obstacles, or an obstacle distribution (a mapping)")
-        _at_most(items, MAX_OBSTACLES, "obstacles", where)
+        at_most(items, MAX_OBSTACLES, "obstacles", where)
         obstacles = [parse_obstacle(item, where.at(i), i, table, rng, supports) for i, item in enumerate(items)]
     seen, names = set(), {b.spec.name for b in blocks}
     for i, obstacle in enumerate(obstacles):
@@ -254,7 +253,7 @@ def parse_obstacles(value: Any, where: Where, table: TableSpec, rng: np.random.G
 
 
 def sample_obstacle_set(value: dict, where: Where, table: TableSpec, rng: np.random.Generator,
-                        blocks: Sequence[_Placed], seed: int) -> list[_Placed]:
+                        blocks: Sequence[Placed], seed: int) -> list[Placed]:
     """An obstacle distribution: a drawn number of boxes, each of a size drawn between ``size_min``
     and ``size_max``, at a position in ``area`` and a yaw from ``yaw_range``, redrawn (rejection
     sampling) until its footprint is at least ``clearance`` from every block and earlier obstacle (and
@@ -272,7 +271,7 @@ def sample_obstacle_set(value: dict, where: Where, table: TableSpec, rng: np.ran
     color = get_field(data, "color", where, expect_color, ObstacleSpec.color)
     prefix = get_field(data, "name", where, expect_str, "obstacle")
     shapes = [(b.spec, footprint(b.spec)) for b in blocks]
-    obstacles: list[_Placed] = []
+    obstacles: list[Placed] = []
     for i in range(draw_count(count, rng)):
         name = prefix if i == 0 else f"{prefix}_{i}"
         size = tuple(float(v) for v in rng.uniform(lo, hi))
@@ -288,5 +287,5 @@ def sample_obstacle_set(value: dict, where: Where, table: TableSpec, rng: np.ran
             where.at("area").fail(f"could not place obstacle {name!r} {clearance:g} m clear of the blocks and "
                                   f"earlier obstacles in {MAX_TRIES} draws; sampled with seed {seed}")
         shapes.append((spec, corners))
-        obstacles.append(_Placed(spec, where.named(name), True))
+        obstacles.append(Placed(spec, where.named(name), True))
     return obstacles

@@ -6,7 +6,7 @@ from typing import Any
 
 from ...schema import Where, expect_color, expect_list, expect_mapping, expect_number, expect_str, expect_vec, get_field
 from .footprints import footprint, footprints_overlap
-from .problem_parse import BLOCK_ON_KEYS, DEFAULT_BLOCK_SIZE, MAX_BLOCKS, SURFACE_KEYS, _at_most, _Placed
+from .problem_parse import BLOCK_ON_KEYS, DEFAULT_BLOCK_SIZE, MAX_BLOCKS, SURFACE_KEYS, Placed, at_most
 from .types import BlockSpec, SurfaceSpec, TableSpec
 
 REST_TOL = 1e-3  # m: an object whose bottom is this close to a top rests on it
@@ -20,7 +20,7 @@ def table_surface(table: TableSpec) -> SurfaceSpec:
 def parse_surfaces(value: Any, where: Where) -> list[SurfaceSpec]:
     """The ``surfaces`` list: named boxes whose tops support blocks (names unique)."""
     items = expect_list(value, where, "a list of surfaces", 1)
-    _at_most(items, MAX_BLOCKS, "surfaces", where)
+    at_most(items, MAX_BLOCKS, "surfaces", where)
     out: list[SurfaceSpec] = []
     for i, item in enumerate(items):
         w = where.at(i)
@@ -51,13 +51,13 @@ def surface_under(xy, supports: list[SurfaceSpec], z: float | None = None) -> Su
 
 
 def parse_block_list(value: list[Any], where: Where, table: TableSpec, supports: list[SurfaceSpec] | None
-                     ) -> list[_Placed]:
+                     ) -> list[Placed]:
     """The list form of ``blocks``: each block given by `position`, and/or `on` a surface or another block
     (its z follows; its xy defaults to the block's below). Without `surfaces` (`supports` None) and `on`,
     a block rests on the table, as always."""
     if not value:
         where.fail("expected at least one block")
-    _at_most(value, MAX_BLOCKS, "blocks", where)
+    at_most(value, MAX_BLOCKS, "blocks", where)
     names = [b.name for b in supports or []]
     raw = []
     for i, item in enumerate(value):
@@ -73,10 +73,10 @@ def parse_block_list(value: list[Any], where: Where, table: TableSpec, supports:
                         yaw=get_field(data, "yaw", w, expect_number, 0.0),
                         on=get_field(data, "on", w, expect_str, None)))
     by_name = {r["name"]: r for r in raw}
-    placed: dict[str, _Placed] = {}
+    placed: dict[str, Placed] = {}
     carrying: dict[str, str] = {}  # bottom block -> the block given on it
 
-    def place(r: dict, path: tuple[str, ...]) -> _Placed:
+    def place(r: dict, path: tuple[str, ...]) -> Placed:
         name, w, on = r["name"], r["w"], r["on"]
         if name in placed:
             return placed[name]
@@ -122,7 +122,7 @@ def parse_block_list(value: list[Any], where: Where, table: TableSpec, supports:
             xy = below.position[:2] if pos is None else pos[:2]
             spec = BlockSpec(name, r["color"], r["size"], (xy[0], xy[1], below.position[2] + below.height / 2 + h / 2),
                              r["yaw"])
-        placed[name] = _Placed(spec, w.at("position") if pos is not None else w.at("on"), False)
+        placed[name] = Placed(spec, w.at("position") if pos is not None else w.at("on"), False)
         return placed[name]
 
     return [place(r, ()) for r in raw]

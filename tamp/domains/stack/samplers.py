@@ -11,11 +11,12 @@ from __future__ import annotations
 
 import numpy as np
 
-from ...geometry import ee_pose_vector, pose_from_ee_vector
-from ...protocol import GoalProposal, GoalSampler, Truth  # noqa: F401  (GoalSampler: for the domain's users)
+from ...geometry import ee_pose_vector, pose_from_ee_vector, pose_matrix
+from ...protocol import GoalProposal, Truth
 from ...arm.ur5 import GRIPPER_MAX
 from ...state import Observation, WorldState
 from . import contact as physics
+from .footprints import box_corners, footprint_gap
 from .options import Action
 
 GRIPPER_OPEN = GRIPPER_MAX  # the gripper fully open, as the sampler proposes after a release
@@ -77,7 +78,7 @@ class GeometricGoalSampler:
             grasp = state.grasp
             gripper = GRIPPER_OPEN
             # TCP pose that puts the held block at the desired pose: X_tcp = X_block @ inv(grasp).
-            X_of = lambda yaw, c: _block_pose(c, yaw) @ np.linalg.inv(grasp)
+            X_of = lambda yaw, c: pose_matrix(c, yaw) @ np.linalg.inv(grasp)
             if problem is not None and action.target in problem.surface_names:
                 base_yaw, spots = surface_spots(problem, state, action.block, action.target, k, self.rng)
                 if not spots:
@@ -174,7 +175,6 @@ def surface_spots(problem, state: WorldState, block: str, surface: str, k: int,
     spots drawn uniformly on the top (seeded), SPOT_CLEARANCE from every other object's footprint, where the
     UR5 reaches top-down SPOT_REACH_UP above the goal tower the block will carry (when no spot is, the spots
     within its plain reach); (the yaw to place at, the block centres at release)."""
-    from .footprints import footprint_gap
     from .problem_parse import REACH_M
     spec, s = problem.block(block), problem.surface(surface)
     z = s.top_z + spec.height / 2 + PLACE_DROP
@@ -185,8 +185,8 @@ def surface_spots(problem, state: WorldState, block: str, surface: str, k: int,
     others = []
     for name, P in state.object_poses.items():
         if name != block and name != state.held:
-            others.append(_corners(P[:2, 3], yaw_of(P), problem.block(name).dims[:2]))
-    others += [_corners(o.position[:2], o.yaw, o.size[:2]) for o in problem.obstacles]
+            others.append(box_corners(P[:2, 3], yaw_of(P), problem.block(name).dims[:2]))
+    others += [box_corners(o.position[:2], o.yaw, o.size[:2]) for o in problem.obstacles]
     margin = float(np.hypot(*spec.dims[:2])) / 2
     reach_z = s.top_z + spec.height + goal_height_above(problem, block) + SPOT_REACH_UP
     out, beyond = [], []  # spots where the goal tower stays in reach, and the others
@@ -196,7 +196,7 @@ def surface_spots(problem, state: WorldState, block: str, surface: str, k: int,
         xy = np.array([s.center_xy[0] + c * u - sn * v, s.center_xy[1] + sn * u + c * v])
         if not REACH_M[0] + 0.05 <= float(np.hypot(*xy)) <= REACH_M[1] - 0.05:
             continue
-        mine = _corners(xy, yaw, spec.dims[:2])
+        mine = box_corners(xy, yaw, spec.dims[:2])
         reaches = reaches_top_down([xy[0], xy[1], reach_z], yaw, turns=2)
         taken = others + [c for _, c in (out if reaches else beyond)]  # each spot keeps clear of its kind too
         if all(footprint_gap(mine, o) >= SPOT_CLEARANCE for o in taken):
@@ -205,20 +205,6 @@ def surface_spots(problem, state: WorldState, block: str, surface: str, k: int,
                 break
     out = [spot for spot, _ in (out or beyond[:k])]
     return yaw, out
-
-
-def _corners(xy, yaw: float, dims) -> np.ndarray:
-    c, s = np.cos(yaw), np.sin(yaw)
-    local = np.array([[1, 1], [-1, 1], [-1, -1], [1, -1]]) * np.asarray(dims, float) / 2
-    return local @ np.array([[c, s], [-s, c]]) + np.asarray(xy, float)
-
-
-def _block_pose(centre, yaw: float) -> np.ndarray:
-    c, s = np.cos(yaw), np.sin(yaw)
-    X = np.eye(4)
-    X[:2, :2] = [[c, -s], [s, c]]
-    X[:3, 3] = centre
-    return X
 
 
 def _current_tcp(obs: Observation) -> np.ndarray:

@@ -31,7 +31,7 @@ fails the run, named with its speed. Then no block is tilted beyond TOPPLE_DEG, 
 stands on its target, the domain's goal holds in the symbolic state read from the simulated poses,
 and the TCP is clear above the blocks under the open gripper (`execute.clear_of_blocks`).
 
-`simulate_option(problem, plan, start_state)` runs one option's steps the same way (the same `_Sim` plant,
+`simulate_option(problem, plan, start_state)` runs one option's steps the same way (the same `Sim` plant,
 the same `_Run` monitors) from any state, a held block included, lets the scene settle and returns the
 state it leaves (the closed loop, run_option.py); a failed check there is a protective stop (a scene
 still moving after SETTLE_S is returned as read, for the closed loop to compare with the plan).
@@ -49,15 +49,13 @@ from pydrake.systems.primitives import TrajectorySource
 from pydrake.trajectories import PiecewisePolynomial
 
 from ...arm.ur5 import GRIPPER_MAX
+from ...geometry import pose_matrix
 from ...simulation import PhysicsResult, contact_forces
 from ...state import WorldState
 from .contact import grasp_dz, symbolic_state
-from .sim_build import (  # noqa: F401  (the parameters are re-exported: sim.TIME_STEP, ...)
-    TIME_STEP, BLOCK_MASS_KG, BLOCK_FRICTION, PAD_FRICTION, TABLE_FRICTION, BLOCK_HYDRO_MODULUS,
-    HUNT_CROSSLEY, POINT_STIFFNESS, FINGER_FORCE_N, SQUEEZE, GRIPPER_RAMP_S, ARM_KP, ARM_KD, ARM_TORQUE_LIMIT,
-    CONTACT_LIMIT_N, SLIP_M, GRASP_OFF_M, TOPPLE_DEG, SETTLE_S, SETTLE_MIN_S, SETTLE_SPEED, FRAME_DT, BYSTANDER_M,
-    _Sim, _feedforward, _step_holds, _timeline, bystanders)
-from .sim_checks import _pose, _tilt_deg, _verdict, upright  # noqa: F401
+from .sim_build import (CONTACT_LIMIT_N, FRAME_DT, GRASP_OFF_M, SETTLE_MIN_S, SETTLE_S, SETTLE_SPEED, SLIP_M, TIME_STEP,
+                        Sim, bystanders, feedforward, step_holds, timeline)
+from .sim_checks import upright, verdict
 
 
 class _Run:
@@ -70,14 +68,14 @@ class _Run:
         start_q = np.asarray(start_state.q if start_state is not None else problem.start_q, float)
         start_gripper = float(start_state.gripper if start_state is not None else problem.start_gripper)
         self.start_poses = ({n: np.asarray(P) for n, P in start_state.object_poses.items()} if start_state is not None
-                            else {b.name: _pose(b.position, b.yaw) for b in problem.blocks})
+                            else {b.name: pose_matrix(b.position, b.yaw) for b in problem.blocks})
         sizes = {b.name: (b.size if b.is_cube else min(b.dims[:2])) for b in problem.blocks}  # widths to grip
         held = start_state.held if start_state is not None else None
         frozen = ({n: self.start_poses[n] for n in bystanders(problem, plan, self.start_poses, held)}
                   if weld_bystanders else {})
-        sim = self.sim = _Sim(problem, time_step, frozen)
+        sim = self.sim = Sim(problem, time_step, frozen)
         plant, builder = sim.plant, sim.builder
-        arm, (g_t, g_v), self.windows, t_end = _timeline(plan, start_q, start_gripper, sizes)
+        arm, (g_t, g_v), self.windows, t_end = timeline(plan, start_q, start_gripper, sizes)
         # desired state [q_arm, q_fingers, v_arm, v_fingers] sampled every 10 ms, one simulator step ahead of the
         # plan's clock: the discrete plant reads it at a step's start and its implicit PD reaches for it at the
         # step's end, so the plan's own time left the arm a step behind (joint speed x 4 ms: up to 9 mm at a held
@@ -92,8 +90,8 @@ class _Run:
         gf = np.interp(grid, g_t, g_v)
         self.grid, self.finger_target = grid, gf
         xd = np.hstack([qa, gf[:, None], gf[:, None], va, np.zeros((len(grid), 2))])
-        ff = np.hstack([_feedforward(arm, ta), np.zeros((len(grid), 2))])
-        ff[grid > arm.end_time(), :6] = _feedforward(arm, [arm.end_time()])[0]
+        ff = np.hstack([feedforward(arm, ta), np.zeros((len(grid), 2))])
+        ff[grid > arm.end_time(), :6] = feedforward(arm, [arm.end_time()])[0]
         self.src_x = builder.AddSystem(TrajectorySource(PiecewisePolynomial.FirstOrderHold(grid, xd.T)))
         self.src_u = builder.AddSystem(TrajectorySource(PiecewisePolynomial.FirstOrderHold(grid, ff.T)))
         builder.Connect(self.src_x.get_output_port(), plant.get_desired_state_input_port(sim.robot))
@@ -204,7 +202,7 @@ class _Run:
         reason = ""
         action, works_on = None, frozenset()
         for (a, b, step) in self.windows:
-            held = _step_holds(step)
+            held = step_holds(step)
             sub = step.label.split(":")[-1]
             busy = {step.action.block} | ({step.action.target} if getattr(step.action, "target", None) else set())
             if step.action != action:  # a new option: what its held block may touch
@@ -253,7 +251,7 @@ class _Run:
         self.src_x.UpdateTrajectory(PiecewisePolynomial.ZeroOrderHold([0.0, self.grid[-1] + 10.0],
                                                                       np.stack([x, x]).T))
         hold = PiecewisePolynomial.CubicHermite([0.0, 1.0], np.stack([q, q]).T, np.zeros((6, 2)))
-        u = np.concatenate([_feedforward(hold, [0.0])[0], [0.0, 0.0]])
+        u = np.concatenate([feedforward(hold, [0.0])[0], [0.0, 0.0]])
         self.src_u.UpdateTrajectory(PiecewisePolynomial.ZeroOrderHold([0.0, self.grid[-1] + 10.0],
                                                                       np.stack([u, u]).T))
 
@@ -314,7 +312,7 @@ def simulate(problem, plan, start_state: WorldState | None = None, *, time_step:
             name, speed = run.still_moving
             reason = f"{name} is still moving after the {settle_s:g} s settle ({100 * speed:.1f} cm/s)"
         else:
-            reason = _verdict(problem, plan, poses, X_tcp, run.placed, run.start_poses)
+            reason = verdict(problem, plan, poses, X_tcp, run.placed, run.start_poses)
     _, poses = run.read()
     final = {n: np.round(P, 6) for n, P in poses.items()}
     return PhysicsResult(not reason, reason, final, run.sim_t, time.perf_counter() - wall0, run.frames,

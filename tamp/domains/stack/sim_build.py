@@ -60,7 +60,7 @@ def _props(friction, *, compliant: float | None = None, rigid: bool = False,
                               compliant_modulus=compliant, rigid=rigid)
 
 
-def _timeline(plan, start_q, start_gripper, block_sizes: dict):
+def timeline(plan, start_q, start_gripper, block_sizes: dict):
     """Dense (t, q_arm, qd_arm, qdd_arm, finger joint target) of the whole plan, and step windows."""
     ts, qs, qds = [], [], []
     windows = []  # (t0, t1, step)
@@ -94,7 +94,7 @@ def _timeline(plan, start_q, start_gripper, block_sizes: dict):
     g_t, g_v = [0.0], [start_gripper / 2]
     for (a, b, step) in windows:
         g = float(step.gripper)
-        held = _step_holds(step)
+        held = step_holds(step)
         if held is not None and g < GRIPPER_MAX - 1e-3:
             g = min(g, block_sizes.get(held, g)) - SQUEEZE
         target = max(g, 0.0) / 2
@@ -132,7 +132,7 @@ def _rests_on_a_surface(problem, blk, X: np.ndarray) -> bool:
                for s in problem.supports)
 
 
-def _step_holds(step) -> str | None:
+def step_holds(step) -> str | None:
     """The block a step holds (or closes on): pick's close_gripper and lift, place's approach."""
     sub = step.label.split(":")[-1]
     if sub in ("close_gripper", "lift", "align_with_stack", "add_to_stack"):
@@ -140,7 +140,7 @@ def _step_holds(step) -> str | None:
     return None
 
 
-class _Sim:
+class Sim:
     def __init__(self, problem, time_step: float = TIME_STEP, frozen: dict | None = None):
         """`frozen`: block -> world pose (4x4) of the blocks welded there (`bystanders`); the rest are free."""
         self.problem = problem
@@ -202,7 +202,7 @@ def _control_plant():
     return plant, robot
 
 
-def _feedforward(arm: PiecewisePolynomial, times: np.ndarray) -> np.ndarray:
+def feedforward(arm: PiecewisePolynomial, times: np.ndarray) -> np.ndarray:
     """Inverse dynamics of the planned arm motion (gravity, inertia, Coriolis), clamped to the limits."""
     plant, robot = _control_plant()
     ctx = plant.CreateDefaultContext()

@@ -35,7 +35,7 @@ def upright(P: np.ndarray) -> np.ndarray:
     return out
 
 
-def _verdict(problem, plan, poses, X_tcp, placed, start_poses) -> str:
+def verdict(problem, plan, poses, X_tcp, placed, start_poses) -> str:
     world = SimpleNamespace(problem=problem)
     sym = symbolic_state(world, WorldState(q=np.zeros(6), gripper=GRIPPER_MAX, object_poses=poses))
     for name, P in poses.items():
@@ -61,11 +61,3 @@ def _verdict(problem, plan, poses, X_tcp, placed, start_poses) -> str:
     if not clear_of_blocks(X_tcp, poses, problem):
         return "goal holds but the arm is not back clear of the blocks"
     return ""
-
-
-def _pose(position, yaw) -> np.ndarray:
-    X = np.eye(4)
-    c, s = np.cos(yaw), np.sin(yaw)
-    X[:2, :2] = [[c, -s], [s, c]]
-    X[:3, 3] = position
-    return X

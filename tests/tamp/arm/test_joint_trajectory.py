@@ -8,7 +8,7 @@ from tamp.arm import joint_trajectory as jt
 from tamp.motion import Trajectory
 from tamp.plan import Plan, PlanStep
 from tamp.problem import load_problem
-from tamp.solve import solve
+from tamp.solver import solve
 
 UR5_NAMES = ("shoulder_pan_joint", "shoulder_lift_joint", "elbow_joint", "wrist_1_joint", "wrist_2_joint",
              "wrist_3_joint")

@@ -8,7 +8,7 @@ import numpy as np
 
 from tamp.plan import Refinement
 from tamp.search import SearchConfig
-from tamp.solve import verify_plan
+from tamp.solver import verify_plan
 from tests.tamp.pddl.test_focused import focused, needs_pddl
 
 

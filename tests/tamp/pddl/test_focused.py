@@ -11,7 +11,7 @@ import pytest
 
 from tamp.plan import Refinement, SearchStats
 from tamp.search import SearchConfig
-from tamp.solve import solve, verify_plan
+from tamp.solver import solve, verify_plan
 
 ROOT = Path(__file__).resolve().parents[3]
 needs_pddl = pytest.mark.skipif(
@@ -36,7 +36,7 @@ def focused(world, refiner_of, seed: int = 1):
     from tamp import motion
     from tamp.registry import domain_of
     from tamp.pddl.focused import FocusedSearch
-    from tamp.solve import make_sampler
+    from tamp.solver import make_sampler
 
     motion.seed_planning(seed)
     stats, cfg = SearchStats(), SearchConfig()
@@ -84,7 +84,7 @@ def test_a_step_shared_by_several_skeletons_is_timed_once(stack_problem, stack_w
     from tamp import motion
     from tamp.pddl.focused import FocusedSearch
     from tamp.registry import domain_of
-    from tamp.solve import make_sampler
+    from tamp.solver import make_sampler
 
     domain = domain_of(stack_world)
     timed, runs = [], []

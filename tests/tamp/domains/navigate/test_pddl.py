@@ -7,7 +7,7 @@ pytest.importorskip("unified_planning", reason="the PDDL extra is not installed 
 from tamp.domains.navigate.pddl import pddl_model  # noqa: E402
 from tamp.domains.navigate.task import Investigate, NavSymbolic  # noqa: E402
 from tamp.pddl.planner import Binding, SkeletonPlanner  # noqa: E402
-from tamp.solve import solve  # noqa: E402
+from tamp.solver import solve  # noqa: E402
 
 
 def test_the_skeleton_drives_to_the_goal_and_a_failed_drive_goes_through_another_object(nav_problem):

@@ -3,7 +3,7 @@ end pose pushed out of the standoff tolerances is seen and the drive re-planned;
 from tamp.closed_loop import run_episode
 from tamp.plan import ExecutionNoise
 from tamp.problem import load_problem
-from tamp.solve import make_sampler
+from tamp.solver import make_sampler
 
 PUSHED = ExecutionNoise(faults=((0, 0.4, 0.4, 0.0),))  # 57 cm off the planned standoff pose
 

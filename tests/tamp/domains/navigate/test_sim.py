@@ -12,7 +12,7 @@ from tamp.domains.navigate.world import NavWorld
 from tamp.motion import Trajectory
 from tamp.plan import Plan, PlanStep
 from tamp.problem import problem_from_dict
-from tamp.solve import solve, verify_plan
+from tamp.solver import solve, verify_plan
 
 from .conftest import nav_data
 

@@ -5,7 +5,7 @@ from tamp.domains.navigate.task import Investigate
 from tamp.plan import SearchStats
 from tamp.problem import problem_from_dict
 from tamp.protocol import Truth
-from tamp.solve import solve
+from tamp.solver import solve
 
 from .conftest import nav_data
 

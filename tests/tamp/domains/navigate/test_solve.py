@@ -8,7 +8,7 @@ import numpy as np
 
 from tamp.domains.navigate.task import at_object
 from tamp.problem import load_problem
-from tamp.solve import solve
+from tamp.solver import solve
 
 ROOT = Path(__file__).resolve().parents[4]
 FILE = ROOT / "problems" / "navigate.yaml"

@@ -5,7 +5,7 @@ from pathlib import Path
 import pytest
 
 from tamp.problem import load_problem
-from tamp.solve import solve
+from tamp.solver import solve
 
 ROOT = Path(__file__).resolve().parents[4]
 

@@ -8,10 +8,11 @@ import numpy as np
 import pytest
 
 from tamp.domains.stack import contact, options
-from tamp.domains.stack.problem import parse_stack, scene_data
+from tamp.domains.stack.problem import parse_stack
+from tamp.domains.stack.problem_write import scene_data
 from tamp.domains.stack.types import AT_POSE_TOL_M
 from tamp.problem import load_problem, problem_from_dict
-from tamp.schema import ProblemError
+from tamp.yaml_read import ProblemError
 
 ROOT = Path(__file__).resolve().parents[4]
 EXAMPLE = ROOT / "problems" / "blocksworld_example.yaml"

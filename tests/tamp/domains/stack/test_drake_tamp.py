@@ -8,7 +8,7 @@ from pathlib import Path
 import pytest
 
 from tamp.domains.stack import drake_tamp as dt
-from tamp.schema import ProblemError, read_yaml
+from tamp.yaml_read import ProblemError, read_yaml
 
 # Two blocks stacked on the +x table, a blocker beside them, one block on the -y table; the goal moves the
 # stack to the -x table, reversed, and puts the blocker back where it stands. Aliases as their writer emits.

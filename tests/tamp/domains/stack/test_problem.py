@@ -13,7 +13,7 @@ import yaml
 from tamp.domains.stack.footprints import footprint, footprints_overlap
 from tamp.problem import ProblemError, load_problem, problem_from_dict
 from tamp.resources import MODELS
-from tamp.schema import read_yaml
+from tamp.yaml_read import read_yaml
 from tamp.domains.stack.types import BlockSpec, GoalSpec, ObstacleSpec, Problem
 
 ROOT = Path(__file__).resolve().parents[4]
@@ -279,7 +279,7 @@ def test_objects_resting_on_each_other_or_beside_the_base_are_allowed() -> None:
 def test_the_base_cylinder_is_the_urdf_base_link_collision_geometry() -> None:
     import xml.etree.ElementTree as ET
 
-    from tamp.domains.stack.problem import BASE_RADIUS_M, BASE_Z_M
+    from tamp.domains.stack.problem_parse import BASE_RADIUS_M, BASE_Z_M
 
     link = ET.parse(MODELS / "ur5_gripper.urdf").getroot().find("link[@name='base_link']")
     (collision,) = link.findall("collision")

@@ -8,8 +8,9 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
-from tamp.domains.stack import sim
+from tamp.domains.stack import sim, sim_build
 from tamp.arm import time_parameterize
+from tamp.geometry import pose_matrix
 from tamp.plan import Plan
 from tamp.types import ObstacleSpec
 
@@ -38,7 +39,7 @@ def test_a_good_plan_stacks_in_physics(solved):
     P, Q = res.final_poses[top], res.final_poses[bottom]
     assert np.linalg.norm(P[:2, 3] - Q[:2, 3]) < 0.01
     assert abs(P[2, 3] - Q[2, 3] - 0.05) < 0.005  # resting on it (a compliant contact: ~1 mm)
-    assert plan.duration <= res.sim_time_s <= plan.duration + sim.SETTLE_S + 1e-6
+    assert plan.duration <= res.sim_time_s <= plan.duration + sim_build.SETTLE_S + 1e-6
     assert set(res.final_poses) == set(problem.block_names)
 
 
@@ -99,7 +100,7 @@ def test_a_held_block_dragged_along_the_table_is_named(solved):
     res = sim.simulate(problem, _dragged(plan, world, (0.0, 0.08), -0.004), record=False)
     assert not res.success
     assert res.reason.startswith(f"{top} (held) touched the table (") and "during place(on=" in res.reason, res.reason
-    assert res.max_contact_n > sim.CONTACT_LIMIT_N
+    assert res.max_contact_n > sim_build.CONTACT_LIMIT_N
 
 
 def test_a_held_block_pushed_into_a_block_it_does_not_work_on_is_named(solved):
@@ -127,16 +128,16 @@ def test_a_block_still_moving_after_the_settle_fails_the_run(solved):
                                            if b.name == other.name else b for b in problem.blocks))
     res = sim.simulate(edited, plan, record=False)
     assert not res.success
-    assert res.reason.startswith(f"{other.name} is still moving after the {sim.SETTLE_S:g} s settle ("), res.reason
+    assert res.reason.startswith(f"{other.name} is still moving after the {sim_build.SETTLE_S:g} s settle ("), res.reason
 
 
 def test_contact_and_slip_are_checked_after_every_simulator_step(solved):
     problem, plan, _ = solved
-    run = sim._Run(problem, plan, None, sim.TIME_STEP, sim.SETTLE_S, record=True)
+    run = sim._Run(problem, plan, None, sim_build.TIME_STEP, sim_build.SETTLE_S, record=True)
     assert not run.run_steps()
-    assert run.checks >= plan.duration / sim.TIME_STEP - 1  # every 4 ms step, not every 20 ms
+    assert run.checks >= plan.duration / sim_build.TIME_STEP - 1  # every 4 ms step, not every 20 ms
     gaps = np.diff([t for t, _ in run.frames])
-    assert gaps.min() >= sim.FRAME_DT - sim.TIME_STEP - 1e-9  # while the recording keeps its 20 ms frames
+    assert gaps.min() >= sim_build.FRAME_DT - sim_build.TIME_STEP - 1e-9  # while the recording keeps its 20 ms frames
 
 
 def test_an_empty_plan_settles_the_scene_and_is_judged_like_any_other(solved):
@@ -167,7 +168,8 @@ def test_a_tall_box_held_at_its_top_is_in_the_grasp():
     """The simulator's grasp check measures from where the grasp holds a block: a box 10 cm tall is held at
     its top, its centre 2.75 cm below the TCP (contact.grasp_dz), which is in the grasp; a cube there is not."""
     from tamp.domains.stack.problem import parse_stack
-    from tamp.domains.stack.sim import GRASP_OFF_M, grasp_offset
+    from tamp.domains.stack.sim import grasp_offset
+    from tamp.domains.stack.sim_build import GRASP_OFF_M
     from tests.tamp.domains.stack.test_blocksworld import BLOCKER, world
 
     p = parse_stack(world([{"name": "box", "size": BLOCKER, "on": "table_nx", "position": [-0.5, 0.0]},
@@ -184,26 +186,27 @@ def test_only_far_blocks_resting_on_a_surface_are_welded_as_bystanders(solved):
     problem, plan, _ = solved
     top, bottom = _support(plan)
     others = [b for b in problem.blocks if b.name not in (top, bottom)]
-    poses = {b.name: sim._pose(b.position, b.yaw) for b in problem.blocks}
+    poses = {b.name: pose_matrix(b.position, b.yaw) for b in problem.blocks}
     goals = np.array([s.goal[:2, 3] for s in plan.steps] + [poses[top][:2, 3], poses[bottom][:2, 3]])
-    far = lambda X: np.linalg.norm(goals - X[:2, 3], axis=1).min() >= sim.BYSTANDER_M  # noqa: E731
-    assert sim.bystanders(problem, plan, poses) == {n for n in poses if n not in (top, bottom) and far(poses[n])}
-    assert top not in sim.bystanders(problem, plan, poses) and bottom not in sim.bystanders(problem, plan, poses)
+    far = lambda X: np.linalg.norm(goals - X[:2, 3], axis=1).min() >= sim_build.BYSTANDER_M  # noqa: E731
+    welded = sim_build.bystanders(problem, plan, poses)
+    assert welded == {n for n in poses if n not in (top, bottom) and far(poses[n])}
+    assert top not in welded and bottom not in welded
     # a block put 0.4 m to the side of the plan's goals, on the table, is a bystander ...
     name = others[0].name
     spot = np.array(poses[name])
     spot[:2, 3] = goals[:, :2].mean(axis=0) + [0.0, 0.4]
     assert problem.table.top_z == pytest.approx(spot[2, 3] - others[0].height / 2)
-    assert name in sim.bystanders(problem, plan, {**poses, name: spot})
+    assert name in sim_build.bystanders(problem, plan, {**poses, name: spot})
     # ... unless it stands over the table's edge, is tilted, or comes near a goal
     edge = np.array(spot)
     edge[1, 3] = problem.table.center_xy[1] + problem.table.size[1] / 2
     tilted = spot @ np.array([[1, 0, 0, 0], [0, np.cos(0.1), -np.sin(0.1), 0], [0, np.sin(0.1), np.cos(0.1), 0],
                               [0, 0, 0, 1]])
     close = np.array(spot)
-    close[:2, 3] = goals[0] + [sim.BYSTANDER_M / 2, 0.0]
+    close[:2, 3] = goals[0] + [sim_build.BYSTANDER_M / 2, 0.0]
     for X in (edge, tilted, close):
-        assert name not in sim.bystanders(problem, plan, {**poses, name: X})
+        assert name not in sim_build.bystanders(problem, plan, {**poses, name: X})
 
 
 def test_a_welded_bystander_stays_put_and_the_plan_still_stacks(solved):
@@ -215,8 +218,8 @@ def test_a_welded_bystander_stays_put_and_the_plan_still_stacks(solved):
     xy = goals.mean(axis=0) + [0.0, 0.4]
     edited = replace(problem, blocks=tuple(replace(b, position=(xy[0], xy[1], b.position[2])) if b.name == other.name
                                            else b for b in problem.blocks))
-    poses = {b.name: sim._pose(b.position, b.yaw) for b in edited.blocks}
-    assert other.name in sim.bystanders(edited, plan, poses)
+    poses = {b.name: pose_matrix(b.position, b.yaw) for b in edited.blocks}
+    assert other.name in sim_build.bystanders(edited, plan, poses)
     res = sim.simulate(edited, plan, record=False)
     assert res.success, res.reason
     assert np.allclose(res.final_poses[other.name], poses[other.name], atol=1e-6)
@@ -229,7 +232,7 @@ def test_the_simulated_arm_tracks_the_plan_within_a_millimetre(solved):
     problem, plan, world = solved
     res = sim.simulate(problem, plan, record=True)
     assert res.success, res.reason
-    arm, _, _, t_end = sim._timeline(plan, np.asarray(problem.start_q, float), problem.start_gripper, {})
+    arm, _, _, t_end = sim_build.timeline(plan, np.asarray(problem.start_q, float), problem.start_gripper, {})
     errors = [np.linalg.norm(world.fk(s.q)[:3, 3] - world.fk(arm.value(t).ravel())[:3, 3])
               for t, s in res.frames if 0.0 < t <= t_end]
     assert len(errors) > 50
@@ -269,9 +272,9 @@ def test_a_run_whose_contact_solver_fails_is_repeated_at_half_the_time_step(solv
     step, whose verdict stands (here the good plan's: it stacks)."""
     problem, plan, _ = solved
     seen: list = []
-    _diverge(monkeypatch, {sim.TIME_STEP}, seen)
+    _diverge(monkeypatch, {sim_build.TIME_STEP}, seen)
     res = sim.simulate(problem, plan, record=False)
-    assert seen == [sim.TIME_STEP, sim.TIME_STEP / 2]
+    assert seen == [sim_build.TIME_STEP, sim_build.TIME_STEP / 2]
     assert res.success, res.reason
 
 
@@ -281,10 +284,10 @@ def test_an_option_run_whose_contact_solver_fails_is_repeated_at_half_the_time_s
     finer run's (the pick holds its block)."""
     problem, plan, world = solved
     seen: list = []
-    _diverge(monkeypatch, {sim.TIME_STEP}, seen)
+    _diverge(monkeypatch, {sim_build.TIME_STEP}, seen)
     first = Plan(plan.options[:1], tuple(s for s in plan.steps if s.action == plan.options[0]))
     run = sim.simulate_option(problem, first, world.initial_state(), record=False)
-    assert seen == [sim.TIME_STEP, sim.TIME_STEP / 2]
+    assert seen == [sim_build.TIME_STEP, sim_build.TIME_STEP / 2]
     assert run.reason == "" and run.state.held == plan.options[0].block
 
 
@@ -292,7 +295,7 @@ def test_the_settle_ends_once_every_block_is_at_rest(solved):
     """A scene at rest settles for the least time (SETTLE_MIN_S), not the whole SETTLE_S."""
     problem, _, world = solved
     res = sim.simulate(problem, Plan((), ()), world.initial_state(), record=False)
-    assert sim.SETTLE_MIN_S - 0.05 <= res.sim_time_s <= sim.SETTLE_MIN_S + 0.6 < sim.SETTLE_S
+    assert sim_build.SETTLE_MIN_S - 0.05 <= res.sim_time_s <= sim_build.SETTLE_MIN_S + 0.6 < sim_build.SETTLE_S
 
 
 def test_a_run_whose_contact_solver_fails_again_is_not_verified_and_says_where(solved, monkeypatch):
@@ -300,9 +303,9 @@ def test_a_run_whose_contact_solver_fails_again_is_not_verified_and_says_where(s
     step; the closed loop's option run says its outcome is unknown and still returns the state where it failed."""
     problem, plan, world = solved
     seen: list = []
-    _diverge(monkeypatch, {sim.TIME_STEP, sim.TIME_STEP / 2}, seen)
+    _diverge(monkeypatch, {sim_build.TIME_STEP, sim_build.TIME_STEP / 2}, seen)
     res = sim.simulate(problem, plan, record=False)
-    assert seen == [sim.TIME_STEP, sim.TIME_STEP / 2] and not res.success
+    assert seen == [sim_build.TIME_STEP, sim_build.TIME_STEP / 2] and not res.success
     assert "contact solver (SAP) failed to converge at t=0.5" in res.reason and "2 ms time step" in res.reason
     assert res.reason.endswith("the plan is not verified") and 0.5 <= res.sim_time_s < 0.6
     first = Plan(plan.options[:1], tuple(s for s in plan.steps if s.action == plan.options[0]))

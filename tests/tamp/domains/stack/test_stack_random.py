@@ -15,7 +15,8 @@ import yaml
 from tamp.domains.stack.footprints import footprint, footprint_gap
 from tamp.domains.stack.types import BlockSpec, ObstacleSpec
 from tamp.problem import ProblemError, load_problem, problem_from_dict
-from tamp.schema import PALETTE, read_yaml
+from tamp.schema import PALETTE
+from tamp.yaml_read import read_yaml
 
 ROOT = Path(__file__).resolve().parents[4]
 RANDOM = ROOT / "problems" / "stack_random.yaml"
@@ -208,7 +209,7 @@ def test_footprint_gap_matches_known_distances_and_fcl():
 
 
 def test_the_geometric_sampler_solves_a_seeded_world_verified_in_physics():
-    from tamp.solve import solve
+    from tamp.solver import solve
 
     problem = load_problem(RANDOM, seed=1)  # 4 blocks at any yaw, an obstacle; goal: any two stacked
     assert len(problem.blocks) == 4 and problem.obstacles and problem.goal.any_stack == 2
