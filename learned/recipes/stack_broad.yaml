@@ -6,6 +6,9 @@
 #   python -m tamp.datagen problems/stack_obstacle.yaml --trials 1000 --out data/stack_obstacle --seed 0 --workers 1
 #   python -m learned.train data/stack_broad data/stack_obstacle --out runs/stack_broad --recipe stack_broad
 #       --init learned/weights/stack_hue/model.pt --steps 1500 --threads 1
+# As run: stack_broad 3,000 trials, 627 successes (20.9%), 27,255 frames, 29.6 min; stack_obstacle 1,000 trials,
+# 384 successes, 5,827 frames; 1,500 steps in 3,068 s (15.7 samples/s, one thread beside other work), held-out
+# loss 9.31. Measured against stack_hue in docs/learned-models.md ("Wider user scenes").
 # From scratch, `python -m learned.build stack_broad` makes the three datasets below, trains and exports.
 config: fast
 steps: 5000
