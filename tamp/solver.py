@@ -271,7 +271,7 @@ def summary(result: SolveResult, verbose: bool = False) -> str:
     if result.search_choice:
         lines.append(f"note: {result.search_choice}")
     if result.plan:
-        width = max(38, *(len(s.label) for s in result.plan.steps))  # the longest label keeps the columns aligned
+        width = max([38, *(len(s.label) for s in result.plan.steps)])  # the longest label keeps the columns aligned
         lines.append(f"{'#':>2}  {'sub-action':{width}s} {'goal xyz (m)':>26s}  {'grip':>5s}  {'time s':>6s}")
         for i, s in enumerate(result.plan.steps):
             x, y, z = s.goal[:3, 3]

@@ -1,7 +1,7 @@
 """A sample of benchmarks/crash_hunt.py: generated user scenes through the command line end in exit 0, 1 or 2,
 never in an internal error (3). The sample holds the combinations that crashed once: --execute with --search
-pddl (the closed loop read the MCTS tree off a PDDL searcher) and the heuristic sampler under PDDL (its prior
-needs the truth)."""
+pddl (the closed loop read the MCTS tree off a PDDL searcher), the heuristic sampler under PDDL (its prior
+needs the truth), and scenes whose goal holds at the start (the summary of an empty plan raised TypeError)."""
 import importlib.util
 from pathlib import Path
 
@@ -18,7 +18,7 @@ spec.loader.exec_module(hunt)
 
 SAMPLE = [(10, "learned", "pddl", "open-loop"), (14, "geometric", "auto", "closed-loop"),
           (33, "heuristic", "pddl", None), (16, "geometric", "mcts", "open-loop"), (5, "uniform", "greedy", None),
-          (7, "learned", "mcts", "closed-loop")]
+          (7, "learned", "mcts", "closed-loop"), (9, "learned", "pddl", None), (36, "uniform", "auto", None)]
 
 
 @pytest.mark.parametrize("seed,sampler,search,execute", SAMPLE)

@@ -481,3 +481,15 @@ def test_named_weights_plan_a_goal_on_the_table_as_the_default_does(tmp_path):
     r = run_cli(path, "--weights", "stack_hue", "--iterations", "60", "-q", "--verify", "kinematic", "--search", "mcts")
     assert r.returncode == 0, r.stdout + r.stderr
     assert "were not trained on placing on table" in r.stderr and "Traceback" not in r.stderr
+
+
+def test_the_summary_of_a_goal_that_holds_at_the_start_prints_an_empty_plan():
+    """A goal already reached gives a plan of no steps: its table has a header and no rows (it raised TypeError)."""
+    from tamp.plan import Plan, SearchStats, SolveResult
+    from tamp.solver import summary
+
+    result = SolveResult("p", 0, "geometric", True, True, Plan((), ()), SearchStats(), "",
+                         verification={"kind": "kinematic"})
+    lines = summary(result).splitlines()
+    assert lines[1].split() == ["#", "sub-action", "goal", "xyz", "(m)", "grip", "time", "s"]
+    assert lines[-1].startswith("SUCCESS")
