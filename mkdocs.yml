@@ -24,6 +24,7 @@ nav:
       - Stacking evaluation: ../learned/weights/eval.md
       - Stacking, prompted: ../learned/weights/stack_prompted/MODEL_CARD.md
       - Stacking (default), prompted, hue-augmented: ../learned/weights/stack_hue/MODEL_CARD.md
+      - Stacking, wider user scenes: ../learned/weights/stack_broad/MODEL_CARD.md
       - Prompted, stack_obstacle evaluation: ../learned/weights/stack_prompted/eval_obstacle.md
       - Prompted, stack_random evaluation: ../learned/weights/stack_prompted/eval_random.md
       - Hue-augmented, stack_obstacle evaluation: ../learned/weights/stack_hue/eval_obstacle.md

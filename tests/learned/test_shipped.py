@@ -14,7 +14,7 @@ ROOT = Path(__file__).resolve().parents[2]
 
 
 def test_the_shipped_weights_have_names():
-    assert shipped_names() == ("default", "navigate", "stack", "stack_hue", "stack_prompted")
+    assert shipped_names() == ("default", "navigate", "stack", "stack_broad", "stack_hue", "stack_prompted")
     assert resolve_weights("stack_prompted") == WEIGHTS_DIR / "stack_prompted" / "model.pt"
     assert resolve_weights("navigate.pt") == WEIGHTS_DIR / "navigate" / "model.pt"
     assert resolve_weights("stack") == WEIGHTS_DIR / "model.pt"  # the grid model, by name
@@ -33,7 +33,7 @@ def test_an_unknown_name_lists_the_shipped_ones():
     with pytest.raises(UserError) as info:
         resolve_weights("stack_promted")
     assert str(info.value) == ("stack_promted: weights file not found (shipped weights: default, navigate, stack, "
-                               "stack_hue, stack_prompted; or train one: see learned/weights/MODEL_CARD.md)")
+                               "stack_broad, stack_hue, stack_prompted; or train one: see learned/weights/MODEL_CARD.md)")
 
 
 def test_load_takes_a_shipped_name():
@@ -45,7 +45,7 @@ def test_load_takes_a_shipped_name():
 
 
 def test_the_prompted_model_of_a_domain_is_known():
-    assert prompted_for("stack") == ("stack_hue", "stack_prompted") and prompted_for("navigate") == ()
+    assert prompted_for("stack") == ("stack_broad", "stack_hue", "stack_prompted") and prompted_for("navigate") == ()
 
 
 def test_solve_names_shipped_weights_in_its_help_and_its_error():
@@ -53,7 +53,7 @@ def test_solve_names_shipped_weights_in_its_help_and_its_error():
         return subprocess.run([sys.executable, "-m", "tamp.solve", *args], cwd=ROOT, capture_output=True,
                               text=True, timeout=120)
 
-    assert "default, navigate, stack, stack_hue, stack_prompted" in " ".join(solve("--help").stdout.split())
+    assert "default, navigate, stack, stack_broad, stack_hue, stack_prompted" in " ".join(solve("--help").stdout.split())
     r = solve("stack_obstacle", "--weights", "stack_promted")
     assert r.returncode == 2 and r.stderr.count("\n") == 1 and "Traceback" not in r.stderr
     assert r.stderr.startswith("error: stack_promted: weights file not found (shipped weights: default, navigate")

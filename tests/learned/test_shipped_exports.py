@@ -17,6 +17,7 @@ SHIPPED = {  # weights file -> (its domain, a problem of that domain, the split 
     "model.pt": ("stack", "stack_obstacle", None),
     "stack_prompted/model.pt": ("stack", "stack_random", "test"),
     "stack_hue/model.pt": ("stack", "stack_random", "test"),
+    "stack_broad/model.pt": ("stack", "stack_broad", "test"),
     "navigate/model.pt": ("navigate", "navigate", None),
 }
 SEEDS = (0, 7, 100001)
