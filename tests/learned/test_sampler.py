@@ -198,8 +198,8 @@ def test_a_problem_with_objects_the_weights_were_not_trained_on_is_refused(tiny)
     with pytest.raises(UserError) as info:
         s.check_problem(stack_problem(["red", "purple"], {"on": ["purple", "red"]}))
     assert str(info.value) == (f"mem.yaml: the learned sampler's weights ({tiny}) were not trained on object 'purple' "
-                               "(they know red, blue, yellow, green); use a problem of those objects, --weights stack_hue or "
-                               "stack_prompted (shipped models that name objects by colour), or --sampler geometric")
+                               "(they know red, blue, yellow, green); use a problem of those objects, --weights stack_broad or "
+                               "stack_hue or stack_prompted (shipped models that name objects by colour), or --sampler geometric")
     # also when the goal does not need it: the search tries every legal option sooner or later
     with pytest.raises(UserError, match="not trained on objects 'purple', 'white'"):
         s.check_problem(stack_problem(["red", "blue", "purple", "white"], {"on": ["red", "blue"]}))
