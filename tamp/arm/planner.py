@@ -38,34 +38,41 @@ def _is_pose(goal) -> bool:
     return a.shape == (4, 4)
 
 
-def colliding_summary(world, configurations, state, most: int = 3) -> str:
-    """': left_finger with blocker (8 of 8), forearm_link with box (3 of 8)': the body pairs in contact over
-    `configurations`, most frequent first (at most `most`); "" where the world cannot name them."""
+def colliding_pairs_of(world, configurations, state) -> list | None:
+    """Each configuration's body pairs in contact (`world.colliding_pairs`, one query each), in order; None where
+    the world cannot name them."""
     pairs_of = getattr(world, "colliding_pairs", None)
     if not callable(pairs_of) or len(configurations) == 0:
+        return None
+    return [pairs_of(q, state) for q in configurations]
+
+
+def colliding_summary(pairs: list | None, most: int = 3) -> str:
+    """': left_finger with blocker (8 of 8), forearm_link with box (3 of 8)': the body pairs in contact over the
+    configurations whose pairs are `pairs` (`colliding_pairs_of`), most frequent first (at most `most`); "" for
+    None."""
+    if not pairs:
         return ""
     counts: dict[tuple[str, str], int] = {}
-    for q in configurations:
-        for pair in pairs_of(q, state):
+    for found in pairs:
+        for pair in found:
             counts[pair] = counts.get(pair, 0) + 1
     if not counts:
         return ""
     top = sorted(counts.items(), key=lambda kv: (-kv[1], kv[0]))[:most]
     more = f", and {len(counts) - most} other pair{'s' if len(counts) - most > 1 else ''}" if len(counts) > most else ""
-    n = len(configurations)
-    return ": " + ", ".join(f"{a} with {b} ({c} of {n})" for (a, b), c in top) + more
+    return ": " + ", ".join(f"{a} with {b} ({c} of {len(pairs)})" for (a, b), c in top) + more
 
 
-def colliding_example(world, configurations, state):
-    """(the state at the configuration of `configurations` with the fewest bodies in contact, those pairs), for a
-    failure recording that shows the collision; None where the world cannot name the pairs."""
-    pairs_of = getattr(world, "colliding_pairs", None)
-    if not callable(pairs_of) or len(configurations) == 0:
+def colliding_example(configurations, pairs: list | None, state):
+    """(the state at the configuration with the fewest bodies in contact, those pairs), for a failure recording that
+    shows the collision; None for None pairs (`colliding_pairs_of`)."""
+    if not pairs:
         return None
     from dataclasses import replace
 
-    q, pairs = min(((q, pairs_of(q, state)) for q in configurations), key=lambda qp: len(qp[1]))
-    return replace(state, q=np.asarray(q, float)), tuple(pairs)
+    q, found = min(zip(configurations, pairs), key=lambda qp: len(qp[1]))
+    return replace(state, q=np.asarray(q, float)), tuple(found)
 
 
 class MotionPlanner:
@@ -146,9 +153,10 @@ class MotionPlanner:
             if not _is_pose(goal) or "outside" in str(e):
                 raise
             n = len(goals)
+            pairs = colliding_pairs_of(w, goals, state)  # one clearance query per goal, for the message and the example
             err = GoalInCollision(f"goal in collision: all {n} IK solution{'s' if n > 1 else ''} "
-                                  f"of the target pose collide{colliding_summary(w, goals, state)}")
-            err.collision = colliding_example(w, goals, state)
+                                  f"of the target pose collide{colliding_summary(pairs)}")
+            err.collision = colliding_example(goals, pairs, state)
             raise err from None
 
     def _edge_fn(self, state: "WorldState"):
