@@ -122,7 +122,8 @@ class MCTS:
             node.obs = self.observe(node.state, node.prev_label)
         return node.obs
 
-    def _truth(self, node: "_Node"):
+    def truth(self, node: "_Node"):
+        """The node's true scene, built only when a sampler that declares `needs_truth` asks for it."""
         return lambda: Truth(node.state, node.symbolic, self.world.problem)
 
     def propose(self, node: "_Node", action: Action, drawn: int = 0) -> list[GoalProposal]:
@@ -135,14 +136,15 @@ class MCTS:
         many = self.cfg.batch_proposals and callable(getattr(self.sampler, "propose_many", None))
         if many and node.batch is None and node.edges:
             pending = [e.action for e in node.edges if e.proposals is None]
-            node.batch = protocol.propose_all(self.sampler, self.node_obs(node), pending, self.cfg.k, self._truth(node))
+            node.batch = protocol.propose_all(self.sampler, self.node_obs(node), pending, self.cfg.k, self.truth(node))
             return node.batch.pop(action)
-        return protocol.propose(self.sampler, self.node_obs(node), action, self.cfg.k, self._truth(node), skip=drawn)
+        return protocol.propose(self.sampler, self.node_obs(node), action, self.cfg.k, self.truth(node), skip=drawn)
 
-    def _expand(self, node: _Node) -> None:
+    def expand(self, node: _Node) -> None:
+        """Give `node` an edge per legal option, each with its share of the sampler's prior (seeded tie order)."""
         acts = self.domain.legal_actions(node.symbolic)
         self.stats.sampler_calls += 1
-        prior = protocol.prior(self.sampler, self.node_obs(node), self._truth(node)) if acts else {}
+        prior = protocol.prior(self.sampler, self.node_obs(node), self.truth(node)) if acts else {}
         p = prior_with_unscored_at_mean(prior, acts)
         total = sum(p.values())
         node.edges = [_Edge(a, (p[a] / total) if total > 0 else 1.0 / len(acts)) for a in acts]
@@ -150,7 +152,8 @@ class MCTS:
         order = self.rng.permutation(len(node.edges))
         node.edges = [node.edges[i] for i in order]
 
-    def _make_node(self, state: WorldState, depth: int, prev_label: str = "none") -> _Node:
+    def make_node(self, state: WorldState, depth: int, prev_label: str = "none") -> _Node:
+        """The node of `state`: terminal (goal reached, or a dead end) or valued by the sampler and the goal progress."""
         d, goal = self.domain, self.world.problem.goal
         sym = d.symbolic_state(self.world, state)
         self._note_facts(sym)
@@ -161,7 +164,7 @@ class MCTS:
         node = _Node(state, sym, depth, terminal=False, value=0.0, prev_label=prev_label)
         self.stats.sampler_calls += 1
         w = self.cfg.progress_weight
-        sampled = protocol.value(self.sampler, self.node_obs(node), self._truth(node))
+        sampled = protocol.value(self.sampler, self.node_obs(node), self.truth(node))
         node.value = (1 - w) * sampled + w * d.goal_progress(sym, goal)
         return node
 
@@ -186,7 +189,7 @@ class MCTS:
     def search(self, root_state: WorldState, prev_label: str = "none") -> Plan | None:
         """The plan from `root_state`; `prev_label`: the sub-action that led there (a re-plan mid-task)."""
         start = time.perf_counter()
-        root = self.root = self._make_node(root_state, 0, prev_label)
+        root = self.root = self.make_node(root_state, 0, prev_label)
         self.stop_reason = "budget"
         if root.terminal:
             self.stop_reason = "found" if root.value > 0 else "exhausted"
@@ -222,7 +225,7 @@ class MCTS:
         """One descent: select, widen or follow, refine lazily, evaluate; returns the leaf value."""
         while True:
             if node.edges is None:
-                self._expand(node)
+                self.expand(node)
             live = [e for e in node.edges if not e.exhausted]
             if not live:
                 node.dead = True
@@ -269,7 +272,7 @@ class MCTS:
             if not ref.ok:
                 self.stats.infeasible_proposals += 1
                 return None
-            child.node = self._make_node(ref.end_state, node.depth + 1, edge.action.labels()[-1])
+            child.node = self.make_node(ref.end_state, node.depth + 1, edge.action.labels()[-1])
             return child
         if not good:
             return None
@@ -284,7 +287,8 @@ class GreedySearch:
 
     def __init__(self, world, sampler: GoalSampler, refiner, config: SearchConfig,
                  stats: SearchStats, rng: np.random.Generator) -> None:
-        self.helper = MCTS(world, sampler, refiner, config, stats, rng)
+        # the MCTS whose public node methods (make_node, expand, node_obs, truth) build greedy's nodes
+        self.tree = MCTS(world, sampler, refiner, config, stats, rng)
         self.world, self.sampler, self.refiner, self.cfg, self.stats = world, sampler, refiner, config, stats
         self.root: _Node | None = None
         self.best: list | None = None
@@ -294,22 +298,22 @@ class GreedySearch:
         """The search from `root_state` and what it found (`SearchOutcome`): what callers read."""
         plan = self.search(root_state, prev_label)
         return SearchOutcome.of(plan, [(e.action, c.refinement) for e, c in self.best or ()], self.stop_reason,
-                                deepest=tuple(self.helper.deepest), never_reached=self.helper.never_reached())
+                                deepest=tuple(self.tree.deepest), never_reached=self.tree.never_reached())
 
     def search(self, root_state: WorldState, prev_label: str = "none") -> Plan | None:
         start = time.perf_counter()
-        h = self.helper
-        node = self.root = h._make_node(root_state, 0, prev_label)
+        h = self.tree
+        node = self.root = h.make_node(root_state, 0, prev_label)
         path: list[tuple[_Edge, _Child]] = []
         self.stop_reason = "exhausted"
         while not node.terminal:
             if time.perf_counter() - start > self.cfg.plan_time_limit_s:
                 self.stop_reason = "wall_clock"
                 return None
-            h._expand(node)
+            h.expand(node)
             self.stats.sampler_calls += 1
             proposals = protocol.propose_all(self.sampler, h.node_obs(node), [e.action for e in node.edges], self.cfg.k,
-                                             h._truth(node))  # one call for every option (one render, one encoding)
+                                             h.truth(node))  # one call for every option (one render, one encoding)
             ranked = []
             for edge in node.edges:
                 edge.proposals = sorted(proposals[edge.action], key=lambda p: -p.score)
@@ -325,7 +329,7 @@ class GreedySearch:
                 child = _Child(prop, ref, None)
                 edge.children.append(child)
                 if ref.ok:
-                    child.node = h._make_node(ref.end_state, node.depth + 1, edge.action.labels()[-1])
+                    child.node = h.make_node(ref.end_state, node.depth + 1, edge.action.labels()[-1])
                     if not child.node.dead or child.node.value > 0:
                         chosen = (edge, child)
                         break

@@ -145,3 +145,45 @@ def test_library_errors_name_no_command_line_flag(path):
 
 def test_the_flag_check_finds_a_flag_worded_error():
     assert FLAG_ERROR.search('raise UserError(f"--sampler: unknown")') and not FLAG_ERROR.search('raise UserError("x")')
+
+
+def private_attributes(path: Path) -> list[str]:
+    """`x._name` in `path` where x is not `self` or `cls`: a reach into another object's private attribute
+    (dunders aside)."""
+    found = []
+    for node in ast.walk(ast.parse(path.read_text())):
+        if (isinstance(node, ast.Attribute) and node.attr.startswith("_") and not node.attr.startswith("__")
+                and not (isinstance(node.value, ast.Name) and node.value.id in ("self", "cls"))):
+            found.append(ast.unparse(node))
+    return found
+
+
+# The reaches into private attributes that stay, each for its reason.
+PRIVATE_REACHES = {
+    "tamp/datagen/run.py": {"os._exit"},  # the standard library's documented exit without cleanup
+    "tamp/pddl/planner.py": {"super()._base_cmd"},  # the override of unified-planning's hook extends its base
+    "tamp/progress.py": {"self.bar._time"},  # tqdm's clock, set so that the bar counts from the search's start
+    "tamp/domains/stack/world.py": {"state._cache"},  # a WorldState's memo (tamp/state.py): still to be made public
+}
+
+
+@pytest.mark.parametrize("path", python_files(), ids=lambda p: str(p.relative_to(ROOT)))
+def test_no_class_reaches_into_another_objects_private_attributes(path):
+    """A class uses another's public methods (GreedySearch builds its nodes with its MCTS's make_node, expand,
+    node_obs and truth), never its underscore names."""
+    allowed = PRIVATE_REACHES.get(str(path.relative_to(ROOT)), set())
+    bad = sorted(set(private_attributes(path)) - allowed)
+    assert not bad, f"{path.relative_to(ROOT)} reaches into {bad}"
+
+
+def test_greedy_search_calls_no_underscore_method_of_its_mcts():
+    tree = ast.parse((ROOT / "tamp/search.py").read_text())
+    greedy = next(n for n in tree.body if isinstance(n, ast.ClassDef) and n.name == "GreedySearch")
+    reaches = [ast.unparse(n) for n in ast.walk(greedy) if isinstance(n, ast.Attribute) and n.attr.startswith("_")
+               and not (isinstance(n.value, ast.Name) and n.value.id == "self")]
+    assert not reaches, reaches
+    assert private_attributes(ROOT / "tamp/search.py") == []
+
+
+def test_the_private_reach_check_finds_one():
+    assert private_attributes(ROOT / "tamp/progress.py") == ["self.bar._time"]
