@@ -39,7 +39,6 @@ import statistics
 import sys
 from pathlib import Path
 
-sys.path.insert(0, str(Path(__file__).resolve().parents[1]))  # this checkout's tamp, not another installed one
 
 # The paper's results, 100 test problems per set, 90 s: set -> planner -> (solved, mean time of the solved, s).
 PUBLISHED: dict[str, dict[str, tuple[int, float]]] = {

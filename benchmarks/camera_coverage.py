@@ -15,12 +15,9 @@ import argparse
 import collections
 import statistics
 import sys
-from pathlib import Path
 
 import numpy as np
 
-sys.path.insert(0, str(Path(__file__).resolve().parents[1]))  # this checkout's tamp, not another installed one
-sys.path.insert(0, str(Path(__file__).resolve().parent))
 
 BLOCK_EDGE_M = 0.045
 

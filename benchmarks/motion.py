@@ -11,18 +11,16 @@ OMPL's per-state validity checking (DiscreteMotionValidator, ~0.02 rad steps) fo
 from __future__ import annotations
 
 import argparse
-import sys
 import time
 from pathlib import Path
 
 import numpy as np
 
-ROOT = Path(__file__).resolve().parent.parent
-sys.path.insert(0, str(ROOT))
+from tamp.motion import DEFAULT_MAX_CHECKS, MotionError
+from tamp.arm import MotionPlanner, certify_path
+from tamp.domains.stack.world import World
 
-from tamp.motion import DEFAULT_MAX_CHECKS, MotionError  # noqa: E402
-from tamp.arm import MotionPlanner, certify_path  # noqa: E402
-from tamp.domains.stack.world import World  # noqa: E402
+ROOT = Path(__file__).resolve().parent.parent
 
 ELBOW_UP = np.array([0.30, -1.33, -1.80, -0.27, 1.50, 1.60])
 DOWN = np.diag([1.0, -1.0, -1.0])
@@ -37,18 +35,9 @@ def tcp_down(x: float, y: float, z: float, yaw: float) -> np.ndarray:
 
 
 def load_scene(seed: int):
-    """A sampled stack_obstacle Problem (tamp.problem), or the fixture layout with random spots."""
-    try:
-        from tamp.problem import load_problem
-        return load_problem(str(ROOT / "problems" / "stack_obstacle.yaml"), seed)
-    except Exception:  # the loader is not usable: fall back to the test fixture's layout
-        sys.path.insert(0, str(ROOT))
-        from tests.conftest import make_problem
-        rng = np.random.default_rng(seed)
-        grid = [(x, y) for x in (-0.54, -0.46, -0.38) for y in (-0.2, -0.1, 0.1, 0.2)]
-        spots = [grid[i] for i in rng.choice(len(grid), 4, replace=False)]
-        obst = [(-0.62, 0.0), (-0.54, 0.0), (-0.46, 0.0), (-0.38, 0.0), (-0.30, 0.0), (-0.46, 0.3), (-0.46, -0.3)]
-        return make_problem(spots=spots, obstacle_xy=obst[rng.integers(len(obst))])
+    """A sampled stack_obstacle Problem (tamp.problem)."""
+    from tamp.problem import load_problem
+    return load_problem(str(ROOT / "problems" / "stack_obstacle.yaml"), seed)
 
 
 def sample_config(world: World, state, rng) -> tuple[np.ndarray, np.ndarray]:

@@ -22,7 +22,6 @@ from __future__ import annotations
 import argparse
 import json
 import subprocess
-import sys
 import tempfile
 import textwrap
 import time
@@ -30,19 +29,15 @@ from pathlib import Path
 
 import numpy as np
 
-ROOT = Path(__file__).resolve().parent.parent
-sys.path.insert(0, str(ROOT))
-sys.path.insert(0, str(ROOT / "benchmarks"))
+from motion import load_scene, make_queries, sample_config  # benchmarks/motion.py (this script's folder is on sys.path)
 
-from motion import load_scene, make_queries, sample_config  # noqa: E402
-
-from tamp.domains.stack.world import HELD_MARGIN, World  # noqa: E402
-from tamp.motion import DEFAULT_MAX_CHECKS, MotionError, path_length  # noqa: E402
-from tamp.arm import MotionPlanner, certify_path  # noqa: E402
-from tamp.motion.ompl_planner import SHORTCUT_CHECKS  # noqa: E402
-from tamp.arm.planner import BOUNDS_MARGIN, search_bounds  # noqa: E402
-from tamp.resources import MODELS  # noqa: E402
-from tamp.arm import ur5 as kinematics  # noqa: E402
+from tamp.domains.stack.world import HELD_MARGIN, World
+from tamp.motion import DEFAULT_MAX_CHECKS, MotionError, path_length
+from tamp.arm import MotionPlanner, certify_path
+from tamp.motion.ompl_planner import SHORTCUT_CHECKS
+from tamp.arm.planner import BOUNDS_MARGIN, search_bounds
+from tamp.resources import MODELS
+from tamp.arm import ur5 as kinematics
 
 
 def plan_ours(world, state, q0, q1, *, shortcut_checks: int, max_checks: int, seed: int) -> dict:

@@ -13,14 +13,12 @@ nothing this table topples.
 from __future__ import annotations
 
 import argparse
-import sys
 from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
 
 ROOT = Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(ROOT))  # this checkout's tamp, not another installed one
 
 
 def floats(text: str) -> list[float]:

@@ -16,8 +16,6 @@ import sys
 import time
 from pathlib import Path
 
-sys.path.insert(0, str(Path(__file__).resolve().parents[1]))  # this checkout's tamp, not another installed one
-
 
 def first_skeleton_problem(path: str):
     """(the unified-planning problem of `path`'s first skeleton, its number of state atoms)."""
@@ -31,7 +29,7 @@ def first_skeleton_problem(path: str):
     model = domain.pddl_model(problem)
     planner = SkeletonPlanner(model, model.facts(domain.symbolic_state(world, world.initial_state())), {},
                               engine="fast-downward")
-    return planner._problem([]), len(planner.atoms)
+    return planner.task([]), len(planner.atoms)
 
 
 def label(path: str) -> str:
@@ -63,7 +61,7 @@ def main(argv: list[str] | None = None) -> int:
         cells, got = [], []
         for search in configs.values():
             start = time.perf_counter()
-            result = skeleton_planner._solve_fast_downward(problem, search, args.timeout)
+            result = skeleton_planner.solve_fast_downward(problem, search, args.timeout)
             seconds = time.perf_counter() - start
             length = len(result.plan.actions) if result.plan is not None else None
             got.append((seconds, length))

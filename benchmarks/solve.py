@@ -67,47 +67,16 @@ def build_sampler(spec: str, seed: int, domain: str, weights: str | None = None)
     return CompositeSampler(named(proposals), named(scores))
 
 
-def count_motion_per_refinement(domain_name: str) -> dict:
-    """Make this process's domain record its refiner's motion calls per refined proposal: {id(proposal): calls}
-    (a benchmark's instrument, so that `where_motion_goes` can split them over the search tree)."""
-    import dataclasses
-
-    from tamp import registry as domains
-
-    spent: dict = {}
-    d = domains.get_domain(domain_name)
-
-    def make_refiner(world, stats, *args, **kw):
-        inner = d.make_refiner(world, stats, *args, **kw)
-
-        class Counted:
-            def refine(self, state, action, proposal):
-                before = stats.motion_calls
-                out = inner.refine(state, action, proposal)
-                spent[id(proposal)] = stats.motion_calls - before
-                return out
-
-        return Counted()
-
-    domains._loaded[domain_name] = dataclasses.replace(d, make_refiner=make_refiner)
-    return spent
-
-
-def where_motion_goes(search, spent: dict) -> dict:
+def where_motion_goes(result, diagnosis) -> dict:
     """Motion calls split by what their refinement became: the plan's options, feasible options off the
-    plan (explored, not used), and proposals that failed verification."""
-    chosen = {id(c) for _, c in (search.best or []) if c is not None}
+    plan (explored, not used), and proposals that failed verification (`diagnosis.motion`: each attempt's
+    end state and motion calls; a plan's options end in the end states of the attempts they came from)."""
     out = {"motion_plan": 0, "motion_explored": 0, "motion_failed": 0}
-    if getattr(search, "root", None) is None:  # refused, or a search without an MCTS tree (pddl)
+    if result is None:  # refused before any search
         return out
-    stack = [search.root]
-    while stack:
-        node = stack.pop()
-        for edge in (node.edges or []) if node is not None else []:
-            for c in edge.children:
-                key = ("motion_plan" if id(c) in chosen else "motion_explored") if c.refinement.ok else "motion_failed"
-                out[key] += spent.get(id(c.proposal), 0)
-                stack.append(c.node)
+    chosen = {id(o.end_state) for o in (result.outcome.options if result.outcome is not None else ())}
+    for ok, end_state, calls in diagnosis.motion:
+        out[("motion_plan" if id(end_state) in chosen else "motion_explored") if ok else "motion_failed"] += calls
     return out
 
 
@@ -129,6 +98,7 @@ def one(job: tuple) -> dict:
     problem, a UserError, is a failure with refused=True)."""
     problem_path, sampler, seed, time_limit, search, settings, split, verify, weights = job
     from tamp.cli import UserError
+    from tamp.diagnosis import Diagnosis
     from tamp.registry import domain_of
     from tamp.plan import SearchStats
     from tamp.problem import load_problem
@@ -137,16 +107,16 @@ def one(job: tuple) -> dict:
 
     t = time.perf_counter()
     problem = load_problem(problem_path, seed=seed, split=split)
-    spent = count_motion_per_refinement(domain_of(problem).name)
     config = SearchConfig(plan_time_limit_s=time_limit, **settings)
+    diagnosis = Diagnosis(motion=[])
     try:
         result = solve(problem, build_sampler(sampler, seed, domain_of(problem).name, weights), seed=seed, config=config,
-                       search=search, verify=verify)
+                       search=search, verify=verify, diagnosis=diagnosis)
     except UserError as err:
         return {"sampler": sampler, "seed": seed, "success": False, "solved": False, "reason": str(err),
                 "refused": True, "wall_s": time.perf_counter() - t, **SearchStats().as_dict(),
-                **where_motion_goes(None, spent), "peak_rss_mb": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024}
-    motion = where_motion_goes(result.search, spent)
+                **where_motion_goes(None, diagnosis), "peak_rss_mb": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024}
+    motion = where_motion_goes(result, diagnosis)
     return {"sampler": sampler, "seed": seed, "success": result.success, "solved": result.solved,
             "reason": result.reason, "refused": False, "wall_s": time.perf_counter() - t, **result.stats.as_dict(),
             **motion,

@@ -15,12 +15,10 @@ from __future__ import annotations
 import argparse
 import collections
 import json
-import sys
 from pathlib import Path
 
 import numpy as np
 
-sys.path.insert(0, str(Path(__file__).resolve().parents[1]))  # this checkout's packages, not installed ones
 
 SUB_ACTIONS_PER_GOAL = 9  # pick: align, grasp, close_gripper, lift; place: align, add, open, align again, done
 

@@ -46,6 +46,10 @@ class Diagnosis:
     options: dict[str, OptionTally] = field(default_factory=dict)
     execution: dict | None = None  # {"kind": "kinematic"|"physics", "reason": ...} when the executed plan failed
     attempts: list | None = None  # a list to keep every (state, action, ok, kind) in (benchmarks group them)
+    # a list to keep every attempt's (ok, end state, motion calls) in: a plan's options end in the very end states
+    # of their attempts (`SearchOutcome.options`), so the motion splits over the plan, refined options off it and
+    # rejected proposals (benchmarks/solve.py); the calls are counted where RecordingRefiner is given the stats
+    motion: list | None = None
     advice: list[str] = field(default_factory=list)  # what to try instead (a failed learned solve's scene differences)
     # a failed search's orderings: {"deepest": its longest run of refined options, "never_reached": goal facts}
     search: dict | None = None
@@ -53,10 +57,13 @@ class Diagnosis:
     collisions: dict = field(default_factory=dict, repr=False)
 
     def record(self, action: Any, ok: bool, kind: str = "", reason: str = "", stage: str = "",
-               state: Any = None) -> None:
-        """Count one refinement attempt of `action` (from `state`, kept only where `attempts` is a list)."""
+               state: Any = None, end_state: Any = None, motion_calls: int = 0) -> None:
+        """Count one refinement attempt of `action` (from `state`, kept only where `attempts` is a list; its end
+        state and the motion calls it spent, only where `motion` is)."""
         if self.attempts is not None:
             self.attempts.append((state, action, ok, kind or ("" if ok else "other")))
+        if self.motion is not None:
+            self.motion.append((ok, end_state, motion_calls))
         tally = self.options.setdefault(str(action), OptionTally())
         tally.tried += 1
         if ok:
@@ -131,15 +138,18 @@ class Diagnosis:
 
 
 class RecordingRefiner:
-    """A domain's option refiner that also counts every attempt in a Diagnosis (same answers, same order)."""
+    """A domain's option refiner that also counts every attempt in a Diagnosis (same answers, same order);
+    given the solve's `stats` (tamp.plan.SearchStats), also the motion calls each attempt spent."""
 
-    def __init__(self, refiner: Any, diagnosis: Diagnosis) -> None:
-        self.inner, self.diagnosis = refiner, diagnosis
+    def __init__(self, refiner: Any, diagnosis: Diagnosis, stats: Any = None) -> None:
+        self.inner, self.diagnosis, self.counted = refiner, diagnosis, stats
 
     def refine(self, state: Any, action: Any, proposal: Any):
+        before = self.counted.motion_calls if self.counted is not None else 0
         ref = self.inner.refine(state, action, proposal)
+        spent = self.counted.motion_calls - before if self.counted is not None else 0
         self.diagnosis.record(action, ref.ok, getattr(ref, "kind", ""), getattr(ref, "reason", ""),
-                              getattr(ref, "stage", ""), state)
+                              getattr(ref, "stage", ""), state, getattr(ref, "end_state", None), spent)
         collision = getattr(ref, "collision", None)
         if collision is not None:
             self.diagnosis.collisions.setdefault(str(action), collision)

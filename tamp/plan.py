@@ -122,6 +122,7 @@ class SolveResult:
     diagnosis: object = field(default=None, repr=False)  # tamp.diagnosis.Diagnosis: each option's proposals, why rejected
     search_name: str = "mcts"  # the search that ran ("mcts", "greedy", "pddl"; --search auto's choice)
     search_choice: str = ""  # why --search auto chose it ("" when the search was named)
+    outcome: SearchOutcome | None = field(default=None, repr=False)  # what the search's run returned
 
 
 @dataclass(eq=False)

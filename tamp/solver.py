@@ -142,7 +142,7 @@ def solve(problem: Any, sampler: GoalSampler | str | None = None, seed: int = 0,
     cfg = config or SearchConfig(plan_time_limit_s=plan_time_limit_s,
                                  **({} if max_iterations is None else {"max_iterations": max_iterations}))
     diagnosis = Diagnosis() if diagnosis is None else diagnosis
-    refiner = RecordingRefiner(domain.make_refiner(world, stats, seed, cfg.motion_max_checks), diagnosis)
+    refiner = RecordingRefiner(domain.make_refiner(world, stats, seed, cfg.motion_max_checks), diagnosis, stats)
     searcher = SEARCHES[search](world, sampler, refiner, cfg, stats, np.random.default_rng(seed))
     searcher.progress = progress
     state = world.initial_state()
@@ -174,14 +174,14 @@ def solve(problem: Any, sampler: GoalSampler | str | None = None, seed: int = 0,
         diagnosis.search = {"deepest": list(found.deepest), "never_reached": list(found.never_reached)}
         diagnosis.advice = learned_advice(sampler, problem, diagnosis)
         return SolveResult(problem.name, seed, name, False, False, None, stats, reason, search=searcher,
-                           diagnosis=diagnosis, search_name=search, search_choice=choice)
+                           diagnosis=diagnosis, search_name=search, search_choice=choice, outcome=found)
     success, reason, frames, verification = verify_plan(problem, world, state, plan, verify)
     if not success:
         diagnosis.execution = {"kind": verification["kind"], "reason": verification["reason"]}
         diagnosis.advice = learned_advice(sampler, problem, diagnosis)
     return SolveResult(problem.name, seed, name, True, success, plan, stats, reason, frames,
                        search=searcher, verification=verification, diagnosis=diagnosis, search_name=search,
-                       search_choice=choice)
+                       search_choice=choice, outcome=found)
 
 
 def learned_advice(sampler: GoalSampler, problem: Any, diagnosis: Diagnosis) -> list[str]:

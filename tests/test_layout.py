@@ -164,6 +164,9 @@ PRIVATE_REACHES = {
     "tamp/pddl/planner.py": {"super()._base_cmd"},  # the override of unified-planning's hook extends its base
     "tamp/progress.py": {"self.bar._time"},  # tqdm's clock, set so that the bar counts from the search's start
     "tamp/domains/stack/world.py": {"state._cache"},  # a WorldState's memo (tamp/state.py): still to be made public
+    # the simulator's per-step contact monitor, wrapped to watch a held block: tamp/domains/stack/sim.py is to
+    # give it a public hook
+    "benchmarks/held_track.py": {"sim._Run"},
 }
 
 
@@ -187,3 +190,43 @@ def test_greedy_search_calls_no_underscore_method_of_its_mcts():
 
 def test_the_private_reach_check_finds_one():
     assert private_attributes(ROOT / "tamp/progress.py") == ["self.bar._time"]
+
+
+BENCHMARKS = sorted((ROOT / "benchmarks").glob("*.py"))
+
+
+def private_imports(path: Path) -> list[str]:
+    """The underscore names `path` imports from tamp or learned (`from tamp.x import _y`, `import tamp._x`)."""
+    found = []
+    for node in ast.walk(ast.parse(path.read_text())):
+        if isinstance(node, ast.ImportFrom) and (node.module or "").split(".")[0] in PACKAGES:
+            found += [f"{node.module}.{a.name}" for a in node.names if a.name.startswith("_")]
+            found += [node.module] if any(p.startswith("_") for p in node.module.split(".")) else []
+        elif isinstance(node, ast.Import):
+            found += [a.name for a in node.names if a.name.split(".")[0] in PACKAGES
+                      and any(p.startswith("_") and p != "__init__" for p in a.name.split("."))]
+    return found
+
+
+def edits_sys_path(path: Path) -> bool:
+    return any(isinstance(n, ast.Attribute) and n.attr == "path" and isinstance(n.value, ast.Name) and n.value.id == "sys"
+               for n in ast.walk(ast.parse(path.read_text())))
+
+
+@pytest.mark.parametrize("path", BENCHMARKS, ids=lambda p: str(p.relative_to(ROOT)))
+def test_a_benchmark_uses_only_public_names_and_leaves_sys_path_alone(path):
+    """A benchmark reads what tamp and learned document (tamp.plan.SearchOutcome, a Diagnosis's records, ...), and
+    its sibling scripts from its own folder, which Python puts on sys.path when it runs as a script."""
+    rel = str(path.relative_to(ROOT))
+    assert not private_imports(path), f"{rel} imports {private_imports(path)}"
+    bad = sorted(set(private_attributes(path)) - PRIVATE_REACHES.get(rel, set()))
+    assert not bad, f"{rel} reaches into {bad}"
+    assert not edits_sys_path(path), f"{rel} edits sys.path"
+
+
+def test_the_benchmark_checks_find_what_they_forbid(tmp_path):
+    bench = tmp_path / "b.py"
+    bench.write_text("import sys\nfrom tamp.search import _Node\nimport tamp._x\nsys.path.insert(0, '.')\n"
+                     "from tamp import registry\nregistry._loaded.clear()\n")
+    assert private_imports(bench) == ["tamp.search._Node", "tamp._x"]
+    assert edits_sys_path(bench) and private_attributes(bench) == ["registry._loaded"]

@@ -104,7 +104,9 @@ class SkeletonPlanner:
         for fact in facts:
             self.base.set_initial_value(fact, False)
 
-    def _problem(self, blocked: list[Binding]):
+    def task(self, blocked: list[Binding]):
+        """The unified-planning problem whose plans avoid every binding in `blocked`, with the skeleton costs (what
+        each engine call plans; benchmarks/skeleton_search.py times the engines on it)."""
         p = self.base.clone()
         failed = up.Fluent(FAILED, up.BoolType())
         p.add_fluent(failed, default_initial_value=False)
@@ -155,7 +157,7 @@ class SkeletonPlanner:
 
     def _solve(self, blocked: list[Binding], timeout_s: float | None):
         """One engine call on the problem avoiding `blocked`: (its result, its plan in the model's actions)."""
-        p = self._problem(blocked)
+        p = self.task(blocked)
         if self.engine == "pyperplan":
             compiled, map_backs = p, []
             for kind in PYPERPLAN_COMPILATIONS:  # one at a time: unified-planning 1.3's pipeline mis-derives kinds
@@ -177,17 +179,17 @@ class SkeletonPlanner:
         """The optimal search for a small grounding; for a big one FD_BIG for BIG_SLICE_S, then, once it timed
         out, FD_GREEDY for the rest of this call and every later one."""
         if len(self.atoms) <= SMALL_GROUNDING:
-            return _solve_fast_downward(p, FD_SEARCH, timeout_s)
+            return solve_fast_downward(p, FD_SEARCH, timeout_s)
         start, rest = time.perf_counter(), timeout_s
         if not self.greedy:
-            result = _solve_fast_downward(p, FD_BIG, BIG_SLICE_S if timeout_s is None else min(BIG_SLICE_S, timeout_s))
+            result = solve_fast_downward(p, FD_BIG, BIG_SLICE_S if timeout_s is None else min(BIG_SLICE_S, timeout_s))
             if result.status != PlanGenerationResultStatus.TIMEOUT:
                 return result
             self.greedy = True
             rest = None if timeout_s is None else timeout_s - (time.perf_counter() - start)
             if rest is not None and rest <= 0:
                 return result
-        return _solve_fast_downward(p, FD_GREEDY, rest)
+        return solve_fast_downward(p, FD_GREEDY, rest)
 
     def _steps(self, actions: list[tuple[str, tuple[str, ...]]]) -> list[SkeletonStep] | None:
         """The skeleton's steps with the facts each starts and ends in (unified-planning's simulator); None
@@ -213,7 +215,7 @@ def _log_tail(result) -> str:
     return f": {lines[-1].strip()}" if lines else ""
 
 
-def _solve_fast_downward(p, search: str, timeout_s: float | None):
+def solve_fast_downward(p, search: str, timeout_s: float | None):
     """One Fast Downward call with this search configuration (its result; status TIMEOUT past `timeout_s`)."""
     with _private_sas_engine()(fast_downward_search_config=search) as planner:
         return planner.solve(p, timeout=timeout_s)

@@ -22,3 +22,18 @@ def test_an_execution_failure_is_reported_after_the_proposals_and_kept_in_the_js
     assert lines[-1] == "execution (physics): red toppled off blue"
     assert d.as_dict()["execution"] == {"kind": "physics", "reason": "red toppled off blue"}
     assert Diagnosis().as_dict()["execution"] is None and "execution" not in " ".join(Diagnosis().report())
+
+
+def test_a_diagnosis_asked_for_motion_keeps_each_attempts_calls_and_the_plan_ends_where_its_attempts_did():
+    """`Diagnosis(motion=[])`: every refinement attempt's (ok, end state, motion calls), all the motion the solve
+    spent; the plan's options (`SolveResult.outcome`) end in the very end states of the attempts they came from."""
+    from tamp.problem import load_problem
+    from tamp.solver import solve
+
+    d = Diagnosis(motion=[])
+    r = solve(load_problem("tower3", seed=0), "geometric", seed=0, search="mcts", diagnosis=d)
+    assert r.success and r.outcome is not None and r.outcome.plan is r.plan
+    assert len(d.motion) == d.tried and sum(calls for _, _, calls in d.motion) == r.stats.motion_calls
+    ends = [end for ok, end, _ in d.motion if ok]
+    assert r.outcome.options and all(any(o.end_state is e for e in ends) for o in r.outcome.options)
+    assert Diagnosis().motion is None  # kept only when asked for

@@ -73,8 +73,8 @@ def test_a_big_grounding_plans_with_weighted_a_star_and_greedy_search_takes_over
     from tamp.pddl import planner as skeleton_planner
 
     asked = []
-    real = skeleton_planner._solve_fast_downward
-    monkeypatch.setattr(skeleton_planner, "_solve_fast_downward",
+    real = skeleton_planner.solve_fast_downward
+    monkeypatch.setattr(skeleton_planner, "solve_fast_downward",
                         lambda p, search, timeout_s: asked.append(search) or real(p, search, timeout_s))
     monkeypatch.setattr(skeleton_planner, "SMALL_GROUNDING", 0)  # this model counts as big
     planner = SkeletonPlanner(model, model.facts(START), engine="fast-downward")
@@ -115,8 +115,8 @@ def test_a_small_grounding_is_planned_by_the_optimal_search_alone(model, monkeyp
 
     monkeypatch.setattr(skeleton_planner, "BIG_SLICE_S", 1e-3)
     asked = []
-    real = skeleton_planner._solve_fast_downward
-    monkeypatch.setattr(skeleton_planner, "_solve_fast_downward",
+    real = skeleton_planner.solve_fast_downward
+    monkeypatch.setattr(skeleton_planner, "solve_fast_downward",
                         lambda p, search, timeout_s: asked.append(search) or real(p, search, timeout_s))
     planner = SkeletonPlanner(model, model.facts(START), engine="fast-downward")
     assert len(planner.atoms) <= skeleton_planner.SMALL_GROUNDING
