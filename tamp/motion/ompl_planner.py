@@ -7,6 +7,7 @@ All OMPL objects live inside the call (no "nanobind: leaked" at exit).
 from __future__ import annotations
 
 import time
+from collections import deque
 from dataclasses import dataclass, replace
 from typing import Any, Callable, Sequence
 
@@ -117,26 +118,110 @@ def _point_at(w: np.ndarray, s: np.ndarray, x: float) -> tuple[int, np.ndarray]:
     return i, w[i] + lam * (w[i + 1] - w[i])
 
 
+def _uniform(u, low: float, high: float):
+    """What `Generator.uniform(low, high)` returns when it draws the standard double(s) u (numpy: low + range * u)."""
+    return low + (high - low) * u
+
+
+_SHORTCUT_BATCH = 128  # draws `random_shortcut` screens at once (any size gives the same result)
+_SCREEN_SLACK = 1e-9  # relative to the path's length: far above the rounding gap of a batched and a per-draw norm
+
+
+def _may_check(w: np.ndarray, s: np.ndarray, a: np.ndarray, off: np.ndarray, min_gain: float,
+               snap: float) -> np.ndarray:
+    """Which of the draws (a, off) `random_shortcut` may spend an edge check on, for all at once (most draws are
+    then skipped without a Python step): False only where the draw's two points lie on one segment, or its gain
+    is below `min_gain` by more than the slack and no point's distance to a vertex is within the slack of `snap`.
+
+    The arc lengths, segments and points are those of the per-draw code, operation for operation; only the norms
+    are summed another way, which the slack covers many times over.
+    """
+    total, half = s[-1], len(a)
+    b = np.minimum(np.maximum(a + off * total, 0.0), total)
+    x = np.concatenate([np.minimum(a, b), np.maximum(a, b)])  # every draw's lower arc length, then its upper
+    i = np.minimum(np.maximum(s.searchsorted(x, "right") - 1, 0), len(w) - 2)
+    s0, s1, w0, w1 = s[i], s[i + 1], w[i], w[i + 1]  # each point's segment: its ends' arc lengths and vertices
+    seg = s1 - s0
+    lam = np.minimum(np.maximum(np.divide(x - s0, seg, out=np.zeros_like(x), where=seg > 0), 0.0), 1.0)
+    p = w0 + lam[:, None] * (w1 - w0)
+    e0, e1 = p - w0, p - w1
+    d0, d1 = np.sqrt(np.einsum("ij,ij->i", e0, e0)), np.sqrt(np.einsum("ij,ij->i", e1, e1))
+    slack = _SCREEN_SLACK * (1.0 + total)
+    near = (np.abs(d0 - snap) <= slack) | (np.abs(d1 - snap) <= slack)
+    at0, at1 = d0 <= snap, d1 <= snap  # the lower point snaps to its segment's start first, the upper to its end
+    at1[:half] &= ~at0[:half]
+    at0[half:] &= ~at1[half:]
+    sx = np.where(at0, s0, np.where(at1, s1, x))
+    px = np.where(at0[:, None], w0, np.where(at1[:, None], w1, p))
+    chord = px[half:] - px[:half]
+    gain = sx[half:] - sx[:half] - np.sqrt(np.einsum("ij,ij->i", chord, chord))
+    return (i[:half] != i[half:]) & (near[:half] | near[half:] | (gain >= min_gain - slack))
+
+
+def _hopeless(w: np.ndarray, s: np.ndarray, min_gain: float) -> bool:
+    """No pair of points on the polyline can gain `min_gain`: a pair's gain is at most the path's length less
+    its chord (the triangle inequality), here below min_gain by more than the screening slack."""
+    total = s[-1]
+    return bool(total - np.linalg.norm(w[-1] - w[0]) < min_gain - _SCREEN_SLACK * (1.0 + total))
+
+
+def _draws_until_stop(stop: Callable[[], bool] | None, draws: int, until: int) -> int:
+    """How far the draw count runs from `draws` towards `until` when `stop()` is asked before each draw, as
+    `random_shortcut` asks it: `until`, or the count at which stop() said to end (None: it never does)."""
+    if stop is None:
+        return until
+    while draws < until and not stop():
+        draws += 1
+    return draws
+
+
 def random_shortcut(waypoints: np.ndarray, edge: EdgeFn, checks: int, rng: np.random.Generator, *,
                     range_ratio: float = 0.5, min_gain: float = 1e-2, snap: float = 1e-3,
                     stop: Callable[[], bool] | None = None) -> tuple[np.ndarray, int]:
     """Shorten a polyline by joining two random points on it (anywhere on its segments, not only
     at vertices) straight wherever that edge is free; returns (waypoints, edge checks spent).
 
-    At most `checks` edge checks: a pair that would shorten the path by less than `min_gain` rad
-    costs none and is not checked. The second point lies within `range_ratio` of the path's length
-    from the first. Points within `snap` rad of a vertex become that vertex; `stop()` true ends it
-    early (the query's budget is spent). Random only through
-    `rng` (same generator state, same result).
+    At most `checks` edge checks within 20 * `checks` random draws: a pair that would shorten the path
+    by less than `min_gain` rad costs none and is not checked. The second point lies within `range_ratio`
+    of the path's length from the first. Points within `snap` rad of a vertex become that vertex; `stop()`,
+    asked before each draw, true ends it early (the query's budget is spent). Random only through `rng`
+    (same generator state, same result), two `uniform` doubles a draw. The draws are screened in batches
+    (`_may_check`) and only those that may be checked are evaluated one by one, so the result, the edge and
+    stop calls and the generator's state after it are those of evaluating every draw one at a time.
     """
     w = np.asarray(waypoints, float).copy()
-    spent, draws = 0, 0
-    while spent < checks and draws < 20 * checks and len(w) > 2 and not (stop is not None and stop()):
-        draws += 1
-        s = _arc_lengths(w)
-        total = s[-1]
-        a = rng.uniform(0.0, total)
-        b = min(max(a + rng.uniform(-range_ratio, range_ratio) * total, 0.0), total)
+    spent, draws, most = 0, 0, 20 * checks
+    mark, first, drawn = rng.bit_generator.state, 0, 0  # u: draws first..drawn-1's doubles, drawn from state mark
+    u = np.empty((0, 2))
+    s = _arc_lengths(w) if len(w) > 2 else None
+    hopeless = s is not None and _hopeless(w, s, min_gain)
+    screened, queue = 0, deque()  # the draws before `screened` are screened; queue: those that may be checked
+    while spent < checks and draws < most and len(w) > 2:
+        if hopeless:  # no draw left can be checked: each only asks stop() first
+            draws = _draws_until_stop(stop, draws, most)
+            break
+        if draws == screened:
+            if draws == drawn:
+                mark, first = rng.bit_generator.state, draws
+                u = rng.random((min(_SHORTCUT_BATCH, most - draws), 2))
+                drawn = draws + len(u)
+            rest = u[draws - first:]
+            queue.extend((draws + np.flatnonzero(_may_check(
+                w, s, _uniform(rest[:, 0], 0.0, s[-1]), _uniform(rest[:, 1], -range_ratio, range_ratio),
+                min_gain, snap))).tolist())
+            screened = drawn
+        if not queue:  # none of the screened draws left may be checked
+            draws = _draws_until_stop(stop, draws, screened)
+            if draws < screened:
+                break
+            continue
+        nxt = queue.popleft()
+        draws = _draws_until_stop(stop, draws, nxt + 1)  # the draws screened out, then draw nxt
+        if draws <= nxt:
+            break
+        total = s[-1]  # from here on the per-draw evaluation, operation for operation
+        a = float(_uniform(u[nxt - first, 0], 0.0, total))
+        b = min(max(a + float(_uniform(u[nxt - first, 1], -range_ratio, range_ratio)) * total, 0.0), total)
         a, b = min(a, b), max(a, b)
         ia, pa = _point_at(w, s, a)
         ib, pb = _point_at(w, s, b)
@@ -155,8 +240,15 @@ def random_shortcut(waypoints: np.ndarray, edge: EdgeFn, checks: int, rng: np.ra
         if sb - sa - float(np.linalg.norm(pb - pa)) < min_gain:
             continue
         spent += 1
-        if edge(pa, pb):  # the very edge checked joins the path
+        if edge(pa, pb):  # the very edge checked joins the path; the draws after it are screened anew
             w = np.vstack([head, pa, pb, tail])
+            s = _arc_lengths(w)
+            hopeless = _hopeless(w, s, min_gain)
+            queue.clear()
+            screened = draws
+    if drawn != draws:  # drew ahead (or, hopeless, not at all): leave rng where one draw at a time would
+        rng.bit_generator.state = mark
+        rng.random(2 * (draws - first))
     return w, spent
 
 
