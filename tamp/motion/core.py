@@ -62,7 +62,7 @@ def path_length(waypoints: np.ndarray) -> float:
 
 @dataclass(frozen=True, eq=False)
 class JointPath:
-    """A joint-space polyline (N, 6) and how it was obtained; `certified` means every edge
+    """A joint-space polyline (N, joints) and how it was obtained; `certified` means every edge
     passed the independent continuous re-check of `tamp.arm.certify`."""
 
     waypoints: np.ndarray
@@ -78,7 +78,7 @@ class JointPath:
     extras: dict = field(default_factory=dict, repr=False)
 
     def __post_init__(self) -> None:
-        w = np.array(self.waypoints, dtype=float).reshape(-1, 6)
+        w = np.array(self.waypoints, dtype=float, ndmin=2)
         w.flags.writeable = False
         object.__setattr__(self, "waypoints", w)
 

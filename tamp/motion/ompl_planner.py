@@ -63,14 +63,15 @@ def seed_planning(seed: int) -> None:
 class _EdgeValidator(ob.MotionValidator):
     """OMPL MotionValidator delegating whole edges to a Python callable (holds no SpaceInformation)."""
 
-    def __init__(self, si, edge, counter: list) -> None:
+    def __init__(self, si, edge, counter: list, dim: int) -> None:
         super().__init__(si)
         self._edge = edge
         self._counter = counter
+        self._dim = dim
 
     def checkMotion(self, s1, s2) -> bool:  # noqa: N802 (OMPL's name)
         self._counter[0] += 1
-        return bool(self._edge(np.array(s1[0:6]), np.array(s2[0:6])))
+        return bool(self._edge(np.array(s1[0:self._dim]), np.array(s2[0:self._dim])))
 
 
 def _make_planner(name: str, si, rng_range: float | None):
@@ -85,12 +86,12 @@ def _make_planner(name: str, si, rng_range: float | None):
 
 def _to_state(si, q):
     st = si.allocState()
-    st[0:6] = [float(v) for v in q]
+    st[0:len(q)] = [float(v) for v in q]
     return st
 
 
-def _path_array(path) -> np.ndarray:
-    return np.array([s[0:6] for s in path.getStates()], dtype=float)
+def _path_array(path, dim: int) -> np.ndarray:
+    return np.array([s[0:dim] for s in path.getStates()], dtype=float).reshape(-1, dim)
 
 
 def greedy_shortcut(waypoints: np.ndarray, edge: EdgeFn) -> np.ndarray:
@@ -306,9 +307,13 @@ def plan_joint_path(
     quiet_ompl()
     if seed is not None:
         seed_planning(seed)
-    lower, upper = np.asarray(lower, float), np.asarray(upper, float)
-    start = np.asarray(start, float).reshape(6)
-    goal_arr = np.asarray(goals, float).reshape(-1, 6)
+    start = np.asarray(start, float).reshape(-1)
+    dim = len(start)
+    goal_arr = _goal_rows(goals, dim)
+    lower, upper = np.asarray(lower, float).reshape(-1), np.asarray(upper, float).reshape(-1)
+    if len(lower) != dim or len(upper) != dim:
+        raise ValueError(f"the joint limits need the start's {dim} joint values: lower has {len(lower)}, "
+                         f"upper {len(upper)}")
     n_state = [0]
     n_edge = [0]
 
@@ -378,6 +383,18 @@ def plan_joint_path(
                      certified, t_cert, 1 + repairs, extras)
 
 
+def _goal_rows(goals: np.ndarray | Sequence[np.ndarray], dim: int) -> np.ndarray:
+    """The goals (one configuration, or several) as a (K, dim) array; a ValueError names a goal that is not dim
+    joint values long (dim: the start's), rather than letting a reshape pair the joints up wrongly."""
+    rows = [goals] if len(goals) and np.ndim(goals[0]) == 0 else list(goals)
+    rows = [np.asarray(g, float).reshape(-1) for g in rows]
+    for k, g in enumerate(rows):
+        if len(g) != dim:
+            raise ValueError(f"goal {k} has {len(g)} joint values, the start {dim}: every goal needs the start's "
+                             f"{dim}")
+    return np.array(rows).reshape(-1, dim)
+
+
 def _shorten(w, edge, sfree, resolution, certify, checks, n_edge, spent, extras):
     """`random_shortcut` on a (certified) path, its edge checks counted in n_edge; the result only if
     every new edge passes `certify` (when given)."""
@@ -411,16 +428,17 @@ def _shorten(w, edge, sfree, resolution, certify, checks, n_edge, spent, extras)
 def _solve_once(start, goals, sfree, edge, n_edge, spent, try_straight, lower, upper, planner, simplify,
                 resolution, rng_range, stop_at_first):
     """One OMPL query; returns (waypoints, length before simplification, planner name) or Nones."""
-    space = ob.RealVectorStateSpace(6)
-    bounds = ob.RealVectorBounds(6)
-    for i in range(6):
+    dim = len(start)
+    space = ob.RealVectorStateSpace(dim)
+    bounds = ob.RealVectorBounds(dim)
+    for i in range(dim):
         bounds.setLow(i, float(lower[i]))
         bounds.setHigh(i, float(upper[i]))
     space.setBounds(bounds)
     si = ob.SpaceInformation(space)
-    si.setStateValidityChecker(lambda s: sfree(np.array(s[0:6])))
+    si.setStateValidityChecker(lambda s: sfree(np.array(s[0:dim])))
     if edge is not None:
-        si.setMotionValidator(_EdgeValidator(si, edge, n_edge))
+        si.setMotionValidator(_EdgeValidator(si, edge, n_edge, dim))
     else:
         si.setStateValidityCheckingResolution(resolution / space.getMaximumExtent())
     si.setup()
@@ -469,7 +487,7 @@ def _search(si, start, goals, check, planner, spent, simplify, rng_range, stop_a
     if not pdef.hasExactSolution():
         return None, 0.0, planner
     path = pdef.getSolutionPath()
-    w = _path_array(path)
+    w = _path_array(path, len(start))
     before = path_length(w)
     if simplify and len(w) > 2:
         ps = og.PathSimplifier(si)
@@ -478,7 +496,7 @@ def _search(si, start, goals, check, planner, spent, simplify, rng_range, stop_a
         ps.reduceVertices(path)
         ps.partialShortcutPath(path)
         ps.reduceVertices(path)
-        w = greedy_shortcut(_path_array(path), check)
+        w = greedy_shortcut(_path_array(path, len(start)), check)
         del ps
     # OMPL may return goal/start copies with rounding; pin the ends to the exact inputs.
     w[0] = start
