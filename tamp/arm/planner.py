@@ -6,7 +6,7 @@ from typing import TYPE_CHECKING, Sequence
 import numpy as np
 
 from ..motion.core import DEFAULT_MAX_CHECKS, GoalInCollision, JointPath, NoIKSolution
-from ..motion.ompl_planner import DEFAULT_RANGE, PLANNERS, SHORTCUT_CHECKS, PlannerOptions, plan_joint_path
+from ..motion.ompl_planner import DEFAULT_RANGE, PLANNERS, SHORTCUT_CHECKS, EdgeFn, PlannerOptions, plan_joint_path
 from ..motion.trajectory import Trajectory
 from . import ur5 as kinematics
 from .certify import certify_edge, certify_path
@@ -148,7 +148,7 @@ class MotionPlanner:
                 state_free=lambda q: w.collision_free(q, state),
                 edge_free=self._edge_fn(state) if edge_validator else None,
                 lower=lower, upper=upper, certify_edge=cert, strict_edge=strict,
-                shortcut_edge=self._shortcut_fn(state), options=options)
+                shortcut_edge=self.shortcut_edge(state), options=options)
         except GoalInCollision as e:
             if not _is_pose(goal) or "outside" in str(e):
                 raise
@@ -165,8 +165,9 @@ class MotionPlanner:
             return lambda a, b: w.edge_collision_free(a, b, state)
         return lambda a, b: edge_free_bisect(w, a, b, state)
 
-    def _shortcut_fn(self, state: "WorldState"):
-        """The edge check with every robot-environment pair padded by `shortcut_padding` m."""
+    def shortcut_edge(self, state: "WorldState") -> EdgeFn:
+        """The edge check `plan` shortens its paths with in `state`: the planner's own, every robot-environment pair
+        padded by `shortcut_padding` m (so that the shortened path keeps that clearance)."""
         w, base, pad = self.world, self._edge_fn(state), self.shortcut_padding
         if pad <= 0:
             return base
