@@ -21,7 +21,8 @@ from collections import Counter, defaultdict
 import numpy as np
 from tqdm import tqdm
 
-from learned.sampler import WEIGHTS, LearnedGoalSampler
+from learned.sampler import LearnedGoalSampler
+from learned.shipped import WEIGHTS
 from tamp.cli import run_main
 from tamp.domains.stack import contact as physics
 from tamp.domains.stack.options import Action

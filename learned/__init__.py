@@ -5,6 +5,7 @@
 
 Importing the package imports no torch; the training, evaluation and torch-run sampler modules do.
 """
-from .sampler import WEIGHTS, LearnedGoalSampler, weights_available
+from .sampler import LearnedGoalSampler
+from .shipped import WEIGHTS, weights_available
 
 __all__ = ["LearnedGoalSampler", "weights_available", "WEIGHTS"]

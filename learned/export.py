@@ -136,9 +136,9 @@ def main(argv: list[str] | None = None) -> int:
     args = ap.parse_args(argv)
     from tamp.registry import get_domain, known_domains
 
-    from .sampler import weights_for
+    from .shipped import domain_weights
 
-    files = args.weights or [weights_for(d) for d in known_domains() if get_domain(d).learned is not None]
+    files = args.weights or [domain_weights(d) for d in known_domains() if get_domain(d).learned is not None]
     for f in files:
         if not f.is_file():
             raise UserError(f"{f}: weights file not found")

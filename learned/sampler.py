@@ -8,15 +8,18 @@ the shipped weights file. Each proposal is scored by the value of its
 imagined future V(h'), times the network's confidence that this hypothesis is the right one
 (when the model has that head), times the share of the object's heatmap its mode holds (each of the
 LOCATE_MODES strongest modes is imagined apart, and a mode's later hypotheses are discounted:
-`same_mode_discount`), so the planner tries promising goals first, before any geometry; each stands
-for the domain's equivalent goals (`goal_variants`). Asked again for an option (`skip=`), it gives its
+`learned.proposals.same_mode_discount`), so the planner tries promising goals first, before any geometry; each
+stands for the domain's equivalent goals (`goal_variants`). Asked again for an option (`skip=`), it gives its
 next-ranked proposals. It never reads the true world state: only `obs.image`, `obs.ee_pose`,
 `obs.gripper`, `obs.prev_label` (and the problem's declared rest heights, `LearnedHooks.rest_heights`).
+
+The sampler holds what it was told and asks its parts: `learned.loading` opens the weights (ONNX Runtime, or
+torch), `learned.encodings` keeps each observation's encoding, `learned.proposals` decodes the imagined goals
+and `learned.prior_value` gives the prior and the value.
 """
 from __future__ import annotations
 
 import sys
-from collections import OrderedDict
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
@@ -25,50 +28,22 @@ import numpy as np
 from tamp.errors import UserError
 from tamp.registry import DEFAULT_DOMAIN, domain_of, get_domain
 from tamp.protocol import GoalProposal
-from tamp.resources import package_path
 from tamp.state import Observation
 from tamp.types import CameraSpec
 
-from . import shipped
+from . import prior_value, shipped
 from .config import NOWHERE
-from .platt import apply_platt
+from .encodings import EncodingCache
+from .loading import open_weights, read_model, torch_runtime
 from .pose import encoding_for
-from .weights_domain import check_weights as _check_weights, first_line, label_objects
+from .proposals import decode_proposals, rows_per_option
+from .weights_domain import label_objects
 
 if TYPE_CHECKING:
     from .model import GoalPredictor
     from .runtime import Encoding
 
-PACKAGE = package_path(__package__)  # importlib.resources: the installed learned/ (weights/ is package data)
-WEIGHTS = PACKAGE / "weights" / "model.pt"  # learned/weights/model.pt (shipped.TOP_LEVEL; each domain's own: weights_for)
-
 Action = object  # an option of the sampler's domain
-RUNTIMES = ("auto", "onnx", "torch")
-SAME_MODE_WEIGHT = 0.1  # a hypothesis's score, once per better one of its heatmap mode (same_mode_discount)
-CACHED_ENCODINGS = 64  # encodings kept (a search revisits a node's observation while it expands the node)
-
-
-def weights_for(domain: str = DEFAULT_DOMAIN) -> Path:
-    """The shipped weights file of a domain."""
-    return shipped.domain_weights(domain)
-
-
-def weights_available(path: str | Path | None = None, domain: str = DEFAULT_DOMAIN) -> bool:
-    """Whether the given weights file (or the domain's shipped one) exists."""
-    return Path(path or weights_for(domain)).is_file()
-
-
-def same_mode_discount(score: np.ndarray, modes: np.ndarray) -> np.ndarray:
-    """(A, H) factors SAME_MODE_WEIGHT ** r for hypotheses scored `score` (A, H): r is how many of the same
-    mode (`modes` (H,), the object located at the same heatmap mode) score higher. Those stand for nearly the same
-    goal (their xy is the mode's), so the best of the next mode is tried before a mode's third hypothesis, or
-    second when the next mode holds more than a tenth of the map."""
-    rank = np.zeros(score.shape, int)
-    for m in np.unique(modes):
-        cols = np.flatnonzero(modes == m)
-        order = np.argsort(-score[:, cols], axis=1, kind="stable")
-        rank[np.arange(score.shape[0])[:, None], cols[order]] = np.arange(len(cols))
-    return SAME_MODE_WEIGHT ** rank
 
 
 def _rest_levels(hooks: Any, problem: Any) -> np.ndarray | None:
@@ -80,14 +55,6 @@ def _rest_levels(hooks: Any, problem: Any) -> np.ndarray | None:
     if levels.size == 0:
         return None
     return levels if levels.size >= 2 else np.append(levels, levels[0] + np.float32(100.0))
-
-
-def _remember(cache: OrderedDict, key: Any, item: Any) -> None:
-    """Put `item` in a least-recently-used cache of CACHED_ENCODINGS entries."""
-    cache[key] = item
-    cache.move_to_end(key)
-    if len(cache) > CACHED_ENCODINGS:
-        cache.popitem(last=False)
 
 
 class LearnedGoalSampler:
@@ -131,8 +98,7 @@ class LearnedGoalSampler:
         self._goal_code: np.ndarray | None = None
         self._prior_inputs: tuple | None = None  # the problem's options as the prompted prior reads them
         self.rng = np.random.default_rng(seed)  # the transforms' noise z, drawn per call
-        self._by_id: OrderedDict = OrderedDict()  # id(obs) -> (obs, Encoding)
-        self._by_content: OrderedDict = OrderedDict()  # the observation's content -> Encoding
+        self.encodings = EncodingCache()  # each observation encoded once (learned.encodings)
         self._run_config: dict | None = None  # the config.json beside the weights, read on first use
 
     @classmethod
@@ -148,36 +114,9 @@ class LearnedGoalSampler:
         a device were asked for, else torch. Weights of another domain are refused here (by the
         domain the file stores, or, in files that store none, by which domain its label vocabulary
         is); so is an unreadable file. Each is a one-line UserError naming the file."""
-        if get_domain(domain).learned is None:
-            raise UserError(f"the {domain!r} domain has no learned sampler")
-        if runtime not in RUNTIMES:
-            raise UserError(f"runtime: unknown runtime {runtime!r} (choose from {', '.join(RUNTIMES)})")
-        path = shipped.resolve_weights(path, domain)
-        if not path.is_file():
-            raise UserError(f"{path}: weights file not found (train one: see learned/weights/MODEL_CARD.md)")
-        kw = dict(seed=seed, domain=domain, source=path, images=images, threads=threads)
-        if runtime != "torch" and not images and device in (None, "cpu"):
-            from . import onnx_runtime
-
-            onnx = onnx_runtime.OnnxRuntime.open(onnx_runtime.graph_paths(path), onnx_runtime.sha256_of(path), threads)
-            if onnx is not None:
-                _check_weights(path, onnx.vocabulary, onnx.domain, domain)
-                return cls(None, onnx.vocabulary, runtime=onnx, **kw)
-        if runtime == "onnx":
-            raise UserError(f"{path}: no usable ONNX export of these weights (onnxruntime installed, "
-                            f"images off, and python -m learned.export {path})")
-        from .model import load_checkpoint  # imports torch
-
-        try:
-            model, ckpt = load_checkpoint(path)
-        except Exception as err:  # noqa: BLE001 - a truncated, corrupt or foreign file
-            raise UserError(f"{path}: not a GoalPredictor checkpoint, or a corrupt one "
-                            f"({type(err).__name__}: {first_line(err)})") from None
-        vocab = ckpt.get("vocabulary")
-        if not vocab:
-            raise UserError(f"{path}: checkpoint has no label vocabulary")
-        _check_weights(path, tuple(vocab), ckpt.get("domain"), domain)
-        return cls(model, tuple(vocab), device=device, **kw)
+        opened = open_weights(path, device, domain, images=images, threads=threads, runtime=runtime)
+        return cls(opened.model, opened.vocabulary, device=device, seed=seed, domain=domain, source=opened.path,
+                   images=images, threads=threads, runtime=opened.runtime)
 
     @property
     def run_config(self) -> dict:
@@ -214,9 +153,7 @@ class LearnedGoalSampler:
         """The GoalPredictor behind the sampler (read from the weights file, importing torch, when the
         sampler runs their ONNX export)."""
         if self._model is None:
-            from .model import load_checkpoint
-
-            self._model = load_checkpoint(self.source)[0]
+            self._model = read_model(self.source)
         return self._model
 
     def check_problem(self, problem: Any) -> None:
@@ -341,24 +278,11 @@ class LearnedGoalSampler:
     def encode(self, obs: Observation) -> Encoding:
         """The observation through the encoder, once: cached by the observation object (a search hands
         the same one to a node's prior, value and every option's proposals), then by its content."""
-        hit = self._by_id.get(id(obs))
-        if hit is not None and hit[0] is obs:
-            return hit[1]
-        if obs.image is None:
-            raise ValueError("LearnedGoalSampler needs obs.image")
-        prev = getattr(obs, "prev_label", None) or "none"
-        key = (obs.image.tobytes(), tuple(np.round(obs.ee_pose, 6)), round(float(obs.gripper), 6), prev)
-        enc = self._by_content.get(key)
-        if enc is None:
-            enc = self._encode_with(self.runtime, obs)
-        _remember(self._by_content, key, enc)
-        _remember(self._by_id, id(obs), (obs, enc))  # holding obs keeps its id from being reused
-        return enc
+        return self.encodings.get(obs, lambda o: self._encode_with(self.runtime, o))
 
     def forget(self) -> None:
         """Drop the cached encodings (a benchmark timing the encoder; memory)."""
-        self._by_id.clear()
-        self._by_content.clear()
+        self.encodings.clear()
 
     # -- the protocol ------------------------------------------------------------------------
     def propose(self, obs: Observation, action: Action, k: int, skip: int = 0) -> list[GoalProposal]:
@@ -383,9 +307,7 @@ class LearnedGoalSampler:
         if getattr(self.runtime, "draws_images", True):
             return self.runtime
         if getattr(self, "_torch_runtime", None) is None:
-            from .runtime import TorchRuntime
-
-            self._torch_runtime = TorchRuntime(self.model, None, 0)
+            self._torch_runtime = torch_runtime(self.model)
         return self._torch_runtime
 
     def _imagined(self, obs: Observation, actions: list[Action], k: int,
@@ -398,7 +320,7 @@ class LearnedGoalSampler:
             return {a: [] for a in asked}
         n_h = self.cfg.n_hypotheses
         variants = len(self.hooks.goal_variants(np.eye(4)))
-        repeats = max(1, -(-(skip + k) // (n_h * variants)))
+        repeats = rows_per_option(skip + k, n_h, variants)
         labels = [self.hooks.key_label(a) for a in actions]
         if self.prompts is not None:
             labels = [self.prompts.role(label) for label in labels]
@@ -419,49 +341,24 @@ class LearnedGoalSampler:
         # the torch runtime's own encoding when it draws images for an ONNX sampler (not cached: imagining is rare)
         enc = self.encode(obs) if runtime is self.runtime else self._encode_with(runtime, obs)
         out = runtime.imagine(enc, rows, noise, images=images, **extra)
-        per = repeats * out["arm"].shape[1]  # each row's hypotheses: N_H, times the heatmap's modes read apart
-        arm, score = out["arm"].reshape(len(actions), per, -1), out["score"].reshape(len(actions), per)
-        modes = (np.arange(per) % out["arm"].shape[1]) // n_h  # the heatmap mode (and level) each was imagined at
-        score = score * same_mode_discount(score, modes)
-        images = None if out["image"] is None else out["image"].reshape(len(actions), per, *out["image"].shape[2:])
-        result = {a: [] for a in asked}
-        for j, action in enumerate(actions):
-            props = []
-            for i in range(per):
-                X, gripper = self.hooks.key_goal(action, self.decode_pose(arm[j, i]))
-                img = None if images is None else (np.clip(images[j, i].transpose(1, 2, 0), 0, 1) * 255).astype(np.uint8)
-                for Xv in self.hooks.goal_variants(X):  # e.g. both grasps of a cube
-                    props.append(GoalProposal(pose=Xv, gripper=gripper, score=float(score[j, i]), image=img))
-            props.sort(key=lambda p: -p.score)  # stable: the variants of a hypothesis stay side by side
-            result[action] = props[skip:skip + k]
-        return result
+        decoded = decode_proposals(out, actions, repeats, n_h, self.hooks, self.decode_pose, skip, k)
+        return {a: decoded.get(a, []) for a in asked}
 
     def prior(self, obs: Observation) -> dict[Action, float]:
         """p(a|h) over the options that can start after the observation's previous sub-action (the domain's
         `can_follow`: e.g. a held object is placed, not picked), renormalized; a prompted model scores each option
         of the problem from its role, prompt and relation to the goal."""
         if self.prompts is not None:
-            scores = self._option_prior(obs)
+            scores = ({} if self._prior_inputs is None else  # no problem told yet, or one without options
+                      prior_value.option_prior(self.runtime, self.encode(obs), self.actions, self._prior_inputs))
         else:
-            p = self.encode(obs).prior
-            scores = {a: float(p[self.index[self.hooks.key_label(a)]]) for a in self.actions}
-        follow = self.hooks.can_follow
-        if follow is None:
-            return scores
-        legal = {a: v for a, v in scores.items() if follow(obs.prev_label, a)}
-        total = sum(legal.values())
-        return {a: v / total for a, v in legal.items()} if total > 0 else legal
-
-    def _option_prior(self, obs: Observation) -> dict[Action, float]:
-        if self._prior_inputs is None:  # no problem told yet, or one without options
-            return {}
-        p = self.runtime.option_prior(self.encode(obs), *self._prior_inputs)
-        return {a: float(pa) for a, pa in zip(self.actions, p)}
+            scores = prior_value.label_prior(self.encode(obs).prior, self.actions, self.index, self.hooks.key_label)
+        return prior_value.after_previous(scores, obs.prev_label, self.hooks.can_follow)
 
     def value(self, obs: Observation) -> float:
         """V(h): the predicted chance that the task succeeds from this observation (calibrated on held-out
         trials where the weights' config.json holds a `value_calibration`: python -m learned.calibrate)."""
-        return apply_platt(self.encode(obs).value, self.value_calibration)
+        return prior_value.value(self.encode(obs), self.value_calibration)
 
     @property
     def value_calibration(self) -> dict | None:

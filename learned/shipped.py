@@ -19,6 +19,7 @@ from tamp.resources import package_path
 from .migrate import recorded_domain
 
 WEIGHTS_DIR = package_path("learned", "weights")
+WEIGHTS = WEIGHTS_DIR / "model.pt"  # the shipped weights named TOP_LEVEL (each domain's own: domain_weights)
 DEFAULT = "default"  # the domain's own shipped weights (Domain.learned.weights)
 TOP_LEVEL = "stack"  # the name of learned/weights/model.pt
 
@@ -38,6 +39,11 @@ def shipped_names() -> tuple[str, ...]:
 def domain_weights(domain: str = DEFAULT_DOMAIN) -> Path:
     """The shipped weights file of a domain (its `default`)."""
     return package_path("learned") / get_domain(domain).learned.weights
+
+
+def weights_available(path: str | Path | None = None, domain: str = DEFAULT_DOMAIN) -> bool:
+    """Whether the given weights file (or the domain's shipped one) exists."""
+    return Path(path or domain_weights(domain)).is_file()
 
 
 def resolve_weights(path_or_name: str | os.PathLike | None, domain: str = DEFAULT_DOMAIN) -> Path:

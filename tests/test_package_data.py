@@ -31,7 +31,7 @@ def test_the_drake_models_are_package_data():
 
 
 def test_the_weights_and_model_cards_are_package_data():
-    from learned.sampler import WEIGHTS, weights_for
+    from learned.shipped import WEIGHTS, domain_weights
 
     weights = files("learned") / "weights"
     assert WEIGHTS == weights / "model.pt"
@@ -42,7 +42,7 @@ def test_the_weights_and_model_cards_are_package_data():
                  "model.encoder.onnx", "model.imagine.onnx", "model.prior.onnx"):
         assert (weights / "stack_prompted" / name).is_file(), name  # the colour-agnostic stacking model
     for name in known_domains():
-        path = weights_for(name)
+        path = domain_weights(name)
         assert path.is_file() and path == files("learned") / get_domain(name).learned.weights
 
 

@@ -10,7 +10,7 @@ torch = pytest.importorskip("torch")
 from learned.config import LOCATE_MODES, get_config  # noqa: E402
 from learned.layers import SpatialSoftArgmax  # noqa: E402
 from learned.model import EXCLUDE_RADIUS_M, LEVEL_CHOICES, GoalPredictor  # noqa: E402
-from learned.sampler import SAME_MODE_WEIGHT, same_mode_discount  # noqa: E402
+from learned.proposals import SAME_MODE_WEIGHT, same_mode_discount  # noqa: E402
 from tamp import protocol  # noqa: E402
 from tamp.types import CameraSpec  # noqa: E402
 

@@ -8,7 +8,8 @@ import torch
 from learned.config import get_config
 from learned.model import GoalPredictor, save_checkpoint
 from learned.pose import encoding_for
-from learned.sampler import LearnedGoalSampler, weights_for
+from learned.sampler import LearnedGoalSampler
+from learned.shipped import domain_weights
 from tamp.domains.navigate import decode_pose, encode_pose, sampler_observation
 from tamp.domains.navigate.task import Investigate, at_standoff, label_vocabulary, pose_of_q, q_of_pose
 from tamp.domains.navigate.world import NavWorld
@@ -44,8 +45,8 @@ def test_the_pose_encoding_keeps_the_heading_without_a_wrap(problem):
 
 
 def test_the_shipped_navigation_weights_are_small_and_chosen_by_domain():
-    path = weights_for("navigate")
-    assert path.is_file() and path.stat().st_size < 5e6 and path != weights_for("stack")
+    path = domain_weights("navigate")
+    assert path.is_file() and path.stat().st_size < 5e6 and path != domain_weights("stack")
     s = make_sampler("learned", 0, "navigate")
     assert isinstance(s, LearnedGoalSampler) and isinstance(s, GoalSampler)
     assert s.vocab == ("none",) + tuple(f"investigate({o}):drive" for o in ("barrel", "barricade", "pylon", "block"))

@@ -2,7 +2,7 @@
 import pytest
 
 from learned import LearnedGoalSampler
-from learned.sampler import PACKAGE
+from learned.shipped import WEIGHTS_DIR
 from tamp import load_problem
 from tamp.planning import PlanningKit
 
@@ -14,7 +14,7 @@ def kit():
 
 @pytest.mark.parametrize("weights", ["model.pt", "stack_prompted/model.pt"])
 def test_the_prior_scores_only_picks_at_the_start_and_only_the_held_blocks_places_after_a_pick(kit, weights):
-    sampler = LearnedGoalSampler.load(PACKAGE / "weights" / weights)
+    sampler = LearnedGoalSampler.load(WEIGHTS_DIR / weights)
     sampler.check_problem(kit.problem)
     state = kit.initial_state()
     start = sampler.prior(kit.observe(state))
