@@ -14,16 +14,15 @@ from tamp.composite import CoverSampler
 from tamp.registry import domain_of
 
 
-def plan_sampler(sampler: Any, problem: Any, seed: int = 0, *, quiet: bool = False) -> Any:
+def plan_sampler(sampler: Any, problem: Any, seed: int = 0) -> Any:
     """`sampler` itself when it can imagine every option of `problem`; else a CoverSampler that hands the
-    options on `untrained_objects` to the domain's "geometric" sampler (a note on stderr unless `quiet`).
+    options on `untrained_objects` to the domain's "geometric" sampler (with a note on stderr).
     A domain without a geometric sampler keeps the learned one alone (those options get no proposals)."""
     untrained = sampler.untrained_objects(problem)
     geometric = domain_of(problem).samplers.get("geometric")
     if not untrained or geometric is None:
         return sampler
-    if not quiet:
-        print(f"note: the learned weights ({sampler.source}) were not trained on placing on "
-              f"{', '.join(untrained)}: those options' goals come from the true-pose sampler (--sampler geometric), "
-              "the rest from the network", file=sys.stderr)
+    print(f"note: the learned weights ({sampler.source}) were not trained on placing on "
+          f"{', '.join(untrained)}: those options' goals come from the true-pose sampler (--sampler geometric), "
+          "the rest from the network", file=sys.stderr)
     return CoverSampler(sampler, geometric(seed), covers=sampler.can_propose)
