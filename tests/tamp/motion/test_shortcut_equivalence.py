@@ -62,7 +62,7 @@ class Recorder:
 
 
 def case(seed: int):
-    """A case's inputs from its seed: path, checks, options, and a fresh Recorder factory."""
+    """A case's inputs from its seed: path, checks, options, the shortcut generator's state, the Recorder's seed."""
     rng = np.random.default_rng(seed)
     dim = 6 if seed % 2 == 0 else 7
     w = random_path(rng, dim)
@@ -79,7 +79,7 @@ def case(seed: int):
 
 
 def run(fn, seed: int):
-    """One implementation on a case: (waypoints, spent, call log, the generator's state after, the Recorder)."""
+    """One implementation on a case: (waypoints, spent, call log, the generator's state after, the input path)."""
     w, checks, options, state, sub = case(seed)
     rec = Recorder(np.random.default_rng(sub), w, int(sub))
     gen = np.random.default_rng()
