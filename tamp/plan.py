@@ -2,9 +2,11 @@
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from typing import Any, Protocol
 
 import numpy as np
 
+from .diagnosis import Diagnosis
 from .motion import Trajectory
 from .protocol import Action
 from .state import WorldState
@@ -87,12 +89,29 @@ class SearchOutcome:
         return cls(plan, options, "found", stop_detail, engine_error)
 
 
+class Search(Protocol):
+    """What every search is (`tamp.search.SEARCHES`: MCTS, greedy, PDDL skeletons): built with (world, sampler,
+    refiner, SearchConfig, SearchStats, rng), it plans from a state with `run`, calling `progress` (when set)
+    each iteration. MCTS and greedy also keep their tree (`root`, and `best`: the chosen (edge, child) pairs),
+    which --imagine and a failed solve's recording read."""
+
+    progress: Any  # None, or callable(iteration, budget, best_value, stats), e.g. tamp.progress
+
+    def run(self, root_state: WorldState, prev_label: str = "none") -> SearchOutcome: ...
+
+
+# SearchStats fields whose JSON key (`as_dict`, the plan JSON's `stats`) keeps the name users read
+JSON_KEYS = {"iterations": "mcts_iterations"}
+
+
 @dataclass
 class SearchStats:
-    """Counters of the JSON contract's `stats`."""
+    """Counters of the JSON contract's `stats`. `iterations` counts the search's budgeted steps: MCTS descents,
+    greedy's refined proposals, the PDDL search's refined proposals (`SearchConfig.max_iterations` caps each); its
+    JSON key is "mcts_iterations", the name it had when MCTS was the only search."""
 
     plan_time_s: float = 0.0
-    mcts_iterations: int = 0
+    iterations: int = 0
     sampler_calls: int = 0
     ik_calls: int = 0
     motion_calls: int = 0
@@ -101,7 +120,7 @@ class SearchStats:
     proposals_checked: int = 0
 
     def as_dict(self) -> dict:
-        return {k: (round(v, 6) if isinstance(v, float) else v) for k, v in self.__dict__.items()}
+        return {JSON_KEYS.get(k, k): (round(v, 6) if isinstance(v, float) else v) for k, v in self.__dict__.items()}
 
 
 @dataclass(frozen=True, eq=False)
@@ -117,9 +136,9 @@ class SolveResult:
     stats: SearchStats
     reason: str = ""
     frames: list = field(default_factory=list, repr=False)  # (t, WorldState) of the executed plan, for viz
-    search: object = field(default=None, repr=False)  # the search object (its tree), for --imagine
+    search: Search | None = field(default=None, repr=False)  # the search that ran (its tree, for --imagine)
     verification: dict | None = None  # {"kind", "verdict", "reason", "final_<noun>_poses", "sim_time_s"}
-    diagnosis: object = field(default=None, repr=False)  # tamp.diagnosis.Diagnosis: each option's proposals, why rejected
+    diagnosis: Diagnosis | None = field(default=None, repr=False)  # each option's proposals, and why rejected
     search_name: str = "mcts"  # the search that ran ("mcts", "greedy", "pddl"; --search auto's choice)
     search_choice: str = ""  # why --search auto chose it ("" when the search was named)
     outcome: SearchOutcome | None = field(default=None, repr=False)  # what the search's run returned

@@ -214,7 +214,7 @@ class MCTS:
             root.visits += 1
             if self.best is not None and self.cfg.stop_at_first:
                 break
-        self.stats.mcts_iterations += it
+        self.stats.iterations += it
         if self.best is None:
             return None
         options = tuple(e.action for e, _ in self.best)
@@ -321,9 +321,9 @@ class GreedySearch:
             ranked.sort(key=lambda r: (-r[0], r[1]))
             chosen = None
             for _, _, edge, prop in ranked:
-                self.stats.mcts_iterations += 1
+                self.stats.iterations += 1
                 if self.progress is not None:
-                    self.progress(self.stats.mcts_iterations, self.cfg.max_iterations, node.value, self.stats)
+                    self.progress(self.stats.iterations, self.cfg.max_iterations, node.value, self.stats)
                 self.stats.proposals_checked += 1
                 ref = self.refiner.refine(node.state, edge.action, prop)
                 child = _Child(prop, ref, None)

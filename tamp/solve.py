@@ -25,7 +25,7 @@ from .fileio import unwritable_reason, write_text_atomic
 from .problem import import_notes, load_problem
 from .registry import FORMATS, domain_of
 from .search import SEARCHES, SearchConfig, check_search
-from .solver import (DEFAULT_SAMPLER, DEFAULT_VERIFY, SAMPLERS, VERIFY, check_weights_sampler, default_sampler_name,
+from .solver import (CLI_VERIFY, DEFAULT_SAMPLER, SAMPLERS, VERIFY, check_weights_sampler, default_sampler_name,
                      result_json, sampler_for_problem, solve, summary, write_scene)
 
 
@@ -61,7 +61,7 @@ def parse_args(argv: list[str] | None) -> argparse.Namespace:
                          "extra is installed, else mcts; the choice is printed), mcts (PUCT over options), greedy "
                          "(the papers' greedy search) or pddl (Fast Downward skeletons refined with the sampler; "
                          "pip install 'tamp-imagine[pddl]')")
-    ap.add_argument("--verify", choices=VERIFY, default=DEFAULT_VERIFY,
+    ap.add_argument("--verify", choices=VERIFY, default=CLI_VERIFY,
                     help="physics (default: run the plan in the domain's Drake simulator) or kinematic "
                          "(the fast quasi-static rules)")
     ap.add_argument("--json", type=Path, help="write the plan and statistics as JSON")

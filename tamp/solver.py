@@ -23,7 +23,8 @@ from .search import SEARCHES, SearchConfig, check_search
 SAMPLERS = ("learned", "geometric", "heuristic", "uniform")
 AUTO_SEARCH = "auto"  # the default search: chosen by the problem (choose_search)
 VERIFY = ("physics", "kinematic")
-DEFAULT_VERIFY = "physics"  # the CLI's default; solve() defaults to the fast kinematic check
+DEFAULT_VERIFY = "kinematic"  # the library's check (solve, verify_plan): the fast rules, for search-heavy callers
+CLI_VERIFY = "physics"  # the command lines' (tamp.solve, tamp.verify --verify): the domain's simulator decides
 
 
 def make_sampler(name: str, seed: int = 0, domain: str = DEFAULT_DOMAIN, images: bool = False,
@@ -106,7 +107,7 @@ def choose_search(name: str, problem: Any) -> tuple[str, str]:
 def solve(problem: Any, sampler: GoalSampler | str | None = None, seed: int = 0, *,
           plan_time_limit_s: float = SearchConfig.plan_time_limit_s, max_iterations: int | None = None,
           config: SearchConfig | None = None, world=None, search: str = AUTO_SEARCH,
-          verify: str = "kinematic", images: bool = False, progress=None,
+          verify: str = DEFAULT_VERIFY, images: bool = False, progress=None,
           diagnosis: Diagnosis | None = None) -> SolveResult:
     """Plan with MCTS over options (or the papers' greedy search), then execute and verify.
 
@@ -117,9 +118,9 @@ def solve(problem: Any, sampler: GoalSampler | str | None = None, seed: int = 0,
     `sampler` is a GoalSampler, a name from SAMPLERS, or None for the default (DEFAULT_SAMPLER).
     Everything task-specific (world, refiner, execution check) comes from the problem's domain.
 
-    `verify`: "kinematic" (the domain's fast execution rules, `Domain.execute`; the default here, for
+    `verify`: "kinematic" (the domain's fast execution rules, `Domain.execute`; DEFAULT_VERIFY, the default here, for
     search-heavy callers) or "physics" (then the plan also runs in `Domain.simulate` and its verdict
-    decides `success`; the CLI's default). `result.verification` records which ran and what it found.
+    decides `success`; CLI_VERIFY, the CLI's default). `result.verification` records which ran and what it found.
     `images`: a sampler built here by name also imagines goal images (--imagine).
     `progress`: an optional callable(iteration, budget, best_value, stats) the search calls each iteration
     (tamp.progress.SearchProgress prints it on stderr). `diagnosis`: the Diagnosis to count the proposals in
@@ -158,12 +159,12 @@ def solve(problem: Any, sampler: GoalSampler | str | None = None, seed: int = 0,
         infeasible = f"{stats.infeasible_proposals} of {stats.proposals_checked} proposals infeasible"
         stop = found.stop_reason
         if stop == "exhausted":
-            reason = f"no plan: every option and proposal was tried after {stats.mcts_iterations} iterations ({infeasible})"
+            reason = f"no plan: every option and proposal was tried after {stats.iterations} iterations ({infeasible})"
         elif stop == "engine_error":
-            reason = (f"no plan: the skeleton planner failed after {stats.mcts_iterations} iterations "
+            reason = (f"no plan: the skeleton planner failed after {stats.iterations} iterations "
                       f"({found.engine_error}); a failure of the engine, not a proof that no plan exists")
         elif stop == "wall_clock":
-            reason = (f"stopped by the wall-clock cap ({cfg.plan_time_limit_s:g} s) after {stats.mcts_iterations} of "
+            reason = (f"stopped by the wall-clock cap ({cfg.plan_time_limit_s:g} s) after {stats.iterations} of "
                       f"{cfg.max_iterations} iterations, before a plan was found ({infeasible}); where the cap ends "
                       "a search the result depends on this machine's speed and load: for one that does not, give a "
                       "smaller --iterations or a larger --time-limit")
@@ -278,7 +279,7 @@ def summary(result: SolveResult, verbose: bool = False) -> str:
             lines.append(f"{i:2d}  {s.label:{width}s} {x:8.3f} {y:8.3f} {z:8.3f}  {s.gripper:5.3f}  "
                          f"{s.trajectory.duration:6.2f}")
     st = result.stats
-    lines.append(f"plan time {st.plan_time_s:.2f} s, {st.mcts_iterations} iterations of {result.search_name}, "
+    lines.append(f"plan time {st.plan_time_s:.2f} s, {st.iterations} iterations of {result.search_name}, "
                  f"{st.motion_calls} motion calls ({st.motion_time_s:.2f} s), {st.ik_calls} IK calls, "
                  f"{st.sampler_calls} sampler calls")
     v = result.verification or {}

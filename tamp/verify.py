@@ -27,7 +27,7 @@ from .motion import Trajectory
 from .plan import Plan, PlanStep
 from .problem import load_problem
 from .scene_id import OVERRIDE_FLAG, check_plan_scene
-from .solver import VERIFY, _poses_json, final_poses_key, verify_plan
+from .solver import CLI_VERIFY, VERIFY, final_poses_key, verify_plan
 
 
 def _velocities(t: np.ndarray, q: np.ndarray) -> np.ndarray:
@@ -79,7 +79,7 @@ def parse_args(argv: list[str] | None) -> argparse.Namespace:
     ap.add_argument("scene", help="a scene file (tamp.solve --scene-out) or any problem file")
     ap.add_argument("plan", type=Path, help="a plan JSON written by tamp.solve --json")
     ap.add_argument("--seed", type=int, default=None, help="seed of a sampled problem's scene (default: the plan's)")
-    ap.add_argument("--verify", choices=VERIFY, default="physics", help="physics (default) or kinematic")
+    ap.add_argument("--verify", choices=VERIFY, default=CLI_VERIFY, help="physics (default) or kinematic")
     ap.add_argument("--json", type=Path, help="write the verification record as JSON")
     ap.add_argument("--html", type=Path, help="write a meshcat recording of the replayed (simulated) run")
     robot_export.add_argument(ap)

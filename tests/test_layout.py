@@ -230,3 +230,12 @@ def test_the_benchmark_checks_find_what_they_forbid(tmp_path):
                      "from tamp import registry\nregistry._loaded.clear()\n")
     assert private_imports(bench) == ["tamp.search._Node", "tamp._x"]
     assert edits_sys_path(bench) and private_attributes(bench) == ["registry._loaded"]
+
+
+@pytest.mark.parametrize("path", python_files(), ids=lambda p: str(p.relative_to(ROOT)))
+def test_no_module_imports_another_modules_underscore_name(path):
+    """What one module takes from another is that module's public name (tamp.verify imported solver's
+    _poses_json, unused)."""
+    taken = [f"{n.module}.{a.name}" for n in ast.walk(ast.parse(path.read_text())) if isinstance(n, ast.ImportFrom)
+             for a in n.names if a.name.startswith("_") and not a.name.startswith("__")]
+    assert not taken, f"{path.relative_to(ROOT)} imports {taken}"

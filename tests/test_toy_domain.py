@@ -116,7 +116,7 @@ def test_the_uniform_baseline_exhausts_its_proposals_and_reports_no_plan():
     assert r.reason.startswith("no plan: every option and proposal was tried after")
     # random points rarely land within 0.1 m of a mark: nearly every proposal is refused
     assert r.stats.proposals_checked >= 2 * cfg.k and r.stats.infeasible_proposals >= r.stats.proposals_checked - 2
-    assert r.stats.mcts_iterations < cfg.max_iterations  # the tree ran dry before the budget
+    assert r.stats.iterations < cfg.max_iterations  # the tree ran dry before the budget
 
 
 def test_a_known_plan_that_crosses_the_obstacle_fails_execution(toy):

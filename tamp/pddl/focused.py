@@ -16,7 +16,7 @@ the planner moves them first (failure-informed TAMP, as PDDLStream's "unsafe" fa
 
 When no skeleton avoids the recorded bindings, they are forgotten and every option gets one more
 round of proposals (PDDLStream's adaptive levels), up to `SearchConfig.proposal_rounds` rounds.
-Budgets are counted: refined proposals (`max_iterations`, reported as `mcts_iterations`, as the
+Budgets are counted: refined proposals (`max_iterations`, counted in `SearchStats.iterations`, as the
 greedy search does) and skeletons (`MAX_SKELETONS`); the wall-clock cap only stops, and says so.
 """
 from __future__ import annotations
@@ -147,7 +147,7 @@ class FocusedSearch:
             if time.perf_counter() - start >= self.cfg.plan_time_limit_s:
                 self.stop_reason = "wall_clock"
                 break
-            if self.stats.mcts_iterations >= self.cfg.max_iterations or len(self.skeletons) >= MAX_SKELETONS:
+            if self.stats.iterations >= self.cfg.max_iterations or len(self.skeletons) >= MAX_SKELETONS:
                 self.stop_reason = "budget"
                 break
             skeleton = planner.plan(blocked, timeout_s=max(0.1, self.cfg.plan_time_limit_s - (time.perf_counter() - start)))
@@ -321,10 +321,10 @@ class FocusedSearch:
             if j >= len(choices.results):  # not refined yet
                 if self._out_of_budget(start):
                     return None
-                self.stats.mcts_iterations += 1
+                self.stats.iterations += 1
                 self.stats.proposals_checked += 1
                 if self.progress is not None:
-                    self.progress(self.stats.mcts_iterations, self.cfg.max_iterations, 0.0, self.stats)
+                    self.progress(self.stats.iterations, self.cfg.max_iterations, 0.0, self.stats)
                 ref = self.refiner.refine(state, step.option, choices.proposals[j])
                 good = ref.ok and self.model.facts(self.domain.symbolic_state(self.world, ref.end_state)) == step.after
                 if not good:
@@ -341,5 +341,5 @@ class FocusedSearch:
         return tuple(s.option for s in skeleton[: i + 1]), state_key(state)
 
     def _out_of_budget(self, start: float) -> bool:
-        return (self.stats.mcts_iterations >= self.cfg.max_iterations
+        return (self.stats.iterations >= self.cfg.max_iterations
                 or time.perf_counter() - start >= self.cfg.plan_time_limit_s)

@@ -140,7 +140,7 @@ def test_solve_api_uses_a_sampler_object_and_reports_stats():
     problem = load_problem(DEFAULT, seed=2)
     result = solve(problem, GeometricGoalSampler(seed=2), seed=2, plan_time_limit_s=30)
     assert result.success, result.reason
-    assert result.stats.motion_calls > 0 and result.stats.mcts_iterations >= 1
+    assert result.stats.motion_calls > 0 and result.stats.iterations >= 1
     assert result.plan.options[0].kind == "pick" and result.plan.options[-1].kind == "place"
     assert result.frames[0][0] == 0.0 and result.frames[-1][1].held is None
 
@@ -177,7 +177,7 @@ def test_the_wall_clock_cap_only_stops_a_search_and_says_so():
     assert r.reason.startswith(f"stopped by the wall-clock cap (1e-09 s) after 0 of {SearchConfig.max_iterations} iterations")
     assert "depends on this machine" in r.reason and "--iterations" in r.reason
     counted = solve(problem, "geometric", seed=0, max_iterations=1)  # the counted budget decides: 5 are needed
-    assert not counted.solved and counted.stats.mcts_iterations == 1
+    assert not counted.solved and counted.stats.iterations == 1
     assert counted.reason == "no plan within 1 iterations (0 of 1 proposals infeasible)"
     assert solve(problem, "geometric", seed=0, max_iterations=5).solved
 
@@ -493,3 +493,20 @@ def test_the_summary_of_a_goal_that_holds_at_the_start_prints_an_empty_plan():
     lines = summary(result).splitlines()
     assert lines[1].split() == ["#", "sub-action", "goal", "xyz", "(m)", "grip", "time", "s"]
     assert lines[-1].startswith("SUCCESS")
+
+
+def test_the_library_and_the_command_lines_each_verify_by_one_named_default():
+    """solve() and verify_plan() check kinematically by default (DEFAULT_VERIFY); tamp.solve and tamp.verify run
+    the simulator (CLI_VERIFY)."""
+    import importlib
+    import inspect
+
+    from tamp.solver import CLI_VERIFY, DEFAULT_VERIFY, solve, verify_plan
+
+    solve_cli, verify_cli = importlib.import_module("tamp.solve"), importlib.import_module("tamp.verify")
+
+    assert DEFAULT_VERIFY == "kinematic" and CLI_VERIFY == "physics"
+    for fn in (solve, verify_plan):
+        assert inspect.signature(fn).parameters["verify"].default == DEFAULT_VERIFY
+    assert solve_cli.parse_args(["stack_obstacle"]).verify == CLI_VERIFY
+    assert verify_cli.parse_args(["scene.yaml", "plan.json"]).verify == CLI_VERIFY

@@ -52,7 +52,7 @@ def test_a_seeded_stacking_solve_through_fast_downward_verifies_and_repeats(stac
     for r in runs:
         assert r.success and r.verification["verdict"] == "verified", r.reason
         assert r.search.engine == "fast-downward" and len(r.search.skeletons) >= 1
-        assert r.stats.motion_calls > 0 and r.stats.mcts_iterations == r.stats.proposals_checked
+        assert r.stats.motion_calls > 0 and r.stats.iterations == r.stats.proposals_checked
     a, b = (r.plan for r in runs)
     assert a.options == b.options and len(a.options) == 2
     assert all(np.allclose(x.goal, y.goal) for x, y in zip(a.steps, b.steps))
