@@ -9,13 +9,15 @@ and converted first (``format="auto"``, the default), or named (``format="drake-
 """
 from __future__ import annotations
 
+import dataclasses
 import os
-from typing import Any
+from typing import Any, Mapping
 
 import numpy as np
 
 from .resources import package_path
 from .schema import SPLITS, Where, describe, expect_str, get_field
+from .types import Extras
 from .yaml_read import ProblemError, read_yaml
 
 __all__ = ["ProblemError", "import_notes", "load_problem", "problem_file", "problem_from_dict", "shipped_problems"]
@@ -100,12 +102,13 @@ def load_problem(path: str | os.PathLike, seed: int = 0, split: str | None = Non
     if names:
         data, notes = get_importer(names[0]).load(data, source)
     problem = problem_from_dict(data, source=source, seed=seed, split=split)
-    if names and isinstance(getattr(problem, "extras", None), dict):
-        problem.extras.update(format=names[0], import_notes=tuple(notes))
+    if names and isinstance(getattr(problem, "extras", None), Mapping):  # what the conversion noted, built in
+        problem = dataclasses.replace(problem, extras=Extras({**problem.extras, "format": names[0],
+                                                              "import_notes": tuple(notes)}))
     return problem
 
 
 def import_notes(problem: Any) -> tuple[str, ...]:
     """The notes of a problem converted from another format (one line each; none for our own files)."""
     extras = getattr(problem, "extras", None)
-    return tuple(extras.get("import_notes", ())) if isinstance(extras, dict) else ()
+    return tuple(extras.get("import_notes", ())) if isinstance(extras, Mapping) else ()

@@ -7,10 +7,43 @@ A domain's own problem type (tamp.domains.<name>.types) is built from these.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from types import MappingProxyType
 from typing import Any, Mapping
 
 Vec3 = tuple[float, float, float]
 RGBA = tuple[float, float, float, float]
+
+
+class Extras(Mapping[str, Any]):
+    """A problem's facts beside its fields ("sampled": the file draws its worlds; "format", "import_notes": it
+    was converted from another project's format), fixed once the problem is built: read-only, compared as a dict.
+    `with_items` gives a copy with more (what tamp.problem.load_problem adds to a converted file's problem)."""
+
+    __slots__ = ("_items",)
+
+    def __init__(self, items: Mapping[str, Any] | None = None) -> None:
+        object.__setattr__(self, "_items", MappingProxyType(dict(items or {})))
+
+    def __getitem__(self, key: str) -> Any:
+        return self._items[key]
+
+    def __iter__(self):
+        return iter(self._items)
+
+    def __len__(self) -> int:
+        return len(self._items)
+
+    def __setattr__(self, name: str, value: Any) -> None:
+        raise AttributeError("a problem's extras are read-only (Extras.with_items gives a copy with more)")
+
+    def __repr__(self) -> str:
+        return f"Extras({dict(self._items)!r})"
+
+    def __reduce__(self):
+        return Extras, (dict(self._items),)
+
+    def with_items(self, **more: Any) -> "Extras":
+        return Extras({**self._items, **more})
 
 
 @dataclass(frozen=True)

@@ -27,7 +27,7 @@ from ...schema import (
     parse_camera,
     vec,
 )
-from ...types import CameraSpec, ObstacleSpec
+from ...types import CameraSpec, Extras, ObstacleSpec
 from .types import SHAPES, NavGoal, NavObject, NavProblem, RobotSpec, StandoffSpec
 
 TOP_KEYS = ("name", "domain", "episode_time_limit_s", "yard", "camera", "robot", "objects", "clutter", "standoff", "goal")
@@ -73,7 +73,7 @@ def parse_navigate(data: dict, source: str, seed: int) -> NavProblem:
     return NavProblem(name=name, source=str(source), seed=int(seed), yard=yard, ground_color=ground, camera=camera,
                       robot=robot, objects=tuple(placed), clutter=tuple(clutter), start_pose=start,
                       standoff=standoff, goal=goal, episode_time_limit_s=episode_limit,
-                      extras={"sampled": True})
+                      extras=Extras({"sampled": True}))
 
 
 def _robot(value: Any, where: Where, yard) -> tuple[RobotSpec, tuple[float, float, float] | None]:

@@ -3,7 +3,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 
-from ...types import RGBA, CameraSpec, ObstacleSpec
+from ...types import RGBA, CameraSpec, Extras, ObstacleSpec
 
 SHAPES = ("cylinder", "box", "cone")
 
@@ -82,7 +82,7 @@ class NavProblem:
     goal: NavGoal
     episode_time_limit_s: float = 30.0  # s of executed driving the plan may take
     domain: str = "navigate"
-    extras: dict = field(default_factory=dict, compare=False, hash=False)
+    extras: Extras = field(default_factory=Extras, compare=False, hash=False)  # read-only (tamp.types.Extras)
 
     def object(self, name: str) -> NavObject:
         """The object called `name` (KeyError if there is none)."""

@@ -31,13 +31,15 @@ from .problem_goal import parse_goal
 from .problem_parse import DEFAULT_EPISODE_TIME_LIMIT_S, TOP_KEYS, parse_robot, parse_table, sample_start_q
 from .problem_sample import parse_blocks, parse_obstacles
 from .problem_surfaces import parse_surfaces, start_stacked, surface_under, table_surface
+from ...types import Extras
 from .types import CameraSpec, Problem, TableSpec
 
 __all__ = ["parse_stack"]
 
 
 def parse_stack(data: dict, source: str, seed: int, split: str = "train") -> Problem:
-    """The stacking domain's schema (a top-level mapping already checked by problem_from_dict).
+    """The stacking domain's schema (a top-level mapping already checked by problem_from_dict, which read its
+    `domain:` key to choose this parser: the problem's `domain` is this domain's name).
 
     `split` "train" (the default) never draws a block distribution's ``held_out_colors``; "test" puts
     at least one of them in every world. A file without held-out colours gives the same world in both."""
@@ -48,7 +50,6 @@ def parse_stack(data: dict, source: str, seed: int, split: str = "train") -> Pro
     expect_mapping(data, root, TOP_KEYS, required=("robot", "blocks", "goal"))
     default_name = "problem" if str(source).startswith("<") else Path(str(source)).stem
     name = get_field(data, "name", root, expect_str, default_name)
-    domain = get_field(data, "domain", root, expect_str, "stack")
     episode_limit = get_field(data, "episode_time_limit_s", root, number(positive=True), DEFAULT_EPISODE_TIME_LIMIT_S)
     table = get_field(data, "table", root, parse_table, TableSpec())
     declared = get_field(data, "surfaces", root, parse_surfaces, None)
@@ -93,9 +94,8 @@ def parse_stack(data: dict, source: str, seed: int, split: str = "train") -> Pro
         start_q=sample_start_q(robot, rng),
         start_gripper=robot.gripper,
         episode_time_limit_s=episode_limit,
-        domain=domain,
         block_pool=pool if pool != tuple(names) else (),
         surfaces=tuple(supports or ()),
-        extras={"sampled": any(p.sampled for p in blocks + obstacles) or robot.jitter > 0,
-                **({"surfaces_in_play": True} if in_play else {})},
+        extras=Extras({"sampled": any(p.sampled for p in blocks + obstacles) or robot.jitter > 0,
+                       **({"surfaces_in_play": True} if in_play else {})}),
     )

@@ -10,7 +10,7 @@ import math
 from dataclasses import dataclass, field
 
 from ...arm.ur5 import GRIPPER_MAX
-from ...types import RGBA, CameraSpec, ObstacleSpec, Vec3
+from ...types import RGBA, CameraSpec, Extras, ObstacleSpec, Vec3
 
 __all__ = ["BlockSpec", "CameraSpec", "GoalSpec", "ObstacleSpec", "PoseGoal", "Problem", "SurfaceSpec", "TableSpec"]
 
@@ -119,7 +119,7 @@ class Problem:
     # named support surfaces (a file with `surfaces`; its `table`, if given, is the one named "table");
     # empty: the one `table` (every file from before surfaces)
     surfaces: tuple[SurfaceSpec, ...] = ()
-    extras: dict = field(default_factory=dict, compare=False, hash=False)
+    extras: Extras = field(default_factory=Extras, compare=False, hash=False)  # read-only (tamp.types.Extras)
 
     def block(self, name: str) -> BlockSpec:
         """The block called `name` (KeyError if there is none)."""

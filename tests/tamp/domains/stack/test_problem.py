@@ -538,3 +538,22 @@ def test_an_at_pose_goal_too_high_for_the_arm_is_refused_and_one_within_reach_lo
     err = error_of(write(tmp_path, at(-0.75)))
     assert err.field == "goal.at_pose[0].position" and "out of reach" in err.message
     assert load_problem(write(tmp_path, at(-0.6), "near.yaml")).goal.at_pose[0].position[0] == -0.6
+
+
+def test_the_domain_key_is_read_once_by_the_loader_that_chooses_the_parser():
+    """problem_from_dict reads `domain:` (default stack) and hands the file to that domain's parser; the stacking
+    parser reads no `domain:` of its own: its problems are the stack domain's."""
+    from tamp.domains.stack.problem import parse_stack
+
+    assert problem_from_dict({**explicit(), "domain": "stack"}).domain == "stack"
+    assert problem_from_dict(explicit()).domain == "stack"
+    assert parse_stack({**explicit(), "domain": "elsewhere"}, "<w>", 0).domain == "stack"
+
+
+def test_a_problems_extras_are_built_with_it_and_read_only():
+    """`Problem.extras` (tamp.types.Extras) is fixed when the problem is built: a mapping nobody writes to later."""
+    p = load_problem(STACK, seed=3)
+    assert p.extras == {"sampled": True} and load_problem(EXPLICIT).extras == {"sampled": False}
+    with pytest.raises(TypeError):
+        p.extras["format"] = "drake-tamp"
+    assert not hasattr(p.extras, "update") and pickle.loads(pickle.dumps(p)).extras == p.extras
