@@ -17,6 +17,7 @@ import argparse
 import numpy as np
 from solve import geometric_plan  # benchmarks/solve.py (this script's folder is on sys.path)
 
+from tamp.robot import robot_description
 from tamp.cli import run_main
 from tamp.domains.stack import sim
 from tamp.domains.stack.sim_build import timeline
@@ -35,7 +36,8 @@ def measure(path: str, seed: int = 0, search: str = "pddl") -> dict | None:
     if not result.success:
         return None
     plan = result.plan
-    arm, _, windows, _ = timeline(plan, np.asarray(problem.start_q, float), float(problem.start_gripper), {})
+    arm, _, windows, _ = timeline(plan, np.asarray(problem.start_q, float), float(problem.start_gripper), {},
+                                   robot_description(problem.robot).gripper.max_opening)
     steps: dict[str, list] = {}
     contacts = sim._Run.contacts
 

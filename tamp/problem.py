@@ -82,11 +82,14 @@ def problem_from_dict(data: Any, source: str = "<dict>", seed: int = 0, split: s
     return domain.parse_problem(data, str(source), int(seed), split=split)
 
 
-def load_problem(path: str | os.PathLike, seed: int = 0, split: str | None = None, format: str = "auto") -> Any:
+def load_problem(path: str | os.PathLike, seed: int = 0, split: str | None = None, format: str = "auto",
+                 robot: str | None = None) -> Any:
     """Read, validate and sample the problem file at `path`, or the shipped problem of that name
     (`problem_file`; same `seed` and `split`, same problem). `format` (tamp.registry.FORMATS): "auto"
     recognises another project's file and converts it, "ours" reads the file as ours, a format's name
-    converts from it; what a conversion notes (objects our robot cannot reach) is `import_notes(problem)`."""
+    converts from it; what a conversion notes (objects our robot cannot reach) is `import_notes(problem)`.
+    `robot` ("ur5", "panda") plans with that arm in place of the file's (which starts at its home when the file's
+    start configuration is another arm's)."""
     from .registry import FORMATS, IMPORTERS, get_importer, known_domains
 
     if format not in FORMATS:
@@ -100,12 +103,28 @@ def load_problem(path: str | os.PathLike, seed: int = 0, split: str | None = Non
     else:
         names = [format] if format in IMPORTERS else []
     if names:
-        data, notes = get_importer(names[0]).load(data, source)
+        data, notes = get_importer(names[0]).load(data, source, robot)
+    elif robot is not None:
+        data = with_robot(data, robot)
     problem = problem_from_dict(data, source=source, seed=seed, split=split)
     if names and isinstance(getattr(problem, "extras", None), Mapping):  # what the conversion noted, built in
         problem = dataclasses.replace(problem, extras=Extras({**problem.extras, "format": names[0],
                                                               "import_notes": tuple(notes)}))
     return problem
+
+
+def with_robot(data: Any, robot: str) -> Any:
+    """A problem dict with its ``robot`` section's arm replaced by `robot`: the file's start configuration and
+    opening are kept for the same arm and dropped for another (it starts at its home, fully open)."""
+    if not isinstance(data, dict) or not isinstance(data.get("robot", {}), dict):
+        return data
+    from .robot import DEFAULT_ARM
+
+    section = dict(data.get("robot", {}))
+    if str(section.get("model", DEFAULT_ARM)).lower() != robot.lower():
+        section = {k: v for k, v in section.items() if k not in ("start_q", "start_gripper")}
+    section["model"] = robot
+    return {**data, "robot": section}
 
 
 def import_notes(problem: Any) -> tuple[str, ...]:

@@ -1,5 +1,5 @@
 """--trajectory-out (tamp.solve, tamp.verify): the chosen plan for a robot driver, one timed joint trajectory per
-arm motion and the gripper commands (`tamp.arm.joint_trajectory`), checked against the UR5's joint limits and written
+arm motion and the gripper commands (`tamp.arm.joint_trajectory`), checked against the robot's joint limits and written
 as ROS 2 JointTrajectory-shaped YAML and/or CSV (`tamp.trajectory_files`); docs/robot_export.md shows how to send
 it with ur_rtde or a ROS 2 joint-trajectory controller."""
 from __future__ import annotations
@@ -9,7 +9,7 @@ from typing import Any
 
 from .errors import UserError
 from .fileio import write_text_atomic
-from .arm.joint_trajectory import UR5, JointLimits, LimitCheck, RobotTrajectory, check_limits, from_plan
+from .arm.joint_trajectory import JointLimits, LimitCheck, RobotTrajectory, check_limits, from_plan
 from .trajectory_files import to_csv, to_yaml
 
 SUFFIXES = {".yaml": "yaml", ".yml": "yaml", ".csv": "csv"}
@@ -20,7 +20,7 @@ def add_argument(ap: Any) -> None:
     """The --trajectory-out flag of tamp.solve and tamp.verify."""
     ap.add_argument(FLAG, type=Path, metavar="FILE", help="write the plan for a robot driver: one timed joint "
                     "trajectory per arm motion (ROS 2 JointTrajectory-shaped) and the gripper commands, checked "
-                    "against the UR5's joint limits; FILE.yaml or FILE.csv, or FILE without a suffix for both "
+                    "against the robot's joint limits; FILE.yaml or FILE.csv, or FILE without a suffix for both "
                     "(docs/robot_export.md)")
 
 
@@ -33,16 +33,18 @@ def output_paths(path: Path) -> list[Path]:
     return [path.with_name(path.name + ".yaml"), path.with_name(path.name + ".csv")]
 
 
-def check_world(world: Any, limits: JointLimits = UR5) -> None:
-    """Refuse --trajectory-out, before planning, for a world whose robot is not this arm (one line)."""
-    names = getattr(world, "joint_names", None)
-    if names is None or tuple(names) != limits.names:
+def check_world(world: Any) -> JointLimits:
+    """The joint limits of the world's arm (its `robot_description`), which its trajectory is checked against; a
+    world without an arm is refused before planning (one line)."""
+    robot = getattr(world, "robot_description", None)
+    if robot is None:
         domain = getattr(getattr(world, "problem", None), "domain", "this")
-        raise UserError(f"{FLAG}: the {domain!r} domain's robot is not the {limits.robot} arm; only its plans export "
-                        "as joint trajectories")
+        raise UserError(f"{FLAG}: the {domain!r} domain's robot is not an arm with a robot description; only an "
+                        "arm's plans export as joint trajectories")
+    return JointLimits.of(robot)
 
 
-def write(path: Path, plan: Any, limits: JointLimits = UR5) -> tuple[list[Path], LimitCheck, RobotTrajectory]:
+def write(path: Path, plan: Any, limits: JointLimits) -> tuple[list[Path], LimitCheck, RobotTrajectory]:
     """Check the plan's trajectory against the limits and, when it is within them, write it (atomically);
     returns (files written, the check, the trajectory). Nothing is written over a limit."""
     traj = from_plan(plan, limits.names)
@@ -50,23 +52,23 @@ def write(path: Path, plan: Any, limits: JointLimits = UR5) -> tuple[list[Path],
     written = []
     if check.ok:
         for out in output_paths(path):
-            text = to_yaml(traj, check) if SUFFIXES[out.suffix] == "yaml" else to_csv(traj)
+            text = to_yaml(traj, limits, check) if SUFFIXES[out.suffix] == "yaml" else to_csv(traj)
             written.append(write_text_atomic(out, text))
     return written, check, traj
 
 
-def report(path: Path, plan: Any) -> bool:
+def report(path: Path, plan: Any, limits: JointLimits) -> bool:
     """--trajectory-out for the command line: write, print the margins and the files (or each violation on
     stderr, one line each); whether it was written."""
     import sys
 
-    written, check, traj = write(path, plan)
+    written, check, traj = write(path, plan, limits)
     if not check.ok:
         for line in check.violations:
             print(f"error: {FLAG} {path}: not written: {line}", file=sys.stderr)
         return False
     print(f"trajectory: {len(traj.segments)} arm motions, {len(traj.gripper)} gripper commands, "
-          f"{traj.duration:.2f} s; within the UR5's limits: {'; '.join(check.peaks)}")
+          f"{traj.duration:.2f} s; within the {limits.robot}'s limits: {'; '.join(check.peaks)}")
     for out in written:
         print(f"wrote {out}")
     return True

@@ -24,6 +24,7 @@ from .cli import EXIT_BAD_INPUT, EXIT_FAILED, EXIT_OK, UserError, command_parser
 from .fileio import unwritable_reason, write_text_atomic
 from .problem import import_notes, load_problem
 from .registry import FORMATS, domain_of
+from .robot import ARMS
 from .search import SEARCHES, SearchConfig, check_search
 from .solver import (CLI_VERIFY, DEFAULT_SAMPLER, SAMPLERS, VERIFY, check_weights_sampler, default_sampler_name,
                      result_json, sampler_for_problem, solve, summary, write_scene)
@@ -44,6 +45,9 @@ def parse_args(argv: list[str] | None) -> argparse.Namespace:
     ap.add_argument("--format", choices=FORMATS, default="auto",
                     help="the problem file's format: auto (default: recognise it), ours, or drake-tamp "
                          "(rvl-lab-utoronto/drake-tamp's blocks worlds, converted; docs/blocksworld.md)")
+    ap.add_argument("--robot", choices=sorted(ARMS), default=None,
+                    help="plan with this arm in place of the problem file's (a drake-tamp file's is its Panda; "
+                         "ours default to the UR5): docs/robots.md")
     ap.add_argument("--seed", type=int, default=0, help="seed of the scene and of the search (default 0)")
     ap.add_argument("--split", choices=("train", "test"), default=None,
                     help="a training world (the default) or a held-out one (test) of a file that holds some of "
@@ -95,7 +99,7 @@ def main(argv: list[str] | None = None) -> int:
             raise UserError(f"{flag} {path}: cannot write the file: {reason}")
     if args.iterations < 1:
         raise UserError(f"--iterations: expected a whole number >= 1, got {args.iterations}")
-    problem = load_problem(args.problem, seed=args.seed, split=args.split, format=args.format)
+    problem = load_problem(args.problem, seed=args.seed, split=args.split, format=args.format, robot=args.robot)
     for note in import_notes(problem):
         print(f"note: {note}", file=sys.stderr)
     name = args.sampler or default_sampler_name()
@@ -113,7 +117,7 @@ def main(argv: list[str] | None = None) -> int:
     if args.trajectory_out:
         if args.execute:
             raise UserError(f"{robot_export.FLAG}: not available with --execute (it exports a planned trajectory)")
-        robot_export.check_world(world)
+        export_limits = robot_export.check_world(world)
     check_weights_sampler(name, args.weights)  # before anything is written
     if args.execute:  # option by option with execution noise (tamp/closed_loop.py)
         sampler = sampler_for_problem(name, problem, args.seed, weights=args.weights)
@@ -160,7 +164,7 @@ def main(argv: list[str] | None = None) -> int:
         if not result.success:
             print(f"{robot_export.FLAG} {args.trajectory_out}: not written: "
                   f"{'no plan' if result.plan is None else 'the plan failed verification'}", file=sys.stderr)
-        elif not robot_export.report(args.trajectory_out, result.plan):
+        elif not robot_export.report(args.trajectory_out, result.plan, export_limits):
             return EXIT_FAILED
     return EXIT_OK if result.success else EXIT_FAILED
 

@@ -93,7 +93,7 @@ class Observation:
     """What a learned sampler sees: a camera image and the robot's own state, no object poses."""
 
     image: np.ndarray  # uint8 (H, W, 3)
-    ee_pose: np.ndarray  # (6,) TCP xyz (m) + roll, pitch, yaw (rad)
+    ee_pose: np.ndarray  # (6,) TCP xyz (m) + roll, pitch, yaw (rad): the arm-agnostic input of a learned model
     gripper: float  # opening (m)
-    q: np.ndarray  # (6,) joint angles (rad)
+    q: np.ndarray  # (dof,) joint angles (rad), one per joint of the robot description
     prev_label: str = ROOT_LABEL  # the sub-action label that led here (ROOT_LABEL at the start)

@@ -10,7 +10,7 @@ from typing import Any
 import numpy as np
 
 from .errors import UserError
-from .arm.joint_trajectory import UR5, GripperCommand, JointLimits, LimitCheck, RobotTrajectory, Segment
+from .arm.joint_trajectory import GripperCommand, JointLimits, LimitCheck, RobotTrajectory, Segment
 
 FORMAT = "tamp-imagine joint trajectories 1"  # the YAML's `format`, checked when it is read back
 
@@ -30,7 +30,7 @@ def _floats(v: np.ndarray) -> list[float]:
     return [round(float(x), 9) for x in v]
 
 
-def to_document(traj: RobotTrajectory, check: LimitCheck | None = None, limits: JointLimits = UR5) -> dict:
+def to_document(traj: RobotTrajectory, limits: JointLimits, check: LimitCheck | None = None) -> dict:
     """The YAML document: each segment's `trajectory` is a trajectory_msgs/JointTrajectory message's fields
     (time_from_start counted from the plan's start, as `t_start` is)."""
     names = list(traj.joint_names)
@@ -79,7 +79,7 @@ def from_document(doc: Any, where: str = "trajectory") -> RobotTrajectory:
     return RobotTrajectory(names, tuple(segments), gripper)
 
 
-def to_yaml(traj: RobotTrajectory, check: LimitCheck | None = None) -> str:
+def to_yaml(traj: RobotTrajectory, limits: JointLimits, check: LimitCheck | None = None) -> str:
     """The YAML text (a comment line, then to_document)."""
     import yaml
 
@@ -88,7 +88,7 @@ def to_yaml(traj: RobotTrajectory, check: LimitCheck | None = None) -> str:
             return True
 
     head = "# A tamp-imagine plan as ROS 2 trajectory_msgs/JointTrajectory messages, one per arm motion (docs/robot_export.md)\n"
-    return head + yaml.dump(to_document(traj, check), Dumper=Dumper, sort_keys=False, default_flow_style=None,
+    return head + yaml.dump(to_document(traj, limits, check), Dumper=Dumper, sort_keys=False, default_flow_style=None,
                             width=120)
 
 

@@ -108,7 +108,7 @@ def main(argv: list[str] | None = None) -> int:
     world = domain.make_world(problem, render=bool(args.html))
     if args.trajectory_out:
         robot_export.output_paths(args.trajectory_out)  # a bad suffix: refused before the replay
-        robot_export.check_world(world)
+        export_limits = robot_export.check_world(world)
     state = world.initial_state()
     plan = plan_from_json(doc, problem, len(state.q), str(args.plan))
     ok, reason, frames, record = verify_plan(problem, world, state, plan, args.verify)
@@ -128,7 +128,7 @@ def main(argv: list[str] | None = None) -> int:
         viz.write_html(world, frames, args.html,
                        title="" if ok else f"FAILED ({kind}): {reason}. This recording shows the replayed run that failed")
         print(f"wrote {args.html}")
-    if args.trajectory_out and not robot_export.report(args.trajectory_out, plan):
+    if args.trajectory_out and not robot_export.report(args.trajectory_out, plan, export_limits):
         return EXIT_FAILED
     return EXIT_OK if ok else EXIT_FAILED
 

@@ -26,7 +26,7 @@ def cartesian_path(world: "ArmWorld", start_q: np.ndarray, X_target: np.ndarray,
     `max_joint_step` per 5 mm, a missing IK solution or a colliding edge raises CartesianPathError.
     """
     t0 = time.perf_counter()
-    q = np.asarray(start_q, float).reshape(6)
+    q = np.asarray(start_q, float).reshape(-1)
     X0, X1 = world.fk(q), np.asarray(X_target, float)
     if not world.collision_free(q, state):
         raise StartInCollision(f"start in collision: q={np.round(q, 3).tolist()}")

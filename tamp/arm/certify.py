@@ -13,10 +13,9 @@ import weakref
 from typing import TYPE_CHECKING
 
 import numpy as np
-from pydrake.geometry import Box, Capsule, Cylinder, Ellipsoid, Role, Sphere
+from pydrake.geometry import Box, Capsule, Convex, Cylinder, Ellipsoid, Mesh, Role, Sphere
 from pydrake.multibody.tree import BodyIndex, PrismaticJoint
 
-from . import ur5 as kinematics
 
 if TYPE_CHECKING:
     from ..state import WorldState
@@ -43,6 +42,9 @@ def _circumradius(shape) -> float:
         return float(shape.radius() + shape.length() / 2)
     if isinstance(shape, Ellipsoid):
         return float(max(shape.a(), shape.b(), shape.c()))
+    if isinstance(shape, (Mesh, Convex)):  # (a robot model's link meshes: the Panda's) its convex hull's farthest vertex
+        hull = shape.GetConvexHull()
+        return float(max(np.linalg.norm(hull.vertex(i)) for i in range(hull.num_vertices())))
     raise NotImplementedError(f"certification has no bound for {type(shape).__name__} geometry")
 
 
@@ -60,7 +62,8 @@ class _ReachModel:
         for ji in plant.GetJointIndices():
             j = plant.get_joint(ji)
             inbound[int(j.child_body().index())] = j
-        arm = [plant.GetJointByName(n) for n in kinematics.JOINT_NAMES]
+        arm = [plant.GetJointByName(n) for n in world.robot_description.joint_names]
+        dof = len(arm)
         arm_child = {int(j.child_body().index()): k for k, j in enumerate(arm)}
 
         def anchor(b: int) -> np.ndarray:
@@ -92,8 +95,8 @@ class _ReachModel:
         # chain[b, j]: bound on |o_j - o_b| for body b downstream of arm joint j (mask[b, j])
         self.robot = sorted(robot)
         self.nb = nb
-        self.mask = np.zeros((nb, 6), bool)
-        self.chain = np.zeros((nb, 6))
+        self.mask = np.zeros((nb, dof), bool)
+        self.chain = np.zeros((nb, dof))
         for b in robot:
             cur, total = b, 0.0
             while cur in inbound:
@@ -109,7 +112,7 @@ class _ReachModel:
         self._plant = plant
 
     def coefficients(self, world: "ArmWorld", state: "WorldState") -> np.ndarray:
-        """(nb, nb, 6): motion bound of each (robot body, other body) pair per rad of each joint."""
+        """(nb, nb, dof): motion bound of each (robot body, other body) pair per rad of each joint."""
         # (a world may size the held object's shape by its `held_padding`: the bound follows it)
         key = None if state.held is None else (state.held, state.grasp.tobytes(), getattr(world, "held_padding", 0.0))
         if key == self._held_key and self._coef is not None:
@@ -123,7 +126,7 @@ class _ReachModel:
                 b = int(body.index())
                 r = float(np.linalg.norm(d.pose_in_body().translation() - self._anchor[b])) + _circumradius(d.shape())
                 reach[b] = max(reach.get(b, 0.0), r)
-        R = np.zeros((self.nb, 6))
+        R = np.zeros((self.nb, self.mask.shape[1]))
         for b in self.robot:
             R[b] = np.where(self.mask[b], self.chain[b] + reach.get(b, 0.0), 0.0)
         coef = np.repeat(R[:, None, :], self.nb, axis=1)  # robot body vs environment body
@@ -214,7 +217,8 @@ def _count(stats: dict | None, steps: int) -> None:
 def certify_path(world: "ArmWorld", waypoints: np.ndarray, state: "WorldState", *, stats: dict | None = None) -> bool:
     """True when every edge of the polyline passes `certify_edge` (a one-point path: its config). An edge
     starts from the clearance its predecessor ended on (the same query at the same vertex, made once)."""
-    w = np.asarray(waypoints, float).reshape(-1, 6)
+    w = np.asarray(waypoints, float)
+    w = w.reshape(-1, w.shape[-1])
     if not world.collision_free(w[0], state):  # also attaches this state's held object in the checker
         _count(stats, 1)
         return False

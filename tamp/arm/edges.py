@@ -10,7 +10,6 @@ from typing import TYPE_CHECKING
 import numpy as np
 from pydrake.common import Parallelism
 
-from . import ur5 as kinematics
 
 if TYPE_CHECKING:
     from ..state import WorldState
@@ -43,7 +42,7 @@ def _arm_indices(world: "ArmWorld") -> np.ndarray:
     idx = _arm_idx.get(world)
     if idx is None:
         idx = _arm_idx[world] = np.array([world.plant.GetJointByName(n).position_start()
-                                          for n in kinematics.JOINT_NAMES])
+                                          for n in world.robot_description.joint_names])
     return idx
 
 

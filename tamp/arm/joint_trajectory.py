@@ -1,5 +1,6 @@
 """A plan's arm motions as timed joint trajectories (joint names, positions, velocities, accelerations, absolute
-times) with the gripper commands between them, and their check against a robot's joint limits (the UR5's)."""
+times) with the gripper commands between them, and their check against a robot's joint limits (its
+`RobotDescription`'s)."""
 from __future__ import annotations
 
 from dataclasses import dataclass
@@ -7,8 +8,8 @@ from typing import Any
 
 import numpy as np
 
-from . import ur5
-from .timing import DEFAULT_AMAX, LIMIT_TOL
+from ..robot import RobotDescription
+from .timing import LIMIT_TOL
 
 STILL = 1e-9  # rad: a step whose joints move less than this is no arm motion (a gripper hold)
 
@@ -24,11 +25,11 @@ class JointLimits:
     velocity: np.ndarray
     acceleration: np.ndarray
 
-
-# The UR5 (CB3) datasheet: +-360 deg every joint (the elbow +-180 deg in this project, arm/ur5.py), 180 deg/s;
-# the acceleration limit is the one the plans are time-parameterized with (motion/timing.py).
-UR5 = JointLimits("UR5", ur5.JOINT_NAMES, ur5.JOINT_LOWER.copy(), ur5.JOINT_UPPER.copy(),
-                  np.full(6, ur5.MAX_JOINT_SPEED), np.full(6, DEFAULT_AMAX))
+    @classmethod
+    def of(cls, robot: RobotDescription) -> "JointLimits":
+        """The limits a robot description publishes (the acceleration limit is the one its plans are timed with)."""
+        return cls(robot.name, robot.joint_names, np.array(robot.lower), np.array(robot.upper),
+                   np.array(robot.max_velocity), np.array(robot.max_acceleration))
 
 
 @dataclass(frozen=True, eq=False)
@@ -77,7 +78,7 @@ def accelerations(t: np.ndarray, qd: np.ndarray) -> np.ndarray:
     return np.gradient(qd, t, axis=0, edge_order=1)
 
 
-def from_plan(plan: Any, joint_names: tuple[str, ...] = UR5.names) -> RobotTrajectory:
+def from_plan(plan: Any, joint_names: tuple[str, ...]) -> RobotTrajectory:
     """The timed plan's arm motions (absolute times) and a gripper command wherever a step's opening changes."""
     segments, commands, t0, width = [], [], 0.0, None
     for step in plan.steps:
@@ -129,7 +130,7 @@ def _percent(used: float) -> str:
     return f"{100 * used:.4f}%"
 
 
-def check_limits(traj: RobotTrajectory, limits: JointLimits = UR5, tol: float = LIMIT_TOL) -> LimitCheck:
+def check_limits(traj: RobotTrajectory, limits: JointLimits, tol: float = LIMIT_TOL) -> LimitCheck:
     """Check every point's positions, velocities and accelerations; a value over its limit (by more than the
     relative `tol` the time parameterization allows) is a violation naming the joint, the value and the time."""
     violations, peaks = [], []

@@ -8,10 +8,9 @@ import numpy as np
 from ..motion.core import DEFAULT_MAX_CHECKS, GoalInCollision, JointPath, NoIKSolution
 from ..motion.ompl_planner import DEFAULT_RANGE, PLANNERS, SHORTCUT_CHECKS, EdgeFn, PlannerOptions, plan_joint_path
 from ..motion.trajectory import Trajectory
-from . import ur5 as kinematics
 from .certify import certify_edge, certify_path
 from .edges import edge_free_bisect
-from .timing import DEFAULT_AMAX, time_parameterize
+from .timing import time_parameterize
 
 if TYPE_CHECKING:
     from ..state import WorldState
@@ -24,9 +23,10 @@ STRICT_MAX_STEPS = 300  # clearance queries an edge may cost while re-planning a
 BOUNDS_MARGIN = 1.0  # rad: the search box is start and goals padded by this (None: the joint limits)
 
 
-def search_bounds(start: np.ndarray, goals: np.ndarray, margin: float | None) -> tuple[np.ndarray, np.ndarray]:
-    """Joint box spanned by start and goals, padded by `margin`, within the joint limits."""
-    lo, hi = kinematics.JOINT_LOWER, kinematics.JOINT_UPPER
+def search_bounds(start: np.ndarray, goals: np.ndarray, margin: float | None, lower: np.ndarray,
+                  upper: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Joint box spanned by start and goals, padded by `margin`, within the joint limits `lower`..`upper`."""
+    lo, hi = np.asarray(lower, float), np.asarray(upper, float)
     if margin is None:
         return lo, hi
     pts = np.vstack([start, goals])
@@ -109,7 +109,7 @@ class MotionPlanner:
         self.shortcut_padding = float(shortcut_padding)
 
     def goal_configurations(self, goal, start_q: np.ndarray) -> np.ndarray:
-        """(K, 6) candidate goal configurations: the given ones, or all IK solutions of a 4x4 pose."""
+        """(K, dof) candidate goal configurations: the given ones, or all IK solutions of a 4x4 pose."""
         if _is_pose(goal):
             sols = self.world.ik(np.asarray(goal, float), q_near=np.asarray(start_q, float))
             if not sols:
@@ -117,13 +117,14 @@ class MotionPlanner:
                 raise NoIKSolution(f"no IK solution: the target pose at {p} is out of reach "
                                    "or outside the joint limits")
             return np.array(sols)
+        dof = self.world.robot_description.dof
         if isinstance(goal, Sequence) and not isinstance(goal, np.ndarray):
-            return np.array([np.asarray(g, float).reshape(6) for g in goal])
-        return np.asarray(goal, float).reshape(-1, 6)
+            return np.array([np.asarray(g, float).reshape(dof) for g in goal])
+        return np.asarray(goal, float).reshape(-1, dof)
 
     def plan(self, start_q: np.ndarray, goal, state: "WorldState", max_checks: int | None = None,
              *, edge_validator: bool = True, seed: int | None = None) -> JointPath:
-        """A certified path from start_q to `goal` (config (6,), configs (K, 6) or a 4x4 TCP pose),
+        """A certified path from start_q to `goal` (a configuration, configurations (K, dof) or a 4x4 TCP pose),
         within `max_checks` validity checks (default: the planner's).
 
         `edge_validator=False` lets OMPL check states every 0.02 rad instead (for comparison).
@@ -135,8 +136,10 @@ class MotionPlanner:
         if self.certify_paths:
             cert = lambda a, b: certify_edge(w, a, b, state)  # noqa: E731
             strict = lambda a, b: certify_edge(w, a, b, state, max_steps=STRICT_MAX_STEPS)  # noqa: E731
-        inside = goals[[kinematics.within_limits(g) for g in goals]]
-        lower, upper = search_bounds(start_q, inside if len(inside) else goals, self.bounds_margin)
+        robot = w.robot_description
+        inside = goals[[robot.within_limits(g) for g in goals]]
+        lower, upper = search_bounds(start_q, inside if len(inside) else goals, self.bounds_margin, robot.lower,
+                                     robot.upper)
         try:
             options = PlannerOptions(planner=self.planner,
                                      max_checks=self.max_checks if max_checks is None else max_checks,
@@ -187,7 +190,11 @@ class MotionPlanner:
         return certify_path(self.world, waypoints, state)
 
     def trajectory(self, path: JointPath, state: "WorldState", *, dt: float = 0.02,
-                   vmax: float = kinematics.MAX_JOINT_SPEED, amax: float = DEFAULT_AMAX) -> Trajectory:
-        """Time-parameterized path whose dt samples are themselves certified (polyline through them)."""
+                   vmax: float | np.ndarray | None = None, amax: float | np.ndarray | None = None) -> Trajectory:
+        """Time-parameterized path whose dt samples are themselves certified (polyline through them); the limits
+        default to the robot description's."""
+        robot = self.world.robot_description
+        vmax = robot.max_velocity if vmax is None else vmax
+        amax = robot.max_acceleration if amax is None else amax
         return time_parameterize(path.waypoints, vmax=vmax, amax=amax, dt=dt,
                                  check=lambda q: certify_path(self.world, q, state))

@@ -19,18 +19,16 @@ from pydrake.trajectories import PathParameterizedTrajectory, PiecewisePolynomia
 
 from ..motion.core import MotionError
 from ..motion.trajectory import Trajectory
-from . import ur5 as kinematics
 
-DEFAULT_AMAX = 3.0  # rad/s^2, every joint
 LIMIT_TOL = 1e-3  # relative slack allowed on sampled velocities/accelerations
 
 
-@functools.lru_cache(maxsize=1)
-def _chain_plant() -> MultibodyPlant:
-    """A bare 6-revolute-joint plant: Toppra only needs its dimensions for joint limits."""
+@functools.lru_cache(maxsize=4)
+def _chain_plant(dof: int) -> MultibodyPlant:
+    """A bare chain of `dof` revolute joints: Toppra only needs the dimension for joint limits."""
     plant = MultibodyPlant(0.0)
     parent = plant.world_body()
-    for i in range(6):
+    for i in range(dof):
         body = plant.AddRigidBody(f"l{i}", SpatialInertia.SolidSphereWithMass(1.0, 0.1))
         plant.AddJoint(RevoluteJoint(f"j{i}", parent.body_frame(), body.body_frame(), [0.0, 0.0, 1.0]))
         parent = body
@@ -58,7 +56,7 @@ def _toppra(path, vmax: np.ndarray, amax: np.ndarray):
     opts.max_seg_length = 0.05
     opts.min_points = 50
     grid = Toppra.CalcGridPoints(path, opts)
-    toppra = Toppra(path, _chain_plant(), grid)
+    toppra = Toppra(path, _chain_plant(len(vmax)), grid)
     toppra.AddJointVelocityLimit(-vmax, vmax)
     toppra.AddJointAccelerationLimit(-amax, amax)
     s_of_t = toppra.SolvePathParameterization()
@@ -95,7 +93,7 @@ def _deviation(q: np.ndarray, w: np.ndarray) -> float:
 
 def _rest_to_rest(w: np.ndarray, vmax: np.ndarray, amax: np.ndarray, dt: float) -> Trajectory:
     """Each segment a trapezoidal rest-to-rest move exactly along the polyline (the fallback)."""
-    ts, qs, qds, t0 = [0.0], [w[0]], [np.zeros(6)], 0.0
+    ts, qs, qds, t0 = [0.0], [w[0]], [np.zeros(w.shape[1])], 0.0
     for a, b in zip(w[:-1], w[1:]):
         d = b - a
         nz = np.abs(d) > 0
@@ -119,15 +117,15 @@ def _rest_to_rest(w: np.ndarray, vmax: np.ndarray, amax: np.ndarray, dt: float) 
             ts.append(t0 + x)
             qs.append(a + min(s, 1.0) * d)
             qds.append(sd * d)
-        qs[-1], qds[-1] = b.copy(), np.zeros(6)
+        qs[-1], qds[-1] = b.copy(), np.zeros(w.shape[1])
         t0 += T
     return Trajectory(np.array(ts), np.array(qs), np.array(qds), 0.0, "rest-to-rest")
 
 
 def time_parameterize(
     waypoints: np.ndarray,
-    vmax: float | np.ndarray = kinematics.MAX_JOINT_SPEED,
-    amax: float | np.ndarray = DEFAULT_AMAX,
+    vmax: float | np.ndarray,
+    amax: float | np.ndarray,
     dt: float = 0.02,
     *,
     knot_spacing: float = 0.05,
@@ -136,20 +134,23 @@ def time_parameterize(
     """Time-optimal (Toppra) rest-to-rest trajectory through the waypoints, sampled every dt.
 
     Starts and ends exactly at the first and last waypoint with zero velocity; sampled joint
-    velocities and accelerations stay within vmax/amax. `check(q_samples) -> bool`, e.g. a
+    velocities and accelerations stay within vmax/amax (per joint, or one for all: a robot description's
+    `max_velocity` and `max_acceleration`). `check(q_samples) -> bool`, e.g. a
     certifier, must accept the sampled polyline or the knots are densified (then rest-to-rest).
     """
-    w = _dedupe(np.asarray(waypoints, float).reshape(-1, 6))
-    vmax = np.broadcast_to(np.asarray(vmax, float), (6,)).copy()
-    amax = np.broadcast_to(np.asarray(amax, float), (6,)).copy()
+    w = np.asarray(waypoints, float)
+    dof = w.shape[-1]
+    w = _dedupe(w.reshape(-1, dof))
+    vmax = np.broadcast_to(np.asarray(vmax, float), (dof,)).copy()
+    amax = np.broadcast_to(np.asarray(amax, float), (dof,)).copy()
     if len(w) == 1:
-        return Trajectory(np.zeros(1), w.copy(), np.zeros((1, 6)), 0.0, "still")
+        return Trajectory(np.zeros(1), w.copy(), np.zeros((1, dof)), 0.0, "still")
     h = knot_spacing
     for _ in range(3):
         s, pts = _densify(w, h)
         d0 = (w[1] - w[0]) / np.linalg.norm(w[1] - w[0])
         d1 = (w[-1] - w[-2]) / np.linalg.norm(w[-1] - w[-2])
-        path = PiecewisePolynomial.CubicWithContinuousSecondDerivatives(s, pts.T, d0.reshape(6, 1), d1.reshape(6, 1))
+        path = PiecewisePolynomial.CubicWithContinuousSecondDerivatives(s, pts.T, d0.reshape(dof, 1), d1.reshape(dof, 1))
         traj = _toppra(path, vmax, amax)
         T = traj.end_time() - traj.start_time()
         k = _limit_ratio(traj, T, vmax, amax, max(200, int(4 * T / dt)))

@@ -9,6 +9,9 @@ from __future__ import annotations
 import numpy as np
 import ur_analytic_ik
 
+from ..resources import MODELS
+from ..robot import Gripper, RobotDescription
+
 # UR5 (CB3) Denavit-Hartenberg parameters.
 DH_D = (0.089159, 0.0, 0.0, 0.10915, 0.09465, 0.0823)
 DH_A = (0.0, -0.425, -0.39225, 0.0, 0.0, 0.0)
@@ -113,3 +116,21 @@ def closest_ik(X_world_tcp: np.ndarray, q_near: np.ndarray, X_world_base: np.nda
     if not sols:
         return None
     return min(sols, key=lambda s: float(np.linalg.norm(s - q_near)))
+
+
+# The UR5 (CB3) datasheet: +-360 deg every joint (the elbow +-180 deg in this project), 180 deg/s; the acceleration
+# limit is the one plans are time-parameterized with; effort is the URDF's (150 N m shoulder and elbow, 28 N m
+# wrists). The gains are the physics check's joint PD tracking (tamp/domains/stack/sim_build.py).
+MAX_ACCELERATION = 3.0  # rad/s^2, every joint
+DESCRIPTION = RobotDescription(
+    name="UR5", joint_names=JOINT_NAMES, lower=JOINT_LOWER, upper=JOINT_UPPER,
+    max_velocity=np.full(6, MAX_JOINT_SPEED), max_acceleration=np.full(6, MAX_ACCELERATION),
+    max_effort=(150.0, 150.0, 150.0, 28.0, 28.0, 28.0),
+    model_file=MODELS / "ur5_gripper.urdf", base_link="base_link", tcp_frame="tool_tcp",
+    forward=tcp_forward, inverse=tcp_inverse,
+    gripper=Gripper(max_opening=GRIPPER_MAX, finger_joints=("left_finger_joint", "right_finger_joint"),
+                    finger_bodies=("left_finger", "right_finger"), finger_force=20.0),
+    gains=((6000.0, 6000.0, 3000.0, 600.0, 600.0, 300.0), (300.0, 300.0, 150.0, 20.0, 20.0, 10.0)),
+    home=(0.0, -np.pi / 2, 0.0, -np.pi / 2, 0.0, 0.0),  # upright: the TCP 1 m up, clear of a table and its stacks
+    ik_solutions=8,
+)

@@ -5,11 +5,14 @@ from typing import Any, Protocol
 
 import numpy as np
 
+from ..robot import RobotDescription
+
 
 class ArmWorld(Protocol):
-    """A Drake scene with a 6-joint arm (e.g. the stacking domain's World): what the joint-space
-    planner, edge checks, certification and Cartesian paths read of it."""
+    """A Drake scene with an arm (e.g. the stacking domain's World): what the joint-space planner, edge checks,
+    certification and Cartesian paths read of it; every size comes from `robot_description`."""
 
+    robot_description: RobotDescription  # joint names and limits, kinematics, gripper
     plant: Any  # MultibodyPlant
     diagram: Any  # the RobotDiagram holding plant and scene graph
     checker: Any  # SceneGraphCollisionChecker

@@ -10,13 +10,13 @@ from tamp import robot_export as rx
 from tamp import trajectory_files as tf
 from tamp.cli import UserError
 
-from .arm.test_joint_trajectory import UR5_NAMES, too_fast_plan
+from .arm.test_joint_trajectory import UR5, UR5_NAMES, too_fast_plan
 
 ROOT = Path(__file__).resolve().parents[2]
 
 
 def test_nothing_is_written_over_a_limit_and_each_violation_is_one_line(tmp_path, capsys):
-    assert not rx.report(tmp_path / "fast.yaml", too_fast_plan())
+    assert not rx.report(tmp_path / "fast.yaml", too_fast_plan(), UR5)
     assert not (tmp_path / "fast.yaml").exists()
     err = capsys.readouterr().err.splitlines()
     assert err and all(line.startswith(f"error: --trajectory-out {tmp_path / 'fast.yaml'}: not written: ")

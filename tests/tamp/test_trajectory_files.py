@@ -4,11 +4,13 @@ import numpy as np
 import pytest
 
 from tamp.arm import joint_trajectory as jt
+from tamp.arm import ur5
 from tamp import trajectory_files as tf
 from tamp.problem import load_problem
 from tamp.solver import solve
 
-UR5_NAMES = jt.UR5.names
+UR5 = jt.JointLimits.of(ur5.DESCRIPTION)
+UR5_NAMES = UR5.names
 
 
 @pytest.fixture(scope="module")
@@ -19,8 +21,8 @@ def plan():
 
 
 def test_yaml_and_csv_read_back_as_written(plan, tmp_path):
-    traj = jt.from_plan(plan)
-    (tmp_path / "plan.yaml").write_text(tf.to_yaml(traj, jt.check_limits(traj)))
+    traj = jt.from_plan(plan, UR5.names)
+    (tmp_path / "plan.yaml").write_text(tf.to_yaml(traj, UR5, jt.check_limits(traj, UR5)))
     (tmp_path / "plan.csv").write_text(tf.to_csv(traj))
     for back in (tf.read_yaml(tmp_path / "plan.yaml"), tf.read_csv(tmp_path / "plan.csv")):
         assert back.joint_names == UR5_NAMES and len(back.segments) == len(traj.segments)
@@ -35,8 +37,8 @@ def test_yaml_and_csv_read_back_as_written(plan, tmp_path):
 def test_the_yaml_holds_ros2_joint_trajectory_messages(plan, tmp_path):
     import yaml
 
-    traj = jt.from_plan(plan)
-    text = tf.to_yaml(traj, jt.check_limits(traj))
+    traj = jt.from_plan(plan, UR5.names)
+    text = tf.to_yaml(traj, UR5, jt.check_limits(traj, UR5))
     assert "&id" not in text  # no YAML aliases: every message spells its joint names out
     doc = yaml.safe_load(text)
     assert doc["format"] == tf.FORMAT and doc["joint_names"] == list(UR5_NAMES) and doc["limits_check"]["ok"]

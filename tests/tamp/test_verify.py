@@ -123,7 +123,10 @@ def test_a_plan_file_round_trips_exactly_and_exports_as_the_plan_it_was_written_
     the planned ones: tamp-verify --trajectory-out writes what tamp-solve --trajectory-out writes (it refused
     a plan at 3.004 rad/s^2 recomputed from times rounded to 0.1 ms)."""
     from tamp.arm import joint_trajectory as jt
+    from tamp.arm import ur5
     from tamp.verify import plan_from_json
+
+    UR5 = jt.JointLimits.of(ur5.DESCRIPTION)
 
     problem = load_problem(saved / "scene.yaml")
     planned = __import__("tamp.solver", fromlist=["solve"]).solve(problem, "geometric", seed=3).plan
@@ -132,7 +135,8 @@ def test_a_plan_file_round_trips_exactly_and_exports_as_the_plan_it_was_written_
     for a, b in zip(read.steps, planned.steps):
         assert np.array_equal(a.trajectory.t, b.trajectory.t) and np.array_equal(a.trajectory.q, b.trajectory.q)
         assert np.array_equal(a.trajectory.qd, b.trajectory.qd)
-    assert jt.check_limits(jt.from_plan(read)) == jt.check_limits(jt.from_plan(planned))
+    assert (jt.check_limits(jt.from_plan(read, UR5.names), UR5)
+            == jt.check_limits(jt.from_plan(planned, UR5.names), UR5))
     out = tmp_path / "traj.csv"
     assert verify_main([str(saved / "scene.yaml"), str(saved / "plan.json"), "--verify", "kinematic",
                         "--trajectory-out", str(out)]) == 0

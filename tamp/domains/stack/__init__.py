@@ -13,7 +13,7 @@ from __future__ import annotations
 import numpy as np
 
 from ... import arm, motion
-from ...arm.ur5 import GRIPPER_MAX  # the opening that encodes as 1 (gripper_max)
+from .types import GRIPPER_OPEN  # the opening that encodes as 1 (gripper_max)
 from ...composite import CompositeSampler
 from ...heuristic import HeuristicScorer
 from ...registry import Domain, LearnedHooks, PromptHooks
@@ -31,7 +31,7 @@ def _key_goal(action: options.Action, X_imagined: np.ndarray) -> tuple[np.ndarra
     """Grasp / release pose under the imagined align pose (5 cm / 4 cm above it) and the gripper after it."""
     if action.kind == "pick":
         return refine.raised(X_imagined, -refine.PICK_ALIGN_UP), 0.05
-    return refine.raised(X_imagined, -refine.PLACE_ALIGN_UP), samplers.GRIPPER_OPEN
+    return refine.raised(X_imagined, -refine.PLACE_ALIGN_UP), GRIPPER_OPEN
 
 
 def blocks_of(vocab) -> tuple[str, ...]:
@@ -141,7 +141,7 @@ DOMAIN = Domain(
     expert_config=_expert_config,
     learned=LearnedHooks(key_label=_key_label, key_goal=_key_goal,
                          actions=lambda vocab: list(options.all_actions(blocks_of(vocab))),
-                         encode_pose=encode_pose, decode_pose=decode_pose, gripper_max=GRIPPER_MAX,
+                         encode_pose=encode_pose, decode_pose=decode_pose, gripper_max=GRIPPER_OPEN,
                          weights="weights/stack_hue/model.pt",
                          scene_differences=_scene_differences, can_follow=options.can_follow,
                          goal_variants=goal_variants,

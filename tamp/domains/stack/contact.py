@@ -17,11 +17,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ...arm.ur5 import GRIPPER_MAX
 from ...state import WorldState
 from .footprints import footprints_overlap, pose_corners
 from .options import SymbolicState
-from .types import AT_POSE_TOL_M, AT_POSE_TOL_YAW
+from .types import AT_POSE_TOL_M, AT_POSE_TOL_YAW, GRIPPER_OPEN
 
 STACK_TOLERANCE = 0.035  # m: reading the symbolic state, a block stands on another within this of its top centre
 COM_MARGIN = 0.01  # m: a released block's centre of mass must be this far inside its support's top face
@@ -118,7 +117,7 @@ def _nearest_other_block(world, state: WorldState, block: str) -> str:
     return min(others, key=lambda n: np.linalg.norm(state.object_poses[n][:3, 3] - p)) if others else "another"
 
 
-def release(world, state: WorldState, opened: float = GRIPPER_MAX, X_tcp: np.ndarray | None = None) -> Outcome:
+def release(world, state: WorldState, opened: float = GRIPPER_OPEN, X_tcp: np.ndarray | None = None) -> Outcome:
     """Open the gripper: the held block falls straight down onto its support and rests there. With `X_tcp`,
     as if the tool were there (a planner judges a proposed release before planning motion to it)."""
     if state.held is None:

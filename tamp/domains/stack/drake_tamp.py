@@ -7,10 +7,10 @@ Panda at the origin), ``directive`` / ``planning_directive`` (the four-table sce
 ``path`` to its SDF model and ``on-table: [table, link]`` or ``on-block: block``), ``run_attr`` (how
 the generator drew it) and a ``goal`` (``[and, fact, ...]`` of ``on-table``, ``on-block`` and
 ``atworldpose`` facts). `convert` maps such a file to a problem in our stacking schema (the
-``surfaces`` and explicit ``blocks`` with ``on`` of tamp/domains/stack/problem.py), frame to frame: our
-UR5's base stands where their Panda's does (the world origin), so a pose is the same number in both;
-the arm differs (a UR5 reaches less far than a Panda), and `unreachable` names the objects our arm
-cannot take from above.
+``surfaces`` and explicit ``blocks`` with ``on`` of tamp/domains/stack/problem.py), frame to frame. The arm
+is the one their ``arms`` names, a Panda (tamp/arm/panda.py) at its ``X_WB``; with ``robot="ur5"`` our UR5
+stands there instead (it reaches less far than a Panda). `unreachable` names the objects the arm cannot take
+from above.
 
 ``tamp.problem.load_problem`` reads these files as they are (`is_drake_tamp` recognises them; see
 tamp.registry.IMPORTERS), so ``python -m tamp.solve THEIR_FILE.yaml`` plans on them.
@@ -52,8 +52,10 @@ BLOCKER_COLOR = "grey"
 CYCLE = ("red", "green", "blue", "yellow", "orange", "purple", "cyan", "magenta", "white", "black")
 MODEL_COLORS = {"red": "red", "green": "green", "blue": "blue", "yellow": "yellow", "orange": "orange",
                 "indigo": [0.29, 0.0, 0.51]}
-# Our default start: the UR5 upright (the TCP 1 m up, clear of every table and of a 6-high stack).
-START_Q = [0.0, -math.pi / 2, 0.0, -math.pi / 2, 0.0, 0.0]
+# Every arm starts at its home in their scenes: the Panda's is Franka's ready pose (the TCP 0.59 m up over
+# red_table), the UR5's upright (the TCP 1 m up, clear of every table and of a 6-high stack).
+THEIR_ARM = "panda"  # the arm their files name (`arms: {panda: ...}`), ours of that name
+ARM_KEYS = ("X_WB", "hand_name", "panda_name")
 UPRIGHT_TOL = 1e-6  # rad: roll and pitch of an object must be 0 (we stack upright boxes)
 Z_TOL = 0.005  # m: a bottom may sit this far from the top it is said to rest on (their stacks leave 1 mm)
 REACH_YAWS = 4  # the top-down grasps tried per object: its yaw and each quarter turn
@@ -80,13 +82,15 @@ def is_drake_tamp(data: Any) -> bool:
             and any(k in data for k in MARK_KEYS))
 
 
-def convert(data: Any, source: str | os.PathLike = "<dict>") -> dict:
-    """Their problem (parsed YAML) as a problem dict of our stacking schema; a malformed file raises
+def convert(data: Any, source: str | os.PathLike = "<dict>", robot: str | None = None) -> dict:
+    """Their problem (parsed YAML) as a problem dict of our stacking schema, with the arm their ``arms`` names at
+    its ``X_WB`` (`robot` None: the Panda) or our `robot` ("ur5") at the origin; a malformed file raises
     `tamp.schema.ProblemError` (one line, file and field)."""
     root = Where(os.fspath(source))
     if not isinstance(data, dict):
         root.fail(f"expected a mapping at the top level, got {describe(data)}")
     expect_mapping(data, root, TOP_KEYS, required=("objects", "goal"))
+    arm = _arm(data.get("arms"), root.at("arms"), robot)
     surfaces = _surfaces(data.get("surfaces", {name: [LINK] for name in TABLES}), root.at("surfaces"))
     objects = _objects(data["objects"], root.at("objects"), surfaces)
     blocks = []
@@ -100,7 +104,7 @@ def convert(data: Any, source: str | os.PathLike = "<dict>") -> dict:
         "name": stem,
         "domain": "stack",
         "episode_time_limit_s": EPISODE_TIME_LIMIT_S,
-        "robot": {"start_q": list(START_Q)},
+        "robot": arm,
         "surfaces": [{"name": n, "size": list(TABLE_TOP), "center_xy": list(TABLES[n][0]), "top_z": TABLE_TOP_Z,
                       "yaw": TABLES[n][1]} for n in surfaces],
         "blocks": blocks,
@@ -108,9 +112,29 @@ def convert(data: Any, source: str | os.PathLike = "<dict>") -> dict:
     }
 
 
-def import_data(data: Any, source: str | os.PathLike = "<dict>") -> Imported:
+def _arm(arms: Any, where: Where, robot: str | None) -> dict:
+    """Our ``robot`` section for their ``arms`` (one Panda: ``{panda: {X_WB: [x, y, z, roll, pitch, yaw], ...}}``),
+    or for our arm `robot` in its place (at the origin, from its home)."""
+    model = (robot or THEIR_ARM).lower()
+    if model != THEIR_ARM:
+        return {"model": model}
+    base = [0.0, 0.0, 0.0, 0.0]
+    if arms is not None:
+        arms = expect_mapping(arms, where, (THEIR_ARM,))
+        if THEIR_ARM in arms:
+            at = where.at(THEIR_ARM)
+            spec = expect_mapping(arms[THEIR_ARM], at, ARM_KEYS)
+            if "X_WB" in spec:
+                x, y, z, roll, pitch, yaw = expect_vec(spec["X_WB"], at.at("X_WB"), 6)
+                if abs(roll) > UPRIGHT_TOL or abs(pitch) > UPRIGHT_TOL:
+                    at.at("X_WB").fail("the arm's base must stand upright (roll and pitch 0)")
+                base = [x, y, z, yaw]
+    return {"model": THEIR_ARM, "base": base}
+
+
+def import_data(data: Any, source: str | os.PathLike = "<dict>", robot: str | None = None) -> Imported:
     """`convert` with what a benchmark reports beside it (`unreachable`, `goal_stack_height`, ``run_attr``)."""
-    ours = convert(data, source)
+    ours = convert(data, source, robot)
     run_attr = data.get("run_attr") if isinstance(data.get("run_attr"), dict) else {}
     return Imported(ours, tuple(unreachable(ours)), goal_stack_height(ours), dict(run_attr))
 
@@ -130,24 +154,30 @@ def object_centres(ours: dict) -> dict[str, tuple[float, float, float, float]]:
 
 
 def unreachable(ours: dict) -> list[tuple[str, str]]:
-    """[(object, reason)] for every pose of a converted problem our UR5 (base at the origin) cannot take
-    a block at from above: each block's start centre, and each ``at_pose`` goal centre; a pose counts as
-    reachable when closed-form IK (tamp.arm.ur5.tcp_inverse) finds a configuration within the joint
+    """[(object, reason)] for every pose of a converted problem its arm (at its base) cannot take a block at from
+    above: each block's start centre, and each ``at_pose`` goal centre; a pose counts as reachable when the arm's
+    IK (its robot description's) finds a configuration within the joint
     limits for the top-down grasp at the centre turned by the object's yaw or a quarter turn of it, and,
     with that turn, for the least an option rises above it (a pick's approach and lift, a place's
     rise after the release: `pick_rises`, `place_rises`)."""
+    from ...robot import robot_description
+    from ...geometry import pose_matrix
     from .refine import pick_rises, place_rises
 
+    spec = ours.get("robot", {})
+    robot = robot_description(spec.get("model", "ur5"))
+    bx, by, bz, byaw = spec.get("base", (0.0, 0.0, 0.0, 0.0))
+    arm = (robot, pose_matrix((bx, by, bz), byaw))
     out = []
     for name, (x, y, z, yaw) in object_centres(ours).items():
-        if not _reachable((x, y, z), yaw, pick_rises()):
-            out.append((name, f"start centre ({x:.3f}, {y:.3f}, {z:.3f}) {math.hypot(x, y):.2f} m from the "
-                              f"base: no top-down grasp within the UR5's reach{_rising(pick_rises())}"))
+        if not _reachable((x, y, z), yaw, pick_rises(), arm):
+            out.append((name, f"start centre ({x:.3f}, {y:.3f}, {z:.3f}) {math.hypot(x - bx, y - by):.2f} m from "
+                              f"the base: no top-down grasp within the {robot.name}'s reach{_rising(pick_rises())}"))
     for pose in ours.get("goal", {}).get("at_pose", []):
         (x, y, z), yaw = pose["position"], pose.get("yaw", 0.0)
-        if not _reachable((x, y, z), yaw, place_rises()):
-            out.append((pose["object"], f"goal centre ({x:.3f}, {y:.3f}, {z:.3f}) {math.hypot(x, y):.2f} m "
-                                        f"from the base: no top-down grasp within the UR5's reach"
+        if not _reachable((x, y, z), yaw, place_rises(), arm):
+            out.append((pose["object"], f"goal centre ({x:.3f}, {y:.3f}, {z:.3f}) {math.hypot(x - bx, y - by):.2f} "
+                                        f"m from the base: no top-down grasp within the {robot.name}'s reach"
                                         f"{_rising(place_rises())}"))
     return out
 
@@ -171,11 +201,12 @@ def goal_stack_height(ours: dict) -> int:
     return max(height(top) for top in below)
 
 
-def _reachable(centre, yaw: float, rises: tuple[float, ...] = ()) -> bool:
-    """Whether one top-down grasp turn at `centre` reaches it and each of `rises` (m) above it."""
+def _reachable(centre, yaw: float, rises: tuple[float, ...] = (), arm=None) -> bool:
+    """Whether one top-down grasp turn at `centre` reaches it and each of `rises` (m) above it (`arm`: (robot
+    description, X_world_base); None: the UR5 at the origin)."""
     from .samplers import reaches_from_above  # the geometric sampler's grasp
 
-    return reaches_from_above(centre, yaw, rises, turns=REACH_YAWS)
+    return reaches_from_above(centre, yaw, rises, turns=REACH_YAWS, arm=arm)
 
 
 # --------------------------------------------------------------------------------------------
@@ -346,16 +377,17 @@ def _goal(value: Any, where: Where, objects: dict[str, dict], surfaces: list[str
 @dataclass(frozen=True)
 class Importer:
     """A foreign problem format tamp.problem reads (tamp.registry.IMPORTERS): `detect(data) -> bool`,
-    `load(data, source) -> (our problem dict, [note, ...])`."""
+    `load(data, source, robot=None) -> (our problem dict, [note, ...])` (`robot`: an arm in place of theirs)."""
 
     name: str
     detect: Any
     load: Any
 
 
-def _load(data: Any, source: str) -> tuple[dict, list[str]]:
-    imported = import_data(data, source)
-    notes = [f"{source}: unreachable by the UR5 (drake-tamp's scene is for a Panda): "
+def _load(data: Any, source: str, robot: str | None = None) -> tuple[dict, list[str]]:
+    imported = import_data(data, source, robot)
+    arm = imported.data["robot"].get("model", "panda")
+    notes = [f"{source}: unreachable by the {arm} at its base: "
              + "; ".join(f"{name}: {reason}" for name, reason in imported.unreachable)] if imported.unreachable else []
     return imported.data, notes
 

@@ -5,13 +5,12 @@ from __future__ import annotations
 import numpy as np
 
 from ...plan import ExecutionResult, Plan, PlanStep
-from ...arm import ur5 as kinematics
 from ...geometry import pose_matrix
 from ...state import WorldState
 from . import contact as physics
 from .options import carry_limit, goal_reached
 CLEARANCE = 0.03  # m: at the end the TCP must be this far above the top of every block under the open gripper
-GRIPPER_REACH_XY = kinematics.GRIPPER_MAX / 2 + 0.0175  # m (6 cm): how far from the TCP (in xy) the open gripper
+GRIPPER_REACH_XY = 0.085 / 2 + 0.0175  # m (6 cm): how far from the TCP (in xy) the open gripper
 # spans: half its full opening, a 1.2 cm pad and 5 mm
 HELD_OBSTACLE_GAP = 0.001  # m: the full-size held block must keep this far from every obstacle (in a transfer, from
 # every other block too). The collision checker's held box is HELD_MARGIN (2 mm) smaller per face so that a
@@ -81,13 +80,13 @@ def held_hits_obstacle(world, state: WorldState, *, blocks: bool = False) -> str
 
 
 def held_poses(world, state: WorldState, samples: np.ndarray) -> np.ndarray:
-    """(N, 4, 4) the world pose of the block held in `state` at each arm configuration of `samples` (N, 6)."""
-    return np.stack([world.fk(q) for q in np.asarray(samples, float).reshape(-1, 6)]) @ state.grasp
+    """(N, 4, 4) the world pose of the block held in `state` at each arm configuration of `samples` (N, dof)."""
+    return np.stack([world.fk(q) for q in np.asarray(samples, float).reshape(len(samples), -1)]) @ state.grasp
 
 
 def carry_clear(world, state: WorldState, samples: np.ndarray, poses: np.ndarray | None = None) -> bool:
     """Whether the block held in `state` keeps a transfer's clearance (`held_hits_obstacle` with blocks: from every
-    obstacle and block) at every arm configuration of `samples` (N, 6), all tested at once (`poses`: the held
+    obstacle and block) at every arm configuration of `samples` (N, dof), all tested at once (`poses`: the held
     block's there, `held_poses`, when the caller has them)."""
     if state.held is None:
         return True
@@ -121,7 +120,7 @@ def follow(world, step: PlanStep, state: WorldState, t0: float, frames: list) ->
     s = state
     certified = traj.certified_in is not None and traj.certified_in.same_scene(state)
     for i, q in enumerate(traj.q):
-        if not kinematics.within_limits(q):
+        if not world.within_limits(q):
             return False, f"joint limit at t={t0 + traj.t[i]:.2f} s during {step.label}", s
         segment_free = world.edge_collision_free if i == 1 else world.step_collision_free  # q[i-1] checked before
         if i > 0 and not certified and not segment_free(traj.q[i - 1], q, s):

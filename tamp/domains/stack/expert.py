@@ -22,7 +22,7 @@ from ...heuristic import HeuristicScorer
 from .options import (Action, carry_limit, apply, goal_progress, goal_reached, goal_text, label_vocabulary,
                       legal_actions)
 from .refine import GRIPPER_TIME_S, PICK_ALIGN_UP, PICK_LIFT_UP, PLACE_ALIGN_UP, PLACE_DONE_UP, raised
-from .samplers import GRIPPER_OPEN, GeometricGoalSampler, sampler_observation
+from .samplers import GeometricGoalSampler, open_width, sampler_observation
 from .world import World
 
 _SCORER = HeuristicScorer()
@@ -183,7 +183,7 @@ class Expert:
                 else:
                     trial.duration_s += GRIPPER_TIME_S
                     out = (physics.grasp(world, state, action.block) if action.kind == "pick"
-                           else physics.release(world, state, opened=GRIPPER_OPEN))
+                           else physics.release(world, state, opened=open_width(world)))
                     if not out.ok:
                         kind_ = ("contact" if "stopped" in out.reason else "grasp") if action.kind == "pick" else "drop"
                         raise _Failed(kind_, f"{labels[i]}: {out.reason}")

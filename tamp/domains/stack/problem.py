@@ -93,6 +93,8 @@ def parse_stack(data: dict, source: str, seed: int, split: str = "train") -> Pro
         goal=goal,
         start_q=sample_start_q(robot, rng),
         start_gripper=robot.gripper,
+        robot=robot.model,
+        robot_base=robot.base,
         episode_time_limit_s=episode_limit,
         block_pool=pool if pool != tuple(names) else (),
         surfaces=tuple(supports or ()),

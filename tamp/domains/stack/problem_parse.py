@@ -2,13 +2,16 @@
 colours and counts."""
 from __future__ import annotations
 
+import functools
 from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import Any, NamedTuple
 
 import numpy as np
 
-from ...arm.ur5 import GRIPPER_MAX
+from ...robot import DEFAULT_ARM, robot_description
+from ...errors import ParameterError
+from ...geometry import pose_matrix
 from ...schema import (
     Where,
     expect_color,
@@ -34,7 +37,6 @@ BASE_RADIUS_M = 0.075
 BASE_Z_M = (0.005, 0.085)
 MAX_BLOCKS = 100  # blocks in a problem (the shipped ones have 3 or 4); every pair is checked
 MAX_OBSTACLES = 100
-NUM_JOINTS = 6
 DEFAULT_BLOCK_SIZE = 0.05
 DEFAULT_EPISODE_TIME_LIMIT_S = 30.0  # s of executed motion an episode may take (the papers' time-out)
 
@@ -42,7 +44,8 @@ TOP_KEYS = ("name", "domain", "episode_time_limit_s", "table", "surfaces", "came
             "goal")
 SURFACE_KEYS = ("name", "size", "center_xy", "top_z", "yaw", "color")
 TABLE_KEYS = ("size", "center_xy", "top_z", "color")
-ROBOT_KEYS = ("start_q", "start_q_jitter", "start_gripper")
+ROBOT_KEYS = ("model", "urdf", "base", "start_q", "start_q_jitter", "start_gripper")
+URDF_KEYS = ("path", "base_link", "tcp_frame", "finger_joints", "finger_bodies", "home")
 BLOCK_SPOT_KEYS = ("size", "colors", "held_out_colors", "count", "spots", "jitter_xy", "yaw_range")
 BLOCK_AREA_KEYS = ("size", "colors", "held_out_colors", "count", "area", "min_spacing", "yaw_range")
 BLOCK_KEYS = ("name", "color", "size", "position", "yaw")
@@ -64,6 +67,8 @@ class _Robot:
     start_q: tuple[float, ...]
     jitter: float
     gripper: float
+    model: str = DEFAULT_ARM  # the arm (tamp.robot.ARMS)
+    base: tuple = tuple(map(tuple, np.eye(4)))  # X_WB, the base link's pose in the world
 
 
 @dataclass(frozen=True)
@@ -96,13 +101,65 @@ def parse_table(value: Any, where: Where) -> TableSpec:
 
 
 def parse_robot(value: Any, where: Where) -> _Robot:
-    """The ``robot`` section."""
-    data = expect_mapping(value, where, ROBOT_KEYS, required=("start_q",))
+    """The ``robot`` section: `model` (the arm, default ur5), `base` ([x, y, z, yaw], default the origin), `start_q`
+    (one angle per joint; default the arm's home, where it has one), `start_q_jitter`, `start_gripper`."""
+    data = expect_mapping(value, where, ROBOT_KEYS)
+    if "urdf" in data and "model" in data:
+        where.fail("give either 'model' (a shipped or registered arm) or 'urdf' (your own), not both")
+    model = get_field(data, "model", where, expect_str, DEFAULT_ARM)
+    if "urdf" in data:
+        model = urdf_arm(data["urdf"], where.at("urdf"))
+    try:
+        arm = robot_description(model)
+    except ParameterError as err:
+        where.at("model").fail(err.message)
+    if "start_q" in data:
+        start_q = expect_vec(data["start_q"], where.at("start_q"), arm.dof)
+    elif arm.home is not None:
+        start_q = tuple(float(v) for v in arm.home)
+    else:
+        where.fail(f"missing required key 'start_q' ({arm.dof} joint angles of the {arm.name})")
+    base = get_field(data, "base", where, vec(4), (0.0, 0.0, 0.0, 0.0))
+    opening = arm.gripper.max_opening
     return _Robot(
-        start_q=expect_vec(data["start_q"], where.at("start_q"), NUM_JOINTS),
+        start_q=start_q,
         jitter=get_field(data, "start_q_jitter", where, number(minimum=0.0), 0.0),
-        gripper=get_field(data, "start_gripper", where, number(minimum=0.0, maximum=GRIPPER_MAX), GRIPPER_MAX),
+        gripper=get_field(data, "start_gripper", where, number(minimum=0.0, maximum=opening), opening),
+        model=model.lower(),
+        base=tuple(tuple(float(v) for v in row) for row in pose_matrix(base[:3], base[3])),
     )
+
+
+def urdf_arm(value: Any, where: Where) -> str:
+    """A user's own arm, ``urdf: {path, base_link, tcp_frame, finger_joints, finger_bodies, home}`` (the path relative
+    to the problem file), made known by the name it returns (``urdf:<resolved path>``; tamp.arm.urdf_arm)."""
+    import os
+
+    data = expect_mapping(value, where, URDF_KEYS, required=("path", "base_link", "tcp_frame"))
+    base = os.path.dirname(where.source) if not where.source.startswith("<") else "."
+    path = os.path.normpath(os.path.join(base, expect_str(data["path"], where.at("path"))))
+    if not os.path.isfile(path):
+        where.at("path").fail(f"no such file: {path}")
+    names = lambda key: tuple(expect_str(v, where.at(key).at(i)) for i, v in enumerate(  # noqa: E731
+        expect_list(data.get(key, []), where.at(key))))
+    home = tuple(expect_vec(data["home"], where.at("home"), len(data["home"]))) if "home" in data else None
+    key = f"urdf:{path}"
+    try:
+        _register_urdf(key, path, expect_str(data["base_link"], where.at("base_link")),
+                       expect_str(data["tcp_frame"], where.at("tcp_frame")), names("finger_joints"),
+                       names("finger_bodies"), home)
+    except (RuntimeError, ValueError) as err:  # Drake cannot read it, or a link or joint it names is not there
+        where.fail(f"{path}: {' '.join(str(err).split())[:300]}")
+    return key
+
+
+@functools.lru_cache(maxsize=16)
+def _register_urdf(key, path, base_link, tcp_frame, finger_joints, finger_bodies, home) -> None:
+    from ...arm.urdf_arm import description_from_urdf
+    from ...robot import register_robot
+
+    register_robot(key, description_from_urdf(path, base_link=base_link, tcp_frame=tcp_frame,
+                                              finger_joints=finger_joints, finger_bodies=finger_bodies, home=home))
 
 
 def parse_spread(data: dict[str, Any], where: Where) -> Spread:

@@ -31,7 +31,8 @@ from ...state import WorldState
 from . import contact as physics
 from .execute import HELD_OBSTACLE_GAP, carry_clear, clear_of_blocks, held_hits_obstacle, held_poses, is_transfer
 from .options import Action, carry_limit
-from .samplers import GRIPPER_OPEN
+from .samplers import open_width
+from .types import GRIPPER_OPEN
 
 PICK_ALIGN_UP = 0.05
 PICK_LIFT_UP = 0.10
@@ -74,21 +75,26 @@ def place_rises() -> tuple[float, ...]:
     return PLACE_ALIGN_FALLBACKS[-1], PLACE_DONE_FALLBACKS[-1]
 
 
-def transfer_timing(waypoints: np.ndarray, check=None) -> motion.Trajectory:
-    """A transfer's timed trajectory: Toppra at TRANSFER_SPEED of the arm's limits."""
-    return arm.time_parameterize(waypoints, vmax=arm.ur5.MAX_JOINT_SPEED * TRANSFER_SPEED,
-                                 amax=arm.DEFAULT_AMAX * TRANSFER_SPEED ** 2, check=check)
+def arm_timing(robot, waypoints: np.ndarray, check=None) -> motion.Trajectory:
+    """An arm motion's timed trajectory: Toppra within the robot description's velocity and acceleration limits."""
+    return arm.time_parameterize(waypoints, vmax=robot.max_velocity, amax=robot.max_acceleration, check=check)
+
+
+def transfer_timing(robot, waypoints: np.ndarray, check=None) -> motion.Trajectory:
+    """A transfer's timed trajectory: Toppra at TRANSFER_SPEED of the robot description's limits."""
+    return arm.time_parameterize(waypoints, vmax=robot.max_velocity * TRANSFER_SPEED,
+                                 amax=robot.max_acceleration * TRANSFER_SPEED ** 2, check=check)
 
 
 def hold(q: np.ndarray, duration: float = GRIPPER_TIME_S) -> motion.Trajectory:
     """Stand still at q (while the gripper opens or closes)."""
     q = np.asarray(q, float)
-    return motion.Trajectory(np.array([0.0, duration]), np.array([q, q]), np.zeros((2, 6)), method="hold")
+    return motion.Trajectory(np.array([0.0, duration]), np.array([q, q]), np.zeros((2, len(q))), method="hold")
 
 
-def timed(step: PlanStep, world=None) -> PlanStep:
+def timed(step: PlanStep, world) -> PlanStep:
     """The step with its trajectory: a hold for gripper actions, Toppra on the path otherwise (a transfer at
-    TRANSFER_SPEED); with a world, the trajectory's own samples are certified in the step's start state too
+    TRANSFER_SPEED) within the world's robot limits; the trajectory's own samples are certified in the step's start state too
     (`Trajectory.certified_in`), and a transfer's keep the carried block clear of everything
     (execute.carry_clear: a timed spline may swing it a few mm off the checked path)."""
     if step.trajectory is not None:
@@ -96,11 +102,11 @@ def timed(step: PlanStep, world=None) -> PlanStep:
     if len(step.waypoints) == 1:
         return replace(step, trajectory=hold(step.waypoints[0]))
     check, transfer = None, is_transfer(step)
-    if world is not None and step.start_state is not None:
+    if step.start_state is not None:
         check = lambda q: (arm.certify_path(world, q, step.start_state)  # noqa: E731
                            and (not transfer or carry_clear(world, step.start_state, q)))
-    timing = transfer_timing if transfer else arm.time_parameterize
-    trajectory = timing(step.waypoints, check=check)
+    timing = transfer_timing if transfer else arm_timing
+    trajectory = timing(world.robot_description, step.waypoints, check=check)
     return replace(step, trajectory=trajectory if check is None else replace(trajectory, certified_in=step.start_state))
 
 
@@ -111,10 +117,10 @@ def raised(X: np.ndarray, dz: float) -> np.ndarray:
     return Y
 
 
-def release_opening(spec) -> float:
+def release_opening(spec, fully_open: float = GRIPPER_OPEN) -> float:
     """How far a place opens the gripper at the release: RELEASE_CLEARANCE off each face of the block (its
     narrower side), at most fully open."""
-    opening = min(GRIPPER_OPEN, min(spec.dims[:2]) + 2 * RELEASE_CLEARANCE)
+    opening = min(fully_open, min(spec.dims[:2]) + 2 * RELEASE_CLEARANCE)
     return round(float(opening), 6)  # 0.06, not 0.060000000000000005 (a file writes and reads back the former)
 
 
@@ -212,7 +218,8 @@ class OptionRefiner:
         step = PlanStep(action, label, np.array(goal), state.gripper, np.asarray(waypoints), start_state=state)
         if state.held is not None and len(step.waypoints) > 1 and is_transfer(step):
             try:
-                transfer_timing(step.waypoints, check=lambda q: carry_clear(self.world, state, q))
+                transfer_timing(self.world.robot_description, step.waypoints,
+                                check=lambda q: carry_clear(self.world, state, q))
             except motion.MotionError:
                 raise motion.MotionError(f"no timing of the path keeps {state.held} {1000 * HELD_OBSTACLE_GAP:.0f} mm "
                                          "clear of obstacles and blocks", kind="carry_clearance") from None
@@ -242,7 +249,7 @@ class OptionRefiner:
         if a.kind == "pick":
             out = physics.grasp_pose_refusal(self.world, s, a.block, G)
             return None if out is None else self._failed(a, out)
-        out = physics.release(self.world, s, opened=GRIPPER_OPEN, X_tcp=G)
+        out = physics.release(self.world, s, opened=open_width(self.world), X_tcp=G)
         if not out.ok:
             return self._failed(a, out)
         return self._wrong_support(a, out.state)
@@ -291,7 +298,8 @@ class OptionRefiner:
             return refused
         steps, s = self._approach(s, a, G, (PLACE_ALIGN_UP, *PLACE_ALIGN_FALLBACKS))
         self._stage = labels[2]
-        out = physics.release(self.world, s, opened=release_opening(self.world.problem.block(a.block)))
+        out = physics.release(self.world, s, opened=release_opening(self.world.problem.block(a.block),
+                                                                              open_width(self.world)))
         if not out.ok:
             return self._failed(a, out)
         s = out.state
@@ -307,7 +315,7 @@ class OptionRefiner:
             if label == labels[4]:
                 X, wp = self._retreat(s, X, wp)
             steps.append(self._step(a, label, X, s, wp))
-            s = s.with_q(wp[-1], gripper=GRIPPER_OPEN)  # risen clear of the block: the rest of the place opens fully
+            s = s.with_q(wp[-1], gripper=open_width(self.world))  # risen clear of the block: the rest of the place opens fully
         return Refinement(True, steps=tuple(steps), end_state=s)
 
     def _retreat(self, s: WorldState, X: np.ndarray, wp: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -320,7 +328,7 @@ class OptionRefiner:
             return X, wp
         toward_base = self.world.X_world_base[:2, 3] - X[:2, 3]
         toward_base = toward_base / max(float(np.linalg.norm(toward_base)), 1e-9)
-        end = s.with_q(wp[-1], gripper=GRIPPER_OPEN)  # the fingers open on the way: checked at their widest
+        end = s.with_q(wp[-1], gripper=open_width(self.world))  # the fingers open on the way: checked at their widest
         for back in RETREATS:
             Y = np.array(X)
             Y[:2, 3] += back * toward_base

@@ -17,8 +17,8 @@ from ... import arm, motion
 from ...plan import OptionOutcome, Plan, PlanStep
 from ...state import WorldState
 from .execute import is_transfer
-from .refine import hold, transfer_timing
-from .samplers import GRIPPER_OPEN
+from .refine import arm_timing, hold, transfer_timing
+from .samplers import open_width
 
 DESCENTS = ("grasp", "add_to_stack")  # the sub-actions whose end the error applies to
 DRIFT_M = 0.005  # m: a block (or the held block in its grasp) this far from where the plan put it has drifted
@@ -64,7 +64,7 @@ def noisy_steps(world, state: WorldState, steps: tuple[PlanStep, ...], offset: n
         if sub in DESCENTS or past:
             wp = _shifted_path(world, wp, offset, ramp=sub in DESCENTS)
         wp[0] = q_now
-        timing = transfer_timing(wp) if is_transfer(step) else arm.time_parameterize(wp)
+        timing = (transfer_timing if is_transfer(step) else arm_timing)(world.robot_description, wp)
         out.append(replace(step, waypoints=wp, trajectory=timing))
         q_now = wp[-1]
         past = past or sub in DESCENTS
@@ -87,8 +87,8 @@ def back_off_step(world, state: WorldState, action) -> PlanStep:
     wp = np.array(path if len(path) > 1 else [q, q])
     labels = action.labels()
     label = labels[0] if action.kind == "place" else labels[-1]  # a sub-action that holds the option's block
-    gripper = state.gripper if state.held is not None else GRIPPER_OPEN
-    return PlanStep(action, label, world.fk(wp[-1]), gripper, wp, trajectory=arm.time_parameterize(wp)
+    gripper = state.gripper if state.held is not None else open_width(world)
+    return PlanStep(action, label, world.fk(wp[-1]), gripper, wp, trajectory=arm_timing(world.robot_description, wp)
                     if len(path) > 1 else hold(q))
 
 

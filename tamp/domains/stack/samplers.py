@@ -13,13 +13,19 @@ import numpy as np
 
 from ...geometry import ee_pose_vector, pose_from_ee_vector, pose_matrix
 from ...protocol import GoalProposal, Truth
-from ...arm.ur5 import GRIPPER_MAX
+from ...robot import DEFAULT_ARM, robot_description
 from ...state import Observation, WorldState
 from . import contact as physics
 from .footprints import box_corners, footprint_gap
 from .options import Action
+from .types import GRIPPER_OPEN
 
-GRIPPER_OPEN = GRIPPER_MAX  # the gripper fully open, as the sampler proposes after a release
+
+
+def open_width(world) -> float:
+    """The opening of a fully open command for the world's gripper: GRIPPER_OPEN, or its own full stroke when that is
+    less (the Panda hand's 8 cm)."""
+    return min(GRIPPER_OPEN, world.gripper_max)
 STACK_OFFSET = 0.06  # m, held block centre above the target block's centre at add_to_stack
 TOP_DOWN = np.diag([1.0, -1.0, -1.0])  # TCP z axis pointing down at the table
 
@@ -154,19 +160,26 @@ def goal_height_above(problem, block: str) -> float:
     return height
 
 
-def reaches_top_down(position, yaw: float, turns: int = 4) -> bool:
-    """Whether the UR5 reaches the top-down tool pose at `position` turned by `yaw` or by one of its next
-    `turns - 1` quarter turns (closed-form IK, within the joint limits)."""
-    from ...arm.ur5 import tcp_inverse
-    return any(tcp_inverse(top_down(np.asarray(position, float), yaw + m * np.pi / 2)) for m in range(turns))
-
-
-def reaches_from_above(centre, yaw: float, rises: tuple[float, ...] = (), turns: int = 2) -> bool:
-    """Whether one top-down grasp turn at `centre` (`yaw` or its next `turns - 1` quarter turns) reaches it and
-    each of `rises` (m) above it: where a block can be picked, or put down and let go."""
-    x, y, z = centre
-    return any(all(reaches_top_down((x, y, z + up), yaw + m * np.pi / 2, turns=1) for up in (0.0, *rises))
+def reaches_top_down(position, yaw: float, turns: int = 4, arm=None) -> bool:
+    """Whether the arm reaches the top-down tool pose at `position` turned by `yaw` or by one of its next
+    `turns - 1` quarter turns (its IK, within the joint limits). `arm`: (robot description, X_world_base) of the
+    problem's robot (`problem_arm`); None: the default arm at the origin."""
+    robot, X_world_base = arm if arm is not None else (robot_description(DEFAULT_ARM), np.eye(4))
+    return any(robot.tcp_inverse(top_down(np.asarray(position, float), yaw + m * np.pi / 2), X_world_base)
                for m in range(turns))
+
+
+def reaches_from_above(centre, yaw: float, rises: tuple[float, ...] = (), turns: int = 2, arm=None) -> bool:
+    """Whether one top-down grasp turn at `centre` (`yaw` or its next `turns - 1` quarter turns) reaches it and
+    each of `rises` (m) above it: where a block can be picked, or put down and let go (`arm`: reaches_top_down's)."""
+    x, y, z = centre
+    return any(all(reaches_top_down((x, y, z + up), yaw + m * np.pi / 2, turns=1, arm=arm) for up in (0.0, *rises))
+               for m in range(turns))
+
+
+def problem_arm(problem) -> tuple:
+    """(robot description, X_world_base) of a problem's robot: what the reach checks solve IK for."""
+    return robot_description(problem.robot), np.array(problem.robot_base, float).reshape(4, 4)
 
 
 def surface_spots(problem, state: WorldState, block: str, surface: str, k: int,
@@ -190,6 +203,7 @@ def surface_spots(problem, state: WorldState, block: str, surface: str, k: int,
     margin = float(np.hypot(*spec.dims[:2])) / 2
     reach_z = s.top_z + spec.height + goal_height_above(problem, block) + SPOT_REACH_UP
     out, beyond = [], []  # spots where the goal tower stays in reach, and the others
+    arm = problem_arm(problem)
     for _ in range(SPOT_TRIES):
         u, v = (rng.uniform(-(s.size[i] / 2 - margin), s.size[i] / 2 - margin) for i in (0, 1))
         c, sn = np.cos(s.yaw), np.sin(s.yaw)
@@ -197,7 +211,7 @@ def surface_spots(problem, state: WorldState, block: str, surface: str, k: int,
         if not REACH_M[0] + 0.05 <= float(np.hypot(*xy)) <= REACH_M[1] - 0.05:
             continue
         mine = box_corners(xy, yaw, spec.dims[:2])
-        reaches = reaches_top_down([xy[0], xy[1], reach_z], yaw, turns=2)
+        reaches = reaches_top_down([xy[0], xy[1], reach_z], yaw, turns=2, arm=arm)
         taken = others + [c for _, c in (out if reaches else beyond)]  # each spot keeps clear of its kind too
         if all(footprint_gap(mine, o) >= SPOT_CLEARANCE for o in taken):
             (out if reaches else beyond).append((np.array([xy[0], xy[1], z]), mine))

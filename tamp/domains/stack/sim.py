@@ -2,16 +2,16 @@
 monitors here; the plant and its parameters in `sim_build`, the final verdict in `sim_checks`).
 
 `simulate(problem, plan, start_state)` builds a discrete `MultibodyPlant` (SAP solver) + SceneGraph
-from the same models as the planning World (tamp/models/ur5_gripper.urdf, the table, block and
-obstacle templates filled by `tamp.scene.fill_model`), and runs the plan's timed joint
-trajectories on it:
+from the same models as the planning World (the arm's model file of its robot description, e.g.
+tamp/models/ur5_gripper.urdf, the table, block and obstacle templates filled by `tamp.scene.fill_model`),
+and runs the plan's timed joint trajectories on it:
 
-- the UR5's six joints track the plan, fed one simulator step ahead, through the plant's implicit
-  joint PD actuators (SAP's PD-controlled actuators), with an inverse-dynamics feed-forward of the
-  planned motion (the arm's own model, no payload) and the UR5's torque limits (150 N m shoulder
-  and elbow, 28 N m wrists, the URDF's `effort`), clamped on the sum;
+- the arm's joints track the plan, fed one simulator step ahead, through the plant's implicit
+  joint PD actuators (SAP's PD-controlled actuators, the robot description's `gains`), with an
+  inverse-dynamics feed-forward of the planned motion (the arm's own model, no payload) and its torque
+  limits (`max_effort`; the UR5's: 150 N m shoulder and elbow, 28 N m wrists), clamped on the sum;
 - both fingers are PD-driven to half the step's gripper opening, less SQUEEZE when the step holds a
-  block (so they press on it), with a force limit of FINGER_FORCE_N each;
+  block (so they press on it), with a force limit of the description's `gripper.finger_force` each;
 - blocks are free bodies (mass BLOCK_MASS_KG, a uniform cube's inertia) with compliant
   hydroelastic contact (modulus BLOCK_HYDRO_MODULUS) and friction BLOCK_FRICTION, except the bystanders
   (`sim_build.bystanders`: never named by the plan, BYSTANDER_M or farther from every block it names and
@@ -48,7 +48,6 @@ from pydrake.systems.analysis import Simulator
 from pydrake.systems.primitives import TrajectorySource
 from pydrake.trajectories import PiecewisePolynomial
 
-from ...arm.ur5 import GRIPPER_MAX
 from ...geometry import pose_matrix
 from ...simulation import PhysicsResult, contact_forces
 from ...state import WorldState
@@ -75,7 +74,9 @@ class _Run:
                   if weld_bystanders else {})
         sim = self.sim = Sim(problem, time_step, frozen)
         plant, builder = sim.plant, sim.builder
-        arm, (g_t, g_v), self.windows, t_end = timeline(plan, start_q, start_gripper, sizes)
+        robot = sim.robot_description
+        self.gripper_max = robot.gripper.max_opening
+        arm, (g_t, g_v), self.windows, t_end = timeline(plan, start_q, start_gripper, sizes, self.gripper_max)
         # desired state [q_arm, q_fingers, v_arm, v_fingers] sampled every 10 ms, one simulator step ahead of the
         # plan's clock: the discrete plant reads it at a step's start and its implicit PD reaches for it at the
         # step's end, so the plan's own time left the arm a step behind (joint speed x 4 ms: up to 9 mm at a held
@@ -89,9 +90,10 @@ class _Run:
         va[grid > arm.end_time()] = 0.0
         gf = np.interp(grid, g_t, g_v)
         self.grid, self.finger_target = grid, gf
-        xd = np.hstack([qa, gf[:, None], gf[:, None], va, np.zeros((len(grid), 2))])
-        ff = np.hstack([feedforward(arm, ta), np.zeros((len(grid), 2))])
-        ff[grid > arm.end_time(), :6] = feedforward(arm, [arm.end_time()])[0]
+        fingers = len(sim.fingers)
+        xd = np.hstack([qa, np.repeat(gf[:, None], fingers, axis=1), va, np.zeros((len(grid), fingers))])
+        ff = np.hstack([feedforward(robot, arm, ta), np.zeros((len(grid), fingers))])
+        ff[grid > arm.end_time(), :robot.dof] = feedforward(robot, arm, [arm.end_time()])[0]
         self.src_x = builder.AddSystem(TrajectorySource(PiecewisePolynomial.FirstOrderHold(grid, xd.T)))
         self.src_u = builder.AddSystem(TrajectorySource(PiecewisePolynomial.FirstOrderHold(grid, ff.T)))
         builder.Connect(self.src_x.get_output_port(), plant.get_desired_state_input_port(sim.robot))
@@ -180,7 +182,8 @@ class _Run:
         """What `block` stands on now, read off the simulated poses: a block's name, or "table"."""
         _, poses = self.read()
         sym = symbolic_state(SimpleNamespace(problem=self.problem),
-                             WorldState(q=np.zeros(6), gripper=GRIPPER_MAX, object_poses=poses))
+                             WorldState(q=np.zeros(self.sim.robot_description.dof), gripper=self.gripper_max,
+                                        object_poses=poses))
         return sym.rests_on(block) or "table"
 
     def advance(self, during: str) -> None:
@@ -247,11 +250,12 @@ class _Run:
         their command), with the feed-forward of holding it there."""
         q, _ = self.joint_state()
         g = float(np.interp(self.t, self.grid, self.finger_target))
-        x = np.concatenate([q, [g, g], np.zeros(8)])
+        n = len(self.sim.fingers)
+        x = np.concatenate([q, np.full(n, g), np.zeros(len(q) + n)])
         self.src_x.UpdateTrajectory(PiecewisePolynomial.ZeroOrderHold([0.0, self.grid[-1] + 10.0],
                                                                       np.stack([x, x]).T))
-        hold = PiecewisePolynomial.CubicHermite([0.0, 1.0], np.stack([q, q]).T, np.zeros((6, 2)))
-        u = np.concatenate([feedforward(hold, [0.0])[0], [0.0, 0.0]])
+        hold = PiecewisePolynomial.CubicHermite([0.0, 1.0], np.stack([q, q]).T, np.zeros((len(q), 2)))
+        u = np.concatenate([feedforward(self.sim.robot_description, hold, [0.0])[0], np.zeros(n)])
         self.src_u.UpdateTrajectory(PiecewisePolynomial.ZeroOrderHold([0.0, self.grid[-1] + 10.0],
                                                                       np.stack([u, u]).T))
 
@@ -356,7 +360,7 @@ def simulate_option(problem, plan, start_state: WorldState, *, time_step: float 
     held = None
     candidates = ({start_state.held} | {s.action.block for s in plan.steps}) - set(run.placed) - {None}
     for name in sorted(candidates):  # a block still between closed fingers is held, with its measured grasp
-        if grasp_offset(problem, name, np.linalg.inv(X_tcp) @ poses[name]) <= GRASP_OFF_M and g < GRIPPER_MAX - 1e-3:
+        if grasp_offset(problem, name, np.linalg.inv(X_tcp) @ poses[name]) <= GRASP_OFF_M and g < run.gripper_max - 1e-3:
             held = name
     resting = {n: (P if n == held else upright(P)) for n, P in poses.items()}
     grasp = np.linalg.inv(X_tcp) @ poses[held] if held is not None else None

@@ -1,7 +1,8 @@
-"""The physics model of a stacking scene for Drake's Simulator: its parameters, the plant (UR5, table,
+"""The physics model of a stacking scene for Drake's Simulator: its parameters, the plant (the problem's arm, table,
 obstacles, free blocks, PD actuators) and the plan's timeline with its feed-forward."""
 from __future__ import annotations
 
+import functools
 
 import numpy as np
 from pydrake.geometry import ProximityProperties
@@ -12,12 +13,11 @@ from pydrake.multibody.tree import MultibodyForces, PdControllerGains
 from pydrake.systems.framework import DiagramBuilder
 from pydrake.trajectories import PiecewisePolynomial
 
-from ...arm import ur5 as kinematics
-from ...arm.ur5 import GRIPPER_MAX
+from ...robot import robot_description
+from ...robot import RobotDescription
 from ...simulation import contact_properties
 from ...simulation import set_contact_properties as _set_contact
 from .scene_models import add_block, add_obstacles, add_supports
-from .world import ROBOT_URDF
 
 # ---- physical parameters (documented in the module docstring and README) ----------------------
 TIME_STEP = 0.004  # s, discrete SAP step: 2 ms gives the same verdicts on the default plan with its support
@@ -30,13 +30,11 @@ BLOCK_HYDRO_MODULUS = 1.0e7  # Pa, compliant hydroelastic blocks (1e6 let a bloc
 # centre tip over after a 1 cm drop; 1e7 holds it, 1e8 is chaotic at the edge)
 HUNT_CROSSLEY = 5.0  # s/m, hydroelastic dissipation
 POINT_STIFFNESS = 2.0e4  # N/m, point contact of the arm links (fallback)
-FINGER_FORCE_N = 20.0  # per finger (a Robotiq 2F-85 grips with 20-235 N)
 FINGER_KP, FINGER_KD = 4000.0, 40.0  # N/m, N s/m
 SQUEEZE = 0.01  # m: a holding command closes this much below the block's width
 GRIPPER_RAMP_S = 0.3  # s: the finger target moves to a new opening over this time
-ARM_KP = np.array([6000.0, 6000.0, 3000.0, 600.0, 600.0, 300.0])  # N m/rad
-ARM_KD = np.array([300.0, 300.0, 150.0, 20.0, 20.0, 10.0])  # N m s/rad
-ARM_TORQUE_LIMIT = np.array([150.0, 150.0, 150.0, 28.0, 28.0, 28.0])  # N m (UR5 CB3, the URDF's effort)
+# The arm's joint PD gains, torque limits and finger force are its robot description's (`gains`, `max_effort`,
+# `gripper.finger_force`; the UR5's: tamp/arm/ur5.py)
 
 # ---- verdict thresholds ----------------------------------------------------------------------
 CONTACT_LIMIT_N = 2.0  # arm or held block on an obstacle, the table or an untouched block
@@ -60,7 +58,7 @@ def _props(friction, *, compliant: float | None = None, rigid: bool = False,
                               compliant_modulus=compliant, rigid=rigid)
 
 
-def timeline(plan, start_q, start_gripper, block_sizes: dict):
+def timeline(plan, start_q, start_gripper, block_sizes: dict, gripper_max: float):
     """Dense (t, q_arm, qd_arm, qdd_arm, finger joint target) of the whole plan, and step windows."""
     ts, qs, qds = [], [], []
     windows = []  # (t0, t1, step)
@@ -88,14 +86,14 @@ def timeline(plan, start_q, start_gripper, block_sizes: dict):
     if len(t) < 2:
         t = np.array([0.0, 0.1])
         q = np.array([start_q, start_q])
-        qd = np.zeros((2, 6))
+        qd = np.zeros((2, len(start_q)))
     arm = PiecewisePolynomial.CubicHermite(t, q.T, qd.T)
     # finger targets: piecewise linear ramps at each step's start
     g_t, g_v = [0.0], [start_gripper / 2]
     for (a, b, step) in windows:
         g = float(step.gripper)
         held = step_holds(step)
-        if held is not None and g < GRIPPER_MAX - 1e-3:
+        if held is not None and g < gripper_max - 1e-3:
             g = min(g, block_sizes.get(held, g)) - SQUEEZE
         target = max(g, 0.0) / 2
         if abs(target - g_v[-1]) > 1e-9:
@@ -144,13 +142,15 @@ class Sim:
     def __init__(self, problem, time_step: float = TIME_STEP, frozen: dict | None = None):
         """`frozen`: block -> world pose (4x4) of the blocks welded there (`bystanders`); the rest are free."""
         self.problem = problem
+        self.robot_description = arm = robot_description(problem.robot)
         builder = DiagramBuilder()
         plant, scene_graph = AddMultibodyPlant(
             MultibodyPlantConfig(time_step=time_step, discrete_contact_approximation="sap",
                                  contact_model="hydroelastic_with_fallback"), builder)
         parser = Parser(plant)
-        robot = parser.AddModels(str(ROBOT_URDF))[0]
-        plant.WeldFrames(plant.world_frame(), plant.GetFrameByName("base_link", robot), RigidTransform())
+        robot = parser.AddModels(str(arm.model_file))[0]
+        plant.WeldFrames(plant.world_frame(), plant.GetFrameByName(arm.base_link, robot),
+                         RigidTransform(np.array(problem.robot_base, float).reshape(4, 4)))
         support_bodies = add_supports(parser, problem)  # support name -> body name ("table" -> "table_top")
         self.obstacle_bodies = [plant.GetBodyByName(o.name, inst) for o, inst in zip(problem.obstacles,
                                                                                        add_obstacles(parser, problem))]
@@ -171,22 +171,22 @@ class Sim:
             _set_contact(scene_graph, plant, body, _props(TABLE_FRICTION, rigid=True))
         for body in self.obstacle_bodies:
             _set_contact(scene_graph, plant, body, _props(TABLE_FRICTION, rigid=True))
-        for name in ("left_finger", "right_finger"):
+        for name in arm.gripper.finger_bodies:
             _set_contact(scene_graph, plant, plant.GetBodyByName(name, robot), _props(PAD_FRICTION, rigid=True))
-        # actuators: six arm joints, two fingers, PD-controlled (implicit in SAP)
-        joints = [plant.GetJointByName(n, robot) for n in kinematics.JOINT_NAMES]
-        fingers = [plant.GetJointByName(n, robot) for n in ("left_finger_joint", "right_finger_joint")]
-        for j, kp, kd, lim in zip(joints, ARM_KP, ARM_KD, ARM_TORQUE_LIMIT):
+        # actuators: the arm's joints, then the fingers, PD-controlled (implicit in SAP)
+        joints = [plant.GetJointByName(n, robot) for n in arm.joint_names]
+        fingers = [plant.GetJointByName(n, robot) for n in arm.gripper.finger_joints]
+        for j, kp, kd, lim in zip(joints, *arm.gains, arm.max_effort):
             a = plant.AddJointActuator(j.name(), j, float(lim))
             a.set_controller_gains(PdControllerGains(p=float(kp), d=float(kd)))
         for j in fingers:
-            a = plant.AddJointActuator(j.name(), j, FINGER_FORCE_N)
+            a = plant.AddJointActuator(j.name(), j, arm.gripper.finger_force)
             a.set_controller_gains(PdControllerGains(p=FINGER_KP, d=FINGER_KD))
         plant.Finalize()
         self.plant, self.scene_graph, self.builder, self.robot = plant, scene_graph, builder, robot
         self.joints, self.fingers = joints, fingers
         self.robot_bodies = set(plant.GetBodyIndices(robot))
-        self.tcp = plant.GetFrameByName("tool_tcp", robot)
+        self.tcp = plant.GetFrameByName(arm.tcp_frame, robot)
         self.obstacle_names = {b.index(): b.name() for b in self.obstacle_bodies}  # for the every-step monitor
         self.block_names = {b.index(): n for n, b in self.blocks.items()}
         self.table_index = table.index()
@@ -194,22 +194,25 @@ class Sim:
         self.geometry_bodies: dict = {}  # GeometryId -> BodyIndex, filled as contacts appear
 
 
-def _control_plant():
+@functools.lru_cache(maxsize=4)
+def _control_plant(robot_model: RobotDescription):
+    """The arm alone (its own model, no payload), parsed once per robot: what the feed-forward is computed on."""
     plant = MultibodyPlant(0.0)
-    robot = Parser(plant).AddModels(str(ROBOT_URDF))[0]
-    plant.WeldFrames(plant.world_frame(), plant.GetFrameByName("base_link", robot), RigidTransform())
+    robot = Parser(plant).AddModels(str(robot_model.model_file))[0]
+    plant.WeldFrames(plant.world_frame(), plant.GetFrameByName(robot_model.base_link, robot), RigidTransform())
     plant.Finalize()
     return plant, robot
 
 
-def feedforward(arm: PiecewisePolynomial, times: np.ndarray) -> np.ndarray:
-    """Inverse dynamics of the planned arm motion (gravity, inertia, Coriolis), clamped to the limits."""
-    plant, robot = _control_plant()
+def feedforward(robot_model: RobotDescription, arm: PiecewisePolynomial, times: np.ndarray) -> np.ndarray:
+    """Inverse dynamics of the planned arm motion (gravity, inertia, Coriolis), clamped to the effort limits."""
+    plant, robot = _control_plant(robot_model)
     ctx = plant.CreateDefaultContext()
-    qi = [plant.GetJointByName(n, robot).position_start() for n in kinematics.JOINT_NAMES]
-    vi = [plant.GetJointByName(n, robot).velocity_start() for n in kinematics.JOINT_NAMES]
+    qi = [plant.GetJointByName(n, robot).position_start() for n in robot_model.joint_names]
+    vi = [plant.GetJointByName(n, robot).velocity_start() for n in robot_model.joint_names]
+    limit = np.asarray(robot_model.max_effort)
     d1, d2 = arm.derivative(1), arm.derivative(2)
-    out = np.zeros((len(times), 6))
+    out = np.zeros((len(times), len(qi)))
     forces = MultibodyForces(plant)
     for k, t in enumerate(times):
         q = np.zeros(plant.num_positions())
@@ -222,5 +225,5 @@ def feedforward(arm: PiecewisePolynomial, times: np.ndarray) -> np.ndarray:
         plant.SetVelocities(ctx, v)
         plant.CalcForceElementsContribution(ctx, forces)
         tau = plant.CalcInverseDynamics(ctx, a, forces)
-        out[k] = np.clip(tau[vi], -ARM_TORQUE_LIMIT, ARM_TORQUE_LIMIT)
+        out[k] = np.clip(tau[vi], -limit, limit)
     return out

@@ -5,7 +5,6 @@ from types import SimpleNamespace
 
 import numpy as np
 
-from ...arm.ur5 import GRIPPER_MAX
 from .execute import clear_of_blocks  # the arm ends clear of the blocks under it, as the kinematic check says
 from ...state import WorldState
 from .contact import pose_goal_errors, symbolic_state
@@ -37,7 +36,7 @@ def upright(P: np.ndarray) -> np.ndarray:
 
 def verdict(problem, plan, poses, X_tcp, placed, start_poses) -> str:
     world = SimpleNamespace(problem=problem)
-    sym = symbolic_state(world, WorldState(q=np.zeros(6), gripper=GRIPPER_MAX, object_poses=poses))
+    sym = symbolic_state(world, WorldState(q=np.zeros(0), object_poses=poses))
     for name, P in poses.items():
         tilt = _tilt_deg(P[:3, :3], problem.block(name).is_cube)
         if tilt > TOPPLE_DEG:

@@ -9,11 +9,12 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 
-from ...arm.ur5 import GRIPPER_MAX
 from ...types import RGBA, CameraSpec, Extras, ObstacleSpec, Vec3
 
 __all__ = ["BlockSpec", "CameraSpec", "GoalSpec", "ObstacleSpec", "PoseGoal", "Problem", "SurfaceSpec", "TableSpec"]
 
+GRIPPER_OPEN = 0.085  # m: a fully open command (the UR5 gripper's stroke); a gripper opens to at most its own
+# (the Panda hand's 8 cm: samplers.open_width), and the learned models encode this opening as 1
 AT_POSE_TOL_M = 0.01  # m: an `at_pose` goal holds when the object's centre is this close to the pose
 AT_POSE_TOL_YAW = 0.1  # rad: and its yaw this close (modulo the box's symmetry: a quarter turn for a square top)
 
@@ -110,7 +111,7 @@ class Problem:
     camera: CameraSpec
     goal: GoalSpec
     start_q: tuple[float, ...]
-    start_gripper: float = GRIPPER_MAX
+    start_gripper: float = GRIPPER_OPEN
     episode_time_limit_s: float = 30.0  # s of executed motion the plan may take
     domain: str = "stack"
     # every block name a world of the problem's file may have, in palette order, when the file draws
@@ -119,6 +120,8 @@ class Problem:
     # named support surfaces (a file with `surfaces`; its `table`, if given, is the one named "table");
     # empty: the one `table` (every file from before surfaces)
     surfaces: tuple[SurfaceSpec, ...] = ()
+    robot: str = "ur5"  # the arm, by its name in tamp.robot.ARMS ("ur5", "panda")
+    robot_base: tuple = ((1.0, 0.0, 0.0, 0.0), (0.0, 1.0, 0.0, 0.0), (0.0, 0.0, 1.0, 0.0), (0.0, 0.0, 0.0, 1.0))  # X_WB
     extras: Extras = field(default_factory=Extras, compare=False, hash=False)  # read-only (tamp.types.Extras)
 
     def block(self, name: str) -> BlockSpec:

@@ -1,4 +1,5 @@
-"""The Drake model of a stacking problem: UR5 + gripper, table, blocks, obstacles, collision checker, camera.
+"""The Drake model of a stacking problem: the arm and its gripper (the problem's robot description), table, blocks,
+obstacles, collision checker, camera.
 
 `World(problem)` builds the machinery once; every query takes a `WorldState` value, so one World
 serves any number of states (search trees, datagen trials) without being rebuilt.
@@ -16,15 +17,12 @@ from pydrake.multibody.parsing import Parser
 from pydrake.planning import RobotDiagramBuilder, SceneGraphCollisionChecker
 
 from ...geometry import ee_pose_vector, pose_matrix
-from ...resources import MODELS
-from ...arm import ur5 as kinematics
-from ...arm.ur5 import GRIPPER_MAX
+from ...robot import robot_description
 from ...scene import add_camera, camera_pose, render_rgb
 from ...state import Observation, WorldState
 from .scene_models import add_block, add_obstacles, add_supports
 from .types import Problem
 
-ROBOT_URDF = MODELS / "ur5_gripper.urdf"
 HELD_MARGIN = 0.002  # m: the held block's collision box is this much smaller per face, so the
 # block resting in the grasp (touching the table or its support) is not itself a collision.
 PARK_Z = -5.0  # m: where a held block's free body is parked for collision queries
@@ -33,17 +31,18 @@ PARK_Z = -5.0  # m: where a held block's free body is parked for collision queri
 class World:
     """Evaluates WorldStates of one Problem: FK, IK, collision checks, camera images."""
 
-    joint_names = kinematics.JOINT_NAMES  # the names of q's entries (the plan JSON and robot export name joints)
-
     def __init__(self, problem: Problem, *, edge_step: float = 0.02, render: bool = True) -> None:
         self.problem = problem
-        self.X_world_base = np.eye(4)
+        robot = self.robot_description = robot_description(problem.robot)
+        self.joint_names = robot.joint_names  # the names of q's entries (the plan JSON and robot export name joints)
+        self.gripper_max = robot.gripper.max_opening
+        self.X_world_base = np.array(problem.robot_base, float).reshape(4, 4)
         self.viewer_camera = ((0.0, -0.9, 0.7), (-0.45, 0.0, 0.1))  # (position, target): the table, from the arm's right
         builder = RobotDiagramBuilder(time_step=0.0)
         plant = builder.plant()
         parser = Parser(plant)
-        self.robot = parser.AddModels(str(ROBOT_URDF))[0]
-        plant.WeldFrames(plant.world_frame(), plant.GetFrameByName("base_link", self.robot),
+        self.robot = parser.AddModels(str(robot.model_file))[0]
+        plant.WeldFrames(plant.world_frame(), plant.GetFrameByName(robot.base_link, self.robot),
                          RigidTransform(self.X_world_base))
         self.support_bodies = add_supports(parser, problem)
         add_obstacles(parser, problem)
@@ -61,9 +60,9 @@ class World:
 
         self.nq = plant.num_positions()
         self._arm_idx = np.array([plant.GetJointByName(n, self.robot).position_start()
-                                  for n in kinematics.JOINT_NAMES])
+                                  for n in robot.joint_names])
         self._finger_idx = np.array([plant.GetJointByName(n, self.robot).position_start()
-                                     for n in ("left_finger_joint", "right_finger_joint")])
+                                     for n in robot.gripper.finger_joints])
         self._block_idx = {n: b.floating_positions_start() for n, b in self._block_bodies.items()}
         self._block_dims = {b.name: b.dims for b in problem.blocks}
 
@@ -73,10 +72,10 @@ class World:
             env_collision_padding=0.0, self_collision_padding=0.0)
         self.diagram = self.checker.model()
         self.plant = self.diagram.plant()
-        self._tcp_frame = self.plant.GetFrameByName("tool_tcp", self.robot)
+        self._tcp_frame = self.plant.GetFrameByName(robot.tcp_frame, self.robot)
         # The held block's shape rides on the TCP's body (which has none of its own) and sits between the fingers
         # by design: it is no collision with them, whatever its size (`held_clearance`).
-        for finger in ("left_finger", "right_finger"):
+        for finger in robot.gripper.finger_bodies:
             self.checker.SetCollisionFilteredBetween(self._tcp_frame.body().index(),
                                                      self.plant.GetBodyByName(finger, self.robot).index(), True)
         self._held_key: tuple | None = None
@@ -99,11 +98,13 @@ class World:
 
     # ----- kinematics -------------------------------------------------------------------------
     def fk(self, q: np.ndarray) -> np.ndarray:
-        """TCP pose in the world, 4x4 (closed form; equals the Drake model's `tool_tcp` frame)."""
-        return kinematics.tcp_forward(q, self.X_world_base)
+        """TCP pose in the world, 4x4 (the robot description's kinematics; equals the model's TCP frame)."""
+        return self.robot_description.tcp_forward(q, self.X_world_base)
 
-    def fk_model(self, q: np.ndarray, frame: str = "tool_tcp") -> np.ndarray:
-        """Pose of a frame of our URDF at arm configuration q, evaluated by Drake (slower; for checks)."""
+    def fk_model(self, q: np.ndarray, frame: str | None = None) -> np.ndarray:
+        """Pose of a frame of the robot's model (default: its TCP frame) at arm configuration q, evaluated by Drake
+        (slower; for checks)."""
+        frame = frame or self.robot_description.tcp_frame
         ctx = self.plant.CreateDefaultContext()
         x = self.plant.GetPositions(ctx)
         x[self._arm_idx] = q
@@ -112,8 +113,8 @@ class World:
                                                 self.plant.GetFrameByName(frame, self.robot)).GetAsMatrix4()
 
     def ik(self, X_world_tcp: np.ndarray, q_near: np.ndarray | None = None) -> list[np.ndarray]:
-        """All closed-form IK solutions within joint limits (up to 8); see kinematics.tcp_inverse."""
-        return kinematics.tcp_inverse(X_world_tcp, self.X_world_base, q_near=q_near)
+        """Every IK solution within joint limits (the UR5: up to 8, closed form); see RobotDescription.inverse."""
+        return self.robot_description.tcp_inverse(X_world_tcp, self.X_world_base, q_near=q_near)
 
     # ----- collisions -------------------------------------------------------------------------
     def positions(self, q: np.ndarray, state: WorldState, *, park_held: bool = True) -> np.ndarray:
@@ -126,7 +127,7 @@ class World:
         base = state._cache.get(key)
         if base is None:
             base = np.zeros(self.nq)
-            half = min(max(state.gripper, 0.0), GRIPPER_MAX) / 2
+            half = min(max(state.gripper, 0.0), self.gripper_max) / 2
             base[self._finger_idx] = half
             for name, start in self._block_idx.items():
                 if name == state.held:
@@ -201,7 +202,7 @@ class World:
         return all(c.CheckConfigCollisionFree(c.InterpolateBetweenConfigurations(x1, x2, k / n)) for k in range(1, n))
 
     def within_limits(self, q: np.ndarray) -> bool:
-        return kinematics.within_limits(q)
+        return self.robot_description.within_limits(q)
 
     # ----- camera -----------------------------------------------------------------------------
     def render(self, state: WorldState) -> np.ndarray:

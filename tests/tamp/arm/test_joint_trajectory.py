@@ -5,11 +5,13 @@ import numpy as np
 import pytest
 
 from tamp.arm import joint_trajectory as jt
+from tamp.arm import ur5
 from tamp.motion import Trajectory
 from tamp.plan import Plan, PlanStep
 from tamp.problem import load_problem
 from tamp.solver import solve
 
+UR5 = jt.JointLimits.of(ur5.DESCRIPTION)
 UR5_NAMES = ("shoulder_pan_joint", "shoulder_lift_joint", "elbow_joint", "wrist_1_joint", "wrist_2_joint",
              "wrist_3_joint")
 
@@ -22,8 +24,8 @@ def plan():
 
 
 def test_a_plan_becomes_one_timed_trajectory_per_arm_motion_with_gripper_commands(plan):
-    traj = jt.from_plan(plan)
-    assert traj.joint_names == UR5_NAMES == jt.UR5.names
+    traj = jt.from_plan(plan, UR5.names)
+    assert traj.joint_names == UR5_NAMES == UR5.names
     moving = [s for s in plan.steps if not s.label.endswith("_gripper")]
     assert [s.label for s in traj.segments] == [s.label for s in moving]
     # the place lets go narrow (refine.release_opening) and opens fully on its last rise
@@ -41,7 +43,7 @@ def test_a_plan_becomes_one_timed_trajectory_per_arm_motion_with_gripper_command
 
 
 def test_a_planned_trajectory_is_within_the_ur5_limits_and_says_by_how_much(plan):
-    check = jt.check_limits(jt.from_plan(plan))
+    check = jt.check_limits(jt.from_plan(plan, UR5.names), UR5)
     assert check.ok and [p.split(" ")[1] for p in check.peaks] == ["position", "velocity", "acceleration"]
     assert all(p.split(" ")[2].endswith("%") and "at joint " in p for p in check.peaks)
     assert int(check.peaks[1].split(" ")[2][:-1]) <= 100
@@ -67,7 +69,7 @@ def too_fast_plan() -> Plan:
 
 
 def test_a_trajectory_over_a_velocity_limit_is_reported_with_the_joint_and_the_time():
-    check = jt.check_limits(jt.from_plan(too_fast_plan()))
+    check = jt.check_limits(jt.from_plan(too_fast_plan(), UR5.names), UR5)
     velocity = [v for v in check.violations if v.startswith("velocity")]
     assert not check.ok and len(velocity) == 1
     assert velocity[0].startswith("velocity of wrist_3_joint 4.000 rad/s at t=1.500 s (a:grasp) is over the UR5's "
@@ -88,11 +90,11 @@ def _accelerating(a: float) -> Plan:
 def test_an_acceleration_over_the_limit_is_reported_and_one_below_it_is_not():
     """The UR5's 3 rad/s^2: 3.3 is a violation naming the joint; 2.9 passes (with the limit 1000x higher both
     would pass; with it at 0 both would fail)."""
-    over = jt.check_limits(jt.from_plan(_accelerating(3.3)))
+    over = jt.check_limits(jt.from_plan(_accelerating(3.3), UR5.names), UR5)
     accel = [v for v in over.violations if v.startswith("acceleration")]
     assert len(accel) == 1 and accel[0].startswith("acceleration of shoulder_lift_joint 3.300 rad/s^2")
     assert "(110% of it)" in accel[0]
-    under = jt.check_limits(jt.from_plan(_accelerating(2.9)))
+    under = jt.check_limits(jt.from_plan(_accelerating(2.9), UR5.names), UR5)
     assert under.ok, under.violations
     assert any(p.startswith("peak acceleration 97% of the limit at joint shoulder_lift_joint") for p in under.peaks)
 
@@ -106,5 +108,5 @@ def test_a_position_over_the_elbow_s_limit_is_reported():
     t = np.linspace(0.0, 1.0, 5)
     q = np.zeros((5, 6))
     q[:, 2] = np.linspace(3.0, 3.3, 5)  # the elbow past +pi
-    check = jt.check_limits(jt.from_plan(Plan((), (step("b:lift", t, q, np.full((5, 6), 0.0)),))))
+    check = jt.check_limits(jt.from_plan(Plan((), (step("b:lift", t, q, np.full((5, 6), 0.0)),)), UR5.names), UR5)
     assert [v.split(" at ")[0] for v in check.violations] == ["position of elbow_joint 3.150 rad"]

@@ -269,7 +269,7 @@ def test_time_parameterization_respects_limits_and_rests_at_the_ends(open_world,
     assert dense_free(w, traj.q, s)  # the sampled trajectory itself is collision-free
     # A sharp corner is taken slowly: speed at the corner is well below the top speed.
     corner = np.array([[0, 0, 0, 0, 0, 0], [1.5, 0, 0, 0, 0, 0], [1.5, 1.5, 0, 0, 0, 0]], float)
-    tr = time_parameterize(corner)
+    tr = time_parameterize(corner, kinematics.MAX_JOINT_SPEED, kinematics.MAX_ACCELERATION)
     k = int(np.argmin(np.linalg.norm(tr.q - corner[1], axis=1)))
     assert np.linalg.norm(tr.qd[k]) < 0.5 * vmax
     assert tr.deviation < 0.02

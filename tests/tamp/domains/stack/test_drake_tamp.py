@@ -1,7 +1,7 @@
 """The drake-tamp blocks-world importer (tamp/domains/stack/drake_tamp.py) at the dict level: small files of
 our own written in their format convert to our stacking schema (centres from bottoms, `on` from on-table /
-on-block, at_pose from atworldpose), are recognised by their keys, name what our UR5 cannot reach, and a
-malformed file is one ProblemError line naming file and field."""
+on-block, at_pose from atworldpose) with their Panda at its base (or our UR5 in its place), are recognised by their
+keys, name what the arm cannot reach, and a malformed file is one ProblemError line naming file and field."""
 import math
 from pathlib import Path
 
@@ -64,7 +64,9 @@ def load(tmp_path: Path, text: str) -> tuple[dict, Path]:
 def test_converts_to_our_schema(tmp_path):
     data, path = load(tmp_path, STACKED)
     ours = dt.convert(data, path)
-    assert ours["name"] == "2_1_3_7" and ours["domain"] == "stack" and len(ours["robot"]["start_q"]) == 6
+    assert ours["name"] == "2_1_3_7" and ours["domain"] == "stack"
+    assert ours["robot"] == {"model": "panda", "base": [0, 0, 0, 0]}  # their arm, at their X_WB
+    assert dt.convert(data, path, robot="ur5")["robot"] == {"model": "ur5"}  # ours in their place, from its home
     assert ours["episode_time_limit_s"] == dt.EPISODE_TIME_LIMIT_S  # their plans of many moves run minutes
     tables = {s["name"]: s for s in ours["surfaces"]}
     assert set(tables) == set(dt.TABLES)
@@ -120,10 +122,12 @@ def test_names_what_the_ur5_cannot_reach(tmp_path):
     far = STACKED.replace("X_WO: [0.55, 0.05, 0.325, 0.0, 0.0, 6.5]", "X_WO: [0.79, 0.36, 0.325, 0.0, 0.0, 6.5]")
     far = far.replace("X_WO: [0.55, 0.05, 0.371, 0.0, 0.0, 0.3]", "X_WO: [0.79, 0.36, 0.371, 0.0, 0.0, 0.3]")
     data, path = load(tmp_path, far)
-    imported = dt.import_data(data, path)
+    imported = dt.import_data(data, path, robot="ur5")
     assert [name for name, _ in imported.unreachable] == ["block0", "block1"]
-    assert all("0.87 m from the base" in reason for _, reason in imported.unreachable)
-    ours, notes = dt.IMPORTER.load(data, str(path))
+    assert all("0.87 m from the base" in reason and "UR5's reach" in reason for _, reason in imported.unreachable)
+    panda = dt.import_data(data, path).unreachable  # their arm, at its base: as far out of its reach
+    assert [name for name, _ in panda] == ["block0", "block1"] and all("Panda's reach" in r for _, r in panda)
+    ours, notes = dt.IMPORTER.load(data, str(path), "ur5")
     assert len(notes) == 1 and "\n" not in notes[0] and "block0" in notes[0] and "block1" in notes[0]
     assert ours == imported.data  # still converted: a benchmark counts it apart
 
@@ -242,3 +246,12 @@ def test_a_small_file_of_theirs_solves_and_verifies_in_physics(tmp_path):
     path = tmp_path / "tiny.yaml"
     path.write_text(yaml.safe_dump(data))
     assert main([str(path), "--sampler", "geometric", "--quiet"]) == 0
+
+
+def test_their_arm_base_is_ours_and_a_tilted_one_is_refused(tmp_path):
+    moved = STACKED.replace("X_WB: [0, 0, 0, 0, 0, 0]", "X_WB: [0.1, -0.2, 0.0, 0, 0, 1.5]")
+    data, path = load(tmp_path, moved)
+    assert dt.convert(data, path)["robot"] == {"model": "panda", "base": [0.1, -0.2, 0.0, 1.5]}
+    data, path = load(tmp_path, STACKED.replace("X_WB: [0, 0, 0, 0, 0, 0]", "X_WB: [0, 0, 0, 0.2, 0, 0]"))
+    with pytest.raises(ProblemError, match=r"arms.panda.X_WB: the arm.s base must stand upright"):
+        dt.convert(data, path)

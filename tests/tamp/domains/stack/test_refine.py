@@ -68,7 +68,7 @@ def test_a_transfer_runs_at_the_transfer_speed_and_the_rest_at_the_arms(default_
     moving = [s for s in r.plan.steps if len(s.waypoints) > 1]
     transfers = [s for s in moving if is_transfer(s)]
     assert transfers and len(transfers) < len(moving)
-    speed, acceleration = refine.TRANSFER_SPEED * ur5.MAX_JOINT_SPEED, refine.TRANSFER_SPEED ** 2 * refine.arm.DEFAULT_AMAX
+    speed, acceleration = refine.TRANSFER_SPEED * ur5.MAX_JOINT_SPEED, refine.TRANSFER_SPEED ** 2 * ur5.MAX_ACCELERATION
 
     def peak_acceleration(step):
         return np.abs(np.diff(step.trajectory.qd, axis=0) / np.diff(step.trajectory.t)[:, None]).max()

@@ -89,7 +89,9 @@ def _dragged(plan: Plan, world, d: tuple[float, float], dz: float) -> Plan:
         X[2, 3] += dz
         q = min(world.ik(X, q_near=q), key=lambda s: np.linalg.norm(s - q))
         path.append(q)
-    drag = replace(place, waypoints=np.array(path), trajectory=time_parameterize(np.array(path)))
+    robot = world.robot_description
+    timing = time_parameterize(np.array(path), robot.max_velocity, robot.max_acceleration)
+    drag = replace(place, waypoints=np.array(path), trajectory=timing)
     return replace(plan, steps=tuple(steps[:close + 1]) + (drag,))
 
 
@@ -232,7 +234,7 @@ def test_the_simulated_arm_tracks_the_plan_within_a_millimetre(solved):
     problem, plan, world = solved
     res = sim.simulate(problem, plan, record=True)
     assert res.success, res.reason
-    arm, _, _, t_end = sim_build.timeline(plan, np.asarray(problem.start_q, float), problem.start_gripper, {})
+    arm, _, _, t_end = sim_build.timeline(plan, np.asarray(problem.start_q, float), problem.start_gripper, {}, 0.085)
     errors = [np.linalg.norm(world.fk(s.q)[:3, 3] - world.fk(arm.value(t).ravel())[:3, 3])
               for t, s in res.frames if 0.0 < t <= t_end]
     assert len(errors) > 50
