@@ -16,7 +16,8 @@ from tamp.registry import get_domain, known_domains
 from tamp.problem import ProblemError, load_problem, problem_file, shipped_problems
 
 ROOT = Path(__file__).resolve().parents[1]
-PROBLEMS = ("blocksworld_example", "explicit_scene", "navigate", "stack_broad", "stack_obstacle", "stack_random", "tower3")
+PROBLEMS = ("blocksworld_example", "explicit_scene", "navigate", "stack_broad", "stack_obstacle", "stack_panda",
+            "stack_random", "tower3")
 
 
 def test_the_drake_models_are_package_data():
@@ -28,6 +29,9 @@ def test_the_drake_models_are_package_data():
                  "nav_cone.sdf", "nav_cylinder.sdf", "surface.sdf", "box_block.sdf"):
         assert (models / name).is_file(), name
     assert "package://" not in (models / "ur5_gripper.urdf").read_text()  # primitives only: nothing to resolve
+    panda = models / "panda"
+    assert (panda / "panda.urdf").is_file() and (panda / "LICENSE").is_file() and (panda / "meshes" / "hand.obj").is_file()
+    assert "package://" not in (panda / "panda.urdf").read_text()  # its meshes beside it: nothing to download
 
 
 def test_the_weights_and_model_cards_are_package_data():
