@@ -31,7 +31,10 @@ NOWHERE = (0.0, 0.0, -1000.0)
 class ModelConfig:
     # ---- inputs ---------------------------------------------------------------------------------
     image_size: int = 64          # square RGB input/output; must be 16 * 2**k (encoder goes S -> S/2 -> S/4)
-    arm_dim: int = 6              # ee pose: xyz and rpy/pi
+    arm_dim: int = 6              # ee pose: xyz and rpy/pi (the tool's pose: the same input for any arm)
+    robot: str = "ur5"            # the arm the training images show (tamp.robot.ARMS; weights from before this
+                                  # field were all trained on the UR5's data): a problem with another arm plans
+                                  # with a note (learned.fallback.plan_sampler)
     gripper_dim: int = 1          # opening / the domain's gripper_max, in [0, 1]
     num_labels: int = 37          # size of the action-label vocabulary (prev label, action, next label)
     prompt_dim: int = 0           # > 0: labels are object-free roles ("pick:align") and each action comes with
@@ -213,7 +216,8 @@ class ModelConfig:
 # them did (the feature off): such a checkpoint loads unchanged.
 FILLED_IN: dict[str, Any] = {"arm_yaw_period": 0.0, "w_block_yaw": 0.0, "w_foot": 0.0, "object_height": False,
                              "w_height": 0.0, "height_unit": 0.05,
-                             "camera_anchor": False, "camera": None, "hue_augment": 0.0}
+                             "camera_anchor": False, "camera": None, "hue_augment": 0.0,
+                             "robot": "ur5"}  # every model from before the field saw the UR5
 
 PRESETS: dict[str, ModelConfig] = {
     # The paper's sizes: 5x5 convs with 64 filters, an extra stride-1 conv per level, 64 keypoint

@@ -223,6 +223,11 @@ class LearnedGoalSampler:
             print(f"warning: {self.source}: the problem's camera differs from the one the model was trained with; "
                   "its goals may be off (retrain on data from this camera)", file=sys.stderr)
 
+    @property
+    def trained_robot(self) -> str:
+        """The arm the weights' training images show (`ModelConfig.robot`; "ur5" for weights from before it)."""
+        return self.cfg.robot
+
     def can_propose(self, action: Action) -> bool:
         """Whether these weights can imagine `action`'s goal: its key label is one they were trained on and, for a
         prompted model, every object it names has an appearance in the problem told (a surface has none: a place

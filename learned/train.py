@@ -84,6 +84,9 @@ def _open_run(data_dir: str | os.PathLike | Dataset, out_dir: str | os.PathLike,
     vocab = list(ds.vocabulary)
     fingerprint = dataset_fingerprint(ds)
     cfg = build_config(model_config, len(vocab), overrides)
+    recorded = getattr(ds, "manifest", {}).get("robot")  # the arm of the training images (datagen records it)
+    if recorded and "robot" not in parse_overrides(overrides):
+        cfg = cfg.replace(robot=recorded)
     if cfg.camera_anchor and not cfg.camera:  # the anchor's ray is the camera the training images came from
         cfg = cfg.replace(camera=_training_camera(ds))
     hooks = get_domain(dataset_domain(ds)).learned

@@ -157,6 +157,8 @@ def _fill(problem_path, problem, domain, out: Path, trials: int, seed: int, work
         m = _new_manifest(str(problem_path), problem_sha, seed, trials, shard_size, vocab, expert_cfg)
         m["camera"] = asdict(problem.camera)  # lets training project world states into the images
         m["domain"] = domain.name  # lets training choose the domain's pose encoding
+        if isinstance(getattr(problem, "robot", None), str):  # the arm (a stacking problem's): its images show it
+            m["robot"] = problem.robot
         m["objects"] = list(domain.object_names(problem))  # the order of state/block_poses and object_rgba
     done = {e["index"] for e in m["shards"]}
     n_shards = (trials + shard_size - 1) // shard_size

@@ -36,3 +36,12 @@ def problem_geometric(problem):
     from tamp.registry import domain_of
 
     return type(domain_of(problem).samplers["geometric"](0))
+
+
+def test_weights_trained_with_another_arm_plan_with_one_note(capsys):
+    sampler = Knows(())
+    sampler.trained_robot = "ur5"
+    assert plan_sampler(sampler, load_problem("stack_obstacle")) is sampler and capsys.readouterr().err == ""
+    assert plan_sampler(sampler, load_problem("stack_panda")) is sampler  # it plans
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "trained with the UR5 in their camera images; this problem's arm is the Panda" in err
