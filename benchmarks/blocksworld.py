@@ -14,8 +14,9 @@ and verified in physics (tamp.solver.solve with verify="physics"): solved means 
 time limit (the search checks its clock between refinements, so a plan may come a little late: that counts as
 unsolved). Per set, sampler
 and search: solved of N, mean and median planning time of the solved, median motion calls of the solved,
-solved per goal-stack height; problems with an object our UR5 cannot take from above (the importer's
-`unreachable`; their scene is for a Panda) are counted apart, named, and not in N. A file that fails to
+solved per goal-stack height; problems with an object the arm cannot take from above (the importer's
+`unreachable`; the arm is their Panda at its base, or ours with ``--robot ur5``) are counted apart, named, and not
+in N. A file that fails to
 load is counted apart too, with its one-line reason.
 
 The problems run in an order that spreads over the sets and over each set's sizes (the first problem of
@@ -139,7 +140,7 @@ def format_table(summaries: list[dict], time_limit: float) -> str:
     for s in summaries:
         who = f"{s['set']} ({s['sampler']} + {s['search']})"
         if s["unreachable"]:
-            lines.append(f"{who}: {len(s['unreachable'])} with an object the UR5 cannot reach, not counted "
+            lines.append(f"{who}: {len(s['unreachable'])} with an object the arm cannot reach, not counted "
                          f"(solved anyway: {s['unreachable_solved']}): {', '.join(s['unreachable'])}")
         for file, error in s["not_loaded"]:
             lines.append(f"{who}: not loaded: {file}: {error}")
@@ -218,8 +219,9 @@ def with_reruns(rows: list[dict], reruns: list[list[dict]]) -> tuple[list[dict],
     return out, sum(a is not b for a, b in zip(rows, out))
 
 
-def run_one(path: Path, set_name: str, sampler: str, search: str, time_limit: float, seed: int) -> dict:
-    """Load, plan and verify one problem file: its row."""
+def run_one(path: Path, set_name: str, sampler: str, search: str, time_limit: float, seed: int,
+            robot: str | None = None) -> dict:
+    """Load, plan and verify one problem file with its arm (their Panda; `robot`: ours in its place): its row."""
     from tamp.problem import ProblemError, load_problem
     from tamp.yaml_read import read_yaml
     from tamp.cli import UserError
@@ -228,8 +230,9 @@ def run_one(path: Path, set_name: str, sampler: str, search: str, time_limit: fl
     row = {"set": set_name, "sampler": sampler, "search": search, "file": path.name, "seed": seed,
            "time_limit_s": time_limit, "solved": False, "time_s": None, "motion_calls": None, "goal_stack": 0, "unreachable": [], "error": ""}
     try:
-        row.update(imported_fields(read_yaml(path), path))
-        problem = load_problem(path, seed=seed)
+        row.update(imported_fields(read_yaml(path), path, robot))
+        problem = load_problem(path, seed=seed, robot=robot)
+        row["robot"] = getattr(problem, "robot", None)
     except ProblemError as err:
         row["error"] = " ".join(str(err).split())
         return row
@@ -257,25 +260,26 @@ def recounted(sets: dict[str, list[Path]], row: dict) -> dict:
     return row if path is None else recount(row, path)
 
 
-def imported_fields(data, path: Path) -> dict:
+def imported_fields(data, path: Path, robot: str | None = None) -> dict:
     """What the importer derives from a drake-tamp file alone: its `goal_stack` and what is `unreachable`
     ({} for a file of ours). ProblemError for a malformed one."""
     from tamp.domains.stack.drake_tamp import import_data, is_drake_tamp
 
     if not is_drake_tamp(data):
         return {}
-    imported = import_data(data, path)
+    imported = import_data(data, path, robot)
     return {"goal_stack": imported.goal_stack, "unreachable": [list(u) for u in imported.unreachable]}
 
 
 def recount(row: dict, path: Path) -> dict:
-    """The row with `imported_fields` derived again, so that a report counts every row by the current import
-    rule, whenever it was planned."""
+    """The row with `imported_fields` derived again for its arm, so that a report counts every row by the current
+    import rule, whenever it was planned (a row without an arm was planned with the UR5, the only arm then)."""
     from tamp.problem import ProblemError
+    from tamp.robot import DEFAULT_ARM
     from tamp.yaml_read import read_yaml
 
     try:
-        return {**row, **imported_fields(read_yaml(path), path)}
+        return {**row, **imported_fields(read_yaml(path), path, row.get("robot") or DEFAULT_ARM)}
     except ProblemError:
         return row
 
@@ -291,11 +295,13 @@ def parse_args(argv: list[str] | None) -> argparse.Namespace:
                     help="N problems of each set, evenly spaced in name order (their names lead with the block count)")
     ap.add_argument("--split", choices=SPLIT_NAMES, default="test", help="which split of each set (default test)")
     ap.add_argument("--seed", type=int, default=0, help="seed of every search (default 0)")
+    ap.add_argument("--robot", default=None, help="plan with this arm of ours in place of theirs (ur5); default their "
+                    "Panda at its X_WB (docs/robots.md)")
     ap.add_argument("--rows", type=Path, metavar="ROWS.jsonl",
                     help="append each problem's row here as it is done; problems already in it are not run again")
     ap.add_argument("--report", action="store_true",
                     help="plan nothing: print the table of the problems already in --rows (a run still going on), "
-                         "each counted by the current import rule (what its file holds out of the UR5's reach)")
+                         "each counted by the current import rule (what its file holds out of its arm's reach)")
     ap.add_argument("--rerun", type=Path, action="append", default=[], metavar="RERUN.jsonl",
                     help="with --report: count each unsolved row of --rows by its row in this file of second tries "
                          "(repeatable, a later file winning), e.g. the failures re-run on newer code")
@@ -360,7 +366,7 @@ def main(argv: list[str] | None = None) -> int:
     bar = tqdm(todo, desc="blocksworld", unit="problem", disable=not todo)  # a report plans nothing
     for name, f, sampler, search in bar:
         bar.set_postfix_str(f"{name}/{f.name} {sampler}+{search}")
-        row = run_one(f, name, sampler, search, args.time_limit, args.seed)
+        row = run_one(f, name, sampler, search, args.time_limit, args.seed, args.robot)
         rows.append(row)
         if args.rows:
             with args.rows.open("a") as out:

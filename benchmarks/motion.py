@@ -1,10 +1,11 @@
 """Motion-planning benchmark: random feasible queries in sampled stack_obstacle scenes.
 
-    python benchmarks/motion.py --queries 200 --seed 0
+    python benchmarks/motion.py --queries 200 --seed 0 [--robot panda]
 
 Half the queries move the bare arm, half carry a block. Starts and goals are top-down TCP poses
 5-30 cm above random table points of the block region, solved on the arm's usual elbow-up IK
-branch and collision-free. Reports success within the time limit, planning times (including the
+branch (the UR5's elbow up; another arm's: nearest its home) and collision-free, for the scene's arm (`--robot`:
+another one in its place, as `tamp.solve --robot`). Reports success within the time limit, planning times (including the
 certification of every returned path), edge checks and path lengths; then the same queries with
 OMPL's per-state validity checking (DiscreteMotionValidator, ~0.02 rad steps) for comparison.
 """
@@ -34,33 +35,41 @@ def tcp_down(x: float, y: float, z: float, yaw: float) -> np.ndarray:
     return X
 
 
-def load_scene(seed: int):
-    """A sampled stack_obstacle Problem (tamp.problem)."""
+def load_scene(seed: int, robot: str | None = None):
+    """A sampled stack_obstacle Problem (tamp.problem), with `robot` in place of its UR5 when given."""
     from tamp.problem import load_problem
-    return load_problem(str(ROOT / "problems" / "stack_obstacle.yaml"), seed)
+    return load_problem(str(ROOT / "problems" / "stack_obstacle.yaml"), seed, robot=robot)
+
+
+def usual_configuration(world: World) -> np.ndarray:
+    """The branch queries are solved near: the UR5's elbow up, another arm's home."""
+    robot = world.robot_description
+    return ELBOW_UP if robot.dof == len(ELBOW_UP) and robot.within_limits(ELBOW_UP) else np.asarray(robot.home)
 
 
 def sample_config(world: World, state, rng) -> tuple[np.ndarray, np.ndarray]:
-    """A collision-free elbow-up configuration with the TCP pointing down over the block region."""
+    """A collision-free configuration near the usual one with the TCP pointing down over the block region."""
+    usual = usual_configuration(world)
     while True:
         X = tcp_down(rng.uniform(-0.64, -0.28), rng.uniform(-0.32, 0.32), rng.uniform(0.05, 0.30),
                      rng.uniform(-np.pi / 2, np.pi / 2))
-        sols = world.ik(X, q_near=ELBOW_UP)
+        sols = world.ik(X, q_near=usual)
         if not sols:
             continue
-        q = min(sols, key=lambda s: float(np.linalg.norm(s - ELBOW_UP)))
-        if np.linalg.norm(q - ELBOW_UP) < 2.5 and world.collision_free(q, state):
+        q = min(sols, key=lambda s: float(np.linalg.norm(s - usual)))
+        if np.linalg.norm(q - usual) < 2.5 and world.collision_free(q, state):
             return q, X
 
 
-def make_queries(n: int, seed: int, per_scene: int, blocked: bool = False, goal_config: bool = False):
+def make_queries(n: int, seed: int, per_scene: int, blocked: bool = False, goal_config: bool = False,
+                 robot: str | None = None):
     """n (world, state, start q, goal pose, held) queries; `blocked`: only those whose straight
     joint-space line to the elbow-up goal collides (the queries that need a search); `goal_config`: the
-    goal as its elbow-up configuration instead of its pose."""
+    goal as its elbow-up configuration instead of its pose; `robot`: the arm in the UR5's place."""
     rng = np.random.default_rng(seed + (7919 if blocked else 0))
     queries, worlds = [], []
     for i in range(int(np.ceil(n / per_scene))):
-        world = World(load_scene(seed * 1000 + i), render=False)
+        world = World(load_scene(seed * 1000 + i, robot), render=False)
         worlds.append(world)
         base = world.initial_state()
         for k in range(per_scene):
@@ -168,6 +177,7 @@ def main(argv=None) -> int:
                     help="queries whose straight line collides (default: as many as --queries; 0: none)")
     ap.add_argument("--no-compare", action="store_true", help="skip the per-state validity comparison")
     ap.add_argument("--recheck", action="store_true", help="re-certify every returned path once more")
+    ap.add_argument("--robot", default=None, help="the arm in the UR5's place (panda)")
     args = ap.parse_args(argv)
     sets = [("sampled queries", False, args.queries)]
     n_blocked = args.queries if args.blocked is None else args.blocked
@@ -175,7 +185,7 @@ def main(argv=None) -> int:
         sets.append(("straight line blocked", True, n_blocked))
     for title, blocked, n in sets:
         t0 = time.perf_counter()
-        queries = make_queries(n, args.seed, args.per_scene, blocked)
+        queries = make_queries(n, args.seed, args.per_scene, blocked, robot=args.robot)
         print(f"#### {title}: {len(queries)} queries in {int(np.ceil(n / args.per_scene))} sampled scenes "
               f"(made in {time.perf_counter() - t0:.1f} s); RRTConnect, {args.max_checks} checks, success within {args.time_limit:g} s, "
               f"seed {args.seed}")

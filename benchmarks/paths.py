@@ -1,6 +1,6 @@
 """Path quality: certified path length where the straight joint line collides, before and after shortcutting.
 
-    python benchmarks/paths.py --queries 100 --seed 0 [--mplib /tmp/mplib-venv/bin/python]
+    python benchmarks/paths.py --queries 100 --seed 0 [--mplib /tmp/mplib-venv/bin/python] [--robot panda]
 
 Queries as in benchmarks/motion.py (stack_obstacle scenes sampled per seed, collision-free
 elbow-up start and goal configurations with the TCP pointing down 5-30 cm over the block region,
@@ -12,7 +12,8 @@ and the greedy vertex shortcut: `shortcut_checks=0`) and `new` (the default: plu
 With `--mplib PYTHON`, mplib's RRTConnect (its `Planner` defaults: range 0.1, 1 s, simplify) plans
 the same queries in that interpreter (mplib is not a dependency of this project: install it in a
 separate venv, `python3 -m venv /tmp/mplib-venv && /tmp/mplib-venv/bin/pip install mplib==0.2.1
-numpy`). It gets our URDF (primitive geometry), the table, obstacle and blocks as FCL boxes and
+numpy`). It gets the arm's URDF (the UR5's primitive geometry; with `--robot panda` the Panda's, its meshes
+beside it), the table, obstacle and blocks as FCL boxes and
 the held block as a box attached at the TCP; its returned polylines are checked with our own
 certifier (tamp.arm.certify_path), and the paired ratios ours / mplib are printed for all
 queries both solved and for those where mplib's path is itself collision-free.
@@ -21,6 +22,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import shutil
 import subprocess
 import tempfile
 import textwrap
@@ -36,8 +38,6 @@ from tamp.motion import DEFAULT_MAX_CHECKS, MotionError, path_length
 from tamp.arm import MotionPlanner, certify_path
 from tamp.motion.ompl_planner import SHORTCUT_CHECKS
 from tamp.arm.planner import BOUNDS_MARGIN, search_bounds
-from tamp.resources import MODELS
-from tamp.arm import ur5 as kinematics
 
 
 def plan_ours(world, state, q0, q1, *, shortcut_checks: int, max_checks: int, seed: int) -> dict:
@@ -70,7 +70,8 @@ MPLIB_WORKER = textwrap.dedent('''
     from mplib.collision_detection import fcl
 
     spec = json.load(open(sys.argv[1]))
-    srdf = Planner(spec["urdf"], move_group="tool_tcp").srdf  # generated once, next to the URDF
+    group, dof = spec["tcp"], len(spec["joints"])
+    srdf = Planner(spec["urdf"], move_group=group).srdf  # generated once, next to the URDF
     text = open(spec["urdf"]).read()
     out = []
     for k, q in enumerate(spec["queries"]):
@@ -84,9 +85,9 @@ MPLIB_WORKER = textwrap.dedent('''
             t = t[:j] + f'<limit lower="{lo!r}" upper="{hi!r}" effort="150" velocity="3.14"' + t[e:]
         urdf = spec["urdf"].replace(".urdf", f"_q{k}.urdf")
         open(urdf, "w").write(t)
-        planner = Planner(urdf, move_group="tool_tcp", srdf=srdf)
+        planner = Planner(urdf, move_group=group, srdf=srdf)
         world = planner.planning_world
-        tcp = planner.link_name_2_idx["tool_tcp"]
+        tcp = planner.link_name_2_idx[group]
         names = []
         for k, (size, X) in enumerate(q["boxes"]):
             name = f"box{k}"
@@ -94,19 +95,19 @@ MPLIB_WORKER = textwrap.dedent('''
                                 [Pose()])
             world.add_object(obj)
             names.append(name)
-        full = np.array(q["start"] + [q["finger"], q["finger"]], float)
+        full = np.array(q["start"] + [q["finger"]] * spec["fingers"], float)
         planner.robot.set_qpos(full, True)
         if q["held"] is not None:
             size, X = q["held"]
             world.attach_box(np.array(size, float), planner.robot.get_name(), tcp, Pose(np.array(X, float)))
         set_global_seed(int(q["seed"]))
         t = time.perf_counter()
-        status, path = planner.planner.plan(full[:6], [np.array(q["goal"], float)], time=spec["time"],
+        status, path = planner.planner.plan(full[:dof], [np.array(q["goal"], float)], time=spec["time"],
                                             range=spec["range"], simplify=True)
         dt = time.perf_counter() - t
         rec = {"status": status, "t": dt}
         if status == "Exact solution":
-            rec["path"] = np.asarray(path, float).reshape(-1, 6).tolist()
+            rec["path"] = np.asarray(path, float).reshape(-1, dof).tolist()
             try:
                 _, pos, _, _, dur = planner.TOPP(np.asarray(path, float), spec["time_step"])
                 rec["topp"] = np.asarray(pos, float).tolist()
@@ -140,18 +141,23 @@ def scene_boxes(world: World, state) -> list:
 
 def run_mplib(python: str, queries, seed: int, planning_time: float, rrt_range: float) -> list[dict]:
     tmp = Path(tempfile.mkdtemp(prefix="tamp-mplib-"))
-    urdf = tmp / "ur5_gripper.urdf"
-    urdf.write_text((MODELS / "ur5_gripper.urdf").read_text())
-    spec = {"urdf": str(urdf), "joints": list(kinematics.JOINT_NAMES), "time": planning_time, "range": rrt_range, "time_step": 0.1, "queries": []}
+    robot = queries[0][0].robot_description
+    model = Path(robot.model_file)
+    shutil.copytree(model.parent, tmp / "model")  # the URDF with its meshes (relative paths) beside it
+    urdf = tmp / "model" / model.name
+    spec = {"urdf": str(urdf), "joints": list(robot.joint_names), "tcp": robot.tcp_frame,
+            "fingers": len(robot.gripper.finger_joints), "time": planning_time, "range": rrt_range, "time_step": 0.1,
+            "queries": []}
     for i, (world, state, q0, q1, held) in enumerate(queries):
         h = None
         if held:
             size = next(b.size for b in world.problem.blocks if b.name == state.held) - 2 * HELD_MARGIN
             h = ([float(size)] * 3, np.asarray(state.grasp, float).tolist())
-        lo, hi = search_bounds(q0, q1[None], BOUNDS_MARGIN)
+        lo, hi = search_bounds(q0, q1[None], BOUNDS_MARGIN, world.robot_description.lower,
+                               world.robot_description.upper)
         spec["queries"].append({"limits": np.c_[lo, hi].tolist(),
                                 "boxes": scene_boxes(world, state), "start": list(map(float, q0)),
-                                "goal": list(map(float, q1)), "finger": float(min(max(state.gripper, 0), 0.085) / 2),
+                                "goal": list(map(float, q1)), "finger": float(min(max(state.gripper, 0), robot.gripper.max_opening) / 2),
                                 "held": h, "seed": seed + i + 1})
     (tmp / "spec.json").write_text(json.dumps(spec))
     (tmp / "worker.py").write_text(MPLIB_WORKER)
@@ -194,10 +200,11 @@ def main(argv=None) -> int:
     ap.add_argument("--mplib-time", type=float, default=1.0, help="mplib's planning time per query (s)")
     ap.add_argument("--mplib-range", type=float, default=0.1, help="mplib's RRT range (its default)")
     ap.add_argument("--motion-time", action="store_true", help="also time-parameterize every path (slow)")
+    ap.add_argument("--robot", default=None, help="the arm in the UR5's place (panda)")
     args = ap.parse_args(argv)
 
     t0 = time.perf_counter()
-    queries = make_queries(args.queries, args.seed, args.per_scene, blocked=True, goal_config=True)
+    queries = make_queries(args.queries, args.seed, args.per_scene, blocked=True, goal_config=True, robot=args.robot)
     print(f"#### {len(queries)} queries whose straight joint line collides, in "
           f"{int(np.ceil(args.queries / args.per_scene))} stack_obstacle scenes (seed {args.seed}, made in "
           f"{time.perf_counter() - t0:.1f} s); RRTConnect, {args.max_checks} checks a query")

@@ -89,7 +89,7 @@ def test_the_table_sits_beside_the_published_one():
                                         "| stacking | theirs: PLOI | 47/100 | 9.20 | - | - | - |"]
     assert not any("sorting | theirs" in line for line in lines)  # they published no sorting row
     assert "other hardware" in text and "order of magnitude" in text
-    assert "stacking (geometric + mcts): 1 with an object the UR5 cannot reach, not counted (solved anyway: 0): d" in text
+    assert "stacking (geometric + mcts): 1 with an object the arm cannot reach, not counted (solved anyway: 0): d" in text
     assert bw.PUBLISHED["distractors"]["PLOI"] == (100, 6.62) and bw.PUBLISHED["non_monotonic"]["INFORMED"] == (58, 33.88)
 
 
@@ -130,7 +130,7 @@ def fake_runs(monkeypatch) -> list[str]:
     """Replace run_one with a fake that solves every problem at once: the list of the files it was given."""
     ran = []
 
-    def fake(path, set_name, sampler, search, time_limit, seed):
+    def fake(path, set_name, sampler, search, time_limit, seed, robot=None):
         ran.append(path.name)
         return {**row(path.name, True, 1.0, 3, name=set_name), "seed": seed, "time_limit_s": time_limit}
 
