@@ -7,6 +7,7 @@ nav:
   - Installing: installing.md
   - Usage: usage.md
   - Problem files: problem-files.md
+  - Robots (UR5, Panda, your own): robots.md
   - drake-tamp blocks worlds: blocksworld.md
   - Physics verification: physics.md
   - PDDL planning: pddl.md
