@@ -323,7 +323,7 @@ BAD = [
     ("unknown top key", explicit, set_in("colour", 1), "colour", "unknown key 'colour' (allowed: name, domain, episode_time_limit_s,"),
     ("unknown table key", explicit, set_in("table", {"hieght": 1}), "table.hieght", "unknown key 'hieght' (allowed: size, center_xy, top_z, color)"),
     ("unknown camera key", explicit, set_in("camera", {"zoom": 2}), "camera.zoom", "unknown key 'zoom'"),
-    ("unknown robot key", explicit, set_in("robot.q0", [0]), "robot.q0", "unknown key 'q0' (allowed: model, base, start_q, start_q_jitter, start_gripper)"),
+    ("unknown robot key", explicit, set_in("robot.q0", [0]), "robot.q0", "unknown key 'q0' (allowed: model, urdf, base, start_q, start_q_jitter, start_gripper)"),
     ("unknown block key", explicit, set_in("blocks.1.pos", [0, 0]), "blocks[1].pos", "unknown key 'pos' (allowed: name, color, size, on, position, yaw)"),
     ("unknown distribution key", sampled, set_in("blocks.jiter_xy", 0.1), "blocks.jiter_xy", "unknown key 'jiter_xy' (allowed: size, colors, held_out_colors, count, spots, jitter_xy, yaw_range)"),
     ("unknown spot grid key", sampled, set_in("blocks.spots.z", [0]), "blocks.spots.z", "unknown key 'z' (allowed: x, y)"),
