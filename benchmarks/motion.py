@@ -42,9 +42,14 @@ def load_scene(seed: int, robot: str | None = None):
 
 
 def usual_configuration(world: World) -> np.ndarray:
-    """The branch queries are solved near: the UR5's elbow up, another arm's home."""
+    """The branch queries are solved near: the UR5's elbow up; another arm's home turned at its first joint to face
+    the block region (-x of the base), as far as that joint's limits allow."""
     robot = world.robot_description
-    return ELBOW_UP if robot.dof == len(ELBOW_UP) and robot.within_limits(ELBOW_UP) else np.asarray(robot.home)
+    if robot.dof == len(ELBOW_UP) and robot.within_limits(ELBOW_UP):
+        return ELBOW_UP
+    q = np.array(robot.home, float)
+    q[0] = np.clip(np.pi, robot.lower[0], robot.upper[0])
+    return q
 
 
 def sample_config(world: World, state, rng) -> tuple[np.ndarray, np.ndarray]:

@@ -71,7 +71,7 @@ MPLIB_WORKER = textwrap.dedent('''
 
     spec = json.load(open(sys.argv[1]))
     group, dof = spec["tcp"], len(spec["joints"])
-    srdf = Planner(spec["urdf"], move_group=group).srdf  # generated once, next to the URDF
+    srdf = spec["srdf"] or Planner(spec["urdf"], move_group=group).srdf  # the model's own, or generated once
     text = open(spec["urdf"]).read()
     out = []
     for k, q in enumerate(spec["queries"]):
@@ -119,13 +119,19 @@ MPLIB_WORKER = textwrap.dedent('''
 ''')
 
 
+TABLE_DROP = 0.001  # m
+
+
 def scene_boxes(world: World, state) -> list:
     """The table, obstacles and every block not held, as (size, 4x4 pose) boxes."""
     p = world.problem
     t = p.table
     boxes = []
     X = np.eye(4)
-    X[:3, 3] = [t.center_xy[0], t.center_xy[1], t.top_z - t.size[2] / 2]
+    # the top TABLE_DROP under the base, which stands on it: mplib counts that touch as a collision (our checker
+    # ignores two bodies welded to the world), so every start would be invalid for an arm whose base link reaches
+    # its foot (the Panda's)
+    X[:3, 3] = [t.center_xy[0], t.center_xy[1], t.top_z - TABLE_DROP - t.size[2] / 2]
     boxes.append((list(map(float, t.size)), X.tolist()))
     for o in p.obstacles:
         c, s = np.cos(o.yaw), np.sin(o.yaw)
@@ -145,7 +151,9 @@ def run_mplib(python: str, queries, seed: int, planning_time: float, rrt_range: 
     model = Path(robot.model_file)
     shutil.copytree(model.parent, tmp / "model")  # the URDF with its meshes (relative paths) beside it
     urdf = tmp / "model" / model.name
-    spec = {"urdf": str(urdf), "joints": list(robot.joint_names), "tcp": robot.tcp_frame,
+    srdf = urdf.with_suffix(".srdf")  # a model's own SRDF (the Panda's: its adjacent links never collide)
+    spec = {"urdf": str(urdf), "srdf": str(srdf) if srdf.is_file() else None, "joints": list(robot.joint_names),
+            "tcp": robot.tcp_frame,
             "fingers": len(robot.gripper.finger_joints), "time": planning_time, "range": rrt_range, "time_step": 0.1,
             "queries": []}
     for i, (world, state, q0, q1, held) in enumerate(queries):

@@ -1,7 +1,8 @@
 """Write tamp/models/panda/ from example-robot-data's `panda_description` (Apache-2.0): the URDF with its
 collision meshes converted from binary STL (which Drake does not read) to OBJ, used for drawing too (the visual
 COLLADA meshes are 10 MB Drake cannot read either), the finger `mimic` dropped (each finger joint is driven, as the
-UR5 gripper's are) and the SRDF's adjacent-link pairs declared as collision filter groups.
+UR5 gripper's are) and the SRDF's adjacent-link pairs declared as collision filter groups (the SRDF itself is
+kept beside it for planners that read one).
 
     pip download --no-deps example-robot-data==6.0.0
     python tools/vendor_panda.py example_robot_data-6.0.0-0-py3-none-any.whl
@@ -78,6 +79,7 @@ def convert(wheel: Path) -> None:
             "panda_description (Apache-2.0, LICENSE beside this file); do not edit by hand. -->\n"
             + ET.tostring(urdf, encoding="unicode") + "\n")
         (OUT / "LICENSE").write_bytes(read("LICENSE"))
+        (OUT / "panda.srdf").write_bytes(read("srdf/panda.srdf"))  # for planners that read one (mplib)
 
 
 if __name__ == "__main__":
