@@ -176,6 +176,30 @@ def _draws_until_stop(stop: Callable[[], bool] | None, draws: int, until: int) -
     return draws
 
 
+def shortcut_ends(w: np.ndarray, s: np.ndarray, a: float, b: float, snap: float, min_gain: float):
+    """The shortcut joining arc lengths a <= b of the polyline w (s: its arc lengths): (the path kept before the
+    first point, that point, the path kept after the second, that point), each point within `snap` of a vertex
+    made that vertex; None when both lie on one segment or the cut would shorten the path by less than
+    `min_gain` (such a draw costs no edge check)."""
+    ia, pa = _point_at(w, s, a)
+    ib, pb = _point_at(w, s, b)
+    if ia == ib:
+        return None
+    head, sa = w[:ia + 1], a  # the path kept before pa (pa snapped to a vertex is that vertex)
+    if np.linalg.norm(pa - w[ia]) <= snap:
+        head, pa, sa = w[:ia], w[ia], s[ia]
+    elif np.linalg.norm(pa - w[ia + 1]) <= snap:
+        pa, sa = w[ia + 1], s[ia + 1]
+    tail, sb = w[ib + 1:], b  # the path kept after pb
+    if np.linalg.norm(pb - w[ib + 1]) <= snap:
+        tail, pb, sb = w[ib + 2:], w[ib + 1], s[ib + 1]
+    elif np.linalg.norm(pb - w[ib]) <= snap:
+        pb, sb = w[ib], s[ib]
+    if sb - sa - float(np.linalg.norm(pb - pa)) < min_gain:
+        return None
+    return head, pa, tail, pb
+
+
 def random_shortcut(waypoints: np.ndarray, edge: EdgeFn, checks: int, rng: np.random.Generator, *,
                     range_ratio: float = 0.5, min_gain: float = 1e-2, snap: float = 1e-3,
                     stop: Callable[[], bool] | None = None) -> tuple[np.ndarray, int]:
@@ -224,22 +248,10 @@ def random_shortcut(waypoints: np.ndarray, edge: EdgeFn, checks: int, rng: np.ra
         a = float(_uniform(u[nxt - first, 0], 0.0, total))
         b = min(max(a + float(_uniform(u[nxt - first, 1], -range_ratio, range_ratio)) * total, 0.0), total)
         a, b = min(a, b), max(a, b)
-        ia, pa = _point_at(w, s, a)
-        ib, pb = _point_at(w, s, b)
-        if ia == ib:
+        cut = shortcut_ends(w, s, a, b, snap, min_gain)
+        if cut is None:
             continue
-        head, sa = w[:ia + 1], a  # the path kept before pa (pa snapped to a vertex is that vertex)
-        if np.linalg.norm(pa - w[ia]) <= snap:
-            head, pa, sa = w[:ia], w[ia], s[ia]
-        elif np.linalg.norm(pa - w[ia + 1]) <= snap:
-            pa, sa = w[ia + 1], s[ia + 1]
-        tail, sb = w[ib + 1:], b  # the path kept after pb
-        if np.linalg.norm(pb - w[ib + 1]) <= snap:
-            tail, pb, sb = w[ib + 2:], w[ib + 1], s[ib + 1]
-        elif np.linalg.norm(pb - w[ib]) <= snap:
-            pb, sb = w[ib], s[ib]
-        if sb - sa - float(np.linalg.norm(pb - pa)) < min_gain:
-            continue
+        head, pa, tail, pb = cut
         spent += 1
         if edge(pa, pb):  # the very edge checked joins the path; the draws after it are screened anew
             w = np.vstack([head, pa, pb, tail])
