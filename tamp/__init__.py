@@ -1,8 +1,9 @@
 """Task-and-motion planning with a pluggable (learned) goal sampler, over domains (tamp.domains):
 a UR5 stacking blocks (the default) and a mobile base navigating a yard.
 
-Public entry points: `load_problem`, `World`, `solve`, `WorldState`, `Observation`. Nothing here
-imports torch (the learned sampler lives in the `learned` package).
+Public entry points: `load_problem`, `World`, `WorldState`, `Observation`; the library call that plans is
+`tamp.solver.solve` (`tamp.solve` is the command-line module, `python -m tamp.solve`). Nothing here imports torch
+(the learned sampler lives in the `learned` package).
 """
 from typing import Any
 
@@ -18,13 +19,4 @@ def World(problem: Any, render: bool = True) -> Any:
     return domain_of(problem).make_world(problem, render=render)
 
 
-def __getattr__(name: str):
-    # `solve` (tamp.solver.solve) is imported lazily: importing tamp stays cheap. Once the submodule tamp.solve
-    # (the CLI) is imported, `tamp.solve` is that module: import the function from tamp.solver
-    if name == "solve":
-        from .solver import solve
-
-        return solve
-    raise AttributeError(f"module 'tamp' has no attribute {name!r}")
-
-__all__ = ["load_problem", "ProblemError", "World", "solve", "WorldState", "Observation"]
+__all__ = ["load_problem", "ProblemError", "World", "WorldState", "Observation"]
