@@ -10,7 +10,7 @@ import time
 
 import numpy as np
 
-from tamp import World, load_problem
+from tamp import load_problem, make_world
 from tamp.domains.stack.samplers import top_down
 
 
@@ -34,7 +34,7 @@ def main() -> None:
     for seed in range(args.seeds):
         problem = load_problem(args.problem, seed=seed)
         t = time.perf_counter()
-        world = World(problem)
+        world = make_world(problem)
         build.append(time.perf_counter() - t)
         state = world.initial_state()
         qs = rng.uniform(-np.pi, np.pi, size=(args.n, 6))

@@ -22,3 +22,10 @@ def test_the_library_solve_lives_in_tamp_solver():
 
     assert isinstance(tamp.solve, types.ModuleType) and callable(tamp.solver.solve)
     assert "solve" not in tamp.__all__
+
+
+def test_the_world_of_a_problem_is_make_world_not_a_class_lookalike():
+    import tamp
+
+    assert callable(tamp.make_world) and "make_world" in tamp.__all__
+    assert not hasattr(tamp, "World") and "World" not in tamp.__all__

@@ -8,7 +8,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from tamp import World
+from tamp import make_world
 from tamp.problem import load_problem
 from tamp.search import SearchConfig
 from tamp.solver import sampler_for_problem, solve
@@ -394,7 +394,7 @@ def test_the_learned_sampler_proposes_nothing_for_an_option_it_was_never_trained
 
     problem = load_problem("explicit_scene")
     sampler = sampler_for_problem("learned", problem)
-    world = World(problem)
+    world = make_world(problem)
     obs = world.observe(world.initial_state())
     table, blue = Action("place", "red", "table"), Action("place", "red", "blue")
     assert not sampler.can_propose(table) and sampler.can_propose(blue)

@@ -91,7 +91,7 @@ def test_a_blocks_world_of_eight_objects_is_a_big_grounding_at_the_shipped_thres
     """The threshold itself, not a test's setting: the shipped four-table world with four more cubes (eight
     objects, as drake-tamp's smaller sets) grounds past it, so its skeletons come from weighted A*; the default
     scene of four blocks on one table stays below it (the optimal search)."""
-    from tamp import World
+    from tamp import make_world
     from tamp.domains.stack.contact import symbolic_state
     from tamp.pddl import planner as skeleton_planner
     from tamp.problem import load_problem
@@ -103,7 +103,7 @@ def test_a_blocks_world_of_eight_objects_is_a_big_grounding_at_the_shipped_thres
                                    ("table_py", 0.1, 0.5)]))
     (tmp_path / "big.yaml").write_text(text.replace("goal:", extra + "goal:", 1))
     blocks = load_problem(tmp_path / "big.yaml")
-    big, world = pddl_model(blocks), World(blocks, render=False)
+    big, world = pddl_model(blocks), make_world(blocks, render=False)
     facts = big.facts(symbolic_state(world, world.initial_state()))
     assert len(SkeletonPlanner(big, facts, engine="fast-downward").atoms) > skeleton_planner.SMALL_GROUNDING
     small = pddl_model(make_problem())

@@ -1,12 +1,12 @@
 """World.colliding_pairs: what a collision check found, named as a user reads it."""
 import numpy as np
 
-from tamp import World, load_problem
+from tamp import load_problem, make_world
 
 
 def test_the_colliding_pairs_of_a_configuration_name_the_robot_body_and_what_it_touches():
     problem = load_problem("explicit_scene")
-    world = World(problem)
+    world = make_world(problem)
     state = world.initial_state()
     assert world.colliding_pairs(state.q, state) == [] and world.collision_free(state.q, state)
     X = world.fk(state.q)
@@ -20,7 +20,7 @@ def test_the_colliding_pairs_of_a_configuration_name_the_robot_body_and_what_it_
 def test_a_held_block_in_collision_is_named_as_held():
     """The held block rides on the tool: inside the table it is reported as 'held red' against the table."""
     problem = load_problem("explicit_scene")
-    world = World(problem)
+    world = make_world(problem)
     state = world.initial_state()
     grasp = np.eye(4)  # the block's centre at the tool point
     held = state.__class__(q=state.q, gripper=0.05, object_poses=state.object_poses, held="red", grasp=grasp)
