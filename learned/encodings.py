@@ -8,6 +8,8 @@ from typing import Any, Callable
 
 import numpy as np
 
+from tamp.state import gripper_opening
+
 CACHED_ENCODINGS = 64  # encodings kept (a search revisits a node's observation while it expands the node)
 
 
@@ -34,7 +36,7 @@ class EncodingCache:
         if obs.image is None:
             raise ValueError("LearnedGoalSampler needs obs.image")
         prev = getattr(obs, "prev_label", None) or "none"
-        key = (obs.image.tobytes(), tuple(np.round(obs.ee_pose, 6)), round(float(obs.gripper), 6), prev)
+        key = (obs.image.tobytes(), tuple(np.round(obs.ee_pose, 6)), round(gripper_opening(obs.gripper), 6), prev)
         enc = self.by_content.get(key)
         if enc is None:
             enc = encode(obs)

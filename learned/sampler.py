@@ -28,7 +28,7 @@ import numpy as np
 from tamp.errors import UserError
 from tamp.registry import DEFAULT_DOMAIN, domain_of, get_domain
 from tamp.protocol import GoalProposal
-from tamp.state import Observation
+from tamp.state import Observation, gripper_opening
 from tamp.types import CameraSpec
 
 from . import prior_value, shipped
@@ -276,7 +276,7 @@ class LearnedGoalSampler:
         self._require_problem()
         goal = {} if self._goal_code is None else {"goal": self._goal_code}
         prev = getattr(obs, "prev_label", None) or "none"
-        return runtime.encode(obs.image, self.encode_ee(obs.ee_pose), obs.gripper / self.gripper_max,
+        return runtime.encode(obs.image, self.encode_ee(obs.ee_pose), gripper_opening(obs.gripper) / self.gripper_max,
                               self._label_index(prev), **goal)
 
     # -- the network on one observation --------------------------------------------------------

@@ -88,12 +88,19 @@ class WorldState:
 ROOT_LABEL = "none"  # the previous label at the start of a task (every domain's label vocabulary begins with it)
 
 
+
+def gripper_opening(gripper: float | None) -> float:
+    """A gripper's opening as a number (m): a robot without a gripper (None) reads as closed, 0.0 (what a learned
+    model's input and a dataset's column hold for it)."""
+    return 0.0 if gripper is None else float(gripper)
+
+
 @dataclass(frozen=True, eq=False)
 class Observation:
     """What a learned sampler sees: a camera image and the robot's own state, no object poses."""
 
     image: np.ndarray  # uint8 (H, W, 3)
     ee_pose: np.ndarray  # (6,) TCP xyz (m) + roll, pitch, yaw (rad): the arm-agnostic input of a learned model
-    gripper: float  # opening (m)
+    gripper: float | None  # opening (m); None: a robot without a gripper (read as closed: `gripper_opening`)
     q: np.ndarray  # (dof,) joint angles (rad), one per joint of the robot description
     prev_label: str = ROOT_LABEL  # the sub-action label that led here (ROOT_LABEL at the start)

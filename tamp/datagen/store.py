@@ -36,6 +36,7 @@ import h5py
 import numpy as np
 
 from ..fileio import write_bytes_atomic, write_text_atomic
+from ..state import gripper_opening
 from .records import Trial
 
 FORMAT = "tamp-demonstrations"
@@ -125,14 +126,14 @@ def write_shard(path: Path, index: int, trials: list[Trial], vocab: tuple[str, .
         img = np.stack([o.image for _, o, _ in obs_rows]) if M else np.zeros((0, 64, 64, 3), np.uint8)
         g.create_dataset("image", data=img, chunks=(min(max(M, 1), 64),) + img.shape[1:], **COMPRESSION)
         g.create_dataset("ee_pose", data=np.array([o.ee_pose for _, o, _ in obs_rows], np.float32).reshape(M, 6))
-        g.create_dataset("gripper", data=np.array([o.gripper for _, o, _ in obs_rows], np.float32))
+        g.create_dataset("gripper", data=np.array([gripper_opening(o.gripper) for _, o, _ in obs_rows], np.float32))
         arm_dof = len(obs_rows[0][1].q) if M else 0  # the observed arm's joint count (6 for the UR5, 7 for the Panda)
         g.create_dataset("q", data=np.array([o.q for _, o, _ in obs_rows], np.float32).reshape(M, arm_dof))
         g.create_dataset("trial", data=np.array([r[0] for r in obs_rows], np.int32))
         s = f.create_group("state")
         dof = len(obs_rows[0][2].q) if M else 0  # the robot configuration's length (any robot)
         s.create_dataset("q", data=np.array([st.q for _, _, st in obs_rows], np.float64).reshape(M, dof))
-        s.create_dataset("gripper", data=np.array([0.0 if st.gripper is None else st.gripper  # 0: no gripper
+        s.create_dataset("gripper", data=np.array([gripper_opening(st.gripper)  # 0: no gripper
                                                    for _, _, st in obs_rows], np.float64))
         s.create_dataset("block_poses", data=np.array(  # WorldState.object_poses (the key predates the name)
             [[st.object_poses.get(b, ABSENT_POSE) for b in object_names] for _, _, st in obs_rows],

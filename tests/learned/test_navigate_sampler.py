@@ -67,6 +67,18 @@ def test_the_shipped_sampler_proposes_prior_and_value_from_the_image_and_pose(ob
     assert all(np.allclose(a.pose, b.pose, atol=1e-5) for a, b in zip(props, again))  # seeded, on either runtime
 
 
+def test_no_gripper_is_none_in_the_observation_and_the_model_reads_it_as_a_closed_one(obs, problem):
+    from dataclasses import replace
+
+    assert obs.gripper is None and NavWorld(problem).observe(NavWorld(problem).initial_state()).gripper is None
+    s = LearnedGoalSampler.load(domain="navigate", seed=0)
+    closed = replace(obs, gripper=0.0)  # what a navigation observation held before None
+    assert s.prior(obs) == s.prior(closed) and s.value(obs) == s.value(closed)
+    assert all(np.array_equal(a.pose, b.pose) for a, b in zip(s.propose(obs, Investigate("barrel"), k=4),
+                                                                LearnedGoalSampler.load(domain="navigate", seed=0)
+                                                                .propose(closed, Investigate("barrel"), k=4)))
+
+
 def test_an_untrained_model_plugs_into_the_shared_solve_and_its_proposals_are_verified(tmp_path, problem):
     """Mechanics: an untrained network's proposals reach the search and are checked against the
     standoff rule there, and none of them passes it (they are noise), so no plan within the budget."""

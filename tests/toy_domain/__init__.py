@@ -140,7 +140,7 @@ class ToyWorld:
         return img
 
     def observe(self, state: WorldState) -> Observation:
-        return Observation(image=self.render(state), ee_pose=pose6(state.q), gripper=0.0, q=pose6(state.q))
+        return Observation(image=self.render(state), ee_pose=pose6(state.q), gripper=None, q=pose6(state.q))
 
 
 # -- task model ------------------------------------------------------------------------------------
@@ -177,7 +177,7 @@ def legal_actions(s: ToySymbolic) -> list[Reach]:
 
 def sampler_observation(world: ToyWorld, state: WorldState, prev_label: str = "none",
                         image: bool = True) -> Observation:
-    return Observation(world.render(state) if image else None, pose6(state.q), 0.0, pose6(state.q),
+    return Observation(world.render(state) if image else None, pose6(state.q), None, pose6(state.q),
                        prev_label=prev_label)
 
 

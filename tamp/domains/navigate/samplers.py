@@ -79,5 +79,5 @@ class UniformNavSampler:
 def sampler_observation(world, state: WorldState, prev_label: str = "none", image: bool = True) -> Observation:
     """What a planner hands a sampler: the overhead image (skipped with image=False) and the robot's pose
     and previous label; nothing of the scene (baselines get it as `Truth`)."""
-    return Observation(world.render(state) if image else None, np.array(state.q), 0.0, np.array(state.q),
+    return Observation(world.render(state) if image else None, np.array(state.q), None, np.array(state.q),
                        prev_label=prev_label)

@@ -158,4 +158,4 @@ class NavWorld:
 
     def observe(self, state: WorldState) -> Observation:
         """What a learned sampler sees: the image and the robot's own pose (ee_pose = q; no gripper)."""
-        return Observation(image=self.render(state), ee_pose=np.array(state.q), gripper=0.0, q=np.array(state.q))
+        return Observation(image=self.render(state), ee_pose=np.array(state.q), gripper=None, q=np.array(state.q))
