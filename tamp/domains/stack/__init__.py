@@ -17,7 +17,7 @@ from .types import GRIPPER_OPEN  # the opening that encodes as 1 (gripper_max)
 from ...composite import CompositeSampler
 from ...heuristic import HeuristicScorer
 from ...registry import Domain, LearnedHooks, PromptHooks
-from . import contact, obstruction, options, prompts, refine, samplers, views
+from . import contact, facts, obstruction, options, prompts, refine, samplers, views
 from . import execute as _execute
 from .encoding import decode_pose, encode_pose, goal_variants, orientation_error_deg
 
@@ -123,7 +123,7 @@ DOMAIN = Domain(
     name="stack",
     parse_problem=_parse,
     make_world=_world,
-    symbolic_state=contact.symbolic_state,
+    symbolic_state=facts.symbolic_state,
     legal_actions=options.legal_actions,
     goal_reached=options.goal_reached,
     goal_progress=options.goal_progress,

@@ -8,6 +8,7 @@ from ...plan import ExecutionResult, Plan, PlanStep
 from ...geometry import pose_matrix
 from ...state import WorldState
 from . import contact as physics
+from . import facts
 from .options import carry_limit, goal_reached
 CLEARANCE = 0.03  # m: at the end the TCP must be this far above the top of every block under the open gripper
 GRIPPER_REACH_XY = 0.085 / 2 + 0.0175  # m (6 cm): how far from the TCP (in xy) the open gripper
@@ -164,9 +165,9 @@ def execute(world, state: WorldState, plan: Plan, *, time_limit_s: float | None 
             return ExecutionResult(False, reason, s, frames, t, n)
         if t > time_limit_s:
             return ExecutionResult(False, f"time out: {t:.1f} s > {time_limit_s:.0f} s", s, frames, t, n)
-    sym = physics.symbolic_state(world, s)
+    sym = facts.symbolic_state(world, s)
     if not goal_reached(sym, world.problem.goal):
-        why = physics.pose_goal_errors(world.problem, {b: world.block_pose(s, b) for b in world.problem.block_names})
+        why = facts.pose_goal_errors(world.problem, {b: world.block_pose(s, b) for b in world.problem.block_names})
         return ExecutionResult(False, "plan executed but the goal does not hold" + (f" ({why})" if why else ""), s,
                                frames, t, len(plan.steps))
     poses = {b: world.block_pose(s, b) for b in world.problem.block_names}

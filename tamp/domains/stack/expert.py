@@ -18,6 +18,7 @@ from ...datagen.records import Frame, Trial
 from ...protocol import Truth
 from ...state import Observation, WorldState
 from . import contact as physics
+from . import facts
 from ...heuristic import HeuristicScorer
 from .options import (Action, carry_limit, apply, goal_progress, goal_reached, goal_text, label_vocabulary,
                       legal_actions)
@@ -94,7 +95,7 @@ class Expert:
         prev = "none"
         try:
             for _ in range(self.cfg.max_options):
-                sym = physics.symbolic_state(world, state)
+                sym = facts.symbolic_state(world, state)
                 if goal_reached(sym, problem.goal):
                     trial.success = True
                     break

@@ -16,6 +16,7 @@ from ...plan import Refinement
 from ...protocol import GoalProposal
 from ...state import WorldState
 from . import contact
+from . import facts
 from .options import Action
 from .refine import PICK_ALIGN_FALLBACKS, PICK_ALIGN_UP, align_height, raised
 from .world import PARK_Z
@@ -57,7 +58,7 @@ def without(state: WorldState, names) -> WorldState:
 def candidates(world, state: WorldState, block: str) -> list[str]:
     """The movable objects that may stand in the way of picking `block`, nearest first: those within NEAR_M
     of it, not held, not the block, nor what it stands on."""
-    sym = contact.symbolic_state(world, state)
+    sym = facts.symbolic_state(world, state)
     supports, below = set(), sym.below(block)
     while below is not None:
         supports.add(below)
@@ -105,7 +106,7 @@ def out_of_reach_base(world, state: WorldState, action: Action,
         return ()
     if not all(ref.kind in REACH_KINDS for _, ref in failures):
         return ()
-    sym, base = contact.symbolic_state(world, state), action.target
+    sym, base = facts.symbolic_state(world, state), action.target
     while sym.below(base) is not None:
         base = sym.below(base)
     return (base,)

@@ -29,6 +29,7 @@ from ...plan import PlanStep, Refinement, SearchStats
 from ...protocol import GoalProposal
 from ...state import WorldState
 from . import contact as physics
+from . import facts
 from .execute import HELD_OBSTACLE_GAP, carry_clear, clear_of_blocks, held_hits_obstacle, held_poses, is_transfer
 from .options import Action, carry_limit
 from .samplers import open_width
@@ -255,7 +256,7 @@ class OptionRefiner:
         return self._wrong_support(a, out.state)
 
     def _wrong_support(self, a: Action, released: WorldState) -> Refinement | None:
-        if physics.symbolic_state(self.world, released).rests_on(a.block) != a.target:
+        if facts.symbolic_state(self.world, released).rests_on(a.block) != a.target:
             return Refinement(False, f"{a}: {a.block} came to rest but not on {a.target}", kind="wrong_support",
                               stage=self._stage)
         return None

@@ -16,6 +16,7 @@ from ...protocol import GoalProposal, Truth
 from ...robot import DEFAULT_ARM, robot_description
 from ...state import Observation, WorldState
 from . import contact as physics
+from . import facts
 from .footprints import box_corners, footprint_gap
 from .options import Action
 from .types import GRIPPER_OPEN
@@ -39,7 +40,7 @@ def sampler_observation(world, state: WorldState, prev_label: str = "none", imag
 
 def truth_of(world, state: WorldState) -> Truth:
     """The `Truth` of a state in a stacking world (for the baselines that read the scene)."""
-    return Truth(state, physics.symbolic_state(world, state), world.problem)
+    return Truth(state, facts.symbolic_state(world, state), world.problem)
 
 
 def top_down(position, yaw: float) -> np.ndarray:

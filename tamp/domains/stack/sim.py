@@ -51,7 +51,8 @@ from pydrake.trajectories import PiecewisePolynomial
 from ...geometry import pose_matrix
 from ...simulation import PhysicsResult, contact_forces
 from ...state import WorldState
-from .contact import grasp_dz, symbolic_state
+from .contact import grasp_dz
+from .facts import symbolic_state
 from .sim_build import (CONTACT_LIMIT_N, FRAME_DT, GRASP_OFF_M, SETTLE_MIN_S, SETTLE_S, SETTLE_SPEED, SLIP_M, TIME_STEP,
                         Sim, bystanders, feedforward, step_holds, timeline)
 from .sim_checks import upright, verdict

@@ -7,7 +7,7 @@ import numpy as np
 
 from .execute import clear_of_blocks  # the arm ends clear of the blocks under it, as the kinematic check says
 from ...state import WorldState
-from .contact import pose_goal_errors, symbolic_state
+from .facts import pose_goal_errors, symbolic_state
 from .options import goal_reached
 
 from .sim_build import TOPPLE_DEG

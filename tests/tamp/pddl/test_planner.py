@@ -92,7 +92,7 @@ def test_a_blocks_world_of_eight_objects_is_a_big_grounding_at_the_shipped_thres
     objects, as drake-tamp's smaller sets) grounds past it, so its skeletons come from weighted A*; the default
     scene of four blocks on one table stays below it (the optimal search)."""
     from tamp import make_world
-    from tamp.domains.stack.contact import symbolic_state
+    from tamp.domains.stack.facts import symbolic_state
     from tamp.pddl import planner as skeleton_planner
     from tamp.problem import load_problem
     from tamp.resources import package_path

@@ -7,7 +7,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from tamp.domains.stack import contact, options
+from tamp.domains.stack import facts, options
 from tamp.domains.stack.problem import parse_stack
 from tamp.domains.stack.problem_write import scene_data
 from tamp.domains.stack.types import AT_POSE_TOL_M
@@ -116,7 +116,7 @@ def test_ten_movable_objects_load_and_plan_symbolically():
     assert len(p.blocks) == 10
     vocab = options.label_vocabulary(p.possible_blocks, p.surface_names)
     assert len(vocab) == 1 + 10 * 9 + 4 * 5 and len(set(vocab)) == len(vocab)
-    s = contact.symbolic_state(World(p, render=False), World(p, render=False).initial_state())
+    s = facts.symbolic_state(World(p, render=False), World(p, render=False).initial_state())
     model = pddl_model(p)
     skeleton = SkeletonPlanner(model, model.facts(s)).plan([])
     for step in skeleton:
@@ -130,7 +130,7 @@ def test_symbolic_model_of_surfaces_unstacking_and_at_pose():
     p = load_problem(EXAMPLE, 0)
     w = World(p, render=False)
     state = w.initial_state()
-    s = contact.symbolic_state(w, state)
+    s = facts.symbolic_state(w, state)
     assert s.on == {("green", "blue"), ("red", "green")} and s.on_surface == {("blue", "table_nx"),
                                                                              ("blocker0", "table_nx")}
     assert options.legal_actions(s) == [options.Action("pick", "red"), options.Action("pick", "blocker0")]
@@ -145,11 +145,11 @@ def test_symbolic_model_of_surfaces_unstacking_and_at_pose():
     q = parse_stack(data, "<w>", 0)
     wq = World(q, render=False)
     start = wq.initial_state()
-    assert options.goal_reached(contact.symbolic_state(wq, start), q.goal)
+    assert options.goal_reached(facts.symbolic_state(wq, start), q.goal)
     moved = dict(start.object_poses)
     moved["blocker0"] = np.array(moved["blocker0"])
     moved["blocker0"][0, 3] += 2 * AT_POSE_TOL_M
-    off = contact.symbolic_state(wq, type(start)(q=start.q, gripper=start.gripper, object_poses=moved))
+    off = facts.symbolic_state(wq, type(start)(q=start.q, gripper=start.gripper, object_poses=moved))
     assert not options.goal_reached(off, q.goal) and options.goal_progress(off, q.goal) == 0.0
     back = options.apply(options.apply(off, options.Action("pick", "blocker0")),
                          options.Action("place", "blocker0", "table_nx"))

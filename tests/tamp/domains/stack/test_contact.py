@@ -2,6 +2,7 @@
 import numpy as np
 
 from tamp.domains.stack import contact as physics
+from tamp.domains.stack import facts
 from tamp.domains.stack.samplers import top_down, yaw_of
 from tamp.domains.stack.world import World
 from tamp.geometry import pose_matrix
@@ -69,7 +70,7 @@ def test_release_on_target_top_makes_a_stack_and_off_edge_falls(stack_world):
             out = physics.release(w, s.with_q(q))
             assert out.ok == expect_d, (offset, direction, out.reason)
             if expect_d:
-                assert ("red", "yellow") in physics.symbolic_state(w, out.state).on
+                assert ("red", "yellow") in facts.symbolic_state(w, out.state).on
             else:
                 assert "centre of mass" in out.reason and "topples" in out.reason, out.reason
     high = arm_at(w, pose_matrix(T[:3, 3] + [0.0, 0.0, 0.15], yaw_of(T)) @ np.linalg.inv(s.grasp), s.q)
@@ -78,7 +79,7 @@ def test_release_on_target_top_makes_a_stack_and_off_edge_falls(stack_world):
 
 def test_symbolic_state_reads_stacks_from_geometry(stack_world):
     s = stack_world.initial_state()
-    assert physics.symbolic_state(stack_world, s).on == frozenset()
+    assert facts.symbolic_state(stack_world, s).on == frozenset()
 
 
 def test_a_release_that_tips_the_stack_under_it_is_refused(stack_world):
@@ -98,6 +99,6 @@ def test_a_release_that_tips_the_stack_under_it_is_refused(stack_world):
         out = physics.release(w, s.with_q(arm_at(w, X, s.q)))
         assert out.ok == ok, out.reason
         if ok:
-            assert ("red", "green") in physics.symbolic_state(w, out.state).on
+            assert ("red", "green") in facts.symbolic_state(w, out.state).on
         else:
             assert out.kind == "tower_offset" and "2 blocks above yellow" in out.reason, out.reason

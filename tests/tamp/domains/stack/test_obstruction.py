@@ -5,7 +5,7 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
-from tamp.domains.stack import contact, obstruction, samplers
+from tamp.domains.stack import facts, obstruction, samplers
 from tamp.domains.stack.options import Action
 from tamp.domains.stack.problem import parse_stack
 from tamp.plan import Refinement, SearchStats
@@ -34,7 +34,7 @@ def scene():
     s = w.initial_state()
     obs = samplers.sampler_observation(w, s, "none", image=False)
     proposals = samplers.GeometricGoalSampler(seed=0).propose(obs, PICK, 8,
-                                                              truth=Truth(s, contact.symbolic_state(w, s), problem))
+                                                              truth=Truth(s, facts.symbolic_state(w, s), problem))
     return w, s, proposals
 
 
@@ -55,7 +55,7 @@ def test_a_block_in_the_open_has_no_obstructor():
     w = get_domain("stack").make_world(problem, render=False)
     s = w.initial_state()
     obs = samplers.sampler_observation(w, s, "none", image=False)
-    p = samplers.GeometricGoalSampler(seed=0).propose(obs, PICK, 1, truth=Truth(s, contact.symbolic_state(w, s), problem))[0]
+    p = samplers.GeometricGoalSampler(seed=0).propose(obs, PICK, 1, truth=Truth(s, facts.symbolic_state(w, s), problem))[0]
     assert obstruction.approach_clear(w, s, "a", p.pose)
     assert obstruction.obstructors(w, s, PICK, [(p, Refinement(False, kind="goal_collision"))]) == ()
 

@@ -5,7 +5,7 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
-from tamp.domains.stack import contact, refine, samplers
+from tamp.domains.stack import facts, refine, samplers
 from tamp.domains.stack.options import Action
 from tamp.plan import SearchStats
 from tamp.problem import load_problem
@@ -25,7 +25,7 @@ def holding():
 
     def propose(state, action):
         obs = samplers.sampler_observation(w, state, "none", image=False)
-        truth = Truth(state, contact.symbolic_state(w, state), problem)
+        truth = Truth(state, facts.symbolic_state(w, state), problem)
         return sampler.propose(obs, action, 1, truth=truth)[0]
 
     refiner = domain.make_refiner(w, SearchStats(), 0)
