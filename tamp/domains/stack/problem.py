@@ -16,6 +16,7 @@ from pathlib import Path
 
 import numpy as np
 
+from ...robot import robot_description
 from ...schema import SPLITS
 from ...schema import (
     Where,
@@ -60,6 +61,7 @@ def parse_stack(data: dict, source: str, seed: int, split: str = "train") -> Pro
             root.at("surfaces").fail("a surface named 'table' and the 'table' key: give one of them")
     camera = get_field(data, "camera", root, parse_camera, CameraSpec())
     robot = parse_robot(data["robot"], root.at("robot"))
+    arm = (robot_description(robot.model), np.array(robot.base, float))  # what the reach checks solve IK for
     rng = np.random.default_rng(int(seed))
     has_table = declared is None or "table" in data
     blocks, pool = parse_blocks(data["blocks"], root.at("blocks"), table, rng, split, int(seed), supports, has_table)
@@ -72,7 +74,7 @@ def parse_stack(data: dict, source: str, seed: int, split: str = "train") -> Pro
         if surface_under(goal.position[:2], all_supports, goal.position[2] - h / 2) is None:
             where.fail(f"{goal.object!r} at ({', '.join(f'{v:g}' for v in goal.position)}) rests on no surface "
                        f"(its centre must be half its height, {h / 2:g} m, above a surface's top)")
-        check_pose_reach(goal, where)
+        check_pose_reach(goal, where, arm)
 
     goal = parse_goal(data["goal"], root.at("goal"), names, rng, int(seed), surfaces=[s.name for s in all_supports],
                       pose_of=pose_of)

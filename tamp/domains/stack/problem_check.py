@@ -12,16 +12,20 @@ from .problem_surfaces import rests_on
 from .types import BlockSpec, ObstacleSpec, TableSpec
 
 
-def check_pose_reach(goal, where) -> None:
-    """An `at_pose` goal the arm cannot put its block at (no top-down grasp there within the UR5's joint limits,
-    or none that can rise off the released block) fails here, before any search, as an out-of-reach block does."""
+def check_pose_reach(goal, where, arm) -> None:
+    """An `at_pose` goal the arm cannot put its block at (no top-down grasp there within its joint limits, or none
+    that can rise off the released block) fails here, before any search, as an out-of-reach block does. `arm`:
+    (robot description, X_world_base) of the problem's robot."""
     from .refine import place_rises  # the motion layer: only for files with at_pose goals
     from .samplers import reaches_from_above
 
     x, y, z = goal.position
-    distance = math.hypot(x, y)
-    if not REACH_M[0] <= distance <= REACH_M[1] or not reaches_from_above((x, y, z), goal.yaw, place_rises(), turns=4):
-        where.fail(f"{goal.object!r} at ({x:g}, {y:g}, {z:g}) is out of reach of the UR5 ({distance:.2f} m from the "
+    robot, X_world_base = arm
+    distance = math.hypot(x - X_world_base[0, 3], y - X_world_base[1, 3])
+    if not REACH_M[0] <= distance <= REACH_M[1] or not reaches_from_above((x, y, z), goal.yaw, place_rises(), turns=4,
+                                                                            arm=arm):
+        where.fail(f"{goal.object!r} at ({x:g}, {y:g}, {z:g}) is out of reach of the {robot.name} ({distance:.2f} m "
+                   f"from the "
                    f"base): no top-down place there within its joint limits that can rise "
                    f"{1000 * max(place_rises()):.0f} mm off the block (reachable {REACH_M[0]:.2f}-{REACH_M[1]:.2f} m "
                    "at the table's height, less higher up)")

@@ -91,3 +91,12 @@ def test_only_the_arm_layer_imports_an_arm_module():
              if not str(p.relative_to(ROOT)).startswith("tamp/arm/") and str(p.relative_to(ROOT)) != "tamp/robot.py"
              and pattern.search(p.read_text())]
     assert not found, found
+
+
+def test_an_at_pose_goal_out_of_reach_names_the_problems_arm(tmp_path):
+    path = tmp_path / "p.yaml"
+    text = scene("robot:\n  model: panda\n  base: [0.3, 0.0, 0.0, 0.0]\n")
+    path.write_text(text.replace("goal:\n  any_stack: 2\n",
+                                 "goal:\n  at_pose:\n    - {object: red, position: [-0.58, 0.55, 0.025], yaw: 0}\n"))
+    with pytest.raises(ProblemError, match=r"out of reach of the Panda \((0\.\d+|1\.\d+) m from the base\)"):
+        load_problem(path)
