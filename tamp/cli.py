@@ -10,7 +10,6 @@ import sys
 import tempfile
 import time
 import traceback
-from importlib.metadata import PackageNotFoundError, version
 from typing import Any, Callable
 
 from .errors import ParameterError, UserError  # the errors run_main reports
@@ -70,6 +69,8 @@ def internal_error_line(err: BaseException) -> str:
 
 def package_version() -> str:
     """The installed tamp-imagine's version (importlib.metadata), or "unknown" in a checkout not installed."""
+    from importlib.metadata import PackageNotFoundError, version
+
     try:
         return version(DISTRIBUTION)
     except PackageNotFoundError:
@@ -80,8 +81,21 @@ def command_parser(module_prog: str, **kwargs: Any) -> argparse.ArgumentParser:
     """An ArgumentParser whose usage names the command as the user ran it (the console script's name, else
     `module_prog`, e.g. "python -m tamp.solve"), with --version."""
     ap = argparse.ArgumentParser(prog=_prog or module_prog, **kwargs)
-    ap.add_argument("--version", action="version", version=f"%(prog)s {package_version()} ({DISTRIBUTION})")
+    ap.add_argument("--version", action=VersionAction)
     return ap
+
+
+class VersionAction(argparse.Action):
+    """--version as argparse's own prints it ("PROG VERSION (tamp-imagine)" on stdout, exit 0), the version looked
+    up only when it is asked for: importlib.metadata cost every command 30 ms of its start."""
+
+    def __init__(self, option_strings: list[str], dest: str = argparse.SUPPRESS, default: Any = argparse.SUPPRESS,
+                 help: str = "show program's version number and exit") -> None:
+        super().__init__(option_strings=option_strings, dest=dest, default=default, nargs=0, help=help)
+
+    def __call__(self, parser: argparse.ArgumentParser, namespace: Any, values: Any, option_string: Any = None) -> None:
+        print(f"{parser.prog} {package_version()} ({DISTRIBUTION})")
+        parser.exit()
 
 
 def console_script(module: str) -> Callable[[], None]:

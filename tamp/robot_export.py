@@ -5,12 +5,13 @@ it with ur_rtde or a ROS 2 joint-trajectory controller."""
 from __future__ import annotations
 
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from .errors import UserError
 from .fileio import write_text_atomic
-from .arm.joint_trajectory import JointLimits, LimitCheck, RobotTrajectory, check_limits, from_plan
-from .trajectory_files import to_csv, to_yaml
+
+if TYPE_CHECKING:  # the trajectory and its files are imported only when a plan is exported (tamp.arm: Drake)
+    from .arm.joint_trajectory import JointLimits, LimitCheck, RobotTrajectory
 
 SUFFIXES = {".yaml": "yaml", ".yml": "yaml", ".csv": "csv"}
 FLAG = "--trajectory-out"
@@ -41,12 +42,17 @@ def check_world(world: Any) -> JointLimits:
         domain = getattr(getattr(world, "problem", None), "domain", "this")
         raise UserError(f"{FLAG}: the {domain!r} domain's robot is not an arm with a robot description; only an "
                         "arm's plans export as joint trajectories")
+    from .arm.joint_trajectory import JointLimits
+
     return JointLimits.of(robot)
 
 
 def write(path: Path, plan: Any, limits: JointLimits) -> tuple[list[Path], LimitCheck, RobotTrajectory]:
     """Check the plan's trajectory against the limits and, when it is within them, write it (atomically);
     returns (files written, the check, the trajectory). Nothing is written over a limit."""
+    from .arm.joint_trajectory import check_limits, from_plan
+    from .trajectory_files import to_csv, to_yaml
+
     traj = from_plan(plan, limits.names)
     check = check_limits(traj, limits)
     written = []

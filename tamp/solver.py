@@ -16,7 +16,6 @@ from .diagnosis import Diagnosis, RecordingRefiner
 from .registry import DEFAULT_DOMAIN, domain_of, get_domain
 from .fileio import write_text_atomic
 from .plan import SearchStats, SolveResult
-from .geometry import ee_pose_vector
 from .protocol import GoalSampler
 from .search import SEARCHES, SearchConfig, check_search
 
@@ -201,6 +200,8 @@ def learned_advice(sampler: GoalSampler, problem: Any, diagnosis: Diagnosis) -> 
 
 
 def _poses_json(poses: dict) -> dict:
+    from .geometry import ee_pose_vector  # Drake's rotations: imported with the world, not with this module
+
     out = {}
     for n, X in poses.items():
         v = ee_pose_vector(np.asarray(X))
@@ -246,6 +247,8 @@ def verify_plan(problem: Any, world, state, plan, verify: str = DEFAULT_VERIFY) 
 
 def result_json(result: SolveResult) -> dict:
     """The plan JSON documented in the README (problem, seed, sampler, success, plan steps, stats)."""
+    from .geometry import ee_pose_vector
+
     plan = []
     for step in result.plan.steps if result.plan else ():
         v = ee_pose_vector(step.goal)

@@ -18,8 +18,22 @@ from .core import (
     StartInCollision,
     path_length,
 )
-from .ompl_planner import PLANNERS, PlannerOptions, plan_joint_path, seed_planning
 from .trajectory import Trajectory
+
+# OMPL's names, imported on first use (`from tamp.motion import plan_joint_path` or `motion.seed_planning(...)`):
+# a module that only names a failure or a budget (tamp.search, tamp.plan) loads no OMPL with it.
+_OMPL_NAMES = ("PLANNERS", "PlannerOptions", "plan_joint_path", "seed_planning")
+
+
+def __getattr__(name: str):
+    if name in _OMPL_NAMES:
+        from . import ompl_planner
+
+        value = getattr(ompl_planner, name)
+        globals()[name] = value
+        return value
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+
 
 __all__ = [
     "plan_joint_path", "PlannerOptions", "seed_planning", "PLANNERS", "JointPath", "path_length", "Trajectory",

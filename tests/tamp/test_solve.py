@@ -170,6 +170,19 @@ def test_tamp_never_imports_torch():
     assert r.returncode == 0 and r.stdout.strip() == "False", r.stderr
 
 
+# What `import tamp.solve` (the command before it reads its arguments) must not load: each comes with the code path
+# that uses it (the learned sampler's training, the imagined-goal grid, --search pddl and the ConfigSpace and
+# scipy.stats that unified-planning imports, --trajectory-out's export, the world's Drake and the planner's OMPL).
+NOT_AT_IMPORT = ("torch", "matplotlib", "unified_planning", "ConfigSpace", "scipy", "tamp.arm.joint_trajectory",
+                 "tamp.trajectory_files", "pydrake", "ompl", "importlib.metadata")
+
+
+def test_importing_the_command_loads_no_package_of_a_path_it_has_not_taken():
+    code = f"import sys, tamp.solve; print(sorted(m for m in {NOT_AT_IMPORT!r} if m in sys.modules))"
+    r = subprocess.run([sys.executable, "-c", code], cwd=ROOT, capture_output=True, text=True, timeout=120)
+    assert r.returncode == 0 and r.stdout.strip() == "[]", r.stdout + r.stderr
+
+
 def test_the_wall_clock_cap_only_stops_a_search_and_says_so():
     problem = load_problem(ROOT / "problems/stack_obstacle.yaml", seed=0)
     r = solve(problem, "geometric", seed=0, plan_time_limit_s=1e-9)
