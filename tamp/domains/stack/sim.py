@@ -43,6 +43,7 @@ from dataclasses import dataclass, field, replace
 from types import SimpleNamespace
 
 import numpy as np
+from pydrake.geometry import CollisionFilterDeclaration, GeometrySet
 from pydrake.math import RigidTransform
 from pydrake.systems.analysis import Simulator
 from pydrake.systems.primitives import TrajectorySource
@@ -53,6 +54,7 @@ from ...simulation import PhysicsResult, contact_forces
 from ...state import WorldState
 from .contact import grasp_dz
 from .facts import symbolic_state
+from .sim_quiet import TOUCHING_SUBACTIONS, lockable
 from .sim_build import (CONTACT_LIMIT_N, FRAME_DT, GRASP_OFF_M, SETTLE_MIN_S, SETTLE_S, SETTLE_SPEED, SLIP_M, TIME_STEP,
                         Sim, bystanders, feedforward, step_holds, timeline)
 from .sim_checks import upright, verdict
@@ -63,8 +65,8 @@ class _Run:
     (contacts, slip, the grasp check); `simulate` and `simulate_option` both drive one."""
 
     def __init__(self, problem, plan, start_state: WorldState | None, time_step: float, settle_s: float,
-                 record: bool, weld_bystanders: bool = True) -> None:
-        self.problem, self.plan, self.record = problem, plan, record
+                 record: bool, weld_bystanders: bool = True, fast: bool = False) -> None:
+        self.problem, self.plan, self.record, self.fast = problem, plan, record, fast
         start_q = np.asarray(start_state.q if start_state is not None else problem.start_q, float)
         start_gripper = float(start_state.gripper if start_state is not None else problem.start_gripper)
         self.start_poses = ({n: np.asarray(P) for n, P in start_state.object_poses.items()} if start_state is not None
@@ -126,6 +128,12 @@ class _Run:
         self.time_step = time_step
         self.next_frame = 0.0
         self.checks = 0  # monitor checks run (one per simulator step)
+        self.reruns = 0  # steps of the plan run again with every block free (a locked block was touched)
+        self.locked_steps = 0  # simulator steps run with at least one block locked
+        self._joints = {n: self._floating_joint(b) for n, b in sim.blocks.items() if n not in sim.frozen}
+        self._static = ({i for i in sim.support_names} | set(sim.obstacle_names)
+                        | {sim.blocks[n].index() for n in sim.frozen} | {plant.world_body().index()})
+        self._static_geometries = [g for i in self._static for g in plant.GetCollisionGeometriesForBody(plant.get_body(i))]
         self.still_moving: tuple[str, float] | None = None  # (block, speed m/s) when the settle ran out
 
     def read(self):
@@ -148,12 +156,17 @@ class _Run:
         q, g = self.joint_state()
         return WorldState(q=q, gripper=g, object_poses=poses)
 
-    def contacts(self, held: str | None, busy: set, held_may_touch: frozenset = frozenset()):
+    def contact_pairs(self) -> list[tuple]:
+        """(BodyIndex, BodyIndex, |force| N) of every contact now."""
+        return contact_forces(self.sim.plant, self.sim.scene_graph, self.pctx, self.sim.geometry_bodies)
+
+    def contacts(self, held: str | None, busy: set, held_may_touch: frozenset = frozenset(), pairs=None):
         """Largest force of an arm / held-block contact that is not allowed: (force, what, other). The arm
-        may touch the blocks in `busy`; the held block only what `held_may_touch` names ("table" or blocks)."""
-        sim, plant, pctx = self.sim, self.sim.plant, self.pctx
+        may touch the blocks in `busy`; the held block only what `held_may_touch` names ("table" or blocks).
+        `pairs`: the contacts now, when the caller has them (`contact_pairs`)."""
+        sim = self.sim
         worst = (0.0, "", "")
-        pairs = contact_forces(plant, sim.scene_graph, pctx, sim.geometry_bodies)
+        pairs = self.contact_pairs() if pairs is None else pairs
         held_body = sim.blocks[held].index() if held else None
         obstacles, blocks = sim.obstacle_names, sim.block_names
         for a, b, f in pairs:
@@ -202,7 +215,9 @@ class _Run:
         return (np.floor(self.t / self.time_step + 1e-6) + 1) * self.time_step
 
     def run_steps(self) -> str:
-        """Run every step, checking contact and slip after every simulator step; the first failure's reason, or ""."""
+        """Run every step, checking contact and slip after every simulator step; the first failure's reason, or "".
+        With `fast`, each step first locks the blocks `sim_quiet.lockable` names; a step in which one of them is
+        touched is run again from its start with every block free."""
         reason = ""
         action, works_on = None, frozenset()
         for (a, b, step) in self.windows:
@@ -213,23 +228,18 @@ class _Run:
                 action = step.action
                 other = action.target if action.target is not None else self.pick_source(action.block)
                 works_on = frozenset({action.block, other})
-            while self.t < b - 1e-9:
-                self.t = min(self._next_tick(), b)
-                self.advance(step.label)
-                self.checks += 1
-                f, what, other = self.contacts(held, busy, works_on)
-                self.max_contact = max(self.max_contact, f)
-                if f > CONTACT_LIMIT_N:
-                    who = "arm" if what == "arm" else f"{what} (held)"
-                    reason = f"{who} touched {other} ({f:.0f} N) at t={self.t:.2f} s during {step.label}"
+            quiet = self.quiet_blocks((busy | works_on if sub in TOUCHING_SUBACTIONS else set()) | {held}) \
+                if self.fast else set()
+            while True:
+                saved = self._save() if quiet else None
+                filtered = self._lock(quiet)
+                reason = self._run_window(b, step, held, sub, busy, works_on, quiet)
+                self._unlock(quiet, filtered)
+                if reason is not _TOUCHED:
                     break
-                if held is not None and sub != "close_gripper" and held in self.held_rel:
-                    if np.linalg.norm(self.in_tool_frame(held)[:3, 3] - self.held_rel[held][:3, 3]) > SLIP_M:
-                        reason = f"block {held} slipped from the gripper at t={self.t:.1f} s during {step.label}"
-                        break
-                if self.record and self.t >= self.next_frame - 1e-9:
-                    self.frames.append((self.t, self.state_now(self.read()[1])))
-                    self.next_frame = self.t + FRAME_DT
+                self._restore(saved)
+                self.reruns += 1
+                quiet = set()
             if reason:
                 break
             if sub == "close_gripper" and held is not None:
@@ -245,6 +255,92 @@ class _Run:
                 self.placed[step.action.block] = step.action.target
         self.sim_t = self.t
         return reason
+
+    def _run_window(self, b: float, step, held, sub: str, busy: set, works_on: frozenset, quiet: set):
+        """Advance to the step's end `b`, checking after every simulator step; the failure's reason, "", or
+        _TOUCHED when a block of `quiet` (locked) was touched by anything that moves."""
+        quiet_bodies = {self.sim.blocks[n].index() for n in quiet}
+        while self.t < b - 1e-9:
+            self.t = min(self._next_tick(), b)
+            self.advance(step.label)
+            self.checks += 1
+            pairs = self.contact_pairs()
+            if quiet_bodies:
+                self.locked_steps += 1
+                for i, j, _ in pairs:
+                    if (i in quiet_bodies and j not in quiet_bodies | self._static) or \
+                            (j in quiet_bodies and i not in quiet_bodies | self._static):
+                        return _TOUCHED
+            f, what, other = self.contacts(held, busy, works_on, pairs)
+            self.max_contact = max(self.max_contact, f)
+            if f > CONTACT_LIMIT_N:
+                who = "arm" if what == "arm" else f"{what} (held)"
+                return f"{who} touched {other} ({f:.0f} N) at t={self.t:.2f} s during {step.label}"
+            if held is not None and sub != "close_gripper" and held in self.held_rel:
+                if np.linalg.norm(self.in_tool_frame(held)[:3, 3] - self.held_rel[held][:3, 3]) > SLIP_M:
+                    return f"block {held} slipped from the gripper at t={self.t:.1f} s during {step.label}"
+            if self.record and self.t >= self.next_frame - 1e-9:
+                self.frames.append((self.t, self.state_now(self.read()[1])))
+                self.next_frame = self.t + FRAME_DT
+        return ""
+
+    # ----- the fast path: blocks at rest locked through a step (sim_quiet) ---------------------------------
+    def _floating_joint(self, body):
+        plant = self.sim.plant
+        return next(plant.get_joint(j) for j in plant.GetJointIndices(body.model_instance())
+                    if plant.get_joint(j).child_body().index() == body.index())
+
+    def quiet_blocks(self, keep_free: set) -> set[str]:
+        """The free blocks that may be locked through the next step (`sim_quiet.lockable`)."""
+        sim, plant = self.sim, self.sim.plant
+        _, poses = self.read()
+        free = [n for n in sim.blocks if n not in sim.frozen]
+        speeds = {}
+        for n in free:
+            v = plant.EvalBodySpatialVelocityInWorld(self.pctx, sim.blocks[n])
+            speeds[n] = (float(np.linalg.norm(v.translational())), float(np.linalg.norm(v.rotational())))
+        names = {sim.blocks[n].index(): n for n in free}
+        touching: dict[str, set] = {}
+        for i, j, _ in self.contact_pairs():
+            for me, other in ((i, j), (j, i)):
+                if me in names and other not in self._static:
+                    touching.setdefault(names[me], set()).add(names.get(other, "arm"))
+        return lockable(self.problem, {n: poses[n] for n in free}, speeds, {k for k in keep_free if k},
+                        touching, {n: poses[n] for n in sim.frozen})
+
+    def _lock(self, quiet: set):
+        """Lock `quiet`'s floating joints and filter their contacts with each other and with fixed bodies."""
+        if not quiet:
+            return None
+        sim, plant = self.sim, self.sim.plant
+        for n in quiet:
+            self._joints[n].Lock(self.pctx)
+        geometries = [g for n in quiet for g in plant.GetCollisionGeometriesForBody(sim.blocks[n])]
+        manager = sim.scene_graph.collision_filter_manager(self._scene_context())
+        return manager.ApplyTransient(CollisionFilterDeclaration().ExcludeWithin(
+            GeometrySet(geometries + self._static_geometries)))
+
+    def _unlock(self, quiet: set, filtered) -> None:
+        for n in quiet:
+            self._joints[n].Unlock(self.pctx)
+        if filtered is not None:
+            manager = self.sim.scene_graph.collision_filter_manager(self._scene_context())
+            if manager.IsActive(filtered):
+                manager.RemoveDeclaration(filtered)
+
+    def _scene_context(self):
+        return self.sim.scene_graph.GetMyMutableContextFromRoot(self.simulator.get_mutable_context())
+
+    def _save(self):
+        """What a step's rerun restores: the simulator's state and the monitors' counters."""
+        return (self.simulator.get_context().Clone(), self.t, self.checks, self.max_contact, len(self.frames),
+                self.next_frame)
+
+    def _restore(self, saved) -> None:
+        ctx, self.t, self.checks, self.max_contact, n_frames, self.next_frame = saved
+        self.simulator.get_mutable_context().SetTimeStateAndParametersFrom(ctx)
+        del self.frames[n_frames:]
+        self.simulator.Initialize()
 
     def hold_still(self) -> None:
         """A protective stop: from now on the arm is commanded to stay where it is (the fingers keep
@@ -289,25 +385,31 @@ class _Run:
             self.frames.append((self.t, self.state_now(self.read()[1])))
 
 
+# whether simulate / simulate_option lock the blocks at rest through each step (sim_quiet): off by default until
+# benchmarks/physics_fast.py's corpus shows the same verdict on every plan (docs/physics.md)
+FAST = False
+_TOUCHED = object()  # _run_window's answer when a locked block was touched: the fast path's premise broke
+
+
 class SolverDiverged(RuntimeError):
     """Drake's SAP contact solver did not converge on a step: the run has no verdict at that time step."""
 
 
 def simulate(problem, plan, start_state: WorldState | None = None, *, time_step: float = TIME_STEP,
              settle_s: float = SETTLE_S, record: bool = True, weld_bystanders: bool = True,
-             retries: int = 1) -> PhysicsResult:
+             retries: int = 1, fast: bool = FAST) -> PhysicsResult:
     """Run `plan` from `start_state` (default: the problem's start) in Drake's simulator; see the module doc.
     `weld_bystanders=False` leaves every block free (benchmarks/sim_bystanders.py measures the difference).
     Where the contact solver fails to converge, the run is repeated at half the time step (`retries` times);
     if it still fails, the plan is not verified and the reason says where the solver failed."""
     wall0 = time.perf_counter()
-    run = _Run(problem, plan, start_state, time_step, settle_s, record, weld_bystanders)
+    run = _Run(problem, plan, start_state, time_step, settle_s, record, weld_bystanders, fast)
     try:
         reason = run.run_steps()
     except SolverDiverged as err:
         if retries > 0:
             finer = simulate(problem, plan, start_state, time_step=time_step / 2, settle_s=settle_s, record=record,
-                             weld_bystanders=weld_bystanders, retries=retries - 1)
+                             weld_bystanders=weld_bystanders, retries=retries - 1, fast=fast)
             return replace(finer, wall_s=time.perf_counter() - wall0)  # the failed run's time counts too
         reason, run.sim_t = f"{err}: the plan is not verified", run.t
     if not reason:
@@ -337,14 +439,14 @@ class OptionRun:
 
 
 def simulate_option(problem, plan, start_state: WorldState, *, time_step: float = TIME_STEP,
-                    settle_s: float = SETTLE_S, record: bool = True, retries: int = 1) -> OptionRun:
+                    settle_s: float = SETTLE_S, record: bool = True, retries: int = 1, fast: bool = FAST) -> OptionRun:
     """Run one option's steps (`plan`) from `start_state` (a held block included) and let the scene settle;
     a failed check stops the arm where it is (a protective stop). The state left is read off the simulation:
     the arm, the gripper, every block's pose, and the held block with its measured grasp. A run where the
     contact solver fails to converge is repeated at half the time step, as in `simulate`; if it fails again,
     the reason says so and the state is the one where it failed."""
     wall0 = time.perf_counter()
-    run = _Run(problem, plan, start_state, time_step, settle_s, record)
+    run = _Run(problem, plan, start_state, time_step, settle_s, record, fast=fast)
     try:
         reason = run.run_steps()
         if reason:
@@ -353,7 +455,7 @@ def simulate_option(problem, plan, start_state: WorldState, *, time_step: float 
     except SolverDiverged as err:
         if retries > 0:
             finer = simulate_option(problem, plan, start_state, time_step=time_step / 2, settle_s=settle_s,
-                                    record=record, retries=retries - 1)
+                                    record=record, retries=retries - 1, fast=fast)
             return replace(finer, wall_s=time.perf_counter() - wall0)
         reason, run.sim_t = f"{err}: the option's outcome is unknown", run.t
     X_tcp, poses = run.read()
