@@ -33,19 +33,20 @@ NUDGE_M = 0.02
 
 
 def base_jobs(ours: int, drake_tamp: str | None, per_set: int) -> list[dict]:
-    """The base plans to make: `ours` worlds spread over our families and the scene generator (held-out seeds),
-    then `per_set` problems of each drake-tamp test set, evenly spaced."""
-    jobs = []
+    """The base plans to make, alternating between the two kinds (so that a cut run has both): `ours` worlds
+    spread over our families and the scene generator (held-out seeds), and `per_set` problems of each
+    drake-tamp test set, evenly spaced."""
     kinds = (*OUR_FAMILIES, "user_scene")
-    for i in range(ours):
-        kind = kinds[i % len(kinds)]
-        jobs.append({"source": kind, "seed": 200000 + i // len(kinds)})
+    mine = [{"source": kinds[i % len(kinds)], "seed": 200000 + i // len(kinds)} for i in range(ours)]
+    theirs = []
     if drake_tamp:
-        from blocksworld import evenly_spaced, problem_sets  # noqa: E402  (a sibling script)
+        from blocksworld import evenly_spaced, interleave, problem_sets  # a sibling script
 
-        for name, files in problem_sets(drake_tamp).items():
-            for path in evenly_spaced(files, per_set):
-                jobs.append({"source": f"drake-tamp/{name}", "seed": 0, "file": str(path)})
+        sets = {name: evenly_spaced(files, per_set) for name, files in problem_sets(drake_tamp).items()}
+        theirs = [{"source": f"drake-tamp/{name}", "seed": 0, "file": str(path)} for name, path in interleave(sets)]
+    jobs = []
+    for i in range(max(len(mine), len(theirs))):
+        jobs += mine[i:i + 1] + theirs[i:i + 1]
     return jobs
 
 
