@@ -7,6 +7,7 @@ plus the two kinematics callables; no Drake.
 """
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Callable
@@ -39,7 +40,8 @@ class Gripper:
 @dataclass(frozen=True, eq=False)
 class RobotDescription:
     """One arm: its joints (names, position, velocity, acceleration and effort limits, jerk where published), its
-    model file with the base link and TCP frame, its gripper, the physics check's joint gains, and its kinematics.
+    model file with the base link and TCP frame, its gripper, the physics check's joint gains, its kinematics, and
+    where a problem's objects may stand around its base (its reach band and its base's keep-out).
 
     `forward(q, X_world_base)` is the TCP pose in the world for a base link at `X_world_base`;
     `inverse(X_world_tcp, X_world_base, q_near=None)` every distinct solution within the limits (each moved to its
@@ -63,6 +65,13 @@ class RobotDescription:
     gains: tuple[np.ndarray, np.ndarray] | None = None  # (kp, kd) per joint: the physics check's PD tracking
     home: np.ndarray | None = None  # a configuration clear of the work surface (the default start)
     ik_solutions: int = 8  # how many distinct IK solutions a pose has at most (the planner's goal count)
+    # Where a problem's objects may stand, measured from the base link's position: `reach` the band of horizontal
+    # distances from the base's vertical axis that the TCP works at top-down near the base's height (a block must
+    # lie in it), and the base's keep-out, a vertical cylinder of `base_radius` about that axis spanning `base_z`
+    # above the base link's frame (no object may overlap it). The defaults check nothing.
+    reach: tuple[float, float] = (0.0, math.inf)
+    base_radius: float = 0.0
+    base_z: tuple[float, float] = (0.0, 0.0)
 
     def __post_init__(self) -> None:
         n = len(self.joint_names)
@@ -80,6 +89,15 @@ class RobotDescription:
             object.__setattr__(self, "home", _frozen(self.home, n))
         if np.any(self.lower > self.upper):
             raise ValueError(f"{self.name}: a lower joint limit is above its upper one")
+        for name, least in (("reach", 0.0), ("base_z", -math.inf)):
+            lo, hi = (float(v) for v in getattr(self, name))
+            if not least <= lo <= hi:
+                raise ValueError(f"{self.name}: {name} ({lo:g}, {hi:g}) is not a range (low <= high"
+                                 f"{', both >= 0' if least == 0.0 else ''})")
+            object.__setattr__(self, name, (lo, hi))
+        object.__setattr__(self, "base_radius", float(self.base_radius))
+        if not self.base_radius >= 0.0:
+            raise ValueError(f"{self.name}: base_radius {self.base_radius:g} is below 0")
 
     @property
     def dof(self) -> int:

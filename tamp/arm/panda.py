@@ -29,6 +29,14 @@ PLAN_ACCELERATION = np.minimum(3.0, PUBLISHED_ACCELERATION)
 HOME = np.array([0.0, -np.pi / 4, 0.0, -3 * np.pi / 4, 0.0, np.pi / 2, np.pi / 4])  # Franka's ready pose
 
 GRIPPER_MAX = 0.08  # m: the Franka hand's full opening (two fingers of 4 cm stroke)
+# Where a problem's blocks may stand: out to 0.805 m from the base's axis, Franka's published reach of 855 mm less
+# the 50 mm the UR5's band keeps inside UR's published 850 mm (its closed-form IK reaches a top-down grasp at the
+# base's height out to 0.80 m), and from the UR5's inner 0.25 m (no minimum is published). The base's keep-out holds
+# panda_link0's collision mesh (tamp/models/panda/meshes/link0.obj: its farthest vertex 0.1546 m from the base's
+# axis, its height 0 to 0.140 m).
+REACH = (0.25, 0.805)
+BASE_RADIUS = 0.155
+BASE_Z = (0.0, 0.14)
 # flange (panda_link8) -> TCP (panda_hand_tcp): the hand turned -45 deg about z, the TCP 10.34 cm out along z
 X_FLANGE_TCP = np.array([[np.cos(-np.pi / 4), -np.sin(-np.pi / 4), 0.0, 0.0],
                          [np.sin(-np.pi / 4), np.cos(-np.pi / 4), 0.0, 0.0],
@@ -79,5 +87,5 @@ DESCRIPTION = RobotDescription(
     gripper=Gripper(max_opening=GRIPPER_MAX, finger_joints=("panda_finger_joint1", "panda_finger_joint2"),
                     finger_bodies=("panda_leftfinger", "panda_rightfinger"), finger_force=35.0),
     gains=((3000.0, 3000.0, 3000.0, 3000.0, 600.0, 600.0, 300.0), (150.0, 150.0, 150.0, 150.0, 20.0, 20.0, 10.0)),
-    home=HOME, ik_solutions=4 * (len(Q7_SWEEP) + 1),
+    home=HOME, ik_solutions=4 * (len(Q7_SWEEP) + 1), reach=REACH, base_radius=BASE_RADIUS, base_z=BASE_Z,
 )

@@ -122,6 +122,12 @@ def closest_ik(X_world_tcp: np.ndarray, q_near: np.ndarray, X_world_base: np.nda
 # limit is the one plans are time-parameterized with; effort is the URDF's (150 N m shoulder and elbow, 28 N m
 # wrists). The gains are the physics check's joint PD tracking (tamp/domains/stack/sim_build.py).
 MAX_ACCELERATION = 3.0  # rad/s^2, every joint
+# Where a problem's blocks may stand: 0.25-0.80 m from the base's axis (0.80 m is 50 mm inside UR's published reach
+# of 850 mm); the base link's keep-out is its collision cylinder in tamp/models/ur5_gripper.urdf (radius 0.075 m,
+# length 0.08 m, centred 0.045 m above the link frame).
+REACH = (0.25, 0.80)
+BASE_RADIUS = 0.075
+BASE_Z = (0.005, 0.085)
 DESCRIPTION = RobotDescription(
     name="UR5", joint_names=JOINT_NAMES, lower=JOINT_LOWER, upper=JOINT_UPPER,
     max_velocity=np.full(6, MAX_JOINT_SPEED), max_acceleration=np.full(6, MAX_ACCELERATION),
@@ -132,5 +138,5 @@ DESCRIPTION = RobotDescription(
                     finger_bodies=("left_finger", "right_finger"), finger_force=20.0),
     gains=((6000.0, 6000.0, 3000.0, 600.0, 600.0, 300.0), (300.0, 300.0, 150.0, 20.0, 20.0, 10.0)),
     home=(0.0, -np.pi / 2, 0.0, -np.pi / 2, 0.0, 0.0),  # upright: the TCP 1 m up, clear of a table and its stacks
-    ik_solutions=8,
+    ik_solutions=8, reach=REACH, base_radius=BASE_RADIUS, base_z=BASE_Z,
 )

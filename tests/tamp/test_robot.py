@@ -35,3 +35,13 @@ def test_within_limits_checks_the_length_and_every_joint():
     assert robot.within_limits([0.5, -1.5])
     assert not robot.within_limits([0.5, -2.5])
     assert not robot.within_limits([0.5, 0.5, 0.5])
+
+
+def test_where_objects_may_stand_defaults_to_no_check_and_a_bad_range_is_refused():
+    robot = _two_joints()
+    assert robot.reach == (0.0, float("inf")) and robot.base_radius == 0.0 and robot.base_z == (0.0, 0.0)
+    assert _two_joints(reach=[0.2, 0.9]).reach == (0.2, 0.9)
+    with pytest.raises(ValueError, match=r"reach \(0.9, 0.2\) is not a range"):
+        _two_joints(reach=(0.9, 0.2))
+    with pytest.raises(ValueError, match="base_radius -0.1 is below 0"):
+        _two_joints(base_radius=-0.1)

@@ -61,10 +61,12 @@ def parse_stack(data: dict, source: str, seed: int, split: str = "train") -> Pro
             root.at("surfaces").fail("a surface named 'table' and the 'table' key: give one of them")
     camera = get_field(data, "camera", root, parse_camera, CameraSpec())
     robot = parse_robot(data["robot"], root.at("robot"))
-    arm = (robot_description(robot.model), np.array(robot.base, float))  # what the reach checks solve IK for
+    # what the reach checks solve IK for, and whose reach band and base keep-out say where objects may stand
+    arm = (robot_description(robot.model), np.array(robot.base, float))
     rng = np.random.default_rng(int(seed))
     has_table = declared is None or "table" in data
-    blocks, pool = parse_blocks(data["blocks"], root.at("blocks"), table, rng, split, int(seed), supports, has_table)
+    blocks, pool = parse_blocks(data["blocks"], root.at("blocks"), table, rng, split, int(seed), supports, has_table,
+                                arm)
     names = [b.spec.name for b in blocks]
     all_supports = supports if supports is not None else [table_surface(table)]
     specs = {b.spec.name: b.spec for b in blocks}
@@ -79,8 +81,8 @@ def parse_stack(data: dict, source: str, seed: int, split: str = "train") -> Pro
     goal = parse_goal(data["goal"], root.at("goal"), names, rng, int(seed), surfaces=[s.name for s in all_supports],
                       pose_of=pose_of)
     obstacles = get_field(data, "obstacles", root, lambda v, w: parse_obstacles(v, w, table, rng, blocks, int(seed),
-                                                                             supports, has_table), [])
-    check_scene(blocks, obstacles, table, int(seed), supports)
+                                                                             supports, has_table, arm), [])
+    check_scene(blocks, obstacles, table, int(seed), supports, arm)
     surface_names = {s.name for s in all_supports}
     in_play = (supports is not None or any(bottom in surface_names for _, bottom in goal.on) or bool(goal.at_pose)
                or start_stacked([b.spec for b in blocks]))

@@ -1,13 +1,12 @@
 """Checking a stacking scene as a whole: on the table, clear of the base, within reach, no overlaps."""
 from __future__ import annotations
 
-import math
 from typing import NoReturn
 
 import numpy as np
 
 from .footprints import TOUCH_TOL, boxes_overlap, extents_overlap, footprint, footprint_distance, z_extent
-from .problem_parse import BASE_RADIUS_M, BASE_Z_M, REACH_M, Placed
+from .problem_parse import Placed, arm_or_default, base_distance, base_xy, metres
 from .problem_surfaces import rests_on
 from .types import BlockSpec, ObstacleSpec, TableSpec
 
@@ -20,14 +19,14 @@ def check_pose_reach(goal, where, arm) -> None:
     from .samplers import reaches_from_above
 
     x, y, z = goal.position
-    robot, X_world_base = arm
-    distance = math.hypot(x - X_world_base[0, 3], y - X_world_base[1, 3])
-    if not REACH_M[0] <= distance <= REACH_M[1] or not reaches_from_above((x, y, z), goal.yaw, place_rises(), turns=4,
-                                                                            arm=arm):
+    robot = arm[0]
+    near, far = robot.reach
+    distance = base_distance((x, y), arm)
+    if not near <= distance <= far or not reaches_from_above((x, y, z), goal.yaw, place_rises(), turns=4, arm=arm):
         where.fail(f"{goal.object!r} at ({x:g}, {y:g}, {z:g}) is out of reach of the {robot.name} ({distance:.2f} m "
                    f"from the "
                    f"base): no top-down place there within its joint limits that can rise "
-                   f"{1000 * max(place_rises()):.0f} mm off the block (reachable {REACH_M[0]:.2f}-{REACH_M[1]:.2f} m "
+                   f"{1000 * max(place_rises()):.0f} mm off the block (reachable {metres(near)}-{metres(far)} m "
                    "at the table's height, less higher up)")
 
 
@@ -36,10 +35,17 @@ def _kind(spec: BlockSpec | ObstacleSpec) -> str:
     return "block" if isinstance(spec, BlockSpec) else "obstacle"
 
 
-def check_scene(blocks: list[Placed], obstacles: list[Placed], table: TableSpec, seed: int, supports=None) -> None:
+def check_scene(blocks: list[Placed], obstacles: list[Placed], table: TableSpec, seed: int, supports=None,
+                arm=None) -> None:
     """Every object on the table and clear of the robot's base, every block within reach and clear
     of the others. Objects are compared in space: side by side, or one resting on another, is fine;
-    interpenetrating is not."""
+    interpenetrating is not. `arm`: (robot description, X_world_base) of the problem's robot (None: the default arm
+    at the origin), whose reach band and base keep-out are measured from its base."""
+    robot, X_world_base = arm = arm_or_default(arm)
+    base = base_xy(arm)
+    (near, far), radius = robot.reach, robot.base_radius
+    base_z = (X_world_base[2, 3] + robot.base_z[0], X_world_base[2, 3] + robot.base_z[1])
+    at = "the origin" if base == (0.0, 0.0) else f"({base[0]:g}, {base[1]:g})"
     half = np.array(table.size[:2]) / 2
     lo, hi = np.array(table.center_xy) - half, np.array(table.center_xy) + half
     shapes = {id(p): footprint(p.spec) for p in blocks + obstacles}
@@ -64,14 +70,14 @@ def check_scene(blocks: list[Placed], obstacles: list[Placed], table: TableSpec,
                  f"(x {lo[0]:g}..{hi[0]:g}, y {lo[1]:g}..{hi[1]:g})")
         if supports is None and z_extent(spec)[0] < table.top_z - TOUCH_TOL:
             fail(placed, f"{_kind(spec)} {spec.name!r} reaches below the table top (z = {table.top_z:g})")
-        if footprint_distance(spec) < BASE_RADIUS_M - TOUCH_TOL and extents_overlap(z_extent(spec), BASE_Z_M):
-            fail(placed, f"{_kind(spec)} {spec.name!r} overlaps the UR5 base (a cylinder of radius "
-                 f"{BASE_RADIUS_M:g} m at the origin, z {BASE_Z_M[0]:g}..{BASE_Z_M[1]:g})")
+        if footprint_distance(spec, base) < radius - TOUCH_TOL and extents_overlap(z_extent(spec), base_z):
+            fail(placed, f"{_kind(spec)} {spec.name!r} overlaps the {robot.name} base (a cylinder of radius "
+                 f"{radius:g} m at {at}, z {base_z[0]:g}..{base_z[1]:g})")
     for block in blocks:
-        distance = math.hypot(*block.spec.position[:2])
-        if not REACH_M[0] <= distance <= REACH_M[1]:
-            fail(block, f"block {block.spec.name!r} is out of reach of the UR5 ({distance:.2f} m from the base; "
-                 f"reachable {REACH_M[0]:.2f}-{REACH_M[1]:.2f} m)")
+        distance = base_distance(block.spec.position[:2], arm)
+        if not near <= distance <= far:
+            fail(block, f"block {block.spec.name!r} is out of reach of the {robot.name} ({distance:.2f} m from the "
+                 f"base; reachable {metres(near)}-{metres(far)} m)")
     for i, block in enumerate(blocks):
         for other in blocks[:i] + obstacles:
             if boxes_overlap(block.spec, other.spec, shapes[id(block)], shapes[id(other)]):

@@ -3,6 +3,7 @@ colours and counts."""
 from __future__ import annotations
 
 import functools
+import math
 from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import Any, NamedTuple
@@ -30,11 +31,6 @@ from ...types import RGBA
 from .types import BlockSpec, ObstacleSpec, TableSpec, Vec3
 
 
-REACH_M = (0.25, 0.80)  # horizontal distance from the UR5 base (at the origin) it can work at
-# The UR5's base link, welded at the origin: tamp/models/ur5_gripper.urdf, base_link's collision
-# cylinder (radius 0.075, length 0.08, centred 0.045 above the link frame).
-BASE_RADIUS_M = 0.075
-BASE_Z_M = (0.005, 0.085)
 MAX_BLOCKS = 100  # blocks in a problem (the shipped ones have 3 or 4); every pair is checked
 MAX_OBSTACLES = 100
 DEFAULT_BLOCK_SIZE = 0.05
@@ -160,6 +156,29 @@ def _register_urdf(key, path, base_link, tcp_frame, finger_joints, finger_bodies
 
     register_robot(key, description_from_urdf(path, base_link=base_link, tcp_frame=tcp_frame,
                                               finger_joints=finger_joints, finger_bodies=finger_bodies, home=home))
+
+
+def arm_or_default(arm: tuple | None = None) -> tuple:
+    """(robot description, X_world_base) of a problem's arm, as parse_stack reads it from the robot section; None:
+    the default arm at the origin. Its description's reach band and base keep-out say where objects may stand."""
+    return arm if arm is not None else (robot_description(DEFAULT_ARM), np.eye(4))
+
+
+def base_xy(arm: tuple) -> tuple[float, float]:
+    """The (x, y) of an arm's base in the world: its reach and its base's keep-out are measured from there."""
+    X_world_base = arm[1]
+    return float(X_world_base[0, 3]), float(X_world_base[1, 3])
+
+
+def base_distance(xy, arm: tuple) -> float:
+    """The horizontal distance of the point `xy` from the arm's base (its vertical axis)."""
+    bx, by = base_xy(arm)
+    return math.hypot(xy[0] - bx, xy[1] - by)
+
+
+def metres(value: float) -> str:
+    """A reach bound for a message: two decimals (0.80), three where it has them (0.805)."""
+    return f"{value:.2f}" if round(value, 2) == value else f"{value:.3f}"
 
 
 def parse_spread(data: dict[str, Any], where: Where) -> Spread:

@@ -25,9 +25,9 @@ from ...schema import (
 )
 from .footprints import TOUCH_TOL, footprint, footprint_distance, footprint_gap
 from ...types import RGBA
-from .problem_parse import (AREA_KEYS, BASE_RADIUS_M, BLOCK_AREA_KEYS, BLOCK_SPOT_KEYS, DEFAULT_BLOCK_SIZE,
+from .problem_parse import (AREA_KEYS, BLOCK_AREA_KEYS, BLOCK_SPOT_KEYS, DEFAULT_BLOCK_SIZE,
                             MAX_OBSTACLES, MAX_TRIES, OBSTACLE_DIST_KEYS,
-                            OBSTACLE_KEYS, OBSTACLE_SET_KEYS, REACH_M, Placed, Spread, at_most,
+                            OBSTACLE_KEYS, OBSTACLE_SET_KEYS, Placed, Spread, arm_or_default, at_most, base_xy,
                             parse_block_colors, parse_position, parse_spread)
 from .types import BlockSpec, ObstacleSpec, TableSpec
 from .problem_surfaces import parse_block_list, surface_under
@@ -36,11 +36,12 @@ from .problem_surfaces import parse_block_list, surface_under
 @dataclass(frozen=True)
 class _Area:
     """A region of the table top to draw positions in: an x and a y range, cut to an annulus of
-    horizontal distances from the robot base (at the origin)."""
+    horizontal distances from the robot base (at `centre`)."""
 
     x: tuple[float, float]
     y: tuple[float, float]
     reach: tuple[float, float]
+    centre: tuple[float, float] = (0.0, 0.0)
 
     def draw(self, rng: np.random.Generator) -> tuple[float, float]:
         """A position drawn uniformly in the x-y box (it may fall outside the annulus)."""
@@ -48,12 +49,13 @@ class _Area:
 
     def holds(self, xy: tuple[float, float]) -> bool:
         """Whether `xy` lies within the annulus."""
-        return self.reach[0] <= math.hypot(*xy) <= self.reach[1]
+        return self.reach[0] <= math.hypot(xy[0] - self.centre[0], xy[1] - self.centre[1]) <= self.reach[1]
 
 
-def parse_area(value: Any, where: Where, table: TableSpec, margin: float, reach: tuple[float, float]) -> _Area:
+def parse_area(value: Any, where: Where, table: TableSpec, margin: float, reach: tuple[float, float],
+               centre: tuple[float, float] = (0.0, 0.0)) -> _Area:
     """An ``area``: x and y ranges whose box keeps an object of half-extent `margin` on the table, and a
-    ``reach`` range of distances from the base within `reach` (default: all of it)."""
+    ``reach`` range of distances from the base (at `centre`) within `reach` (default: all of it)."""
     data = expect_mapping(value, where, AREA_KEYS, required=("x", "y"))
     x, y = expect_range(data["x"], where.at("x")), expect_range(data["y"], where.at("y"))
     half = np.array(table.size[:2]) / 2
@@ -64,11 +66,12 @@ def parse_area(value: Any, where: Where, table: TableSpec, margin: float, reach:
     r = get_field(data, "reach", where, expect_range, reach)
     if r[0] < reach[0] - TOUCH_TOL or r[1] > reach[1] + TOUCH_TOL:
         where.at("reach").fail(f"{r[0]:g}..{r[1]:g} m is not within {reach[0]:g}..{reach[1]:g} m")
-    corners = [math.hypot(cx, cy) for cx in x for cy in y]
-    nearest = math.hypot(min(max(0.0, x[0]), x[1]), min(max(0.0, y[0]), y[1]))
+    bx, by = centre
+    corners = [math.hypot(cx - bx, cy - by) for cx in x for cy in y]
+    nearest = math.hypot(min(max(bx, x[0]), x[1]) - bx, min(max(by, y[0]), y[1]) - by)
     if nearest > r[1] or max(corners) < r[0]:
         where.fail(f"the x-y box lies wholly outside the reach {r[0]:g}..{r[1]:g} m from the base")
-    return _Area(x, y, r)
+    return _Area(x, y, r, centre)
 
 
 def expect_count(value: Any, where: Where, minimum: int, maximum: int) -> tuple[int, int]:
@@ -108,9 +111,10 @@ def choose_colors(colors: list[tuple[str, RGBA]], held_out: list[tuple[str, RGBA
 
 
 def sample_blocks(value: Any, where: Where, table: TableSpec, rng: np.random.Generator, split: str,
-                  seed: int) -> tuple[list[Placed], tuple[str, ...]]:
+                  seed: int, arm=None) -> tuple[list[Placed], tuple[str, ...]]:
     """A block distribution (the mapping form of ``blocks``), sampled; also the names of every colour
-    it can draw (the problem's block pool, its vocabulary)."""
+    it can draw (the problem's block pool, its vocabulary). An ``area`` is cut to the reach band of `arm`
+    ((robot description, X_world_base); None: the default arm at the origin) about its base."""
     if "spots" not in value and "area" not in value:
         where.at("spots").fail("missing required key (or 'area', for continuous positions)")
     if "spots" in value and "area" in value:
@@ -137,7 +141,8 @@ def sample_blocks(value: Any, where: Where, table: TableSpec, rng: np.random.Gen
         if spacing < diagonal - TOUCH_TOL:
             where.at("min_spacing").fail(f"{spacing:g} m is below the block's diagonal ({diagonal:.4g} m): "
                                          "blocks could overlap")
-        area = parse_area(data["area"], where.at("area"), table, diagonal / 2, REACH_M)
+        arm = arm_or_default(arm)
+        area = parse_area(data["area"], where.at("area"), table, diagonal / 2, arm[0].reach, base_xy(arm))
         return scatter_blocks(chosen, size, z, area, spacing, yaw_range, rng, where, seed), pool
     spread = Spread(expect_spots(data["spots"], where.at("spots")),
                     get_field(data, "jitter_xy", where, number(minimum=0.0), 0.0), yaw_range)
@@ -179,16 +184,18 @@ def _jitter(spread: Spread, spot: int, rng: np.random.Generator) -> tuple[tuple[
 
 
 def parse_blocks(value: Any, where: Where, table: TableSpec, rng: np.random.Generator, split: str = "train",
-                 seed: int = 0, supports=None, has_table: bool = True) -> tuple[list[Placed], tuple[str, ...]]:
+                 seed: int = 0, supports=None, has_table: bool = True,
+                 arm=None) -> tuple[list[Placed], tuple[str, ...]]:
     """The ``blocks`` section, either form, and the block pool (every name a world of the file may
-    have); block names must be unique. `supports`: the file's surfaces (None without ``surfaces``)."""
+    have); block names must be unique. `supports`: the file's surfaces (None without ``surfaces``); `arm`: the
+    problem's (sample_blocks)."""
     if isinstance(value, (list, tuple)):
         blocks = parse_block_list(list(value), where, table, supports)
         pool = tuple(b.spec.name for b in blocks)
     elif isinstance(value, dict):
         if not has_table:
             where.fail("a block distribution is drawn on the table: with 'surfaces' and no 'table', list the blocks")
-        blocks, pool = sample_blocks(value, where, table, rng, split, seed)
+        blocks, pool = sample_blocks(value, where, table, rng, split, seed, arm)
     else:
         where.fail(f"expected a list of blocks or a block distribution (a mapping), got {describe(value)}")
     seen: set[str] = set()
@@ -226,16 +233,17 @@ def parse_obstacle(item: Any, where: Where, index: int, table: TableSpec, rng: n
 
 
 def parse_obstacles(value: Any, where: Where, table: TableSpec, rng: np.random.Generator,
-                    blocks: Sequence[Placed], seed: int = 0, supports=None, has_table: bool = True) -> list[Placed]:
+                    blocks: Sequence[Placed], seed: int = 0, supports=None, has_table: bool = True,
+                    arm=None) -> list[Placed]:
     """The ``obstacles``: a list (each explicit or on spots) or a distribution of a number of them
-    (a mapping); names unique and distinct from block names."""
+    (a mapping); names unique and distinct from block names. `arm`: the problem's (sample_obstacle_set)."""
     if isinstance(value, dict):
         if "count" not in value:
             where.fail(f"expected a list of obstacles, or an obstacle distribution (a mapping with 'count'), "
                        f"got {describe(value)}")
         if not has_table:
             where.fail("an obstacle distribution is drawn on the table: with 'surfaces' and no 'table', list them")
-        obstacles = sample_obstacle_set(value, where, table, rng, blocks, seed)
+        obstacles = sample_obstacle_set(value, where, table, rng, blocks, seed, arm)
         items = list(range(len(obstacles)))
     else:
         items = expect_list(value, where, "a list of obstacles, or an obstacle distribution (a mapping)")
@@ -253,11 +261,11 @@ def parse_obstacles(value: Any, where: Where, table: TableSpec, rng: np.random.G
 
 
 def sample_obstacle_set(value: dict, where: Where, table: TableSpec, rng: np.random.Generator,
-                        blocks: Sequence[Placed], seed: int) -> list[Placed]:
+                        blocks: Sequence[Placed], seed: int, arm=None) -> list[Placed]:
     """An obstacle distribution: a drawn number of boxes, each of a size drawn between ``size_min``
     and ``size_max``, at a position in ``area`` and a yaw from ``yaw_range``, redrawn (rejection
     sampling) until its footprint is at least ``clearance`` from every block and earlier obstacle (and
-    clear of the robot's base)."""
+    clear of the base of `arm`, (robot description, X_world_base); None: the default arm at the origin)."""
     data = expect_mapping(value, where, OBSTACLE_SET_KEYS, required=("count", "size_min", "size_max", "area"))
     count = expect_count(data["count"], where.at("count"), 0, MAX_OBSTACLES)
     lo = expect_vec(data["size_min"], where.at("size_min"), 3, positive=True)
@@ -265,7 +273,9 @@ def sample_obstacle_set(value: dict, where: Where, table: TableSpec, rng: np.ran
     for i, (a, b) in enumerate(zip(lo, hi)):
         if a > b:
             where.at("size_max").at(i).fail(f"{b:g} is below size_min's {a:g}")
-    area = parse_area(data["area"], where.at("area"), table, math.hypot(hi[0], hi[1]) / 2, (0.0, math.inf))
+    arm = arm_or_default(arm)
+    base, base_radius = base_xy(arm), arm[0].base_radius
+    area = parse_area(data["area"], where.at("area"), table, math.hypot(hi[0], hi[1]) / 2, (0.0, math.inf), base)
     clearance = get_field(data, "clearance", where, number(minimum=0.0), 0.0)
     yaw_range = get_field(data, "yaw_range", where, expect_range, (0.0, 0.0))
     color = get_field(data, "color", where, expect_color, ObstacleSpec.color)
@@ -280,7 +290,7 @@ def sample_obstacle_set(value: dict, where: Where, table: TableSpec, rng: np.ran
             spec = ObstacleSpec(name, size, (xy[0], xy[1], table.top_z + size[2] / 2), float(rng.uniform(*yaw_range)),
                                 color)
             corners = footprint(spec)
-            if (area.holds(xy) and footprint_distance(spec) >= BASE_RADIUS_M
+            if (area.holds(xy) and footprint_distance(spec, base) >= base_radius
                     and all(footprint_gap(corners, c) >= clearance for _, c in shapes)):
                 break
         else:

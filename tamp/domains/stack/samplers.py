@@ -187,9 +187,11 @@ def surface_spots(problem, state: WorldState, block: str, surface: str, k: int,
                   rng: np.random.Generator) -> tuple[float, list[np.ndarray]]:
     """Where to put `block` on `surface`: its `at_pose` goal when that lies on the surface, else up to `k`
     spots drawn uniformly on the top (seeded), SPOT_CLEARANCE from every other object's footprint, where the
-    UR5 reaches top-down SPOT_REACH_UP above the goal tower the block will carry (when no spot is, the spots
-    within its plain reach); (the yaw to place at, the block centres at release)."""
-    from .problem_parse import REACH_M
+    arm reaches top-down SPOT_REACH_UP above the goal tower the block will carry (when no spot is, the spots
+    within its plain reach: 5 cm inside its reach band about its base); (the yaw to place at, the block centres at
+    release)."""
+    from .problem_parse import base_xy
+
     spec, s = problem.block(block), problem.surface(surface)
     z = s.top_z + spec.height / 2 + PLACE_DROP
     for g in problem.goal.at_pose:
@@ -205,11 +207,12 @@ def surface_spots(problem, state: WorldState, block: str, surface: str, k: int,
     reach_z = s.top_z + spec.height + goal_height_above(problem, block) + SPOT_REACH_UP
     out, beyond = [], []  # spots where the goal tower stays in reach, and the others
     arm = problem_arm(problem)
+    (near, far), (bx, by) = arm[0].reach, base_xy(arm)
     for _ in range(SPOT_TRIES):
         u, v = (rng.uniform(-(s.size[i] / 2 - margin), s.size[i] / 2 - margin) for i in (0, 1))
         c, sn = np.cos(s.yaw), np.sin(s.yaw)
         xy = np.array([s.center_xy[0] + c * u - sn * v, s.center_xy[1] + sn * u + c * v])
-        if not REACH_M[0] + 0.05 <= float(np.hypot(*xy)) <= REACH_M[1] - 0.05:
+        if not near + 0.05 <= float(np.hypot(xy[0] - bx, xy[1] - by)) <= far - 0.05:
             continue
         mine = box_corners(xy, yaw, spec.dims[:2])
         reaches = reaches_top_down([xy[0], xy[1], reach_z], yaw, turns=2, arm=arm)

@@ -65,3 +65,13 @@ def test_the_arms_are_found_by_name_and_an_unknown_one_is_a_parameter_error():
     assert robot_description("Panda") is panda.DESCRIPTION and robot_description("ur5").dof == 6
     with pytest.raises(ParameterError, match="robot: unknown robot 'kuka'; the shipped arms are panda, ur5"):
         robot_description("kuka")
+
+
+def test_the_base_keep_out_holds_link0s_collision_mesh():
+    """panda_link0's mesh (the base's collision geometry) lies inside the description's keep-out cylinder."""
+    mesh = panda.DESCRIPTION.model_file.parent / "meshes" / "link0.obj"
+    v = np.array([[float(x) for x in line.split()[1:4]] for line in mesh.read_text().splitlines()
+                  if line.startswith("v ")])
+    assert np.hypot(v[:, 0], v[:, 1]).max() <= panda.DESCRIPTION.base_radius
+    assert panda.DESCRIPTION.base_z[0] - 1e-4 <= v[:, 2].min() and v[:, 2].max() <= panda.DESCRIPTION.base_z[1] + 1e-4
+    assert panda.DESCRIPTION.reach == (0.25, 0.805)  # Franka's published 855 mm less the UR5's 50 mm margin

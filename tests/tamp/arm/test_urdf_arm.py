@@ -39,6 +39,21 @@ def test_fk_is_the_closed_forms_and_ik_reaches_the_pose(mine):
     assert sols and all(mine.within_limits(s) and np.allclose(mine.tcp_forward(s, base), X, atol=1e-5) for s in sols)
 
 
+def test_where_blocks_may_stand_follows_from_the_model(mine):
+    """The base's keep-out holds the base link's collision geometry (the Panda's link0 mesh, the UR5's cylinder, the
+    one its description gives), and the reach band runs out to the chain's length: past Franka's published 855 mm."""
+    from tamp.arm import ur5
+
+    assert mine.base_radius == pytest.approx(0.1546, abs=1e-4) and mine.base_z == pytest.approx((0.0, 0.14), abs=1e-4)
+    assert mine.base_radius <= panda.DESCRIPTION.base_radius and mine.base_z[1] <= panda.DESCRIPTION.base_z[1] + 1e-4
+    assert mine.reach[0] == 0.0 and 0.855 < mine.reach[1] == pytest.approx(1.0897, abs=1e-3)
+    theirs = description_from_urdf(ur5.DESCRIPTION.model_file, base_link="base_link", tcp_frame="tool_tcp")
+    assert theirs.base_radius == pytest.approx(ur5.BASE_RADIUS) and theirs.base_z == pytest.approx(ur5.BASE_Z)
+    given = description_from_urdf(ur5.DESCRIPTION.model_file, base_link="base_link", tcp_frame="tool_tcp",
+                                  reach=(0.25, 0.8), base_keepout=(0.1, (0.0, 0.1)))
+    assert given.reach == (0.25, 0.8) and given.base_radius == 0.1 and given.base_z == (0.0, 0.1)
+
+
 def test_a_registered_arm_is_found_by_name_and_a_shipped_name_cannot_be_taken(mine):
     register_robot("My_Panda", mine)
     assert robot_description("my_panda") is mine

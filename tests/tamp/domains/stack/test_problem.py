@@ -279,15 +279,16 @@ def test_objects_resting_on_each_other_or_beside_the_base_are_allowed() -> None:
 def test_the_base_cylinder_is_the_urdf_base_link_collision_geometry() -> None:
     import xml.etree.ElementTree as ET
 
-    from tamp.domains.stack.problem_parse import BASE_RADIUS_M, BASE_Z_M
+    from tamp.arm.ur5 import DESCRIPTION
 
     link = ET.parse(MODELS / "ur5_gripper.urdf").getroot().find("link[@name='base_link']")
     (collision,) = link.findall("collision")
     cylinder = collision.find("geometry/cylinder")
     z = float(collision.find("origin").get("xyz").split()[2])
     radius, length = float(cylinder.get("radius")), float(cylinder.get("length"))
-    assert BASE_RADIUS_M == radius
-    assert BASE_Z_M == pytest.approx((z - length / 2, z + length / 2))
+    assert DESCRIPTION.base_radius == radius
+    assert DESCRIPTION.base_z == pytest.approx((z - length / 2, z + length / 2))
+    assert DESCRIPTION.reach == (0.25, 0.80)  # where the UR5's problems have always put their blocks
 
 
 # ---------------------------------------------------------------------------------------------

@@ -100,3 +100,52 @@ def test_an_at_pose_goal_out_of_reach_names_the_problems_arm(tmp_path):
                                  "goal:\n  at_pose:\n    - {object: red, position: [-0.58, 0.55, 0.025], yaw: 0}\n"))
     with pytest.raises(ProblemError, match=r"out of reach of the Panda \((0\.\d+|1\.\d+) m from the base\)"):
         load_problem(path)
+
+
+def moved_panda(tmp_path, blocks: str, base: str = "[-0.6, 0.0, 0.0, 0.0]", obstacles: str = "") -> Path:
+    """A Panda whose base stands 0.6 m out along -x on a table that runs past it, and the given blocks."""
+    path = tmp_path / "p.yaml"
+    path.write_text(f"robot:\n  model: panda\n  base: {base}\n"
+                    "table:\n  size: [1.6, 1.2, 0.05]\n  center_xy: [-0.6, 0.0]\n"
+                    f"blocks:\n{blocks}{obstacles}goal:\n  on: [red, blue]\n")
+    return path
+
+
+def test_a_block_in_reach_of_the_moved_base_loads_where_the_origin_is_out_of_reach(tmp_path):
+    """The reach band is the arm's own (the Panda's 0.25-0.805 m) about its base: 0.43 m from the moved base, 1.01 m
+    from the origin."""
+    blocks = "  - {name: red, position: [-1.0, 0.15]}\n  - {name: blue, position: [-1.0, -0.15]}\n"
+    p = load_problem(moved_panda(tmp_path, blocks))
+    assert p.robot == "panda" and [b.position[:2] for b in p.blocks] == [(-1.0, 0.15), (-1.0, -0.15)]
+    with pytest.raises(ProblemError, match=r"blocks\[0\]\.position: block 'red' is out of reach of the Panda "
+                                           r"\(1\.01 m from the base; reachable 0\.25-0\.805 m\)$"):
+        load_problem(moved_panda(tmp_path, blocks, base="[0.0, 0.0, 0.0, 0.0]"))
+
+
+def test_a_block_out_of_reach_of_the_moved_base_is_one_line_naming_the_panda(tmp_path):
+    """0.43 m from the origin (in the UR5's band there) but 0.85 m from the moved Panda base."""
+    blocks = "  - {name: red, position: [-1.0, 0.15]}\n  - {name: blue, position: [0.15, 0.4]}\n"
+    with pytest.raises(ProblemError) as err:
+        load_problem(moved_panda(tmp_path, blocks))
+    assert "\n" not in str(err.value) and err.value.field == "blocks[1].position"
+    assert err.value.message == ("block 'blue' is out of reach of the Panda (0.85 m from the base; reachable "
+                                 "0.25-0.805 m)")
+
+
+def test_the_base_keep_out_is_the_arms_own_about_its_base(tmp_path):
+    """An obstacle 0.11 m from the moved base: clear of the UR5's 0.075 m cylinder, inside the Panda's 0.155 m."""
+    blocks = "  - {name: red, position: [-1.0, 0.15]}\n  - {name: blue, position: [-1.0, -0.15]}\n"
+    box = "obstacles:\n  - {name: box, size: [0.08, 0.08, 0.1], position: [-0.6, 0.15]}\n"
+    with pytest.raises(ProblemError) as err:
+        load_problem(moved_panda(tmp_path, blocks, obstacles=box))
+    assert err.value.message == ("obstacle 'box' overlaps the Panda base (a cylinder of radius 0.155 m at (-0.6, 0), "
+                                 "z 0..0.14)")
+    load_problem(moved_panda(tmp_path, blocks, obstacles=box.replace("[-0.6, 0.15]", "[-0.6, 0.2]")))  # 0.16 m: clear
+
+
+def test_blocks_drawn_in_an_area_stay_in_the_reach_band_about_the_moved_base(tmp_path):
+    blocks = ("  size: 0.05\n  colors: [red, blue, green, yellow]\n"
+              "  area: {x: [-1.35, 0.15], y: [-0.55, 0.55]}\n")
+    for seed in range(5):
+        p = load_problem(moved_panda(tmp_path, blocks), seed=seed)
+        assert all(0.25 <= np.hypot(b.position[0] + 0.6, b.position[1]) <= 0.805 for b in p.blocks)
