@@ -215,8 +215,9 @@ def _count(stats: dict | None, steps: int) -> None:
 
 
 def certify_path(world: "ArmWorld", waypoints: np.ndarray, state: "WorldState", *, stats: dict | None = None) -> bool:
-    """True when every edge of the polyline passes `certify_edge` (a one-point path: its config). An edge
-    starts from the clearance its predecessor ended on (the same query at the same vertex, made once)."""
+    """True when the whole polyline is provably collision-free (a one-point path: its config). It is walked as
+    one motion (`_walk_polyline`): a clearance query covers as much of the path as its distances bound, across
+    vertices, so a densely sampled trajectory is not queried at every sample."""
     w = np.asarray(waypoints, float)
     w = w.reshape(-1, w.shape[-1])
     if not world.collision_free(w[0], state):  # also attaches this state's held object in the checker
@@ -224,9 +225,73 @@ def certify_path(world: "ArmWorld", waypoints: np.ndarray, state: "WorldState", 
         return False
     if len(w) == 1:
         return _walk(world, w[0], w[0], state, None, INFLUENCE, MAX_STEPS, stats)[0]
-    cl = None
-    for a, b in zip(w[:-1], w[1:]):
-        ok, cl = _walk(world, a, b, state, cl, INFLUENCE, MAX_STEPS, stats)
-        if not ok:
+    return _walk_polyline(world, w, state, INFLUENCE, MAX_STEPS, stats)
+
+
+LOOKAHEAD = 16  # vertices ahead a step of `_walk_polyline` may reach
+
+
+def _walk_polyline(world: "ArmWorld", w: np.ndarray, state: "WorldState", influence: float, max_steps: int,
+                   stats: dict | None) -> bool:
+    """`_walk` along a polyline w (V, dof): from each clearance query, advance to where the first pair could
+    close its gap, by the same chain bound summed over the joints' absolute motion along the path (each
+    joint's |dq| adds up edge after edge, so the bound holds across vertices). The path's end is always
+    queried; at most `max_steps` queries within one edge, and the stalled-near-contact probe of `_walk`."""
+    model = _model(world)
+    coef = model.coefficients(world, state)  # (nb, nb, dof)
+    flat = coef.reshape(-1, coef.shape[-1])
+    rows = np.unique(flat[np.any(flat > 0, axis=1)], axis=0)  # the distinct bounds: every pair beyond `influence`
+    motion = np.vstack([np.zeros(w.shape[1]), np.cumsum(np.abs(np.diff(w, axis=0)), axis=0)])  # (V, dof)
+    checker = world.checker
+    last = len(w) - 1
+    e, t = 0, 0.0  # the walk stands on edge e at fraction t (e == last: on the end vertex)
+    edge_steps, total = 0, 0
+    while True:
+        edge_steps += 1
+        total += 1
+        if edge_steps > max_steps:
+            _count(stats, total)
             return False
-    return True
+        q = w[e] + t * (w[e + 1] - w[e]) if e < last else w[last]
+        cl = checker.CalcRobotClearance(world.positions(q, state), influence)
+        d = cl.distances()
+        pair = None
+        if len(d):
+            pair = coef[np.asarray(cl.robot_indices(), int), np.asarray(cl.other_indices(), int)]  # (P, dof)
+            moving = pair @ np.abs(w[e + 1] - w[e]) > 0 if e < last else np.zeros(len(d), bool)
+            if np.any(d <= 0.0) or np.any(d[moving] <= MIN_CLEARANCE):
+                _count(stats, total)
+                return False
+        if e == last:
+            _count(stats, total)
+            return True
+        # row 0: here; row j >= 1: vertex e + j. Each bound's approach grows along the rows (joint motion so far)
+        at = motion[e] + t * (motion[e + 1] - motion[e])
+        ahead = np.vstack([at, motion[e + 1:min(last, e + LOOKAHEAD) + 1]]) - at
+        stop, binding = (len(ahead) - 1, 0.0), None  # (row j, fraction f towards row j + 1)
+        bounds = [(rows @ ahead.T, np.full(len(rows), influence), False)]
+        if pair is not None:
+            bounds.append((pair @ ahead.T, d, True))
+        for grow, room, reported in bounds:
+            over = grow > room[:, None]
+            if not over.any():
+                continue
+            hit = np.nonzero(over.any(axis=1))[0]
+            k = over[hit].argmax(axis=1)  # each bound's first row past its room: >= 1 (grow is 0 at row 0)
+            a, b = grow[hit, k - 1], grow[hit, k]
+            f = (room[hit] - a) / (b - a)  # where in the segment before that row it runs out
+            n = int(np.lexsort((f, k))[0])  # the earliest of them: lowest row, then lowest fraction
+            here = (int(k[n]) - 1, float(f[n]))
+            if here < stop:
+                stop, binding = here, (int(hit[n]) if reported else None)
+        j, f = stop
+        if j == 0:  # the step ends in the current edge
+            if edge_steps > PROBE_AFTER and binding is not None and \
+                    _probe_hits(world, state, model, cl, binding, d[binding], w[e], w[e + 1], t):
+                _count(stats, total)
+                return False
+            t = t + f * (1.0 - t)
+            if t >= 1.0:
+                e, t, edge_steps = e + 1, 0.0, 0
+        else:
+            e, t, edge_steps = e + j, f, 0

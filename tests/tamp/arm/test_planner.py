@@ -174,7 +174,7 @@ def test_certify_path_rejects_a_sweep_through_the_obstacle(open_world, around):
 
 
 def test_certify_path_agrees_with_certifying_each_edge_alone(open_world, around, rng):
-    """The path walk reuses each vertex's clearance for the next edge: the verdict is the edge-by-edge one."""
+    """The path walk steps across vertices as far as a clearance bounds: the verdict is the edge-by-edge one."""
     from tamp.arm import certify_edge
 
     w, (a, b) = open_world, around
@@ -189,6 +189,19 @@ def test_certify_path_agrees_with_certifying_each_edge_alone(open_world, around,
             verdicts.add(alone)
     assert verdicts == {True, False}  # the draws met both verdicts
     assert not certify_path(w, np.array([a, a, b]), s)
+
+
+def test_a_densely_sampled_path_is_certified_with_fewer_queries_than_it_has_edges(open_world, around):
+    """A timed trajectory's samples are close together: one clearance query covers many of its edges, and the
+    same dense sampling through the obstacle is still rejected."""
+    w, (a, b) = open_world, around
+    s = w.initial_state()
+    up = arm_at(w, tcp_down(-0.46, -0.15, 0.25), q_near=a)
+    free = a + np.linspace(0.0, 1.0, 201)[:, None] * (up - a)
+    stats: dict = {}
+    assert certify_path(w, free, s, stats=stats)
+    assert stats["samples"] < 100  # 200 edges
+    assert not certify_path(w, a + np.linspace(0.0, 1.0, 201)[:, None] * (b - a), s)
 
 
 def test_a_paths_next_segment_check_agrees_with_drakes_edge_check(open_world, around, rng):
