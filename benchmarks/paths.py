@@ -15,8 +15,9 @@ separate venv, `python3 -m venv /tmp/mplib-venv && /tmp/mplib-venv/bin/pip insta
 numpy`). It gets the arm's URDF (the UR5's primitive geometry; with `--robot panda` the Panda's, its meshes
 beside it), the table, obstacle and blocks as FCL boxes and
 the held block as a box attached at the TCP; its returned polylines are checked with our own
-certifier (tamp.arm.certify_path), and the paired ratios ours / mplib are printed for all
-queries both solved and for those where mplib's path is itself collision-free.
+certifier (tamp.arm.certify_path), and the paired ratios ours / mplib (length and planning time) are printed
+for all queries both solved and for those where mplib's path is itself collision-free. The two planners take
+turns, `--chunk` queries at a time (ours, then mplib's in a fresh worker), so that both meet the same load.
 """
 from __future__ import annotations
 
@@ -209,6 +210,7 @@ def main(argv=None) -> int:
     ap.add_argument("--mplib-range", type=float, default=0.1, help="mplib's RRT range (its default)")
     ap.add_argument("--motion-time", action="store_true", help="also time-parameterize every path (slow)")
     ap.add_argument("--robot", default=None, help="the arm in the UR5's place (panda)")
+    ap.add_argument("--chunk", type=int, default=10, help="queries planned by ours, then by mplib, in turn")
     args = ap.parse_args(argv)
 
     t0 = time.perf_counter()
@@ -218,15 +220,26 @@ def main(argv=None) -> int:
           f"{time.perf_counter() - t0:.1f} s); RRTConnect, {args.max_checks} checks a query")
     modes = {"old": 0, "new": args.shortcut_checks}
     rows = {m: [] for m in modes}
-    for i, (world, state, q0, q1, held) in enumerate(queries):
-        for m in (list(modes) if i % 2 == 0 else list(modes)[::-1]):
-            r = plan_ours(world, state, q0, q1, shortcut_checks=modes[m], max_checks=args.max_checks,
-                          seed=args.seed + i)
-            if r["ok"]:
-                assert certify_path(world, r["path"], state)  # independent re-check of the returned path
-                if args.motion_time:
-                    r["motion_t"] = motion_time(world, state, r["path"])
-            rows[m].append(r)
+    mp, mplib_error, mplib_wall = [], None, 0.0
+    for lo in range(0, len(queries), args.chunk):  # ours and mplib's in turn, chunk by chunk: the same load on both
+        for i in range(lo, min(lo + args.chunk, len(queries))):
+            world, state, q0, q1, held = queries[i]
+            for m in (list(modes) if i % 2 == 0 else list(modes)[::-1]):
+                r = plan_ours(world, state, q0, q1, shortcut_checks=modes[m], max_checks=args.max_checks,
+                              seed=args.seed + i)
+                if r["ok"]:
+                    assert certify_path(world, r["path"], state)  # independent re-check of the returned path
+                    if args.motion_time:
+                        r["motion_t"] = motion_time(world, state, r["path"])
+                rows[m].append(r)
+        if args.mplib and mplib_error is None:
+            t = time.perf_counter()
+            try:  # seeds as one run of all queries: seed + i + 1
+                mp += run_mplib(args.mplib, queries[lo:lo + args.chunk], args.seed + lo, args.mplib_time,
+                                args.mplib_range)
+            except (RuntimeError, OSError) as e:
+                mplib_error = e
+            mplib_wall += time.perf_counter() - t
 
     ok = np.array([rows["old"][i]["ok"] and rows["new"][i]["ok"] for i in range(len(queries))])
     for m in modes:
@@ -260,14 +273,11 @@ def main(argv=None) -> int:
         print(f"  motion time median {np.median(mt):.3f}x")
 
     if args.mplib:
-        t = time.perf_counter()
-        try:
-            mp = run_mplib(args.mplib, queries, args.seed, args.mplib_time, args.mplib_range)
-        except (RuntimeError, OSError) as e:
-            print(f"== mplib: could not run ({e})")
+        if mplib_error is not None:
+            print(f"== mplib: could not run ({mplib_error})")
             return 0
         print(f"== mplib ({args.mplib}): RRTConnect, range {args.mplib_range}, {args.mplib_time} s, simplify; "
-              f"ran in {time.perf_counter() - t:.1f} s")
+              f"ran in {mplib_wall:.1f} s, in chunks of {args.chunk} queries after ours")
         both, free = [], []
         for i, (world, state, q0, q1, held) in enumerate(queries):
             r = mp[i]
@@ -296,10 +306,12 @@ def main(argv=None) -> int:
         for m in modes:
             for label, idx in (("all", both), ("mplib's path free", free)):
                 rr = np.array([rows[m][i]["length"] / mp[i]["length"] for i in idx])
+                tt = np.array([rows[m][i]["t"] / mp[i]["t"] for i in idx])
                 if len(rr):
                     print(f"== {m} / mplib, {label} ({len(rr)} queries): paired length ratio median "
                           f"{np.median(rr):.3f}x  (mean {rr.mean():.3f}x, p25 {np.percentile(rr, 25):.3f}, "
-                          f"p75 {np.percentile(rr, 75):.3f})")
+                          f"p75 {np.percentile(rr, 75):.3f}); paired planning time ratio median {np.median(tt):.3f}x "
+                          f"(p25 {np.percentile(tt, 25):.3f}, p75 {np.percentile(tt, 75):.3f})")
     return 0
 
 
