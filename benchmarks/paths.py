@@ -1,6 +1,7 @@
 """Path quality: certified path length where the straight joint line collides, before and after shortcutting.
 
-    python benchmarks/paths.py --queries 100 --seed 0 [--mplib /tmp/mplib-venv/bin/python] [--robot panda]
+    python benchmarks/paths.py --queries 100 --seed 0 [--mplib /tmp/mplib-venv/bin/python]
+        [--pyroboplan /tmp/pyrobo-venv/bin/python] [--robot panda]
 
 Queries as in benchmarks/motion.py (stack_obstacle scenes sampled per seed, collision-free
 elbow-up start and goal configurations with the TCP pointing down 5-30 cm over the block region,
@@ -16,8 +17,13 @@ numpy`). It gets the arm's URDF (the UR5's primitive geometry; with `--robot pan
 beside it), the table, obstacle and blocks as FCL boxes and
 the held block as a box attached at the TCP; its returned polylines are checked with our own
 certifier (tamp.arm.certify_path), and the paired ratios ours / mplib (length and planning time) are printed
-for all queries both solved and for those where mplib's path is itself collision-free. The two planners take
-turns, `--chunk` queries at a time (ours, then mplib's in a fresh worker), so that both meet the same load.
+for all queries both solved and for those where mplib's path is itself collision-free. The planners take
+turns, `--chunk` queries at a time (ours, then each peer's in a fresh worker), so that all meet the same load.
+
+With `--pyroboplan PYTHON` (a venv with `pip install pyroboplan`: pinocchio and coal), pyroboplan's
+bidirectional RRT-Connect (step half the mplib range, goal bias 0.15, then its `shortcut_path`) plans the same
+queries on the same URDF (pinocchio reads it), the scene as coal boxes, the held block attached at the TCP
+and kept clear of everything but the hand and fingers, the fingers fixed; its paths go through the same checks.
 """
 from __future__ import annotations
 
@@ -120,6 +126,70 @@ MPLIB_WORKER = textwrap.dedent('''
 ''')
 
 
+# ----- pyroboplan, run in its own interpreter ----------------------------------------------------
+PYROBOPLAN_WORKER = textwrap.dedent('''
+    import json, os, sys, time
+    import numpy as np
+    import coal
+    import pinocchio
+    from pyroboplan.planning.path_shortcutting import shortcut_path
+    from pyroboplan.planning.rrt import RRTPlanner, RRTPlannerOptions
+
+    spec = json.load(open(sys.argv[1]))
+    urdf = spec["urdf"]
+    base, base_geoms, _ = pinocchio.buildModelsFromUrdf(urdf, package_dirs=[os.path.dirname(urdf)])
+    arm = [base.joints[base.getJointId(n)].idx_q for n in spec["joints"]]
+    fingers = [i for i in range(base.nq) if i not in arm]
+    tcp = base.frames[base.getFrameId(spec["tcp"])]
+    gripper = {tcp.parentFrame} | {base.getFrameId(n) for n in spec["finger_bodies"] if base.existFrame(n)}
+    out = []
+    for q in spec["queries"]:
+        model = pinocchio.Model(base)
+        geoms = base_geoms.copy()
+        robot = list(range(geoms.ngeoms))
+        geoms.addAllCollisionPairs()
+        if spec["srdf"]:
+            pinocchio.removeCollisionPairs(model, geoms, spec["srdf"])
+        lo, hi = model.lowerPositionLimit.copy(), model.upperPositionLimit.copy()
+        for i, (a, b) in zip(arm, q["limits"]):  # our search box as its joint limits, as mplib gets them
+            lo[i], hi[i] = a, b
+        for i in fingers:  # the fingers stay where they are
+            lo[i] = hi[i] = q["finger"]
+        model.lowerPositionLimit, model.upperPositionLimit = lo, hi
+        boxes = []
+        for k, (size, X) in enumerate(q["boxes"]):
+            boxes.append(geoms.addGeometryObject(pinocchio.GeometryObject(f"box{k}", 0, pinocchio.SE3(np.array(X)),
+                                                                          coal.Box(*size))))
+        for g in robot:
+            for b in boxes:
+                geoms.addCollisionPair(pinocchio.CollisionPair(g, b))
+        if q["held"] is not None:  # the held block at the TCP, clear of everything but the hand that grips it
+            size, X = q["held"]
+            held = geoms.addGeometryObject(pinocchio.GeometryObject(
+                "held", tcp.parentJoint, tcp.placement * pinocchio.SE3(np.array(X)), coal.Box(*size)))
+            for g in robot:
+                if geoms.geometryObjects[g].parentFrame not in gripper:
+                    geoms.addCollisionPair(pinocchio.CollisionPair(g, held))
+            for b in boxes:
+                geoms.addCollisionPair(pinocchio.CollisionPair(held, b))
+        start, goal = np.zeros(model.nq), np.zeros(model.nq)
+        start[arm], goal[arm] = q["start"], q["goal"]
+        start[fingers] = goal[fingers] = q["finger"]
+        options = RRTPlannerOptions(max_step_size=spec["step"], rrt_connect=True, bidirectional_rrt=True,
+                                    max_planning_time=spec["time"], rng_seed=int(q["seed"]), fast_return=True,
+                                    goal_biasing_probability=0.15)
+        t = time.perf_counter()
+        path = RRTPlanner(model, geoms, options).plan(start, goal)
+        if path is not None:
+            path = shortcut_path(model, geoms, path, max_step_size=spec["step"])
+        rec = {"t": time.perf_counter() - t}
+        if path is not None:
+            rec["path"] = np.asarray(path, float)[:, arm].tolist()
+        out.append(rec)
+    json.dump(out, open(sys.argv[2], "w"))
+''')
+
+
 TABLE_DROP = 0.001  # m
 
 
@@ -146,8 +216,9 @@ def scene_boxes(world: World, state) -> list:
     return boxes
 
 
-def run_mplib(python: str, queries, seed: int, planning_time: float, rrt_range: float) -> list[dict]:
-    tmp = Path(tempfile.mkdtemp(prefix="tamp-mplib-"))
+def run_peer(peer: str, python: str, queries, seed: int, planning_time: float, rrt_range: float) -> list[dict]:
+    """One chunk of queries planned by a peer ("mplib" or "pyroboplan") in its own interpreter: a row per query."""
+    tmp = Path(tempfile.mkdtemp(prefix=f"tamp-{peer}-"))
     robot = queries[0][0].robot_description
     model = Path(robot.model_file)
     shutil.copytree(model.parent, tmp / "model")  # the URDF with its meshes (relative paths) beside it
@@ -156,6 +227,7 @@ def run_mplib(python: str, queries, seed: int, planning_time: float, rrt_range: 
     spec = {"urdf": str(urdf), "srdf": str(srdf) if srdf.is_file() else None, "joints": list(robot.joint_names),
             "tcp": robot.tcp_frame,
             "fingers": len(robot.gripper.finger_joints), "time": planning_time, "range": rrt_range, "time_step": 0.1,
+            "step": rrt_range / 2, "finger_bodies": list(robot.gripper.finger_bodies),
             "queries": []}
     for i, (world, state, q0, q1, held) in enumerate(queries):
         h = None
@@ -169,11 +241,11 @@ def run_mplib(python: str, queries, seed: int, planning_time: float, rrt_range: 
                                 "goal": list(map(float, q1)), "finger": float(min(max(state.gripper, 0), robot.gripper.max_opening) / 2),
                                 "held": h, "seed": seed + i + 1})
     (tmp / "spec.json").write_text(json.dumps(spec))
-    (tmp / "worker.py").write_text(MPLIB_WORKER)
+    (tmp / "worker.py").write_text(MPLIB_WORKER if peer == "mplib" else PYROBOPLAN_WORKER)
     r = subprocess.run([python, str(tmp / "worker.py"), str(tmp / "spec.json"), str(tmp / "out.json")],
                        capture_output=True, text=True, cwd=tmp)
     if r.returncode != 0:
-        raise RuntimeError(f"mplib worker failed (exit {r.returncode}): {r.stderr.strip()[-2000:]}")
+        raise RuntimeError(f"{peer} worker failed (exit {r.returncode}): {r.stderr.strip()[-2000:]}")
     return json.loads((tmp / "out.json").read_text())
 
 
@@ -208,6 +280,8 @@ def main(argv=None) -> int:
     ap.add_argument("--mplib", default=None, metavar="PYTHON", help="an interpreter with mplib 0.2.1 installed")
     ap.add_argument("--mplib-time", type=float, default=1.0, help="mplib's planning time per query (s)")
     ap.add_argument("--mplib-range", type=float, default=0.1, help="mplib's RRT range (its default)")
+    ap.add_argument("--pyroboplan", default=None, metavar="PYTHON", help="an interpreter with pyroboplan installed")
+    ap.add_argument("--pyroboplan-time", type=float, default=5.0, help="pyroboplan's planning time per query (s)")
     ap.add_argument("--motion-time", action="store_true", help="also time-parameterize every path (slow)")
     ap.add_argument("--robot", default=None, help="the arm in the UR5's place (panda)")
     ap.add_argument("--chunk", type=int, default=10, help="queries planned by ours, then by mplib, in turn")
@@ -220,7 +294,11 @@ def main(argv=None) -> int:
           f"{time.perf_counter() - t0:.1f} s); RRTConnect, {args.max_checks} checks a query")
     modes = {"old": 0, "new": args.shortcut_checks}
     rows = {m: [] for m in modes}
-    mp, mplib_error, mplib_wall = [], None, 0.0
+    peers = {name: python for name, python in (("mplib", args.mplib), ("pyroboplan", args.pyroboplan)) if python}
+    limits = {"mplib": args.mplib_time, "pyroboplan": args.pyroboplan_time}
+    peer_rows = {name: [] for name in peers}
+    peer_error: dict = {}
+    peer_wall = {name: 0.0 for name in peers}
     for lo in range(0, len(queries), args.chunk):  # ours and mplib's in turn, chunk by chunk: the same load on both
         for i in range(lo, min(lo + args.chunk, len(queries))):
             world, state, q0, q1, held = queries[i]
@@ -232,14 +310,16 @@ def main(argv=None) -> int:
                     if args.motion_time:
                         r["motion_t"] = motion_time(world, state, r["path"])
                 rows[m].append(r)
-        if args.mplib and mplib_error is None:
+        for name, python in peers.items():
+            if name in peer_error:
+                continue
             t = time.perf_counter()
             try:  # seeds as one run of all queries: seed + i + 1
-                mp += run_mplib(args.mplib, queries[lo:lo + args.chunk], args.seed + lo, args.mplib_time,
-                                args.mplib_range)
+                peer_rows[name] += run_peer(name, python, queries[lo:lo + args.chunk], args.seed + lo, limits[name],
+                                            args.mplib_range)
             except (RuntimeError, OSError) as e:
-                mplib_error = e
-            mplib_wall += time.perf_counter() - t
+                peer_error[name] = e
+            peer_wall[name] += time.perf_counter() - t
 
     ok = np.array([rows["old"][i]["ok"] and rows["new"][i]["ok"] for i in range(len(queries))])
     for m in modes:
@@ -272,12 +352,15 @@ def main(argv=None) -> int:
         mt = np.array([n["motion_t"] / o["motion_t"] for n, o in zip(new, old)])
         print(f"  motion time median {np.median(mt):.3f}x")
 
-    if args.mplib:
-        if mplib_error is not None:
-            print(f"== mplib: could not run ({mplib_error})")
-            return 0
-        print(f"== mplib ({args.mplib}): RRTConnect, range {args.mplib_range}, {args.mplib_time} s, simplify; "
-              f"ran in {mplib_wall:.1f} s, in chunks of {args.chunk} queries after ours")
+    for peer, python in peers.items():
+        if peer in peer_error:
+            print(f"== {peer}: could not run ({peer_error[peer]})")
+            continue
+        mp = peer_rows[peer]
+        how = (f"RRTConnect, range {args.mplib_range}, simplify" if peer == "mplib" else
+               f"bidirectional RRT-Connect, step {args.mplib_range / 2}, goal bias 0.15, shortcut_path")
+        print(f"== {peer} ({python}): {how}, {limits[peer]} s; ran in {peer_wall[peer]:.1f} s, in chunks of "
+              f"{args.chunk} queries after ours")
         both, free = [], []
         for i, (world, state, q0, q1, held) in enumerate(queries):
             r = mp[i]
@@ -288,7 +371,7 @@ def main(argv=None) -> int:
             r["free"] = bool(certify_path(world, path, state))  # continuous: no contact anywhere
             r["sampled_free"] = all(world.edge_collision_free(a, b, state) for a, b in zip(path[:-1], path[1:]))
             r["depth"] = penetration(world, state, path)
-            r["topp_free"] = bool(certify_path(world, np.array(r["topp"]), state)) if "topp" in r else False
+            r["topp_free"] = bool(certify_path(world, np.array(r["topp"]), state)) if "topp" in r else None
             if ok[i]:
                 both.append(i)
                 if r["free"]:
@@ -296,19 +379,20 @@ def main(argv=None) -> int:
         solved = [r for r in mp if "path" in r]
         print(f"  solved {len(solved)}/{len(queries)}; its polyline collides (our certifier) in "
               f"{sum(not r['free'] for r in solved)} ({100 * np.mean([not r['free'] for r in solved]):.0f}%), "
-              f"its TOPP samples in {sum(not r['topp_free'] for r in solved)}; planning time median "
+              f"its TOPP samples in {sum(r['topp_free'] is False for r in solved)}; planning time median "
               f"{med([r['t'] for r in solved]) * 1e3:.1f} ms")
         print(f"  its polyline is free at our {queries[0][0].edge_step} rad samples (World.edge_collision_free) in "
               f"{sum(r['sampled_free'] for r in solved)}; deepest penetration along it (signed distance at 2 mrad "
-              f"steps) median {med([r['depth'] for r in solved]) * 1e3:.1f} mm, max {max(r['depth'] for r in solved) * 1e3:.1f} mm")
+              f"steps) median {med([r['depth'] for r in solved]) * 1e3:.1f} mm, max "
+              f"{max((r['depth'] for r in solved), default=0.0) * 1e3:.1f} mm")
         print(f"  path length [rad]   : median {med([mp[i]['length'] for i in both]):.3f} over the {len(both)} "
               f"all three solved")
         for m in modes:
-            for label, idx in (("all", both), ("mplib's path free", free)):
+            for label, idx in (("all", both), (f"{peer}'s path free", free)):
                 rr = np.array([rows[m][i]["length"] / mp[i]["length"] for i in idx])
                 tt = np.array([rows[m][i]["t"] / mp[i]["t"] for i in idx])
                 if len(rr):
-                    print(f"== {m} / mplib, {label} ({len(rr)} queries): paired length ratio median "
+                    print(f"== {m} / {peer}, {label} ({len(rr)} queries): paired length ratio median "
                           f"{np.median(rr):.3f}x  (mean {rr.mean():.3f}x, p25 {np.percentile(rr, 25):.3f}, "
                           f"p75 {np.percentile(rr, 75):.3f}); paired planning time ratio median {np.median(tt):.3f}x "
                           f"(p25 {np.percentile(tt, 25):.3f}, p75 {np.percentile(tt, 75):.3f})")
