@@ -2,7 +2,7 @@
 
 Run: python benchmarks/blocksworld.py --problems DIR [--samplers geometric,learned] [--search mcts,pddl]
      [--time-limit 90] [--limit N] [--split test] [--seed 0] [--rows ROWS.jsonl [--report [--rerun RERUN.jsonl]]]
-     [--shard K/N]
+     [--shard K/N | --ray [ADDRESS]]
      [--json OUT.json]
 
 DIR is their ``experiments/blocks_world/data_generation`` folder (every set in it: each SET/SPLIT/*.yaml,
@@ -28,6 +28,9 @@ unsolved row by its row in a file of second tries (the failures planned again on
 winning. ``--shard K/N`` plans only the K-th of
 every N problems (by their place in the run order, so a resumed shard takes the same ones): N processes with
 the same ``--rows`` file share a machine's cores (each appends whole lines), each problem still on one core.
+``--ray`` plans the problems as Ray tasks instead (a local Ray instance; ``--ray HEAD:6379`` a cluster started
+with ``ray start``, this package installed on every machine), the rows written as they come back: the same rows
+as one process, in the order they finish (docs/blocksworld.md).
 
 Their numbers (the paper's table, 100 test problems per set, 90 s) ran on other hardware with another
 arm: compare counts within the time limit, and times only as an order of magnitude.
@@ -254,6 +257,16 @@ def run_one(path: Path, set_name: str, sampler: str, search: str, time_limit: fl
     return row
 
 
+def planned(todo: list[tuple], args: argparse.Namespace):
+    """Each job's row, in this process one after another, or (`--ray`) as Ray tasks as they finish."""
+    tasks = [(f, name, sampler, search, args.time_limit, args.seed, args.robot) for name, f, sampler, search in todo]
+    if args.ray is None:
+        return (run_one(*task) for task in tasks)
+    from tamp.parallel import ray_results
+
+    return ray_results(run_one, tasks, args.ray or None)
+
+
 def recounted(sets: dict[str, list[Path]], row: dict) -> dict:
     """`recount` of a row by its file in the sets given to this run (a row of a file outside them: as it is)."""
     path = next((f for f in sets.get(row["set"], []) if f.name == row["file"]), None)
@@ -307,6 +320,9 @@ def parse_args(argv: list[str] | None) -> argparse.Namespace:
                          "(repeatable, a later file winning), e.g. the failures re-run on newer code")
     ap.add_argument("--shard", type=parse_shard, default=(1, 1), metavar="K/N",
                     help="plan only the K-th of every N problems (default 1/1: all); run N processes on one --rows")
+    ap.add_argument("--ray", nargs="?", const="", default=None, metavar="ADDRESS",
+                    help="plan the problems as Ray tasks: a local Ray instance, or the cluster at ADDRESS "
+                         "(HEAD:6379); the same rows as one process or shards")
     ap.add_argument("--json", type=Path, metavar="OUT", help="write the rows and the summaries as JSON")
     return ap.parse_args(argv)
 
@@ -363,14 +379,15 @@ def main(argv: list[str] | None = None) -> int:
     if reruns:
         rows, replaced = with_reruns(rows, [[recounted(sets, r) for r in rerun] for rerun in reruns])
         print(f"{replaced} unsolved rows counted by their re-run in {', '.join(map(str, args.rerun))}")
-    bar = tqdm(todo, desc="blocksworld", unit="problem", disable=not todo)  # a report plans nothing
-    for name, f, sampler, search in bar:
-        bar.set_postfix_str(f"{name}/{f.name} {sampler}+{search}")
-        row = run_one(f, name, sampler, search, args.time_limit, args.seed, args.robot)
+    bar = tqdm(total=len(todo), desc="blocksworld", unit="problem", disable=not todo)  # a report plans nothing
+    for row in planned(todo, args):
+        bar.update(1)
+        bar.set_postfix_str(f"{row['set']}/{row['file']} {row['sampler']}+{row['search']}")
         rows.append(row)
         if args.rows:
             with args.rows.open("a") as out:
                 out.write(json.dumps(row, default=str) + "\n")
+    bar.close()
     summaries = summarize(rows)
     for s in summaries:
         s["in_set"] = len(sets[s["set"]])

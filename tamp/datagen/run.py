@@ -207,13 +207,7 @@ def _run_local(jobs: list[dict], workers: int, finished) -> None:
 
 def _run_ray(jobs: list[dict], address: str | None, finished) -> None:
     """The same shard jobs as Ray tasks (a local Ray instance when address is None)."""
-    try:
-        import ray
-    except ImportError:
-        raise UserError("--ray: Ray is not installed (pip install 'tamp-imagine[ray]')") from None
-    ray.init(address=address, ignore_reinit_error=True, log_to_driver=False, include_dashboard=False)
-    remote = ray.remote(make_shard)
-    pending = [remote.remote(j) for j in jobs]
-    while pending:
-        ready, pending = ray.wait(pending, num_returns=1)
-        finished(ray.get(ready[0]))
+    from ..parallel import ray_results
+
+    for entry in ray_results(make_shard, [(j,) for j in jobs], address):
+        finished(entry)

@@ -232,3 +232,28 @@ def test_a_report_counts_each_failure_by_its_latest_rerun_and_keeps_what_solved(
         bw.main(argv + ["--rerun", str(tmp_path / "missing.jsonl")])
     with pytest.raises(bw.BenchmarkError, match="--rerun: only with --report"):
         bw.main(argv[:4] + ["--rerun", str(tmp_path / "old.jsonl")])
+
+
+def test_ray_tasks_plan_the_rows_one_process_plans(tmp_path):
+    """--ray (a local Ray instance) plans each problem as a task: the same rows as the run in one process."""
+    import ray
+
+    from tests.tamp.domains.stack.test_drake_tamp import STACKED
+
+    (tmp_path / "set" / "test").mkdir(parents=True)
+    (tmp_path / "set" / "test" / "a.yaml").write_text(STACKED)
+    (tmp_path / "set" / "test" / "b.yaml").write_text("objects: [not, a, world]\n")  # a file that fails to load
+    base = ["--problems", str(tmp_path / "set"), "--search", "pddl", "--time-limit", "60"]
+    assert bw.main(base + ["--rows", str(tmp_path / "one.jsonl")]) == 0
+    try:
+        assert bw.main(base + ["--rows", str(tmp_path / "ray.jsonl"), "--ray"]) == 0
+    finally:
+        ray.shutdown()
+
+    def comparable(path):
+        return sorted((json.dumps({k: v for k, v in r.items() if k != "time_s"}, sort_keys=True)
+                       for r in bw.read_rows(path)))
+
+    one = comparable(tmp_path / "one.jsonl")
+    assert len(one) == 2 and any('"solved": true' in r for r in one)
+    assert comparable(tmp_path / "ray.jsonl") == one

@@ -116,12 +116,12 @@ def bystanders(problem, plan, start_poses: dict, held: str | None = None) -> set
         X = np.asarray(X)
         if n in named or (len(near) and np.linalg.norm(near - X[:2, 3], axis=1).min() < BYSTANDER_M):
             continue
-        if _rests_on_a_surface(problem, problem.block(n), X):
+        if rests_on_a_surface(problem, problem.block(n), X):
             out.add(n)
     return out
 
 
-def _rests_on_a_surface(problem, blk, X: np.ndarray) -> bool:
+def rests_on_a_surface(problem, blk, X: np.ndarray) -> bool:
     """Upright (within 1 deg), its bottom within 2 mm of a support's top, its footprint's corners on that top."""
     if X[2, 2] < np.cos(np.radians(1.0)):
         return False

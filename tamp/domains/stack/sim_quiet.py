@@ -15,7 +15,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .sim_build import _rests_on_a_surface
+from .sim_build import rests_on_a_surface
 
 TOUCHING_SUBACTIONS = ("grasp", "close_gripper", "lift", "add_to_stack", "open_gripper")  # meant to touch blocks
 REST_SPEED = 0.002   # m/s: a block slower than this (and turning slower than REST_SPIN) counts as at rest ...
@@ -58,7 +58,7 @@ def lockable(problem, poses: dict[str, np.ndarray], speeds: dict[str, tuple[floa
 
 def _supported(problem, name: str, X: np.ndarray, under: dict[str, np.ndarray]) -> bool:
     """Whether block `name` at X stands statically on a support surface or on one of the blocks `under`."""
-    return _rests_on_a_surface(problem, problem.block(name), X) or any(
+    return rests_on_a_surface(problem, problem.block(name), X) or any(
         _stands_statically_on(problem, name, X, m, U) for m, U in under.items())
 
 
