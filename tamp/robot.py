@@ -14,6 +14,7 @@ from typing import Callable
 
 import numpy as np
 
+PLAN_ACCELERATION = 3.0  # rad/s^2: what every arm's plans are timed at, within its own published limits
 ForwardFn = Callable[[np.ndarray, np.ndarray], np.ndarray]  # (q, X_world_base) -> X_world_tcp (4x4)
 InverseFn = Callable[..., "list[np.ndarray]"]  # (X_world_tcp, X_world_base, q_near=None) -> solutions in limits
 
@@ -108,15 +109,6 @@ class RobotDescription:
         """Whether every joint of q is inside its position limits."""
         q = np.asarray(q, float)
         return bool(q.shape == (self.dof,) and np.all(q >= self.lower) and np.all(q <= self.upper))
-
-    def tcp_forward(self, q: np.ndarray, X_world_base: np.ndarray) -> np.ndarray:
-        """The TCP pose in the world for a base at `X_world_base`."""
-        return self.forward(q, X_world_base)
-
-    def tcp_inverse(self, X_world_tcp: np.ndarray, X_world_base: np.ndarray,
-                    q_near: np.ndarray | None = None) -> list[np.ndarray]:
-        """Every IK solution within the limits for a TCP pose in the world, for a base at `X_world_base`."""
-        return self.inverse(X_world_tcp, X_world_base, q_near=q_near)
 
 
 # The arms this library ships, by the name a problem file's `robot: {model: NAME}` gives: each a module of

@@ -13,6 +13,7 @@ import frankik
 import numpy as np
 
 from ..resources import MODELS
+from .. import robot
 from ..robot import Gripper, RobotDescription
 
 JOINT_NAMES = tuple(f"panda_joint{i}" for i in range(1, 8))
@@ -25,7 +26,7 @@ MAX_JERK = np.array([7500.0, 3750.0, 5000.0, 6250.0, 7500.0, 10000.0, 10000.0]) 
 MAX_EFFORT = np.array([87.0, 87.0, 87.0, 87.0, 12.0, 12.0, 12.0])  # N m
 # Plans are timed at 3 rad/s^2 on every joint (the UR5's), within the published limits: a block held by friction
 # stays in the grasp at that rate, and the physics check's joint tracking keeps up with it.
-PLAN_ACCELERATION = np.minimum(3.0, PUBLISHED_ACCELERATION)
+PLAN_ACCELERATION = np.minimum(robot.PLAN_ACCELERATION, PUBLISHED_ACCELERATION)
 HOME = np.array([0.0, -np.pi / 4, 0.0, -3 * np.pi / 4, 0.0, np.pi / 2, np.pi / 4])  # Franka's ready pose
 
 GRIPPER_MAX = 0.08  # m: the Franka hand's full opening (two fingers of 4 cm stroke)

@@ -10,7 +10,7 @@ import numpy as np
 import ur_analytic_ik
 
 from ..resources import MODELS
-from ..robot import Gripper, RobotDescription
+from ..robot import PLAN_ACCELERATION, Gripper, RobotDescription
 
 # UR5 (CB3) Denavit-Hartenberg parameters.
 DH_D = (0.089159, 0.0, 0.0, 0.10915, 0.09465, 0.0823)
@@ -121,7 +121,7 @@ def closest_ik(X_world_tcp: np.ndarray, q_near: np.ndarray, X_world_base: np.nda
 # The UR5 (CB3) datasheet: +-360 deg every joint (the elbow +-180 deg in this project), 180 deg/s; the acceleration
 # limit is the one plans are time-parameterized with; effort is the URDF's (150 N m shoulder and elbow, 28 N m
 # wrists). The gains are the physics check's joint PD tracking (tamp/domains/stack/sim_build.py).
-MAX_ACCELERATION = 3.0  # rad/s^2, every joint
+MAX_ACCELERATION = PLAN_ACCELERATION  # rad/s^2, every joint (tamp.robot)
 # Where a problem's blocks may stand: 0.25-0.80 m from the base's axis (0.80 m is 50 mm inside UR's published reach
 # of 850 mm); the base link's keep-out is its collision cylinder in tamp/models/ur5_gripper.urdf (radius 0.075 m,
 # length 0.08 m, centred 0.045 m above the link frame).

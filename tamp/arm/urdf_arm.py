@@ -32,9 +32,9 @@ from pydrake.multibody.plant import MultibodyPlant
 from pydrake.multibody.tree import PrismaticJoint
 from pydrake.solvers import Solve
 
-from ..robot import Gripper, RobotDescription
+from ..robot import PLAN_ACCELERATION, Gripper, RobotDescription
 
-DEFAULT_ACCELERATION = 3.0  # rad/s^2: what plans are timed at when the file gives no acceleration limit
+DEFAULT_ACCELERATION = PLAN_ACCELERATION  # rad/s^2: what plans are timed at (the file gives no acceleration limit)
 IK_TOLERANCE = 1e-6  # m and rad: how close a solution's TCP must come to the pose
 VERIFY_TOLERANCE = 1e-5  # each entry of the solution's TCP pose within this of the pose (the solver's own success
 # flag let a 1 mm miss through)

@@ -166,7 +166,7 @@ def reaches_top_down(position, yaw: float, turns: int = 4, arm=None) -> bool:
     `turns - 1` quarter turns (its IK, within the joint limits). `arm`: (robot description, X_world_base) of the
     problem's robot (`problem_arm`); None: the default arm at the origin."""
     robot, X_world_base = arm if arm is not None else (robot_description(DEFAULT_ARM), np.eye(4))
-    return any(robot.tcp_inverse(top_down(np.asarray(position, float), yaw + m * np.pi / 2), X_world_base)
+    return any(robot.inverse(top_down(np.asarray(position, float), yaw + m * np.pi / 2), X_world_base)
                for m in range(turns))
 
 

@@ -99,7 +99,7 @@ class World:
     # ----- kinematics -------------------------------------------------------------------------
     def fk(self, q: np.ndarray) -> np.ndarray:
         """TCP pose in the world, 4x4 (the robot description's kinematics; equals the model's TCP frame)."""
-        return self.robot_description.tcp_forward(q, self.X_world_base)
+        return self.robot_description.forward(q, self.X_world_base)
 
     def fk_model(self, q: np.ndarray, frame: str | None = None) -> np.ndarray:
         """Pose of a frame of the robot's model (default: its TCP frame) at arm configuration q, evaluated by Drake
@@ -114,7 +114,7 @@ class World:
 
     def ik(self, X_world_tcp: np.ndarray, q_near: np.ndarray | None = None) -> list[np.ndarray]:
         """Every IK solution within joint limits (the UR5: up to 8, closed form); see RobotDescription.inverse."""
-        return self.robot_description.tcp_inverse(X_world_tcp, self.X_world_base, q_near=q_near)
+        return self.robot_description.inverse(X_world_tcp, self.X_world_base, q_near=q_near)
 
     # ----- collisions -------------------------------------------------------------------------
     def positions(self, q: np.ndarray, state: WorldState, *, park_held: bool = True) -> np.ndarray:

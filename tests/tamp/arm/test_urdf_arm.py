@@ -33,10 +33,10 @@ def test_fk_is_the_closed_forms_and_ik_reaches_the_pose(mine):
     base = np.eye(4)
     base[:3, 3] = [0.2, 0.1, 0.0]
     q = panda.HOME + 0.1
-    X = mine.tcp_forward(q, base)
+    X = mine.forward(q, base)
     assert np.allclose(X, panda.tcp_forward(q, base), atol=1e-12)
-    sols = mine.tcp_inverse(X, base, q_near=panda.HOME)
-    assert sols and all(mine.within_limits(s) and np.allclose(mine.tcp_forward(s, base), X, atol=1e-5) for s in sols)
+    sols = mine.inverse(X, base, q_near=panda.HOME)
+    assert sols and all(mine.within_limits(s) and np.allclose(mine.forward(s, base), X, atol=1e-5) for s in sols)
 
 
 def test_where_blocks_may_stand_follows_from_the_model(mine):
