@@ -98,6 +98,9 @@ def test_the_toy_state_is_a_two_joint_robot_with_no_gripper_and_named_marks(toy)
     world = toy.make_world(problem_from_dict(PROBLEM, seed=0))
     state = world.initial_state()
     assert state.q.shape == (2,) and state.joints == ("x", "y") and state.gripper is None
+    obs = toy.sampler_observation(world, state, image=False)
+    assert obs.q.shape == (2,) and np.array_equal(obs.q, state.q)  # its own two joints, not padded
+    assert np.array_equal(obs.ee_pose, [*state.q, 0.0, 0.0, 0.0, 0.0])  # the six-number pose a network would read
     assert set(state.object_poses) == {"a", "b"} and state.held is None
     r = solve(problem_from_dict(PROBLEM, seed=0), "geometric", seed=0)
     assert r.success and all(s.trajectory.q.shape[1] == 2 for s in r.plan.steps)
@@ -142,6 +145,7 @@ def test_datagen_writes_a_toy_dataset_that_reads_back(tmp_path, toy):
         with h5py.File(shard, "r") as f:
             n_obs = len(f["obs/image"])
             assert f["obs/image"].shape[1:] == (64, 64, 3) and f["state/block_poses"].shape == (n_obs, 2, 4, 4)
+            assert f["state/q"].shape == f["obs/q"].shape == (n_obs, 2) and f["obs/ee_pose"].shape == (n_obs, 6)
             assert set(f["frames/label"][()]) <= {1, 2} and f["frames/goal"][()].max() < n_obs
             trials += len(f["trials/seed"])
             successes += int(f["trials/success"][()].sum())

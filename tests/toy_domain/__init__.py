@@ -4,7 +4,8 @@ a plane drives along straight segments, around a disc obstacle, to one of two ma
 One option per mark, reach(mark), with the single label "reach(mark):move". No Drake world: the
 world is plain numpy (straight-segment collision checks against the disc, a 64x64 overhead image).
 Robot configurations are WorldState q vectors (x, y) with joints ("x", "y") and no gripper; the marks are its
-`object_poses`. What the learned network reads pads the position to its six-number pose (`pose6`).
+`object_poses`. An observation's q is those two joints; only its `ee_pose`, the six-number pose a learned network
+reads, pads the position to six (`pose6`).
 It is not in the registry: problem files name it by its module path, ``domain: tests.toy_domain``.
 """
 from __future__ import annotations
@@ -140,7 +141,7 @@ class ToyWorld:
         return img
 
     def observe(self, state: WorldState) -> Observation:
-        return Observation(image=self.render(state), ee_pose=pose6(state.q), gripper=None, q=pose6(state.q))
+        return Observation(image=self.render(state), ee_pose=pose6(state.q), gripper=None, q=np.array(state.q))
 
 
 # -- task model ------------------------------------------------------------------------------------
@@ -177,14 +178,14 @@ def legal_actions(s: ToySymbolic) -> list[Reach]:
 
 def sampler_observation(world: ToyWorld, state: WorldState, prev_label: str = "none",
                         image: bool = True) -> Observation:
-    return Observation(world.render(state) if image else None, pose6(state.q), None, pose6(state.q),
+    return Observation(world.render(state) if image else None, pose6(state.q), None, np.array(state.q),
                        prev_label=prev_label)
 
 
 # -- refinement, timing, execution -----------------------------------------------------------------
 
 def segment(q1, q2) -> np.ndarray:
-    """Waypoints (N, 6) every STEP along the straight segment q1 -> q2, both ends included."""
+    """Waypoints (N, 2) every STEP along the straight segment q1 -> q2, both ends included."""
     n = max(2, int(math.ceil(math.dist(q1[:2], q2[:2]) / STEP)) + 1)
     return np.linspace(np.asarray(q1, float), np.asarray(q2, float), n)
 
