@@ -11,7 +11,7 @@ expert, execution check and learned-model hooks, and never branch on the domain'
 A new domain is a module exposing ``DOMAIN`` plus an entry in `REGISTRY`; a domain kept outside
 this repository needs no entry: a problem file names it by its module path (``domain: mypkg.mydomain``),
 which every process (datagen workers too) imports the same way. What the shared code relies on
-beyond the field comments below (6-joint-sized states, stored object poses, ...) is listed in
+beyond the field comments below (a six-number ee_pose in every observation, stored object poses, ...) is listed in
 ARCHITECTURE.md, "What a domain provides".
 """
 from __future__ import annotations
@@ -184,6 +184,11 @@ class Domain:
     # none, or when they or the option's object moved since root); the PDDL search learns them as the model's
     # `obstructs` facts. None: the domain finds no obstructions
     obstructions: Callable[..., tuple] | None = None
+    # stored robot configurations (a row or rows, (..., n)) -> today's (..., dof): what reads a plan file's trajectory
+    # or a dataset's state/q passes them through it, so that those written before the domain changed what its q
+    # holds still load (navigation: (x, y, 0, 0, 0, yaw) -> (x, y, yaw)); ValueError for rows it cannot read.
+    # None: stored as today
+    migrate_q: Callable[[Any], Any] | None = None
 
 
 def known_domains() -> tuple[str, ...]:

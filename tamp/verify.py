@@ -59,6 +59,15 @@ def plan_from_json(doc: Any, problem: Any, n_joints: int, where: str = "plan") -
             qd = np.asarray(item["trajectory"].get("qd", []), float)  # saved since plan files record it
         except (KeyError, TypeError, ValueError) as err:
             raise UserError(f"{at}: missing or malformed field ({err})") from None
+        if domain.migrate_q is not None and q.ndim == 2:  # a plan file written before the domain's q changed
+            try:
+                q = domain.migrate_q(q)
+            except ValueError as err:
+                raise UserError(f"{at}: trajectory q: {err}") from None
+            try:
+                qd = domain.migrate_q(qd) if qd.ndim == 2 else qd
+            except ValueError:
+                qd = np.zeros(0)  # velocities that do not read: recomputed from t and q below
         if q.ndim != 2 or q.shape[1] != n_joints:
             raise UserError(f"{at}: trajectory q has rows of {q.shape[-1] if q.ndim else 0} values; the problem's "
                             f"robot has {n_joints} joints")

@@ -36,7 +36,8 @@ import h5py
 import numpy as np
 
 from ..fileio import write_bytes_atomic, write_text_atomic
-from ..state import gripper_opening
+from ..registry import DEFAULT_DOMAIN, get_domain
+from ..state import WorldState, gripper_opening
 from .records import Trial
 
 FORMAT = "tamp-demonstrations"
@@ -183,6 +184,36 @@ def object_columns(f: h5py.File) -> dict[str, np.ndarray]:
             "target": f["frames/target"][:] if "target" in f["frames"] else np.full(F, -1, np.int16),
             "goal": (np.array([g.decode() if isinstance(g, bytes) else str(g) for g in f["trials/goal"][:]])
                      if "goal" in f["trials"] else np.full(f["trials/seed"].shape[0], "", dtype=object))}
+
+
+def stored_q(ds: "Dataset", f: h5py.File) -> np.ndarray:
+    """A shard's state/q, (M, dof): the robot configuration of every observation as today's domain holds it (rows
+    written before the domain changed what its q holds go through its `migrate_q`, the one place that reads them)."""
+    q = f["state/q"][:]
+    migrate = get_domain(ds.manifest.get("domain", DEFAULT_DOMAIN)).migrate_q
+    return q if migrate is None or not len(q) else migrate(q)
+
+
+def stored_states(ds: "Dataset", shard: Path, objects: tuple[str, ...] | None = None) -> list[WorldState]:
+    """Every observation's world state in one of the dataset's shards, read back as a WorldState: the robot's q
+    (`stored_q`), each object's pose (those absent from the trial's world left out), what is held and its grasp;
+    the gripper as stored (0.0 for a robot without one). `objects`: the names of the stored poses, in order
+    (default the manifest's ``objects``; a manifest written before it has none to give)."""
+    names = tuple(objects or ds.manifest.get("objects") or ())
+    with h5py.File(shard, "r") as f:
+        q, grip, held, grasp = stored_q(ds, f), f["state/gripper"][:], f["state/held"][:], f["state/grasp"][:]
+        poses = f["state/block_poses"][:]
+    if len(names) != poses.shape[1]:
+        raise DatasetError(f"{shard}: {poses.shape[1]} stored object poses, {len(names)} object names "
+                           "(pass the names of a dataset whose manifest has no 'objects')")
+    out = []
+    for i in range(len(q)):
+        h = int(held[i])
+        out.append(WorldState(q=q[i], gripper=float(grip[i]), held=None if h < 0 else names[h],
+                              grasp=None if h < 0 else grasp[i],
+                              object_poses={n: poses[i, k] for k, n in enumerate(names)
+                                            if not np.isnan(poses[i, k]).any()}))
+    return out
 
 
 def _count(items) -> dict:

@@ -23,8 +23,9 @@ def run_cli(*args, timeout=240):
                           text=True, timeout=timeout)
 
 
-def check_contract(doc: dict) -> None:
-    """The plan JSON the README documents, field by field."""
+def check_contract(doc: dict, n_joints: int = 6) -> None:
+    """The plan JSON the README documents, field by field (trajectory rows of the robot's `n_joints`: the UR5's six,
+    a navigation base's three)."""
     assert set(doc) >= {"problem", "seed", "sampler", "solved", "success", "plan", "stats"}
     assert isinstance(doc["solved"], bool) and isinstance(doc["success"], bool)
     for key in ("plan_time_s", "mcts_iterations", "sampler_calls", "ik_calls", "motion_calls", "motion_time_s"):
@@ -33,7 +34,7 @@ def check_contract(doc: dict) -> None:
         assert set(step) >= {"action", "goal", "gripper", "trajectory"}
         assert len(step["goal"]["xyz"]) == 3 and len(step["goal"]["rpy"]) == 3
         t, q = step["trajectory"]["t"], step["trajectory"]["q"]
-        assert len(t) == len(q) >= 2 and all(len(row) == 6 for row in q)
+        assert len(t) == len(q) >= 2 and all(len(row) == n_joints for row in q)
         assert t[0] == 0.0 and all(b >= a for a, b in zip(t, t[1:]))
 
 

@@ -30,7 +30,9 @@ def encode_pose(X: np.ndarray) -> np.ndarray:
 def decode_pose(v: np.ndarray) -> np.ndarray:
     """The 4x4 base pose of an encoded vector (z kept, heading from the (cos, sin) pair)."""
     v = np.asarray(v, float)
-    return task.pose_of_q([v[0], v[1], v[2], 0.0, 0.0, math.atan2(v[4], v[3])])
+    X = task.pose_of_q([v[0], v[1], math.atan2(v[4], v[3])])
+    X[2, 3] = v[2]
+    return X
 
 
 def heading_error_deg(pred: np.ndarray, true: np.ndarray) -> float:
@@ -149,4 +151,5 @@ DOMAIN = Domain(
     execute_option=_execute_option,  # kinematic, with the expert's end-pose error (the simulator replays whole plans only)
     execution_noise=(0.15, 0.15),  # the expert's (expert.NavExpertConfig)
     apply_option=lambda s, a: task.NavSymbolic(s.objects, a.target),
+    migrate_q=task.migrate_q,  # plan files and datasets that stored q as (x, y, 0, 0, 0, yaw)
 )

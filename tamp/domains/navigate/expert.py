@@ -42,19 +42,19 @@ class _Failed(Exception):
 def noisy_path(waypoints: np.ndarray, rng: np.random.Generator, cfg: NavExpertConfig) -> np.ndarray:
     """The path the base really drives: the planned one, bent over its last metre towards an end pose
     off by uniform noise in x, y and yaw."""
-    offset = np.zeros(6)
+    offset = np.zeros(3)
     offset[:2] = rng.uniform(-cfg.xy_noise, cfg.xy_noise, 2)
-    offset[5] = rng.uniform(-cfg.yaw_noise, cfg.yaw_noise)
+    offset[2] = rng.uniform(-cfg.yaw_noise, cfg.yaw_noise)
     return bent_path(waypoints, offset)
 
 
 def bent_path(waypoints: np.ndarray, offset: np.ndarray) -> np.ndarray:
-    """The path bent over its last NOISE_BLEND_M towards an end pose off by `offset` (6,: x, y, ..., yaw)."""
+    """The path bent over its last NOISE_BLEND_M towards an end pose off by `offset` (3,: x, y, yaw)."""
     w = np.array(waypoints, float)
     back = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(w[::-1, :2], axis=0), axis=1))])[::-1]
     blend = np.clip(1.0 - back / NOISE_BLEND_M, 0.0, 1.0)
     w = w + blend[:, None] * offset
-    w[:, 5] = [wrap(a) for a in w[:, 5]]
+    w[:, 2] = [wrap(a) for a in w[:, 2]]
     return w
 
 

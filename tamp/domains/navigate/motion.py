@@ -22,12 +22,12 @@ MAX_CHECKS = 20000  # state validity checks one query may spend (counted, not ti
 
 
 def _q(st) -> np.ndarray:
-    return np.array([st.getX(), st.getY(), 0.0, 0.0, 0.0, st.getYaw()])
+    return np.array([st.getX(), st.getY(), st.getYaw()])
 
 
 def plan_base_path(world, start: np.ndarray, goal: np.ndarray, *, max_checks: int = MAX_CHECKS,
                    planner: str = "RRTConnect") -> np.ndarray:
-    """Waypoints (N, 6) of a collision-free Reeds-Shepp path from `start` to `goal` (planar q vectors),
+    """Waypoints (N, 3) of a collision-free Reeds-Shepp path from `start` to `goal` (planar q vectors: x, y, yaw),
     searched within `max_checks` state validity checks (counted, so the same seed gives the same path
     under any machine load).
 
@@ -37,12 +37,12 @@ def plan_base_path(world, start: np.ndarray, goal: np.ndarray, *, max_checks: in
     """
     quiet_ompl()
     if not world.in_bounds(start) or not world.collision_free(start):
-        raise StartInCollision(f"start pose in collision or outside the yard: {np.round(start[[0, 1, 5]], 3).tolist()}")
+        raise StartInCollision(f"start pose in collision or outside the yard: {np.round(start, 3).tolist()}")
     if not world.in_bounds(goal):
-        raise GoalInCollision(f"goal pose outside the yard: {np.round(goal[[0, 1, 5]], 3).tolist()}")
+        raise GoalInCollision(f"goal pose outside the yard: {np.round(goal, 3).tolist()}")
     if not world.collision_free(goal):
         raise GoalInCollision(f"goal pose in collision with {', '.join(world.colliders(goal))}: "
-                              f"{np.round(goal[[0, 1, 5]], 3).tolist()}")
+                              f"{np.round(goal, 3).tolist()}")
     space = ob.ReedsSheppStateSpace(float(world.problem.robot.turning_radius))
     bounds = ob.RealVectorBounds(2)
     (lx, ly), (hx, hy) = world.bounds
@@ -66,7 +66,7 @@ def plan_base_path(world, start: np.ndarray, goal: np.ndarray, *, max_checks: in
     si.setup()
     s0, s1 = si.allocState(), si.allocState()
     for st, q in ((s0, start), (s1, goal)):
-        st.setX(float(q[0])), st.setY(float(q[1])), st.setYaw(wrap(float(q[5])))  # SO2 bounds: [-pi, pi)
+        st.setX(float(q[0])), st.setY(float(q[1])), st.setYaw(wrap(float(q[2])))  # SO2 bounds: [-pi, pi)
     pdef = ob.ProblemDefinition(si)
     pdef.setStartAndGoalStates(s0, s1, 1e-6)
     pl = getattr(og, planner)(si)
@@ -91,9 +91,9 @@ def plan_base_path(world, start: np.ndarray, goal: np.ndarray, *, max_checks: in
     w[0], w[-1] = start, goal
     for a, b in zip(w[:-1], w[1:]):
         if not world.in_bounds(b):
-            raise MotionError(f"path failed certification: it leaves the yard at {np.round(b[[0, 1, 5]], 3).tolist()}")
+            raise MotionError(f"path failed certification: it leaves the yard at {np.round(b, 3).tolist()}")
         if not world.edge_collision_free(a, b):
-            raise MotionError(f"path failed certification: segment at {np.round(a[[0, 1, 5]], 3).tolist()} "
+            raise MotionError(f"path failed certification: segment at {np.round(a, 3).tolist()} "
                               f"touches {', '.join(world.colliders(b)) or 'something'}")
     return w
 

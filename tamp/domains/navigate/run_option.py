@@ -16,7 +16,7 @@ def execute_option(world, state: WorldState, steps: tuple[PlanStep, ...], offset
     frames, t0, s = [], 0.0, state
     for step in steps:
         traj = step.trajectory
-        q = bent_path(traj.q, np.array([dx, dy, 0.0, 0.0, 0.0, dyaw]))
+        q = bent_path(traj.q, np.array([dx, dy, dyaw]))
         q[0] = s.q
         for i in range(1, len(q)):
             if not world.in_bounds(q[i]) or not world.edge_collision_free(q[i - 1], q[i]):

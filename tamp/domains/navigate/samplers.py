@@ -8,7 +8,7 @@ import numpy as np
 
 from ...protocol import GoalProposal, Truth
 from ...state import Observation, WorldState
-from .task import pose_of_q, standoff_q, wrap
+from .task import pose6, pose_of_q, standoff_q, wrap
 
 ANGLE_STEP = math.radians(30.0)
 
@@ -65,7 +65,7 @@ class UniformNavSampler:
         lx, ly = -hx, -hy
         out = []
         for _ in range(k):
-            q = np.array([self.rng.uniform(lx, hx), self.rng.uniform(ly, hy), 0, 0, 0, self.rng.uniform(-math.pi, math.pi)])
+            q = np.array([self.rng.uniform(lx, hx), self.rng.uniform(ly, hy), self.rng.uniform(-math.pi, math.pi)])
             out.append(GoalProposal(pose=pose_of_q(q), gripper=0.0, score=1.0 / k))
         return out
 
@@ -77,7 +77,8 @@ class UniformNavSampler:
 
 
 def sampler_observation(world, state: WorldState, prev_label: str = "none", image: bool = True) -> Observation:
-    """What a planner hands a sampler: the overhead image (skipped with image=False) and the robot's pose
-    and previous label; nothing of the scene (baselines get it as `Truth`)."""
-    return Observation(world.render(state) if image else None, np.array(state.q), None, np.array(state.q),
+    """What a planner hands a sampler: the overhead image (skipped with image=False), the robot's pose (ee_pose:
+    its six numbers, `task.pose6`; q: x, y, yaw) and previous label; nothing of the scene (baselines get it as
+    `Truth`)."""
+    return Observation(world.render(state) if image else None, pose6(state.q), None, np.array(state.q),
                        prev_label=prev_label)

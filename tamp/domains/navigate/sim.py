@@ -59,7 +59,7 @@ def _timeline(plan) -> tuple[np.ndarray, np.ndarray, list]:
     for step in plan.steps:
         tr = step.trajectory
         t = t0 + np.asarray(tr.t, float)
-        q = np.asarray(tr.q, float)[:, [0, 1, 5]]
+        q = np.asarray(tr.q, float)
         windows.append((t0, t0 + float(tr.duration), step, np.asarray(tr.q[0], float)))
         ts.append(t)
         qs.append(q)
@@ -106,7 +106,7 @@ def simulate(problem, plan, start_state: WorldState | None = None, *, time_step:
     wall0 = time.perf_counter()
     if start_state is None:
         x, y, yaw = problem.start_pose
-        start_q = np.array([x, y, 0.0, 0.0, 0.0, yaw])
+        start_q = np.array([x, y, yaw])
     else:
         start_q = np.asarray(start_state.q, float)
     objects = {o.name: pose_matrix((o.position[0], o.position[1], 0.0), o.yaw) for o in problem.objects}
@@ -136,7 +136,7 @@ def simulate(problem, plan, start_state: WorldState | None = None, *, time_step:
     simulator = Simulator(diagram)
     ctx = simulator.get_mutable_context()
     pctx = plant.GetMyMutableContextFromRoot(ctx)
-    start_yaw = q_path[0, 2] + wrap(start_q[5] - q_path[0, 2])
+    start_yaw = q_path[0, 2] + wrap(start_q[2] - q_path[0, 2])
     sim.joints[0].set_translation(pctx, float(start_q[0]))
     sim.joints[1].set_translation(pctx, float(start_q[1]))
     sim.joints[2].set_angle(pctx, float(start_yaw))
@@ -159,7 +159,7 @@ def simulate(problem, plan, start_state: WorldState | None = None, *, time_step:
 
     def q_now() -> np.ndarray:
         x, y, yaw = (j.GetOnePosition(pctx) for j in sim.joints)
-        return np.array([x, y, 0.0, 0.0, 0.0, wrap(yaw)])
+        return np.array([x, y, wrap(yaw)])
 
     def force_on(name: str) -> float:
         body = plant.GetBodyByName(name).index()

@@ -40,12 +40,12 @@ def time_base_path(waypoints: np.ndarray) -> Trajectory:
     and to rest; velocities by finite differences, zero at both ends and at the cusps."""
     w = np.asarray(waypoints, float)
     if len(w) == 1:
-        return Trajectory(np.array([0.0, 0.5]), np.array([w[0], w[0]]), np.zeros((2, 6)), method="hold")
+        return Trajectory(np.array([0.0, 0.5]), np.array([w[0], w[0]]), np.zeros((2, w.shape[1])), method="hold")
     step = np.diff(w[:, :2], axis=0)
     d = np.linalg.norm(step, axis=1)
-    turn = np.abs([wrap(b - a) for a, b in zip(w[:-1, 5], w[1:, 5])])
+    turn = np.abs([wrap(b - a) for a, b in zip(w[:-1, 2], w[1:, 2])])
     length = np.maximum(np.maximum(d, turn * SPEED / TURN_RATE), 1e-3 * SPEED)
-    ahead = step[:, 0] * np.cos(w[:-1, 5]) + step[:, 1] * np.sin(w[:-1, 5])  # > 0 forwards, < 0 reversing
+    ahead = step[:, 0] * np.cos(w[:-1, 2]) + step[:, 1] * np.sin(w[:-1, 2])  # > 0 forwards, < 0 reversing
     sign = np.sign(np.where(d > 1e-9, ahead, 0.0))
     for i in range(1, len(sign)):  # a pure turn keeps its neighbour's direction
         sign[i] = sign[i] or sign[i - 1]

@@ -2,7 +2,7 @@
 with four objects and clutter, a SceneGraphCollisionChecker and an overhead 64x64 RGB camera.
 
 Like the stacking World (tamp.domains.stack.world), one NavWorld evaluates any number of WorldStates: q is the base pose
-(x, y, z, roll, pitch, yaw) with z, roll, pitch fixed at 0; the objects never move.
+(x, y, yaw), the PlanarJoint's own three numbers (`task.BASE_JOINTS`); the objects never move.
 """
 from __future__ import annotations
 
@@ -17,7 +17,7 @@ from pydrake.planning import RobotDiagramBuilder, SceneGraphCollisionChecker
 from ...state import Observation, WorldState
 from ...geometry import pose_matrix
 from ...scene import add_camera, camera_pose, fill_model, render_rgb
-from .task import BASE_JOINTS, pose_of_q
+from .task import BASE_JOINTS, pose6, pose_of_q
 from .types import NavProblem
 
 logging.getLogger("drake").setLevel(logging.WARNING)
@@ -114,7 +114,7 @@ class NavWorld:
         """The robot at its start pose (q: the base's pose, `BASE_JOINTS`; no gripper); the objects where the
         problem puts them."""
         x, y, yaw = self.problem.start_pose
-        return WorldState(q=np.array([x, y, 0.0, 0.0, 0.0, yaw]), joints=BASE_JOINTS,
+        return WorldState(q=np.array([x, y, yaw]), joints=BASE_JOINTS,
                           object_poses={o.name: pose_matrix((o.position[0], o.position[1], 0.0), o.yaw)
                                        for o in self.problem.objects})
 
@@ -123,9 +123,12 @@ class NavWorld:
         return pose_of_q(q)
 
     def positions(self, q: np.ndarray, state: WorldState | None = None, *, park_held: bool = True) -> np.ndarray:
-        """The plant's position vector (x, y, yaw of the PlanarJoint) of q."""
+        """The plant's position vector (x, y, yaw of the PlanarJoint) of q (x, y, yaw)."""
+        if len(q) != 3:
+            raise ValueError(f"a base configuration is (x, y, yaw), got {len(q)} numbers (a stored six-number one "
+                             "is read through tamp.domains.navigate.task.migrate_q)")
         x = np.zeros(self.nq)
-        x[self._idx] = (q[0], q[1], q[5])
+        x[self._idx] = q
         return x
 
     def in_bounds(self, q: np.ndarray) -> bool:
@@ -140,7 +143,7 @@ class NavWorld:
     def edge_collision_free(self, q1: np.ndarray, q2: np.ndarray, state: WorldState | None = None) -> bool:
         """True when the straight (x, y, yaw) segment q1 -> q2 is free, checked every `edge_step`."""
         a, b = np.array(q1, float), np.array(q2, float)
-        b[5] = a[5] + ((b[5] - a[5] + math.pi) % (2 * math.pi) - math.pi)  # the short way round
+        b[2] = a[2] + ((b[2] - a[2] + math.pi) % (2 * math.pi) - math.pi)  # the short way round
         return bool(self.checker.CheckEdgeCollisionFree(self.positions(a), self.positions(b)))
 
     def colliders(self, q: np.ndarray) -> list[str]:
@@ -157,5 +160,6 @@ class NavWorld:
         return render_rgb(self.plant, self._sensor, self._render_context, self.positions(state.q))
 
     def observe(self, state: WorldState) -> Observation:
-        """What a learned sampler sees: the image and the robot's own pose (ee_pose = q; no gripper)."""
-        return Observation(image=self.render(state), ee_pose=np.array(state.q), gripper=None, q=np.array(state.q))
+        """What a learned sampler sees: the image and the robot's own pose (ee_pose: its six numbers, `task.pose6`;
+        q: x, y, yaw; no gripper)."""
+        return Observation(image=self.render(state), ee_pose=pose6(state.q), gripper=None, q=np.array(state.q))

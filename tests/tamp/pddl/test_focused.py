@@ -139,7 +139,7 @@ def test_the_cli_solves_through_pddl_with_the_same_json_verification_and_exit_co
     assert main(["problems/navigate.yaml", "--search", "pddl", "--sampler", "geometric", "--seed", "3",
                  "--json", str(out)]) == 0
     doc = json.loads(out.read_text())
-    check_contract(doc)
+    check_contract(doc, n_joints=3)  # the base's (x, y, yaw)
     assert doc["success"] and doc["verification"]["verdict"] == "verified" and doc["verification"]["kind"] == "physics"
     assert main(["problems/stack_obstacle.yaml", "--search", "pddl", "--sampler", "geometric", "--iterations", "1"]) == 1
     printed = capsys.readouterr().out

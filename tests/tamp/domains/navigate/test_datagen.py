@@ -27,7 +27,8 @@ def test_the_datagen_command_writes_a_navigation_dataset(tmp_path):
         assert f["obs/image"].shape[1:] == (64, 64, 3)
         assert f["state/block_poses"].shape[1:] == (4, 4, 4)  # the four objects' poses, vocabulary order
         q, ee = f["state/q"][:], f["obs/ee_pose"][:]
-        assert np.allclose(q[:, [2, 3, 4]], 0.0) and np.allclose(ee, q, atol=1e-5)  # pose (x, y, 0, 0, 0, yaw)
+        assert q.shape[1] == f["obs/q"].shape[1] == 3 and ee.shape[1] == 6  # q: (x, y, yaw); ee_pose: its six numbers
+        assert np.allclose(ee[:, [0, 1, 5]], q, atol=1e-5) and np.allclose(ee[:, 2:5], 0.0)  # (x, y, 0, 0, 0, yaw)
         assert set(f["frames/label"][:]) <= {1, 2, 3, 4}
 
 
@@ -42,10 +43,10 @@ def test_trials_are_seeded_and_both_outcomes_occur():
 
 
 def test_the_noisy_path_keeps_the_start_and_moves_the_end_by_the_noise():
-    w = np.zeros((41, 6))
+    w = np.zeros((41, 3))
     w[:, 0] = np.linspace(0, 2, 41)
     cfg = NavExpertConfig(xy_noise=0.15, yaw_noise=0.15)
     out = noisy_path(w, np.random.default_rng(0), cfg)
     assert np.allclose(out[0], w[0]) and np.allclose(out[:15], w[:15])  # untouched until the last metre
     off = out[-1] - w[-1]
-    assert 0 < np.abs(off[:2]).max() <= 0.15 and 0 < abs(off[5]) <= 0.15
+    assert 0 < np.abs(off[:2]).max() <= 0.15 and 0 < abs(off[2]) <= 0.15

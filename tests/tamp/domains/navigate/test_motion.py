@@ -13,7 +13,7 @@ from .conftest import nav_data
 
 
 def q(x, y, yaw=0.0):
-    return np.array([x, y, 0.0, 0.0, 0.0, yaw])
+    return np.array([x, y, yaw])
 
 
 @pytest.fixture(scope="module")

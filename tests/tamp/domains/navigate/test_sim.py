@@ -21,7 +21,7 @@ BOX = {"boxes": [{"size": [0.5, 0.5, 0.5], "position": [0.0, 0.0], "yaw": 0.3}]}
 
 def drive(problem, *points, speed_up: float = 1.0) -> Plan:
     """A one-step plan driving straight through the (x, y, yaw) points, 5 cm apart, at the domain's timing."""
-    pts = [np.array([x, y, 0.0, 0.0, 0.0, yaw]) for x, y, yaw in points]
+    pts = [np.array([x, y, yaw]) for x, y, yaw in points]
     dense = [pts[0]]
     for a, b in zip(pts, pts[1:]):
         n = max(1, int(np.ceil(np.linalg.norm(b[:2] - a[:2]) / 0.05)))
@@ -39,7 +39,7 @@ def drive(problem, *points, speed_up: float = 1.0) -> Plan:
 def straight(nav_problem):
     """Start (-2, 0) facing east, straight on to the barrel's west standoff pose (0.805, 0)."""
     end = standoff_q(nav_problem, "barrel", np.pi)
-    return drive(nav_problem, (-2.0, 0.0, 0.0), (end[0], end[1], end[5]))
+    return drive(nav_problem, (-2.0, 0.0, 0.0), (end[0], end[1], end[2]))
 
 
 def simulate(problem, plan):
@@ -93,7 +93,7 @@ def test_a_drive_too_fast_to_follow_stopping_short_or_starting_elsewhere_fails(n
     short = simulate(nav_problem, drive(nav_problem, (-2.0, 0.0, 0.0), (-0.5, 0.0, 0.0)))
     assert not short.success and "ends off a standoff pose of barrel" in short.reason, short.reason
     step = straight.steps[0]
-    moved = replace(step, trajectory=Trajectory(step.trajectory.t, step.trajectory.q + [0.5, 0, 0, 0, 0, 0],
+    moved = replace(step, trajectory=Trajectory(step.trajectory.t, step.trajectory.q + [0.5, 0, 0],
                                                 step.trajectory.qd))
     broken = simulate(nav_problem, Plan(straight.options, (moved,)))
     assert not broken.success and "a broken plan" in broken.reason, broken.reason

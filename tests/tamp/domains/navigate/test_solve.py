@@ -46,5 +46,5 @@ def test_the_cli_solves_the_shipped_problem_and_writes_json_and_html(tmp_path):
     assert doc["success"] and doc["problem"] == "navigate" and doc["sampler"] == "learned"
     step = doc["plan"][-1]
     assert step["action"] == "investigate(barrel):drive" and len(step["goal"]["xyz"]) == 3
-    assert all(len(row) == 6 for row in step["trajectory"]["q"]) and len(step["trajectory"]["t"]) >= 2
+    assert all(len(row) == 3 for row in step["trajectory"]["q"]) and len(step["trajectory"]["t"]) >= 2
     assert html.stat().st_size > 100_000 and html.read_text().rstrip().endswith("</html>")

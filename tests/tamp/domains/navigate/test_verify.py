@@ -45,7 +45,7 @@ def test_a_saved_drive_replays_in_physics_and_fails_when_edited_through_the_barr
     x = np.linspace(-2.0, 2.5, 91)
     doc["plan"] = doc["plan"][-1:]
     doc["plan"][0]["trajectory"] = {"t": list(np.linspace(0.0, 4.5, 91)),
-                                    "q": [[float(v), 0.0, 0.0, 0.0, 0.0, 0.0] for v in x]}
+                                    "q": [[float(v), 0.0, 0.0] for v in x]}
     edited = tmp_path / "edited.json"
     edited.write_text(json.dumps(doc))
     assert verify_main([str(saved / "scene.yaml"), str(edited), "--json", str(tmp_path / "v.json")]) == 1

@@ -10,12 +10,12 @@ from tamp.scene import project_to_image
 
 
 def q(x, y, yaw=0.0):
-    return np.array([x, y, 0.0, 0.0, 0.0, yaw])
+    return np.array([x, y, yaw])
 
 
 def test_the_start_is_free_and_the_base_collides_with_objects_it_overlaps(nav_world):
     s = nav_world.initial_state()
-    assert s.q.shape == (6,) and nav_world.collision_free(s.q)
+    assert s.q.shape == (3,) and nav_world.collision_free(s.q)
     assert not nav_world.collision_free(q(2.0, 0.0))  # on the barrel
     assert not nav_world.collision_free(q(1.3, 0.0))  # front 0.095 m into the barrel (radius 0.3)
     assert nav_world.collision_free(q(1.2, 0.0))  # front 0.005 m short of it
@@ -54,7 +54,7 @@ def test_standoff_poses_face_the_object_at_the_standoff_distance(nav_problem):
         assert standoff_error(nav_problem, "barrel", g) == pytest.approx((0.0, 0.0), abs=1e-9)
         assert at_object(nav_problem, g) == "barrel"
     g = standoff_q(nav_problem, "barrel", 0.0)
-    g[5] += 0.3  # looking away by 17 degrees
+    g[2] += 0.3  # looking away by 17 degrees
     assert at_object(nav_problem, g) is None
     assert at_object(nav_problem, standoff_q(nav_problem, "barrel", 0.0, radial=0.35)) is None
 
@@ -65,5 +65,6 @@ def test_the_symbolic_state_says_which_object_the_robot_is_at(nav_world, nav_pro
     at = s.with_q(standoff_q(nav_problem, "pylon", 2.0))
     assert symbolic_state(nav_world, at).at == "pylon"
     obs = sampler_observation(nav_world, at, image=False)
-    assert obs.image is None and np.allclose(obs.ee_pose, at.q)
+    assert obs.image is None and np.array_equal(obs.q, at.q)
+    assert np.array_equal(obs.ee_pose, [at.q[0], at.q[1], 0.0, 0.0, 0.0, at.q[2]])  # the network's six numbers
     assert not hasattr(obs, "problem") and not hasattr(obs, "state")  # the scene reaches baselines as Truth only
