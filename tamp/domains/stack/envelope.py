@@ -68,6 +68,10 @@ def differences(problem_names: list[str], problem) -> list[str]:
         out.append(f"{name} turned {deg:.0f} deg from square (trained up to {env.max_yaw_deg:.0f} deg)")
     if problem.camera not in env.cameras:
         out.append("another camera than its training images'")
+    unseen = out_of_view(problem)
+    if unseen:
+        more = f" and {len(unseen) - 6} more" if len(unseen) > 6 else ""
+        out.append(f"out of the camera's view (the network cannot locate them): {', '.join(unseen[:6])}{more}")
     if problem.surfaces:  # the learned models were trained on one table in front of the robot, out of scope here
         out.append(f"a blocks world ({len(problem.surfaces)} surfaces: {', '.join(s.name for s in problem.surfaces)}; "
                    "trained on one table in front of the robot, which the camera sees)")
@@ -75,3 +79,19 @@ def differences(problem_names: list[str], problem) -> list[str]:
     if boxes:
         out.append(f"box-shaped blocks (trained on cubes): {', '.join(boxes)}")
     return out
+
+
+def out_of_view(problem) -> list[str]:
+    """The blocks whose centre lies outside the camera's image (or behind it): the network never sees them."""
+    from ...scene import camera_pose, project_to_image
+
+    c = problem.camera
+    X = camera_pose(c)
+    names = []
+    for b in problem.blocks:
+        p = np.asarray(b.position, float)
+        uv = project_to_image(c, p[None])[0]
+        ahead = (p - X[:3, 3]) @ X[:3, 2] > 0
+        if not (ahead and 0 <= uv[0] < c.width and 0 <= uv[1] < c.height):
+            names.append(b.name)
+    return names
