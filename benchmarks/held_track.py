@@ -41,8 +41,8 @@ def measure(path: str, seed: int = 0, search: str = "pddl") -> dict | None:
     steps: dict[str, list] = {}
     contacts = sim._Run.contacts
 
-    def watched(run, held, busy, may_touch=frozenset()):
-        out = contacts(run, held, busy, may_touch)
+    def watched(run, held, busy, may_touch=frozenset(), pairs=None):
+        out = contacts(run, held, busy, may_touch, pairs)
         step = next((s for a, b, s in windows if a - 1e-9 <= run.t <= b + 1e-9), None)
         if held is not None and step is not None and step.start_state is not None and step.start_state.held == held:
             grasp = np.asarray(step.start_state.grasp)
