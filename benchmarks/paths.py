@@ -150,6 +150,12 @@ PYROBOPLAN_WORKER = textwrap.dedent('''
         geoms.addAllCollisionPairs()
         if spec["srdf"]:
             pinocchio.removeCollisionPairs(model, geoms, spec["srdf"])
+        else:  # no SRDF (the UR5's model): links on one joint or on a joint and its parent never count
+            for k in reversed(range(len(geoms.collisionPairs))):
+                p = geoms.collisionPairs[k]
+                a, b = (geoms.geometryObjects[i].parentJoint for i in (p.first, p.second))
+                if a == b or model.parents[a] == b or model.parents[b] == a:
+                    geoms.removeCollisionPair(p)
         lo, hi = model.lowerPositionLimit.copy(), model.upperPositionLimit.copy()
         for i, (a, b) in zip(arm, q["limits"]):  # our search box as its joint limits, as mplib gets them
             lo[i], hi[i] = a, b
