@@ -1,13 +1,15 @@
 """Motion-planning benchmark: random feasible queries in sampled stack_obstacle scenes.
 
-    python benchmarks/motion.py --queries 200 --seed 0 [--robot panda]
+    python benchmarks/motion.py --queries 200 --seed 0 [--robot panda] [--ray [ADDRESS]]
 
 Half the queries move the bare arm, half carry a block. Starts and goals are top-down TCP poses
 5-30 cm above random table points of the block region, solved on the arm's usual elbow-up IK
 branch (the UR5's elbow up; another arm's: nearest its home) and collision-free, for the scene's arm (`--robot`:
 another one in its place, as `tamp.solve --robot`). Reports success within the time limit, planning times (including the
 certification of every returned path), edge checks and path lengths; then the same queries with
-OMPL's per-state validity checking (DiscreteMotionValidator, ~0.02 rad steps) for comparison.
+OMPL's per-state validity checking (DiscreteMotionValidator, ~0.02 rad steps) for comparison. With `--ray`,
+each scene's queries are one Ray task (on a local instance, or a cluster's head address): the same queries, seeds
+and paths as one process; the times are each task's own.
 """
 from __future__ import annotations
 
@@ -126,15 +128,36 @@ def plan_one(world, state, q0, X1, held, *, mode: str, time_limit: float, max_ch
                 direct=p.planner == "direct", held=held, attempts=p.attempts)
 
 
-def run(queries, modes, *, time_limit: float, max_checks: int, seed: int, recheck: bool) -> dict:
+def run(queries, modes, *, time_limit: float, max_checks: int, seed: int, recheck: bool, offset: int = 0) -> dict:
     """Rows per mode; the modes run query by query in alternating order, so that load drift on
-    a shared machine hits all of them alike."""
+    a shared machine hits all of them alike. `offset`: the first query's index in the whole run."""
     rows = {m: [] for m in modes}
-    for i, q in enumerate(queries):
+    for j, q in enumerate(queries):
+        i = offset + j
         for m in (modes if i % 2 == 0 else modes[::-1]):
             rows[m].append(plan_one(*q, mode=m, time_limit=time_limit, max_checks=max_checks, seed=seed + i,
                                     recheck=recheck))
     return rows
+
+
+def scene_rows(k: int, n: int, seed: int, per_scene: int, blocked: bool, robot, modes, time_limit: float,
+               max_checks: int, recheck: bool) -> tuple[int, dict]:
+    """Scene k's queries and rows, as a run of all n makes them (one random stream draws every scene's queries
+    in turn, so the scenes before k are drawn again): one Ray task of `--ray`."""
+    queries = make_queries(min(n, (k + 1) * per_scene), seed, per_scene, blocked, robot=robot)[k * per_scene:]
+    return k, run(queries, modes, time_limit=time_limit, max_checks=max_checks, seed=seed, recheck=recheck,
+                  offset=k * per_scene)
+
+
+def rows_on_ray(n: int, seed: int, per_scene: int, blocked: bool, robot, modes, time_limit: float, max_checks: int,
+                recheck: bool, address: str | None) -> dict:
+    """The rows of a run of n queries, one Ray task a scene, in the order one process gives them."""
+    from tamp.parallel import ray_results
+
+    tasks = [(k, n, seed, per_scene, blocked, robot, modes, time_limit, max_checks, recheck)
+             for k in range(int(np.ceil(n / per_scene)))]
+    parts = dict(ray_results(scene_rows, tasks, address))
+    return {m: [r for k in sorted(parts) for r in parts[k][m]] for m in modes}
 
 
 def summarize(rows, label: str) -> dict:
@@ -183,6 +206,9 @@ def main(argv=None) -> int:
     ap.add_argument("--no-compare", action="store_true", help="skip the per-state validity comparison")
     ap.add_argument("--recheck", action="store_true", help="re-certify every returned path once more")
     ap.add_argument("--robot", default=None, help="the arm in the UR5's place (panda)")
+    ap.add_argument("--ray", nargs="?", const="", default=None, metavar="ADDRESS",
+                    help="one Ray task a scene: a local Ray instance, or the cluster at ADDRESS (HEAD:6379); the "
+                         "same queries and paths as one process")
     args = ap.parse_args(argv)
     sets = [("sampled queries", False, args.queries)]
     n_blocked = args.queries if args.blocked is None else args.blocked
@@ -190,13 +216,21 @@ def main(argv=None) -> int:
         sets.append(("straight line blocked", True, n_blocked))
     for title, blocked, n in sets:
         t0 = time.perf_counter()
-        queries = make_queries(n, args.seed, args.per_scene, blocked, robot=args.robot)
-        print(f"#### {title}: {len(queries)} queries in {int(np.ceil(n / args.per_scene))} sampled scenes "
-              f"(made in {time.perf_counter() - t0:.1f} s); RRTConnect, {args.max_checks} checks, success within {args.time_limit:g} s, "
-              f"seed {args.seed}")
         modes = ["edge"] if args.no_compare else list(MODES)
-        rows = run(queries, modes, time_limit=args.time_limit, max_checks=args.max_checks, seed=args.seed,
-                   recheck=args.recheck)
+        scenes = int(np.ceil(n / args.per_scene))
+        if args.ray is not None:
+            rows = rows_on_ray(n, args.seed, args.per_scene, blocked, args.robot, modes, args.time_limit,
+                               args.max_checks, args.recheck, args.ray or None)
+            print(f"#### {title}: {n} queries in {scenes} sampled scenes, one Ray task a scene "
+                  f"({time.perf_counter() - t0:.1f} s in all); RRTConnect, {args.max_checks} checks, success within "
+                  f"{args.time_limit:g} s, seed {args.seed}")
+        else:
+            queries = make_queries(n, args.seed, args.per_scene, blocked, robot=args.robot)
+            print(f"#### {title}: {len(queries)} queries in {scenes} sampled scenes "
+                  f"(made in {time.perf_counter() - t0:.1f} s); RRTConnect, {args.max_checks} checks, success within {args.time_limit:g} s, "
+                  f"seed {args.seed}")
+            rows = run(queries, modes, time_limit=args.time_limit, max_checks=args.max_checks, seed=args.seed,
+                       recheck=args.recheck)
         stats = {m: summarize(rows[m], LABELS[m]) for m in modes}
         base = stats["edge"]
         for m in modes[1:]:
