@@ -9,7 +9,8 @@ another one in its place, as `tamp.solve --robot`). Reports success within the t
 certification of every returned path), edge checks and path lengths; then the same queries with
 OMPL's per-state validity checking (DiscreteMotionValidator, ~0.02 rad steps) for comparison. With `--ray`,
 each scene's queries are one Ray task (on a local instance, or a cluster's head address): the same queries, seeds
-and paths as one process; the times are each task's own.
+and paths as one process; the times are each task's own, and a task's first query pays its fresh process's
+warm-up (give each task many queries, `--per-scene`, before comparing times with a one-process run).
 """
 from __future__ import annotations
 
