@@ -158,6 +158,17 @@ def report(rows: list[dict]) -> int:
     ratios = [r["fast"]["wall_s"] / r["full"]["wall_s"] for r in done]
     print(f"\n{len(done)} plans, {failing} failing in the full simulation; the same verdict (pass/fail) on "
           f"{len(ok_same)}, the same reason too on {len(same)}")
+    for v in VARIANTS:
+        mine = [r for r in done if r["variant"] == v]
+        if mine:
+            print(f"  {v}: {len(mine)} plans, {sum(not r['full']['success'] for r in mine)} failing in full, "
+                  f"{sum(r['full']['success'] == r['fast']['success'] for r in mine)} with the same verdict")
+    for kind, mine in (("ours", [r for r in done if not r["key"].startswith("drake-tamp")]),
+                       ("drake-tamp", [r for r in done if r["key"].startswith("drake-tamp")])):
+        if mine:
+            rs = [r["fast"]["wall_s"] / r["full"]["wall_s"] for r in mine]
+            print(f"  {kind}: {len(mine)} plans, fast / full median {statistics.median(rs):.2f}, total "
+                  f"{sum(r['fast']['wall_s'] for r in mine):.0f} s against {sum(r['full']['wall_s'] for r in mine):.0f} s")
     if ratios:
         print(f"fast / full wall time, paired: median {statistics.median(ratios):.2f} "
               f"(range {min(ratios):.2f}-{max(ratios):.2f}); total {sum(r['fast']['wall_s'] for r in done):.0f} s "
