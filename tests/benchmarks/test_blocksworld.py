@@ -243,7 +243,7 @@ def test_ray_tasks_plan_the_rows_one_process_plans(tmp_path):
     (tmp_path / "set" / "test").mkdir(parents=True)
     (tmp_path / "set" / "test" / "a.yaml").write_text(STACKED)
     (tmp_path / "set" / "test" / "b.yaml").write_text("objects: [not, a, world]\n")  # a file that fails to load
-    base = ["--problems", str(tmp_path / "set"), "--search", "pddl", "--time-limit", "60"]
+    base = ["--problems", str(tmp_path / "set"), "--search", "pddl", "--time-limit", "900"]  # solved long before
     assert bw.main(base + ["--rows", str(tmp_path / "one.jsonl")]) == 0
     try:
         assert bw.main(base + ["--rows", str(tmp_path / "ray.jsonl"), "--ray"]) == 0

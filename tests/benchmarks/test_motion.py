@@ -12,10 +12,11 @@ def test_ray_tasks_plan_the_paths_one_process_plans():
     import ray
 
     n, per_scene, modes = 4, 2, ["edge"]
-    one = mb.run(mb.make_queries(n, 0, per_scene, True), modes, time_limit=5.0, max_checks=5000, seed=0,
+    no_clock = 1e9  # success is then certification alone: the rows do not depend on the machine's load
+    one = mb.run(mb.make_queries(n, 0, per_scene, True), modes, time_limit=no_clock, max_checks=5000, seed=0,
                  recheck=False)
     try:
-        on_ray = mb.rows_on_ray(n, 0, per_scene, True, None, modes, 5.0, 5000, False, None)
+        on_ray = mb.rows_on_ray(n, 0, per_scene, True, None, modes, no_clock, 5000, False, None)
     finally:
         ray.shutdown()
     keys = ("ok", "edges", "states", "before", "after", "direct", "held", "attempts")
