@@ -18,8 +18,11 @@ import numpy as np
 from .sim_build import rests_on_a_surface
 
 TOUCHING_SUBACTIONS = ("grasp", "close_gripper", "lift", "add_to_stack", "open_gripper")  # meant to touch blocks
-REST_SPEED = 0.002   # m/s: a block slower than this (and turning slower than REST_SPIN) counts as at rest ...
-REST_SPIN = 0.02     # rad/s
+# m/s: a block slower than this (and turning slower than REST_SPIN) counts as at rest. 2 mm/s was not: a block
+# settling at 1-2 mm/s after a place, locked, missed the mm it would have crept into the arm's later path, and two
+# plans of the corpus passed fast that fail in full (benchmarks/physics_fast.py); at 0.1 mm/s that plan fails alike
+REST_SPEED = 1e-4
+REST_SPIN = 1e-3     # rad/s
 STABLE_MARGIN = 0.005  # m: ... and stands statically when its centre lies this far inside the top it stands on
 UPRIGHT_COS = float(np.cos(np.radians(1.0)))
 SEAT_TOL = 0.002     # m: a block's bottom this close to the top under it stands on it

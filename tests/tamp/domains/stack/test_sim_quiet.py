@@ -30,7 +30,7 @@ def test_blocks_at_rest_on_the_table_are_lockable_but_not_the_ones_kept_free_mov
     still = {n: (0.0, 0.0) for n in poses}
     assert lockable(problem, poses, still, set(), {}) == {"red", "blue", "green"}
     assert lockable(problem, poses, still, {"red"}, {}) == {"blue", "green"}
-    assert lockable(problem, poses, {**still, "green": (0.005, 0.0)}, set(), {}) == {"red", "blue"}
+    assert lockable(problem, poses, {**still, "green": (0.0005, 0.0)}, set(), {}) == {"red", "blue"}
     assert lockable(problem, poses, still, set(), {"blue": {"arm"}}) == {"red", "green"}
 
 
