@@ -130,10 +130,12 @@ class _Run:
         self.checks = 0  # monitor checks run (one per simulator step)
         self.reruns = 0  # steps of the plan run again with every block free (a locked block was touched)
         self.locked_steps = 0  # simulator steps run with at least one block locked
-        self._joints = {n: self._floating_joint(b) for n, b in sim.blocks.items() if n not in sim.frozen}
-        self._static = ({i for i in sim.support_names} | set(sim.obstacle_names)
-                        | {sim.blocks[n].index() for n in sim.frozen} | {plant.world_body().index()})
-        self._static_geometries = [g for i in self._static for g in plant.GetCollisionGeometriesForBody(plant.get_body(i))]
+        if fast:  # what the fast path locks and filters (sim_quiet); a full run needs none of it
+            self._joints = {n: self._floating_joint(b) for n, b in sim.blocks.items() if n not in sim.frozen}
+            self._static = ({i for i in sim.support_names} | set(sim.obstacle_names)
+                            | {sim.blocks[n].index() for n in sim.frozen} | {plant.world_body().index()})
+            self._static_geometries = [g for i in self._static
+                                       for g in plant.GetCollisionGeometriesForBody(plant.get_body(i))]
         self.still_moving: tuple[str, float] | None = None  # (block, speed m/s) when the settle ran out
 
     def read(self):
@@ -260,6 +262,7 @@ class _Run:
         """Advance to the step's end `b`, checking after every simulator step; the failure's reason, "", or
         _TOUCHED when a block of `quiet` (locked) was touched by anything that moves."""
         quiet_bodies = {self.sim.blocks[n].index() for n in quiet}
+        still = quiet_bodies | self._static if quiet else set()  # what a locked block may touch
         while self.t < b - 1e-9:
             self.t = min(self._next_tick(), b)
             self.advance(step.label)
@@ -268,8 +271,7 @@ class _Run:
             if quiet_bodies:
                 self.locked_steps += 1
                 for i, j, _ in pairs:
-                    if (i in quiet_bodies and j not in quiet_bodies | self._static) or \
-                            (j in quiet_bodies and i not in quiet_bodies | self._static):
+                    if (i in quiet_bodies and j not in still) or (j in quiet_bodies and i not in still):
                         return _TOUCHED
             f, what, other = self.contacts(held, busy, works_on, pairs)
             self.max_contact = max(self.max_contact, f)
